@@ -1,0 +1,129 @@
+use super::*;
+
+const BALL: &str = include_str!("../tests/fixtures/bouncing_ball.xml");
+const VENDOR: &str = include_str!("../tests/fixtures/vendor_mixed.xml");
+
+#[test]
+fn parses_reference_fmu_style_file() {
+    let md = ModelDescription::from_xml(BALL).unwrap();
+    assert_eq!(md.fmi_version, "2.0");
+    assert_eq!(md.model_name, "BouncingBall");
+    let cs = md.co_simulation.as_ref().unwrap();
+    assert_eq!(cs.model_identifier, "BouncingBall");
+    assert!(cs.can_get_and_set_fmu_state && cs.can_serialize_fmu_state);
+    assert!(!cs.can_interpolate_inputs);
+    assert!(md.model_exchange.is_some());
+    assert_eq!(md.variables().len(), 8);
+    let g = md.variable("g").unwrap();
+    assert_eq!(g.causality, Causality::Parameter);
+    assert_eq!(g.variability, Variability::Fixed);
+    assert_eq!(g.real.as_ref().unwrap().start, Some(-9.81));
+    assert_eq!(md.variable("v_min").unwrap().causality, Causality::Local);
+    let units = &md.unit_definitions.as_ref().unwrap().units;
+    assert_eq!(units[1].base_unit.as_ref().unwrap().s, Some(-1));
+    let ms = &md.model_structure;
+    assert_eq!(ms.outputs.as_ref().unwrap().unknowns.len(), 2);
+    let der = &ms.derivatives.as_ref().unwrap().unknowns;
+    assert_eq!(der[0].dependency_indices().unwrap(), Some(vec![4]));
+    assert_eq!(der[1].dependency_indices().unwrap(), Some(vec![]));
+    assert_eq!(md.default_experiment.as_ref().unwrap().stop_time, Some(3.0));
+    assert_eq!(md.log_categories.as_ref().unwrap().categories.len(), 2);
+}
+
+#[test]
+fn parses_vendor_file_and_ignores_annotations() {
+    let md = ModelDescription::from_xml(VENDOR).unwrap();
+    let v = md.variables();
+    assert_eq!(v.len(), 6);
+    assert_eq!(v[1].var_type(), Some(VarType::Enumeration));
+    assert_eq!(v[2].string.as_ref().unwrap().start.as_deref(), Some("tank & valve"));
+    assert_eq!(v[3].var_type(), Some(VarType::Boolean));
+    assert_eq!(v[5].integer.as_ref().unwrap().max, Some(10));
+    assert_eq!(v[0].value_reference, 16777216);
+    let du = &md.unit_definitions.as_ref().unwrap().units[0].display_units[0];
+    assert_eq!(du.name, "deg");
+    let cs = md.co_simulation.unwrap();
+    assert!(cs.can_interpolate_inputs);
+    assert_eq!(cs.max_output_derivative_order, 1);
+    let en = md.type_definitions.unwrap().simple_types[0].enumeration.clone().unwrap();
+    assert_eq!(en.items[1].name, "SteadyState");
+}
+
+#[test]
+fn round_trip_is_lossless() {
+    for src in [BALL, VENDOR] {
+        let md = ModelDescription::from_xml(src).unwrap();
+        let xml = md.to_xml().unwrap();
+        let again = ModelDescription::from_xml(&xml).unwrap();
+        assert_eq!(md, again, "round trip changed the description:\n{xml}");
+        // and writing is deterministic
+        assert_eq!(xml, again.to_xml().unwrap());
+    }
+}
+
+fn parse_err(xml: &str) -> String {
+    ModelDescription::from_xml(xml).unwrap_err().to_string()
+}
+
+#[test]
+fn errors_name_the_attribute_at_fault() {
+    let bad_vr = BALL.replace(r#"name="g" valueReference="5""#, r#"name="g" valueReference="five""#);
+    let e = parse_err(&bad_vr);
+    assert!(e.contains("ScalarVariable") && e.contains("valueReference"), "{e}");
+
+    let bad_causality = BALL.replace(r#"causality="output" variability="continuous" initial="exact">
+      <Real declaredType="Position""#, r#"causality="sideways" variability="continuous" initial="exact">
+      <Real declaredType="Position""#);
+    let e = parse_err(&bad_causality);
+    assert!(e.contains("causality"), "{e}");
+
+    let no_guid = BALL.replace(r#"guid="{1AE5E10D-9521-4DE3-80B9-D0EAAA7D5AF1}""#, "");
+    let e = parse_err(&no_guid);
+    assert!(e.contains("guid"), "{e}");
+
+    let bad_start = BALL.replace(r#"start="-9.81""#, r#"start="minus nine""#);
+    let e = parse_err(&bad_start);
+    assert!(e.contains("Real") && e.contains("start"), "{e}");
+}
+
+#[test]
+fn errors_for_broken_structure() {
+    let e = parse_err("<fmiModelDescription fmiVersion=\"2.0\"");
+    assert!(e.contains("invalid modelDescription"), "{e}");
+    let e = parse_err(&BALL.replace(r#"<Unknown index="4"/>
+    </Outputs>"#, r#"<Unknown index="40"/>
+    </Outputs>"#));
+    assert!(e.contains("Outputs.Unknown[1].@index") && e.contains("40"), "{e}");
+    let e = parse_err(&BALL.replace(r#"<Unknown index="4"/>
+    </Outputs>"#, r#"<Unknown index="6"/>
+    </Outputs>"#));
+    assert!(e.contains("not an output"), "{e}");
+    let e = parse_err(&BALL.replace(r#"<Real declaredType="Velocity" start="0" reinit="true"/>"#, ""));
+    assert!(e.contains("exactly one of"), "{e}");
+    let e = parse_err(&BALL.replace(r#"name="e""#, r#"name="g""#));
+    assert!(e.contains("not unique"), "{e}");
+    let e = parse_err(&BALL.replace(r#"dependencies="4""#, r#"dependencies="4 x""#));
+    assert!(e.contains("dependencies") && e.contains("`x`"), "{e}");
+}
+
+#[test]
+fn arbitrary_bytes_never_panic() {
+    // A small deterministic fuzz pass (the proptest/cargo-fuzz harness lives in `tests/`).
+    let mut seed: u64 = 0x9E3779B97F4A7C15;
+    let base = BALL.as_bytes();
+    for _ in 0..2000 {
+        let mut bytes = base.to_vec();
+        for _ in 0..8 {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let pos = (seed as usize) % bytes.len();
+            bytes[pos] = (seed >> 32) as u8;
+        }
+        if let Ok(s) = std::str::from_utf8(&bytes) {
+            let _ = ModelDescription::from_xml(s);
+        }
+        let cut = (seed as usize) % base.len();
+        let _ = ModelDescription::from_xml(&BALL[..BALL.floor_char_boundary(cut)]);
+    }
+}
