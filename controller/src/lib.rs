@@ -1,14 +1,31 @@
-pub fn add(left: u64, right: u64) -> u64 {
-    left + right
-}
+//! The payload-leveling controller of Yadav, Agrawal & Karlapalem (ICRA 2020 workshop), as plain
+//! data and pure functions: no IO, no FFI, no allocation in the update paths.
+//!
+//! Data flow for one robot: payload IMU (roll, pitch) -> [`leveling::Leveler`] (piston length
+//! target from this robot's row of the plane law) -> [`pid::Pid`] (piston force) -> plant.
+//! The team moves with [`formation`] (leader-follower law) over [`kinematics`] (skid steer).
+//! [`envelope`] tells which payload tilts a formation can cancel at all.
+//!
+//! # Frame convention (REP-103)
+//! x forward, y left, z up. Roll `phi` about x, pitch `theta` about y, yaw `psi` about z, all
+//! right-handed, composed as ZYX Euler angles: `R = Rz(psi) Ry(theta) Rx(phi)`. A point at
+//! `(x, y)` in the payload frame is then at height `z = -sin(theta) x + cos(theta) sin(phi) y`
+//! relative to the payload origin: positive pitch lowers the front, positive roll raises the left.
+//! See [`frame::point_height`].
+//!
+//! Units: SI throughout (m, rad, N, s). Degrees only appear in reports, never here.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+pub mod envelope;
+pub mod formation;
+pub mod frame;
+pub mod kinematics;
+pub mod leveling;
+pub mod pid;
 
-    #[test]
-    fn it_works() {
-        let result = add(2, 2);
-        assert_eq!(result, 4);
-    }
-}
+pub use envelope::Envelope;
+pub use formation::{FormationLaw, Pose};
+pub use kinematics::SkidSteer;
+pub use leveling::{Leveler, LevelerConfig, LevelingMode, Phase};
+pub use pid::Pid;

@@ -1,0 +1,423 @@
+//! The plane law: one robot's piston length target from the payload's roll and pitch.
+//!
+//! A tilt `(roll, pitch)` raises the payload above robot `i` at `(x_i, y_i)` by about
+//! `-pitch x_i + roll y_i` (see [`crate::frame`]). The paper's law `dL = B theta` cancels that rise,
+//! so with REP-103 signs each robot's row of `B` is `(-(y_i - y_c), x_i - x_c)` applied to
+//! `(roll - roll_d, pitch - pitch_d)`:
+//!
+//! `dL_i = gain * ((pitch - pitch_d) (x_i - x_c) - (roll - roll_d) (y_i - y_c))`
+//!
+//! `(x_c, y_c)` is the centroid of the formation's pistons (default 0, the paper's form). Tilting
+//! about the centroid instead of the payload origin changes no angle, but makes the corrections of
+//! the team sum to zero, so the mean piston length stays at `mean_length` instead of drifting to a
+//! stroke limit (the paper's `B` has no constant column).
+//!
+//! Two ways to apply `dL` every IMU sample:
+//! - [`LevelingMode::Paper`]: `L = L_prev + dL` (Algorithm 1 of the paper). It integrates the
+//!   correction, so a piston that lags its target accumulates corrections.
+//! - [`LevelingMode::Measured`]: `L = L_measured + dL`: a proportional law on the measured
+//!   length, which does not pile up corrections when the piston lags.
+//!
+//! Start-up: the target first ramps from the length measured at the first update to
+//! `mean_length` at `startup_rate`; leveling starts once the piston is within `startup_tolerance`
+//! of the mean (the paper's plots: pistons rise from 0 to the mean, then balance).
+//!
+//! Limits: targets are clamped to `[0, stroke]`. A clamped target sets `saturated`; because the
+//! stored target is the clamped one, nothing winds up.
+
+/// How the correction is applied.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LevelingMode {
+    /// `L = L_prev + dL` (the paper's Algorithm 1).
+    #[default]
+    Paper,
+    /// `L = L_measured + dL`.
+    Measured,
+}
+
+impl LevelingMode {
+    /// From the FMU's Integer encoding (0 paper, 1 measured).
+    pub fn from_code(code: i32) -> Option<Self> {
+        match code {
+            0 => Some(Self::Paper),
+            1 => Some(Self::Measured),
+            _ => None,
+        }
+    }
+    /// The FMU's Integer encoding.
+    pub fn code(self) -> i32 {
+        match self {
+            Self::Paper => 0,
+            Self::Measured => 1,
+        }
+    }
+}
+
+/// Parameters of one robot's leveling law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LevelerConfig {
+    /// This robot's piston in the payload frame, forward [m].
+    pub robot_x: f64,
+    /// This robot's piston in the payload frame, left [m].
+    pub robot_y: f64,
+    /// Centroid of the formation's pistons, forward [m] (0 = the paper's law).
+    pub centroid_x: f64,
+    /// Centroid of the formation's pistons, left [m].
+    pub centroid_y: f64,
+    /// Piston stroke [m]; targets are clamped to `[0, stroke]`.
+    pub stroke: f64,
+    /// Length at which leveling starts and around which it works [m].
+    pub mean_length: f64,
+    /// Gain on the correction [1].
+    pub gain: f64,
+    /// Time between two leveling updates (the IMU period) [s].
+    pub update_period: f64,
+    /// How the correction is applied.
+    pub mode: LevelingMode,
+    /// Speed of the start-up ramp of the target [m/s].
+    pub startup_rate: f64,
+    /// Leveling starts when |length - mean| is below this [m].
+    pub startup_tolerance: f64,
+}
+
+impl Default for LevelerConfig {
+    fn default() -> Self {
+        Self {
+            robot_x: 0.0,
+            robot_y: 0.0,
+            centroid_x: 0.0,
+            centroid_y: 0.0,
+            stroke: 0.25,
+            mean_length: 0.125,
+            gain: 1.0,
+            update_period: 0.02,
+            mode: LevelingMode::Paper,
+            startup_rate: 0.05,
+            startup_tolerance: 0.002,
+        }
+    }
+}
+
+/// Where the leveler is in its life.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Phase {
+    /// No update yet.
+    #[default]
+    Idle,
+    /// Target ramping to the mean length.
+    Startup,
+    /// Plane law active.
+    Leveling,
+}
+
+/// One robot's leveling state. Plain data: copy it to save it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Leveler {
+    /// Current piston length target [m].
+    pub target: f64,
+    /// Phase.
+    pub phase: Phase,
+    /// True if the last target had to be clamped to the stroke.
+    pub saturated: bool,
+    /// Time of the next plane-law update [s].
+    pub next_update: f64,
+    /// Time at which leveling started [s], or NaN before.
+    pub leveling_since: f64,
+    /// Number of plane-law updates done.
+    pub updates: u64,
+}
+
+/// Inputs of one leveler update.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LevelerInput {
+    /// Payload roll from the IMU [rad].
+    pub payload_roll: f64,
+    /// Payload pitch from the IMU [rad].
+    pub payload_pitch: f64,
+    /// Desired payload roll [rad].
+    pub target_roll: f64,
+    /// Desired payload pitch [rad].
+    pub target_pitch: f64,
+    /// Measured piston length [m].
+    pub piston_length: f64,
+}
+
+impl LevelerConfig {
+    /// The plane-law correction `dL` [m] for a tilt error (see the module docs).
+    pub fn correction(&self, roll_error: f64, pitch_error: f64) -> f64 {
+        self.gain
+            * (pitch_error * (self.robot_x - self.centroid_x)
+                - roll_error * (self.robot_y - self.centroid_y))
+    }
+}
+
+impl Leveler {
+    /// A fresh leveler (phase [`Phase::Idle`]).
+    pub fn new() -> Self {
+        Self {
+            leveling_since: f64::NAN,
+            ..Default::default()
+        }
+    }
+
+    /// Advance the leveler over `[t, t + dt]` with inputs sampled at `t`; returns the target [m]
+    /// to track during that interval.
+    pub fn step(&mut self, cfg: &LevelerConfig, t: f64, dt: f64, input: &LevelerInput) -> f64 {
+        // Tolerance on sample times, so that t = k * period hits its sample despite rounding.
+        let eps = 1e-9 * cfg.update_period.max(1e-9);
+        match self.phase {
+            Phase::Idle => {
+                self.target = input.piston_length.clamp(0.0, cfg.stroke);
+                self.phase = Phase::Startup;
+                self.next_update = t;
+                self.startup(cfg, t, dt, input);
+            }
+            Phase::Startup => self.startup(cfg, t, dt, input),
+            Phase::Leveling => {
+                if t + eps >= self.next_update {
+                    let dl = cfg.correction(
+                        input.payload_roll - input.target_roll,
+                        input.payload_pitch - input.target_pitch,
+                    );
+                    let base = match cfg.mode {
+                        LevelingMode::Paper => self.target,
+                        LevelingMode::Measured => input.piston_length,
+                    };
+                    self.set_clamped(cfg, base + dl);
+                    self.updates += 1;
+                    // Keep to the sample grid even if a step was long.
+                    while self.next_update <= t + eps {
+                        self.next_update += cfg.update_period;
+                    }
+                }
+            }
+        }
+        self.target
+    }
+
+    fn startup(&mut self, cfg: &LevelerConfig, t: f64, dt: f64, input: &LevelerInput) {
+        let goal = cfg.mean_length.clamp(0.0, cfg.stroke);
+        let max_move = cfg.startup_rate * dt;
+        let delta = (goal - self.target).clamp(-max_move, max_move);
+        self.target += delta;
+        if (goal - self.target).abs() <= 1e-12 {
+            self.target = goal;
+        }
+        self.saturated = false;
+        if self.target == goal && (input.piston_length - goal).abs() <= cfg.startup_tolerance {
+            self.phase = Phase::Leveling;
+            self.leveling_since = t + dt;
+            // First plane-law update at the next IMU sample.
+            let k = ((t + dt) / cfg.update_period).ceil();
+            self.next_update = k * cfg.update_period;
+        }
+    }
+
+    fn set_clamped(&mut self, cfg: &LevelerConfig, target: f64) {
+        let clamped = target.clamp(0.0, cfg.stroke);
+        self.saturated = clamped != target;
+        self.target = clamped;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frame::point_height;
+
+    fn leveling(cfg: &LevelerConfig) -> Leveler {
+        let mut l = Leveler::new();
+        let inp = LevelerInput {
+            piston_length: cfg.mean_length,
+            ..Default::default()
+        };
+        l.step(cfg, 0.0, 0.001, &inp);
+        assert_eq!(l.phase, Phase::Leveling);
+        l
+    }
+
+    #[test]
+    fn correction_cancels_the_rise_for_rep103() {
+        // A robot in front (x > 0): positive pitch lowers it, so its piston must extend.
+        let front = LevelerConfig {
+            robot_x: 0.5,
+            ..Default::default()
+        };
+        assert!(front.correction(0.0, 0.05) > 0.0);
+        // A robot on the left (y > 0): positive roll raises it, so its piston must retract.
+        let left = LevelerConfig {
+            robot_y: 1.0,
+            ..Default::default()
+        };
+        assert!(left.correction(0.05, 0.0) < 0.0);
+        // Size: dL = -rise to first order, for every corner and tilt.
+        for &(x, y) in &[(-0.5, 1.0), (-0.5, -1.0), (0.5, 0.5)] {
+            let cfg = LevelerConfig {
+                robot_x: x,
+                robot_y: y,
+                ..Default::default()
+            };
+            for &(r, p) in &[(0.01, 0.0), (0.0, -0.02), (0.015, 0.01)] {
+                let rise = point_height(x, y, r, p);
+                assert!((cfg.correction(r, p) + rise).abs() < 1e-5 * (x.abs() + y.abs()));
+            }
+        }
+    }
+
+    #[test]
+    fn closed_loop_on_a_rigid_plane_undoes_the_tilt() {
+        // Three pistons under a rigid plate on ground tilted by (gr, gp): the plate's plane goes
+        // through the three piston tops. The law must drive the plate level, not double the tilt.
+        let pts = [(-0.5, 1.0), (-0.5, -1.0), (0.5, 0.5)];
+        let (gr, gp) = (0.05, -0.04);
+        let cx = pts.iter().map(|p| p.0).sum::<f64>() / 3.0;
+        let cy = pts.iter().map(|p| p.1).sum::<f64>() / 3.0;
+        for mode in [LevelingMode::Paper, LevelingMode::Measured] {
+            let cfgs: Vec<_> = pts
+                .iter()
+                .map(|&(x, y)| LevelerConfig {
+                    robot_x: x,
+                    robot_y: y,
+                    centroid_x: cx,
+                    centroid_y: cy,
+                    mode,
+                    ..Default::default()
+                })
+                .collect();
+            let mut lev: Vec<_> = cfgs.iter().map(leveling).collect();
+            let mut lengths = [0.125; 3];
+            let tilt = |l: &[f64; 3]| {
+                // Heights of the tops; fit the plane z = a + b x + c y exactly.
+                let z: Vec<f64> = (0..3)
+                    .map(|i| point_height(pts[i].0, pts[i].1, gr, gp) + l[i])
+                    .collect();
+                let (x1, y1, x2, y2, x3, y3) =
+                    (pts[0].0, pts[0].1, pts[1].0, pts[1].1, pts[2].0, pts[2].1);
+                let det = (x2 - x1) * (y3 - y1) - (x3 - x1) * (y2 - y1);
+                let b = ((z[1] - z[0]) * (y3 - y1) - (z[2] - z[0]) * (y2 - y1)) / det;
+                let c = ((x2 - x1) * (z[2] - z[0]) - (x3 - x1) * (z[1] - z[0])) / det;
+                // z = -pitch x + roll y to first order
+                (c.atan(), -b.atan())
+            };
+            let (r0, p0) = tilt(&lengths);
+            let mut t = 0.02;
+            for _ in 0..50 {
+                let (r, p) = tilt(&lengths);
+                for i in 0..3 {
+                    let inp = LevelerInput {
+                        payload_roll: r,
+                        payload_pitch: p,
+                        piston_length: lengths[i],
+                        ..Default::default()
+                    };
+                    lengths[i] = lev[i].step(&cfgs[i], t, 0.02, &inp);
+                }
+                t += 0.02;
+            }
+            let (r, p) = tilt(&lengths);
+            assert!(r0.abs() > 0.04 && p0.abs() > 0.03);
+            assert!(r.abs() < 1e-4 && p.abs() < 1e-4, "{mode:?}: left {r} {p}");
+            // centroid form keeps the mean length
+            let mean = lengths.iter().sum::<f64>() / 3.0;
+            assert!((mean - 0.125).abs() < 1e-9, "mean drifted to {mean}");
+        }
+    }
+
+    #[test]
+    fn startup_ramps_then_levels() {
+        let cfg = LevelerConfig::default();
+        let mut l = Leveler::new();
+        let mut length = 0.0;
+        let mut t = 0.0;
+        let dt = 0.001;
+        let mut max_step = 0.0f64;
+        while l.phase != Phase::Leveling && t < 10.0 {
+            let prev = l.target;
+            let inp = LevelerInput {
+                piston_length: length,
+                payload_pitch: 0.1, // ignored during start-up
+                ..Default::default()
+            };
+            let target = l.step(&cfg, t, dt, &inp);
+            max_step = max_step.max((target - prev).abs());
+            length += (target - length) * 0.5; // a piston that tracks with lag
+            t += dt;
+        }
+        assert_eq!(l.phase, Phase::Leveling);
+        assert!((l.target - 0.125).abs() < 1e-12);
+        // 0.125 m at 0.05 m/s takes 2.5 s
+        assert!((2.4..2.7).contains(&l.leveling_since), "{}", l.leveling_since);
+        assert!(max_step <= cfg.startup_rate * dt + 1e-12);
+        assert_eq!(l.updates, 0);
+    }
+
+    #[test]
+    fn updates_only_at_the_imu_rate() {
+        let cfg = LevelerConfig {
+            robot_x: 1.0,
+            ..Default::default()
+        };
+        let mut l = leveling(&cfg);
+        let inp = LevelerInput {
+            payload_pitch: 0.01,
+            piston_length: 0.125,
+            ..Default::default()
+        };
+        let mut t = 0.001;
+        for _ in 0..1000 {
+            l.step(&cfg, t, 0.001, &inp);
+            t = (t * 1000.0 + 1.0).round() / 1000.0;
+        }
+        // one second at 50 Hz
+        assert!((49..=51).contains(&l.updates), "{}", l.updates);
+    }
+
+    #[test]
+    fn targets_clamp_and_do_not_wind_up() {
+        let cfg = LevelerConfig {
+            robot_x: 1.0,
+            ..Default::default()
+        };
+        let mut l = leveling(&cfg);
+        let mut t = 0.02;
+        // A tilt the piston cannot cancel: saturates at the stroke.
+        for _ in 0..200 {
+            let inp = LevelerInput {
+                payload_pitch: 0.2,
+                piston_length: l.target,
+                ..Default::default()
+            };
+            l.step(&cfg, t, 0.02, &inp);
+            t += 0.02;
+        }
+        assert_eq!(l.target, cfg.stroke);
+        assert!(l.saturated);
+        // The tilt reverses: the very next update leaves the limit (no stored excess).
+        let inp = LevelerInput {
+            payload_pitch: -0.01,
+            piston_length: l.target,
+            ..Default::default()
+        };
+        l.step(&cfg, t, 0.02, &inp);
+        assert!(l.target < cfg.stroke);
+        assert!(!l.saturated);
+        assert!((l.target - (cfg.stroke - 0.01)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn desired_orientation_is_tracked() {
+        let cfg = LevelerConfig {
+            robot_y: 1.0,
+            ..Default::default()
+        };
+        let mut l = leveling(&cfg);
+        let inp = LevelerInput {
+            payload_roll: 0.03,
+            target_roll: 0.03,
+            piston_length: 0.125,
+            ..Default::default()
+        };
+        l.step(&cfg, 0.02, 0.02, &inp);
+        assert_eq!(l.target, 0.125);
+    }
+}
