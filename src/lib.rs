@@ -1,0 +1,48 @@
+//! levelsim: co-simulation of a multi-robot team keeping a payload level.
+//!
+//! The root package is the master: it imports FMUs ([`importer`]), packages our own models as
+//! FMUs ([`export`]), and (see `ARCHITECTURE.md`) wires plant -> IMU -> controller FMUs ->
+//! piston forces -> plant.
+
+pub mod export;
+pub mod importer;
+pub mod info;
+
+use std::path::{Path, PathBuf};
+
+/// Errors of the master and CLI.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// An FMU's shared library was not built or not found.
+    #[error("{file} not found (searched: {}); build it with `cargo build --release --workspace`, or point LEVELSIM_FMU_LIB_DIR at it", .searched.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))]
+    LibraryNotFound {
+        /// The file name.
+        file: String,
+        /// Folders searched.
+        searched: Vec<PathBuf>,
+    },
+    /// Import failure.
+    #[error(transparent)]
+    Import(#[from] importer::ImportError),
+    /// Anything else that is invalid, with the reason.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+impl Error {
+    /// An IO error at `path`.
+    pub fn io(path: &Path, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}

@@ -1,5 +1,286 @@
-pub fn add(left: u64, right: u64) -> u64 {
-    left + right
+//! The `PayloadLeveler` FMU model: one robot's share of the decentralised leveling scheme.
+//!
+//! Each instance holds one row of the paper's plane law ([`controller::leveling`]) and one piston
+//! PID ([`controller::pid`]). Every `fmi2DoStep(t, h)` samples the inputs at `t`, updates the
+//! target (at the IMU rate `update_period`, or the start-up ramp), runs the PID over `h`, and
+//! exposes the force to apply during the next step. Outputs therefore depend on inputs only
+//! through the step (no direct feed-through, `dependencies=""`): stepping controllers before
+//! the plant (Gauss-Seidel) gives zero extra delay, Jacobi one communication step.
+//!
+//! Variable names are a public interface; see the README's table.
+#![forbid(unsafe_code)]
+
+use controller::leveling::{Leveler, LevelerConfig, LevelerInput, LevelingMode, Phase};
+use controller::pid::Pid;
+use fmu::bytes::{Reader, Writer};
+use fmu::{
+    BooleanVar, Error, IntegerVar, Log, Model, ModelError, ModelMeta, RealVar, Spec, StepOutcome,
+    Store, VarTable,
+};
+use std::path::Path;
+
+/// Value references of all variables.
+#[derive(Debug, Clone, Copy)]
+struct Vars {
+    robot_x: RealVar,
+    robot_y: RealVar,
+    centroid_x: RealVar,
+    centroid_y: RealVar,
+    stroke: RealVar,
+    mean_length: RealVar,
+    kp: RealVar,
+    ki: RealVar,
+    kd: RealVar,
+    force_max: RealVar,
+    force_bias: RealVar,
+    leveling_gain: RealVar,
+    update_period: RealVar,
+    startup_rate: RealVar,
+    startup_tolerance: RealVar,
+    mode: IntegerVar,
+    payload_roll: RealVar,
+    payload_pitch: RealVar,
+    piston_length: RealVar,
+    piston_velocity: RealVar,
+    target_roll: RealVar,
+    target_pitch: RealVar,
+    piston_force: RealVar,
+    piston_target: RealVar,
+    saturated: BooleanVar,
+    force_saturated: BooleanVar,
+    leveling_active: BooleanVar,
+}
+
+fn build(t: &mut VarTable) -> Result<Vars, Error> {
+    let p = Spec::PARAMETER;
+    let pos = (Some(0.0), None);
+    let free = (None, None);
+    let d = LevelerConfig::default();
+    let pid = Pid::default();
+    Ok(Vars {
+        robot_x: t.real("robot_x", p, 0.0, Some("m"), free, "This robot's piston in the payload frame, forward (REP-103 x)")?,
+        robot_y: t.real("robot_y", p, 0.0, Some("m"), free, "This robot's piston in the payload frame, left (REP-103 y)")?,
+        centroid_x: t.real("centroid_x", p, 0.0, Some("m"), free, "Centroid of the formation's pistons, x; 0 gives the paper's law, the true centroid keeps the mean length")?,
+        centroid_y: t.real("centroid_y", p, 0.0, Some("m"), free, "Centroid of the formation's pistons, y")?,
+        stroke: t.real("stroke", p, d.stroke, Some("m"), (Some(1e-6), None), "Piston stroke; targets are clamped to [0, stroke]")?,
+        mean_length: t.real("mean_length", p, d.mean_length, Some("m"), pos, "Length reached at start-up, around which leveling works")?,
+        kp: t.real("kp", p, pid.kp, Some("N/m"), pos, "PID proportional gain on the length error")?,
+        ki: t.real("ki", p, pid.ki, Some("N/(m.s)"), pos, "PID integral gain")?,
+        kd: t.real("kd", p, pid.kd, Some("N.s/m"), pos, "PID derivative gain, on the measured piston velocity")?,
+        force_max: t.real("force_max", p, pid.force_max, Some("N"), (Some(1e-9), None), "Piston force limit (output clamped to +/- force_max)")?,
+        force_bias: t.real("force_bias", p, 0.0, Some("N"), free, "Feed-forward force added to the PID output (e.g. the static load)")?,
+        leveling_gain: t.real("leveling_gain", p, d.gain, None, pos, "Gain on the plane-law correction dL [1]")?,
+        update_period: t.real("update_period", p, d.update_period, Some("s"), (Some(1e-6), None), "Period of the plane-law updates (the IMU period)")?,
+        startup_rate: t.real("startup_rate", p, d.startup_rate, Some("m/s"), (Some(1e-9), None), "Speed of the start-up ramp of the target to mean_length")?,
+        startup_tolerance: t.real("startup_tolerance", p, d.startup_tolerance, Some("m"), (Some(0.0), None), "Leveling starts when |length - mean_length| is below this")?,
+        mode: t.integer("mode", p, 0, (Some(0), Some(1)), "0: paper (L = L_prev + dL), 1: measured (L = L_measured + dL)")?,
+        payload_roll: t.real("payload_roll", Spec::INPUT, 0.0, Some("rad"), free, "Payload roll from the IMU (REP-103, about x, ZYX)")?,
+        payload_pitch: t.real("payload_pitch", Spec::INPUT, 0.0, Some("rad"), free, "Payload pitch from the IMU (REP-103, about y, ZYX)")?,
+        piston_length: t.real("piston_length", Spec::INPUT, 0.0, Some("m"), free, "Measured piston length")?,
+        piston_velocity: t.real("piston_velocity", Spec::INPUT, 0.0, Some("m/s"), free, "Measured piston velocity, positive extending")?,
+        target_roll: t.real("target_roll", Spec::INPUT, 0.0, Some("rad"), free, "Desired payload roll")?,
+        target_pitch: t.real("target_pitch", Spec::INPUT, 0.0, Some("rad"), free, "Desired payload pitch")?,
+        piston_force: t.real("piston_force", Spec::OUTPUT, 0.0, Some("N"), free, "Force to apply to the piston, positive extends it")?,
+        piston_target: t.real("piston_target", Spec::OUTPUT, 0.0, Some("m"), free, "Current piston length target")?,
+        saturated: t.boolean("saturated", Spec::OUTPUT_DISCRETE, false, "The last target had to be clamped to [0, stroke]: the tilt is outside this robot's reach")?,
+        force_saturated: t.boolean("force_saturated", Spec::OUTPUT_DISCRETE, false, "The last force was clamped to +/- force_max")?,
+        leveling_active: t.boolean("leveling_active", Spec::OUTPUT_DISCRETE, false, "Start-up done, the plane law is active")?,
+    })
+}
+
+/// The model behind `PayloadLeveler.fmu`.
+#[derive(Debug, Clone)]
+pub struct PayloadLeveler {
+    v: Vars,
+    cfg: LevelerConfig,
+    leveler: Leveler,
+    pid: Pid,
+}
+
+impl PayloadLeveler {
+    /// Read parameters from the store and check them together.
+    fn read_parameters(&mut self, s: &Store) -> Result<(), ModelError> {
+        let v = &self.v;
+        let mode_code = s.integer(v.mode);
+        let mode = LevelingMode::from_code(mode_code)
+            .ok_or_else(|| ModelError::Error(format!("mode = {mode_code}: must be 0 (paper) or 1 (measured)")))?;
+        self.cfg = LevelerConfig {
+            robot_x: s.real(v.robot_x),
+            robot_y: s.real(v.robot_y),
+            centroid_x: s.real(v.centroid_x),
+            centroid_y: s.real(v.centroid_y),
+            stroke: s.real(v.stroke),
+            mean_length: s.real(v.mean_length),
+            gain: s.real(v.leveling_gain),
+            update_period: s.real(v.update_period),
+            mode,
+            startup_rate: s.real(v.startup_rate),
+            startup_tolerance: s.real(v.startup_tolerance),
+        };
+        if !(0.0..=self.cfg.stroke).contains(&self.cfg.mean_length) {
+            return Err(ModelError::Error(format!(
+                "mean_length = {} m must lie in [0, stroke = {} m]",
+                self.cfg.mean_length, self.cfg.stroke
+            )));
+        }
+        self.pid = Pid {
+            kp: s.real(v.kp),
+            ki: s.real(v.ki),
+            kd: s.real(v.kd),
+            force_max: s.real(v.force_max),
+            force_bias: s.real(v.force_bias),
+            integral: 0.0,
+            saturated: false,
+        };
+        Ok(())
+    }
+}
+
+impl Model for PayloadLeveler {
+    const IDENTIFIER: &'static str = "PayloadLeveler";
+    type Config = ();
+
+    fn config(_resources: Option<&Path>) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    fn meta(_: &()) -> ModelMeta {
+        ModelMeta {
+            model_name: "PayloadLeveler".into(),
+            description: "One robot's payload-leveling controller (Yadav, Agrawal, Karlapalem, \
+                          ICRA 2020 workshop): plane law dL = B theta at the IMU rate, PID on the \
+                          piston length. One instance per robot."
+                .into(),
+            default_step: 0.001,
+            default_stop: 60.0,
+        }
+    }
+
+    fn table(_: &()) -> Result<VarTable, Error> {
+        let mut t = VarTable::new();
+        build(&mut t)?;
+        Ok(t)
+    }
+
+    fn new(_: &(), _table: &VarTable) -> Result<Self, ModelError> {
+        let mut t = VarTable::new();
+        let v = build(&mut t).map_err(|e| ModelError::Error(e.to_string()))?;
+        Ok(Self {
+            v,
+            cfg: LevelerConfig::default(),
+            leveler: Leveler::new(),
+            pid: Pid::default(),
+        })
+    }
+
+    fn initialize(&mut self, s: &mut Store, _time: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
+        self.read_parameters(s)?;
+        self.leveler = Leveler::new();
+        let v = self.v;
+        s.set_real(v.piston_force, 0.0);
+        s.set_real(v.piston_target, s.real(v.piston_length).clamp(0.0, self.cfg.stroke));
+        s.set_boolean(v.saturated, false);
+        s.set_boolean(v.force_saturated, false);
+        s.set_boolean(v.leveling_active, false);
+        Ok(())
+    }
+
+    fn do_step(&mut self, s: &mut Store, t: f64, h: f64, log: &mut dyn Log) -> Result<StepOutcome, ModelError> {
+        let v = self.v;
+        let input = LevelerInput {
+            payload_roll: s.real(v.payload_roll),
+            payload_pitch: s.real(v.payload_pitch),
+            target_roll: s.real(v.target_roll),
+            target_pitch: s.real(v.target_pitch),
+            piston_length: s.real(v.piston_length),
+        };
+        let was = self.leveler.phase;
+        let target = self.leveler.step(&self.cfg, t, h, &input);
+        if was != Phase::Leveling && self.leveler.phase == Phase::Leveling {
+            log.event(&format!("start-up done at t = {} s: leveling", self.leveler.leveling_since));
+        }
+        let force = self.pid.update(target, input.piston_length, s.real(v.piston_velocity), h);
+        s.set_real(v.piston_force, force);
+        s.set_real(v.piston_target, target);
+        s.set_boolean(v.saturated, self.leveler.saturated);
+        s.set_boolean(v.force_saturated, self.pid.saturated);
+        s.set_boolean(v.leveling_active, self.leveler.phase == Phase::Leveling);
+        Ok(StepOutcome::Continue)
+    }
+
+    fn save(&self, w: &mut Writer) {
+        let c = &self.cfg;
+        for x in [
+            c.robot_x, c.robot_y, c.centroid_x, c.centroid_y, c.stroke, c.mean_length, c.gain,
+            c.update_period, c.startup_rate, c.startup_tolerance,
+        ] {
+            w.f64(x);
+        }
+        w.i32(c.mode.code());
+        let l = &self.leveler;
+        w.f64(l.target);
+        w.u64(match l.phase {
+            Phase::Idle => 0,
+            Phase::Startup => 1,
+            Phase::Leveling => 2,
+        });
+        w.bool(l.saturated);
+        w.f64(l.next_update);
+        w.f64(l.leveling_since);
+        w.u64(l.updates);
+        let p = &self.pid;
+        for x in [p.kp, p.ki, p.kd, p.force_max, p.force_bias, p.integral] {
+            w.f64(x);
+        }
+        w.bool(p.saturated);
+    }
+
+    fn restore(&mut self, r: &mut Reader<'_>) -> Result<(), Error> {
+        let mut f = [0.0; 10];
+        for x in &mut f {
+            *x = r.f64()?;
+        }
+        let mode = LevelingMode::from_code(r.i32()?)
+            .ok_or_else(|| Error::State("bad leveling mode".into()))?;
+        self.cfg = LevelerConfig {
+            robot_x: f[0],
+            robot_y: f[1],
+            centroid_x: f[2],
+            centroid_y: f[3],
+            stroke: f[4],
+            mean_length: f[5],
+            gain: f[6],
+            update_period: f[7],
+            mode,
+            startup_rate: f[8],
+            startup_tolerance: f[9],
+        };
+        self.leveler.target = r.f64()?;
+        self.leveler.phase = match r.u64()? {
+            0 => Phase::Idle,
+            1 => Phase::Startup,
+            2 => Phase::Leveling,
+            x => return Err(Error::State(format!("bad leveler phase {x}"))),
+        };
+        self.leveler.saturated = r.bool()?;
+        self.leveler.next_update = r.f64()?;
+        self.leveler.leveling_since = r.f64()?;
+        self.leveler.updates = r.u64()?;
+        let mut g = [0.0; 6];
+        for x in &mut g {
+            *x = r.f64()?;
+        }
+        self.pid = Pid {
+            kp: g[0],
+            ki: g[1],
+            kd: g[2],
+            force_max: g[3],
+            force_bias: g[4],
+            integral: g[5],
+            saturated: r.bool()?,
+        };
+        Ok(())
+    }
 }
 
 #[cfg(test)]
@@ -7,8 +288,28 @@ mod tests {
     use super::*;
 
     #[test]
-    fn it_works() {
-        let result = add(2, 2);
-        assert_eq!(result, 4);
+    fn table_has_the_public_names() {
+        let t = PayloadLeveler::table(&()).unwrap();
+        for name in [
+            "robot_x", "robot_y", "stroke", "mean_length", "kp", "ki", "kd", "force_max",
+            "leveling_gain", "update_period", "mode", "payload_roll", "payload_pitch",
+            "piston_length", "piston_velocity", "target_roll", "target_pitch", "piston_force",
+            "piston_target", "saturated",
+        ] {
+            assert!(t.by_name(name).is_some(), "missing {name}");
+        }
+        assert_eq!(t.by_name("stroke").unwrap().start, fmu::Value::Real(0.25));
+        assert_eq!(t.by_name("mean_length").unwrap().start, fmu::Value::Real(0.125));
+        assert_eq!(t.by_name("update_period").unwrap().start, fmu::Value::Real(0.02));
+    }
+
+    #[test]
+    fn description_is_valid_and_consistent() {
+        let md = fmu::describe::<PayloadLeveler>(&()).unwrap();
+        let xml = md.to_xml().unwrap();
+        let back = modeldescription::ModelDescription::from_xml(&xml).unwrap();
+        assert_eq!(back.variables().len(), PayloadLeveler::table(&()).unwrap().vars().len());
+        assert!(xml.contains(r#"name="piston_force""#));
+        assert!(xml.contains(r#"modelIdentifier="PayloadLeveler""#));
     }
 }

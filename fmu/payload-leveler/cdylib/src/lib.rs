@@ -1,14 +1,5 @@
-pub fn add(left: u64, right: u64) -> u64 {
-    left + right
-}
+//! `PayloadLeveler.so`: the 34 fmi2 functions of the PayloadLeveler model. `levelsim export`
+//! zips this library with the `modelDescription.xml` written from the same variable table.
+#![allow(non_snake_case)]
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn it_works() {
-        let result = add(2, 2);
-        assert_eq!(result, 4);
-    }
-}
+fmu::export_fmi2!(payload_leveler::PayloadLeveler);

@@ -1,0 +1,815 @@
+//! One FMU instance: the FMI 2.0 Co-Simulation state machine over a [`Model`], in safe Rust.
+//! [`crate::ffi`] turns C pointers into the slices these methods take.
+
+use crate::bytes::{Reader, Writer};
+use crate::table::{Store, VarDef, VarTable};
+use crate::types::*;
+use crate::{Log, Model, ModelError, StepOutcome};
+use modeldescription::{Causality, VarType, Variability};
+use std::ffi::CString;
+use std::path::PathBuf;
+
+/// States of the FMI 2.0 CS state machine, as bits so that a set of states is a mask.
+pub mod state {
+    /// After `fmi2Instantiate` (or `fmi2Reset`).
+    pub const INSTANTIATED: u32 = 1 << 0;
+    /// Between enter and exit initialisation mode.
+    pub const INITIALIZATION: u32 = 1 << 1;
+    /// Ready for `fmi2DoStep`.
+    pub const STEP_COMPLETE: u32 = 1 << 2;
+    /// `fmi2DoStep` returned `fmi2Discard`.
+    pub const STEP_FAILED: u32 = 1 << 3;
+    /// A step was cancelled (never happens here: no asynchronous steps).
+    pub const STEP_CANCELED: u32 = 1 << 4;
+    /// After `fmi2Terminate`.
+    pub const TERMINATED: u32 = 1 << 5;
+    /// After a model error.
+    pub const ERROR: u32 = 1 << 6;
+    /// After a fatal error.
+    pub const FATAL: u32 = 1 << 7;
+
+    /// Name of a single state.
+    pub fn name(s: u32) -> &'static str {
+        match s {
+            INSTANTIATED => "Instantiated",
+            INITIALIZATION => "InitializationMode",
+            STEP_COMPLETE => "StepComplete",
+            STEP_FAILED => "StepFailed",
+            STEP_CANCELED => "StepCanceled",
+            TERMINATED => "Terminated",
+            ERROR => "Error",
+            FATAL => "Fatal",
+            _ => "?",
+        }
+    }
+
+    /// Names of the states in a mask.
+    pub fn names(mask: u32) -> String {
+        let v: Vec<_> = (0..8)
+            .map(|b| 1u32 << b)
+            .filter(|b| mask & b != 0)
+            .map(name)
+            .collect();
+        if v.is_empty() {
+            "no state of this FMU".into()
+        } else {
+            v.join(", ")
+        }
+    }
+}
+
+/// Per-function masks of the states a function may be called in (FMI 2.0.4, section 4.2.4).
+pub mod mask {
+    use super::state::*;
+    const ANY_BUT_FATAL: u32 = INSTANTIATED
+        | INITIALIZATION
+        | STEP_COMPLETE
+        | STEP_FAILED
+        | STEP_CANCELED
+        | TERMINATED
+        | ERROR;
+    /// `fmi2SetDebugLogging`.
+    pub const SET_DEBUG_LOGGING: u32 = ANY_BUT_FATAL;
+    /// `fmi2SetupExperiment`.
+    pub const SETUP_EXPERIMENT: u32 = INSTANTIATED;
+    /// `fmi2EnterInitializationMode`.
+    pub const ENTER_INITIALIZATION_MODE: u32 = INSTANTIATED;
+    /// `fmi2ExitInitializationMode`.
+    pub const EXIT_INITIALIZATION_MODE: u32 = INITIALIZATION;
+    /// `fmi2Terminate`.
+    pub const TERMINATE: u32 = STEP_COMPLETE | STEP_FAILED;
+    /// `fmi2Reset`.
+    pub const RESET: u32 = ANY_BUT_FATAL;
+    /// `fmi2Get*`.
+    pub const GET: u32 =
+        INITIALIZATION | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
+    /// `fmi2Set*` (further limited per variable).
+    pub const SET: u32 = INSTANTIATED | INITIALIZATION | STEP_COMPLETE;
+    /// `fmi2Get/Set/FreeFMUstate`, `fmi2(De)SerializeFMUstate`, `fmi2SerializedFMUstateSize`.
+    pub const FMU_STATE: u32 = ANY_BUT_FATAL;
+    /// `fmi2GetDirectionalDerivative`.
+    pub const DIRECTIONAL_DERIVATIVE: u32 = GET;
+    /// `fmi2SetRealInputDerivatives`.
+    pub const SET_REAL_INPUT_DERIVATIVES: u32 = INSTANTIATED | INITIALIZATION | STEP_COMPLETE;
+    /// `fmi2GetRealOutputDerivatives`.
+    pub const GET_REAL_OUTPUT_DERIVATIVES: u32 =
+        STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
+    /// `fmi2DoStep`.
+    pub const DO_STEP: u32 = STEP_COMPLETE;
+    /// `fmi2CancelStep`: only while an asynchronous step is pending, which never happens here.
+    pub const CANCEL_STEP: u32 = 0;
+    /// `fmi2Get*Status`.
+    pub const GET_STATUS: u32 = STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED;
+}
+
+/// The importer's logger, plus the instance name and the debug switches.
+pub struct Logger {
+    callback: fmi2CallbackLogger,
+    env: fmi2ComponentEnvironment,
+    name: CString,
+    /// Debug logging (`loggingOn`) enabled.
+    pub debug: bool,
+    /// Debug categories enabled (`logEvents`, `logCalls`); empty = all when `debug`.
+    pub categories: Vec<String>,
+}
+
+// SAFETY: the environment pointer is the importer's opaque token; we only hand it back to the
+// importer's own logger. FMI 2.0 allows an instance to be used from different threads as long
+// as calls do not overlap, which `&mut Instance` guarantees on our side.
+unsafe impl Send for Logger {}
+
+impl Logger {
+    /// A logger for instance `name` calling `callback` with `env`.
+    pub fn new(
+        callback: fmi2CallbackLogger,
+        env: fmi2ComponentEnvironment,
+        name: &str,
+        debug: bool,
+    ) -> Self {
+        Self {
+            callback,
+            env,
+            name: cstring_lossy(name),
+            debug,
+            categories: Vec::new(),
+        }
+    }
+
+    fn category_on(&self, category: &str) -> bool {
+        match category {
+            "logStatusError" | "logStatusWarning" => true,
+            _ => self.debug && (self.categories.is_empty() || self.categories.iter().any(|c| c == category)),
+        }
+    }
+
+    /// Log `message` with `status` in `category`, if that category is on.
+    pub fn log(&self, status: fmi2Status, category: &str, message: &str) {
+        if !self.category_on(category) {
+            return;
+        }
+        let Some(cb) = self.callback else { return };
+        let cat = cstring_lossy(category);
+        let msg = cstring_lossy(message);
+        // SAFETY: `cb` is the importer's logger, given to fmi2Instantiate; all strings are valid
+        // NUL-terminated C strings that outlive the call; the format "%s" consumes exactly the
+        // one `char*` argument passed, so no importer-side formatting reads our text as a format.
+        unsafe {
+            cb(
+                self.env,
+                self.name.as_ptr(),
+                status,
+                cat.as_ptr(),
+                c"%s".as_ptr(),
+                msg.as_ptr(),
+            )
+        };
+    }
+
+    /// Log a refused call (always).
+    pub fn error(&self, message: &str) {
+        self.log(fmi2Error, "logStatusError", message);
+    }
+}
+
+/// A C string from any text (interior NULs become U+FFFD).
+pub fn cstring_lossy(s: &str) -> CString {
+    CString::new(s.replace('\0', "\u{FFFD}")).expect("no interior NUL after replace")
+}
+
+struct ModelLog<'a>(&'a Logger);
+
+impl Log for ModelLog<'_> {
+    fn warning(&mut self, message: &str) {
+        self.0.log(fmi2Warning, "logStatusWarning", message);
+    }
+    fn event(&mut self, message: &str) {
+        self.0.log(fmi2OK, "logEvents", message);
+    }
+}
+
+/// Magic number at the start of every live instance (a cheap guard against foreign pointers).
+pub const INSTANCE_MAGIC: u64 = 0x4C56_4C53_494D_4649; // "LVLSIMFI"
+/// Magic number of a saved FMU state.
+pub const STATE_MAGIC: u64 = 0x4C56_4C53_5354_4154; // "LVLSSTAT"
+const SERIAL_HEADER: &[u8; 8] = b"LVLSIMS1";
+
+/// An FMU state from `fmi2GetFMUstate`: the serialised bytes of an instance.
+#[repr(C)]
+pub struct SavedState {
+    /// [`STATE_MAGIC`].
+    pub magic: u64,
+    /// The serialised state (the same bytes `fmi2SerializeFMUstate` gives).
+    pub bytes: Vec<u8>,
+}
+
+/// One instance.
+#[repr(C)]
+pub struct Instance<M: Model> {
+    /// [`INSTANCE_MAGIC`] while alive (zeroed on free).
+    pub magic: u64,
+    /// Current state (one bit of [`state`]).
+    pub state: u32,
+    /// The logger.
+    pub logger: Logger,
+    name: String,
+    guid: String,
+    config: M::Config,
+    table: VarTable,
+    store: Store,
+    model: M,
+    time: f64,
+    start_time: f64,
+    stop_time: Option<f64>,
+    tolerance: Option<f64>,
+    terminated_by_model: Option<String>,
+    string_cache: Vec<CString>,
+    status_string: CString,
+    /// Unpacked `resources/` folder, if the importer gave one.
+    pub resources: Option<PathBuf>,
+}
+
+/// What `fmi2Instantiate` failed on (already logged through the importer's logger).
+#[derive(Debug)]
+pub struct InstantiateError(pub String);
+
+type R = Result<(), String>;
+
+impl<M: Model> Instance<M> {
+    /// `fmi2Instantiate` after the FFI checks: `guid` must match the table's.
+    pub fn new(
+        name: &str,
+        guid: &str,
+        resources: Option<PathBuf>,
+        logger: Logger,
+    ) -> Result<Self, InstantiateError> {
+        let fail = |logger: &Logger, m: String| {
+            logger.error(&m);
+            InstantiateError(m)
+        };
+        let config = M::config(resources.as_deref()).map_err(|e| {
+            fail(&logger, format!("fmi2Instantiate: cannot configure {}: {e}", M::IDENTIFIER))
+        })?;
+        let table = M::table(&config)
+            .map_err(|e| fail(&logger, format!("fmi2Instantiate: {e}")))?;
+        let expected = table.guid(M::IDENTIFIER);
+        if guid != expected {
+            return Err(fail(
+                &logger,
+                format!(
+                    "fmi2Instantiate: GUID `{guid}` does not match this binary's `{expected}` \
+                     (modelDescription.xml and binary come from different builds?)"
+                ),
+            ));
+        }
+        let model = M::new(&config, &table)
+            .map_err(|e| fail(&logger, format!("fmi2Instantiate: {e}")))?;
+        let store = table.start_store();
+        let n_strings = table.count(VarType::String);
+        Ok(Self {
+            magic: INSTANCE_MAGIC,
+            state: state::INSTANTIATED,
+            logger,
+            name: name.to_string(),
+            guid: expected,
+            config,
+            table,
+            store,
+            model,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            tolerance: None,
+            terminated_by_model: None,
+            string_cache: vec![CString::default(); n_strings],
+            status_string: CString::default(),
+            resources,
+        })
+    }
+
+    /// Instance name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Current simulation time [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// The variable table.
+    pub fn table(&self) -> &VarTable {
+        &self.table
+    }
+
+    /// Check that `function` may be called now; log and refuse otherwise.
+    pub fn allowed(&self, function: &str, mask: u32) -> R {
+        if self.state & mask != 0 {
+            self.logger.log(fmi2OK, "logCalls", function);
+            Ok(())
+        } else {
+            Err(format!(
+                "{function}: not allowed in state {} (allowed in: {})",
+                state::name(self.state),
+                state::names(mask)
+            ))
+        }
+    }
+
+    /// `fmi2SetDebugLogging`.
+    pub fn set_debug_logging(&mut self, on: bool, categories: Vec<String>) -> R {
+        self.allowed("fmi2SetDebugLogging", mask::SET_DEBUG_LOGGING)?;
+        for c in &categories {
+            if !crate::describe::LOG_CATEGORIES.iter().any(|(n, _)| n == c) {
+                return Err(format!(
+                    "fmi2SetDebugLogging: unknown log category `{c}` (known: {})",
+                    crate::describe::LOG_CATEGORIES
+                        .iter()
+                        .map(|c| c.0)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ));
+            }
+        }
+        self.logger.debug = on;
+        self.logger.categories = categories;
+        Ok(())
+    }
+
+    /// `fmi2SetupExperiment`.
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> R {
+        self.allowed("fmi2SetupExperiment", mask::SETUP_EXPERIMENT)?;
+        if !start.is_finite() {
+            return Err(format!("fmi2SetupExperiment: startTime {start} is not finite"));
+        }
+        if let Some(stop) = stop {
+            if !stop.is_finite() || stop < start {
+                return Err(format!(
+                    "fmi2SetupExperiment: stopTime {stop} is not a finite time >= startTime {start}"
+                ));
+            }
+        }
+        if let Some(tol) = tolerance {
+            if !(tol.is_finite() && tol > 0.0) {
+                return Err(format!("fmi2SetupExperiment: tolerance {tol} is not positive"));
+            }
+        }
+        self.tolerance = tolerance;
+        self.start_time = start;
+        self.stop_time = stop;
+        self.time = start;
+        Ok(())
+    }
+
+    /// `fmi2EnterInitializationMode`.
+    pub fn enter_initialization_mode(&mut self) -> R {
+        self.allowed("fmi2EnterInitializationMode", mask::ENTER_INITIALIZATION_MODE)?;
+        self.state = state::INITIALIZATION;
+        Ok(())
+    }
+
+    /// `fmi2ExitInitializationMode`. A model error here moves to `Error`.
+    pub fn exit_initialization_mode(&mut self) -> Result<(), (fmi2Status, String)> {
+        self.allowed("fmi2ExitInitializationMode", mask::EXIT_INITIALIZATION_MODE)
+            .map_err(|m| (fmi2Error, m))?;
+        let mut log = ModelLog(&self.logger);
+        match self.model.initialize(&mut self.store, self.time, &mut log) {
+            Ok(()) => {
+                self.state = state::STEP_COMPLETE;
+                Ok(())
+            }
+            Err(e) => {
+                self.state = state::ERROR;
+                Err((fmi2Error, format!("fmi2ExitInitializationMode: {e}")))
+            }
+        }
+    }
+
+    /// `fmi2Terminate`.
+    pub fn terminate(&mut self) -> R {
+        self.allowed("fmi2Terminate", mask::TERMINATE)?;
+        self.state = state::TERMINATED;
+        Ok(())
+    }
+
+    /// `fmi2Reset`: back to the start values and time, state `Instantiated`.
+    pub fn reset(&mut self) -> R {
+        self.allowed("fmi2Reset", mask::RESET)?;
+        let model = M::new(&self.config, &self.table).map_err(|e| format!("fmi2Reset: {e}"))?;
+        self.model = model;
+        self.store = self.table.start_store();
+        self.time = 0.0;
+        self.start_time = 0.0;
+        self.stop_time = None;
+        self.tolerance = None;
+        self.terminated_by_model = None;
+        self.state = state::INSTANTIATED;
+        Ok(())
+    }
+
+    fn var(&self, function: &str, t: VarType, vr: u32) -> Result<&VarDef, String> {
+        self.table.lookup(t, vr).ok_or_else(|| {
+            let other: Vec<String> = [VarType::Real, VarType::Integer, VarType::Boolean, VarType::String]
+                .into_iter()
+                .filter(|&o| o != t)
+                .filter_map(|o| self.table.lookup(o, vr).map(|v| format!("{o} `{}`", v.name)))
+                .collect();
+            let hint = if other.is_empty() {
+                String::new()
+            } else {
+                format!("; value reference {vr} of another type is {}", other.join(", "))
+            };
+            format!(
+                "{function}: value reference {vr} is not a {t} variable of {} (valid: 0..{}){hint}",
+                M::IDENTIFIER,
+                self.table.count(t)
+            )
+        })
+    }
+
+    /// Check that variable `v` may be set now.
+    fn settable(&self, function: &str, v: &VarDef) -> R {
+        let ok = match (v.causality, v.variability) {
+            (_, Variability::Constant) => false,
+            (Causality::Parameter, Variability::Fixed) => {
+                self.state & (state::INSTANTIATED | state::INITIALIZATION) != 0
+            }
+            (Causality::Parameter, Variability::Tunable) | (Causality::Input, _) => true,
+            _ => false,
+        };
+        if ok {
+            return Ok(());
+        }
+        let why = match (v.causality, v.variability) {
+            (_, Variability::Constant) => "it is a constant".to_string(),
+            (Causality::Parameter, Variability::Fixed) => format!(
+                "it is a fixed parameter, settable only before fmi2ExitInitializationMode (state is {})",
+                state::name(self.state)
+            ),
+            (c, _) => format!("its causality is {c:?}, which cannot be set"),
+        };
+        Err(format!("{function}: cannot set `{}`: {why}", v.name))
+    }
+
+    fn check_get(&self, function: &str, t: VarType, vrs: &[u32]) -> R {
+        self.allowed(function, mask::GET)?;
+        for &vr in vrs {
+            self.var(function, t, vr)?;
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetReal`.
+    pub fn get_real(&self, vrs: &[u32], out: &mut [f64]) -> R {
+        self.check_get("fmi2GetReal", VarType::Real, vrs)?;
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            *o = self.store.reals[vr as usize];
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetInteger`.
+    pub fn get_integer(&self, vrs: &[u32], out: &mut [i32]) -> R {
+        self.check_get("fmi2GetInteger", VarType::Integer, vrs)?;
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            *o = self.store.integers[vr as usize];
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetBoolean`.
+    pub fn get_boolean(&self, vrs: &[u32], out: &mut [fmi2Boolean]) -> R {
+        self.check_get("fmi2GetBoolean", VarType::Boolean, vrs)?;
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            *o = self.store.booleans[vr as usize] as fmi2Boolean;
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetString`: pointers stay valid until the same variable is read again, or the
+    /// instance is freed.
+    pub fn get_string(&mut self, vrs: &[u32], out: &mut [fmi2String]) -> R {
+        self.check_get("fmi2GetString", VarType::String, vrs)?;
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            let i = vr as usize;
+            if self.string_cache[i].as_bytes() != self.store.strings[i].as_bytes() {
+                self.string_cache[i] = cstring_lossy(&self.store.strings[i]);
+            }
+            *o = self.string_cache[i].as_ptr();
+        }
+        Ok(())
+    }
+
+    /// `fmi2SetReal`: all-or-nothing (a refused call changes no value).
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> R {
+        const F: &str = "fmi2SetReal";
+        self.allowed(F, mask::SET)?;
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let v = self.var(F, VarType::Real, vr)?;
+            self.settable(F, v)?;
+            if !x.is_finite() {
+                return Err(format!("{F}: `{}` = {x} is not a finite number", v.name));
+            }
+            if v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m) {
+                return Err(format!(
+                    "{F}: `{}` = {x} is outside [{}, {}]",
+                    v.name,
+                    v.min.unwrap_or(f64::NEG_INFINITY),
+                    v.max.unwrap_or(f64::INFINITY)
+                ));
+            }
+        }
+        for (&vr, &x) in vrs.iter().zip(values) {
+            self.store.reals[vr as usize] = x;
+        }
+        Ok(())
+    }
+
+    /// `fmi2SetInteger`.
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> R {
+        const F: &str = "fmi2SetInteger";
+        self.allowed(F, mask::SET)?;
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let v = self.var(F, VarType::Integer, vr)?;
+            self.settable(F, v)?;
+            let xf = f64::from(x);
+            if v.min.is_some_and(|m| xf < m) || v.max.is_some_and(|m| xf > m) {
+                return Err(format!(
+                    "{F}: `{}` = {x} is outside [{}, {}]",
+                    v.name,
+                    v.min.map_or("-inf".into(), |m| m.to_string()),
+                    v.max.map_or("inf".into(), |m| m.to_string())
+                ));
+            }
+        }
+        for (&vr, &x) in vrs.iter().zip(values) {
+            self.store.integers[vr as usize] = x;
+        }
+        Ok(())
+    }
+
+    /// `fmi2SetBoolean`: only `fmi2True` (1) and `fmi2False` (0) are accepted.
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[fmi2Boolean]) -> R {
+        const F: &str = "fmi2SetBoolean";
+        self.allowed(F, mask::SET)?;
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let v = self.var(F, VarType::Boolean, vr)?;
+            self.settable(F, v)?;
+            if x != fmi2True && x != fmi2False {
+                return Err(format!(
+                    "{F}: `{}` = {x} is neither fmi2True (1) nor fmi2False (0)",
+                    v.name
+                ));
+            }
+        }
+        for (&vr, &x) in vrs.iter().zip(values) {
+            self.store.booleans[vr as usize] = x == fmi2True;
+        }
+        Ok(())
+    }
+
+    /// `fmi2SetString` (values already converted from C; `None` = a NULL pointer).
+    pub fn set_string(&mut self, vrs: &[u32], values: &[Option<String>]) -> R {
+        const F: &str = "fmi2SetString";
+        self.allowed(F, mask::SET)?;
+        for (&vr, x) in vrs.iter().zip(values) {
+            let v = self.var(F, VarType::String, vr)?;
+            self.settable(F, v)?;
+            if x.is_none() {
+                return Err(format!("{F}: value for `{}` is a NULL pointer or not UTF-8", v.name));
+            }
+        }
+        for (&vr, x) in vrs.iter().zip(values) {
+            self.store.strings[vr as usize] = x.clone().unwrap_or_default();
+        }
+        Ok(())
+    }
+
+    /// `fmi2DoStep`.
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), (fmi2Status, String)> {
+        const F: &str = "fmi2DoStep";
+        let refuse = |m: String| (fmi2Error, m);
+        self.allowed(F, mask::DO_STEP).map_err(refuse)?;
+        if !t.is_finite() || !h.is_finite() {
+            return Err(refuse(format!(
+                "{F}: currentCommunicationPoint {t} and communicationStepSize {h} must be finite"
+            )));
+        }
+        if h <= 0.0 {
+            return Err(refuse(format!("{F}: communicationStepSize {h} must be > 0")));
+        }
+        let tol = 1e-9 * self.time.abs().max(1.0);
+        if (t - self.time).abs() > tol {
+            return Err(refuse(format!(
+                "{F}: currentCommunicationPoint {t} is not the FMU's time {} (tolerance {tol:e})",
+                self.time
+            )));
+        }
+        if let Some(stop) = self.stop_time {
+            if t + h > stop + 1e-9 * stop.abs().max(1.0) {
+                return Err(refuse(format!(
+                    "{F}: step to {} would pass the stop time {stop}",
+                    t + h
+                )));
+            }
+        }
+        let mut log = ModelLog(&self.logger);
+        match self.model.do_step(&mut self.store, t, h, &mut log) {
+            Ok(StepOutcome::Continue) => {
+                self.time = t + h;
+                Ok(())
+            }
+            Ok(StepOutcome::Terminate(why)) => {
+                self.time = t + h;
+                self.state = state::STEP_FAILED;
+                let m = format!("{F}: the model asks to stop at t = {}: {why}", t + h);
+                self.terminated_by_model = Some(why);
+                Err((fmi2Discard, m))
+            }
+            Err(ModelError::Discard(m)) => {
+                self.state = state::STEP_FAILED;
+                Err((fmi2Discard, format!("{F}: step from {t} discarded: {m}")))
+            }
+            Err(ModelError::Error(m)) => {
+                self.state = state::ERROR;
+                Err((fmi2Error, format!("{F}: step from {t} failed: {m}")))
+            }
+        }
+    }
+
+    /// `fmi2GetStatus`.
+    pub fn get_status(&self, kind: fmi2StatusKind) -> Result<fmi2Status, (fmi2Status, String)> {
+        self.allowed("fmi2GetStatus", mask::GET_STATUS)
+            .map_err(|m| (fmi2Error, m))?;
+        Err((
+            fmi2Discard,
+            if kind == fmi2DoStepStatus || kind == fmi2PendingStatus {
+                "fmi2GetStatus: no asynchronous step is pending (fmi2DoStep never returns fmi2Pending)".into()
+            } else {
+                format!("fmi2GetStatus: status kind {kind} is not a fmi2Status-valued kind")
+            },
+        ))
+    }
+
+    /// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime`.
+    pub fn get_real_status(&self, kind: fmi2StatusKind) -> Result<f64, (fmi2Status, String)> {
+        self.allowed("fmi2GetRealStatus", mask::GET_STATUS)
+            .map_err(|m| (fmi2Error, m))?;
+        if kind == fmi2LastSuccessfulTime {
+            Ok(self.time)
+        } else {
+            Err((
+                fmi2Discard,
+                format!("fmi2GetRealStatus: status kind {kind} is not Real-valued (use fmi2LastSuccessfulTime = 2)"),
+            ))
+        }
+    }
+
+    /// `fmi2GetIntegerStatus`: no Integer-valued kinds exist in FMI 2.0.
+    pub fn get_integer_status(&self, kind: fmi2StatusKind) -> Result<i32, (fmi2Status, String)> {
+        self.allowed("fmi2GetIntegerStatus", mask::GET_STATUS)
+            .map_err(|m| (fmi2Error, m))?;
+        Err((
+            fmi2Discard,
+            format!("fmi2GetIntegerStatus: status kind {kind}: FMI 2.0 defines no Integer-valued status"),
+        ))
+    }
+
+    /// `fmi2GetBooleanStatus`: `fmi2Terminated`.
+    pub fn get_boolean_status(&self, kind: fmi2StatusKind) -> Result<bool, (fmi2Status, String)> {
+        self.allowed("fmi2GetBooleanStatus", mask::GET_STATUS)
+            .map_err(|m| (fmi2Error, m))?;
+        if kind == fmi2Terminated {
+            Ok(self.terminated_by_model.is_some())
+        } else {
+            Err((
+                fmi2Discard,
+                format!("fmi2GetBooleanStatus: status kind {kind} is not Boolean-valued (use fmi2Terminated = 3)"),
+            ))
+        }
+    }
+
+    /// `fmi2GetStringStatus`: `fmi2PendingStatus` gives the reason the model stopped, or "".
+    pub fn get_string_status(
+        &mut self,
+        kind: fmi2StatusKind,
+    ) -> Result<fmi2String, (fmi2Status, String)> {
+        self.allowed("fmi2GetStringStatus", mask::GET_STATUS)
+            .map_err(|m| (fmi2Error, m))?;
+        if kind == fmi2PendingStatus {
+            self.status_string =
+                cstring_lossy(self.terminated_by_model.as_deref().unwrap_or_default());
+            Ok(self.status_string.as_ptr())
+        } else {
+            Err((
+                fmi2Discard,
+                format!("fmi2GetStringStatus: status kind {kind} is not String-valued (use fmi2PendingStatus = 1)"),
+            ))
+        }
+    }
+
+    /// Serialise the whole instance state.
+    pub fn serialize(&self) -> Vec<u8> {
+        let mut w = Writer::default();
+        w.buf.extend_from_slice(SERIAL_HEADER);
+        w.str(M::IDENTIFIER);
+        w.str(&self.guid);
+        w.u64(self.state as u64);
+        w.f64(self.time);
+        w.f64(self.start_time);
+        w.bool(self.stop_time.is_some());
+        w.f64(self.stop_time.unwrap_or(0.0));
+        w.bool(self.tolerance.is_some());
+        w.f64(self.tolerance.unwrap_or(0.0));
+        w.bool(self.terminated_by_model.is_some());
+        w.str(self.terminated_by_model.as_deref().unwrap_or_default());
+        w.f64s(&self.store.reals);
+        w.u64(self.store.integers.len() as u64);
+        for &x in &self.store.integers {
+            w.i32(x);
+        }
+        w.u64(self.store.booleans.len() as u64);
+        for &x in &self.store.booleans {
+            w.bool(x);
+        }
+        w.u64(self.store.strings.len() as u64);
+        for x in &self.store.strings {
+            w.str(x);
+        }
+        let mut m = Writer::default();
+        self.model.save(&mut m);
+        w.bytes(&m.buf);
+        w.buf
+    }
+
+    /// Restore a state from [`Instance::serialize`]'s bytes; all-or-nothing.
+    pub fn deserialize(&mut self, bytes: &[u8]) -> Result<(), crate::Error> {
+        use crate::Error::State as E;
+        if bytes.len() < 8 || &bytes[..8] != SERIAL_HEADER {
+            return Err(E("not a levelsim FMU state (bad header)".into()));
+        }
+        let mut r = Reader::new(&bytes[8..]);
+        let id = r.str()?;
+        if id != M::IDENTIFIER {
+            return Err(E(format!("state of `{id}`, not of `{}`", M::IDENTIFIER)));
+        }
+        let guid = r.str()?;
+        if guid != self.guid {
+            return Err(E(format!("state of GUID {guid}, this instance is {}", self.guid)));
+        }
+        let st = r.u64()? as u32;
+        if st.count_ones() != 1 || st > state::FATAL {
+            return Err(E(format!("invalid state bits {st:#x}")));
+        }
+        let time = r.f64()?;
+        let start_time = r.f64()?;
+        let has_stop = r.bool()?;
+        let stop = r.f64()?;
+        let has_tol = r.bool()?;
+        let tol = r.f64()?;
+        let has_term = r.bool()?;
+        let term = r.str()?.to_string();
+        let reals = r.f64s_exact(self.store.reals.len(), "Real values")?;
+        let n = r.u64()?;
+        if n != self.store.integers.len() as u64 {
+            return Err(E(format!("{n} Integer values, expected {}", self.store.integers.len())));
+        }
+        let integers = (0..n).map(|_| r.i32()).collect::<Result<Vec<_>, _>>()?;
+        let n = r.u64()?;
+        if n != self.store.booleans.len() as u64 {
+            return Err(E(format!("{n} Boolean values, expected {}", self.store.booleans.len())));
+        }
+        let booleans = (0..n).map(|_| r.bool()).collect::<Result<Vec<_>, _>>()?;
+        let n = r.u64()?;
+        if n != self.store.strings.len() as u64 {
+            return Err(E(format!("{n} String values, expected {}", self.store.strings.len())));
+        }
+        let strings = (0..n)
+            .map(|_| r.str().map(str::to_string))
+            .collect::<Result<Vec<_>, _>>()?;
+        let model_bytes = r.bytes()?;
+        if !r.at_end() {
+            return Err(E("trailing bytes after the state".into()));
+        }
+        // Restore the model into a fresh copy first, so a bad model state changes nothing.
+        let mut model = M::new(&self.config, &self.table).map_err(|e| E(e.to_string()))?;
+        let mut mr = Reader::new(model_bytes);
+        model.restore(&mut mr)?;
+        if !mr.at_end() {
+            return Err(E("trailing bytes after the model state".into()));
+        }
+        self.model = model;
+        self.state = st;
+        self.time = time;
+        self.start_time = start_time;
+        self.stop_time = has_stop.then_some(stop);
+        self.tolerance = has_tol.then_some(tol);
+        self.terminated_by_model = has_term.then_some(term);
+        self.store = Store {
+            reals,
+            integers,
+            booleans,
+            strings,
+        };
+        Ok(())
+    }
+}

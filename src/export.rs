@@ -1,0 +1,86 @@
+//! Packaging: `levelsim export` zips a model's `modelDescription.xml` (written from its variable
+//! table) with its shared library into an `.fmu`.
+
+use crate::Error;
+use modeldescription::ModelDescription;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Where to look for `lib<identifier>.so`: `$LEVELSIM_FMU_LIB_DIR`, then the folder of the
+/// running executable and its parent (so it works from `target/<profile>/` and from
+/// `target/<profile>/deps/` in tests).
+pub fn find_library(identifier: &str, lib_dir: Option<&Path>) -> Result<PathBuf, Error> {
+    let file = format!("lib{identifier}.so");
+    let mut dirs: Vec<PathBuf> = Vec::new();
+    if let Some(d) = lib_dir {
+        dirs.push(d.to_path_buf());
+    }
+    if let Some(d) = std::env::var_os("LEVELSIM_FMU_LIB_DIR") {
+        dirs.push(PathBuf::from(d));
+    }
+    if let Ok(exe) = std::env::current_exe() {
+        if let Some(d) = exe.parent() {
+            dirs.push(d.to_path_buf());
+            if let Some(p) = d.parent() {
+                dirs.push(p.to_path_buf());
+            }
+        }
+    }
+    dirs.iter()
+        .map(|d| d.join(&file))
+        .find(|p| p.is_file())
+        .ok_or_else(|| Error::LibraryNotFound {
+            file,
+            searched: dirs,
+        })
+}
+
+/// Write `<out_dir>/<identifier>.fmu`. Entries have fixed timestamps, so the same inputs give the
+/// same bytes.
+pub fn write_fmu(
+    out_dir: &Path,
+    md: &ModelDescription,
+    library: &Path,
+    resources: &[(String, Vec<u8>)],
+) -> Result<PathBuf, Error> {
+    let identifier = &md
+        .co_simulation
+        .as_ref()
+        .ok_or_else(|| Error::Invalid("model description without CoSimulation".into()))?
+        .model_identifier;
+    std::fs::create_dir_all(out_dir).map_err(|e| Error::io(out_dir, e))?;
+    let path = out_dir.join(format!("{identifier}.fmu"));
+    let tmp = out_dir.join(format!(".{identifier}.fmu.partial"));
+    let file = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::default())
+        .unix_permissions(0o644);
+    let zerr = |e: zip::result::ZipError| Error::Invalid(format!("writing {}: {e}", tmp.display()));
+    zip.start_file("modelDescription.xml", opts).map_err(zerr)?;
+    let xml = md.to_xml().map_err(|e| Error::Invalid(e.to_string()))?;
+    zip.write_all(xml.as_bytes()).map_err(|e| Error::io(&tmp, e))?;
+    let so = std::fs::read(library).map_err(|e| Error::io(library, e))?;
+    zip.start_file(
+        format!("binaries/linux64/{identifier}.so"),
+        opts.unix_permissions(0o755),
+    )
+    .map_err(zerr)?;
+    zip.write_all(&so).map_err(|e| Error::io(&tmp, e))?;
+    for (name, bytes) in resources {
+        zip.start_file(format!("resources/{name}"), opts).map_err(zerr)?;
+        zip.write_all(bytes).map_err(|e| Error::io(&tmp, e))?;
+    }
+    zip.finish().map_err(zerr)?;
+    std::fs::rename(&tmp, &path).map_err(|e| Error::io(&path, e))?;
+    Ok(path)
+}
+
+/// Export `PayloadLeveler.fmu` into `out_dir`.
+pub fn export_payload_leveler(out_dir: &Path, lib_dir: Option<&Path>) -> Result<PathBuf, Error> {
+    let md = fmu::describe::<payload_leveler::PayloadLeveler>(&())
+        .map_err(|e| Error::Invalid(e.to_string()))?;
+    let lib = find_library("PayloadLeveler", lib_dir)?;
+    write_fmu(out_dir, &md, &lib, &[])
+}
