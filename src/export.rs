@@ -18,21 +18,21 @@ pub fn find_library(identifier: &str, lib_dir: Option<&Path>) -> Result<PathBuf,
     if let Some(d) = std::env::var_os("LEVELSIM_FMU_LIB_DIR") {
         dirs.push(PathBuf::from(d));
     }
-    if let Ok(exe) = std::env::current_exe() {
-        if let Some(d) = exe.parent() {
-            dirs.push(d.to_path_buf());
-            if let Some(p) = d.parent() {
-                dirs.push(p.to_path_buf());
-            }
+    if let Ok(exe) = std::env::current_exe()
+        && let Some(d) = exe.parent()
+    {
+        dirs.push(d.to_path_buf());
+        if let Some(p) = d.parent() {
+            dirs.push(p.to_path_buf());
         }
     }
-    dirs.iter()
-        .map(|d| d.join(&file))
-        .find(|p| p.is_file())
-        .ok_or_else(|| Error::LibraryNotFound {
+    match dirs.iter().map(|d| d.join(&file)).find(|p| p.is_file()) {
+        Some(p) => Ok(p),
+        None => Err(Error::LibraryNotFound {
             file,
             searched: dirs,
-        })
+        }),
+    }
 }
 
 /// Write `<out_dir>/<identifier>.fmu`. Entries have fixed timestamps, so the same inputs give the
@@ -60,7 +60,8 @@ pub fn write_fmu(
     let zerr = |e: zip::result::ZipError| Error::Invalid(format!("writing {}: {e}", tmp.display()));
     zip.start_file("modelDescription.xml", opts).map_err(zerr)?;
     let xml = md.to_xml().map_err(|e| Error::Invalid(e.to_string()))?;
-    zip.write_all(xml.as_bytes()).map_err(|e| Error::io(&tmp, e))?;
+    zip.write_all(xml.as_bytes())
+        .map_err(|e| Error::io(&tmp, e))?;
     let so = std::fs::read(library).map_err(|e| Error::io(library, e))?;
     zip.start_file(
         format!("binaries/linux64/{identifier}.so"),
@@ -69,7 +70,8 @@ pub fn write_fmu(
     .map_err(zerr)?;
     zip.write_all(&so).map_err(|e| Error::io(&tmp, e))?;
     for (name, bytes) in resources {
-        zip.start_file(format!("resources/{name}"), opts).map_err(zerr)?;
+        zip.start_file(format!("resources/{name}"), opts)
+            .map_err(zerr)?;
         zip.write_all(bytes).map_err(|e| Error::io(&tmp, e))?;
     }
     zip.finish().map_err(zerr)?;

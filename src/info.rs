@@ -9,19 +9,27 @@ pub fn summary(md: &ModelDescription) -> String {
     let opt = |o: &Option<String>| o.clone().unwrap_or_default();
     let _ = writeln!(s, "\nModel Info\n");
     let _ = writeln!(s, "  FMI Version        {}", md.fmi_version);
-    let _ = writeln!(s, "  FMI Type           {}", match (&md.model_exchange, &md.co_simulation) {
-        (Some(_), Some(_)) => "Model Exchange, Co-Simulation",
-        (None, Some(_)) => "Co-Simulation",
-        (Some(_), None) => "Model Exchange",
-        _ => "-",
-    });
+    let _ = writeln!(
+        s,
+        "  FMI Type           {}",
+        match (&md.model_exchange, &md.co_simulation) {
+            (Some(_), Some(_)) => "Model Exchange, Co-Simulation",
+            (None, Some(_)) => "Co-Simulation",
+            (Some(_), None) => "Model Exchange",
+            _ => "-",
+        }
+    );
     let _ = writeln!(s, "  Model Name         {}", md.model_name);
     let _ = writeln!(s, "  Description        {}", opt(&md.description));
     let _ = writeln!(s, "  GUID               {}", md.guid);
     let _ = writeln!(s, "  Generation Tool    {}", opt(&md.generation_tool));
     if let Some(cs) = &md.co_simulation {
         let _ = writeln!(s, "  Model Identifier   {}", cs.model_identifier);
-        let _ = writeln!(s, "  FMU State          get/set {}, serialize {}", cs.can_get_and_set_fmu_state, cs.can_serialize_fmu_state);
+        let _ = writeln!(
+            s,
+            "  FMU State          get/set {}, serialize {}",
+            cs.can_get_and_set_fmu_state, cs.can_serialize_fmu_state
+        );
     }
     if let Some(de) = &md.default_experiment {
         let _ = writeln!(
@@ -33,14 +41,30 @@ pub fn summary(md: &ModelDescription) -> String {
         );
     }
     let _ = writeln!(s, "\nVariables (input, output)\n");
-    let _ = writeln!(s, "  {:<28} {:<10} {:<10} {:>12} {:<8} Description", "Name", "Causality", "Type", "Start", "Unit");
+    let _ = writeln!(
+        s,
+        "  {:<28} {:<10} {:<10} {:>12} {:<8} Description",
+        "Name", "Causality", "Type", "Start", "Unit"
+    );
     for v in md.variables() {
         let start = match v.var_type() {
             Some(VarType::Real) => v.real.as_ref().and_then(|r| r.start).map(|x| x.to_string()),
-            Some(VarType::Integer) => v.integer.as_ref().and_then(|r| r.start).map(|x| x.to_string()),
-            Some(VarType::Boolean) => v.boolean.as_ref().and_then(|r| r.start).map(|x| x.to_string()),
+            Some(VarType::Integer) => v
+                .integer
+                .as_ref()
+                .and_then(|r| r.start)
+                .map(|x| x.to_string()),
+            Some(VarType::Boolean) => v
+                .boolean
+                .as_ref()
+                .and_then(|r| r.start)
+                .map(|x| x.to_string()),
             Some(VarType::String) => v.string.as_ref().and_then(|r| r.start.clone()),
-            Some(VarType::Enumeration) => v.enumeration.as_ref().and_then(|r| r.start).map(|x| x.to_string()),
+            Some(VarType::Enumeration) => v
+                .enumeration
+                .as_ref()
+                .and_then(|r| r.start)
+                .map(|x| x.to_string()),
             None => None,
         };
         let _ = writeln!(

@@ -54,14 +54,23 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
         }
         Command::Info { file, load } => {
             let md = levelsim::importer::Fmu::read_description(&file)?;
-            print!("{}", levelsim::info::summary(&md));
+            print_out(&levelsim::info::summary(&md));
             if load {
                 let fmu = levelsim::importer::Fmu::open(&file)?;
                 let inst = fmu.instantiate("levelsim-info", false, false)?;
                 drop(inst);
-                println!("\nLoaded {}, instantiated and freed one instance: OK", fmu.identifier);
+                println!(
+                    "\nLoaded {}, instantiated and freed one instance: OK",
+                    fmu.identifier
+                );
             }
             Ok(())
         }
     }
+}
+
+/// Print to stdout; a closed pipe (`| head`) is not an error.
+fn print_out(text: &str) {
+    use std::io::Write;
+    let _ = std::io::stdout().lock().write_all(text.as_bytes());
 }

@@ -36,7 +36,9 @@ impl Envelope {
     /// Stroke left over [m] after cancelling `(roll, pitch)` [rad] with the best heave: negative
     /// means out of reach by that much.
     pub fn margin(points: &[(f64, f64)], stroke: f64, roll: f64, pitch: f64) -> f64 {
-        let dl = points.iter().map(|&(x, y)| pitch.tan() * x - roll.tan() * y);
+        let dl = points
+            .iter()
+            .map(|&(x, y)| pitch.tan() * x - roll.tan() * y);
         let (lo, hi) = dl.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| {
             (lo.min(d), hi.max(d))
         });
@@ -77,7 +79,11 @@ mod tests {
     fn paper_layout_limits() {
         let e = Envelope::of(&PAPER, 0.25);
         // about 7 degrees of roll (the note), 14 of pitch
-        assert!((e.roll_max.to_degrees() - 7.125).abs() < 0.01, "{}", e.roll_max.to_degrees());
+        assert!(
+            (e.roll_max.to_degrees() - 7.125).abs() < 0.01,
+            "{}",
+            e.roll_max.to_degrees()
+        );
         assert!((e.pitch_max.to_degrees() - 14.036).abs() < 0.01);
     }
 
@@ -91,13 +97,19 @@ mod tests {
         // combined tilts can be worse than either alone
         let r = e.roll_max * 0.8;
         let p = e.pitch_max * 0.8;
-        assert!(!Envelope::reachable(&PAPER, 0.25, r, -p) || !Envelope::reachable(&PAPER, 0.25, r, p));
+        assert!(
+            !Envelope::reachable(&PAPER, 0.25, r, -p) || !Envelope::reachable(&PAPER, 0.25, r, p)
+        );
     }
 
     #[test]
     fn collinear_formations_are_not_controllable() {
         assert!(Envelope::controllable(&PAPER));
-        assert!(!Envelope::controllable(&[(0.0, 0.0), (1.0, 1.0), (2.0, 2.0)]));
+        assert!(!Envelope::controllable(&[
+            (0.0, 0.0),
+            (1.0, 1.0),
+            (2.0, 2.0)
+        ]));
         assert!(!Envelope::controllable(&[(0.0, 0.0), (1.0, 0.0)]));
     }
 }

@@ -72,7 +72,10 @@ mod tests {
             ..Default::default()
         };
         let (l, r) = k.wheel_speeds(0.1, 0.5);
-        assert!(r > l, "turning left (positive omega) needs the right side faster");
+        assert!(
+            r > l,
+            "turning left (positive omega) needs the right side faster"
+        );
         let (v, w) = k.body_velocity(l, r);
         assert!((v - 0.1).abs() < 1e-12 && (w - 0.5).abs() < 1e-12);
         let (l, r) = k.wheel_speeds(0.2, 0.0);

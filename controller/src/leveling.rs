@@ -346,7 +346,11 @@ mod tests {
         assert_eq!(l.phase, Phase::Leveling);
         assert!((l.target - 0.125).abs() < 1e-12);
         // 0.125 m at 0.05 m/s takes 2.5 s
-        assert!((2.4..2.7).contains(&l.leveling_since), "{}", l.leveling_since);
+        assert!(
+            (2.4..2.7).contains(&l.leveling_since),
+            "{}",
+            l.leveling_since
+        );
         assert!(max_step <= cfg.startup_rate * dt + 1e-12);
         assert_eq!(l.updates, 0);
     }

@@ -49,7 +49,8 @@ impl Pid {
             (self.integral + self.ki * error * dt).clamp(-self.force_max, self.force_max);
         let out = unclamped_without_i + candidate_integral;
         // Integrate only if that does not push further into a saturated output.
-        let pushing_out = (out > self.force_max && error > 0.0) || (out < -self.force_max && error < 0.0);
+        let pushing_out =
+            (out > self.force_max && error > 0.0) || (out < -self.force_max && error < 0.0);
         if !pushing_out {
             self.integral = candidate_integral;
         }

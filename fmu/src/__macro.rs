@@ -5,8 +5,8 @@
 #[macro_export]
 macro_rules! __export_fmi2_impl {
     ($m:ty) => {
-        use $crate::types::*;
         use ::std::os::raw::c_char;
+        use $crate::types::*;
 
         #[unsafe(no_mangle)]
         pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {

@@ -72,7 +72,9 @@ impl<'a> Reader<'a> {
     /// An f64.
     pub fn f64(&mut self) -> Result<f64, Error> {
         let b = self.take(8, "f64")?;
-        Ok(f64::from_bits(u64::from_le_bytes(b.try_into().expect("8 bytes"))))
+        Ok(f64::from_bits(u64::from_le_bytes(
+            b.try_into().expect("8 bytes"),
+        )))
     }
     /// A u64.
     pub fn u64(&mut self) -> Result<u64, Error> {
@@ -89,7 +91,10 @@ impl<'a> Reader<'a> {
         match self.take(1, "bool")?[0] {
             0 => Ok(false),
             1 => Ok(true),
-            x => Err(Error::State(format!("byte {x} at offset {} is not a bool", self.pos - 1))),
+            x => Err(Error::State(format!(
+                "byte {x} at offset {} is not a bool",
+                self.pos - 1
+            ))),
         }
     }
     /// Length-prefixed bytes.

@@ -56,7 +56,10 @@ fn unit_definition(name: &str) -> Result<md::Unit, Error> {
 
 /// Log categories every exported FMU offers.
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[
-    ("logStatusError", "Refused calls and failures (always logged)"),
+    (
+        "logStatusError",
+        "Refused calls and failures (always logged)",
+    ),
     ("logStatusWarning", "Warnings (always logged)"),
     ("logEvents", "Model events (debug logging)"),
     ("logCalls", "Every fmi2 call (debug logging)"),
@@ -211,7 +214,12 @@ pub(crate) fn description_from_table<M: Model>(
     };
     desc.validate("<generated>")?;
     // Our own rule on top of the standard's: value references unique per type.
-    for t in [VarType::Real, VarType::Integer, VarType::Boolean, VarType::String] {
+    for t in [
+        VarType::Real,
+        VarType::Integer,
+        VarType::Boolean,
+        VarType::String,
+    ] {
         let mut seen = std::collections::HashSet::new();
         for v in desc.variables().iter().filter(|v| v.var_type() == Some(t)) {
             if !seen.insert(v.value_reference) {

@@ -34,7 +34,7 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
 
 /// The live instance behind `c`, or None for NULL, misaligned or foreign pointers.
 unsafe fn instance<M: Model>(c: fmi2Component) -> Option<*mut Instance<M>> {
-    if c.is_null() || (c as usize) % std::mem::align_of::<Instance<M>>() != 0 {
+    if c.is_null() || !(c as usize).is_multiple_of(std::mem::align_of::<Instance<M>>()) {
         return None;
     }
     // SAFETY: `c` is non-null and aligned; the importer passes a pointer it got from our
@@ -67,7 +67,9 @@ unsafe fn with<M: Model>(
             } else {
                 "logStatusError"
             };
-            let _ = catch_unwind(AssertUnwindSafe(|| inst.logger.log(status, category, &message)));
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                inst.logger.log(status, category, &message)
+            }));
             status
         }
         Err(panic) => {
@@ -84,7 +86,12 @@ fn refused(m: String) -> (fmi2Status, String) {
 }
 
 /// `&[T]` from a C array; NULL is allowed only for `n == 0`.
-unsafe fn slice_in<'a, T>(p: *const T, n: usize, function: &str, what: &str) -> Result<&'a [T], String> {
+unsafe fn slice_in<'a, T>(
+    p: *const T,
+    n: usize,
+    function: &str,
+    what: &str,
+) -> Result<&'a [T], String> {
     if n == 0 {
         return Ok(&[]);
     }
@@ -94,7 +101,7 @@ unsafe fn slice_in<'a, T>(p: *const T, n: usize, function: &str, what: &str) -> 
     if n > MAX_COUNT {
         return Err(format!("{function}: count {n} is larger than {MAX_COUNT}"));
     }
-    if (p as usize) % std::mem::align_of::<T>() != 0 {
+    if !(p as usize).is_multiple_of(std::mem::align_of::<T>()) {
         return Err(format!("{function}: `{what}` is not aligned"));
     }
     // SAFETY: non-null, aligned, count bounded; the caller guarantees `n` readable elements.
@@ -102,7 +109,12 @@ unsafe fn slice_in<'a, T>(p: *const T, n: usize, function: &str, what: &str) -> 
 }
 
 /// `&mut [T]` from a C array; NULL is allowed only for `n == 0`.
-unsafe fn slice_out<'a, T>(p: *mut T, n: usize, function: &str, what: &str) -> Result<&'a mut [T], String> {
+unsafe fn slice_out<'a, T>(
+    p: *mut T,
+    n: usize,
+    function: &str,
+    what: &str,
+) -> Result<&'a mut [T], String> {
     if n == 0 {
         return Ok(&mut []);
     }
@@ -112,7 +124,7 @@ unsafe fn slice_out<'a, T>(p: *mut T, n: usize, function: &str, what: &str) -> R
     if n > MAX_COUNT {
         return Err(format!("{function}: count {n} is larger than {MAX_COUNT}"));
     }
-    if (p as usize) % std::mem::align_of::<T>() != 0 {
+    if !(p as usize).is_multiple_of(std::mem::align_of::<T>()) {
         return Err(format!("{function}: `{what}` is not aligned"));
     }
     // SAFETY: non-null, aligned, count bounded; the caller guarantees `n` writable elements that
@@ -158,11 +170,14 @@ pub unsafe fn set_debug_logging<M: Model>(
             for (i, &p) in cats.iter().enumerate() {
                 names.push(
                     c_str(p)
-                        .ok_or_else(|| refused(format!("{F}: categories[{i}] is NULL or not UTF-8")))?
+                        .ok_or_else(|| {
+                            refused(format!("{F}: categories[{i}] is NULL or not UTF-8"))
+                        })?
                         .to_string(),
                 );
             }
-            inst.set_debug_logging(on != fmi2False, names).map_err(refused)?;
+            inst.set_debug_logging(on != fmi2False, names)
+                .map_err(refused)?;
             Ok(fmi2OK)
         })
     }
@@ -221,7 +236,11 @@ pub unsafe fn instantiate<M: Model>(
             Some(uri) => match crate::uri::file_uri_to_path(uri) {
                 Ok(p) => Some(p),
                 Err(e) => {
-                    logger.log(fmi2Warning, "logStatusWarning", &format!("fmi2Instantiate: {e}; continuing without resources"));
+                    logger.log(
+                        fmi2Warning,
+                        "logStatusWarning",
+                        &format!("fmi2Instantiate: {e}; continuing without resources"),
+                    );
                     None
                 }
             },
@@ -274,7 +293,13 @@ pub unsafe fn setup_experiment<M: Model>(
 /// `fmi2EnterInitializationMode`.
 pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
     // SAFETY: module contract.
-    unsafe { with::<M>(c, |i| i.enter_initialization_mode().map(|_| fmi2OK).map_err(refused)) }
+    unsafe {
+        with::<M>(c, |i| {
+            i.enter_initialization_mode()
+                .map(|_| fmi2OK)
+                .map_err(refused)
+        })
+    }
 }
 
 /// `fmi2ExitInitializationMode`.
@@ -371,7 +396,7 @@ pub unsafe fn set_string<M: Model>(
 
 /// The saved state behind `s`, or None.
 unsafe fn saved<'a>(s: fmi2FMUstate) -> Option<&'a mut SavedState> {
-    if s.is_null() || (s as usize) % std::mem::align_of::<SavedState>() != 0 {
+    if s.is_null() || !(s as usize).is_multiple_of(std::mem::align_of::<SavedState>()) {
         return None;
     }
     // SAFETY: non-null, aligned; a pointer we returned from fmi2GetFMUstate (FMI contract);
@@ -390,7 +415,8 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
     unsafe {
         with::<M>(c, |inst| {
             const F: &str = "fmi2GetFMUstate";
-            inst.allowed(F, crate::instance::mask::FMU_STATE).map_err(refused)?;
+            inst.allowed(F, crate::instance::mask::FMU_STATE)
+                .map_err(refused)?;
             if state.is_null() {
                 return Err(refused(format!("{F}: FMUstate is NULL")));
             }
@@ -404,7 +430,9 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
                 std::ptr::write(state, Box::into_raw(b) as fmi2FMUstate);
             } else {
                 let s = saved(current).ok_or_else(|| {
-                    refused(format!("{F}: *FMUstate is neither NULL nor a state of this FMU"))
+                    refused(format!(
+                        "{F}: *FMUstate is neither NULL nor a state of this FMU"
+                    ))
                 })?;
                 s.bytes = bytes;
             }
@@ -419,11 +447,14 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> 
     unsafe {
         with::<M>(c, |inst| {
             const F: &str = "fmi2SetFMUstate";
-            inst.allowed(F, crate::instance::mask::FMU_STATE).map_err(refused)?;
-            let s = saved(state)
-                .ok_or_else(|| refused(format!("{F}: FMUstate is NULL or not a state of this FMU")))?;
+            inst.allowed(F, crate::instance::mask::FMU_STATE)
+                .map_err(refused)?;
+            let s = saved(state).ok_or_else(|| {
+                refused(format!("{F}: FMUstate is NULL or not a state of this FMU"))
+            })?;
             let bytes = s.bytes.clone();
-            inst.deserialize(&bytes).map_err(|e| refused(format!("{F}: {e}")))?;
+            inst.deserialize(&bytes)
+                .map_err(|e| refused(format!("{F}: {e}")))?;
             Ok(fmi2OK)
         })
     }
@@ -435,7 +466,8 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstat
     unsafe {
         with::<M>(c, |inst| {
             const F: &str = "fmi2FreeFMUstate";
-            inst.allowed(F, crate::instance::mask::FMU_STATE).map_err(refused)?;
+            inst.allowed(F, crate::instance::mask::FMU_STATE)
+                .map_err(refused)?;
             if state.is_null() {
                 return Err(refused(format!("{F}: FMUstate is NULL")));
             }
@@ -463,9 +495,11 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     unsafe {
         with::<M>(c, |inst| {
             const F: &str = "fmi2SerializedFMUstateSize";
-            inst.allowed(F, crate::instance::mask::FMU_STATE).map_err(refused)?;
-            let s = saved(state)
-                .ok_or_else(|| refused(format!("{F}: FMUstate is NULL or not a state of this FMU")))?;
+            inst.allowed(F, crate::instance::mask::FMU_STATE)
+                .map_err(refused)?;
+            let s = saved(state).ok_or_else(|| {
+                refused(format!("{F}: FMUstate is NULL or not a state of this FMU"))
+            })?;
             if size.is_null() {
                 return Err(refused(format!("{F}: size is NULL")));
             }
@@ -486,16 +520,19 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     unsafe {
         with::<M>(c, |inst| {
             const F: &str = "fmi2SerializeFMUstate";
-            inst.allowed(F, crate::instance::mask::FMU_STATE).map_err(refused)?;
-            let s = saved(state)
-                .ok_or_else(|| refused(format!("{F}: FMUstate is NULL or not a state of this FMU")))?;
+            inst.allowed(F, crate::instance::mask::FMU_STATE)
+                .map_err(refused)?;
+            let s = saved(state).ok_or_else(|| {
+                refused(format!("{F}: FMUstate is NULL or not a state of this FMU"))
+            })?;
             if size < s.bytes.len() {
                 return Err(refused(format!(
                     "{F}: buffer of {size} bytes is smaller than the state ({} bytes)",
                     s.bytes.len()
                 )));
             }
-            let buf = slice_out(out as *mut u8, s.bytes.len(), F, "serializedState").map_err(refused)?;
+            let buf =
+                slice_out(out as *mut u8, s.bytes.len(), F, "serializedState").map_err(refused)?;
             buf.copy_from_slice(&s.bytes);
             Ok(fmi2OK)
         })
@@ -513,7 +550,8 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     unsafe {
         with::<M>(c, |inst| {
             const F: &str = "fmi2DeSerializeFMUstate";
-            inst.allowed(F, crate::instance::mask::FMU_STATE).map_err(refused)?;
+            inst.allowed(F, crate::instance::mask::FMU_STATE)
+                .map_err(refused)?;
             if state.is_null() {
                 return Err(refused(format!("{F}: FMUstate is NULL")));
             }
@@ -546,7 +584,8 @@ pub unsafe fn get_directional_derivative<M: Model>(c: fmi2Component) -> fmi2Stat
     unsafe {
         with::<M>(c, |inst| {
             const F: &str = "fmi2GetDirectionalDerivative";
-            inst.allowed(F, crate::instance::mask::DIRECTIONAL_DERIVATIVE).map_err(refused)?;
+            inst.allowed(F, crate::instance::mask::DIRECTIONAL_DERIVATIVE)
+                .map_err(refused)?;
             Err(refused(format!(
                 "{F}: not provided by {} (providesDirectionalDerivative=\"false\")",
                 M::IDENTIFIER
@@ -561,7 +600,8 @@ pub unsafe fn set_real_input_derivatives<M: Model>(c: fmi2Component) -> fmi2Stat
     unsafe {
         with::<M>(c, |inst| {
             const F: &str = "fmi2SetRealInputDerivatives";
-            inst.allowed(F, crate::instance::mask::SET_REAL_INPUT_DERIVATIVES).map_err(refused)?;
+            inst.allowed(F, crate::instance::mask::SET_REAL_INPUT_DERIVATIVES)
+                .map_err(refused)?;
             Err(refused(format!(
                 "{F}: {} cannot interpolate inputs (canInterpolateInputs=\"false\")",
                 M::IDENTIFIER
@@ -576,7 +616,8 @@ pub unsafe fn get_real_output_derivatives<M: Model>(c: fmi2Component) -> fmi2Sta
     unsafe {
         with::<M>(c, |inst| {
             const F: &str = "fmi2GetRealOutputDerivatives";
-            inst.allowed(F, crate::instance::mask::GET_REAL_OUTPUT_DERIVATIVES).map_err(refused)?;
+            inst.allowed(F, crate::instance::mask::GET_REAL_OUTPUT_DERIVATIVES)
+                .map_err(refused)?;
             Err(refused(format!(
                 "{F}: {} provides no output derivatives (maxOutputDerivativeOrder=\"0\")",
                 M::IDENTIFIER
@@ -650,10 +691,34 @@ macro_rules! status_getter {
     };
 }
 
-status_getter!(get_real_status, "fmi2GetRealStatus", fmi2Real, get_real_status, |v| v);
-status_getter!(get_integer_status, "fmi2GetIntegerStatus", fmi2Integer, get_integer_status, |v| v);
-status_getter!(get_boolean_status, "fmi2GetBooleanStatus", fmi2Boolean, get_boolean_status, |v: bool| v as fmi2Boolean);
-status_getter!(get_string_status, "fmi2GetStringStatus", fmi2String, get_string_status, |v| v);
+status_getter!(
+    get_real_status,
+    "fmi2GetRealStatus",
+    fmi2Real,
+    get_real_status,
+    |v| v
+);
+status_getter!(
+    get_integer_status,
+    "fmi2GetIntegerStatus",
+    fmi2Integer,
+    get_integer_status,
+    |v| v
+);
+status_getter!(
+    get_boolean_status,
+    "fmi2GetBooleanStatus",
+    fmi2Boolean,
+    get_boolean_status,
+    |v: bool| v as fmi2Boolean
+);
+status_getter!(
+    get_string_status,
+    "fmi2GetStringStatus",
+    fmi2String,
+    get_string_status,
+    |v| v
+);
 
 /// Keep `cstring_lossy` reachable for the macro users.
 #[doc(hidden)]

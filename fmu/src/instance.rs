@@ -138,7 +138,10 @@ impl Logger {
     fn category_on(&self, category: &str) -> bool {
         match category {
             "logStatusError" | "logStatusWarning" => true,
-            _ => self.debug && (self.categories.is_empty() || self.categories.iter().any(|c| c == category)),
+            _ => {
+                self.debug
+                    && (self.categories.is_empty() || self.categories.iter().any(|c| c == category))
+            }
         }
     }
 
@@ -247,10 +250,13 @@ impl<M: Model> Instance<M> {
             InstantiateError(m)
         };
         let config = M::config(resources.as_deref()).map_err(|e| {
-            fail(&logger, format!("fmi2Instantiate: cannot configure {}: {e}", M::IDENTIFIER))
+            fail(
+                &logger,
+                format!("fmi2Instantiate: cannot configure {}: {e}", M::IDENTIFIER),
+            )
         })?;
-        let table = M::table(&config)
-            .map_err(|e| fail(&logger, format!("fmi2Instantiate: {e}")))?;
+        let table =
+            M::table(&config).map_err(|e| fail(&logger, format!("fmi2Instantiate: {e}")))?;
         let expected = table.guid(M::IDENTIFIER);
         if guid != expected {
             return Err(fail(
@@ -261,8 +267,8 @@ impl<M: Model> Instance<M> {
                 ),
             ));
         }
-        let model = M::new(&config, &table)
-            .map_err(|e| fail(&logger, format!("fmi2Instantiate: {e}")))?;
+        let model =
+            M::new(&config, &table).map_err(|e| fail(&logger, format!("fmi2Instantiate: {e}")))?;
         let store = table.start_store();
         let n_strings = table.count(VarType::String);
         Ok(Self {
@@ -339,19 +345,23 @@ impl<M: Model> Instance<M> {
     pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> R {
         self.allowed("fmi2SetupExperiment", mask::SETUP_EXPERIMENT)?;
         if !start.is_finite() {
-            return Err(format!("fmi2SetupExperiment: startTime {start} is not finite"));
+            return Err(format!(
+                "fmi2SetupExperiment: startTime {start} is not finite"
+            ));
         }
-        if let Some(stop) = stop {
-            if !stop.is_finite() || stop < start {
-                return Err(format!(
-                    "fmi2SetupExperiment: stopTime {stop} is not a finite time >= startTime {start}"
-                ));
-            }
+        if let Some(stop) = stop
+            && (!stop.is_finite() || stop < start)
+        {
+            return Err(format!(
+                "fmi2SetupExperiment: stopTime {stop} is not a finite time >= startTime {start}"
+            ));
         }
-        if let Some(tol) = tolerance {
-            if !(tol.is_finite() && tol > 0.0) {
-                return Err(format!("fmi2SetupExperiment: tolerance {tol} is not positive"));
-            }
+        if let Some(tol) = tolerance
+            && !(tol.is_finite() && tol > 0.0)
+        {
+            return Err(format!(
+                "fmi2SetupExperiment: tolerance {tol} is not positive"
+            ));
         }
         self.tolerance = tolerance;
         self.start_time = start;
@@ -362,7 +372,10 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2EnterInitializationMode`.
     pub fn enter_initialization_mode(&mut self) -> R {
-        self.allowed("fmi2EnterInitializationMode", mask::ENTER_INITIALIZATION_MODE)?;
+        self.allowed(
+            "fmi2EnterInitializationMode",
+            mask::ENTER_INITIALIZATION_MODE,
+        )?;
         self.state = state::INITIALIZATION;
         Ok(())
     }
@@ -408,15 +421,27 @@ impl<M: Model> Instance<M> {
 
     fn var(&self, function: &str, t: VarType, vr: u32) -> Result<&VarDef, String> {
         self.table.lookup(t, vr).ok_or_else(|| {
-            let other: Vec<String> = [VarType::Real, VarType::Integer, VarType::Boolean, VarType::String]
-                .into_iter()
-                .filter(|&o| o != t)
-                .filter_map(|o| self.table.lookup(o, vr).map(|v| format!("{o} `{}`", v.name)))
-                .collect();
+            let other: Vec<String> = [
+                VarType::Real,
+                VarType::Integer,
+                VarType::Boolean,
+                VarType::String,
+            ]
+            .into_iter()
+            .filter(|&o| o != t)
+            .filter_map(|o| {
+                self.table
+                    .lookup(o, vr)
+                    .map(|v| format!("{o} `{}`", v.name))
+            })
+            .collect();
             let hint = if other.is_empty() {
                 String::new()
             } else {
-                format!("; value reference {vr} of another type is {}", other.join(", "))
+                format!(
+                    "; value reference {vr} of another type is {}",
+                    other.join(", ")
+                )
             };
             format!(
                 "{function}: value reference {vr} is not a {t} variable of {} (valid: 0..{}){hint}",
@@ -575,7 +600,10 @@ impl<M: Model> Instance<M> {
             let v = self.var(F, VarType::String, vr)?;
             self.settable(F, v)?;
             if x.is_none() {
-                return Err(format!("{F}: value for `{}` is a NULL pointer or not UTF-8", v.name));
+                return Err(format!(
+                    "{F}: value for `{}` is a NULL pointer or not UTF-8",
+                    v.name
+                ));
             }
         }
         for (&vr, x) in vrs.iter().zip(values) {
@@ -595,7 +623,9 @@ impl<M: Model> Instance<M> {
             )));
         }
         if h <= 0.0 {
-            return Err(refuse(format!("{F}: communicationStepSize {h} must be > 0")));
+            return Err(refuse(format!(
+                "{F}: communicationStepSize {h} must be > 0"
+            )));
         }
         let tol = 1e-9 * self.time.abs().max(1.0);
         if (t - self.time).abs() > tol {
@@ -604,13 +634,13 @@ impl<M: Model> Instance<M> {
                 self.time
             )));
         }
-        if let Some(stop) = self.stop_time {
-            if t + h > stop + 1e-9 * stop.abs().max(1.0) {
-                return Err(refuse(format!(
-                    "{F}: step to {} would pass the stop time {stop}",
-                    t + h
-                )));
-            }
+        if let Some(stop) = self.stop_time
+            && t + h > stop + 1e-9 * stop.abs().max(1.0)
+        {
+            return Err(refuse(format!(
+                "{F}: step to {} would pass the stop time {stop}",
+                t + h
+            )));
         }
         let mut log = ModelLog(&self.logger);
         match self.model.do_step(&mut self.store, t, h, &mut log) {
@@ -659,7 +689,9 @@ impl<M: Model> Instance<M> {
         } else {
             Err((
                 fmi2Discard,
-                format!("fmi2GetRealStatus: status kind {kind} is not Real-valued (use fmi2LastSuccessfulTime = 2)"),
+                format!(
+                    "fmi2GetRealStatus: status kind {kind} is not Real-valued (use fmi2LastSuccessfulTime = 2)"
+                ),
             ))
         }
     }
@@ -670,7 +702,9 @@ impl<M: Model> Instance<M> {
             .map_err(|m| (fmi2Error, m))?;
         Err((
             fmi2Discard,
-            format!("fmi2GetIntegerStatus: status kind {kind}: FMI 2.0 defines no Integer-valued status"),
+            format!(
+                "fmi2GetIntegerStatus: status kind {kind}: FMI 2.0 defines no Integer-valued status"
+            ),
         ))
     }
 
@@ -683,7 +717,9 @@ impl<M: Model> Instance<M> {
         } else {
             Err((
                 fmi2Discard,
-                format!("fmi2GetBooleanStatus: status kind {kind} is not Boolean-valued (use fmi2Terminated = 3)"),
+                format!(
+                    "fmi2GetBooleanStatus: status kind {kind} is not Boolean-valued (use fmi2Terminated = 3)"
+                ),
             ))
         }
     }
@@ -702,7 +738,9 @@ impl<M: Model> Instance<M> {
         } else {
             Err((
                 fmi2Discard,
-                format!("fmi2GetStringStatus: status kind {kind} is not String-valued (use fmi2PendingStatus = 1)"),
+                format!(
+                    "fmi2GetStringStatus: status kind {kind} is not String-valued (use fmi2PendingStatus = 1)"
+                ),
             ))
         }
     }
@@ -754,7 +792,10 @@ impl<M: Model> Instance<M> {
         }
         let guid = r.str()?;
         if guid != self.guid {
-            return Err(E(format!("state of GUID {guid}, this instance is {}", self.guid)));
+            return Err(E(format!(
+                "state of GUID {guid}, this instance is {}",
+                self.guid
+            )));
         }
         let st = r.u64()? as u32;
         if st.count_ones() != 1 || st > state::FATAL {
@@ -771,17 +812,26 @@ impl<M: Model> Instance<M> {
         let reals = r.f64s_exact(self.store.reals.len(), "Real values")?;
         let n = r.u64()?;
         if n != self.store.integers.len() as u64 {
-            return Err(E(format!("{n} Integer values, expected {}", self.store.integers.len())));
+            return Err(E(format!(
+                "{n} Integer values, expected {}",
+                self.store.integers.len()
+            )));
         }
         let integers = (0..n).map(|_| r.i32()).collect::<Result<Vec<_>, _>>()?;
         let n = r.u64()?;
         if n != self.store.booleans.len() as u64 {
-            return Err(E(format!("{n} Boolean values, expected {}", self.store.booleans.len())));
+            return Err(E(format!(
+                "{n} Boolean values, expected {}",
+                self.store.booleans.len()
+            )));
         }
         let booleans = (0..n).map(|_| r.bool()).collect::<Result<Vec<_>, _>>()?;
         let n = r.u64()?;
         if n != self.store.strings.len() as u64 {
-            return Err(E(format!("{n} String values, expected {}", self.store.strings.len())));
+            return Err(E(format!(
+                "{n} String values, expected {}",
+                self.store.strings.len()
+            )));
         }
         let strings = (0..n)
             .map(|_| r.str().map(str::to_string))

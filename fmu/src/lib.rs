@@ -109,8 +109,12 @@ pub trait Model: Send + Sized + 'static {
     /// A model in its start state.
     fn new(config: &Self::Config, table: &VarTable) -> Result<Self, ModelError>;
     /// `fmi2ExitInitializationMode`: parameters are final; compute the initial outputs.
-    fn initialize(&mut self, store: &mut Store, time: f64, log: &mut dyn Log)
-    -> Result<(), ModelError>;
+    fn initialize(
+        &mut self,
+        store: &mut Store,
+        time: f64,
+        log: &mut dyn Log,
+    ) -> Result<(), ModelError>;
     /// `fmi2DoStep` from `time` to `time + h` [s] with the inputs in `store`; write outputs.
     fn do_step(
         &mut self,
@@ -142,4 +146,3 @@ macro_rules! export_fmi2 {
 
 #[doc(hidden)]
 pub mod __macro;
-

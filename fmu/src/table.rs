@@ -165,7 +165,10 @@ impl VarTable {
 
     fn push(&mut self, mut def: VarDef) -> Result<u32, Error> {
         if self.vars.iter().any(|v| v.name == def.name) {
-            return Err(Error::Table(format!("duplicate variable name `{}`", def.name)));
+            return Err(Error::Table(format!(
+                "duplicate variable name `{}`",
+                def.name
+            )));
         }
         if def.name.is_empty() {
             return Err(Error::Table("empty variable name".into()));
@@ -335,7 +338,13 @@ impl VarTable {
         feed(model_identifier.as_bytes());
         for v in &self.vars {
             feed(v.name.as_bytes());
-            feed(format!("{:?}{:?}{:?}{:?}", v.causality, v.variability, v.start, v.unit).as_bytes());
+            feed(
+                format!(
+                    "{:?}{:?}{:?}{:?}",
+                    v.causality, v.variability, v.start, v.unit
+                )
+                .as_bytes(),
+            );
             feed(format!("{:?}{:?}", v.min, v.max).as_bytes());
         }
         format!(

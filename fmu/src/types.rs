@@ -1,6 +1,11 @@
 //! The FMI 2.0 C types (`fmi2TypesPlatform.h`, `fmi2FunctionTypes.h`), for exporters and
 //! importers alike.
-#![allow(non_camel_case_types, non_upper_case_globals, non_snake_case, missing_docs)]
+#![allow(
+    non_camel_case_types,
+    non_upper_case_globals,
+    non_snake_case,
+    missing_docs
+)]
 
 use std::os::raw::{c_char, c_int, c_uint, c_void};
 
@@ -151,8 +156,7 @@ pub type fmi2SetStringTYPE = unsafe extern "C" fn(
     usize,
     *const fmi2String,
 ) -> fmi2Status;
-pub type fmi2GetFMUstateTYPE =
-    unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
+pub type fmi2GetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
 pub type fmi2SetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status;
 pub type fmi2FreeFMUstateTYPE =
     unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;

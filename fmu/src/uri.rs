@@ -82,12 +82,24 @@ mod tests {
     #[test]
     fn forms_of_file_uris() {
         let p = |s| file_uri_to_path(s).unwrap();
-        assert_eq!(p("file:///tmp/x/resources"), PathBuf::from("/tmp/x/resources"));
-        assert_eq!(p("file:/tmp/x/resources/"), PathBuf::from("/tmp/x/resources/"));
+        assert_eq!(
+            p("file:///tmp/x/resources"),
+            PathBuf::from("/tmp/x/resources")
+        );
+        assert_eq!(
+            p("file:/tmp/x/resources/"),
+            PathBuf::from("/tmp/x/resources/")
+        );
         assert_eq!(p("file://localhost/tmp/a"), PathBuf::from("/tmp/a"));
         assert_eq!(p("FILE:///tmp/a%20b/%C3%A9"), PathBuf::from("/tmp/a b/é"));
         assert_eq!(p("/plain/path"), PathBuf::from("/plain/path"));
-        for bad in ["http://x/y", "file://server/share", "file:relative", "file:///a%zz", "rel"] {
+        for bad in [
+            "http://x/y",
+            "file://server/share",
+            "file:relative",
+            "file:///a%zz",
+            "rel",
+        ] {
             assert!(file_uri_to_path(bad).is_err(), "{bad}");
         }
     }

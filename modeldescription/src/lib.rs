@@ -88,7 +88,11 @@ pub struct ModelDescription {
     #[serde(rename = "@guid")]
     pub guid: String,
     /// Free text.
-    #[serde(rename = "@description", skip_serializing_if = "Option::is_none", default)]
+    #[serde(
+        rename = "@description",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
     pub description: Option<String>,
     /// Author.
     #[serde(rename = "@author", skip_serializing_if = "Option::is_none", default)]
@@ -97,13 +101,21 @@ pub struct ModelDescription {
     #[serde(rename = "@version", skip_serializing_if = "Option::is_none", default)]
     pub version: Option<String>,
     /// Copyright.
-    #[serde(rename = "@copyright", skip_serializing_if = "Option::is_none", default)]
+    #[serde(
+        rename = "@copyright",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
     pub copyright: Option<String>,
     /// License.
     #[serde(rename = "@license", skip_serializing_if = "Option::is_none", default)]
     pub license: Option<String>,
     /// Tool that generated the XML.
-    #[serde(rename = "@generationTool", skip_serializing_if = "Option::is_none", default)]
+    #[serde(
+        rename = "@generationTool",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
     pub generation_tool: Option<String>,
     /// Timestamp (left out by our writer, so that exports are reproducible).
     #[serde(
@@ -127,22 +139,46 @@ pub struct ModelDescription {
     )]
     pub number_of_event_indicators: Option<u32>,
     /// Model Exchange capabilities, if the FMU supports it.
-    #[serde(rename = "ModelExchange", skip_serializing_if = "Option::is_none", default)]
+    #[serde(
+        rename = "ModelExchange",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
     pub model_exchange: Option<ModelExchange>,
     /// Co-Simulation capabilities, if the FMU supports it.
-    #[serde(rename = "CoSimulation", skip_serializing_if = "Option::is_none", default)]
+    #[serde(
+        rename = "CoSimulation",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
     pub co_simulation: Option<CoSimulation>,
     /// Units.
-    #[serde(rename = "UnitDefinitions", skip_serializing_if = "Option::is_none", default)]
+    #[serde(
+        rename = "UnitDefinitions",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
     pub unit_definitions: Option<UnitDefinitions>,
     /// Simple types.
-    #[serde(rename = "TypeDefinitions", skip_serializing_if = "Option::is_none", default)]
+    #[serde(
+        rename = "TypeDefinitions",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
     pub type_definitions: Option<TypeDefinitions>,
     /// Log categories.
-    #[serde(rename = "LogCategories", skip_serializing_if = "Option::is_none", default)]
+    #[serde(
+        rename = "LogCategories",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
     pub log_categories: Option<LogCategories>,
     /// Default experiment.
-    #[serde(rename = "DefaultExperiment", skip_serializing_if = "Option::is_none", default)]
+    #[serde(
+        rename = "DefaultExperiment",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
     pub default_experiment: Option<DefaultExperiment>,
     /// The variables.
     #[serde(rename = "ModelVariables", default)]
@@ -159,7 +195,11 @@ pub struct CoSimulation {
     #[serde(rename = "@modelIdentifier")]
     pub model_identifier: String,
     /// Needs an external tool.
-    #[serde(rename = "@needsExecutionTool", default, skip_serializing_if = "is_false")]
+    #[serde(
+        rename = "@needsExecutionTool",
+        default,
+        skip_serializing_if = "is_false"
+    )]
     pub needs_execution_tool: bool,
     /// Can change the step size between steps.
     #[serde(rename = "@canHandleVariableCommunicationStepSize", default)]
@@ -189,7 +229,11 @@ pub struct CoSimulation {
     #[serde(rename = "@providesDirectionalDerivative", default)]
     pub provides_directional_derivative: bool,
     /// Source files, if shipped.
-    #[serde(rename = "SourceFiles", skip_serializing_if = "Option::is_none", default)]
+    #[serde(
+        rename = "SourceFiles",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
     pub source_files: Option<SourceFiles>,
 }
 
@@ -294,7 +338,11 @@ pub struct SimpleType {
     #[serde(rename = "@name")]
     pub name: String,
     /// Description.
-    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@description",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub description: Option<String>,
     /// Real type.
     #[serde(rename = "Real", default, skip_serializing_if = "Option::is_none")]
@@ -309,7 +357,11 @@ pub struct SimpleType {
     #[serde(rename = "String", default, skip_serializing_if = "Option::is_none")]
     pub string: Option<Empty>,
     /// Enumeration type.
-    #[serde(rename = "Enumeration", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "Enumeration",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub enumeration: Option<EnumerationType>,
 }
 
@@ -325,9 +377,17 @@ pub struct RealAttrs {
     pub quantity: Option<String>,
     #[serde(rename = "@unit", default, skip_serializing_if = "Option::is_none")]
     pub unit: Option<String>,
-    #[serde(rename = "@displayUnit", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@displayUnit",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub display_unit: Option<String>,
-    #[serde(rename = "@relativeQuantity", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@relativeQuantity",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub relative_quantity: Option<bool>,
     #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
     pub min: Option<f64>,
@@ -335,7 +395,11 @@ pub struct RealAttrs {
     pub max: Option<f64>,
     #[serde(rename = "@nominal", default, skip_serializing_if = "Option::is_none")]
     pub nominal: Option<f64>,
-    #[serde(rename = "@unbounded", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@unbounded",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub unbounded: Option<bool>,
 }
 
@@ -372,7 +436,11 @@ pub struct EnumItem {
     #[serde(rename = "@value")]
     pub value: i32,
     /// Description.
-    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@description",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub description: Option<String>,
 }
 
@@ -391,7 +459,11 @@ pub struct Category {
     #[serde(rename = "@name")]
     pub name: String,
     /// Description.
-    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@description",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub description: Option<String>,
 }
 
@@ -399,11 +471,19 @@ pub struct Category {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[allow(missing_docs)]
 pub struct DefaultExperiment {
-    #[serde(rename = "@startTime", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@startTime",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub start_time: Option<f64>,
     #[serde(rename = "@stopTime", default, skip_serializing_if = "Option::is_none")]
     pub stop_time: Option<f64>,
-    #[serde(rename = "@tolerance", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@tolerance",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub tolerance: Option<f64>,
     #[serde(rename = "@stepSize", default, skip_serializing_if = "Option::is_none")]
     pub step_size: Option<f64>,
@@ -464,7 +544,11 @@ pub struct ScalarVariable {
     #[serde(rename = "@valueReference")]
     pub value_reference: u32,
     /// Description.
-    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@description",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub description: Option<String>,
     /// Causality (default `local`).
     #[serde(rename = "@causality", default)]
@@ -495,7 +579,11 @@ pub struct ScalarVariable {
     #[serde(rename = "String", default, skip_serializing_if = "Option::is_none")]
     pub string: Option<StringVar>,
     /// Enumeration.
-    #[serde(rename = "Enumeration", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "Enumeration",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub enumeration: Option<EnumerationVar>,
 }
 
@@ -503,15 +591,27 @@ pub struct ScalarVariable {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[allow(missing_docs)]
 pub struct RealVar {
-    #[serde(rename = "@declaredType", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@declaredType",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub declared_type: Option<String>,
     #[serde(rename = "@quantity", default, skip_serializing_if = "Option::is_none")]
     pub quantity: Option<String>,
     #[serde(rename = "@unit", default, skip_serializing_if = "Option::is_none")]
     pub unit: Option<String>,
-    #[serde(rename = "@displayUnit", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@displayUnit",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub display_unit: Option<String>,
-    #[serde(rename = "@relativeQuantity", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@relativeQuantity",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub relative_quantity: Option<bool>,
     #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
     pub min: Option<f64>,
@@ -519,11 +619,19 @@ pub struct RealVar {
     pub max: Option<f64>,
     #[serde(rename = "@nominal", default, skip_serializing_if = "Option::is_none")]
     pub nominal: Option<f64>,
-    #[serde(rename = "@unbounded", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@unbounded",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub unbounded: Option<bool>,
     #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
     pub start: Option<f64>,
-    #[serde(rename = "@derivative", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@derivative",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub derivative: Option<u32>,
     #[serde(rename = "@reinit", default, skip_serializing_if = "Option::is_none")]
     pub reinit: Option<bool>,
@@ -533,7 +641,11 @@ pub struct RealVar {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[allow(missing_docs)]
 pub struct IntegerVar {
-    #[serde(rename = "@declaredType", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@declaredType",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub declared_type: Option<String>,
     #[serde(rename = "@quantity", default, skip_serializing_if = "Option::is_none")]
     pub quantity: Option<String>,
@@ -549,7 +661,11 @@ pub struct IntegerVar {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[allow(missing_docs)]
 pub struct BooleanVar {
-    #[serde(rename = "@declaredType", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@declaredType",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub declared_type: Option<String>,
     #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
     pub start: Option<bool>,
@@ -559,7 +675,11 @@ pub struct BooleanVar {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[allow(missing_docs)]
 pub struct StringVar {
-    #[serde(rename = "@declaredType", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@declaredType",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub declared_type: Option<String>,
     #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
     pub start: Option<String>,
@@ -649,10 +769,18 @@ pub struct ModelStructure {
     #[serde(rename = "Outputs", default, skip_serializing_if = "Option::is_none")]
     pub outputs: Option<Unknowns>,
     /// Derivatives.
-    #[serde(rename = "Derivatives", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "Derivatives",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub derivatives: Option<Unknowns>,
     /// Initial unknowns.
-    #[serde(rename = "InitialUnknowns", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "InitialUnknowns",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub initial_unknowns: Option<Unknowns>,
 }
 
@@ -671,10 +799,18 @@ pub struct Unknown {
     #[serde(rename = "@index")]
     pub index: u32,
     /// Space separated 1-based indices, or absent (depends on everything).
-    #[serde(rename = "@dependencies", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@dependencies",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub dependencies: Option<String>,
     /// Space separated kinds.
-    #[serde(rename = "@dependenciesKind", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@dependenciesKind",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub dependencies_kind: Option<String>,
 }
 

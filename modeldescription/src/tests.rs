@@ -36,7 +36,10 @@ fn parses_vendor_file_and_ignores_annotations() {
     let v = md.variables();
     assert_eq!(v.len(), 6);
     assert_eq!(v[1].var_type(), Some(VarType::Enumeration));
-    assert_eq!(v[2].string.as_ref().unwrap().start.as_deref(), Some("tank & valve"));
+    assert_eq!(
+        v[2].string.as_ref().unwrap().start.as_deref(),
+        Some("tank & valve")
+    );
     assert_eq!(v[3].var_type(), Some(VarType::Boolean));
     assert_eq!(v[5].integer.as_ref().unwrap().max, Some(10));
     assert_eq!(v[0].value_reference, 16777216);
@@ -45,7 +48,10 @@ fn parses_vendor_file_and_ignores_annotations() {
     let cs = md.co_simulation.unwrap();
     assert!(cs.can_interpolate_inputs);
     assert_eq!(cs.max_output_derivative_order, 1);
-    let en = md.type_definitions.unwrap().simple_types[0].enumeration.clone().unwrap();
+    let en = md.type_definitions.unwrap().simple_types[0]
+        .enumeration
+        .clone()
+        .unwrap();
     assert_eq!(en.items[1].name, "SteadyState");
 }
 
@@ -67,13 +73,22 @@ fn parse_err(xml: &str) -> String {
 
 #[test]
 fn errors_name_the_attribute_at_fault() {
-    let bad_vr = BALL.replace(r#"name="g" valueReference="5""#, r#"name="g" valueReference="five""#);
+    let bad_vr = BALL.replace(
+        r#"name="g" valueReference="5""#,
+        r#"name="g" valueReference="five""#,
+    );
     let e = parse_err(&bad_vr);
-    assert!(e.contains("ScalarVariable") && e.contains("valueReference"), "{e}");
+    assert!(
+        e.contains("ScalarVariable") && e.contains("valueReference"),
+        "{e}"
+    );
 
-    let bad_causality = BALL.replace(r#"causality="output" variability="continuous" initial="exact">
-      <Real declaredType="Position""#, r#"causality="sideways" variability="continuous" initial="exact">
-      <Real declaredType="Position""#);
+    let bad_causality = BALL.replace(
+        r#"causality="output" variability="continuous" initial="exact">
+      <Real declaredType="Position""#,
+        r#"causality="sideways" variability="continuous" initial="exact">
+      <Real declaredType="Position""#,
+    );
     let e = parse_err(&bad_causality);
     assert!(e.contains("causality"), "{e}");
 
@@ -90,15 +105,27 @@ fn errors_name_the_attribute_at_fault() {
 fn errors_for_broken_structure() {
     let e = parse_err("<fmiModelDescription fmiVersion=\"2.0\"");
     assert!(e.contains("invalid modelDescription"), "{e}");
-    let e = parse_err(&BALL.replace(r#"<Unknown index="4"/>
-    </Outputs>"#, r#"<Unknown index="40"/>
-    </Outputs>"#));
-    assert!(e.contains("Outputs.Unknown[1].@index") && e.contains("40"), "{e}");
-    let e = parse_err(&BALL.replace(r#"<Unknown index="4"/>
-    </Outputs>"#, r#"<Unknown index="6"/>
-    </Outputs>"#));
+    let e = parse_err(&BALL.replace(
+        r#"<Unknown index="4"/>
+    </Outputs>"#,
+        r#"<Unknown index="40"/>
+    </Outputs>"#,
+    ));
+    assert!(
+        e.contains("Outputs.Unknown[1].@index") && e.contains("40"),
+        "{e}"
+    );
+    let e = parse_err(&BALL.replace(
+        r#"<Unknown index="4"/>
+    </Outputs>"#,
+        r#"<Unknown index="6"/>
+    </Outputs>"#,
+    ));
     assert!(e.contains("not an output"), "{e}");
-    let e = parse_err(&BALL.replace(r#"<Real declaredType="Velocity" start="0" reinit="true"/>"#, ""));
+    let e = parse_err(&BALL.replace(
+        r#"<Real declaredType="Velocity" start="0" reinit="true"/>"#,
+        "",
+    ));
     assert!(e.contains("exactly one of"), "{e}");
     let e = parse_err(&BALL.replace(r#"name="e""#, r#"name="g""#));
     assert!(e.contains("not unique"), "{e}");

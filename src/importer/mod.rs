@@ -438,13 +438,13 @@ impl Fmu {
         })?;
         // Check the version before the schema: an FMI 3 file fails the FMI 2 schema in
         // confusing ways.
-        if let Some(v) = sniff_version(&text) {
-            if v != "2.0" {
-                return Err(ImportError::WrongVersion {
-                    path: path.to_path_buf(),
-                    version: v,
-                });
-            }
+        if let Some(v) = sniff_version(&text)
+            && v != "2.0"
+        {
+            return Err(ImportError::WrongVersion {
+                path: path.to_path_buf(),
+                version: v,
+            });
         }
         let md = ModelDescription::from_xml_named(
             &text,
@@ -668,17 +668,27 @@ impl Instance {
 
     /// `fmi2GetReal` into `out` (same length as `vrs`).
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), ImportError> {
-        assert_eq!(vrs.len(), out.len(), "get_real: vrs and out differ in length");
+        assert_eq!(
+            vrs.len(),
+            out.len(),
+            "get_real: vrs and out differ in length"
+        );
         // SAFETY: both arrays hold `vrs.len()` elements.
-        let s = unsafe { (self.fmu.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        let s =
+            unsafe { (self.fmu.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
         self.check("fmi2GetReal", s).map(|_| ())
     }
 
     /// `fmi2SetReal`.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), ImportError> {
-        assert_eq!(vrs.len(), values.len(), "set_real: vrs and values differ in length");
+        assert_eq!(
+            vrs.len(),
+            values.len(),
+            "set_real: vrs and values differ in length"
+        );
         // SAFETY: both arrays hold `vrs.len()` elements.
-        let s = unsafe { (self.fmu.api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        let s =
+            unsafe { (self.fmu.api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         self.check("fmi2SetReal", s).map(|_| ())
     }
 
@@ -686,7 +696,9 @@ impl Instance {
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), out.len());
         // SAFETY: both arrays hold `vrs.len()` elements.
-        let s = unsafe { (self.fmu.api.get_integer)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        let s = unsafe {
+            (self.fmu.api.get_integer)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+        };
         self.check("fmi2GetInteger", s).map(|_| ())
     }
 
@@ -694,7 +706,8 @@ impl Instance {
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), values.len());
         // SAFETY: both arrays hold `vrs.len()` elements.
-        let s = unsafe { (self.fmu.api.set_integer)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        let s =
+            unsafe { (self.fmu.api.set_integer)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         self.check("fmi2SetInteger", s).map(|_| ())
     }
 
@@ -703,7 +716,9 @@ impl Instance {
         assert_eq!(vrs.len(), out.len());
         let mut raw = vec![0 as fmi2Boolean; vrs.len()];
         // SAFETY: both arrays hold `vrs.len()` elements.
-        let s = unsafe { (self.fmu.api.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr()) };
+        let s = unsafe {
+            (self.fmu.api.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr())
+        };
         self.check("fmi2GetBoolean", s)?;
         for (o, r) in out.iter_mut().zip(raw) {
             *o = r != fmi2False;
@@ -716,7 +731,8 @@ impl Instance {
         assert_eq!(vrs.len(), values.len());
         let raw: Vec<fmi2Boolean> = values.iter().map(|&b| b as fmi2Boolean).collect();
         // SAFETY: both arrays hold `vrs.len()` elements.
-        let s = unsafe { (self.fmu.api.set_boolean)(self.c, vrs.as_ptr(), vrs.len(), raw.as_ptr()) };
+        let s =
+            unsafe { (self.fmu.api.set_boolean)(self.c, vrs.as_ptr(), vrs.len(), raw.as_ptr()) };
         self.check("fmi2SetBoolean", s).map(|_| ())
     }
 
@@ -724,7 +740,8 @@ impl Instance {
     pub fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, ImportError> {
         let mut raw: Vec<fmi2String> = vec![std::ptr::null(); vrs.len()];
         // SAFETY: both arrays hold `vrs.len()` elements.
-        let s = unsafe { (self.fmu.api.get_string)(self.c, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr()) };
+        let s =
+            unsafe { (self.fmu.api.get_string)(self.c, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr()) };
         self.check("fmi2GetString", s)?;
         // SAFETY: the FMU returned C strings valid until its next call; copied at once.
         Ok(raw.into_iter().map(|p| unsafe { lossy(p) }).collect())
@@ -733,10 +750,14 @@ impl Instance {
     /// `fmi2SetString`.
     pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), values.len());
-        let owned: Vec<CString> = values.iter().map(|v| fmu::instance::cstring_lossy(v)).collect();
+        let owned: Vec<CString> = values
+            .iter()
+            .map(|v| fmu::instance::cstring_lossy(v))
+            .collect();
         let ptrs: Vec<fmi2String> = owned.iter().map(|c| c.as_ptr()).collect();
         // SAFETY: both arrays hold `vrs.len()` elements; strings alive for the call.
-        let s = unsafe { (self.fmu.api.set_string)(self.c, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) };
+        let s =
+            unsafe { (self.fmu.api.set_string)(self.c, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) };
         self.check("fmi2SetString", s).map(|_| ())
     }
 
@@ -753,7 +774,12 @@ impl Instance {
             let mut buf = vec![0u8; size];
             // SAFETY: `buf` holds `size` bytes.
             let s = unsafe {
-                (self.fmu.api.serialize_fmu_state)(self.c, st, buf.as_mut_ptr() as *mut fmi2Byte, size)
+                (self.fmu.api.serialize_fmu_state)(
+                    self.c,
+                    st,
+                    buf.as_mut_ptr() as *mut fmi2Byte,
+                    size,
+                )
             };
             self.check("fmi2SerializeFMUstate", s).map(|_| buf)
         });
@@ -767,7 +793,12 @@ impl Instance {
         let mut st: fmi2FMUstate = std::ptr::null_mut();
         // SAFETY: `bytes` holds `len` bytes; `st` is a valid out-pointer.
         let s = unsafe {
-            (self.fmu.api.deserialize_fmu_state)(self.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut st)
+            (self.fmu.api.deserialize_fmu_state)(
+                self.c,
+                bytes.as_ptr() as *const fmi2Byte,
+                bytes.len(),
+                &mut st,
+            )
         };
         self.check("fmi2DeSerializeFMUstate", s)?;
         // SAFETY: `st` came from the FMU.
@@ -792,8 +823,14 @@ mod tests {
 
     #[test]
     fn sniffs_versions() {
-        assert_eq!(sniff_version(r#"<a fmiVersion="3.0">"#).as_deref(), Some("3.0"));
-        assert_eq!(sniff_version(r#"<a fmiVersion = '2.0'>"#).as_deref(), Some("2.0"));
+        assert_eq!(
+            sniff_version(r#"<a fmiVersion="3.0">"#).as_deref(),
+            Some("3.0")
+        );
+        assert_eq!(
+            sniff_version(r#"<a fmiVersion = '2.0'>"#).as_deref(),
+            Some("2.0")
+        );
         assert_eq!(sniff_version("<a>"), None);
     }
 

@@ -102,8 +102,11 @@ impl PayloadLeveler {
     fn read_parameters(&mut self, s: &Store) -> Result<(), ModelError> {
         let v = &self.v;
         let mode_code = s.integer(v.mode);
-        let mode = LevelingMode::from_code(mode_code)
-            .ok_or_else(|| ModelError::Error(format!("mode = {mode_code}: must be 0 (paper) or 1 (measured)")))?;
+        let mode = LevelingMode::from_code(mode_code).ok_or_else(|| {
+            ModelError::Error(format!(
+                "mode = {mode_code}: must be 0 (paper) or 1 (measured)"
+            ))
+        })?;
         self.cfg = LevelerConfig {
             robot_x: s.real(v.robot_x),
             robot_y: s.real(v.robot_y),
@@ -173,19 +176,33 @@ impl Model for PayloadLeveler {
         })
     }
 
-    fn initialize(&mut self, s: &mut Store, _time: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
+    fn initialize(
+        &mut self,
+        s: &mut Store,
+        _time: f64,
+        _log: &mut dyn Log,
+    ) -> Result<(), ModelError> {
         self.read_parameters(s)?;
         self.leveler = Leveler::new();
         let v = self.v;
         s.set_real(v.piston_force, 0.0);
-        s.set_real(v.piston_target, s.real(v.piston_length).clamp(0.0, self.cfg.stroke));
+        s.set_real(
+            v.piston_target,
+            s.real(v.piston_length).clamp(0.0, self.cfg.stroke),
+        );
         s.set_boolean(v.saturated, false);
         s.set_boolean(v.force_saturated, false);
         s.set_boolean(v.leveling_active, false);
         Ok(())
     }
 
-    fn do_step(&mut self, s: &mut Store, t: f64, h: f64, log: &mut dyn Log) -> Result<StepOutcome, ModelError> {
+    fn do_step(
+        &mut self,
+        s: &mut Store,
+        t: f64,
+        h: f64,
+        log: &mut dyn Log,
+    ) -> Result<StepOutcome, ModelError> {
         let v = self.v;
         let input = LevelerInput {
             payload_roll: s.real(v.payload_roll),
@@ -197,9 +214,14 @@ impl Model for PayloadLeveler {
         let was = self.leveler.phase;
         let target = self.leveler.step(&self.cfg, t, h, &input);
         if was != Phase::Leveling && self.leveler.phase == Phase::Leveling {
-            log.event(&format!("start-up done at t = {} s: leveling", self.leveler.leveling_since));
+            log.event(&format!(
+                "start-up done at t = {} s: leveling",
+                self.leveler.leveling_since
+            ));
         }
-        let force = self.pid.update(target, input.piston_length, s.real(v.piston_velocity), h);
+        let force = self
+            .pid
+            .update(target, input.piston_length, s.real(v.piston_velocity), h);
         s.set_real(v.piston_force, force);
         s.set_real(v.piston_target, target);
         s.set_boolean(v.saturated, self.leveler.saturated);
@@ -211,8 +233,16 @@ impl Model for PayloadLeveler {
     fn save(&self, w: &mut Writer) {
         let c = &self.cfg;
         for x in [
-            c.robot_x, c.robot_y, c.centroid_x, c.centroid_y, c.stroke, c.mean_length, c.gain,
-            c.update_period, c.startup_rate, c.startup_tolerance,
+            c.robot_x,
+            c.robot_y,
+            c.centroid_x,
+            c.centroid_y,
+            c.stroke,
+            c.mean_length,
+            c.gain,
+            c.update_period,
+            c.startup_rate,
+            c.startup_tolerance,
         ] {
             w.f64(x);
         }
@@ -291,16 +321,38 @@ mod tests {
     fn table_has_the_public_names() {
         let t = PayloadLeveler::table(&()).unwrap();
         for name in [
-            "robot_x", "robot_y", "stroke", "mean_length", "kp", "ki", "kd", "force_max",
-            "leveling_gain", "update_period", "mode", "payload_roll", "payload_pitch",
-            "piston_length", "piston_velocity", "target_roll", "target_pitch", "piston_force",
-            "piston_target", "saturated",
+            "robot_x",
+            "robot_y",
+            "stroke",
+            "mean_length",
+            "kp",
+            "ki",
+            "kd",
+            "force_max",
+            "leveling_gain",
+            "update_period",
+            "mode",
+            "payload_roll",
+            "payload_pitch",
+            "piston_length",
+            "piston_velocity",
+            "target_roll",
+            "target_pitch",
+            "piston_force",
+            "piston_target",
+            "saturated",
         ] {
             assert!(t.by_name(name).is_some(), "missing {name}");
         }
         assert_eq!(t.by_name("stroke").unwrap().start, fmu::Value::Real(0.25));
-        assert_eq!(t.by_name("mean_length").unwrap().start, fmu::Value::Real(0.125));
-        assert_eq!(t.by_name("update_period").unwrap().start, fmu::Value::Real(0.02));
+        assert_eq!(
+            t.by_name("mean_length").unwrap().start,
+            fmu::Value::Real(0.125)
+        );
+        assert_eq!(
+            t.by_name("update_period").unwrap().start,
+            fmu::Value::Real(0.02)
+        );
     }
 
     #[test]
@@ -308,7 +360,10 @@ mod tests {
         let md = fmu::describe::<PayloadLeveler>(&()).unwrap();
         let xml = md.to_xml().unwrap();
         let back = modeldescription::ModelDescription::from_xml(&xml).unwrap();
-        assert_eq!(back.variables().len(), PayloadLeveler::table(&()).unwrap().vars().len());
+        assert_eq!(
+            back.variables().len(),
+            PayloadLeveler::table(&()).unwrap().vars().len()
+        );
         assert!(xml.contains(r#"name="piston_force""#));
         assert!(xml.contains(r#"modelIdentifier="PayloadLeveler""#));
     }

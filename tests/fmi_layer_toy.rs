@@ -1,0 +1,208 @@
+//! The generic FMI layer with a toy model that panics or fails on demand: a panic inside model
+//! code must come back as fmi2Error with a logged reason, never unwind into C.
+
+use fmu::bytes::{Reader, Writer};
+use fmu::types::*;
+use fmu::{Error, Log, Model, ModelError, ModelMeta, RealVar, Spec, StepOutcome, Store, VarTable};
+use levelsim::importer::LogEnv;
+use std::ffi::CString;
+use std::path::Path;
+
+struct Toy {
+    u: RealVar,
+}
+
+fn table() -> (VarTable, RealVar) {
+    let mut t = VarTable::new();
+    let u = t
+        .real(
+            "u",
+            Spec::INPUT,
+            0.0,
+            None,
+            (None, None),
+            "1 panics, 2 fails, 3 discards, 4 stops",
+        )
+        .unwrap();
+    t.real("y", Spec::OUTPUT, 0.0, None, (None, None), "")
+        .unwrap();
+    (t, u)
+}
+
+impl Model for Toy {
+    const IDENTIFIER: &'static str = "Toy";
+    type Config = ();
+    fn config(_: Option<&Path>) -> Result<(), ModelError> {
+        Ok(())
+    }
+    fn meta(_: &()) -> ModelMeta {
+        ModelMeta {
+            model_name: "Toy".into(),
+            description: String::new(),
+            default_step: 0.1,
+            default_stop: 1.0,
+        }
+    }
+    fn table(_: &()) -> Result<VarTable, Error> {
+        Ok(table().0)
+    }
+    fn new(_: &(), _: &VarTable) -> Result<Self, ModelError> {
+        Ok(Toy { u: table().1 })
+    }
+    fn initialize(&mut self, _: &mut Store, _: f64, _: &mut dyn Log) -> Result<(), ModelError> {
+        Ok(())
+    }
+    fn do_step(
+        &mut self,
+        s: &mut Store,
+        _: f64,
+        _: f64,
+        log: &mut dyn Log,
+    ) -> Result<StepOutcome, ModelError> {
+        match s.real(self.u) as i32 {
+            1 => panic!("toy model panics on purpose"),
+            2 => Err(ModelError::Error("toy failure".into())),
+            3 => Err(ModelError::Discard("toy discard".into())),
+            4 => Ok(StepOutcome::Terminate("payload fell".into())),
+            _ => {
+                log.warning("toy warning");
+                Ok(StepOutcome::Continue)
+            }
+        }
+    }
+    fn save(&self, _: &mut Writer) {}
+    fn restore(&mut self, _: &mut Reader<'_>) -> Result<(), Error> {
+        Ok(())
+    }
+}
+
+fn instantiate(env: &LogEnv) -> fmi2Component {
+    let cb = env.callbacks();
+    let name = CString::new("toy").unwrap();
+    let guid = CString::new(table().0.guid("Toy")).unwrap();
+    // SAFETY: valid strings and callbacks; `env` outlives the component in each test.
+    unsafe {
+        fmu::ffi::instantiate::<Toy>(
+            name.as_ptr(),
+            fmi2CoSimulation,
+            guid.as_ptr(),
+            std::ptr::null(),
+            &cb,
+            0,
+            0,
+        )
+    }
+}
+
+fn ready(env: &LogEnv) -> fmi2Component {
+    let c = instantiate(env);
+    assert!(!c.is_null());
+    // SAFETY: live toy component.
+    unsafe {
+        assert_eq!(
+            fmu::ffi::setup_experiment::<Toy>(c, 0, 0.0, 0.0, 0, 0.0),
+            fmi2OK
+        );
+        assert_eq!(fmu::ffi::enter_initialization_mode::<Toy>(c), fmi2OK);
+        assert_eq!(fmu::ffi::exit_initialization_mode::<Toy>(c), fmi2OK);
+    }
+    c
+}
+
+fn set_u(c: fmi2Component, u: f64) {
+    // SAFETY: live component, one value.
+    assert_eq!(
+        unsafe { fmu::ffi::set_real::<Toy>(c, [0].as_ptr(), 1, [u].as_ptr()) },
+        fmi2OK
+    );
+}
+
+#[test]
+fn a_panic_in_the_model_becomes_fmi2error_with_a_reason() {
+    let env = LogEnv::new(false);
+    let c = ready(&env);
+    set_u(c, 1.0);
+    // SAFETY: live component.
+    let s = unsafe { fmu::ffi::do_step::<Toy>(c, 0.0, 0.1, 1) };
+    assert_eq!(s, fmi2Error);
+    let log = env.take();
+    assert!(
+        log.iter()
+            .any(|r| r.message.contains("panic") && r.message.contains("on purpose")),
+        "{log:?}"
+    );
+    // the instance is in Error state: stepping is refused, reset recovers it
+    // SAFETY: live component.
+    unsafe {
+        assert_eq!(fmu::ffi::do_step::<Toy>(c, 0.0, 0.1, 1), fmi2Error);
+        assert!(
+            env.take()
+                .iter()
+                .any(|r| r.message.contains("not allowed in state Error"))
+        );
+        assert_eq!(fmu::ffi::reset::<Toy>(c), fmi2OK);
+        fmu::ffi::free_instance::<Toy>(c);
+    }
+}
+
+#[test]
+fn model_failures_map_to_status_and_state() {
+    let env = LogEnv::new(false);
+    let c = ready(&env);
+    // SAFETY: live component; plain values and out-pointers.
+    unsafe {
+        set_u(c, 0.0);
+        assert_eq!(fmu::ffi::do_step::<Toy>(c, 0.0, 0.1, 1), fmi2OK);
+        assert!(
+            env.take()
+                .iter()
+                .any(|r| r.status == fmi2Warning && r.message == "toy warning")
+        );
+        set_u(c, 3.0);
+        assert_eq!(fmu::ffi::do_step::<Toy>(c, 0.1, 0.1, 1), fmi2Discard);
+        assert!(env.take().iter().any(|r| r.message.contains("toy discard")));
+        // StepFailed: terminate allowed, step not
+        assert_eq!(fmu::ffi::do_step::<Toy>(c, 0.1, 0.1, 1), fmi2Error);
+        assert_eq!(fmu::ffi::terminate::<Toy>(c), fmi2OK);
+        assert_eq!(fmu::ffi::reset::<Toy>(c), fmi2OK);
+        fmu::ffi::free_instance::<Toy>(c);
+
+        let c = ready(&env);
+        set_u(c, 4.0);
+        assert_eq!(fmu::ffi::do_step::<Toy>(c, 0.0, 0.1, 1), fmi2Discard);
+        let mut b = 0;
+        assert_eq!(
+            fmu::ffi::get_boolean_status::<Toy>(c, fmi2Terminated, &mut b),
+            fmi2OK
+        );
+        assert_eq!(b, 1);
+        let mut p: fmi2String = std::ptr::null();
+        assert_eq!(
+            fmu::ffi::get_string_status::<Toy>(c, fmi2PendingStatus, &mut p),
+            fmi2OK
+        );
+        assert_eq!(
+            std::ffi::CStr::from_ptr(p).to_str().unwrap(),
+            "payload fell"
+        );
+        fmu::ffi::free_instance::<Toy>(c);
+
+        let c = ready(&env);
+        set_u(c, 2.0);
+        assert_eq!(fmu::ffi::do_step::<Toy>(c, 0.0, 0.1, 1), fmi2Error);
+        assert!(env.take().iter().any(|r| r.message.contains("toy failure")));
+        fmu::ffi::free_instance::<Toy>(c);
+    }
+}
+
+#[test]
+fn description_of_the_toy_is_valid() {
+    let md = fmu::describe::<Toy>(&()).unwrap();
+    let xml = md.to_xml().unwrap();
+    let back = modeldescription::ModelDescription::from_xml(&xml).unwrap();
+    assert_eq!(back, md);
+    assert_eq!(back.guid, table().0.guid("Toy"));
+    let outputs = back.model_structure.outputs.unwrap();
+    assert_eq!(outputs.unknowns[0].index, 2);
+    assert_eq!(outputs.unknowns[0].dependencies.as_deref(), Some(""));
+}
