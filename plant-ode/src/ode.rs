@@ -1,0 +1,639 @@
+//! A small safe wrapper over ODE: owned handles with `Drop`, process-wide init, and the
+//! collision callback without globals (state travels through the `data` pointer).
+//!
+//! Ownership: [`Ode`] owns every body, geom, joint, heightfield and joint group it created, and
+//! destroys them in a safe order (joints, geoms, heightfield data, bodies, groups, space, world).
+//! Callers get copyable indices ([`BodyId`], [`GeomId`], [`JointId`]) that cannot dangle.
+
+#![allow(clippy::missing_safety_doc)]
+
+use crate::sys;
+use std::os::raw::{c_int, c_void};
+use std::sync::Mutex;
+
+/// ODE's own process state: init count and the random seed QuickStep reorders constraints with.
+/// The seed is global in ODE; each world keeps its own and installs it around its steps under
+/// this lock, so worlds in one process (and their threads) do not disturb each other.
+static ODE_LOCK: Mutex<usize> = Mutex::new(0);
+
+fn lock() -> std::sync::MutexGuard<'static, usize> {
+    ODE_LOCK.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// Index of a body in its [`Ode`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BodyId(pub usize);
+/// Index of a geom in its [`Ode`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GeomId(pub usize);
+/// Index of a joint in its [`Ode`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct JointId(pub usize);
+
+/// Contact surface of a geom class (combined pairwise by [`Ode::step`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Surface {
+    /// Coulomb friction coefficient.
+    pub mu: f64,
+    /// Contact stiffness [N/m] (soft contact, Gazebo style).
+    pub kp: f64,
+    /// Contact damping [N s/m].
+    pub kd: f64,
+}
+
+struct Joint(sys::dJointID);
+impl Drop for Joint {
+    fn drop(&mut self) {
+        // SAFETY: created by dJointCreate* in a world that is still alive (dropped later).
+        unsafe { sys::dJointDestroy(self.0) }
+    }
+}
+struct Geom(sys::dGeomID);
+impl Drop for Geom {
+    fn drop(&mut self) {
+        // SAFETY: created by dCreate*; the space (cleanup off) is still alive and detaches it.
+        unsafe { sys::dGeomDestroy(self.0) }
+    }
+}
+struct HeightfieldData(sys::dHeightfieldDataID);
+impl Drop for HeightfieldData {
+    fn drop(&mut self) {
+        // SAFETY: created by dGeomHeightfieldDataCreate; the geoms using it were dropped first.
+        unsafe { sys::dGeomHeightfieldDataDestroy(self.0) }
+    }
+}
+struct Body(sys::dBodyID);
+impl Drop for Body {
+    fn drop(&mut self) {
+        // SAFETY: created by dBodyCreate in a world still alive; its joints are gone already.
+        unsafe { sys::dBodyDestroy(self.0) }
+    }
+}
+struct JointGroup(sys::dJointGroupID);
+impl Drop for JointGroup {
+    fn drop(&mut self) {
+        // SAFETY: created by dJointGroupCreate; destroys the contact joints it holds.
+        unsafe { sys::dJointGroupDestroy(self.0) }
+    }
+}
+struct Space(sys::dSpaceID);
+impl Drop for Space {
+    fn drop(&mut self) {
+        // SAFETY: created by dHashSpaceCreate; its geoms were destroyed before.
+        unsafe { sys::dSpaceDestroy(self.0) }
+    }
+}
+struct WorldHandle(sys::dWorldID);
+impl Drop for WorldHandle {
+    fn drop(&mut self) {
+        // SAFETY: created by dWorldCreate; bodies and joints were destroyed before.
+        unsafe { sys::dWorldDestroy(self.0) };
+        let mut n = lock();
+        *n -= 1;
+        if *n == 0 {
+            // SAFETY: last world of the process: release ODE's global data (re-init is allowed).
+            unsafe { sys::dCloseODE() };
+        }
+    }
+}
+
+/// One ODE world with its space and everything in it. Field order is drop order.
+pub struct Ode {
+    joints: Vec<Joint>,
+    geoms: Vec<Geom>,
+    geom_surface: Vec<usize>,
+    heightfields: Vec<HeightfieldData>,
+    /// Height samples handed to ODE with copy=0 must outlive the geoms; we copy (1) instead.
+    bodies: Vec<Body>,
+    contacts: JointGroup,
+    space: Space,
+    world: WorldHandle,
+    surfaces: Vec<Surface>,
+    seed: std::os::raw::c_ulong,
+    /// Internal step [s] (soft contact ERP/CFM depend on it).
+    pub step_size: f64,
+    /// Contact joints created in the last step.
+    pub last_contacts: usize,
+    /// Pairs (surface class a, surface class b) that touched in the last step.
+    pub touching: Vec<(usize, usize)>,
+}
+
+// SAFETY: the ODE objects are owned exclusively by this value and used only through `&mut self`
+// (or `&self` reads); ODE per-thread data is allocated on first use by each thread
+// (`dAllocateODEDataForThread`), and the global seed is guarded by ODE_LOCK.
+unsafe impl Send for Ode {}
+
+fn ensure_thread_data() {
+    // SAFETY: allocates (once per thread; cheap afterwards) ODE's thread-local collision data.
+    unsafe { sys::dAllocateODEDataForThread(sys::dAllocateODEDataFlags_dAllocateMaskAll as _) };
+}
+
+impl Ode {
+    /// A world with gravity `g` [m/s2] along -z, QuickStep `iterations`, internal `step_size`.
+    pub fn new(g: f64, iterations: i32, step_size: f64, seed: u64) -> Self {
+        {
+            let mut n = lock();
+            if *n == 0 {
+                // SAFETY: first world of the process (or first after the last was dropped).
+                unsafe { sys::dInitODE2(0) };
+            }
+            *n += 1;
+        }
+        ensure_thread_data();
+        // SAFETY: ODE is initialised; plain constructors and setters on the new objects.
+        unsafe {
+            let world = sys::dWorldCreate();
+            sys::dWorldSetGravity(world, 0.0, 0.0, -g);
+            sys::dWorldSetQuickStepNumIterations(world, iterations);
+            sys::dWorldSetERP(world, 0.2);
+            sys::dWorldSetCFM(world, 1e-7);
+            sys::dWorldSetContactSurfaceLayer(world, 0.0005);
+            sys::dWorldSetContactMaxCorrectingVel(world, 0.5);
+            sys::dWorldSetAutoDisableFlag(world, 0);
+            let space = sys::dHashSpaceCreate(std::ptr::null_mut());
+            sys::dSpaceSetCleanup(space, 0);
+            let contacts = sys::dJointGroupCreate(0);
+            Self {
+                joints: Vec::new(),
+                geoms: Vec::new(),
+                geom_surface: Vec::new(),
+                heightfields: Vec::new(),
+                bodies: Vec::new(),
+                contacts: JointGroup(contacts),
+                space: Space(space),
+                world: WorldHandle(world),
+                surfaces: Vec::new(),
+                seed: (seed % (u32::MAX as u64)) as std::os::raw::c_ulong,
+                step_size,
+                last_contacts: 0,
+                touching: Vec::new(),
+            }
+        }
+    }
+
+    /// Register a contact surface class; geoms refer to it by the returned index.
+    pub fn add_surface(&mut self, s: Surface) -> usize {
+        self.surfaces.push(s);
+        self.surfaces.len() - 1
+    }
+
+    /// A rigid body with a box mass distribution.
+    pub fn add_body_box(
+        &mut self,
+        mass: f64,
+        size: [f64; 3],
+        pos: [f64; 3],
+        rot: &[[f64; 3]; 3],
+    ) -> BodyId {
+        // SAFETY: world alive; dMass is plain data filled by ODE.
+        unsafe {
+            let b = sys::dBodyCreate(self.world.0);
+            let mut m = sys::dMass::default();
+            sys::dMassSetBoxTotal(&mut m, mass, size[0], size[1], size[2]);
+            sys::dBodySetMass(b, &m);
+            sys::dBodySetPosition(b, pos[0], pos[1], pos[2]);
+            sys::dBodySetRotation(b, to_ode(rot).as_ptr());
+            self.bodies.push(Body(b));
+        }
+        BodyId(self.bodies.len() - 1)
+    }
+
+    /// A rigid body with a sphere mass distribution.
+    pub fn add_body_sphere(
+        &mut self,
+        mass: f64,
+        radius: f64,
+        pos: [f64; 3],
+        rot: &[[f64; 3]; 3],
+    ) -> BodyId {
+        // SAFETY: as above.
+        unsafe {
+            let b = sys::dBodyCreate(self.world.0);
+            let mut m = sys::dMass::default();
+            sys::dMassSetSphereTotal(&mut m, mass, radius);
+            sys::dBodySetMass(b, &m);
+            sys::dBodySetPosition(b, pos[0], pos[1], pos[2]);
+            sys::dBodySetRotation(b, to_ode(rot).as_ptr());
+            self.bodies.push(Body(b));
+        }
+        BodyId(self.bodies.len() - 1)
+    }
+
+    fn push_geom(
+        &mut self,
+        g: sys::dGeomID,
+        surface: usize,
+        category: u64,
+        collide: u64,
+    ) -> GeomId {
+        // SAFETY: `g` is a fresh geom in our space; its data pointer is its index (no pointer).
+        unsafe {
+            sys::dGeomSetCategoryBits(g, category as _);
+            sys::dGeomSetCollideBits(g, collide as _);
+            sys::dGeomSetData(g, self.geoms.len() as *mut c_void);
+        }
+        self.geoms.push(Geom(g));
+        self.geom_surface.push(surface);
+        GeomId(self.geoms.len() - 1)
+    }
+
+    /// A box geom, attached to `body` (at its centre) or static at `pos`, `rot`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_box(
+        &mut self,
+        body: Option<BodyId>,
+        size: [f64; 3],
+        pos: [f64; 3],
+        rot: &[[f64; 3]; 3],
+        surface: usize,
+        category: u64,
+        collide: u64,
+    ) -> GeomId {
+        // SAFETY: space alive; body index valid (we created it).
+        let g = unsafe {
+            let g = sys::dCreateBox(self.space.0, size[0], size[1], size[2]);
+            match body {
+                Some(b) => sys::dGeomSetBody(g, self.bodies[b.0].0),
+                None => {
+                    sys::dGeomSetPosition(g, pos[0], pos[1], pos[2]);
+                    sys::dGeomSetRotation(g, to_ode(rot).as_ptr());
+                }
+            }
+            g
+        };
+        self.push_geom(g, surface, category, collide)
+    }
+
+    /// A sphere geom attached to `body`.
+    pub fn add_sphere(
+        &mut self,
+        body: BodyId,
+        radius: f64,
+        surface: usize,
+        category: u64,
+        collide: u64,
+    ) -> GeomId {
+        // SAFETY: space and body alive.
+        let g = unsafe {
+            let g = sys::dCreateSphere(self.space.0, radius);
+            sys::dGeomSetBody(g, self.bodies[body.0].0);
+            g
+        };
+        self.push_geom(g, surface, category, collide)
+    }
+
+    /// A static plane `n . p = d` (n normalised by ODE).
+    pub fn add_plane(
+        &mut self,
+        n: [f64; 3],
+        d: f64,
+        surface: usize,
+        category: u64,
+        collide: u64,
+    ) -> GeomId {
+        // SAFETY: space alive.
+        let g = unsafe { sys::dCreatePlane(self.space.0, n[0], n[1], n[2], d) };
+        self.push_geom(g, surface, category, collide)
+    }
+
+    /// A static heightfield over `[-size_x/2, size_x/2] x [-size_y/2, size_y/2]` centred at
+    /// `(cx, cy)`, heights [m] row-major by world `(ix, iy)`: `h[iy * nx + ix]`, y increasing.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_heightfield(
+        &mut self,
+        heights: &[f64],
+        nx: usize,
+        ny: usize,
+        size_x: f64,
+        size_y: f64,
+        center: [f64; 2],
+        surface: usize,
+        category: u64,
+        collide: u64,
+    ) -> GeomId {
+        assert_eq!(heights.len(), nx * ny, "heightfield samples");
+        // ODE's heightfield lies in its local XZ plane, Y up, samples i along X and j along Z.
+        // We rotate +90 deg about x (local y -> world z, local z -> world -y), so sample j sits at
+        // world y = size_y/2 - j dy: row j of ODE's grid is our row ny-1-j.
+        let mut ode_h = vec![0.0f64; nx * ny];
+        for j in 0..ny {
+            for i in 0..nx {
+                ode_h[j * nx + i] = heights[(ny - 1 - j) * nx + i];
+            }
+        }
+        let (lo, hi) = heights
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &h| {
+                (a.min(h), b.max(h))
+            });
+        // SAFETY: ODE copies the samples (copy = 1); data and geom are owned by us and dropped
+        // geoms first.
+        let g = unsafe {
+            let data = sys::dGeomHeightfieldDataCreate();
+            sys::dGeomHeightfieldDataBuildDouble(
+                data,
+                ode_h.as_ptr(),
+                1,
+                size_x,
+                size_y,
+                nx as c_int,
+                ny as c_int,
+                1.0,
+                0.0,
+                1.0,
+                0,
+            );
+            sys::dGeomHeightfieldDataSetBounds(data, lo - 1.0, hi + 1.0);
+            self.heightfields.push(HeightfieldData(data));
+            let g = sys::dCreateHeightfield(self.space.0, data, 1);
+            let rot = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]];
+            sys::dGeomSetRotation(g, to_ode(&rot).as_ptr());
+            sys::dGeomSetPosition(g, center[0], center[1], 0.0);
+            g
+        };
+        self.push_geom(g, surface, category, collide)
+    }
+
+    /// A hinge between `a` and `b` at `anchor`, `axis` (world), with a velocity motor.
+    pub fn add_hinge(&mut self, a: BodyId, b: BodyId, anchor: [f64; 3], axis: [f64; 3]) -> JointId {
+        // SAFETY: world and bodies alive.
+        unsafe {
+            let j = sys::dJointCreateHinge(self.world.0, std::ptr::null_mut());
+            sys::dJointAttach(j, self.bodies[a.0].0, self.bodies[b.0].0);
+            sys::dJointSetHingeAnchor(j, anchor[0], anchor[1], anchor[2]);
+            sys::dJointSetHingeAxis(j, axis[0], axis[1], axis[2]);
+            self.joints.push(Joint(j));
+        }
+        JointId(self.joints.len() - 1)
+    }
+
+    /// A slider of `a` relative to `b` along `axis` (world): positive position = `a` moved along
+    /// `+axis` from where it is now. Limits `[lo, hi]` [m].
+    pub fn add_slider(
+        &mut self,
+        a: BodyId,
+        b: BodyId,
+        axis: [f64; 3],
+        lo: f64,
+        hi: f64,
+    ) -> JointId {
+        // SAFETY: world and bodies alive.
+        unsafe {
+            let j = sys::dJointCreateSlider(self.world.0, std::ptr::null_mut());
+            sys::dJointAttach(j, self.bodies[a.0].0, self.bodies[b.0].0);
+            sys::dJointSetSliderAxis(j, axis[0], axis[1], axis[2]);
+            sys::dJointSetSliderParam(j, sys::dParamLoStop as c_int, lo);
+            sys::dJointSetSliderParam(j, sys::dParamHiStop as c_int, hi);
+            sys::dJointSetSliderParam(j, sys::dParamStopERP as c_int, 0.8);
+            sys::dJointSetSliderParam(j, sys::dParamStopCFM as c_int, 1e-8);
+            self.joints.push(Joint(j));
+        }
+        JointId(self.joints.len() - 1)
+    }
+
+    /// A ball joint between `a` and `b` at `anchor`.
+    pub fn add_ball(&mut self, a: BodyId, b: BodyId, anchor: [f64; 3]) -> JointId {
+        // SAFETY: world and bodies alive.
+        unsafe {
+            let j = sys::dJointCreateBall(self.world.0, std::ptr::null_mut());
+            sys::dJointAttach(j, self.bodies[a.0].0, self.bodies[b.0].0);
+            sys::dJointSetBallAnchor(j, anchor[0], anchor[1], anchor[2]);
+            self.joints.push(Joint(j));
+        }
+        JointId(self.joints.len() - 1)
+    }
+
+    /// Hinge velocity motor: target rate [rad/s], max torque [N m].
+    pub fn set_hinge_motor(&mut self, j: JointId, vel: f64, fmax: f64) {
+        // SAFETY: joint alive and a hinge (our own construction).
+        unsafe {
+            sys::dJointSetHingeParam(self.joints[j.0].0, sys::dParamVel as c_int, vel);
+            sys::dJointSetHingeParam(self.joints[j.0].0, sys::dParamFMax as c_int, fmax);
+        }
+    }
+
+    /// Slider velocity motor: target speed [m/s], max force [N].
+    pub fn set_slider_motor(&mut self, j: JointId, vel: f64, fmax: f64) {
+        // SAFETY: joint alive and a slider.
+        unsafe {
+            sys::dJointSetSliderParam(self.joints[j.0].0, sys::dParamVel as c_int, vel);
+            sys::dJointSetSliderParam(self.joints[j.0].0, sys::dParamFMax as c_int, fmax);
+        }
+    }
+
+    /// Slider position [m] and rate [m/s].
+    pub fn slider(&self, j: JointId) -> (f64, f64) {
+        // SAFETY: joint alive and a slider.
+        unsafe {
+            (
+                sys::dJointGetSliderPosition(self.joints[j.0].0),
+                sys::dJointGetSliderPositionRate(self.joints[j.0].0),
+            )
+        }
+    }
+
+    /// Position [m].
+    pub fn position(&self, b: BodyId) -> [f64; 3] {
+        // SAFETY: body alive; ODE returns a pointer to 3 (4) dReals owned by the body.
+        unsafe { read3(sys::dBodyGetPosition(self.bodies[b.0].0)) }
+    }
+
+    /// Rotation matrix, row-major.
+    pub fn rotation(&self, b: BodyId) -> [[f64; 3]; 3] {
+        // SAFETY: body alive; ODE returns a pointer to a dMatrix3 (12 dReals).
+        unsafe {
+            let r = std::slice::from_raw_parts(sys::dBodyGetRotation(self.bodies[b.0].0), 12);
+            [[r[0], r[1], r[2]], [r[4], r[5], r[6]], [r[8], r[9], r[10]]]
+        }
+    }
+
+    /// Linear velocity [m/s].
+    pub fn linear_velocity(&self, b: BodyId) -> [f64; 3] {
+        // SAFETY: body alive.
+        unsafe { read3(sys::dBodyGetLinearVel(self.bodies[b.0].0)) }
+    }
+
+    /// Angular velocity [rad/s] in the world frame.
+    pub fn angular_velocity(&self, b: BodyId) -> [f64; 3] {
+        // SAFETY: body alive.
+        unsafe { read3(sys::dBodyGetAngularVel(self.bodies[b.0].0)) }
+    }
+
+    /// Kinetic energy [J] of all bodies.
+    pub fn body_count(&self) -> usize {
+        self.bodies.len()
+    }
+
+    /// Full state of body `b`: position, quaternion, linear and angular velocity (13 numbers).
+    pub fn body_state(&self, b: BodyId) -> [f64; 13] {
+        // SAFETY: body alive; pointers to 3 or 4 dReals.
+        unsafe {
+            let id = self.bodies[b.0].0;
+            let p = read3(sys::dBodyGetPosition(id));
+            let q = std::slice::from_raw_parts(sys::dBodyGetQuaternion(id), 4);
+            let v = read3(sys::dBodyGetLinearVel(id));
+            let w = read3(sys::dBodyGetAngularVel(id));
+            [
+                p[0], p[1], p[2], q[0], q[1], q[2], q[3], v[0], v[1], v[2], w[0], w[1], w[2],
+            ]
+        }
+    }
+
+    /// Restore what [`Ode::body_state`] gave.
+    pub fn set_body_state(&mut self, b: BodyId, s: &[f64; 13]) {
+        // SAFETY: body alive; dQuaternion is 4 dReals.
+        unsafe {
+            let id = self.bodies[b.0].0;
+            sys::dBodySetPosition(id, s[0], s[1], s[2]);
+            let q: sys::dQuaternion = [s[3], s[4], s[5], s[6]];
+            sys::dBodySetQuaternion(id, q.as_ptr());
+            sys::dBodySetLinearVel(id, s[7], s[8], s[9]);
+            sys::dBodySetAngularVel(id, s[10], s[11], s[12]);
+        }
+    }
+
+    /// QuickStep's random seed (part of the state for bit-identical restores).
+    pub fn seed(&self) -> u64 {
+        self.seed as u64
+    }
+
+    /// Set the seed.
+    pub fn set_seed(&mut self, s: u64) {
+        self.seed = s as std::os::raw::c_ulong;
+    }
+
+    /// One internal step: collide (soft contacts from the surfaces), QuickStep, clear contacts.
+    pub fn step(&mut self) {
+        ensure_thread_data();
+        let mut ctx = CollideCtx {
+            world: self.world.0,
+            group: self.contacts.0,
+            surfaces: &self.surfaces,
+            geom_surface: &self.geom_surface,
+            h: self.step_size,
+            count: 0,
+            touching: std::mem::take(&mut self.touching),
+            panicked: false,
+        };
+        ctx.touching.clear();
+        let guard = lock();
+        // SAFETY: `ctx` outlives the call; the callback only reads it through the data pointer
+        // and creates contact joints in our group. The global seed is installed under the lock
+        // and read back after the step, so it is this world's alone.
+        unsafe {
+            sys::dSpaceCollide(
+                self.space.0,
+                &mut ctx as *mut CollideCtx as *mut c_void,
+                Some(near_callback),
+            );
+            sys::dRandSetSeed(self.seed);
+            sys::dWorldQuickStep(self.world.0, self.step_size);
+            self.seed = sys::dRandGetSeed();
+            sys::dJointGroupEmpty(self.contacts.0);
+        }
+        drop(guard);
+        assert!(!ctx.panicked, "panic in the ODE collision callback");
+        self.last_contacts = ctx.count;
+        self.touching = ctx.touching;
+    }
+}
+
+struct CollideCtx<'a> {
+    world: sys::dWorldID,
+    group: sys::dJointGroupID,
+    surfaces: &'a [Surface],
+    geom_surface: &'a [usize],
+    h: f64,
+    count: usize,
+    touching: Vec<(usize, usize)>,
+    panicked: bool,
+}
+
+const MAX_CONTACTS: usize = 8;
+
+unsafe extern "C" fn near_callback(data: *mut c_void, o1: sys::dGeomID, o2: sys::dGeomID) {
+    // SAFETY: `data` is the CollideCtx passed to dSpaceCollide by `Ode::step`, alive for the call.
+    let ctx = unsafe { &mut *(data as *mut CollideCtx) };
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        // SAFETY: o1, o2 are geoms of our space handed to us by ODE during dSpaceCollide.
+        unsafe { collide_pair(ctx, o1, o2) }
+    }));
+    if r.is_err() {
+        ctx.panicked = true;
+    }
+}
+
+unsafe fn collide_pair(ctx: &mut CollideCtx, o1: sys::dGeomID, o2: sys::dGeomID) {
+    // SAFETY: valid geoms (see caller); bodies may be NULL for static geoms.
+    unsafe {
+        let b1 = sys::dGeomGetBody(o1);
+        let b2 = sys::dGeomGetBody(o2);
+        if !b1.is_null()
+            && !b2.is_null()
+            && sys::dAreConnectedExcluding(b1, b2, sys::dJointType_dJointTypeContact as c_int) != 0
+        {
+            return;
+        }
+        let i1 = sys::dGeomGetData(o1) as usize;
+        let i2 = sys::dGeomGetData(o2) as usize;
+        let s1 = ctx.geom_surface[i1];
+        let s2 = ctx.geom_surface[i2];
+        let (a, b) = (ctx.surfaces[s1], ctx.surfaces[s2]);
+        let mut contacts: [sys::dContact; MAX_CONTACTS] = std::mem::zeroed();
+        let n = sys::dCollide(
+            o1,
+            o2,
+            MAX_CONTACTS as c_int,
+            &mut contacts[0].geom,
+            std::mem::size_of::<sys::dContact>() as c_int,
+        );
+        if n <= 0 {
+            return;
+        }
+        ctx.touching.push((s1.min(s2), s1.max(s2)));
+        // Soft contact (Gazebo's kp/kd -> ERP/CFM): springs in series, dampers in parallel.
+        let kp = 1.0 / (1.0 / a.kp + 1.0 / b.kp);
+        let kd = a.kd + b.kd;
+        let h = ctx.h;
+        let erp = h * kp / (h * kp + kd);
+        let cfm = 1.0 / (h * kp + kd);
+        let mu = (a.mu * b.mu).sqrt();
+        for c in contacts.iter_mut().take(n as usize) {
+            c.surface.mode =
+                (sys::dContactApprox1 | sys::dContactSoftERP | sys::dContactSoftCFM) as c_int;
+            c.surface.mu = mu;
+            c.surface.soft_erp = erp;
+            c.surface.soft_cfm = cfm;
+            let j = sys::dJointCreateContact(ctx.world, ctx.group, c);
+            sys::dJointAttach(j, b1, b2);
+            ctx.count += 1;
+        }
+    }
+}
+
+unsafe fn read3(p: *const f64) -> [f64; 3] {
+    // SAFETY: ODE vectors are at least 3 dReals.
+    unsafe { [*p, *p.add(1), *p.add(2)] }
+}
+
+fn to_ode(r: &[[f64; 3]; 3]) -> [f64; 12] {
+    [
+        r[0][0], r[0][1], r[0][2], 0.0, r[1][0], r[1][1], r[1][2], 0.0, r[2][0], r[2][1], r[2][2],
+        0.0,
+    ]
+}
+
+/// ODE's configuration string (features and precision).
+pub fn configuration() -> String {
+    // SAFETY: returns a static NUL-terminated string.
+    unsafe { std::ffi::CStr::from_ptr(sys::dGetConfiguration()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// True if ODE was built with `token` (e.g. `ODE_double_precision`).
+pub fn has_configuration(token: &str) -> bool {
+    let c = std::ffi::CString::new(token).expect("no NUL");
+    // SAFETY: valid C string; ODE only reads it.
+    unsafe { sys::dCheckConfiguration(c.as_ptr()) != 0 }
+}

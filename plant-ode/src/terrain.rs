@@ -1,0 +1,348 @@
+//! Terrain descriptions (serde, shared with scenario files) and their ground-height functions.
+
+use crate::{PlantError, rng::Rng};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// One inclined plank (a static box), as in the paper's second experiment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Plank {
+    /// Centre of the top face, x [m] (world).
+    pub x: f64,
+    /// Centre of the top face, y [m].
+    pub y: f64,
+    /// Height of the top face's centre [m].
+    #[serde(default)]
+    pub z: f64,
+    /// Length along x [m].
+    #[serde(default = "default_plank_length")]
+    pub length: f64,
+    /// Width along y [m].
+    #[serde(default = "default_plank_width")]
+    pub width: f64,
+    /// Slope about y [deg] (REP-103 pitch: positive lowers the +x end).
+    #[serde(default)]
+    pub pitch_deg: f64,
+    /// Slope about x [deg].
+    #[serde(default)]
+    pub roll_deg: f64,
+}
+
+fn default_plank_length() -> f64 {
+    1.0
+}
+fn default_plank_width() -> f64 {
+    0.5
+}
+
+/// The ground.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Terrain {
+    /// The plane z = 0.
+    Flat,
+    /// A plane through the origin tilted by roll and pitch [deg] (ZYX, REP-103).
+    Tilted {
+        /// Roll [deg].
+        roll_deg: f64,
+        /// Pitch [deg].
+        pitch_deg: f64,
+    },
+    /// Flat ground plus inclined planks.
+    Planks {
+        /// The planks.
+        planks: Vec<Plank>,
+    },
+    /// A heightfield of seeded smooth noise (a sum of `waves` plane waves with random
+    /// directions and phases).
+    Procedural {
+        /// Size along x [m].
+        size_x: f64,
+        /// Size along y [m].
+        size_y: f64,
+        /// Centre x [m].
+        #[serde(default)]
+        center_x: f64,
+        /// Centre y [m].
+        #[serde(default)]
+        center_y: f64,
+        /// Grid spacing [m].
+        #[serde(default = "default_cell")]
+        cell: f64,
+        /// Peak amplitude of each wave [m].
+        amplitude: f64,
+        /// Shortest wavelength [m] (waves span 1x to 2x of it).
+        wavelength: f64,
+        /// Number of waves.
+        #[serde(default = "default_waves")]
+        waves: usize,
+        /// Seed.
+        #[serde(default)]
+        seed: u64,
+    },
+    /// A heightfield from a grayscale PNG (like Gazebo's heightmap worlds): black = 0,
+    /// white = `height` [m]; the image spans `size_x` by `size_y`, row 0 at +y.
+    Png {
+        /// The image (relative to the scenario file).
+        path: PathBuf,
+        /// Size along x [m].
+        size_x: f64,
+        /// Size along y [m].
+        size_y: f64,
+        /// Height of white [m].
+        height: f64,
+        /// Centre x [m].
+        #[serde(default)]
+        center_x: f64,
+        /// Centre y [m].
+        #[serde(default)]
+        center_y: f64,
+    },
+}
+
+fn default_cell() -> f64 {
+    0.05
+}
+fn default_waves() -> usize {
+    6
+}
+
+/// A sampled height grid: `h[iy * nx + ix]` at `x = x0 + ix * dx`, `y = y0 + iy * dy`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    /// Samples along x.
+    pub nx: usize,
+    /// Samples along y.
+    pub ny: usize,
+    /// Lowest x [m].
+    pub x0: f64,
+    /// Lowest y [m].
+    pub y0: f64,
+    /// Spacing x [m].
+    pub dx: f64,
+    /// Spacing y [m].
+    pub dy: f64,
+    /// Heights [m].
+    pub h: Vec<f64>,
+}
+
+impl Grid {
+    /// Bilinear height at `(x, y)` (clamped to the grid).
+    pub fn height(&self, x: f64, y: f64) -> f64 {
+        let fx = ((x - self.x0) / self.dx).clamp(0.0, (self.nx - 1) as f64);
+        let fy = ((y - self.y0) / self.dy).clamp(0.0, (self.ny - 1) as f64);
+        let ix = (fx.floor() as usize).min(self.nx - 2);
+        let iy = (fy.floor() as usize).min(self.ny - 2);
+        let (tx, ty) = (fx - ix as f64, fy - iy as f64);
+        let at = |i: usize, j: usize| self.h[j * self.nx + i];
+        let a = at(ix, iy) * (1.0 - tx) + at(ix + 1, iy) * tx;
+        let b = at(ix, iy + 1) * (1.0 - tx) + at(ix + 1, iy + 1) * tx;
+        a * (1.0 - ty) + b * ty
+    }
+
+    /// Largest slope [rad] between neighbouring samples.
+    pub fn max_slope(&self) -> f64 {
+        let mut m: f64 = 0.0;
+        for j in 0..self.ny {
+            for i in 0..self.nx {
+                let h = self.h[j * self.nx + i];
+                if i + 1 < self.nx {
+                    m = m.max(((self.h[j * self.nx + i + 1] - h) / self.dx).abs());
+                }
+                if j + 1 < self.ny {
+                    m = m.max(((self.h[(j + 1) * self.nx + i] - h) / self.dy).abs());
+                }
+            }
+        }
+        m.atan()
+    }
+}
+
+/// A terrain ready to build: analytic, or sampled.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Ground {
+    /// Plane with unit normal n through the origin.
+    Plane {
+        /// Unit normal.
+        n: [f64; 3],
+    },
+    /// Flat plus planks.
+    Planks(Vec<Plank>),
+    /// A grid.
+    Grid(Grid),
+}
+
+impl Terrain {
+    /// Sample or set up the terrain. `base` resolves relative PNG paths.
+    pub fn ground(&self, base: Option<&std::path::Path>) -> Result<Ground, PlantError> {
+        Ok(match self {
+            Terrain::Flat => Ground::Plane { n: [0.0, 0.0, 1.0] },
+            Terrain::Tilted {
+                roll_deg,
+                pitch_deg,
+            } => {
+                let r = controller::frame::matrix_from_euler(
+                    roll_deg.to_radians(),
+                    pitch_deg.to_radians(),
+                    0.0,
+                );
+                Ground::Plane {
+                    n: [r[0][2], r[1][2], r[2][2]],
+                }
+            }
+            Terrain::Planks { planks } => Ground::Planks(planks.clone()),
+            Terrain::Procedural {
+                size_x,
+                size_y,
+                center_x,
+                center_y,
+                cell,
+                amplitude,
+                wavelength,
+                waves,
+                seed,
+            } => {
+                if !(*cell > 0.0 && *size_x > 2.0 * cell && *size_y > 2.0 * cell) {
+                    return Err(PlantError::Config(format!(
+                        "terrain.procedural: size {size_x} x {size_y} m must span at least two cells of {cell} m"
+                    )));
+                }
+                let nx = (size_x / cell).round() as usize + 1;
+                let ny = (size_y / cell).round() as usize + 1;
+                let mut rng = Rng(*seed ^ 0x7465_7272_6169_6e00);
+                let comps: Vec<(f64, f64, f64, f64)> = (0..*waves)
+                    .map(|_| {
+                        let dir = rng.uniform() * std::f64::consts::TAU;
+                        let lambda = wavelength * (1.0 + rng.uniform());
+                        let phase = rng.uniform() * std::f64::consts::TAU;
+                        let amp = amplitude * (0.5 + 0.5 * rng.uniform());
+                        (dir, lambda, phase, amp)
+                    })
+                    .collect();
+                let (x0, y0) = (center_x - size_x / 2.0, center_y - size_y / 2.0);
+                let (dx, dy) = (size_x / (nx - 1) as f64, size_y / (ny - 1) as f64);
+                let mut h = vec![0.0; nx * ny];
+                for j in 0..ny {
+                    for i in 0..nx {
+                        let (x, y) = (x0 + i as f64 * dx, y0 + j as f64 * dy);
+                        h[j * nx + i] = comps
+                            .iter()
+                            .map(|&(d, l, p, a)| {
+                                a * ((x * d.cos() + y * d.sin()) * std::f64::consts::TAU / l + p)
+                                    .sin()
+                            })
+                            .sum::<f64>();
+                    }
+                }
+                Ground::Grid(Grid {
+                    nx,
+                    ny,
+                    x0,
+                    y0,
+                    dx,
+                    dy,
+                    h,
+                })
+            }
+            Terrain::Png {
+                path,
+                size_x,
+                size_y,
+                height,
+                center_x,
+                center_y,
+            } => {
+                let full = match base {
+                    Some(b) if path.is_relative() => b.join(path),
+                    _ => path.clone(),
+                };
+                let (w, hgt, px) = read_gray_png(&full)?;
+                let (nx, ny) = (w, hgt);
+                if nx < 2 || ny < 2 {
+                    return Err(PlantError::Config(format!(
+                        "{}: image must be at least 2 x 2 pixels",
+                        full.display()
+                    )));
+                }
+                let (x0, y0) = (center_x - size_x / 2.0, center_y - size_y / 2.0);
+                let (dx, dy) = (size_x / (nx - 1) as f64, size_y / (ny - 1) as f64);
+                let mut h = vec![0.0; nx * ny];
+                for j in 0..ny {
+                    for i in 0..nx {
+                        // image row 0 is the far (+y) edge
+                        h[j * nx + i] = px[(ny - 1 - j) * nx + i] * height;
+                    }
+                }
+                Ground::Grid(Grid {
+                    nx,
+                    ny,
+                    x0,
+                    y0,
+                    dx,
+                    dy,
+                    h,
+                })
+            }
+        })
+    }
+}
+
+impl Ground {
+    /// Ground height [m] at `(x, y)` (top of the highest surface there).
+    pub fn height(&self, x: f64, y: f64) -> f64 {
+        match self {
+            Ground::Plane { n } => -(n[0] * x + n[1] * y) / n[2],
+            Ground::Planks(planks) => planks
+                .iter()
+                .filter_map(|p| {
+                    let r = controller::frame::matrix_from_euler(
+                        p.roll_deg.to_radians(),
+                        p.pitch_deg.to_radians(),
+                        0.0,
+                    );
+                    // top plane through (p.x, p.y, p.z) with normal R z
+                    let n = [r[0][2], r[1][2], r[2][2]];
+                    // local coordinates along the plank's x and y axes
+                    let (ux, uy) = (x - p.x, y - p.y);
+                    let lx = ux * r[0][0] + uy * r[1][0];
+                    let ly = ux * r[0][1] + uy * r[1][1];
+                    (lx.abs() <= p.length / 2.0 && ly.abs() <= p.width / 2.0)
+                        .then(|| p.z - (n[0] * ux + n[1] * uy) / n[2])
+                })
+                .fold(0.0, f64::max),
+            Ground::Grid(g) => g.height(x, y),
+        }
+    }
+}
+
+/// Gray levels in [0, 1], row-major, row 0 at the top of the image.
+fn read_gray_png(path: &std::path::Path) -> Result<(usize, usize, Vec<f64>), PlantError> {
+    let err = |m: String| PlantError::Config(format!("{}: {m}", path.display()));
+    let file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
+    let mut dec = png::Decoder::new(std::io::BufReader::new(file));
+    dec.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
+    let mut reader = dec.read_info().map_err(|e| err(e.to_string()))?;
+    let size = reader
+        .output_buffer_size()
+        .ok_or_else(|| err("image too large".into()))?;
+    let mut buf = vec![0; size];
+    let info = reader
+        .next_frame(&mut buf)
+        .map_err(|e| err(e.to_string()))?;
+    let (w, h) = (info.width as usize, info.height as usize);
+    let ch = match info.color_type {
+        png::ColorType::Grayscale => 1,
+        png::ColorType::GrayscaleAlpha => 2,
+        png::ColorType::Rgb => 3,
+        png::ColorType::Rgba => 4,
+        png::ColorType::Indexed => return Err(err("indexed PNG not expanded".into())),
+    };
+    let px = (0..w * h)
+        .map(|k| {
+            let p = &buf[k * ch..k * ch + ch.min(3)];
+            p.iter().map(|&v| v as f64).sum::<f64>() / (p.len() as f64 * 255.0)
+        })
+        .collect();
+    Ok((w, h, px))
+}

@@ -1,0 +1,224 @@
+//! Physics checks of the ODE world (release profile: `tests/run`).
+
+use controller::Pid;
+use plant_ode::{Plant, PlantConfig, Terrain};
+
+const PAPER: [[f64; 2]; 3] = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]];
+
+fn config(terrain: Terrain) -> PlantConfig {
+    PlantConfig {
+        terrain,
+        robots: PAPER.to_vec(),
+        robot: Default::default(),
+        payload: Default::default(),
+        imu: Default::default(),
+        physics: Default::default(),
+        start: [0.0, 0.0, 0.0],
+        initial_length: 0.125,
+    }
+}
+
+fn pids(n: usize) -> Vec<Pid> {
+    (0..n)
+        .map(|_| Pid {
+            force_bias: 21.0,
+            ..Default::default()
+        })
+        .collect()
+}
+
+/// Hold every piston at `target` for `seconds`; returns the max payload tilt [deg] over the
+/// last `window` seconds.
+fn hold(plant: &mut Plant, target: f64, seconds: f64, window: f64, v: f64) -> f64 {
+    let mut pid = pids(plant.robot_count());
+    let mut worst: f64 = 0.0;
+    let dt = 0.001;
+    let n = (seconds / dt).round() as usize;
+    for k in 0..n {
+        for (i, p) in pid.iter_mut().enumerate() {
+            let s = plant.robot(i);
+            let f = p.update(target, s.piston_length, s.piston_velocity, dt);
+            plant.set_inputs(i, f, v, 0.0);
+        }
+        plant.step(dt).unwrap_or_else(|e| panic!("fault: {e}"));
+        if (k as f64) * dt >= seconds - window {
+            let (r, p, _) = plant.payload_orientation();
+            worst = worst.max(r.hypot(p).to_degrees());
+        }
+    }
+    worst
+}
+
+#[test]
+fn flat_ground_with_pistons_at_the_mean_keeps_the_payload_level() {
+    let mut plant = Plant::new(config(Terrain::Flat), None).unwrap();
+    let worst = hold(&mut plant, 0.125, 6.0, 2.0, 0.0);
+    let (r, p, _) = plant.payload_orientation();
+    eprintln!("final roll {} pitch {} deg", r.to_degrees(), p.to_degrees());
+    for i in 0..3 {
+        let s = plant.robot(i);
+        assert!(
+            (s.piston_length - 0.125).abs() < 1e-3,
+            "robot {i} length {}",
+            s.piston_length
+        );
+    }
+    assert!(worst < 0.01, "payload tilt {worst} deg");
+}
+
+#[test]
+fn tilted_plane_payload_follows_the_ground() {
+    for (roll, pitch) in [(5.0, 0.0), (0.0, 5.0)] {
+        let mut plant = Plant::new(
+            config(Terrain::Tilted {
+                roll_deg: roll,
+                pitch_deg: pitch,
+            }),
+            None,
+        )
+        .unwrap();
+        hold(&mut plant, 0.125, 6.0, 1.0, 0.0);
+        let (r, p, _) = plant.payload_orientation();
+        assert!(
+            (r.to_degrees() - roll).abs() < 0.2,
+            "roll {} vs ground {roll}",
+            r.to_degrees()
+        );
+        assert!(
+            (p.to_degrees() - pitch).abs() < 0.2,
+            "pitch {} vs ground {pitch}",
+            p.to_degrees()
+        );
+        for i in 0..3 {
+            let s = plant.robot(i);
+            assert!(
+                (s.roll.to_degrees() - roll).abs() < 0.3
+                    && (s.pitch.to_degrees() - pitch).abs() < 0.3
+            );
+        }
+    }
+}
+
+#[test]
+fn a_constant_force_drives_the_piston_to_its_stroke_limit() {
+    let mut plant = Plant::new(config(Terrain::Flat), None).unwrap();
+    let stroke = plant.config().robot.stroke;
+    let vmax = plant.config().robot.piston_max_speed;
+    let mut max_speed: f64 = 0.0;
+    for _ in 0..12_000 {
+        for i in 0..3 {
+            plant.set_inputs(i, 80.0, 0.0, 0.0);
+        }
+        plant.step(0.001).unwrap();
+        max_speed = max_speed.max(plant.robot(0).piston_velocity);
+    }
+    for i in 0..3 {
+        let s = plant.robot(i);
+        assert!(
+            (s.piston_length - stroke).abs() < 2e-3,
+            "robot {i} at {} m",
+            s.piston_length
+        );
+        assert!(
+            s.piston_velocity.abs() < 1e-3,
+            "robot {i} still moving at {} m/s",
+            s.piston_velocity
+        );
+    }
+    assert!(
+        max_speed <= vmax * 1.05,
+        "piston ran at {max_speed} m/s, limit {vmax}"
+    );
+    // and retracting with a negative force reaches 0
+    for _ in 0..12_000 {
+        for i in 0..3 {
+            plant.set_inputs(i, -80.0, 0.0, 0.0);
+        }
+        plant.step(0.001).unwrap();
+    }
+    assert!(
+        plant.robot(0).piston_length.abs() < 2e-3,
+        "{}",
+        plant.robot(0).piston_length
+    );
+}
+
+fn procedural() -> Terrain {
+    Terrain::Procedural {
+        size_x: 12.0,
+        size_y: 6.0,
+        center_x: 4.0,
+        center_y: 0.0,
+        cell: 0.05,
+        amplitude: 0.03,
+        wavelength: 3.0,
+        waves: 6,
+        seed: 7,
+    }
+}
+
+/// Drive the team straight along +x at `v` for `seconds` with heading and lane feedback,
+/// pistons held at the mean; returns the IMU trace and checks wheels stay on the ground.
+fn drive(seconds: f64, v: f64) -> Vec<(f64, f64)> {
+    let mut plant = Plant::new(config(procedural()), None).unwrap();
+    let mut pid = pids(3);
+    let mut trace = Vec::new();
+    let dt = 0.001;
+    let lanes: Vec<f64> = PAPER.iter().map(|p| p[1]).collect();
+    for k in 0..(seconds / dt) as usize {
+        let go = if k as f64 * dt > 2.0 { v } else { 0.0 };
+        for i in 0..3 {
+            let s = plant.robot(i);
+            let f = pid[i].update(0.125, s.piston_length, s.piston_velocity, dt);
+            let omega = -2.0 * s.yaw - 2.0 * (s.y - lanes[i]);
+            plant.set_inputs(i, f, go, omega);
+        }
+        plant
+            .step(dt)
+            .unwrap_or_else(|e| panic!("fault at step {k}: {e}"));
+        trace.push(plant.imu());
+        if k % 100 == 0 {
+            for i in 0..3 {
+                for w in plant.wheel_positions(i) {
+                    let g = plant.ground().height(w[0], w[1]);
+                    assert!(
+                        w[2] > g + 0.02,
+                        "robot {i} wheel sank to {} m above ground at t = {}",
+                        w[2] - g,
+                        plant.time()
+                    );
+                }
+            }
+        }
+    }
+    let p = plant.payload_position();
+    assert!(
+        p[0] > v * (seconds - 2.0) * 0.8,
+        "team only reached x = {}",
+        p[0]
+    );
+    trace
+}
+
+#[test]
+fn team_drives_60_s_over_the_heightfield_without_blowing_up_or_dropping_the_payload() {
+    let trace = drive(60.0, 0.08);
+    let max = trace.iter().map(|(r, p)| r.hypot(*p)).fold(0.0, f64::max);
+    assert!(
+        max.to_degrees() > 0.1,
+        "terrain should tilt the uncontrolled payload"
+    );
+    assert!(max.to_degrees() < 20.0);
+}
+
+#[test]
+fn same_seed_gives_bit_identical_sensor_traces() {
+    let a = drive(5.0, 0.08);
+    let b = drive(5.0, 0.08);
+    assert_eq!(a.len(), b.len());
+    assert!(
+        a.iter()
+            .zip(&b)
+            .all(|(x, y)| x.0.to_bits() == y.0.to_bits() && x.1.to_bits() == y.1.to_bits())
+    );
+}
