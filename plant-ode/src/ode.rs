@@ -493,6 +493,7 @@ impl Ode {
     }
 
     /// QuickStep's random seed (part of the state for bit-identical restores).
+    #[allow(clippy::unnecessary_cast)] // c_ulong is not u64 on every platform
     pub fn seed(&self) -> u64 {
         self.seed as u64
     }
