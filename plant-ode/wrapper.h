@@ -1,1 +1,2 @@
 #include <ode/ode.h>
+#include <ode/threading_impl.h>

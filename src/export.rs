@@ -41,6 +41,7 @@ pub fn write_fmu(
     out_dir: &Path,
     md: &ModelDescription,
     library: &Path,
+    extra_binaries: &[(String, Vec<u8>)],
     resources: &[(String, Vec<u8>)],
 ) -> Result<PathBuf, Error> {
     let identifier = &md
@@ -69,6 +70,14 @@ pub fn write_fmu(
     )
     .map_err(zerr)?;
     zip.write_all(&so).map_err(|e| Error::io(&tmp, e))?;
+    for (name, bytes) in extra_binaries {
+        zip.start_file(
+            format!("binaries/linux64/{name}"),
+            opts.unix_permissions(0o755),
+        )
+        .map_err(zerr)?;
+        zip.write_all(bytes).map_err(|e| Error::io(&tmp, e))?;
+    }
     for (name, bytes) in resources {
         zip.start_file(format!("resources/{name}"), opts)
             .map_err(zerr)?;
@@ -84,5 +93,82 @@ pub fn export_payload_leveler(out_dir: &Path, lib_dir: Option<&Path>) -> Result<
     let md = fmu::describe::<payload_leveler::PayloadLeveler>(&())
         .map_err(|e| Error::Invalid(e.to_string()))?;
     let lib = find_library("PayloadLeveler", lib_dir)?;
-    write_fmu(out_dir, &md, &lib, &[])
+    write_fmu(out_dir, &md, &lib, &[], &[])
+}
+
+/// The shared libraries `library` loads from outside the system's base (here: ODE and libccd),
+/// found with `ldd`, as (file name, bytes) to ship beside it.
+fn bundled_dependencies(library: &Path, names: &[&str]) -> Result<Vec<(String, Vec<u8>)>, Error> {
+    let out = std::process::Command::new("ldd")
+        .arg(library)
+        .output()
+        .map_err(|e| Error::io(Path::new("ldd"), e))?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mut found = Vec::new();
+    for name in names {
+        let path = text
+            .lines()
+            .filter_map(|l| l.split_once("=>"))
+            .find(|(lhs, _)| lhs.trim() == *name)
+            .and_then(|(_, rhs)| rhs.split_whitespace().next())
+            .filter(|p| p.starts_with('/'))
+            .ok_or_else(|| {
+                Error::Invalid(format!(
+                    "{}: `ldd` does not resolve {name} (is libode-dev installed?)",
+                    library.display()
+                ))
+            })?;
+        let bytes = std::fs::read(path).map_err(|e| Error::io(Path::new(path), e))?;
+        found.push((name.to_string(), bytes));
+    }
+    Ok(found)
+}
+
+/// Export `TransportPlant.fmu` for `scenario` into `out_dir`: the plant configuration goes to
+/// `resources/plant.toml`, every built-in scenario with the same number of robots to
+/// `resources/scenarios/<name>.toml`, and `libode.so.8` + `libccd.so.2` beside the binary.
+pub fn export_transport_plant(
+    out_dir: &Path,
+    scenario: &crate::scenario::Scenario,
+    lib_dir: Option<&Path>,
+) -> Result<PathBuf, Error> {
+    use plant_ode::fmu_model::{Config, TransportPlant};
+    let mut plant = scenario.plant_config();
+    let mut resources = Vec::new();
+    if let plant_ode::Terrain::Png { path, .. } = &mut plant.terrain {
+        let full = match &scenario.base_dir {
+            Some(b) if path.is_relative() => b.join(&*path),
+            _ => path.clone(),
+        };
+        let bytes = std::fs::read(&full).map_err(|e| Error::io(&full, e))?;
+        let name = format!(
+            "terrain-{}",
+            full.file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        );
+        resources.push((name.clone(), bytes));
+        *path = PathBuf::from(name);
+    }
+    let cfg = Config {
+        plant: plant.clone(),
+        resources: None,
+    };
+    let md = fmu::describe::<TransportPlant>(&cfg).map_err(|e| Error::Invalid(e.to_string()))?;
+    let toml_of = |p: &plant_ode::PlantConfig| {
+        toml::to_string(p).map_err(|e| Error::Invalid(format!("plant configuration to TOML: {e}")))
+    };
+    resources.push(("plant.toml".into(), toml_of(&plant)?.into_bytes()));
+    for name in crate::scenario::Scenario::builtin_names() {
+        let s = crate::scenario::Scenario::load(&name)?;
+        if s.robots.len() == plant.robots.len() {
+            resources.push((
+                format!("scenarios/{name}.toml"),
+                toml_of(&s.plant_config())?.into_bytes(),
+            ));
+        }
+    }
+    let lib = find_library("TransportPlant", lib_dir)?;
+    let deps = bundled_dependencies(&lib, &["libode.so.8", "libccd.so.2"])?;
+    write_fmu(out_dir, &md, &lib, &deps, &resources)
 }

@@ -5,8 +5,13 @@
 //! piston forces -> plant.
 
 pub mod export;
+pub mod fmu_plant;
 pub mod importer;
 pub mod info;
+pub mod plots;
+pub mod run;
+pub mod scenario;
+pub mod sim;
 
 use std::path::{Path, PathBuf};
 
@@ -32,6 +37,14 @@ pub enum Error {
     /// Import failure.
     #[error(transparent)]
     Import(#[from] importer::ImportError),
+    /// A scenario file is wrong (the message has the line and column, or the field).
+    #[error("{source_name}: {message}")]
+    Scenario {
+        /// The file.
+        source_name: String,
+        /// What is wrong.
+        message: String,
+    },
     /// Anything else that is invalid, with the reason.
     #[error("{0}")]
     Invalid(String),
@@ -45,4 +58,10 @@ impl Error {
             source,
         }
     }
+}
+
+/// Set by Ctrl-C (the CLI installs the handler): a running `run` stops, flushes and reports.
+pub fn interrupt_flag() -> &'static std::sync::atomic::AtomicBool {
+    static FLAG: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    &FLAG
 }

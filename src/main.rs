@@ -15,14 +15,41 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Write PayloadLeveler.fmu (FMI 2.0 Co-Simulation, linux64) into DIR.
+    /// Run a scenario (built-in name or .toml file): writes DIR/run.csv, DIR/metrics.json and
+    /// PNG plots, prints a one-line summary. Exits non-zero if the run stopped on a fault.
+    Run {
+        /// Built-in scenario name (see `levelsim scenarios`) or a scenario file.
+        scenario: String,
+        /// Output folder (default: out/<scenario>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Plant: the linked-in ODE world, or TransportPlant.fmu through the importer.
+        #[arg(long, value_enum)]
+        plant: Option<PlantArg>,
+        /// Controller: PayloadLeveler.fmu per robot, or the same model as a Rust library.
+        #[arg(long, value_enum)]
+        controller: Option<ControllerArg>,
+        /// Order of exchange within a step.
+        #[arg(long, value_enum)]
+        exchange: Option<ExchangeArg>,
+        /// Skip the PNG plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// List the built-in scenarios.
+    Scenarios,
+    /// Write PayloadLeveler.fmu and TransportPlant.fmu (FMI 2.0 CS, linux64) into DIR.
     Export {
         /// Output folder.
         #[arg(long, default_value = "target/fmu")]
         out: PathBuf,
-        /// Folder holding libPayloadLeveler.so (default: next to this executable).
+        /// Folder holding libPayloadLeveler.so / libTransportPlant.so (default: next to this
+        /// executable).
         #[arg(long)]
         lib_dir: Option<PathBuf>,
+        /// Scenario whose plant TransportPlant.fmu carries (it fixes the robot count).
+        #[arg(long, default_value = "heightmap")]
+        scenario: String,
     },
     /// Print an FMU's summary (like `fmpy info`).
     Info {
@@ -32,6 +59,22 @@ enum Command {
         #[arg(long)]
         load: bool,
     },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum PlantArg {
+    Native,
+    Fmu,
+}
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ControllerArg {
+    Fmu,
+    Library,
+}
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ExchangeArg {
+    GaussSeidel,
+    Jacobi,
 }
 
 fn main() -> ExitCode {
@@ -47,8 +90,72 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<(), levelsim::Error> {
     match cli.command {
-        Command::Export { out, lib_dir } => {
+        Command::Run {
+            scenario,
+            out,
+            plant,
+            controller,
+            exchange,
+            no_plots,
+        } => {
+            use levelsim::scenario::{ControllerImpl, Exchange, PlantImpl, Scenario};
+            let sc = Scenario::load(&scenario)?;
+            if let Some(w) = sc.envelope_warning() {
+                eprintln!("levelsim: warning: {}: {w}", sc.name);
+            }
+            let out = out.unwrap_or_else(|| levelsim::run::default_out(&sc.name));
+            let _ = ctrlc::set_handler(|| {
+                levelsim::interrupt_flag().store(true, std::sync::atomic::Ordering::Relaxed)
+            });
+            let opts = levelsim::run::RunOptions {
+                out: out.clone(),
+                progress: true,
+                plots: !no_plots,
+                sim: levelsim::sim::Options {
+                    fmu_dir: None,
+                    plant: plant.map(|p| match p {
+                        PlantArg::Native => PlantImpl::Native,
+                        PlantArg::Fmu => PlantImpl::Fmu,
+                    }),
+                    controller: controller.map(|c| match c {
+                        ControllerArg::Fmu => ControllerImpl::Fmu,
+                        ControllerArg::Library => ControllerImpl::Library,
+                    }),
+                    exchange: exchange.map(|e| match e {
+                        ExchangeArg::GaussSeidel => Exchange::GaussSeidel,
+                        ExchangeArg::Jacobi => Exchange::Jacobi,
+                    }),
+                },
+            };
+            let m = levelsim::run::run(sc, &opts)?;
+            print_out(&format!(
+                "{}\nwrote {}\n",
+                levelsim::run::summary(&m),
+                out.display()
+            ));
+            match m.fault {
+                Some(f) => Err(levelsim::Error::Invalid(format!("run stopped: {f}"))),
+                None => Ok(()),
+            }
+        }
+        Command::Scenarios => {
+            let mut text = String::new();
+            for name in levelsim::scenario::Scenario::builtin_names() {
+                let s = levelsim::scenario::Scenario::load(&name)?;
+                text.push_str(&format!("{name:<26} {}\n", s.description));
+            }
+            print_out(&text);
+            Ok(())
+        }
+        Command::Export {
+            out,
+            lib_dir,
+            scenario,
+        } => {
             let p = levelsim::export::export_payload_leveler(&out, lib_dir.as_deref())?;
+            println!("{}", p.display());
+            let sc = levelsim::scenario::Scenario::load(&scenario)?;
+            let p = levelsim::export::export_transport_plant(&out, &sc, lib_dir.as_deref())?;
             println!("{}", p.display());
             Ok(())
         }

@@ -78,6 +78,12 @@ pub struct LevelerConfig {
     pub startup_rate: f64,
     /// Leveling starts when |length - mean| is below this [m].
     pub startup_tolerance: f64,
+    /// Largest tilt error fed to the law per update [rad]; 0 = no limit. The error vector is
+    /// scaled, not clipped per axis, and every robot sees the same IMU, so the team's
+    /// corrections shrink by one common factor and still sum to zero (the mean length holds).
+    /// Set it to `piston speed * update_period / (gain * largest lever arm)` and the targets
+    /// never run ahead of what the pistons can follow (the paper mode's pile-up).
+    pub max_error: f64,
 }
 
 impl Default for LevelerConfig {
@@ -94,6 +100,7 @@ impl Default for LevelerConfig {
             mode: LevelingMode::Paper,
             startup_rate: 0.05,
             startup_tolerance: 0.002,
+            max_error: 0.0,
         }
     }
 }
@@ -145,6 +152,13 @@ pub struct LevelerInput {
 impl LevelerConfig {
     /// The plane-law correction `dL` [m] for a tilt error (see the module docs).
     pub fn correction(&self, roll_error: f64, pitch_error: f64) -> f64 {
+        let norm = roll_error.hypot(pitch_error);
+        let scale = if self.max_error > 0.0 && norm > self.max_error {
+            self.max_error / norm
+        } else {
+            1.0
+        };
+        let (roll_error, pitch_error) = (roll_error * scale, pitch_error * scale);
         self.gain
             * (pitch_error * (self.robot_x - self.centroid_x)
                 - roll_error * (self.robot_y - self.centroid_y))
@@ -406,6 +420,42 @@ mod tests {
         assert!(l.target < cfg.stroke);
         assert!(!l.saturated);
         assert!((l.target - (cfg.stroke - 0.01)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn error_limit_scales_all_robots_alike() {
+        let mk = |x: f64, y: f64| LevelerConfig {
+            robot_x: x,
+            robot_y: y,
+            max_error: 0.01,
+            ..Default::default()
+        };
+        let (a, b) = (mk(0.5, 1.0), mk(-0.5, -1.0));
+        let (r, p) = (0.08, -0.06); // norm 0.1: scaled by 0.1
+        assert!(
+            (a.correction(r, p)
+                - 0.1
+                    * LevelerConfig {
+                        max_error: 0.0,
+                        ..a
+                    }
+                    .correction(r, p))
+            .abs()
+                < 1e-15
+        );
+        assert!(
+            (a.correction(r, p) + b.correction(r, p)).abs() < 1e-15,
+            "symmetric robots cancel"
+        );
+        // below the limit: unchanged
+        assert_eq!(
+            a.correction(0.005, 0.0),
+            LevelerConfig {
+                max_error: 0.0,
+                ..a
+            }
+            .correction(0.005, 0.0)
+        );
     }
 
     #[test]

@@ -4,6 +4,7 @@
 //!
 //! unsafe code lives only in [`sys`] (generated bindings) and [`ode`] (the safe wrapper).
 
+pub mod fmu_model;
 pub mod ode;
 pub mod rng;
 pub mod terrain;

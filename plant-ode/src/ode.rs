@@ -11,12 +11,14 @@ use crate::sys;
 use std::os::raw::{c_int, c_void};
 use std::sync::Mutex;
 
-/// ODE's own process state: init count and the random seed QuickStep reorders constraints with.
-/// The seed is global in ODE; each world keeps its own and installs it around its steps under
-/// this lock, so worlds in one process (and their threads) do not disturb each other.
-static ODE_LOCK: Mutex<usize> = Mutex::new(0);
+/// The random seed QuickStep reorders constraints with is global in ODE; each world keeps its
+/// own and installs it around its steps under this lock, so our worlds in one process (and their
+/// threads) do not disturb each other. (Another copy of this crate in the same process, e.g.
+/// TransportPlant.so loaded by levelsim, has its own lock: worlds of the two copies stepping at
+/// the same moment on two threads stay correct but lose bit-determinism.)
+static ODE_LOCK: Mutex<()> = Mutex::new(());
 
-fn lock() -> std::sync::MutexGuard<'static, usize> {
+fn lock() -> std::sync::MutexGuard<'static, ()> {
     ODE_LOCK.lock().unwrap_or_else(|p| p.into_inner())
 }
 
@@ -83,16 +85,22 @@ impl Drop for Space {
         unsafe { sys::dSpaceDestroy(self.0) }
     }
 }
-struct WorldHandle(sys::dWorldID);
+struct WorldHandle(sys::dWorldID, sys::dThreadingImplementationID);
 impl Drop for WorldHandle {
     fn drop(&mut self) {
-        // SAFETY: created by dWorldCreate; bodies and joints were destroyed before.
-        unsafe { sys::dWorldDestroy(self.0) };
-        let mut n = lock();
-        *n -= 1;
-        if *n == 0 {
-            // SAFETY: last world of the process: release ODE's global data (re-init is allowed).
-            unsafe { sys::dCloseODE() };
+        // SAFETY: created by dWorldCreate; bodies and joints were destroyed before. The world's
+        // own threading implementation is detached before it is freed.
+        unsafe {
+            sys::dWorldSetStepThreadingImplementation(
+                self.0,
+                std::ptr::null(),
+                std::ptr::null_mut(),
+            );
+            sys::dThreadingFreeImplementation(self.1);
+            sys::dWorldDestroy(self.0);
+            // Matches the dInitODE2 of `Ode::new`; ODE counts them and releases its global data
+            // at the last one (so other ODE users in the process are safe).
+            sys::dCloseODE();
         }
     }
 }
@@ -132,17 +140,22 @@ impl Ode {
     /// A world with gravity `g` [m/s2] along -z, QuickStep `iterations`, internal `step_size`.
     pub fn new(g: f64, iterations: i32, step_size: f64, seed: u64) -> Self {
         {
-            let mut n = lock();
-            if *n == 0 {
-                // SAFETY: first world of the process (or first after the last was dropped).
-                unsafe { sys::dInitODE2(0) };
-            }
-            *n += 1;
+            let _g = lock();
+            // SAFETY: ODE counts dInitODE2/dCloseODE pairs; one pair per world.
+            unsafe { sys::dInitODE2(0) };
         }
         ensure_thread_data();
         // SAFETY: ODE is initialised; plain constructors and setters on the new objects.
         unsafe {
             let world = sys::dWorldCreate();
+            // Each world gets its own (self-threaded) step implementation: ODE's default one is a
+            // process-wide object that aborts when two worlds step on two threads at once.
+            let threading = sys::dThreadingAllocateSelfThreadedImplementation();
+            sys::dWorldSetStepThreadingImplementation(
+                world,
+                sys::dThreadingImplementationGetFunctions(threading),
+                threading,
+            );
             sys::dWorldSetGravity(world, 0.0, 0.0, -g);
             sys::dWorldSetQuickStepNumIterations(world, iterations);
             sys::dWorldSetERP(world, 0.2);
@@ -150,7 +163,9 @@ impl Ode {
             sys::dWorldSetContactSurfaceLayer(world, 0.0005);
             sys::dWorldSetContactMaxCorrectingVel(world, 0.5);
             sys::dWorldSetAutoDisableFlag(world, 0);
-            let space = sys::dHashSpaceCreate(std::ptr::null_mut());
+            // Sweep-and-prune (axes x, y, z). Debian ODE 0.16.2's hash space missed the contacts of a
+            // wheel with a static box at some positions (see the `planks` scenario), so it is not used.
+            let space = sys::dSweepAndPruneSpaceCreate(std::ptr::null_mut(), 36);
             sys::dSpaceSetCleanup(space, 0);
             let contacts = sys::dJointGroupCreate(0);
             Self {
@@ -161,7 +176,7 @@ impl Ode {
                 bodies: Vec::new(),
                 contacts: JointGroup(contacts),
                 space: Space(space),
-                world: WorldHandle(world),
+                world: WorldHandle(world, threading),
                 surfaces: Vec::new(),
                 seed: (seed % (u32::MAX as u64)) as std::os::raw::c_ulong,
                 step_size,

@@ -80,6 +80,16 @@ pub enum Terrain {
         /// Seed.
         #[serde(default)]
         seed: u64,
+        /// A flat pad (height 0) of this radius [m] around `flat_center` where the team
+        /// starts, blended into the noise over `flat_blend` [m]; 0 = none.
+        #[serde(default)]
+        flat_radius: f64,
+        /// Blend width [m].
+        #[serde(default = "default_blend")]
+        flat_blend: f64,
+        /// Centre of the pad (x, y) [m].
+        #[serde(default)]
+        flat_center: [f64; 2],
     },
     /// A heightfield from a grayscale PNG (like Gazebo's heightmap worlds): black = 0,
     /// white = `height` [m]; the image spans `size_x` by `size_y`, row 0 at +y.
@@ -106,6 +116,9 @@ fn default_cell() -> f64 {
 }
 fn default_waves() -> usize {
     6
+}
+fn default_blend() -> f64 {
+    1.0
 }
 
 /// A sampled height grid: `h[iy * nx + ix]` at `x = x0 + ix * dx`, `y = y0 + iy * dy`.
@@ -202,6 +215,9 @@ impl Terrain {
                 wavelength,
                 waves,
                 seed,
+                flat_radius,
+                flat_blend,
+                flat_center,
             } => {
                 if !(*cell > 0.0 && *size_x > 2.0 * cell && *size_y > 2.0 * cell) {
                     return Err(PlantError::Config(format!(
@@ -226,13 +242,22 @@ impl Terrain {
                 for j in 0..ny {
                     for i in 0..nx {
                         let (x, y) = (x0 + i as f64 * dx, y0 + j as f64 * dy);
-                        h[j * nx + i] = comps
+                        let noise = comps
                             .iter()
                             .map(|&(d, l, p, a)| {
                                 a * ((x * d.cos() + y * d.sin()) * std::f64::consts::TAU / l + p)
                                     .sin()
                             })
                             .sum::<f64>();
+                        // the start pad: smoothstep from 0 (inside) to 1 (outside the blend)
+                        let w = if *flat_radius > 0.0 {
+                            let r = (x - flat_center[0]).hypot(y - flat_center[1]);
+                            let u = ((r - flat_radius) / flat_blend.max(1e-9)).clamp(0.0, 1.0);
+                            u * u * (3.0 - 2.0 * u)
+                        } else {
+                            1.0
+                        };
+                        h[j * nx + i] = w * noise;
                     }
                 }
                 Ground::Grid(Grid {

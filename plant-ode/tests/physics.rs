@@ -154,6 +154,9 @@ fn procedural() -> Terrain {
         wavelength: 3.0,
         waves: 6,
         seed: 7,
+        flat_radius: 0.0,
+        flat_blend: 1.0,
+        flat_center: [0.0, 0.0],
     }
 }
 

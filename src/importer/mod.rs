@@ -666,6 +666,26 @@ impl Instance {
         self.check("fmi2DoStep", s).map(|_| true)
     }
 
+    /// Why the FMU asked to stop (`fmi2GetStringStatus(fmi2PendingStatus)` of our FMUs), if it
+    /// said (`fmi2GetBooleanStatus(fmi2Terminated)`).
+    pub fn terminated_reason(&mut self) -> Option<String> {
+        let mut b: fmi2Boolean = 0;
+        // SAFETY: live component; valid out-pointer.
+        let s = unsafe { (self.fmu.api.get_boolean_status)(self.c, fmi2Terminated, &mut b) };
+        if s != fmi2OK || b == 0 {
+            return None;
+        }
+        let mut p: fmi2String = std::ptr::null();
+        // SAFETY: live component; valid out-pointer; the string is copied at once.
+        let s = unsafe { (self.fmu.api.get_string_status)(self.c, fmi2PendingStatus, &mut p) };
+        // SAFETY: NULL or a C string owned by the FMU until its next call.
+        Some(if s == fmi2OK {
+            unsafe { lossy(p) }
+        } else {
+            "terminated".into()
+        })
+    }
+
     /// `fmi2GetReal` into `out` (same length as `vrs`).
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), ImportError> {
         assert_eq!(

@@ -37,6 +37,7 @@ struct Vars {
     update_period: RealVar,
     startup_rate: RealVar,
     startup_tolerance: RealVar,
+    max_tilt_error: RealVar,
     mode: IntegerVar,
     payload_roll: RealVar,
     payload_pitch: RealVar,
@@ -73,6 +74,7 @@ fn build(t: &mut VarTable) -> Result<Vars, Error> {
         update_period: t.real("update_period", p, d.update_period, Some("s"), (Some(1e-6), None), "Period of the plane-law updates (the IMU period)")?,
         startup_rate: t.real("startup_rate", p, d.startup_rate, Some("m/s"), (Some(1e-9), None), "Speed of the start-up ramp of the target to mean_length")?,
         startup_tolerance: t.real("startup_tolerance", p, d.startup_tolerance, Some("m"), (Some(0.0), None), "Leveling starts when |length - mean_length| is below this")?,
+        max_tilt_error: t.real("max_tilt_error", p, 0.0, Some("rad"), (Some(0.0), None), "Largest tilt error fed to the law per update (the error vector is scaled; 0 = no limit); piston speed * update_period / (gain * largest lever arm) keeps targets within the pistons' reach")?,
         mode: t.integer("mode", p, 0, (Some(0), Some(1)), "0: paper (L = L_prev + dL), 1: measured (L = L_measured + dL)")?,
         payload_roll: t.real("payload_roll", Spec::INPUT, 0.0, Some("rad"), free, "Payload roll from the IMU (REP-103, about x, ZYX)")?,
         payload_pitch: t.real("payload_pitch", Spec::INPUT, 0.0, Some("rad"), free, "Payload pitch from the IMU (REP-103, about y, ZYX)")?,
@@ -119,6 +121,7 @@ impl PayloadLeveler {
             mode,
             startup_rate: s.real(v.startup_rate),
             startup_tolerance: s.real(v.startup_tolerance),
+            max_error: s.real(v.max_tilt_error),
         };
         if !(0.0..=self.cfg.stroke).contains(&self.cfg.mean_length) {
             return Err(ModelError::Error(format!(
@@ -266,7 +269,7 @@ impl Model for PayloadLeveler {
     }
 
     fn restore(&mut self, r: &mut Reader<'_>) -> Result<(), Error> {
-        let mut f = [0.0; 10];
+        let mut f = [0.0; 11];
         for x in &mut f {
             *x = r.f64()?;
         }
@@ -284,6 +287,7 @@ impl Model for PayloadLeveler {
             mode,
             startup_rate: f[8],
             startup_tolerance: f[9],
+            max_error: f[10],
         };
         self.leveler.target = r.f64()?;
         self.leveler.phase = match r.u64()? {

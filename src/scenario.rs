@@ -1,0 +1,427 @@
+//! Scenario files (TOML): terrain, team, controller, leader path, run settings.
+//!
+//! Unknown keys and bad values are errors with line and column. Built-in scenarios are the files
+//! in `scenarios/` (compiled in); each also has a `<name>-uncontrolled` variant with the pistons
+//! held at the mean length (leveling gain 0) as the baseline.
+
+use crate::Error;
+use plant_ode::{ImuSpec, PayloadSpec, PhysicsSpec, PlantConfig, RobotSpec, Terrain};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Built-in scenario files.
+pub const BUILTIN: &[(&str, &str)] = &[
+    ("plank", include_str!("../scenarios/plank.toml")),
+    ("planks", include_str!("../scenarios/planks.toml")),
+    ("heightmap", include_str!("../scenarios/heightmap.toml")),
+    ("rough", include_str!("../scenarios/rough.toml")),
+    ("tilt-0-0", include_str!("../scenarios/tilt-0-0.toml")),
+    ("tilt-5-0", include_str!("../scenarios/tilt-5-0.toml")),
+    ("tilt-0-5", include_str!("../scenarios/tilt-0-5.toml")),
+    ("tilt-5-5", include_str!("../scenarios/tilt-5-5.toml")),
+];
+
+/// Order of exchange within a communication step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Exchange {
+    /// Plant outputs at t -> controllers step [t, t+h] -> their outputs -> plant steps [t, t+h].
+    #[default]
+    GaussSeidel,
+    /// All blocks step [t, t+h] on the outputs of t; the plant uses the controller outputs of
+    /// the previous step.
+    Jacobi,
+}
+
+/// Which plant implementation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlantImpl {
+    /// plant-ode linked in.
+    #[default]
+    Native,
+    /// TransportPlant.fmu through the importer.
+    Fmu,
+}
+
+/// Which controller implementation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerImpl {
+    /// PayloadLeveler.fmu through the importer (one instance per robot).
+    #[default]
+    Fmu,
+    /// The same model called as a Rust library.
+    Library,
+}
+
+/// Leveling mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// L = L_prev + dL.
+    #[default]
+    Paper,
+    /// L = L_measured + dL.
+    Measured,
+}
+
+/// Controller settings (the PayloadLeveler parameters).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerSpec {
+    /// false: pistons held at the mean length (leveling gain 0), the uncontrolled baseline.
+    pub leveling: bool,
+    /// Leveling mode.
+    pub mode: Mode,
+    /// Gain on dL [1].
+    pub gain: f64,
+    /// PID gains.
+    pub kp: f64,
+    /// [N/(m s)].
+    pub ki: f64,
+    /// [N s/m].
+    pub kd: f64,
+    /// Force limit [N].
+    pub force_max: f64,
+    /// Feed-forward force [N]; negative: the static load share, computed.
+    pub force_bias: f64,
+    /// Start-up ramp [m/s].
+    pub startup_rate: f64,
+    /// Mean length [m].
+    pub mean_length: f64,
+    /// Correct about the formation centroid (keeps the mean length).
+    pub centroid: bool,
+    /// Largest tilt error per update [rad]; negative: piston speed * IMU period / (gain *
+    /// largest lever arm), so targets never outrun the pistons; 0: no limit.
+    pub max_tilt_error: f64,
+    /// Desired payload roll [deg].
+    pub target_roll_deg: f64,
+    /// Desired payload pitch [deg].
+    pub target_pitch_deg: f64,
+}
+
+impl Default for ControllerSpec {
+    fn default() -> Self {
+        let p = controller::Pid::default();
+        Self {
+            leveling: true,
+            mode: Mode::Paper,
+            gain: 0.3,
+            kp: p.kp,
+            ki: p.ki,
+            kd: p.kd,
+            force_max: p.force_max,
+            force_bias: -1.0,
+            startup_rate: 0.02,
+            mean_length: 0.125,
+            centroid: true,
+            max_tilt_error: -1.0,
+            target_roll_deg: 0.0,
+            target_pitch_deg: 0.0,
+        }
+    }
+}
+
+/// The leader's path.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PathSpec {
+    /// Waypoints (x, y) [m] of the payload centre, in order; empty: stand still.
+    pub waypoints: Vec<[f64; 2]>,
+    /// Speed [m/s].
+    pub speed: f64,
+    /// Pure-pursuit look-ahead [m].
+    pub lookahead: f64,
+    /// Formation gain [1/s].
+    pub formation_gain: f64,
+}
+
+impl Default for PathSpec {
+    fn default() -> Self {
+        Self {
+            waypoints: Vec::new(),
+            speed: 0.08,
+            lookahead: 0.6,
+            formation_gain: 1.0,
+        }
+    }
+}
+
+/// A whole scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// What it shows.
+    #[serde(default)]
+    pub description: String,
+    /// Simulated time [s].
+    pub duration: f64,
+    /// Communication step [s].
+    #[serde(default = "default_step")]
+    pub step: f64,
+    /// Exchange order.
+    #[serde(default)]
+    pub exchange: Exchange,
+    /// Plant implementation.
+    #[serde(default)]
+    pub plant: PlantImpl,
+    /// Controller implementation.
+    #[serde(default)]
+    pub controller_impl: ControllerImpl,
+    /// Seed of everything random (IMU noise, QuickStep ordering); overrides the sub-seeds.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Terrain.
+    pub terrain: Terrain,
+    /// Robot positions (x, y) [m] in the payload frame; the first is the leader.
+    pub robots: Vec<[f64; 2]>,
+    /// Robot geometry.
+    #[serde(default)]
+    pub robot: RobotSpec,
+    /// Payload.
+    #[serde(default)]
+    pub payload: PayloadSpec,
+    /// IMU.
+    #[serde(default)]
+    pub imu: ImuSpec,
+    /// Solver.
+    #[serde(default)]
+    pub physics: PhysicsSpec,
+    /// Start pose of the payload centre: x, y [m], yaw [deg].
+    #[serde(default)]
+    pub start: [f64; 3],
+    /// Controller.
+    #[serde(default)]
+    pub controller: ControllerSpec,
+    /// Leader path.
+    #[serde(default)]
+    pub path: PathSpec,
+    /// Seconds after start-up before the team moves.
+    #[serde(default = "default_settle")]
+    pub settle: f64,
+    /// Tilt below which the payload counts as settled [deg].
+    #[serde(default = "default_settle_tol")]
+    pub settle_tolerance_deg: f64,
+    /// Folder of the file (for relative paths); not part of the file.
+    #[serde(skip)]
+    pub base_dir: Option<PathBuf>,
+}
+
+fn default_step() -> f64 {
+    0.001
+}
+fn default_seed() -> u64 {
+    1
+}
+fn default_settle() -> f64 {
+    1.0
+}
+fn default_settle_tol() -> f64 {
+    0.25
+}
+
+impl Scenario {
+    /// Parse TOML; `source` names the file in errors.
+    pub fn from_toml(text: &str, source: &str) -> Result<Self, Error> {
+        let mut s: Scenario = toml::from_str(text).map_err(|e| Error::Scenario {
+            source_name: source.to_string(),
+            message: e.to_string(),
+        })?;
+        s.physics.seed = s.seed;
+        s.imu.seed = s.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x0049_4d55;
+        s.validate(source)?;
+        Ok(s)
+    }
+
+    /// A built-in scenario by name (`heightmap`, `heightmap-uncontrolled`, ...), or a file.
+    pub fn load(name_or_path: &str) -> Result<Self, Error> {
+        let (base, uncontrolled) = match name_or_path.strip_suffix("-uncontrolled") {
+            Some(b) => (b, true),
+            None => (name_or_path, false),
+        };
+        if let Some((_, text)) = BUILTIN.iter().find(|(n, _)| *n == base) {
+            let mut s = Self::from_toml(text, &format!("scenarios/{base}.toml"))?;
+            if uncontrolled {
+                s.make_uncontrolled();
+            }
+            return Ok(s);
+        }
+        let path = Path::new(name_or_path);
+        if !path.exists() {
+            return Err(Error::Invalid(format!(
+                "`{name_or_path}` is neither a built-in scenario ({}) nor a file",
+                Self::builtin_names().join(", ")
+            )));
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let mut s = Self::from_toml(&text, &path.display().to_string())?;
+        s.base_dir = path.parent().map(Path::to_path_buf);
+        Ok(s)
+    }
+
+    /// Names of all built-ins, with the uncontrolled variants.
+    pub fn builtin_names() -> Vec<String> {
+        BUILTIN
+            .iter()
+            .flat_map(|(n, _)| [n.to_string(), format!("{n}-uncontrolled")])
+            .collect()
+    }
+
+    /// Turn leveling off: pistons held at the mean length.
+    pub fn make_uncontrolled(&mut self) {
+        self.name = format!("{}-uncontrolled", self.name);
+        self.controller.leveling = false;
+        // Paper mode with gain 0: the target stays at the mean length (measured mode with gain
+        // 0 would follow the piston wherever the load pushes it).
+        self.controller.mode = Mode::Paper;
+        self.description = format!(
+            "{} (baseline: pistons held at the mean length)",
+            self.description
+        );
+    }
+
+    fn validate(&self, source: &str) -> Result<(), Error> {
+        let bad = |field: &str, m: String| {
+            Err(Error::Scenario {
+                source_name: source.to_string(),
+                message: format!("{field}: {m}"),
+            })
+        };
+        if !(self.duration > 0.0 && self.duration.is_finite()) {
+            return bad("duration", format!("{} s must be > 0", self.duration));
+        }
+        if !(self.step > 0.0 && self.step <= 0.1) {
+            return bad("step", format!("{} s must be in (0, 0.1]", self.step));
+        }
+        let n = (self.step / self.physics.step).round();
+        if n < 1.0 || (n * self.physics.step - self.step).abs() > 1e-12 {
+            return bad(
+                "step",
+                format!(
+                    "{} s must be a multiple of physics.step = {} s",
+                    self.step, self.physics.step
+                ),
+            );
+        }
+        if self.path.speed < 0.0 || self.path.speed > 1.0 {
+            return bad(
+                "path.speed",
+                format!("{} m/s must be in [0, 1]", self.path.speed),
+            );
+        }
+        if self.controller.mean_length < 0.0 || self.controller.mean_length > self.robot.stroke {
+            return bad(
+                "controller.mean_length",
+                format!(
+                    "{} m must be in [0, robot.stroke = {}]",
+                    self.controller.mean_length, self.robot.stroke
+                ),
+            );
+        }
+        self.plant_config().validate().map_err(|e| Error::Scenario {
+            source_name: source.to_string(),
+            message: e.to_string(),
+        })
+    }
+
+    /// The plant part.
+    pub fn plant_config(&self) -> PlantConfig {
+        PlantConfig {
+            terrain: self.terrain.clone(),
+            robots: self.robots.clone(),
+            robot: self.robot.clone(),
+            payload: self.payload.clone(),
+            imu: self.imu.clone(),
+            physics: self.physics.clone(),
+            start: self.start,
+            initial_length: 0.0,
+        }
+    }
+
+    /// Whether the terrain asks more of the pistons than the formation can give: with a level
+    /// payload robot i needs `L_i = c - h_i` (h = ground height under it), so along the path
+    /// (every 5 cm, formation turned to the path heading; or at the start pose) the spread
+    /// `max h_i - min h_i` must stay within the stroke. `Some(message)` with the numbers if not.
+    pub fn envelope_warning(&self) -> Option<String> {
+        let ground = self.terrain.ground(self.base_dir.as_deref()).ok()?;
+        let pts: Vec<(f64, f64)> = self.robots.iter().map(|p| (p[0], p[1])).collect();
+        let env = controller::Envelope::of(&pts, self.robot.stroke);
+        let mut poses = vec![(self.start[0], self.start[1], self.start[2].to_radians())];
+        for w in self.path.waypoints.windows(2) {
+            let (dx, dy) = (w[1][0] - w[0][0], w[1][1] - w[0][1]);
+            let len = dx.hypot(dy);
+            let yaw = dy.atan2(dx);
+            let n = (len / 0.05).ceil().max(1.0) as usize;
+            for k in 0..=n {
+                let f = k as f64 / n as f64;
+                poses.push((w[0][0] + f * dx, w[0][1] + f * dy, yaw));
+            }
+        }
+        let mut worst = (0.0f64, 0.0, 0.0);
+        for &(x, y, yaw) in &poses {
+            let (c, s) = (yaw.cos(), yaw.sin());
+            let h: Vec<f64> = self
+                .robots
+                .iter()
+                .map(|p| ground.height(x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]))
+                .collect();
+            let spread = h.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+                - h.iter().cloned().fold(f64::INFINITY, f64::min);
+            if spread > worst.0 {
+                worst = (spread, x, y);
+            }
+        }
+        // Piston travel left for the robots' own tilt and the start-up position.
+        (worst.0 > self.robot.stroke).then(|| {
+            format!(
+                "the terrain needs a piston spread of {:.3} m (at x = {:.2}, y = {:.2} m) but the stroke is {} m \
+                 (envelope on flat ground: roll {:.1} deg, pitch {:.1} deg): expect saturation",
+                worst.0,
+                worst.1,
+                worst.2,
+                self.robot.stroke,
+                env.roll_max.to_degrees(),
+                env.pitch_max.to_degrees()
+            )
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn all_builtins_parse() {
+        for name in Scenario::builtin_names() {
+            let s = Scenario::load(&name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(s.name, name);
+        }
+    }
+
+    #[test]
+    fn unknown_keys_and_bad_values_name_line_and_column() {
+        let text = BUILTIN.iter().find(|b| b.0 == "heightmap").unwrap().1;
+        let e = Scenario::from_toml(&format!("{text}\nbogus = 1\n"), "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("x.toml") && e.contains("line") && e.contains("bogus"),
+            "{e}"
+        );
+        let e = Scenario::from_toml(
+            &text.replace("duration = ", "duration = \"long\" #"),
+            "x.toml",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("line") && e.contains("column"), "{e}");
+        let e = Scenario::from_toml(&text.replace("duration = ", "duration = -5 #"), "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("duration") && e.contains("> 0"), "{e}");
+    }
+}

@@ -1,0 +1,177 @@
+//! Whole runs of the built-in scenarios (release profile; needs the FMU libraries built:
+//! `tests/run` builds the workspace first).
+
+use levelsim::run::{RunOptions, run};
+use levelsim::scenario::{ControllerImpl, Exchange, PlantImpl, Scenario};
+use levelsim::sim::{Options, Simulation};
+
+fn opts(out: &std::path::Path, controller: ControllerImpl, plant: PlantImpl) -> RunOptions {
+    RunOptions {
+        out: out.to_path_buf(),
+        progress: false,
+        plots: false,
+        sim: Options {
+            fmu_dir: None,
+            plant: Some(plant),
+            controller: Some(controller),
+            exchange: None,
+        },
+    }
+}
+
+/// Steady-state lengths on a plane with unit normal n (pistons along the chassis normal, payload
+/// level): L_i - L_j = n_x (x_i - x_j) + n_y (y_i - y_j) exactly, and the centroid form keeps
+/// the mean at mean_length.
+#[test]
+fn static_tilts_settle_at_the_exact_geometry() {
+    for name in ["tilt-5-0", "tilt-0-5", "tilt-5-5", "tilt-0-0"] {
+        let s = Scenario::load(name).unwrap();
+        let (roll, pitch) = match &s.terrain {
+            plant_ode::Terrain::Tilted {
+                roll_deg,
+                pitch_deg,
+            } => (roll_deg.to_radians(), pitch_deg.to_radians()),
+            _ => unreachable!(),
+        };
+        let r = controller::frame::matrix_from_euler(roll, pitch, 0.0);
+        let n = [r[0][2], r[1][2]];
+        let robots = s.robots.clone();
+        let mean = s.controller.mean_length;
+        let k = robots.len() as f64;
+        let (cx, cy) = (
+            robots.iter().map(|p| p[0]).sum::<f64>() / k,
+            robots.iter().map(|p| p[1]).sum::<f64>() / k,
+        );
+        let mut sim = Simulation::new(
+            s,
+            &Options {
+                controller: Some(ControllerImpl::Library),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(sim.run_until(20.0).unwrap(), None);
+        let out = sim.plant_outputs();
+        for (i, p) in robots.iter().enumerate() {
+            let expected = mean + n[0] * (p[0] - cx) + n[1] * (p[1] - cy);
+            let got = out.robots[i].piston_length;
+            assert!(
+                (got - expected).abs() < 2e-3,
+                "{name}: robot {} length {got:.4} m, geometry says {expected:.4} m",
+                i + 1
+            );
+        }
+        let (pr, pp, _) = out.payload_rpy;
+        assert!(
+            pr.abs().max(pp.abs()).to_degrees() < 0.05,
+            "{name}: payload not level"
+        );
+    }
+}
+
+#[test]
+fn plank_settles_level_in_pitch() {
+    let s = Scenario::load("plank").unwrap();
+    let mut sim = Simulation::new(
+        s,
+        &Options {
+            controller: Some(ControllerImpl::Library),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(sim.run_until(20.0).unwrap(), None);
+    let pitch = sim.plant_outputs().payload_rpy.1.to_degrees();
+    assert!(pitch.abs() < 0.1, "payload pitch {pitch} deg");
+}
+
+#[test]
+fn same_scenario_twice_gives_identical_csv_bytes_and_fmu_equals_library() {
+    let mut s = Scenario::load("heightmap").unwrap();
+    s.duration = 10.0;
+    let d = tempfile::tempdir().unwrap();
+    let a = d.path().join("a");
+    let b = d.path().join("b");
+    let c = d.path().join("c");
+    run(s.clone(), &opts(&a, ControllerImpl::Fmu, PlantImpl::Native)).unwrap();
+    run(s.clone(), &opts(&b, ControllerImpl::Fmu, PlantImpl::Native)).unwrap();
+    run(s, &opts(&c, ControllerImpl::Library, PlantImpl::Native)).unwrap();
+    let ra = std::fs::read(a.join("run.csv")).unwrap();
+    assert!(ra.len() > 100_000);
+    assert!(
+        ra == std::fs::read(b.join("run.csv")).unwrap(),
+        "two runs differ"
+    );
+    assert!(
+        ra == std::fs::read(c.join("run.csv")).unwrap(),
+        "FMU and library controllers differ"
+    );
+}
+
+#[test]
+fn heightmap_meets_its_goals_and_beats_the_baseline() {
+    let d = tempfile::tempdir().unwrap();
+    let m = run(
+        Scenario::load("heightmap").unwrap(),
+        &opts(
+            &d.path().join("c"),
+            ControllerImpl::Library,
+            PlantImpl::Native,
+        ),
+    )
+    .unwrap();
+    let u = run(
+        Scenario::load("heightmap-uncontrolled").unwrap(),
+        &opts(
+            &d.path().join("u"),
+            ControllerImpl::Library,
+            PlantImpl::Native,
+        ),
+    )
+    .unwrap();
+    assert_eq!(m.fault, None);
+    assert!(m.distance_m > 5.0, "the team moved only {} m", m.distance_m);
+    assert!(m.tilt_rms_deg <= 0.15, "rms {}", m.tilt_rms_deg);
+    assert!(m.tilt_max_deg <= 0.5, "max {}", m.tilt_max_deg);
+    assert!(
+        u.tilt_rms_deg >= 10.0 * m.tilt_rms_deg,
+        "baseline {} vs {}",
+        u.tilt_rms_deg,
+        m.tilt_rms_deg
+    );
+    assert_eq!(m.saturated_s, 0.0);
+}
+
+#[test]
+fn rough_terrain_shows_and_reports_saturation() {
+    let s = Scenario::load("rough").unwrap();
+    assert!(s.envelope_warning().is_some());
+    let d = tempfile::tempdir().unwrap();
+    let m = run(
+        s,
+        &opts(d.path(), ControllerImpl::Library, PlantImpl::Native),
+    )
+    .unwrap();
+    assert!(m.saturated_s > 1.0, "saturated {} s", m.saturated_s);
+    let json = std::fs::read_to_string(d.path().join("metrics.json")).unwrap();
+    assert!(json.contains("\"saturated_s\""));
+}
+
+#[test]
+fn jacobi_and_gauss_seidel_both_level_the_payload() {
+    for ex in [Exchange::GaussSeidel, Exchange::Jacobi] {
+        let s = Scenario::load("tilt-5-0").unwrap();
+        let mut sim = Simulation::new(
+            s,
+            &Options {
+                controller: Some(ControllerImpl::Library),
+                exchange: Some(ex),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        sim.run_until(15.0).unwrap();
+        let (r, p, _) = sim.plant_outputs().payload_rpy;
+        assert!(r.abs().max(p.abs()).to_degrees() < 0.05, "{ex:?}");
+    }
+}
