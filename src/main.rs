@@ -38,6 +38,25 @@ enum Command {
     },
     /// List the built-in scenarios.
     Scenarios,
+    /// Step the bare plant of a scenario open-loop (every piston pushed by one constant force,
+    /// robots still) and write its outputs under the TransportPlant.fmu variable names: the
+    /// reference the plant FMU is compared with.
+    Plant {
+        /// Built-in scenario name or file.
+        scenario: String,
+        /// Piston force [N] on every robot.
+        #[arg(long, default_value_t = 25.0)]
+        force: f64,
+        /// Simulated time [s].
+        #[arg(long, default_value_t = 2.0)]
+        duration: f64,
+        /// Communication step [s].
+        #[arg(long, default_value_t = 0.001)]
+        step: f64,
+        /// Output CSV.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Write PayloadLeveler.fmu and TransportPlant.fmu (FMI 2.0 CS, linux64) into DIR.
     Export {
         /// Output folder.
@@ -137,6 +156,49 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                 Some(f) => Err(levelsim::Error::Invalid(format!("run stopped: {f}"))),
                 None => Ok(()),
             }
+        }
+        Command::Plant {
+            scenario,
+            force,
+            duration,
+            step,
+            out,
+        } => {
+            let sc = levelsim::scenario::Scenario::load(&scenario)?;
+            let mut plant = plant_ode::Plant::new(sc.plant_config(), sc.base_dir.as_deref())
+                .map_err(|e| levelsim::Error::Invalid(e.to_string()))?;
+            let n = plant.robot_count();
+            let mut text = String::from("time,payload_roll,payload_pitch,payload_true_roll,payload_true_pitch,payload_yaw,payload_x,payload_y,payload_z");
+            for i in 1..=n {
+                for k in ["piston_length", "piston_velocity", "x", "y", "yaw", "roll", "pitch"] {
+                    text.push_str(&format!(",robot[{i}].{k}"));
+                }
+            }
+            text.push('\n');
+            let row = |p: &plant_ode::Plant, t: f64, text: &mut String| {
+                let (r, q) = p.imu();
+                let (tr, tp, ty) = p.payload_orientation();
+                let pos = p.payload_position();
+                text.push_str(&format!("{t},{r},{q},{tr},{tp},{ty},{},{},{}", pos[0], pos[1], pos[2]));
+                for i in 0..p.robot_count() {
+                    let s = p.robot(i);
+                    text.push_str(&format!(",{},{},{},{},{},{},{}", s.piston_length, s.piston_velocity, s.x, s.y, s.yaw, s.roll, s.pitch));
+                }
+                text.push('\n');
+            };
+            row(&plant, 0.0, &mut text);
+            let steps = (duration / step).round() as usize;
+            for k in 1..=steps {
+                for i in 0..n {
+                    plant.set_inputs(i, force, 0.0, 0.0);
+                }
+                if let Err(f) = plant.step(step) {
+                    return Err(levelsim::Error::Invalid(f.to_string()));
+                }
+                row(&plant, k as f64 * step, &mut text);
+            }
+            std::fs::write(&out, text).map_err(|e| levelsim::Error::io(&out, e))?;
+            Ok(())
         }
         Command::Scenarios => {
             let mut text = String::new();

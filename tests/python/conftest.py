@@ -30,3 +30,10 @@ def leveler_fmu(fmu_dir) -> str:
     p = fmu_dir / "PayloadLeveler.fmu"
     assert p.exists(), p
     return str(p)
+
+
+@pytest.fixture(scope="session")
+def plant_fmu(fmu_dir) -> str:
+    p = fmu_dir / "TransportPlant.fmu"
+    assert p.exists(), p
+    return str(p)
