@@ -12,6 +12,7 @@ pub mod plots;
 pub mod run;
 pub mod scenario;
 pub mod sim;
+pub mod ssp;
 
 use std::path::{Path, PathBuf};
 

@@ -38,6 +38,15 @@ enum Command {
     },
     /// List the built-in scenarios.
     Scenarios,
+    /// Write the closed loop of a standing scenario as an SSP package (SystemStructure.ssd +
+    /// TransportPlant.fmu + PayloadLeveler.fmu) to DIR/<scenario>.ssp.
+    Ssp {
+        /// Built-in scenario name or file (without a path to drive).
+        scenario: String,
+        /// Output folder.
+        #[arg(long, default_value = "out/ssp")]
+        out: PathBuf,
+    },
     /// Step the bare plant of a scenario open-loop (every piston pushed by one constant force,
     /// robots still) and write its outputs under the TransportPlant.fmu variable names: the
     /// reference the plant FMU is compared with.
@@ -168,9 +177,19 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             let mut plant = plant_ode::Plant::new(sc.plant_config(), sc.base_dir.as_deref())
                 .map_err(|e| levelsim::Error::Invalid(e.to_string()))?;
             let n = plant.robot_count();
-            let mut text = String::from("time,payload_roll,payload_pitch,payload_true_roll,payload_true_pitch,payload_yaw,payload_x,payload_y,payload_z");
+            let mut text = String::from(
+                "time,payload_roll,payload_pitch,payload_true_roll,payload_true_pitch,payload_yaw,payload_x,payload_y,payload_z",
+            );
             for i in 1..=n {
-                for k in ["piston_length", "piston_velocity", "x", "y", "yaw", "roll", "pitch"] {
+                for k in [
+                    "piston_length",
+                    "piston_velocity",
+                    "x",
+                    "y",
+                    "yaw",
+                    "roll",
+                    "pitch",
+                ] {
                     text.push_str(&format!(",robot[{i}].{k}"));
                 }
             }
@@ -179,10 +198,16 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                 let (r, q) = p.imu();
                 let (tr, tp, ty) = p.payload_orientation();
                 let pos = p.payload_position();
-                text.push_str(&format!("{t},{r},{q},{tr},{tp},{ty},{},{},{}", pos[0], pos[1], pos[2]));
+                text.push_str(&format!(
+                    "{t},{r},{q},{tr},{tp},{ty},{},{},{}",
+                    pos[0], pos[1], pos[2]
+                ));
                 for i in 0..p.robot_count() {
                     let s = p.robot(i);
-                    text.push_str(&format!(",{},{},{},{},{},{},{}", s.piston_length, s.piston_velocity, s.x, s.y, s.yaw, s.roll, s.pitch));
+                    text.push_str(&format!(
+                        ",{},{},{},{},{},{},{}",
+                        s.piston_length, s.piston_velocity, s.x, s.y, s.yaw, s.roll, s.pitch
+                    ));
                 }
                 text.push('\n');
             };
@@ -198,6 +223,12 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                 row(&plant, k as f64 * step, &mut text);
             }
             std::fs::write(&out, text).map_err(|e| levelsim::Error::io(&out, e))?;
+            Ok(())
+        }
+        Command::Ssp { scenario, out } => {
+            let sc = levelsim::scenario::Scenario::load(&scenario)?;
+            let p = levelsim::ssp::export(&sc, &out)?;
+            println!("{}", p.display());
             Ok(())
         }
         Command::Scenarios => {

@@ -222,7 +222,9 @@ impl Leveler {
             self.phase = Phase::Leveling;
             self.leveling_since = t + dt;
             // First plane-law update at the next IMU sample.
-            let k = ((t + dt) / cfg.update_period).ceil();
+            // (robust to the rounding of accumulated communication points: t + dt a hair above
+            // a sample time must not skip that sample)
+            let k = ((t + dt) / cfg.update_period - 1e-9).ceil();
             self.next_update = k * cfg.update_period;
         }
     }

@@ -1,0 +1,187 @@
+//! `levelsim ssp`: the closed loop of a scenario as an SSP 1.0 package (SystemStructure.ssd +
+//! the FMUs), for other FMI tools (fmpy's `simulate_ssp`, libcosim's `from_ssp_file`).
+//!
+//! Components: `plant` (TransportPlant.fmu exported for the scenario) and `robot1..N`
+//! (PayloadLeveler.fmu, parameters bound inline). Connections per robot i:
+//! `plant.payload_roll/payload_pitch -> robot{i}.payload_roll/payload_pitch`,
+//! `plant.robot[i].piston_length/piston_velocity -> robot{i}.piston_length/piston_velocity`,
+//! `robot{i}.piston_force -> plant.robot[i].piston_force`. The formation commands come from the
+//! levelsim master, so only standing scenarios (no path) are exported.
+
+use crate::Error;
+use crate::scenario::Scenario;
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The SystemStructure.ssd text.
+pub fn system_structure(s: &Scenario) -> String {
+    let n = s.robots.len();
+    let mut x = String::new();
+    let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        x,
+        r#"<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="{}" generationTool="levelsim {}">"#,
+        esc(&s.name),
+        env!("CARGO_PKG_VERSION")
+    );
+    let _ = writeln!(x, r#"  <ssd:System name="{}">"#, esc(&s.name));
+    let _ = writeln!(x, "    <ssd:Elements>");
+    let _ = writeln!(
+        x,
+        r#"      <ssd:Component name="plant" type="application/x-fmu-sharedlibrary" source="resources/TransportPlant.fmu">"#
+    );
+    let _ = writeln!(x, "        <ssd:Connectors>");
+    for name in [
+        "payload_roll",
+        "payload_pitch",
+        "payload_true_roll",
+        "payload_true_pitch",
+    ] {
+        let _ = writeln!(
+            x,
+            r#"          <ssd:Connector name="{name}" kind="output"><ssc:Real/></ssd:Connector>"#
+        );
+    }
+    for i in 1..=n {
+        let _ = writeln!(
+            x,
+            r#"          <ssd:Connector name="robot[{i}].piston_force" kind="input"><ssc:Real/></ssd:Connector>"#
+        );
+        for k in ["piston_length", "piston_velocity"] {
+            let _ = writeln!(
+                x,
+                r#"          <ssd:Connector name="robot[{i}].{k}" kind="output"><ssc:Real/></ssd:Connector>"#
+            );
+        }
+    }
+    let _ = writeln!(x, "        </ssd:Connectors>");
+    let _ = writeln!(x, "      </ssd:Component>");
+    for i in 0..n {
+        let (params, mode) = crate::sim::leveler_parameters(s, i);
+        let _ = writeln!(
+            x,
+            r#"      <ssd:Component name="robot{}" type="application/x-fmu-sharedlibrary" source="resources/PayloadLeveler.fmu">"#,
+            i + 1
+        );
+        let _ = writeln!(x, "        <ssd:Connectors>");
+        for k in [
+            "payload_roll",
+            "payload_pitch",
+            "piston_length",
+            "piston_velocity",
+        ] {
+            let _ = writeln!(
+                x,
+                r#"          <ssd:Connector name="{k}" kind="input"><ssc:Real/></ssd:Connector>"#
+            );
+        }
+        let _ = writeln!(
+            x,
+            r#"          <ssd:Connector name="piston_force" kind="output"><ssc:Real/></ssd:Connector>"#
+        );
+        let _ = writeln!(x, "        </ssd:Connectors>");
+        let _ = writeln!(x, "        <ssd:ParameterBindings>");
+        let _ = writeln!(x, "          <ssd:ParameterBinding>");
+        let _ = writeln!(x, "            <ssd:ParameterValues>");
+        let _ = writeln!(
+            x,
+            r#"              <ssv:ParameterSet version="1.0" name="robot{}">"#,
+            i + 1
+        );
+        let _ = writeln!(x, "                <ssv:Parameters>");
+        for (name, value) in params {
+            // `{:?}` prints the shortest text that reads back to the same f64
+            let _ = writeln!(
+                x,
+                r#"                  <ssv:Parameter name="{name}"><ssv:Real value="{value:?}"/></ssv:Parameter>"#
+            );
+        }
+        let _ = writeln!(
+            x,
+            r#"                  <ssv:Parameter name="mode"><ssv:Integer value="{mode}"/></ssv:Parameter>"#
+        );
+        let _ = writeln!(x, "                </ssv:Parameters>");
+        let _ = writeln!(x, "              </ssv:ParameterSet>");
+        let _ = writeln!(x, "            </ssd:ParameterValues>");
+        let _ = writeln!(x, "          </ssd:ParameterBinding>");
+        let _ = writeln!(x, "        </ssd:ParameterBindings>");
+        let _ = writeln!(x, "      </ssd:Component>");
+    }
+    let _ = writeln!(x, "    </ssd:Elements>");
+    let _ = writeln!(x, "    <ssd:Connections>");
+    for i in 1..=n {
+        for k in ["payload_roll", "payload_pitch"] {
+            let _ = writeln!(
+                x,
+                r#"      <ssd:Connection startElement="plant" startConnector="{k}" endElement="robot{i}" endConnector="{k}"/>"#
+            );
+        }
+        for k in ["piston_length", "piston_velocity"] {
+            let _ = writeln!(
+                x,
+                r#"      <ssd:Connection startElement="plant" startConnector="robot[{i}].{k}" endElement="robot{i}" endConnector="{k}"/>"#
+            );
+        }
+        let _ = writeln!(
+            x,
+            r#"      <ssd:Connection startElement="robot{i}" startConnector="piston_force" endElement="plant" endConnector="robot[{i}].piston_force"/>"#
+        );
+    }
+    let _ = writeln!(x, "    </ssd:Connections>");
+    let _ = writeln!(x, "  </ssd:System>");
+    let _ = writeln!(
+        x,
+        r#"  <ssd:DefaultExperiment startTime="0" stopTime="{:?}"/>"#,
+        s.duration
+    );
+    let _ = writeln!(x, "</ssd:SystemStructureDescription>");
+    x
+}
+
+/// Write `out/<scenario>.ssp` (zip) and return its path.
+pub fn export(s: &Scenario, out: &Path) -> Result<PathBuf, Error> {
+    if s.path.waypoints.len() >= 2 {
+        return Err(Error::Invalid(format!(
+            "scenario `{}` drives a path: its formation commands come from the levelsim master, so \
+             it cannot be exported as a pure FMU system; use a standing scenario (tilt-*, plank, planks)",
+            s.name
+        )));
+    }
+    let fmus = tempfile::tempdir().map_err(|e| Error::io(&std::env::temp_dir(), e))?;
+    let lev = crate::export::export_payload_leveler(fmus.path(), None)?;
+    let plant = crate::export::export_transport_plant(fmus.path(), s, None)?;
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let path = out.join(format!("{}.ssp", s.name));
+    let file = std::fs::File::create(&path).map_err(|e| Error::io(&path, e))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::default());
+    let zerr =
+        |e: zip::result::ZipError| Error::Invalid(format!("writing {}: {e}", path.display()));
+    zip.start_file("SystemStructure.ssd", opts).map_err(zerr)?;
+    zip.write_all(system_structure(s).as_bytes())
+        .map_err(|e| Error::io(&path, e))?;
+    for (name, p) in [
+        ("resources/PayloadLeveler.fmu", &lev),
+        ("resources/TransportPlant.fmu", &plant),
+    ] {
+        let bytes = std::fs::read(p).map_err(|e| Error::io(p, e))?;
+        zip.start_file(
+            name,
+            opts.compression_method(zip::CompressionMethod::Stored),
+        )
+        .map_err(zerr)?;
+        zip.write_all(&bytes).map_err(|e| Error::io(&path, e))?;
+    }
+    zip.finish().map_err(zerr)?;
+    Ok(path)
+}
