@@ -4,6 +4,7 @@
 //! FMUs ([`export`]), and (see `ARCHITECTURE.md`) wires plant -> IMU -> controller FMUs ->
 //! piston forces -> plant.
 
+pub mod bench;
 pub mod export;
 pub mod fmu_plant;
 pub mod importer;

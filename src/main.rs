@@ -38,6 +38,33 @@ enum Command {
     },
     /// List the built-in scenarios.
     Scenarios,
+    /// Measurement cases for bench/run (prints one JSON object).
+    #[command(hide = true)]
+    Bench {
+        /// bare | closed | controllers | scaling
+        case: String,
+        /// Scenario (bare, closed).
+        #[arg(long, default_value = "heightmap")]
+        scenario: String,
+        /// Simulated seconds.
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
+        /// Controller implementation (closed, scaling).
+        #[arg(long, value_enum, default_value = "fmu")]
+        controller: ControllerArg,
+        /// Plant implementation (closed).
+        #[arg(long, value_enum, default_value = "native")]
+        plant: PlantArg,
+        /// PayloadLeveler.fmu (controllers).
+        #[arg(long)]
+        fmu: Option<PathBuf>,
+        /// Instances or robots.
+        #[arg(long, default_value_t = 3)]
+        n: usize,
+        /// Steps (controllers).
+        #[arg(long, default_value_t = 10000)]
+        steps: usize,
+    },
     /// Write the closed loop of a standing scenario as an SSP package (SystemStructure.ssd +
     /// TransportPlant.fmu + PayloadLeveler.fmu) to DIR/<scenario>.ssp.
     Ssp {
@@ -223,6 +250,53 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                 row(&plant, k as f64 * step, &mut text);
             }
             std::fs::write(&out, text).map_err(|e| levelsim::Error::io(&out, e))?;
+            Ok(())
+        }
+        Command::Bench {
+            case,
+            scenario,
+            seconds,
+            controller,
+            plant,
+            fmu,
+            n,
+            steps,
+        } => {
+            use levelsim::scenario::{ControllerImpl, PlantImpl, Scenario};
+            let ci = match controller {
+                ControllerArg::Fmu => ControllerImpl::Fmu,
+                ControllerArg::Library => ControllerImpl::Library,
+            };
+            let pi = match plant {
+                PlantArg::Native => PlantImpl::Native,
+                PlantArg::Fmu => PlantImpl::Fmu,
+            };
+            let v = match case.as_str() {
+                "bare" => levelsim::bench::bare_plant(&Scenario::load(&scenario)?, seconds)?,
+                "closed" => {
+                    levelsim::bench::closed_loop(Scenario::load(&scenario)?, seconds, ci, pi)?
+                }
+                "controllers" => {
+                    let f =
+                        fmu.ok_or_else(|| levelsim::Error::Invalid("--fmu is required".into()))?;
+                    levelsim::bench::controllers_only(&f, n, steps)?
+                }
+                "scaling" => levelsim::bench::closed_loop(
+                    levelsim::bench::scaled(n)?,
+                    seconds,
+                    ci,
+                    PlantImpl::Native,
+                )?,
+                "scaling-bare" => {
+                    levelsim::bench::bare_plant(&levelsim::bench::scaled(n)?, seconds)?
+                }
+                other => {
+                    return Err(levelsim::Error::Invalid(format!(
+                        "unknown bench case `{other}`"
+                    )));
+                }
+            };
+            print_out(&format!("{v}\n"));
             Ok(())
         }
         Command::Ssp { scenario, out } => {

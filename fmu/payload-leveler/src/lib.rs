@@ -246,6 +246,7 @@ impl Model for PayloadLeveler {
             c.update_period,
             c.startup_rate,
             c.startup_tolerance,
+            c.max_error,
         ] {
             w.f64(x);
         }
@@ -357,6 +358,39 @@ mod tests {
             t.by_name("update_period").unwrap().start,
             fmu::Value::Real(0.02)
         );
+    }
+
+    #[test]
+    fn save_and_restore_round_trip_every_field() {
+        let table = PayloadLeveler::table(&()).unwrap();
+        let mut a = PayloadLeveler::new(&(), &table).unwrap();
+        a.cfg = LevelerConfig {
+            robot_x: 0.1,
+            robot_y: 0.2,
+            centroid_x: 0.3,
+            centroid_y: 0.4,
+            stroke: 0.5,
+            mean_length: 0.25,
+            gain: 0.7,
+            update_period: 0.01,
+            mode: LevelingMode::Measured,
+            startup_rate: 0.02,
+            startup_tolerance: 0.003,
+            max_error: 0.004,
+        };
+        a.leveler.target = 0.11;
+        a.leveler.phase = Phase::Leveling;
+        a.pid.integral = 3.5;
+        let mut w = Writer::default();
+        a.save(&mut w);
+        let mut b = PayloadLeveler::new(&(), &table).unwrap();
+        let mut r = Reader::new(&w.buf);
+        b.restore(&mut r).unwrap();
+        assert!(r.at_end(), "restore left bytes unread");
+        assert_eq!(a.cfg, b.cfg);
+        assert_eq!(a.leveler.target, b.leveler.target);
+        assert_eq!(a.leveler.phase, b.leveler.phase);
+        assert_eq!(a.pid, b.pid);
     }
 
     #[test]

@@ -1,0 +1,225 @@
+"""Driver of bench/run: repeats each case, takes medians, compares levelsim with fmpy and
+libcosim on the same FMUs, fits the scaling exponent. One core: every case runs alone."""
+import argparse
+import json
+import math
+import os
+import pathlib
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+EXE = str(ROOT / "target" / "release" / "levelsim")
+
+
+def levelsim(*args):
+    r = subprocess.run(["taskset", "-c", "0", EXE, "bench", *args], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(r.stderr)
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def stats(xs):
+    return {"median": statistics.median(xs), "min": min(xs), "max": max(xs), "runs": len(xs)}
+
+
+def repeat(n, f):
+    return [f() for _ in range(n)]
+
+
+def trace(k):
+    t = k * 0.001
+    return [0.01 * math.sin(0.3 * t) + 0.0005 * math.sin(13.0 * t),
+            0.008 * math.cos(0.21 * t + 1.0) + 0.0004 * math.cos(11.0 * t),
+            0.125 + 0.02 * math.sin(0.25 * t),
+            0.005 * math.cos(0.25 * t)]
+
+
+def fmpy_controllers(fmu, n, steps):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    md = read_model_description(fmu)
+    unzip = extract(fmu)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    vin = [vr[k] for k in ("payload_roll", "payload_pitch", "piston_length", "piston_velocity")]
+    vout = [vr["piston_force"]]
+    slaves = []
+    for i in range(n):
+        s = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier="PayloadLeveler", instanceName=f"c{i}")
+        s.instantiate()
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.setReal([vr["robot_x"], vr["robot_y"]], [0.1 * i, -0.1 * i])
+        s.exitInitializationMode()
+        slaves.append(s)
+    total = 0.0
+    t0 = time.perf_counter()
+    for k in range(steps):
+        x = trace(k)
+        t = k * 0.001
+        for s in slaves:
+            s.setReal(vin, x)
+            s.doStep(currentCommunicationPoint=t, communicationStepSize=0.001)
+            total += s.getReal(vout)[0]
+    wall = time.perf_counter() - t0
+    for s in slaves:
+        s.terminate()
+        s.freeInstance()
+    return wall, total
+
+
+def libcosim_controllers(fmu, n, steps):
+    from fmpy import read_model_description
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimManipulator import CosimManipulator
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+    log_output_level(CosimLogLevel.ERROR)
+    md = read_model_description(fmu)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    vin = [vr[k] for k in ("payload_roll", "payload_pitch", "piston_length", "piston_velocity")]
+    ex = CosimExecution.from_step_size(step_size=1_000_000)
+    idx = [ex.add_local_slave(CosimLocalSlave(fmu_path=fmu, instance_name=f"c{i}")) for i in range(n)]
+    for i, s in enumerate(idx):
+        ex.real_initial_value(s, vr["robot_x"], 0.1 * i)
+        ex.real_initial_value(s, vr["robot_y"], -0.1 * i)
+    man = CosimManipulator.create_override()
+    ex.add_manipulator(man)
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    total = 0.0
+    t0 = time.perf_counter()
+    for k in range(steps):
+        x = trace(k)
+        for s in idx:
+            man.slave_real_values(s, vin, x)
+        ex.step()
+        for s in idx:
+            total += obs.last_real_values(s, [vr["piston_force"]])[0]
+    wall = time.perf_counter() - t0
+    return wall, total
+
+
+def ssp_cases(out, seconds):
+    d = pathlib.Path(tempfile.mkdtemp())
+    src = (ROOT / "scenarios" / "tilt-5-0.toml").read_text()
+    scen = d / "bench-ssp.toml"
+    scen.write_text(src.replace('name = "tilt-5-0"', 'name = "bench-ssp"').replace("duration = 20.0", f"duration = {seconds}"))
+    subprocess.run([EXE, "ssp", str(scen), "--out", str(d)], check=True, capture_output=True)
+    ssp = d / "bench-ssp.ssp"
+    t0 = time.perf_counter()
+    subprocess.run(["taskset", "-c", "0", EXE, "run", str(scen), "--out", str(d / "run"), "--exchange", "jacobi",
+                    "--plant", "fmu", "--no-plots"], check=True, capture_output=True)
+    ours = time.perf_counter() - t0
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssd
+    params = []
+    for comp in read_ssd(str(ssp)).system.elements:
+        for b in comp.parameterBindings:
+            for ps in b.parameterValues:
+                for p in ps.parameters:
+                    p.name = f"{comp.name}.{p.name}"
+                    params.append(p)
+
+    class PS:
+        parameters = params
+    t0 = time.perf_counter()
+    simulate_ssp(str(ssp), stop_time=seconds, step_size=0.001, parameter_set=PS())
+    fmpy_wall = time.perf_counter() - t0
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    log_output_level(CosimLogLevel.ERROR)
+    t0 = time.perf_counter()
+    ex = CosimExecution.from_ssp_file(str(ssp), step_size=1_000_000)
+    ex.simulate_until(int(seconds * 1e9))
+    cosim_wall = time.perf_counter() - t0
+    return {"sim_s": seconds, "levelsim_wall_s": ours, "fmpy_wall_s": fmpy_wall, "libcosim_wall_s": cosim_wall,
+            "fmpy_vs_levelsim": fmpy_wall / ours, "libcosim_vs_levelsim": cosim_wall / ours}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--out", default="target/bench")
+    ap.add_argument("--quick", action="store_true")
+    a = ap.parse_args()
+    out = pathlib.Path(a.out)
+    q = a.quick
+    reps = 3 if q else 5
+    secs = 5.0 if q else 20.0
+    fmu = str(out / "fmu" / "PayloadLeveler.fmu")
+    res = {"quick": q, "machine": os.uname().nodename, "cpu_count": os.cpu_count(), "pinned_core": 0}
+
+    bare = repeat(reps, lambda: levelsim("bare", "--seconds", str(secs)))
+    closed = repeat(reps, lambda: levelsim("closed", "--seconds", str(secs)))
+    lib = repeat(reps, lambda: levelsim("closed", "--seconds", str(secs), "--controller", "library"))
+    pfmu = repeat(reps, lambda: levelsim("closed", "--seconds", str(secs), "--plant", "fmu"))
+    wall = lambda rs: [r["wall_s"] for r in rs]
+    res["bare_plant"] = {"sim_s": secs, "wall_s": stats(wall(bare)),
+                         "steps_per_s": stats([r["steps_per_s"] for r in bare])}
+    res["closed_loop_fmu"] = {"sim_s": secs, "wall_s": stats(wall(closed)), "rtf": stats([r["rtf"] for r in closed])}
+    res["closed_loop_library"] = {"sim_s": secs, "wall_s": stats(wall(lib)), "rtf": stats([r["rtf"] for r in lib])}
+    res["closed_loop_plant_fmu"] = {"sim_s": secs, "wall_s": stats(wall(pfmu)), "rtf": stats([r["rtf"] for r in pfmu])}
+    res["rtf_closed_loop"] = res["closed_loop_fmu"]["rtf"]["median"]
+    res["closed_loop_vs_bare_plant"] = statistics.median(wall(closed)) / statistics.median(wall(bare))
+    res["library_vs_bare_plant"] = statistics.median(wall(lib)) / statistics.median(wall(bare))
+    res["plant_fmu_vs_bare_plant"] = statistics.median(wall(pfmu)) / statistics.median(wall(bare))
+    res["max_rss_mb"] = max(r["max_rss_mb"] for r in closed)
+
+    n, steps = 3, (5000 if q else 20000)
+    ours = repeat(reps, lambda: levelsim("controllers", "--fmu", fmu, "--n", str(n), "--steps", str(steps)))
+    fm = repeat(reps, lambda: fmpy_controllers(fmu, n, steps))
+    lc = repeat(reps, lambda: libcosim_controllers(fmu, n, steps))
+    checks = {round(r["checksum"], 6) for r in ours} | {round(x[1], 6) for x in fm} | {round(x[1], 6) for x in lc}
+    res["controllers_only"] = {"instances": n, "steps": steps,
+                               "levelsim_wall_s": stats(wall(ours)),
+                               "fmpy_wall_s": stats([x[0] for x in fm]),
+                               "libcosim_wall_s": stats([x[0] for x in lc]),
+                               "same_outputs": len(checks) == 1}
+    res["fmpy_vs_levelsim"] = statistics.median([x[0] for x in fm]) / statistics.median(wall(ours))
+    res["libcosim_vs_levelsim"] = statistics.median([x[0] for x in lc]) / statistics.median(wall(ours))
+
+    res["ssp_closed_loop"] = ssp_cases(out, 3.0 if q else 10.0)
+
+    counts = [3, 6, 12, 24, 48]
+    ssec = 1.0 if q else 3.0
+    scal = {}
+    for c in counts:
+        rs = repeat(1 if q else 3, lambda: levelsim("scaling", "--n", str(c), "--seconds", str(ssec)))
+        scal[c] = statistics.median([r["wall_s"] / r["sim_s"] for r in rs])
+    xs = [math.log(c) for c in counts]
+    ys = [math.log(scal[c]) for c in counts]
+    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+    slope = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
+    res["scaling"] = {"sim_s": ssec, "wall_per_sim_s": {str(c): scal[c] for c in counts}}
+    res["scaling_exponent"] = slope
+
+    (out / "bench.json").write_text(json.dumps(res, indent=2) + "\n")
+    md = ["| case | median | spread (min-max) |", "|---|---|---|"]
+    def row(name, s, unit):
+        md.append(f"| {name} | {s['median']:.4g} {unit} | {s['min']:.4g}-{s['max']:.4g} |")
+    row(f"bare plant, heightmap, {secs:g} s: steps/s", res["bare_plant"]["steps_per_s"], "")
+    row("closed loop, PayloadLeveler.fmu x3 + native plant: real-time factor", res["closed_loop_fmu"]["rtf"], "x")
+    row("closed loop, controller as Rust library: real-time factor", res["closed_loop_library"]["rtf"], "x")
+    row("closed loop, TransportPlant.fmu: real-time factor", res["closed_loop_plant_fmu"]["rtf"], "x")
+    row(f"controllers only ({n} FMUs, {steps} steps), levelsim", res["controllers_only"]["levelsim_wall_s"], "s")
+    row("controllers only, fmpy FMU2Slave loop", res["controllers_only"]["fmpy_wall_s"], "s")
+    row("controllers only, libcosimpy", res["controllers_only"]["libcosim_wall_s"], "s")
+    md.append("")
+    md.append("| key | value |")
+    md.append("|---|---|")
+    for k in ["rtf_closed_loop", "closed_loop_vs_bare_plant", "library_vs_bare_plant", "plant_fmu_vs_bare_plant",
+              "fmpy_vs_levelsim", "libcosim_vs_levelsim", "scaling_exponent", "max_rss_mb"]:
+        md.append(f"| `{k}` | {res[k]:.3f} |")
+    s = res["ssp_closed_loop"]
+    md.append(f"| SSP closed loop ({s['sim_s']:g} s): levelsim / fmpy / libcosim wall | {s['levelsim_wall_s']:.2f} / {s['fmpy_wall_s']:.2f} / {s['libcosim_wall_s']:.2f} s |")
+    md.append("| scaling: wall s per simulated s | " + ", ".join(f"{c}: {scal[c]:.3f}" for c in counts) + " |")
+    (out / "bench.md").write_text("\n".join(md) + "\n")
+    print("\n".join(md))
+
+
+if __name__ == "__main__":
+    main()

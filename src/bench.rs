@@ -1,0 +1,160 @@
+//! Measurement cases behind `bench/run` (`levelsim bench <case>`, hidden from `--help`). Each
+//! prints one JSON object with its wall time; the script repeats them and takes medians.
+
+use crate::Error;
+use crate::importer::Fmu;
+use crate::scenario::{ControllerImpl, PlantImpl, Scenario};
+use crate::sim::{Options, Simulation};
+use modeldescription::VarType;
+use std::time::Instant;
+
+/// Peak resident set size of this process [MB] (VmHWM).
+pub fn max_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|k| k.parse::<f64>().ok())
+            })
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+/// The bare ODE world of `scenario`, pistons pushed by a constant force (no FMI, no controller).
+pub fn bare_plant(scenario: &Scenario, seconds: f64) -> Result<serde_json::Value, Error> {
+    let mut plant = plant_ode::Plant::new(scenario.plant_config(), scenario.base_dir.as_deref())
+        .map_err(|e| Error::Invalid(e.to_string()))?;
+    let h = scenario.physics.step;
+    let n = (seconds / h).round() as u64;
+    let t0 = Instant::now();
+    for _ in 0..n {
+        for i in 0..plant.robot_count() {
+            plant.set_inputs(i, 25.0, 0.0, 0.0);
+        }
+        plant.step(h).map_err(|f| Error::Invalid(f.to_string()))?;
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    Ok(
+        serde_json::json!({"case": "bare_plant", "sim_s": seconds, "wall_s": wall, "steps": n,
+        "steps_per_s": n as f64 / wall}),
+    )
+}
+
+/// The closed loop for `seconds` of simulated time.
+pub fn closed_loop(
+    scenario: Scenario,
+    seconds: f64,
+    controller: ControllerImpl,
+    plant: PlantImpl,
+) -> Result<serde_json::Value, Error> {
+    let opts = Options {
+        controller: Some(controller),
+        plant: Some(plant),
+        ..Default::default()
+    };
+    let robots = scenario.robots.len();
+    let mut sim = Simulation::new(scenario, &opts)?;
+    let t0 = Instant::now();
+    let fault = sim.run_until(seconds)?;
+    let wall = t0.elapsed().as_secs_f64();
+    Ok(
+        serde_json::json!({"case": "closed_loop", "controller": format!("{controller:?}"), "plant": format!("{plant:?}"),
+        "robots": robots, "sim_s": sim.time(), "wall_s": wall, "rtf": sim.time() / wall,
+        "fault": fault, "max_rss_mb": max_rss_mb()}),
+    )
+}
+
+/// Deterministic input trace for controller-only runs: payload tilt and piston signals shaped
+/// like a heightmap run (slow waves plus a small fast component).
+pub fn trace(k: usize) -> [f64; 4] {
+    let t = k as f64 * 0.001;
+    [
+        0.01 * (0.3 * t).sin() + 0.0005 * (13.0 * t).sin(),
+        0.008 * (0.21 * t + 1.0).cos() + 0.0004 * (11.0 * t).cos(),
+        0.125 + 0.02 * (0.25 * t).sin(),
+        0.005 * (0.25 * t).cos(),
+    ]
+}
+
+/// N PayloadLeveler FMU instances stepped `steps` times through levelsim's importer.
+pub fn controllers_only(
+    fmu_path: &std::path::Path,
+    n: usize,
+    steps: usize,
+) -> Result<serde_json::Value, Error> {
+    let fmu = Fmu::open(fmu_path)?;
+    let r = |name: &str| fmu.vr(name, VarType::Real);
+    let vin = [
+        r("payload_roll")?,
+        r("payload_pitch")?,
+        r("piston_length")?,
+        r("piston_velocity")?,
+    ];
+    let vout = [r("piston_force")?];
+    let mut insts = Vec::new();
+    for i in 0..n {
+        let mut inst = fmu.instantiate(&format!("c{i}"), false, false)?;
+        inst.setup_experiment(0.0, None)?;
+        inst.enter_initialization_mode()?;
+        inst.set_real(
+            &[r("robot_x")?, r("robot_y")?],
+            &[0.1 * i as f64, -0.1 * i as f64],
+        )?;
+        inst.exit_initialization_mode()?;
+        insts.push(inst);
+    }
+    let mut out = [0.0];
+    let mut sum = 0.0;
+    let t0 = Instant::now();
+    for k in 0..steps {
+        let x = trace(k);
+        let t = k as f64 * 0.001;
+        for inst in insts.iter_mut() {
+            inst.set_real(&vin, &x)?;
+            inst.do_step(t, 0.001)?;
+            inst.get_real(&vout, &mut out)?;
+            sum += out[0];
+        }
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    Ok(
+        serde_json::json!({"case": "controllers_only", "tool": "levelsim", "instances": n, "steps": steps,
+        "wall_s": wall, "checksum": sum}),
+    )
+}
+
+/// A generated formation of `n` robots on a grid (1 m spacing), a payload sized to fit (mass
+/// 5 kg per 3 robots), on the heightmap terrain made large enough.
+pub fn scaled(n: usize) -> Result<Scenario, Error> {
+    let mut s = Scenario::load("heightmap")?;
+    let cols = (n as f64).sqrt().ceil() as usize;
+    let rows = n.div_ceil(cols);
+    let mut robots = Vec::new();
+    for k in 0..n {
+        let (c, r) = (k % cols, k / cols);
+        // a small stagger keeps the grid from being collinear for n = 3
+        let x = c as f64 - (cols - 1) as f64 / 2.0 + if r % 2 == 1 { 0.25 } else { 0.0 };
+        let y = r as f64 - (rows - 1) as f64 / 2.0;
+        robots.push([x, y]);
+    }
+    let sx = cols as f64 + 0.6;
+    let sy = rows as f64 + 0.6;
+    s.name = format!("scaling-{n}");
+    s.robots = robots;
+    s.payload.size = [sx, sy, 0.02];
+    s.payload.mass = 5.0 * n as f64 / 3.0;
+    if let plant_ode::Terrain::Procedural {
+        size_x,
+        size_y,
+        flat_radius,
+        ..
+    } = &mut s.terrain
+    {
+        *size_x = (*size_x).max(sx + 10.0);
+        *size_y = (*size_y).max(sy + 4.0);
+        *flat_radius = 0.5 * sx.hypot(sy) + 0.3;
+    }
+    Ok(s)
+}
