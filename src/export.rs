@@ -51,8 +51,14 @@ pub fn write_fmu(
         .model_identifier;
     std::fs::create_dir_all(out_dir).map_err(|e| Error::io(out_dir, e))?;
     let path = out_dir.join(format!("{identifier}.fmu"));
-    let tmp = out_dir.join(format!(".{identifier}.fmu.partial"));
-    let file = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+    // Written to a unique temporary file in the same folder and renamed at the end: readers
+    // never see a half-written FMU, and concurrent exports do not collide.
+    let partial = tempfile::Builder::new()
+        .prefix(&format!(".{identifier}.fmu."))
+        .tempfile_in(out_dir)
+        .map_err(|e| Error::io(out_dir, e))?;
+    let tmp = partial.path().to_path_buf();
+    let file = partial.reopen().map_err(|e| Error::io(&tmp, e))?;
     let mut zip = zip::ZipWriter::new(file);
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
@@ -84,7 +90,9 @@ pub fn write_fmu(
         zip.write_all(bytes).map_err(|e| Error::io(&tmp, e))?;
     }
     zip.finish().map_err(zerr)?;
-    std::fs::rename(&tmp, &path).map_err(|e| Error::io(&path, e))?;
+    partial
+        .persist(&path)
+        .map_err(|e| Error::io(&path, e.error))?;
     Ok(path)
 }
 

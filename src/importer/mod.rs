@@ -344,6 +344,11 @@ pub struct Fmu {
 
 /// Unpack `path` into `dir`, refusing entries that escape it or are too large.
 pub fn unpack(path: &Path, dir: &Path) -> Result<(), ImportError> {
+    unpack_with_limit(path, dir, MAX_UNPACKED_BYTES)
+}
+
+/// [`unpack`] with a limit on the total unpacked size [bytes].
+pub fn unpack_with_limit(path: &Path, dir: &Path, limit: u64) -> Result<(), ImportError> {
     let file = std::fs::File::open(path).map_err(|source| ImportError::Io {
         path: path.to_path_buf(),
         source,
@@ -362,14 +367,17 @@ pub fn unpack(path: &Path, dir: &Path) -> Result<(), ImportError> {
             entry: name.clone(),
             reason: reason.to_string(),
         };
-        let Some(rel) = entry.enclosed_name() else {
-            return Err(unsafe_entry("its path leaves the unpack folder"));
+        let escapes = name.starts_with('/')
+            || name.contains('\\')
+            || name.split('/').any(|c| c == "..")
+            || name.contains('\0');
+        let rel = match entry.enclosed_name() {
+            Some(rel) if !escapes => rel,
+            _ => return Err(unsafe_entry("its path leaves the unpack folder")),
         };
         total = total.saturating_add(entry.size());
-        if total > MAX_UNPACKED_BYTES {
-            return Err(unsafe_entry(&format!(
-                "unpacked size exceeds {MAX_UNPACKED_BYTES} bytes"
-            )));
+        if total > limit {
+            return Err(unsafe_entry(&format!("unpacked size exceeds {limit} bytes")));
         }
         let out = dir.join(rel);
         if entry.is_dir() {
