@@ -196,6 +196,9 @@ pub struct Scenario {
     /// Controller.
     #[serde(default)]
     pub controller: ControllerSpec,
+    /// Injected faults (stuck or slow piston, IMU dropout; IMU noise and bias are in `[imu]`).
+    #[serde(default)]
+    pub faults: plant_ode::FaultSpec,
     /// Leader path.
     #[serde(default)]
     pub path: PathSpec,
@@ -338,6 +341,7 @@ impl Scenario {
             physics: self.physics.clone(),
             start: self.start,
             initial_length: 0.0,
+            faults: self.faults.clone(),
         }
     }
 

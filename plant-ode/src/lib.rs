@@ -12,7 +12,7 @@ pub mod world;
 
 pub use terrain::{Ground, Plank, Terrain};
 pub use world::{
-    Fault, ImuSpec, PayloadSpec, PhysicsSpec, Plant, PlantConfig, RobotSensors, RobotSpec,
+    Fault, FaultSpec, ImuSpec, SlowPiston, StuckPiston, PayloadSpec, PhysicsSpec, Plant, PlantConfig, RobotSensors, RobotSpec,
 };
 
 /// Raw ODE bindings (bindgen over `ode/ode.h`, `d*` only).

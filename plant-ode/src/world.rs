@@ -142,6 +142,38 @@ impl Default for PhysicsSpec {
     }
 }
 
+/// A piston that locks at its current length from time `at` on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StuckPiston {
+    /// Robot number (1-based).
+    pub robot: usize,
+    /// From this time [s].
+    pub at: f64,
+}
+
+/// A piston slower than the others.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlowPiston {
+    /// Robot number (1-based).
+    pub robot: usize,
+    /// Its top speed [m/s].
+    pub max_speed: f64,
+}
+
+/// Injected faults (IMU noise and bias are in [`ImuSpec`]).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FaultSpec {
+    /// A stuck piston.
+    pub stuck_piston: Option<StuckPiston>,
+    /// A slow piston.
+    pub slow_piston: Option<SlowPiston>,
+    /// IMU dropouts [from, to] [s]: the IMU holds its last sample.
+    pub imu_dropout: Vec<[f64; 2]>,
+}
+
 /// Everything needed to build the world.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -168,6 +200,9 @@ pub struct PlantConfig {
     /// Initial piston length [m].
     #[serde(default)]
     pub initial_length: f64,
+    /// Injected faults.
+    #[serde(default)]
+    pub faults: FaultSpec,
 }
 
 /// Per-robot sensor readings.
@@ -323,6 +358,27 @@ impl PlantConfig {
                 "physics.iterations",
                 format!("{} must be >= 1", self.physics.iterations),
             );
+        }
+        let n = self.robots.len();
+        for (f, r) in [
+            ("faults.stuck_piston.robot", self.faults.stuck_piston.as_ref().map(|s| s.robot)),
+            ("faults.slow_piston.robot", self.faults.slow_piston.as_ref().map(|s| s.robot)),
+        ] {
+            if let Some(r) = r
+                && !(1..=n).contains(&r)
+            {
+                return bad(f, format!("{r} must be in 1..={n}"));
+            }
+        }
+        if let Some(s) = &self.faults.slow_piston
+            && !(s.max_speed > 0.0)
+        {
+            return bad("faults.slow_piston.max_speed", format!("{} m/s must be > 0", s.max_speed));
+        }
+        for (k, w) in self.faults.imu_dropout.iter().enumerate() {
+            if !(w[0] <= w[1]) {
+                return bad(&format!("faults.imu_dropout[{k}]"), format!("[{}, {}] must have from <= to", w[0], w[1]));
+            }
         }
         if !(self.imu.rate > 0.0 && self.imu.rate <= 1.0 / self.physics.step) {
             return bad(
@@ -570,8 +626,8 @@ impl Plant {
     }
 
     fn apply_inputs(&mut self) {
-        let vmax = self.cfg.robot.piston_max_speed;
         let stroke = self.cfg.robot.stroke;
+        let faults = self.cfg.faults.clone();
         let torque = self.cfg.robot.wheel_torque;
         for i in 0..self.robots.len() {
             let (force, v, omega, slider, wj) = {
@@ -582,10 +638,23 @@ impl Plant {
             // piston_max_speed in the force's direction (ODE's slider motor does exactly that).
             // At an end stop, pushing further only holds (an end switch): driving the motor into
             // the stop makes the stop constraint and the motor fight, and the rate chatters.
+            let vmax = match &faults.slow_piston {
+                Some(s) if s.robot == i + 1 => s.max_speed,
+                _ => self.cfg.robot.piston_max_speed,
+            };
             let (len, _) = self.ode.slider(slider);
-            let at_end = (len >= stroke - 1e-4 && force > 0.0) || (len <= 1e-4 && force < 0.0);
-            let vel = if at_end { 0.0 } else { vmax * force.signum() };
-            self.ode.set_slider_motor(slider, vel, force.abs());
+            let stuck = faults
+                .stuck_piston
+                .as_ref()
+                .is_some_and(|s| s.robot == i + 1 && self.time >= s.at);
+            if stuck {
+                // a jammed actuator: holds against any load
+                self.ode.set_slider_motor(slider, 0.0, 1e5);
+            } else {
+                let at_end = (len >= stroke - 1e-4 && force > 0.0) || (len <= 1e-4 && force < 0.0);
+                let vel = if at_end { 0.0 } else { vmax * force.signum() };
+                self.ode.set_slider_motor(slider, vel, force.abs());
+            }
             let (wl, wr) = self.kin.wheel_speeds(v, omega);
             // wheels 0, 2 are on the left (+y), 1, 3 on the right
             self.ode.set_hinge_motor(wj[0], wl, torque);
@@ -596,6 +665,10 @@ impl Plant {
     }
 
     fn sample_imu(&mut self) {
+        let t = self.time;
+        if self.cfg.faults.imu_dropout.iter().any(|w| t >= w[0] && t < w[1]) {
+            return; // dropout: hold the last sample
+        }
         let (r, p) = roll_pitch_from_matrix(&self.ode.rotation(self.payload));
         let imu = &self.cfg.imu;
         let (mut nr, mut np) = (0.0, 0.0);

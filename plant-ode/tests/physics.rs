@@ -15,6 +15,7 @@ fn config(terrain: Terrain) -> PlantConfig {
         physics: Default::default(),
         start: [0.0, 0.0, 0.0],
         initial_length: 0.125,
+        faults: Default::default(),
     }
 }
 

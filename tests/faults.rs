@@ -1,0 +1,130 @@
+//! Faults during a run and injected faults: a run that goes wrong stops with a clear message and
+//! a non-zero exit, leaving complete files; injected faults degrade leveling gracefully.
+
+use levelsim::run::{RunOptions, run};
+use levelsim::scenario::{ControllerImpl, Scenario};
+use levelsim::sim::Options;
+use std::path::Path;
+
+fn opts(out: &Path) -> RunOptions {
+    RunOptions {
+        out: out.to_path_buf(),
+        progress: false,
+        plots: false,
+        sim: Options {
+            controller: Some(ControllerImpl::Library),
+            ..Default::default()
+        },
+    }
+}
+
+fn exe() -> std::path::PathBuf {
+    std::env::current_exe().unwrap().parent().unwrap().parent().unwrap().join("levelsim")
+}
+
+/// Every CSV row has the header's field count and parses; times increase.
+fn assert_complete(dir: &Path) -> usize {
+    let text = std::fs::read_to_string(dir.join("run.csv")).unwrap();
+    assert!(text.ends_with('\n'), "torn last line");
+    let mut lines = text.lines();
+    let n = lines.next().unwrap().split(',').count();
+    let mut last = -1.0;
+    let mut rows = 0;
+    for l in lines {
+        let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(f.len(), n);
+        assert!(f[0] > last);
+        last = f[0];
+        rows += 1;
+    }
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
+    assert!(m["sim_s"].as_f64().unwrap() > 0.0);
+    rows
+}
+
+const FALLING: &str = r#"
+name = "falling"
+description = "payload on slippery plates on a 30 deg slope: it must slide off"
+duration = 30.0
+robots = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]]
+[terrain]
+kind = "tilted"
+roll_deg = 30.0
+pitch_deg = 0.0
+[payload]
+mu = 0.15
+[controller]
+leveling = false
+"#;
+
+#[test]
+fn a_falling_payload_stops_the_run_with_complete_files_and_non_zero_exit() {
+    let d = tempfile::tempdir().unwrap();
+    let s = Scenario::from_toml(FALLING, "falling.toml").unwrap();
+    let m = run(s, &opts(&d.path().join("api"))).unwrap();
+    let fault = m.fault.clone().expect("the run must stop on a fault");
+    assert!(fault.contains("payload fell") || fault.contains("tipped"), "{fault}");
+    assert!(m.sim_s < 30.0);
+    let rows = assert_complete(&d.path().join("api"));
+    assert_eq!(rows as u64, m.steps);
+    // the CLI: non-zero exit and the reason on stderr
+    let f = d.path().join("falling.toml");
+    std::fs::write(&f, FALLING).unwrap();
+    let out = std::process::Command::new(exe()).args(["run", "--no-plots", "--out"]).arg(d.path().join("cli")).arg(&f).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("run stopped"), "{err}");
+    assert_complete(&d.path().join("cli"));
+}
+
+#[test]
+fn ctrl_c_stops_cleanly() {
+    let d = tempfile::tempdir().unwrap();
+    let mut child = std::process::Command::new(exe())
+        .args(["run", "heightmap", "--no-plots", "--controller", "library", "--out"])
+        .arg(d.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // wait until the run is under way (rows being written), then interrupt
+    for _ in 0..200 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        if std::fs::metadata(d.path().join("run.csv")).map(|m| m.len() > 100_000).unwrap_or(false) {
+            break;
+        }
+    }
+    let pid = child.id().to_string();
+    assert!(std::process::Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    let out = child.wait_with_output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("interrupted"), "{err}");
+    let rows = assert_complete(d.path());
+    assert!(rows > 100);
+}
+
+#[test]
+fn injected_faults_degrade_leveling_gracefully() {
+    let cases = [
+        ("stuck", "[faults]\nstuck_piston = { robot = 2, at = 20.0 }\n"),
+        ("slow", "[faults]\nslow_piston = { robot = 1, max_speed = 0.005 }\n"),
+        ("dropout", "[faults]\nimu_dropout = [[20.0, 26.0]]\n"),
+        ("noise", "[imu]\nnoise = 0.002\nbias = [0.003, -0.002]\n"),
+    ];
+    let base = levelsim::scenario::BUILTIN.iter().find(|b| b.0 == "heightmap").unwrap().1;
+    let d = tempfile::tempdir().unwrap();
+    let clean = {
+        let mut s = Scenario::load("heightmap").unwrap();
+        s.duration = 45.0;
+        run(s, &opts(&d.path().join("clean"))).unwrap()
+    };
+    for (name, extra) in cases {
+        let text = format!("{base}\n{extra}").replace("duration = 90.0", "duration = 45.0");
+        let s = Scenario::from_toml(&text, name).unwrap();
+        let m = run(s, &opts(&d.path().join(name))).unwrap();
+        assert_eq!(m.fault, None, "{name}");
+        assert!(m.tilt_max_deg < 2.0, "{name}: max tilt {}", m.tilt_max_deg);
+        assert!(m.tilt_rms_deg >= clean.tilt_rms_deg * 0.99, "{name}: a fault cannot improve leveling");
+    }
+}
