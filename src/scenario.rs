@@ -235,7 +235,27 @@ impl Scenario {
         })?;
         s.physics.seed = s.seed;
         s.imu.seed = s.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x0049_4d55;
-        s.validate(source)?;
+        s.validate(source).map_err(|e| match e {
+            Error::Scenario {
+                source_name,
+                message,
+            } => {
+                // Point at the offending key: `field: ...` -> its line and column in the file.
+                let field = message
+                    .split(": ")
+                    .find(|p| *p != "plant configuration")
+                    .unwrap_or_default()
+                    .to_string();
+                let at = locate(text, &field)
+                    .map(|(l, c)| format!(" (line {l}, column {c})"))
+                    .unwrap_or_default();
+                Error::Scenario {
+                    source_name,
+                    message: format!("{message}{at}"),
+                }
+            }
+            other => other,
+        })?;
         Ok(s)
     }
 
@@ -314,6 +334,9 @@ impl Scenario {
                 "path.speed",
                 format!("{} m/s must be in [0, 1]", self.path.speed),
             );
+        }
+        if !(self.robot.stroke > 0.0) {
+            return bad("robot.stroke", format!("{} m must be > 0", self.robot.stroke));
         }
         if self.controller.mean_length < 0.0 || self.controller.mean_length > self.robot.stroke {
             return bad(
@@ -394,6 +417,37 @@ impl Scenario {
     }
 }
 
+/// Line and column (1-based) of the key of `field` (`payload.mass`, `robots[2]`, `imu.rate`,
+/// `plant configuration: robots`) in a TOML text, if it is written there.
+fn locate(text: &str, field: &str) -> Option<(usize, usize)> {
+    let field = field.rsplit(": ").next().unwrap_or(field).trim();
+    let path: Vec<&str> = field.split('.').map(|p| p.split('[').next().unwrap_or(p)).collect();
+    let (table, key) = match path.as_slice() {
+        [k] => ("", *k),
+        [t, k] => (*t, *k),
+        [t, .., k] => (*t, *k),
+        [] => return None,
+    };
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim_start();
+        if let Some(h) = t.strip_prefix('[') {
+            current = h.trim_start_matches('[').split(']').next().unwrap_or("").trim().to_string();
+            continue;
+        }
+        if current == table
+            && let Some(rest) = t.strip_prefix(key)
+            && rest.trim_start().starts_with('=')
+        {
+            return Some((i + 1, line.len() - t.len() + 1));
+        }
+    }
+    // a key given as a whole table: [payload] for payload.size etc.
+    text.lines()
+        .position(|l| l.trim() == format!("[{table}]"))
+        .map(|i| (i + 1, 1))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -426,6 +480,25 @@ mod tests {
         let e = Scenario::from_toml(&text.replace("duration = ", "duration = -5 #"), "x.toml")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("duration") && e.contains("> 0"), "{e}");
+        assert!(e.contains("duration") && e.contains("> 0") && e.contains("line 3, column 1"), "{e}");
+    }
+
+    #[test]
+    fn out_of_range_values_name_the_field_the_range_and_the_line() {
+        let text = BUILTIN.iter().find(|b| b.0 == "tilt-5-0").unwrap().1;
+        let bad = |t: &str| Scenario::from_toml(t, "t.toml").unwrap_err().to_string();
+        let e = bad(&format!("{text}\n[payload]\nmass = -5.0\n"));
+        assert!(e.contains("payload.mass") && e.contains("> 0") && e.contains("line 1"), "{e}");
+        let layout = "robots = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]]";
+        let e = bad(&text.replace(layout, "robots = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 5.0]]"));
+        assert!(e.contains("robots[2]") && e.contains("outside the payload") && e.contains("line 5"), "{e}");
+        let e = bad(&text.replace(layout, "robots = [[0.0, 0.0], [0.2, 0.2], [0.4, 0.4]]"));
+        assert!(e.contains("one line") && e.contains("line 5"), "{e}");
+        let e = bad(&format!("{text}\n[imu]\nrate = 5000.0\n"));
+        assert!(e.contains("imu.rate") && e.contains("(0, 1000]"), "{e}");
+        let e = bad(&format!("{text}\n[robot]\nstroke = -0.1\n"));
+        assert!(e.contains("robot") && e.contains("> 0"), "{e}");
+        let e = bad(&text.replace("step = 0.001", "step = 0.0015"));
+        assert!(e.contains("multiple of physics.step"), "{e}");
     }
 }
