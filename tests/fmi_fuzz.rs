@@ -1,0 +1,192 @@
+//! Call-sequence fuzzing (proptest) of PayloadLeveler.so through its C ABI against a model of
+//! the FMI 2.0 CS state machine: every call allowed by the model must succeed, every other one
+//! must return fmi2Error (never crash), and a refused call must change nothing. Plus arbitrary
+//! bytes into the modelDescription parser and into fmi2DeSerializeFMUstate.
+
+use fmu::types::*;
+use levelsim::importer::{Fmu, Instance};
+use proptest::prelude::*;
+use std::sync::{Arc, OnceLock};
+
+fn fmu() -> Arc<Fmu> {
+    static F: OnceLock<std::path::PathBuf> = OnceLock::new();
+    let p = F.get_or_init(|| {
+        let d = std::env::temp_dir().join(format!("levelsim-fuzz-{}", std::process::id()));
+        levelsim::export::export_payload_leveler(&d, None).expect("build the workspace first")
+    });
+    Fmu::open(p).unwrap()
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum S {
+    Instantiated,
+    Init,
+    Step,
+    Terminated,
+}
+
+#[derive(Debug, Clone)]
+enum Op {
+    Setup,
+    Enter,
+    Exit,
+    Step(bool),
+    Terminate,
+    Reset,
+    GetReal(u32),
+    SetInput(f64),
+    SetNan,
+    SetFixed(f64),
+    SetOutput,
+    StateRoundTrip,
+    DeserializeGarbage(Vec<u8>),
+    CancelStep,
+    GetStatus,
+}
+
+fn op() -> impl Strategy<Value = Op> {
+    prop_oneof![
+        Just(Op::Setup),
+        Just(Op::Enter),
+        Just(Op::Exit),
+        any::<bool>().prop_map(Op::Step),
+        Just(Op::Terminate),
+        Just(Op::Reset),
+        (0u32..40).prop_map(Op::GetReal),
+        (-1.0f64..1.0).prop_map(Op::SetInput),
+        Just(Op::SetNan),
+        // strokes that stay consistent with the default mean_length (0.125 m)
+        (0.13f64..0.5).prop_map(Op::SetFixed),
+        Just(Op::SetOutput),
+        Just(Op::StateRoundTrip),
+        proptest::collection::vec(any::<u8>(), 0..64).prop_map(Op::DeserializeGarbage),
+        Just(Op::CancelStep),
+        Just(Op::GetStatus),
+    ]
+}
+
+fn run_sequence(f: &Arc<Fmu>, ops: &[Op]) -> Result<(), TestCaseError> {
+    let mut inst: Instance = f.instantiate("fuzz", false, false).unwrap();
+    let c = inst.raw();
+    let a = f.api;
+    let vr = |n: &str| f.description.variable(n).unwrap().value_reference;
+    let (roll, stroke, force) = (vr("payload_roll"), vr("stroke"), vr("piston_force"));
+    let n_real = f.description.variables().iter().filter(|v| v.real.is_some()).count() as u32;
+    let mut s = S::Instantiated;
+    let mut t = 0.0f64;
+    for o in ops {
+        inst.take_log();
+        let before = s;
+        // SAFETY: live component; every pointer passed is valid for the count given.
+        let st = unsafe {
+            match o {
+                Op::Setup => (a.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0),
+                Op::Enter => (a.enter_initialization_mode)(c),
+                Op::Exit => (a.exit_initialization_mode)(c),
+                Op::Step(good) => (a.do_step)(c, if *good { t } else { t + 1.0 }, 0.001, 1),
+                Op::Terminate => (a.terminate)(c),
+                Op::Reset => (a.reset)(c),
+                Op::GetReal(v) => {
+                    let mut x = 0.0;
+                    (a.get_real)(c, v, 1, &mut x)
+                }
+                Op::SetInput(x) => (a.set_real)(c, &roll, 1, x),
+                Op::SetNan => (a.set_real)(c, &roll, 1, &f64::NAN),
+                Op::SetFixed(x) => (a.set_real)(c, &stroke, 1, x),
+                Op::SetOutput => (a.set_real)(c, &force, 1, &1.0),
+                Op::StateRoundTrip => {
+                    let mut p: fmi2FMUstate = std::ptr::null_mut();
+                    let g = (a.get_fmu_state)(c, &mut p);
+                    let r = if g == fmi2OK { (a.set_fmu_state)(c, p) } else { g };
+                    (a.free_fmu_state)(c, &mut p);
+                    r
+                }
+                Op::DeserializeGarbage(b) => {
+                    let mut p: fmi2FMUstate = std::ptr::null_mut();
+                    let r = (a.deserialize_fmu_state)(c, b.as_ptr() as *const fmi2Byte, b.len(), &mut p);
+                    if !p.is_null() {
+                        (a.free_fmu_state)(c, &mut p);
+                    }
+                    r
+                }
+                Op::CancelStep => (a.cancel_step)(c),
+                Op::GetStatus => {
+                    let mut x = 0.0;
+                    (a.get_real_status)(c, fmi2LastSuccessfulTime, &mut x)
+                }
+            }
+        };
+        // the model of the standard
+        let expect_ok = match o {
+            Op::Setup => s == S::Instantiated,
+            Op::Enter => s == S::Instantiated,
+            Op::Exit => s == S::Init,
+            Op::Step(good) => *good && s == S::Step,
+            Op::Terminate => s == S::Step,
+            Op::Reset => true,
+            Op::GetReal(v) => *v < n_real && s != S::Instantiated,
+            Op::SetInput(_) => s != S::Terminated,
+            Op::SetNan | Op::SetOutput | Op::DeserializeGarbage(_) | Op::CancelStep => false,
+            Op::SetFixed(_) => matches!(s, S::Instantiated | S::Init),
+            Op::StateRoundTrip => true,
+            Op::GetStatus => matches!(s, S::Step | S::Terminated),
+        };
+        prop_assert!(st == fmi2OK || st == fmi2Error, "status {st} for {o:?}");
+        prop_assert_eq!(st == fmi2OK, expect_ok, "{:?} in {:?} gave {}", o, s, st);
+        if st == fmi2OK {
+            match o {
+                Op::Enter => s = S::Init,
+                Op::Exit => s = S::Step,
+                Op::Step(_) => t += 0.001,
+                Op::Terminate => s = S::Terminated,
+                Op::Reset => {
+                    s = S::Instantiated;
+                    t = 0.0;
+                }
+                _ => {}
+            }
+        } else {
+            // a refused call says why (through the logger) and changes nothing
+            prop_assert!(!inst.take_log().is_empty(), "{:?} refused without a logged reason", o);
+            prop_assert_eq!(s, before);
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_call_sequences_follow_the_state_machine(ops in proptest::collection::vec(op(), 1..40)) {
+        let f = fmu();
+        run_sequence(&f, &ops)?;
+    }
+
+    #[test]
+    fn model_description_parser_never_panics(bytes in proptest::collection::vec(any::<u8>(), 0..2048)) {
+        let text = String::from_utf8_lossy(&bytes);
+        let _ = modeldescription::ModelDescription::from_xml(&text);
+    }
+
+    #[test]
+    fn mutated_descriptions_never_panic(pos in 0usize..4000, byte in any::<u8>(), cut in 0usize..4000) {
+        const XML: &str = include_str!("../modeldescription/tests/fixtures/bouncing_ball.xml");
+        let mut b = XML.as_bytes().to_vec();
+        let p = pos % b.len();
+        b[p] = byte;
+        b.truncate(cut.max(p + 1).min(b.len()));
+        let _ = modeldescription::ModelDescription::from_xml(&String::from_utf8_lossy(&b));
+    }
+}
+
+#[test]
+fn refused_calls_log_a_reason() {
+    let f = fmu();
+    let inst = f.instantiate("why", false, false).unwrap();
+    // SAFETY: live component.
+    let st = unsafe { (f.api.do_step)(inst.raw(), 0.0, 0.001, 1) };
+    assert_eq!(st, fmi2Error);
+    let log = inst.take_log();
+    assert!(log.iter().any(|r| r.status == fmi2Error && r.message.contains("fmi2DoStep")), "{log:?}");
+}
