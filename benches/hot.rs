@@ -6,10 +6,16 @@ use std::hint::black_box;
 
 fn fmu_step(c: &mut Criterion) {
     let dir = tempfile::tempdir().unwrap();
-    let path = levelsim::export::export_payload_leveler(dir.path(), None).expect("build the workspace first");
+    let path = levelsim::export::export_payload_leveler(dir.path(), None)
+        .expect("build the workspace first");
     let fmu = levelsim::importer::Fmu::open(&path).unwrap();
     let r = |n| fmu.vr(n, modeldescription::VarType::Real).unwrap();
-    let vin = [r("payload_roll"), r("payload_pitch"), r("piston_length"), r("piston_velocity")];
+    let vin = [
+        r("payload_roll"),
+        r("payload_pitch"),
+        r("piston_length"),
+        r("piston_velocity"),
+    ];
     let vout = [r("piston_force")];
     let mut inst = fmu.instantiate("bench", false, false).unwrap();
     inst.setup_experiment(0.0, None).unwrap();
@@ -17,15 +23,18 @@ fn fmu_step(c: &mut Criterion) {
     inst.exit_initialization_mode().unwrap();
     let mut t = 0.0;
     let mut out = [0.0];
-    c.bench_function("PayloadLeveler.fmu: set 4 inputs + fmi2DoStep + get 1 output", |b| {
-        b.iter(|| {
-            inst.set_real(&vin, &[0.01, -0.02, 0.125, 0.0]).unwrap();
-            inst.do_step(t, 0.001).unwrap();
-            inst.get_real(&vout, &mut out).unwrap();
-            t += 0.001;
-            black_box(out[0])
-        })
-    });
+    c.bench_function(
+        "PayloadLeveler.fmu: set 4 inputs + fmi2DoStep + get 1 output",
+        |b| {
+            b.iter(|| {
+                inst.set_real(&vin, &[0.01, -0.02, 0.125, 0.0]).unwrap();
+                inst.do_step(t, 0.001).unwrap();
+                inst.get_real(&vout, &mut out).unwrap();
+                t += 0.001;
+                black_box(out[0])
+            })
+        },
+    );
 }
 
 fn controller_update(c: &mut Criterion) {
@@ -56,14 +65,17 @@ fn controller_update(c: &mut Criterion) {
 fn world_step(c: &mut Criterion) {
     let s = levelsim::scenario::Scenario::load("heightmap").unwrap();
     let mut plant = plant_ode::Plant::new(s.plant_config(), None).unwrap();
-    c.bench_function("plant: one 1 ms world step (3 robots, procedural heightfield)", |b| {
-        b.iter(|| {
-            for i in 0..3 {
-                plant.set_inputs(i, 25.0, 0.0, 0.0);
-            }
-            plant.step(0.001).unwrap();
-        })
-    });
+    c.bench_function(
+        "plant: one 1 ms world step (3 robots, procedural heightfield)",
+        |b| {
+            b.iter(|| {
+                for i in 0..3 {
+                    plant.set_inputs(i, 25.0, 0.0, 0.0);
+                }
+                plant.step(0.001).unwrap();
+            })
+        },
+    );
 }
 
 criterion_group!(benches, fmu_step, controller_update, world_step);

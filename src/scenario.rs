@@ -336,7 +336,10 @@ impl Scenario {
             );
         }
         if !(self.robot.stroke > 0.0) {
-            return bad("robot.stroke", format!("{} m must be > 0", self.robot.stroke));
+            return bad(
+                "robot.stroke",
+                format!("{} m must be > 0", self.robot.stroke),
+            );
         }
         if self.controller.mean_length < 0.0 || self.controller.mean_length > self.robot.stroke {
             return bad(
@@ -421,7 +424,10 @@ impl Scenario {
 /// `plant configuration: robots`) in a TOML text, if it is written there.
 fn locate(text: &str, field: &str) -> Option<(usize, usize)> {
     let field = field.rsplit(": ").next().unwrap_or(field).trim();
-    let path: Vec<&str> = field.split('.').map(|p| p.split('[').next().unwrap_or(p)).collect();
+    let path: Vec<&str> = field
+        .split('.')
+        .map(|p| p.split('[').next().unwrap_or(p))
+        .collect();
     let (table, key) = match path.as_slice() {
         [k] => ("", *k),
         [t, k] => (*t, *k),
@@ -432,7 +438,13 @@ fn locate(text: &str, field: &str) -> Option<(usize, usize)> {
     for (i, line) in text.lines().enumerate() {
         let t = line.trim_start();
         if let Some(h) = t.strip_prefix('[') {
-            current = h.trim_start_matches('[').split(']').next().unwrap_or("").trim().to_string();
+            current = h
+                .trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_string();
             continue;
         }
         if current == table
@@ -480,7 +492,10 @@ mod tests {
         let e = Scenario::from_toml(&text.replace("duration = ", "duration = -5 #"), "x.toml")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("duration") && e.contains("> 0") && e.contains("line 3, column 1"), "{e}");
+        assert!(
+            e.contains("duration") && e.contains("> 0") && e.contains("line 3, column 1"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -488,10 +503,16 @@ mod tests {
         let text = BUILTIN.iter().find(|b| b.0 == "tilt-5-0").unwrap().1;
         let bad = |t: &str| Scenario::from_toml(t, "t.toml").unwrap_err().to_string();
         let e = bad(&format!("{text}\n[payload]\nmass = -5.0\n"));
-        assert!(e.contains("payload.mass") && e.contains("> 0") && e.contains("line 1"), "{e}");
+        assert!(
+            e.contains("payload.mass") && e.contains("> 0") && e.contains("line 1"),
+            "{e}"
+        );
         let layout = "robots = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]]";
         let e = bad(&text.replace(layout, "robots = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 5.0]]"));
-        assert!(e.contains("robots[2]") && e.contains("outside the payload") && e.contains("line 5"), "{e}");
+        assert!(
+            e.contains("robots[2]") && e.contains("outside the payload") && e.contains("line 5"),
+            "{e}"
+        );
         let e = bad(&text.replace(layout, "robots = [[0.0, 0.0], [0.2, 0.2], [0.4, 0.4]]"));
         assert!(e.contains("one line") && e.contains("line 5"), "{e}");
         let e = bad(&format!("{text}\n[imu]\nrate = 5000.0\n"));

@@ -19,7 +19,13 @@ fn opts(out: &Path) -> RunOptions {
 }
 
 fn exe() -> std::path::PathBuf {
-    std::env::current_exe().unwrap().parent().unwrap().parent().unwrap().join("levelsim")
+    std::env::current_exe()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .join("levelsim")
 }
 
 /// Every CSV row has the header's field count and parses; times increase.
@@ -37,7 +43,8 @@ fn assert_complete(dir: &Path) -> usize {
         last = f[0];
         rows += 1;
     }
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
     assert!(m["sim_s"].as_f64().unwrap() > 0.0);
     rows
 }
@@ -63,14 +70,22 @@ fn a_falling_payload_stops_the_run_with_complete_files_and_non_zero_exit() {
     let s = Scenario::from_toml(FALLING, "falling.toml").unwrap();
     let m = run(s, &opts(&d.path().join("api"))).unwrap();
     let fault = m.fault.clone().expect("the run must stop on a fault");
-    assert!(fault.contains("payload fell") || fault.contains("tipped"), "{fault}");
+    assert!(
+        fault.contains("payload fell") || fault.contains("tipped"),
+        "{fault}"
+    );
     assert!(m.sim_s < 30.0);
     let rows = assert_complete(&d.path().join("api"));
     assert_eq!(rows as u64, m.steps);
     // the CLI: non-zero exit and the reason on stderr
     let f = d.path().join("falling.toml");
     std::fs::write(&f, FALLING).unwrap();
-    let out = std::process::Command::new(exe()).args(["run", "--no-plots", "--out"]).arg(d.path().join("cli")).arg(&f).output().unwrap();
+    let out = std::process::Command::new(exe())
+        .args(["run", "--no-plots", "--out"])
+        .arg(d.path().join("cli"))
+        .arg(&f)
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("run stopped"), "{err}");
@@ -81,7 +96,14 @@ fn a_falling_payload_stops_the_run_with_complete_files_and_non_zero_exit() {
 fn ctrl_c_stops_cleanly() {
     let d = tempfile::tempdir().unwrap();
     let mut child = std::process::Command::new(exe())
-        .args(["run", "heightmap", "--no-plots", "--controller", "library", "--out"])
+        .args([
+            "run",
+            "heightmap",
+            "--no-plots",
+            "--controller",
+            "library",
+            "--out",
+        ])
         .arg(d.path())
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -90,12 +112,21 @@ fn ctrl_c_stops_cleanly() {
     // wait until the run is under way (rows being written), then interrupt
     for _ in 0..200 {
         std::thread::sleep(std::time::Duration::from_millis(50));
-        if std::fs::metadata(d.path().join("run.csv")).map(|m| m.len() > 100_000).unwrap_or(false) {
+        if std::fs::metadata(d.path().join("run.csv"))
+            .map(|m| m.len() > 100_000)
+            .unwrap_or(false)
+        {
             break;
         }
     }
     let pid = child.id().to_string();
-    assert!(std::process::Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    assert!(
+        std::process::Command::new("kill")
+            .args(["-INT", &pid])
+            .status()
+            .unwrap()
+            .success()
+    );
     let out = child.wait_with_output().unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
@@ -107,12 +138,22 @@ fn ctrl_c_stops_cleanly() {
 #[test]
 fn injected_faults_degrade_leveling_gracefully() {
     let cases = [
-        ("stuck", "[faults]\nstuck_piston = { robot = 2, at = 20.0 }\n"),
-        ("slow", "[faults]\nslow_piston = { robot = 1, max_speed = 0.005 }\n"),
+        (
+            "stuck",
+            "[faults]\nstuck_piston = { robot = 2, at = 20.0 }\n",
+        ),
+        (
+            "slow",
+            "[faults]\nslow_piston = { robot = 1, max_speed = 0.005 }\n",
+        ),
         ("dropout", "[faults]\nimu_dropout = [[20.0, 26.0]]\n"),
         ("noise", "[imu]\nnoise = 0.002\nbias = [0.003, -0.002]\n"),
     ];
-    let base = levelsim::scenario::BUILTIN.iter().find(|b| b.0 == "heightmap").unwrap().1;
+    let base = levelsim::scenario::BUILTIN
+        .iter()
+        .find(|b| b.0 == "heightmap")
+        .unwrap()
+        .1;
     let d = tempfile::tempdir().unwrap();
     let clean = {
         let mut s = Scenario::load("heightmap").unwrap();
@@ -125,6 +166,9 @@ fn injected_faults_degrade_leveling_gracefully() {
         let m = run(s, &opts(&d.path().join(name))).unwrap();
         assert_eq!(m.fault, None, "{name}");
         assert!(m.tilt_max_deg < 2.0, "{name}: max tilt {}", m.tilt_max_deg);
-        assert!(m.tilt_rms_deg >= clean.tilt_rms_deg * 0.99, "{name}: a fault cannot improve leveling");
+        assert!(
+            m.tilt_rms_deg >= clean.tilt_rms_deg * 0.99,
+            "{name}: a fault cannot improve leveling"
+        );
     }
 }

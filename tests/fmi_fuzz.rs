@@ -71,7 +71,12 @@ fn run_sequence(f: &Arc<Fmu>, ops: &[Op]) -> Result<(), TestCaseError> {
     let a = f.api;
     let vr = |n: &str| f.description.variable(n).unwrap().value_reference;
     let (roll, stroke, force) = (vr("payload_roll"), vr("stroke"), vr("piston_force"));
-    let n_real = f.description.variables().iter().filter(|v| v.real.is_some()).count() as u32;
+    let n_real = f
+        .description
+        .variables()
+        .iter()
+        .filter(|v| v.real.is_some())
+        .count() as u32;
     let mut s = S::Instantiated;
     let mut t = 0.0f64;
     for o in ops {
@@ -97,13 +102,22 @@ fn run_sequence(f: &Arc<Fmu>, ops: &[Op]) -> Result<(), TestCaseError> {
                 Op::StateRoundTrip => {
                     let mut p: fmi2FMUstate = std::ptr::null_mut();
                     let g = (a.get_fmu_state)(c, &mut p);
-                    let r = if g == fmi2OK { (a.set_fmu_state)(c, p) } else { g };
+                    let r = if g == fmi2OK {
+                        (a.set_fmu_state)(c, p)
+                    } else {
+                        g
+                    };
                     (a.free_fmu_state)(c, &mut p);
                     r
                 }
                 Op::DeserializeGarbage(b) => {
                     let mut p: fmi2FMUstate = std::ptr::null_mut();
-                    let r = (a.deserialize_fmu_state)(c, b.as_ptr() as *const fmi2Byte, b.len(), &mut p);
+                    let r = (a.deserialize_fmu_state)(
+                        c,
+                        b.as_ptr() as *const fmi2Byte,
+                        b.len(),
+                        &mut p,
+                    );
                     if !p.is_null() {
                         (a.free_fmu_state)(c, &mut p);
                     }
@@ -147,7 +161,11 @@ fn run_sequence(f: &Arc<Fmu>, ops: &[Op]) -> Result<(), TestCaseError> {
             }
         } else {
             // a refused call says why (through the logger) and changes nothing
-            prop_assert!(!inst.take_log().is_empty(), "{:?} refused without a logged reason", o);
+            prop_assert!(
+                !inst.take_log().is_empty(),
+                "{:?} refused without a logged reason",
+                o
+            );
             prop_assert_eq!(s, before);
         }
     }
@@ -188,5 +206,9 @@ fn refused_calls_log_a_reason() {
     let st = unsafe { (f.api.do_step)(inst.raw(), 0.0, 0.001, 1) };
     assert_eq!(st, fmi2Error);
     let log = inst.take_log();
-    assert!(log.iter().any(|r| r.status == fmi2Error && r.message.contains("fmi2DoStep")), "{log:?}");
+    assert!(
+        log.iter()
+            .any(|r| r.status == fmi2Error && r.message.contains("fmi2DoStep")),
+        "{log:?}"
+    );
 }

@@ -12,7 +12,8 @@ pub mod world;
 
 pub use terrain::{Ground, Plank, Terrain};
 pub use world::{
-    Fault, FaultSpec, ImuSpec, SlowPiston, StuckPiston, PayloadSpec, PhysicsSpec, Plant, PlantConfig, RobotSensors, RobotSpec,
+    Fault, FaultSpec, ImuSpec, PayloadSpec, PhysicsSpec, Plant, PlantConfig, RobotSensors,
+    RobotSpec, SlowPiston, StuckPiston,
 };
 
 /// Raw ODE bindings (bindgen over `ode/ode.h`, `d*` only).

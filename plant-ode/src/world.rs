@@ -361,8 +361,14 @@ impl PlantConfig {
         }
         let n = self.robots.len();
         for (f, r) in [
-            ("faults.stuck_piston.robot", self.faults.stuck_piston.as_ref().map(|s| s.robot)),
-            ("faults.slow_piston.robot", self.faults.slow_piston.as_ref().map(|s| s.robot)),
+            (
+                "faults.stuck_piston.robot",
+                self.faults.stuck_piston.as_ref().map(|s| s.robot),
+            ),
+            (
+                "faults.slow_piston.robot",
+                self.faults.slow_piston.as_ref().map(|s| s.robot),
+            ),
         ] {
             if let Some(r) = r
                 && !(1..=n).contains(&r)
@@ -373,11 +379,17 @@ impl PlantConfig {
         if let Some(s) = &self.faults.slow_piston
             && !(s.max_speed > 0.0)
         {
-            return bad("faults.slow_piston.max_speed", format!("{} m/s must be > 0", s.max_speed));
+            return bad(
+                "faults.slow_piston.max_speed",
+                format!("{} m/s must be > 0", s.max_speed),
+            );
         }
         for (k, w) in self.faults.imu_dropout.iter().enumerate() {
             if !(w[0] <= w[1]) {
-                return bad(&format!("faults.imu_dropout[{k}]"), format!("[{}, {}] must have from <= to", w[0], w[1]));
+                return bad(
+                    &format!("faults.imu_dropout[{k}]"),
+                    format!("[{}, {}] must have from <= to", w[0], w[1]),
+                );
             }
         }
         if !(self.imu.rate > 0.0 && self.imu.rate <= 1.0 / self.physics.step) {
@@ -666,7 +678,13 @@ impl Plant {
 
     fn sample_imu(&mut self) {
         let t = self.time;
-        if self.cfg.faults.imu_dropout.iter().any(|w| t >= w[0] && t < w[1]) {
+        if self
+            .cfg
+            .faults
+            .imu_dropout
+            .iter()
+            .any(|w| t >= w[0] && t < w[1])
+        {
             return; // dropout: hold the last sample
         }
         let (r, p) = roll_pitch_from_matrix(&self.ode.rotation(self.payload));

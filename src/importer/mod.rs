@@ -377,7 +377,9 @@ pub fn unpack_with_limit(path: &Path, dir: &Path, limit: u64) -> Result<(), Impo
         };
         total = total.saturating_add(entry.size());
         if total > limit {
-            return Err(unsafe_entry(&format!("unpacked size exceeds {limit} bytes")));
+            return Err(unsafe_entry(&format!(
+                "unpacked size exceeds {limit} bytes"
+            )));
         }
         let out = dir.join(rel);
         if entry.is_dir() {
