@@ -335,7 +335,7 @@ impl Scenario {
                 format!("{} m/s must be in [0, 1]", self.path.speed),
             );
         }
-        if !(self.robot.stroke > 0.0) {
+        if self.robot.stroke.is_nan() || self.robot.stroke <= 0.0 {
             return bad(
                 "robot.stroke",
                 format!("{} m must be > 0", self.robot.stroke),

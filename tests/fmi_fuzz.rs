@@ -66,7 +66,7 @@ fn op() -> impl Strategy<Value = Op> {
 }
 
 fn run_sequence(f: &Arc<Fmu>, ops: &[Op]) -> Result<(), TestCaseError> {
-    let mut inst: Instance = f.instantiate("fuzz", false, false).unwrap();
+    let inst: Instance = f.instantiate("fuzz", false, false).unwrap();
     let c = inst.raw();
     let a = f.api;
     let vr = |n: &str| f.description.variable(n).unwrap().value_reference;

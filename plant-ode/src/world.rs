@@ -377,7 +377,7 @@ impl PlantConfig {
             }
         }
         if let Some(s) = &self.faults.slow_piston
-            && !(s.max_speed > 0.0)
+            && (s.max_speed.is_nan() || s.max_speed <= 0.0)
         {
             return bad(
                 "faults.slow_piston.max_speed",
@@ -385,7 +385,7 @@ impl PlantConfig {
             );
         }
         for (k, w) in self.faults.imu_dropout.iter().enumerate() {
-            if !(w[0] <= w[1]) {
+            if w[0].is_nan() || w[1].is_nan() || w[0] > w[1] {
                 return bad(
                     &format!("faults.imu_dropout[{k}]"),
                     format!("[{}, {}] must have from <= to", w[0], w[1]),

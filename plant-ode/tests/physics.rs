@@ -226,3 +226,47 @@ fn same_seed_gives_bit_identical_sensor_traces() {
             .all(|(x, y)| x.0.to_bits() == y.0.to_bits() && x.1.to_bits() == y.1.to_bits())
     );
 }
+
+#[test]
+fn png_heightmap_terrain_is_read_like_gazebo() {
+    // a 5 x 3 grayscale ramp: black at x = -1, white at x = +1; row 0 is the +y edge
+    let d = std::env::temp_dir().join(format!("levelsim-png-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let path = d.join("ramp.png");
+    let (w, h) = (5u32, 3u32);
+    let mut px = Vec::new();
+    for _y in 0..h {
+        for x in 0..w {
+            px.push((x * 255 / (w - 1)) as u8);
+        }
+    }
+    let f = std::fs::File::create(&path).unwrap();
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(f), w, h);
+    enc.set_color(png::ColorType::Grayscale);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.write_header().unwrap().write_image_data(&px).unwrap();
+    let t = Terrain::Png {
+        path: "ramp.png".into(),
+        size_x: 2.0,
+        size_y: 1.0,
+        height: 0.2,
+        center_x: 0.0,
+        center_y: 0.0,
+    };
+    let g = t.ground(Some(&d)).unwrap();
+    assert!((g.height(-1.0, 0.0) - 0.0).abs() < 1e-12);
+    assert!((g.height(1.0, 0.0) - 0.2).abs() < 1e-12);
+    // gray 127 of 255 in the middle column
+    assert!((g.height(0.0, 0.3) - 0.2 * 127.0 / 255.0).abs() < 1e-12);
+    // and a missing file is an error naming it
+    let bad = Terrain::Png {
+        path: "nope.png".into(),
+        size_x: 1.0,
+        size_y: 1.0,
+        height: 1.0,
+        center_x: 0.0,
+        center_y: 0.0,
+    };
+    let e = bad.ground(Some(&d)).unwrap_err().to_string();
+    assert!(e.contains("nope.png"), "{e}");
+}
