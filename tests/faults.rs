@@ -95,7 +95,7 @@ fn a_falling_payload_stops_the_run_with_complete_files_and_non_zero_exit() {
 #[test]
 fn ctrl_c_stops_cleanly() {
     let d = tempfile::tempdir().unwrap();
-    let mut child = std::process::Command::new(exe())
+    let child = std::process::Command::new(exe())
         .args([
             "run",
             "heightmap",
