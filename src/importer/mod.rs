@@ -76,10 +76,12 @@ pub enum ImportError {
         binary: String,
     },
     /// dlopen failed.
-    #[error("{binary}: cannot load: {reason}")]
+    #[error("{path}: cannot load {binary}: {reason}")]
     Load {
-        /// The shared library.
-        binary: PathBuf,
+        /// The FMU.
+        path: PathBuf,
+        /// The shared library (inside the FMU).
+        binary: String,
         /// dlerror.
         reason: String,
     },
@@ -496,9 +498,19 @@ impl Fmu {
         }
         // SAFETY: loading a shared library runs its initialisers; an FMU binary is trusted
         // code by the nature of FMI (the user chose to simulate it).
-        let lib = unsafe { libloading::Library::new(&binary) }.map_err(|e| ImportError::Load {
-            binary: binary.clone(),
-            reason: e.to_string(),
+        let lib = unsafe { libloading::Library::new(&binary) }.map_err(|e| {
+            // libloading puts dlerror()'s text in the error's source
+            let mut reason = e.to_string();
+            let mut src = std::error::Error::source(&e);
+            while let Some(s) = src {
+                reason.push_str(&format!(": {s}"));
+                src = s.source();
+            }
+            ImportError::Load {
+                path: path.to_path_buf(),
+                binary: rel.clone(),
+                reason,
+            }
         })?;
         let api = Api::load(&lib, &binary)?;
         Ok(Arc::new(Self {
