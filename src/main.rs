@@ -7,7 +7,7 @@ use std::process::ExitCode;
 /// levelsim: keep a payload level while a team of robots carries it over rough ground
 /// (FMI 2.0 co-simulation; controller after Yadav, Agrawal & Karlapalem, ICRA 2020 workshop).
 #[derive(Parser)]
-#[command(version, about, long_about = None)]
+#[command(version)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
