@@ -282,7 +282,18 @@ fn two_copies_of_one_fmu_and_two_fmus_stay_independent() {
     let mut pi = pf.instantiate("plant", false, false).unwrap();
     pi.setup_experiment(0.0, None).unwrap();
     pi.enter_initialization_mode().unwrap();
+    // the String parameter: served from the instance's own buffer, settable before init
+    let sv = pf
+        .vr("scenario", modeldescription::VarType::String)
+        .unwrap();
+    assert_eq!(pi.get_string(&[sv]).unwrap(), vec![String::new()]);
+    pi.set_string(&[sv], &["tilt-0-0"]).unwrap();
+    assert_eq!(pi.get_string(&[sv]).unwrap(), vec!["tilt-0-0".to_string()]);
     pi.exit_initialization_mode().unwrap();
+    let e = pi.set_string(&[sv], &["rough"]).unwrap_err().to_string();
+    assert!(e.contains("fixed parameter"), "{e}");
     assert!(pi.do_step(0.0, 0.01).unwrap());
+    // a step that is not a multiple of the physics step is discarded with a reason
+    assert!(!pi.do_step(0.01, 0.0015).unwrap());
     ia.do_step(0.05, 0.001).unwrap();
 }

@@ -7,7 +7,8 @@
 //!
 //! Variables (i = 1..N, structured naming): inputs `robot[i].piston_force` [N, + extends],
 //! `robot[i].v` [m/s], `robot[i].omega` [rad/s]; outputs `payload_roll`, `payload_pitch` [rad,
-//! the IMU's held samples], `payload_true_roll`, `payload_true_pitch`, `payload_yaw` [rad],
+//! the IMU's held samples], `payload_imu_yaw` [rad], `payload_roll_rate`, `payload_pitch_rate`,
+//! `payload_yaw_rate` [rad/s, body rates, held], `payload_true_roll`, `payload_true_pitch`, `payload_yaw` [rad],
 //! `payload_x`, `payload_y`, `payload_z` [m], `robot[i].piston_length` [m],
 //! `robot[i].piston_velocity` [m/s], `robot[i].x`, `robot[i].y` [m], `robot[i].yaw`,
 //! `robot[i].roll`, `robot[i].pitch` [rad].
@@ -48,6 +49,10 @@ struct Vars {
     scenario: StringVar,
     roll: RealVar,
     pitch: RealVar,
+    imu_yaw: RealVar,
+    roll_rate: RealVar,
+    pitch_rate: RealVar,
+    yaw_rate: RealVar,
     true_roll: RealVar,
     true_pitch: RealVar,
     yaw: RealVar,
@@ -143,6 +148,38 @@ fn build(t: &mut VarTable, n: usize) -> Result<Vars, Error> {
             f,
             "IMU pitch of the payload (held sample)",
         )?,
+        imu_yaw: t.real(
+            "payload_imu_yaw",
+            Spec::OUTPUT,
+            0.0,
+            Some("rad"),
+            f,
+            "IMU yaw of the payload (held sample)",
+        )?,
+        roll_rate: t.real(
+            "payload_roll_rate",
+            Spec::OUTPUT,
+            0.0,
+            Some("rad/s"),
+            f,
+            "IMU rate about the payload's x axis (held sample)",
+        )?,
+        pitch_rate: t.real(
+            "payload_pitch_rate",
+            Spec::OUTPUT,
+            0.0,
+            Some("rad/s"),
+            f,
+            "IMU rate about the payload's y axis (held sample)",
+        )?,
+        yaw_rate: t.real(
+            "payload_yaw_rate",
+            Spec::OUTPUT,
+            0.0,
+            Some("rad/s"),
+            f,
+            "IMU rate about the payload's z axis (held sample)",
+        )?,
         true_roll: t.real(
             "payload_true_roll",
             Spec::OUTPUT,
@@ -216,6 +253,11 @@ impl TransportPlant {
         let (r, q) = p.imu();
         s.set_real(v.roll, r);
         s.set_real(v.pitch, q);
+        let [iy, wr, wp, wy] = p.imu_yaw_and_rates();
+        s.set_real(v.imu_yaw, iy);
+        s.set_real(v.roll_rate, wr);
+        s.set_real(v.pitch_rate, wp);
+        s.set_real(v.yaw_rate, wy);
         let (tr, tp, ty) = p.payload_orientation();
         s.set_real(v.true_roll, tr);
         s.set_real(v.true_pitch, tp);

@@ -275,6 +275,8 @@ pub struct Plant {
     steps: u64,
     imu_every: u64,
     imu_held: (f64, f64),
+    /// Held IMU yaw [rad] and body rates about the payload's x, y, z [rad/s].
+    imu_extra: [f64; 4],
     imu_rng: Rng,
     surf_terrain: usize,
     surf_payload: usize,
@@ -596,6 +598,7 @@ impl Plant {
             steps: 0,
             imu_every,
             imu_held: (0.0, 0.0),
+            imu_extra: [0.0; 4],
             imu_rng,
             surf_terrain,
             surf_payload,
@@ -695,6 +698,11 @@ impl Plant {
             np = imu.noise * self.imu_rng.normal();
         }
         self.imu_held = (r + imu.bias[0] + nr, p + imu.bias[1] + np);
+        // yaw and the angular rates in the payload's own frame (a gyro): R^T w
+        let rot = self.ode.rotation(self.payload);
+        let w = self.ode.angular_velocity(self.payload);
+        let body = |k: usize| rot[0][k] * w[0] + rot[1][k] * w[1] + rot[2][k] * w[2];
+        self.imu_extra = [rot[1][0].atan2(rot[0][0]), body(0), body(1), body(2)];
     }
 
     /// Advance by `dt` [s] (a whole number of internal steps); stops early on a fault.
@@ -785,6 +793,12 @@ impl Plant {
         self.imu_held
     }
 
+    /// The IMU's held yaw [rad] and body rates about the payload's x, y, z axes [rad/s]
+    /// (noise and bias apply to roll and pitch only).
+    pub fn imu_yaw_and_rates(&self) -> [f64; 4] {
+        self.imu_extra
+    }
+
     /// The payload's true roll, pitch, yaw [rad].
     pub fn payload_orientation(&self) -> (f64, f64, f64) {
         let r = self.ode.rotation(self.payload);
@@ -835,6 +849,9 @@ impl Plant {
         w.u64(self.steps);
         w.f64(self.imu_held.0);
         w.f64(self.imu_held.1);
+        for x in self.imu_extra {
+            w.f64(x);
+        }
         w.u64(self.imu_rng.0);
         w.u64(self.ode.seed());
         w.u64(self.ode.body_count() as u64);
@@ -859,6 +876,7 @@ impl Plant {
     pub fn restore(&mut self, r: &mut fmu::bytes::Reader<'_>) -> Result<(), fmu::Error> {
         let steps = r.u64()?;
         let held = (r.f64()?, r.f64()?);
+        let extra = [r.f64()?, r.f64()?, r.f64()?, r.f64()?];
         let rng = r.u64()?;
         let seed = r.u64()?;
         let n = r.u64()? as usize;
@@ -896,6 +914,7 @@ impl Plant {
         self.steps = steps;
         self.time = steps as f64 * self.cfg.physics.step;
         self.imu_held = held;
+        self.imu_extra = extra;
         self.imu_rng = Rng(rng);
         self.ode.set_seed(seed);
         self.ode.touching = touching;

@@ -270,3 +270,23 @@ fn png_heightmap_terrain_is_read_like_gazebo() {
     let e = bad.ground(Some(&d)).unwrap_err().to_string();
     assert!(e.contains("nope.png"), "{e}");
 }
+
+#[test]
+fn imu_is_sampled_at_its_rate_and_held_between_samples() {
+    let trace = drive(3.0, 0.08);
+    let mut changes = 0;
+    for k in 1..trace.len() {
+        if (k + 1) % 20 == 0 {
+            if trace[k] != trace[k - 1] {
+                changes += 1;
+            }
+        } else {
+            assert_eq!(
+                trace[k],
+                trace[k - 1],
+                "IMU changed between samples at step {k}"
+            );
+        }
+    }
+    assert!(changes > 50, "only {changes} of 150 samples changed");
+}
