@@ -9,16 +9,48 @@ use plant_ode::{ImuSpec, PayloadSpec, PhysicsSpec, PlantConfig, RobotSpec, Terra
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// Built-in scenario files.
+/// Built-in scenario files (each also as `<name>-uncontrolled`, which `extends` it).
 pub const BUILTIN: &[(&str, &str)] = &[
     ("plank", include_str!("../scenarios/plank.toml")),
+    (
+        "plank-uncontrolled",
+        include_str!("../scenarios/plank-uncontrolled.toml"),
+    ),
     ("planks", include_str!("../scenarios/planks.toml")),
+    (
+        "planks-uncontrolled",
+        include_str!("../scenarios/planks-uncontrolled.toml"),
+    ),
     ("heightmap", include_str!("../scenarios/heightmap.toml")),
+    (
+        "heightmap-uncontrolled",
+        include_str!("../scenarios/heightmap-uncontrolled.toml"),
+    ),
     ("rough", include_str!("../scenarios/rough.toml")),
+    (
+        "rough-uncontrolled",
+        include_str!("../scenarios/rough-uncontrolled.toml"),
+    ),
     ("tilt-0-0", include_str!("../scenarios/tilt-0-0.toml")),
+    (
+        "tilt-0-0-uncontrolled",
+        include_str!("../scenarios/tilt-0-0-uncontrolled.toml"),
+    ),
     ("tilt-5-0", include_str!("../scenarios/tilt-5-0.toml")),
+    (
+        "tilt-5-0-uncontrolled",
+        include_str!("../scenarios/tilt-5-0-uncontrolled.toml"),
+    ),
     ("tilt-0-5", include_str!("../scenarios/tilt-0-5.toml")),
+    (
+        "tilt-0-5-uncontrolled",
+        include_str!("../scenarios/tilt-0-5-uncontrolled.toml"),
+    ),
     ("tilt-5-5", include_str!("../scenarios/tilt-5-5.toml")),
+    (
+        "tilt-5-5-uncontrolled",
+        include_str!("../scenarios/tilt-5-5-uncontrolled.toml"),
+    ),
 ];
 
 /// Order of exchange within a communication step.
@@ -229,10 +261,27 @@ fn default_settle_tol() -> f64 {
 impl Scenario {
     /// Parse TOML; `source` names the file in errors.
     pub fn from_toml(text: &str, source: &str) -> Result<Self, Error> {
-        let mut s: Scenario = toml::from_str(text).map_err(|e| Error::Scenario {
+        Self::from_toml_in(text, source, None)
+    }
+
+    /// As [`Scenario::from_toml`]; `dir` resolves a relative `extends` path.
+    ///
+    /// `extends = "<built-in name or file>"` starts from that scenario and overrides it key by key
+    /// (tables are merged, other values replaced).
+    pub fn from_toml_in(text: &str, source: &str, dir: Option<&Path>) -> Result<Self, Error> {
+        let err = |message: String| Error::Scenario {
             source_name: source.to_string(),
-            message: e.to_string(),
-        })?;
+            message,
+        };
+        let table: toml::Table = toml::from_str(text).map_err(|e| err(e.to_string()))?;
+        let mut s: Scenario = if table.contains_key("extends") {
+            let merged = resolve_extends(table, source, dir, 0)?;
+            toml::Value::Table(merged)
+                .try_into()
+                .map_err(|e: toml::de::Error| err(format!("{e} (after applying `extends`)")))?
+        } else {
+            toml::from_str(text).map_err(|e| err(e.to_string()))?
+        };
         s.physics.seed = s.seed;
         s.imu.seed = s.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x0049_4d55;
         s.validate(source).map_err(|e| match e {
@@ -261,16 +310,8 @@ impl Scenario {
 
     /// A built-in scenario by name (`heightmap`, `heightmap-uncontrolled`, ...), or a file.
     pub fn load(name_or_path: &str) -> Result<Self, Error> {
-        let (base, uncontrolled) = match name_or_path.strip_suffix("-uncontrolled") {
-            Some(b) => (b, true),
-            None => (name_or_path, false),
-        };
-        if let Some((_, text)) = BUILTIN.iter().find(|(n, _)| *n == base) {
-            let mut s = Self::from_toml(text, &format!("scenarios/{base}.toml"))?;
-            if uncontrolled {
-                s.make_uncontrolled();
-            }
-            return Ok(s);
+        if let Some((name, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
+            return Self::from_toml(text, &format!("scenarios/{name}.toml"));
         }
         let path = Path::new(name_or_path);
         if !path.exists() {
@@ -280,17 +321,14 @@ impl Scenario {
             )));
         }
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let mut s = Self::from_toml(&text, &path.display().to_string())?;
+        let mut s = Self::from_toml_in(&text, &path.display().to_string(), path.parent())?;
         s.base_dir = path.parent().map(Path::to_path_buf);
         Ok(s)
     }
 
     /// Names of all built-ins, with the uncontrolled variants.
     pub fn builtin_names() -> Vec<String> {
-        BUILTIN
-            .iter()
-            .flat_map(|(n, _)| [n.to_string(), format!("{n}-uncontrolled")])
-            .collect()
+        BUILTIN.iter().map(|(n, _)| n.to_string()).collect()
     }
 
     /// Turn leveling off: pistons held at the mean length.
@@ -420,6 +458,62 @@ impl Scenario {
     }
 }
 
+/// The table of `extends` (recursively, at most 8 deep) with `table` merged over it.
+fn resolve_extends(
+    mut table: toml::Table,
+    source: &str,
+    dir: Option<&Path>,
+    depth: usize,
+) -> Result<toml::Table, Error> {
+    let err = |message: String| Error::Scenario {
+        source_name: source.to_string(),
+        message,
+    };
+    let Some(ext) = table.remove("extends") else {
+        return Ok(table);
+    };
+    if depth >= 8 {
+        return Err(err("extends: more than 8 levels (a cycle?)".into()));
+    }
+    let name = ext
+        .as_str()
+        .ok_or_else(|| err("extends: must be a string (a built-in name or a file)".into()))?;
+    let (base_text, base_source, base_dir) = match BUILTIN.iter().find(|(n, _)| *n == name) {
+        Some((_, t)) => ((*t).to_string(), format!("scenarios/{name}.toml"), None),
+        None => {
+            let p = match dir {
+                Some(d) if Path::new(name).is_relative() => d.join(name),
+                _ => PathBuf::from(name),
+            };
+            let t =
+                std::fs::read_to_string(&p).map_err(|e| err(format!("extends: `{name}`: {e}")))?;
+            (
+                t,
+                p.display().to_string(),
+                p.parent().map(Path::to_path_buf),
+            )
+        }
+    };
+    let base: toml::Table = toml::from_str(&base_text).map_err(|e| Error::Scenario {
+        source_name: base_source.clone(),
+        message: e.to_string(),
+    })?;
+    let mut merged = resolve_extends(base, &base_source, base_dir.as_deref(), depth + 1)?;
+    merge(&mut merged, table);
+    Ok(merged)
+}
+
+fn merge(into: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (into.get_mut(&k), v) {
+            (Some(toml::Value::Table(a)), toml::Value::Table(b)) => merge(a, b),
+            (_, v) => {
+                into.insert(k, v);
+            }
+        }
+    }
+}
+
 /// Line and column (1-based) of the key of `field` (`payload.mass`, `robots[2]`, `imu.rate`,
 /// `plant configuration: robots`) in a TOML text, if it is written there.
 fn locate(text: &str, field: &str) -> Option<(usize, usize)> {
@@ -463,6 +557,31 @@ fn locate(text: &str, field: &str) -> Option<(usize, usize)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn uncontrolled_files_extend_their_base() {
+        let base = Scenario::load("heightmap").unwrap();
+        let u = Scenario::load("heightmap-uncontrolled").unwrap();
+        assert!(!u.controller.leveling && base.controller.leveling);
+        assert_eq!(u.terrain, base.terrain);
+        assert_eq!(u.robots, base.robots);
+        assert_eq!(u.duration, base.duration);
+        let mut b = base.clone();
+        b.make_uncontrolled();
+        assert_eq!(b.controller, u.controller);
+        // unknown keys are still refused after merging
+        let e = Scenario::from_toml(
+            "extends = \"tilt-0-0\"\nname = \"x\"\nbogus = 1\n",
+            "x.toml",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("bogus"), "{e}");
+        let e = Scenario::from_toml("extends = \"nope\"\n", "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("extends") && e.contains("nope"), "{e}");
+    }
 
     #[test]
     fn all_builtins_parse() {
