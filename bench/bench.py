@@ -12,6 +12,7 @@ import tempfile
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests" / "python"))  # ssp_util
 EXE = str(ROOT / "target" / "release" / "levelsim")
 
 
@@ -116,19 +117,10 @@ def ssp_cases(out, seconds):
                     "--plant", "fmu", "--no-plots"], check=True, capture_output=True)
     ours = time.perf_counter() - t0
     from fmpy.ssp.simulation import simulate_ssp
-    from fmpy.ssp.ssd import read_ssd
-    params = []
-    for comp in read_ssd(str(ssp)).system.elements:
-        for b in comp.parameterBindings:
-            for ps in b.parameterValues:
-                for p in ps.parameters:
-                    p.name = f"{comp.name}.{p.name}"
-                    params.append(p)
-
-    class PS:
-        parameters = params
+    from ssp_util import fmpy_parameter_set
+    pset = fmpy_parameter_set(ssp)
     t0 = time.perf_counter()
-    simulate_ssp(str(ssp), stop_time=seconds, step_size=0.001, parameter_set=PS())
+    simulate_ssp(str(ssp), stop_time=seconds, step_size=0.001, parameter_set=pset)
     fmpy_wall = time.perf_counter() - t0
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level

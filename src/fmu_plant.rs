@@ -12,10 +12,11 @@ use std::path::Path;
 pub struct FmuPlant {
     inst: Instance,
     n: usize,
-    /// Per robot: force, v, omega.
-    vr_in: Vec<[u32; 3]>,
-    /// payload_roll, payload_pitch, true roll, pitch, yaw, x, y, z, then per robot 7.
+    /// Per robot: force, v, omega (flattened, the order of `inputs`).
+    vr_in: Vec<u32>,
+    /// In the order of `plant_ode::fmu_model::output_names`.
     vr_out: Vec<u32>,
+    out: Vec<f64>,
     inputs: Vec<f64>,
     _dir: tempfile::TempDir,
 }
@@ -31,45 +32,24 @@ impl FmuPlant {
         inst.enter_initialization_mode()?;
         inst.exit_initialization_mode()?;
         let n = scenario.robots.len();
-        let r = |name: String| fmu.vr(&name, VarType::Real);
+        let r = |name: &str| fmu.vr(name, VarType::Real);
         let mut vr_in = Vec::new();
-        let mut vr_out = Vec::new();
-        for name in [
-            "payload_roll",
-            "payload_pitch",
-            "payload_true_roll",
-            "payload_true_pitch",
-            "payload_yaw",
-            "payload_x",
-            "payload_y",
-            "payload_z",
-        ] {
-            vr_out.push(r(name.into())?);
-        }
         for i in 1..=n {
-            vr_in.push([
-                r(format!("robot[{i}].piston_force"))?,
-                r(format!("robot[{i}].v"))?,
-                r(format!("robot[{i}].omega"))?,
-            ]);
-            for k in [
-                "piston_length",
-                "piston_velocity",
-                "x",
-                "y",
-                "yaw",
-                "roll",
-                "pitch",
-            ] {
-                vr_out.push(r(format!("robot[{i}].{k}"))?);
+            for k in ["piston_force", "v", "omega"] {
+                vr_in.push(r(&format!("robot[{i}].{k}"))?);
             }
         }
+        let vr_out = plant_ode::fmu_model::output_names(n)
+            .iter()
+            .map(|name| r(name))
+            .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
             inst,
             n,
             vr_in,
             vr_out,
             inputs: vec![0.0; 3 * n],
+            out: vec![0.0; 12 + 7 * n],
             _dir: dir,
         })
     }
@@ -82,8 +62,7 @@ impl PlantBlock for FmuPlant {
     }
 
     fn step(&mut self, t: f64, h: f64) -> Result<Option<String>, Error> {
-        let vrs: Vec<u32> = self.vr_in.iter().flatten().copied().collect();
-        self.inst.set_real(&vrs, &self.inputs)?;
+        self.inst.set_real(&self.vr_in, &self.inputs)?;
         if self.inst.do_step(t, h)? {
             Ok(None)
         } else {
@@ -94,11 +73,12 @@ impl PlantBlock for FmuPlant {
     }
 
     fn outputs(&mut self) -> Result<PlantOutputs, Error> {
-        let mut o = vec![0.0; self.vr_out.len()];
-        self.inst.get_real(&self.vr_out, &mut o)?;
+        self.inst.get_real(&self.vr_out, &mut self.out)?;
+        let o = &self.out;
+        // the layout of plant_ode::fmu_model::output_values
         let robots = (0..self.n)
             .map(|i| {
-                let b = 8 + 7 * i;
+                let b = 12 + 7 * i;
                 RobotSensors {
                     piston_length: o[b],
                     piston_velocity: o[b + 1],
@@ -112,8 +92,8 @@ impl PlantBlock for FmuPlant {
             .collect();
         Ok(PlantOutputs {
             imu: (o[0], o[1]),
-            payload_rpy: (o[2], o[3], o[4]),
-            payload_pos: [o[5], o[6], o[7]],
+            payload_rpy: (o[6], o[7], o[8]),
+            payload_pos: [o[9], o[10], o[11]],
             robots,
         })
     }

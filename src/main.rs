@@ -204,37 +204,14 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             let mut plant = plant_ode::Plant::new(sc.plant_config(), sc.base_dir.as_deref())
                 .map_err(|e| levelsim::Error::Invalid(e.to_string()))?;
             let n = plant.robot_count();
-            let mut text = String::from(
-                "time,payload_roll,payload_pitch,payload_true_roll,payload_true_pitch,payload_yaw,payload_x,payload_y,payload_z",
-            );
-            for i in 1..=n {
-                for k in [
-                    "piston_length",
-                    "piston_velocity",
-                    "x",
-                    "y",
-                    "yaw",
-                    "roll",
-                    "pitch",
-                ] {
-                    text.push_str(&format!(",robot[{i}].{k}"));
-                }
-            }
-            text.push('\n');
-            let row = |p: &plant_ode::Plant, t: f64, text: &mut String| {
-                let (r, q) = p.imu();
-                let (tr, tp, ty) = p.payload_orientation();
-                let pos = p.payload_position();
-                text.push_str(&format!(
-                    "{t},{r},{q},{tr},{tp},{ty},{},{},{}",
-                    pos[0], pos[1], pos[2]
-                ));
-                for i in 0..p.robot_count() {
-                    let s = p.robot(i);
-                    text.push_str(&format!(
-                        ",{},{},{},{},{},{},{}",
-                        s.piston_length, s.piston_velocity, s.x, s.y, s.yaw, s.roll, s.pitch
-                    ));
+            use std::fmt::Write as _;
+            let mut text = format!("time,{}\n", plant_ode::fmu_model::output_names(n).join(","));
+            let mut values = Vec::new();
+            let mut row = |p: &plant_ode::Plant, t: f64, text: &mut String| {
+                plant_ode::fmu_model::output_values(p, &mut values);
+                let _ = write!(text, "{t}");
+                for v in &values {
+                    let _ = write!(text, ",{v}");
                 }
                 text.push('\n');
             };

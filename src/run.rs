@@ -74,7 +74,7 @@ pub fn csv_header(n: usize) -> String {
 }
 
 /// One CSV line (shortest round-trip formatting: same numbers, same bytes).
-pub fn csv_row(r: &Row) -> String {
+pub fn csv_row(r: &Row<'_>) -> String {
     use std::fmt::Write as _;
     let d = f64::to_degrees;
     let mut s = String::with_capacity(512);
@@ -85,7 +85,7 @@ pub fn csv_row(r: &Row) -> String {
         d(r.plant.payload_rpy.0),
         d(r.plant.payload_rpy.1)
     );
-    for (rb, c) in r.plant.robots.iter().zip(&r.ctrl) {
+    for (rb, c) in r.plant.robots.iter().zip(r.ctrl) {
         let _ = write!(
             s,
             ",{},{},{},{},{},{},{},{}",
@@ -109,7 +109,7 @@ pub fn csv_row(r: &Row) -> String {
         p.payload_pos[1],
         p.payload_pos[2]
     );
-    for c in &r.ctrl {
+    for c in r.ctrl {
         let _ = write!(s, ",{}", c.saturated as u8);
     }
     s
@@ -274,7 +274,7 @@ pub struct Series {
 }
 
 impl Series {
-    fn push(&mut self, r: &Row) {
+    fn push(&mut self, r: &Row<'_>) {
         let k = (r.time * 1000.0).round() as u64;
         if !k.is_multiple_of(10) {
             return;

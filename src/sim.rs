@@ -177,12 +177,55 @@ pub fn leveler_parameters(s: &Scenario, i: usize) -> (Vec<(&'static str, f64)>, 
     )
 }
 
+/// Value references of the PayloadLeveler variables the master exchanges; the FMU and library
+/// blocks resolve them by name, in one place.
+#[derive(Debug, Clone, Copy)]
+struct LevelerVrs {
+    /// payload_roll, payload_pitch, piston_length, piston_velocity, target_roll, target_pitch.
+    inputs: [u32; 6],
+    /// piston_force, piston_target.
+    outputs: [u32; 2],
+    /// saturated, leveling_active (Boolean).
+    flags: [u32; 2],
+}
+
+impl LevelerVrs {
+    fn resolve(vr: impl Fn(&str, VarType) -> Result<u32, Error>) -> Result<Self, Error> {
+        let r = |n| vr(n, VarType::Real);
+        let b = |n| vr(n, VarType::Boolean);
+        Ok(Self {
+            inputs: [
+                r("payload_roll")?,
+                r("payload_pitch")?,
+                r("piston_length")?,
+                r("piston_velocity")?,
+                r("target_roll")?,
+                r("target_pitch")?,
+            ],
+            outputs: [r("piston_force")?, r("piston_target")?],
+            flags: [b("saturated")?, b("leveling_active")?],
+        })
+    }
+}
+
+impl LevelerInputs {
+    /// In the order of `LevelerVrs::inputs`.
+    fn values(&self) -> [f64; 6] {
+        [
+            self.roll,
+            self.pitch,
+            self.length,
+            self.velocity,
+            self.target_roll,
+            self.target_pitch,
+        ]
+    }
+}
+
 /// PayloadLeveler through its FMU.
 pub struct FmuLeveler {
     inst: Instance,
-    vr_in: [u32; 6],
-    vr_out: [u32; 2],
-    vr_flags: [u32; 2],
+    vr: LevelerVrs,
 }
 
 impl FmuLeveler {
@@ -197,19 +240,8 @@ impl FmuLeveler {
         }
         inst.set_integer(&[fmu.vr("mode", VarType::Integer)?], &[mode])?;
         inst.exit_initialization_mode()?;
-        let r = |n| fmu.vr(n, VarType::Real);
-        let b = |n| fmu.vr(n, VarType::Boolean);
         Ok(Self {
-            vr_in: [
-                r("payload_roll")?,
-                r("payload_pitch")?,
-                r("piston_length")?,
-                r("piston_velocity")?,
-                r("target_roll")?,
-                r("target_pitch")?,
-            ],
-            vr_out: [r("piston_force")?, r("piston_target")?],
-            vr_flags: [b("saturated")?, b("leveling_active")?],
+            vr: LevelerVrs::resolve(|n, t| Ok(fmu.vr(n, t)?))?,
             inst,
         })
     }
@@ -217,26 +249,16 @@ impl FmuLeveler {
 
 impl LevelerBlock for FmuLeveler {
     fn step(&mut self, t: f64, h: f64, x: &LevelerInputs) -> Result<LevelerOutputs, Error> {
-        self.inst.set_real(
-            &self.vr_in,
-            &[
-                x.roll,
-                x.pitch,
-                x.length,
-                x.velocity,
-                x.target_roll,
-                x.target_pitch,
-            ],
-        )?;
+        self.inst.set_real(&self.vr.inputs, &x.values())?;
         if !self.inst.do_step(t, h)? {
             return Err(Error::Invalid(format!(
                 "PayloadLeveler discarded the step at t = {t}"
             )));
         }
         let mut o = [0.0; 2];
-        self.inst.get_real(&self.vr_out, &mut o)?;
+        self.inst.get_real(&self.vr.outputs, &mut o)?;
         let mut f = [false; 2];
-        self.inst.get_boolean(&self.vr_flags, &mut f)?;
+        self.inst.get_boolean(&self.vr.flags, &mut f)?;
         Ok(LevelerOutputs {
             force: o[0],
             target: o[1],
@@ -250,9 +272,7 @@ impl LevelerBlock for FmuLeveler {
 pub struct LibLeveler {
     model: PayloadLeveler,
     store: Store,
-    vr_in: [u32; 6],
-    vr_out: [u32; 2],
-    vr_flags: [u32; 2],
+    vr: LevelerVrs,
 }
 
 struct NoLog;
@@ -284,16 +304,7 @@ impl LibLeveler {
             .initialize(&mut store, 0.0, &mut NoLog)
             .map_err(|e| Error::Invalid(e.to_string()))?;
         Ok(Self {
-            vr_in: [
-                vr("payload_roll")?,
-                vr("payload_pitch")?,
-                vr("piston_length")?,
-                vr("piston_velocity")?,
-                vr("target_roll")?,
-                vr("target_pitch")?,
-            ],
-            vr_out: [vr("piston_force")?, vr("piston_target")?],
-            vr_flags: [vr("saturated")?, vr("leveling_active")?],
+            vr: LevelerVrs::resolve(|n, _| vr(n))?,
             model,
             store,
         })
@@ -302,24 +313,17 @@ impl LibLeveler {
 
 impl LevelerBlock for LibLeveler {
     fn step(&mut self, t: f64, h: f64, x: &LevelerInputs) -> Result<LevelerOutputs, Error> {
-        for (vr, v) in self.vr_in.iter().zip([
-            x.roll,
-            x.pitch,
-            x.length,
-            x.velocity,
-            x.target_roll,
-            x.target_pitch,
-        ]) {
+        for (vr, v) in self.vr.inputs.iter().zip(x.values()) {
             self.store.reals[*vr as usize] = v;
         }
         self.model
             .do_step(&mut self.store, t, h, &mut NoLog)
             .map_err(|e| Error::Invalid(e.to_string()))?;
         Ok(LevelerOutputs {
-            force: self.store.reals[self.vr_out[0] as usize],
-            target: self.store.reals[self.vr_out[1] as usize],
-            saturated: self.store.booleans[self.vr_flags[0] as usize],
-            active: self.store.booleans[self.vr_flags[1] as usize],
+            force: self.store.reals[self.vr.outputs[0] as usize],
+            target: self.store.reals[self.vr.outputs[1] as usize],
+            saturated: self.store.booleans[self.vr.flags[0] as usize],
+            active: self.store.booleans[self.vr.flags[1] as usize],
         })
     }
 }
@@ -448,15 +452,15 @@ impl Motion {
     }
 }
 
-/// One recorded row.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Row {
+/// The signals at the current time (borrowed from the simulation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row<'a> {
     /// Time [s].
     pub time: f64,
     /// Plant outputs.
-    pub plant: PlantOutputs,
+    pub plant: &'a PlantOutputs,
     /// Controller outputs.
-    pub ctrl: Vec<LevelerOutputs>,
+    pub ctrl: &'a [LevelerOutputs],
 }
 
 /// A running co-simulation.
@@ -558,7 +562,7 @@ impl Simulation {
     pub fn step(&mut self) -> Result<Option<String>, Error> {
         let h = self.scenario.step;
         let t = self.time;
-        let y = self.last_out.clone();
+        let y = &self.last_out;
         let go = self
             .startup_done
             .is_some_and(|ts| t >= ts + self.scenario.settle);
@@ -612,11 +616,11 @@ impl Simulation {
     }
 
     /// The current row.
-    pub fn row(&self) -> Row {
+    pub fn row(&self) -> Row<'_> {
         Row {
             time: self.time,
-            plant: self.last_out.clone(),
-            ctrl: self.last_ctrl.clone(),
+            plant: &self.last_out,
+            ctrl: &self.last_ctrl,
         }
     }
 }

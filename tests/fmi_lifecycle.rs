@@ -627,3 +627,24 @@ fn debug_logging_reports_events_through_the_environment() {
     );
     assert!(log.iter().all(|r| r.instance == "dbg"));
 }
+
+#[test]
+fn binaries_export_exactly_the_34_fmi2_functions() {
+    for id in ["PayloadLeveler", "TransportPlant"] {
+        let lib = levelsim::export::find_library(id, None).expect("build the workspace first");
+        let out = std::process::Command::new("nm")
+            .args(["-D", "--defined-only"])
+            .arg(&lib)
+            .output()
+            .expect("nm (binutils)");
+        assert!(out.status.success());
+        let mut syms: Vec<String> = String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .filter_map(|l| l.split_whitespace().nth(2).map(str::to_string))
+            .collect();
+        syms.sort();
+        let mut want: Vec<String> = FMI2_CS_FUNCTIONS.iter().map(|s| s.to_string()).collect();
+        want.sort();
+        assert_eq!(syms, want, "{id}: exported symbols");
+    }
+}

@@ -5,6 +5,14 @@ use levelsim::run::{RunOptions, run};
 use levelsim::scenario::{ControllerImpl, Exchange, PlantImpl, Scenario};
 use levelsim::sim::{Options, Simulation};
 
+/// The controller as a library (same numbers as the FMU, see the CSV test) for speed.
+fn library() -> Options {
+    Options {
+        controller: Some(ControllerImpl::Library),
+        ..Default::default()
+    }
+}
+
 fn opts(out: &std::path::Path, controller: ControllerImpl, plant: PlantImpl) -> RunOptions {
     RunOptions {
         out: out.to_path_buf(),
@@ -42,14 +50,7 @@ fn static_tilts_settle_at_the_exact_geometry() {
             robots.iter().map(|p| p[0]).sum::<f64>() / k,
             robots.iter().map(|p| p[1]).sum::<f64>() / k,
         );
-        let mut sim = Simulation::new(
-            s,
-            &Options {
-                controller: Some(ControllerImpl::Library),
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let mut sim = Simulation::new(s, &library()).unwrap();
         assert_eq!(sim.run_until(20.0).unwrap(), None);
         let out = sim.plant_outputs();
         for (i, p) in robots.iter().enumerate() {
@@ -72,14 +73,7 @@ fn static_tilts_settle_at_the_exact_geometry() {
 #[test]
 fn plank_settles_level_in_pitch() {
     let s = Scenario::load("plank").unwrap();
-    let mut sim = Simulation::new(
-        s,
-        &Options {
-            controller: Some(ControllerImpl::Library),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut sim = Simulation::new(s, &library()).unwrap();
     assert_eq!(sim.run_until(20.0).unwrap(), None);
     let pitch = sim.plant_outputs().payload_rpy.1.to_degrees();
     assert!(pitch.abs() < 0.1, "payload pitch {pitch} deg");
@@ -164,9 +158,8 @@ fn jacobi_and_gauss_seidel_both_level_the_payload() {
         let mut sim = Simulation::new(
             s,
             &Options {
-                controller: Some(ControllerImpl::Library),
                 exchange: Some(ex),
-                ..Default::default()
+                ..library()
             },
         )
         .unwrap();

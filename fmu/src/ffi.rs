@@ -13,7 +13,7 @@
 #![allow(clippy::missing_safety_doc, non_snake_case)]
 
 use crate::Model;
-use crate::instance::{INSTANCE_MAGIC, Instance, Logger, STATE_MAGIC, SavedState, cstring_lossy};
+use crate::instance::{INSTANCE_MAGIC, Instance, Logger, STATE_MAGIC, SavedState};
 use crate::types::*;
 use std::ffi::CStr;
 use std::os::raw::c_char;
@@ -578,19 +578,33 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     }
 }
 
+/// An optional capability this layer does not provide: refused (with the reason) in the states
+/// the function is allowed in, and as a wrong-state call elsewhere.
+unsafe fn unsupported<M: Model>(
+    c: fmi2Component,
+    function: &str,
+    mask: u32,
+    why: &str,
+) -> fmi2Status {
+    // SAFETY: module contract.
+    unsafe {
+        with::<M>(c, |inst| {
+            inst.allowed(function, mask).map_err(refused)?;
+            Err(refused(format!("{function}: {} {why}", M::IDENTIFIER)))
+        })
+    }
+}
+
 /// `fmi2GetDirectionalDerivative`: not provided (`providesDirectionalDerivative="false"`).
 pub unsafe fn get_directional_derivative<M: Model>(c: fmi2Component) -> fmi2Status {
     // SAFETY: module contract.
     unsafe {
-        with::<M>(c, |inst| {
-            const F: &str = "fmi2GetDirectionalDerivative";
-            inst.allowed(F, crate::instance::mask::DIRECTIONAL_DERIVATIVE)
-                .map_err(refused)?;
-            Err(refused(format!(
-                "{F}: not provided by {} (providesDirectionalDerivative=\"false\")",
-                M::IDENTIFIER
-            )))
-        })
+        unsupported::<M>(
+            c,
+            "fmi2GetDirectionalDerivative",
+            crate::instance::mask::DIRECTIONAL_DERIVATIVE,
+            "does not provide directional derivatives (providesDirectionalDerivative=\"false\")",
+        )
     }
 }
 
@@ -598,15 +612,12 @@ pub unsafe fn get_directional_derivative<M: Model>(c: fmi2Component) -> fmi2Stat
 pub unsafe fn set_real_input_derivatives<M: Model>(c: fmi2Component) -> fmi2Status {
     // SAFETY: module contract.
     unsafe {
-        with::<M>(c, |inst| {
-            const F: &str = "fmi2SetRealInputDerivatives";
-            inst.allowed(F, crate::instance::mask::SET_REAL_INPUT_DERIVATIVES)
-                .map_err(refused)?;
-            Err(refused(format!(
-                "{F}: {} cannot interpolate inputs (canInterpolateInputs=\"false\")",
-                M::IDENTIFIER
-            )))
-        })
+        unsupported::<M>(
+            c,
+            "fmi2SetRealInputDerivatives",
+            crate::instance::mask::SET_REAL_INPUT_DERIVATIVES,
+            "cannot interpolate inputs (canInterpolateInputs=\"false\")",
+        )
     }
 }
 
@@ -614,15 +625,12 @@ pub unsafe fn set_real_input_derivatives<M: Model>(c: fmi2Component) -> fmi2Stat
 pub unsafe fn get_real_output_derivatives<M: Model>(c: fmi2Component) -> fmi2Status {
     // SAFETY: module contract.
     unsafe {
-        with::<M>(c, |inst| {
-            const F: &str = "fmi2GetRealOutputDerivatives";
-            inst.allowed(F, crate::instance::mask::GET_REAL_OUTPUT_DERIVATIVES)
-                .map_err(refused)?;
-            Err(refused(format!(
-                "{F}: {} provides no output derivatives (maxOutputDerivativeOrder=\"0\")",
-                M::IDENTIFIER
-            )))
-        })
+        unsupported::<M>(
+            c,
+            "fmi2GetRealOutputDerivatives",
+            crate::instance::mask::GET_REAL_OUTPUT_DERIVATIVES,
+            "provides no output derivatives (maxOutputDerivativeOrder=\"0\")",
+        )
     }
 }
 
@@ -719,9 +727,3 @@ status_getter!(
     get_string_status,
     |v| v
 );
-
-/// Keep `cstring_lossy` reachable for the macro users.
-#[doc(hidden)]
-pub fn __cstring(s: &str) -> std::ffi::CString {
-    cstring_lossy(s)
-}

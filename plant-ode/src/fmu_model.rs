@@ -30,205 +30,147 @@ pub struct Config {
     pub resources: Option<PathBuf>,
 }
 
-#[derive(Debug, Clone)]
-struct RobotVars {
-    force: RealVar,
-    v: RealVar,
-    omega: RealVar,
-    length: RealVar,
-    velocity: RealVar,
-    x: RealVar,
-    y: RealVar,
-    yaw: RealVar,
-    roll: RealVar,
-    pitch: RealVar,
+/// Per-robot inputs: `robot[i].<name>`, unit, description.
+const ROBOT_INPUTS: [(&str, &str, &str); 3] = [
+    ("piston_force", "N", "Piston force, positive extends"),
+    ("v", "m/s", "Body speed command (skid steer)"),
+    ("omega", "rad/s", "Yaw rate command (skid steer)"),
+];
+
+/// Per-robot outputs: `robot[i].<name>`, unit, description (order of [`output_values`]).
+pub const ROBOT_OUTPUTS: [(&str, &str, &str); 7] = [
+    ("piston_length", "m", "Piston length"),
+    (
+        "piston_velocity",
+        "m/s",
+        "Piston velocity, positive extending",
+    ),
+    ("x", "m", "Chassis x"),
+    ("y", "m", "Chassis y"),
+    ("yaw", "rad", "Chassis yaw"),
+    ("roll", "rad", "Chassis roll (REP-103, ZYX)"),
+    ("pitch", "rad", "Chassis pitch (REP-103, ZYX)"),
+];
+
+/// Payload outputs: name, unit, description (first in [`output_values`]).
+pub const PAYLOAD_OUTPUTS: [(&str, &str, &str); 12] = [
+    (
+        "payload_roll",
+        "rad",
+        "IMU roll of the payload (held sample)",
+    ),
+    (
+        "payload_pitch",
+        "rad",
+        "IMU pitch of the payload (held sample)",
+    ),
+    (
+        "payload_imu_yaw",
+        "rad",
+        "IMU yaw of the payload (held sample)",
+    ),
+    (
+        "payload_roll_rate",
+        "rad/s",
+        "IMU rate about the payload's x axis (held sample)",
+    ),
+    (
+        "payload_pitch_rate",
+        "rad/s",
+        "IMU rate about the payload's y axis (held sample)",
+    ),
+    (
+        "payload_yaw_rate",
+        "rad/s",
+        "IMU rate about the payload's z axis (held sample)",
+    ),
+    ("payload_true_roll", "rad", "True payload roll"),
+    ("payload_true_pitch", "rad", "True payload pitch"),
+    ("payload_yaw", "rad", "True payload yaw"),
+    ("payload_x", "m", "Payload centre x"),
+    ("payload_y", "m", "Payload centre y"),
+    ("payload_z", "m", "Payload centre z"),
+];
+
+/// Names of all outputs for `n` robots, in the order of [`output_values`].
+pub fn output_names(n: usize) -> Vec<String> {
+    let mut v: Vec<String> = PAYLOAD_OUTPUTS.iter().map(|o| o.0.to_string()).collect();
+    for i in 1..=n {
+        v.extend(ROBOT_OUTPUTS.iter().map(|o| format!("robot[{i}].{}", o.0)));
+    }
+    v
+}
+
+/// The plant's current outputs, in the order of [`output_names`]. The FMU, the master's FMU
+/// plant block and `levelsim plant` all use this one list.
+pub fn output_values(p: &Plant, out: &mut Vec<f64>) {
+    out.clear();
+    let (r, q) = p.imu();
+    let [iy, wr, wp, wy] = p.imu_yaw_and_rates();
+    let (tr, tp, ty) = p.payload_orientation();
+    let pos = p.payload_position();
+    out.extend_from_slice(&[r, q, iy, wr, wp, wy, tr, tp, ty, pos[0], pos[1], pos[2]]);
+    for i in 0..p.robot_count() {
+        let s = p.robot(i);
+        out.extend_from_slice(&[
+            s.piston_length,
+            s.piston_velocity,
+            s.x,
+            s.y,
+            s.yaw,
+            s.roll,
+            s.pitch,
+        ]);
+    }
 }
 
 #[derive(Debug, Clone)]
 struct Vars {
     scenario: StringVar,
-    roll: RealVar,
-    pitch: RealVar,
-    imu_yaw: RealVar,
-    roll_rate: RealVar,
-    pitch_rate: RealVar,
-    yaw_rate: RealVar,
-    true_roll: RealVar,
-    true_pitch: RealVar,
-    yaw: RealVar,
-    px: RealVar,
-    py: RealVar,
-    pz: RealVar,
-    robots: Vec<RobotVars>,
+    /// Per robot: piston_force, v, omega.
+    inputs: Vec<[RealVar; 3]>,
+    /// All outputs, in the order of [`output_values`].
+    outputs: Vec<RealVar>,
 }
 
 fn build(t: &mut VarTable, n: usize) -> Result<Vars, Error> {
     let f = (None, None);
     let scenario = t.string("scenario", Spec::PARAMETER, "", "Plant configuration: \"\" = resources/plant.toml; a name in resources/scenarios/; or a .toml path (same robot count)")?;
-    let mut robots = Vec::new();
+    let mut inputs = Vec::new();
+    let mut robot_outputs = Vec::new();
     for i in 1..=n {
-        let p = |s: &str| format!("robot[{i}].{s}");
-        robots.push(RobotVars {
-            force: t.real(
-                &p("piston_force"),
+        let mut ins = [RealVar(0); 3];
+        for (k, (name, unit, desc)) in ROBOT_INPUTS.iter().enumerate() {
+            ins[k] = t.real(
+                &format!("robot[{i}].{name}"),
                 Spec::INPUT,
                 0.0,
-                Some("N"),
+                Some(unit),
                 f,
-                "Piston force, positive extends",
-            )?,
-            v: t.real(
-                &p("v"),
-                Spec::INPUT,
-                0.0,
-                Some("m/s"),
-                f,
-                "Body speed command (skid steer)",
-            )?,
-            omega: t.real(
-                &p("omega"),
-                Spec::INPUT,
-                0.0,
-                Some("rad/s"),
-                f,
-                "Yaw rate command (skid steer)",
-            )?,
-            length: t.real(
-                &p("piston_length"),
+                desc,
+            )?;
+        }
+        inputs.push(ins);
+        for (name, unit, desc) in ROBOT_OUTPUTS {
+            robot_outputs.push(t.real(
+                &format!("robot[{i}].{name}"),
                 Spec::OUTPUT,
                 0.0,
-                Some("m"),
+                Some(unit),
                 f,
-                "Piston length",
-            )?,
-            velocity: t.real(
-                &p("piston_velocity"),
-                Spec::OUTPUT,
-                0.0,
-                Some("m/s"),
-                f,
-                "Piston velocity, positive extending",
-            )?,
-            x: t.real(&p("x"), Spec::OUTPUT, 0.0, Some("m"), f, "Chassis x")?,
-            y: t.real(&p("y"), Spec::OUTPUT, 0.0, Some("m"), f, "Chassis y")?,
-            yaw: t.real(&p("yaw"), Spec::OUTPUT, 0.0, Some("rad"), f, "Chassis yaw")?,
-            roll: t.real(
-                &p("roll"),
-                Spec::OUTPUT,
-                0.0,
-                Some("rad"),
-                f,
-                "Chassis roll (REP-103, ZYX)",
-            )?,
-            pitch: t.real(
-                &p("pitch"),
-                Spec::OUTPUT,
-                0.0,
-                Some("rad"),
-                f,
-                "Chassis pitch (REP-103, ZYX)",
-            )?,
-        });
+                desc,
+            )?);
+        }
     }
+    let mut outputs = Vec::new();
+    for (name, unit, desc) in PAYLOAD_OUTPUTS {
+        outputs.push(t.real(name, Spec::OUTPUT, 0.0, Some(unit), f, desc)?);
+    }
+    outputs.extend(robot_outputs);
     Ok(Vars {
         scenario,
-        roll: t.real(
-            "payload_roll",
-            Spec::OUTPUT,
-            0.0,
-            Some("rad"),
-            f,
-            "IMU roll of the payload (held sample)",
-        )?,
-        pitch: t.real(
-            "payload_pitch",
-            Spec::OUTPUT,
-            0.0,
-            Some("rad"),
-            f,
-            "IMU pitch of the payload (held sample)",
-        )?,
-        imu_yaw: t.real(
-            "payload_imu_yaw",
-            Spec::OUTPUT,
-            0.0,
-            Some("rad"),
-            f,
-            "IMU yaw of the payload (held sample)",
-        )?,
-        roll_rate: t.real(
-            "payload_roll_rate",
-            Spec::OUTPUT,
-            0.0,
-            Some("rad/s"),
-            f,
-            "IMU rate about the payload's x axis (held sample)",
-        )?,
-        pitch_rate: t.real(
-            "payload_pitch_rate",
-            Spec::OUTPUT,
-            0.0,
-            Some("rad/s"),
-            f,
-            "IMU rate about the payload's y axis (held sample)",
-        )?,
-        yaw_rate: t.real(
-            "payload_yaw_rate",
-            Spec::OUTPUT,
-            0.0,
-            Some("rad/s"),
-            f,
-            "IMU rate about the payload's z axis (held sample)",
-        )?,
-        true_roll: t.real(
-            "payload_true_roll",
-            Spec::OUTPUT,
-            0.0,
-            Some("rad"),
-            f,
-            "True payload roll",
-        )?,
-        true_pitch: t.real(
-            "payload_true_pitch",
-            Spec::OUTPUT,
-            0.0,
-            Some("rad"),
-            f,
-            "True payload pitch",
-        )?,
-        yaw: t.real(
-            "payload_yaw",
-            Spec::OUTPUT,
-            0.0,
-            Some("rad"),
-            f,
-            "True payload yaw",
-        )?,
-        px: t.real(
-            "payload_x",
-            Spec::OUTPUT,
-            0.0,
-            Some("m"),
-            f,
-            "Payload centre x",
-        )?,
-        py: t.real(
-            "payload_y",
-            Spec::OUTPUT,
-            0.0,
-            Some("m"),
-            f,
-            "Payload centre y",
-        )?,
-        pz: t.real(
-            "payload_z",
-            Spec::OUTPUT,
-            0.0,
-            Some("m"),
-            f,
-            "Payload centre z",
-        )?,
-        robots,
+        inputs,
+        outputs,
     })
 }
 
@@ -238,6 +180,7 @@ pub struct TransportPlant {
     v: Vars,
     plant: Option<Plant>,
     scenario: String,
+    scratch: Vec<f64>,
 }
 
 /// Parse a plant configuration file.
@@ -247,34 +190,11 @@ pub fn read_config(path: &Path) -> Result<PlantConfig, String> {
 }
 
 impl TransportPlant {
-    fn write_outputs(&self, s: &mut Store) {
+    fn write_outputs(&mut self, s: &mut Store) {
         let Some(p) = &self.plant else { return };
-        let v = &self.v;
-        let (r, q) = p.imu();
-        s.set_real(v.roll, r);
-        s.set_real(v.pitch, q);
-        let [iy, wr, wp, wy] = p.imu_yaw_and_rates();
-        s.set_real(v.imu_yaw, iy);
-        s.set_real(v.roll_rate, wr);
-        s.set_real(v.pitch_rate, wp);
-        s.set_real(v.yaw_rate, wy);
-        let (tr, tp, ty) = p.payload_orientation();
-        s.set_real(v.true_roll, tr);
-        s.set_real(v.true_pitch, tp);
-        s.set_real(v.yaw, ty);
-        let pos = p.payload_position();
-        s.set_real(v.px, pos[0]);
-        s.set_real(v.py, pos[1]);
-        s.set_real(v.pz, pos[2]);
-        for (i, rv) in v.robots.iter().enumerate() {
-            let r = p.robot(i);
-            s.set_real(rv.length, r.piston_length);
-            s.set_real(rv.velocity, r.piston_velocity);
-            s.set_real(rv.x, r.x);
-            s.set_real(rv.y, r.y);
-            s.set_real(rv.yaw, r.yaw);
-            s.set_real(rv.roll, r.roll);
-            s.set_real(rv.pitch, r.pitch);
+        output_values(p, &mut self.scratch);
+        for (v, x) in self.v.outputs.iter().zip(&self.scratch) {
+            s.set_real(*v, *x);
         }
     }
 
@@ -337,6 +257,7 @@ impl Model for TransportPlant {
             v,
             plant: None,
             scenario: String::new(),
+            scratch: Vec::new(),
         })
     }
 
@@ -348,11 +269,11 @@ impl Model for TransportPlant {
     ) -> Result<(), ModelError> {
         let name = s.string(self.v.scenario).to_string();
         let cfg = self.resolve(&name).map_err(ModelError::Error)?;
-        if cfg.robots.len() != self.v.robots.len() {
+        if cfg.robots.len() != self.v.inputs.len() {
             return Err(ModelError::Error(format!(
                 "scenario `{name}` has {} robots; this FMU was exported for {}",
                 cfg.robots.len(),
-                self.v.robots.len()
+                self.v.inputs.len()
             )));
         }
         let base = self.cfg.resources.clone();
@@ -371,7 +292,6 @@ impl Model for TransportPlant {
         h: f64,
         _log: &mut dyn Log,
     ) -> Result<StepOutcome, ModelError> {
-        let v = self.v.clone();
         let plant = self
             .plant
             .as_mut()
@@ -383,8 +303,8 @@ impl Model for TransportPlant {
                 "communicationStepSize {h} s must be a multiple of the physics step {dt} s"
             )));
         }
-        for (i, rv) in v.robots.iter().enumerate() {
-            plant.set_inputs(i, s.real(rv.force), s.real(rv.v), s.real(rv.omega));
+        for (i, [f, v, w]) in self.v.inputs.iter().enumerate() {
+            plant.set_inputs(i, s.real(*f), s.real(*v), s.real(*w));
         }
         let r = plant.step(h);
         self.write_outputs(s);

@@ -111,7 +111,6 @@ pub struct Ode {
     geoms: Vec<Geom>,
     geom_surface: Vec<usize>,
     heightfields: Vec<HeightfieldData>,
-    /// Height samples handed to ODE with copy=0 must outlive the geoms; we copy (1) instead.
     bodies: Vec<Body>,
     contacts: JointGroup,
     space: Space,
@@ -474,7 +473,7 @@ impl Ode {
         unsafe { read3(sys::dBodyGetAngularVel(self.bodies[b.0].0)) }
     }
 
-    /// Kinetic energy [J] of all bodies.
+    /// Number of bodies.
     pub fn body_count(&self) -> usize {
         self.bodies.len()
     }

@@ -141,6 +141,34 @@ pub struct Grid {
 }
 
 impl Grid {
+    /// A grid of `nx` x `ny` samples spanning `size` [m] around `center`, sample (ix, iy) at
+    /// (x, y) given by `f(ix, iy, x, y)`.
+    pub fn sample(
+        nx: usize,
+        ny: usize,
+        size: [f64; 2],
+        center: [f64; 2],
+        f: impl Fn(usize, usize, f64, f64) -> f64,
+    ) -> Self {
+        let (x0, y0) = (center[0] - size[0] / 2.0, center[1] - size[1] / 2.0);
+        let (dx, dy) = (size[0] / (nx - 1) as f64, size[1] / (ny - 1) as f64);
+        let mut h = Vec::with_capacity(nx * ny);
+        for j in 0..ny {
+            for i in 0..nx {
+                h.push(f(i, j, x0 + i as f64 * dx, y0 + j as f64 * dy));
+            }
+        }
+        Self {
+            nx,
+            ny,
+            x0,
+            y0,
+            dx,
+            dy,
+            h,
+        }
+    }
+
     /// Bilinear height at `(x, y)` (clamped to the grid).
     pub fn height(&self, x: f64, y: f64) -> f64 {
         let fx = ((x - self.x0) / self.dx).clamp(0.0, (self.nx - 1) as f64);
@@ -236,12 +264,12 @@ impl Terrain {
                         (dir, lambda, phase, amp)
                     })
                     .collect();
-                let (x0, y0) = (center_x - size_x / 2.0, center_y - size_y / 2.0);
-                let (dx, dy) = (size_x / (nx - 1) as f64, size_y / (ny - 1) as f64);
-                let mut h = vec![0.0; nx * ny];
-                for j in 0..ny {
-                    for i in 0..nx {
-                        let (x, y) = (x0 + i as f64 * dx, y0 + j as f64 * dy);
+                Ground::Grid(Grid::sample(
+                    nx,
+                    ny,
+                    [*size_x, *size_y],
+                    [*center_x, *center_y],
+                    |_, _, x, y| {
                         let noise = comps
                             .iter()
                             .map(|&(d, l, p, a)| {
@@ -257,18 +285,9 @@ impl Terrain {
                         } else {
                             1.0
                         };
-                        h[j * nx + i] = w * noise;
-                    }
-                }
-                Ground::Grid(Grid {
-                    nx,
-                    ny,
-                    x0,
-                    y0,
-                    dx,
-                    dy,
-                    h,
-                })
+                        w * noise
+                    },
+                ))
             }
             Terrain::Png {
                 path,
@@ -290,24 +309,14 @@ impl Terrain {
                         full.display()
                     )));
                 }
-                let (x0, y0) = (center_x - size_x / 2.0, center_y - size_y / 2.0);
-                let (dx, dy) = (size_x / (nx - 1) as f64, size_y / (ny - 1) as f64);
-                let mut h = vec![0.0; nx * ny];
-                for j in 0..ny {
-                    for i in 0..nx {
-                        // image row 0 is the far (+y) edge
-                        h[j * nx + i] = px[(ny - 1 - j) * nx + i] * height;
-                    }
-                }
-                Ground::Grid(Grid {
+                // image row 0 is the far (+y) edge
+                Ground::Grid(Grid::sample(
                     nx,
                     ny,
-                    x0,
-                    y0,
-                    dx,
-                    dy,
-                    h,
-                })
+                    [*size_x, *size_y],
+                    [*center_x, *center_y],
+                    |i, j, _, _| px[(ny - 1 - j) * nx + i] * height,
+                ))
             }
         })
     }

@@ -530,9 +530,8 @@ impl Plant {
             let rod_pos = [cpos[0], cpos[1], top0 + rod_len / 2.0 - 0.02];
             let rod = ode.add_body_box(spec.rod_mass, [0.04, 0.04, rod_len], rod_pos, &r0);
             let slider = ode.add_slider(rod, chassis, up, 0.0, spec.stroke);
-            // start extended by initial_length: move the rod (and later the plate) up before the
-            // slider's zero is fixed? No: the zero is fixed at creation (retracted), so place the
-            // rod at its initial length by shifting it after the joint exists.
+            // The slider's zero is where the rod is when the joint is made (retracted); an
+            // initial length is set by moving the rod up after that.
             let rod_top = rod_pos[2] + rod_len / 2.0 + cfg.initial_length;
             if cfg.initial_length > 0.0 {
                 let mut s = ode.body_state(rod);
@@ -642,7 +641,7 @@ impl Plant {
 
     fn apply_inputs(&mut self) {
         let stroke = self.cfg.robot.stroke;
-        let faults = self.cfg.faults.clone();
+        let faults = &self.cfg.faults;
         let torque = self.cfg.robot.wheel_torque;
         for i in 0..self.robots.len() {
             let (force, v, omega, slider, wj) = {

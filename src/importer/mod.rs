@@ -756,14 +756,23 @@ impl Instance {
     /// `fmi2GetBoolean`.
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), out.len());
-        let mut raw = vec![0 as fmi2Boolean; vrs.len()];
+        // fmi2Boolean is an int: convert through a buffer (on the stack for the usual few values,
+        // as the master reads two flags per controller every step).
+        let mut small = [0 as fmi2Boolean; 16];
+        let mut large = Vec::new();
+        let raw: &mut [fmi2Boolean] = if vrs.len() <= small.len() {
+            &mut small[..vrs.len()]
+        } else {
+            large.resize(vrs.len(), 0);
+            &mut large
+        };
         // SAFETY: both arrays hold `vrs.len()` elements.
         let s = unsafe {
             (self.fmu.api.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr())
         };
         self.check("fmi2GetBoolean", s)?;
-        for (o, r) in out.iter_mut().zip(raw) {
-            *o = r != fmi2False;
+        for (o, r) in out.iter_mut().zip(raw.iter()) {
+            *o = *r != fmi2False;
         }
         Ok(())
     }

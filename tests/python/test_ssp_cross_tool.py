@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, levelsim_exe
+from ssp_util import fmpy_parameter_set
 
 DURATION, STEP = 10.0, 0.001
 
@@ -37,22 +38,8 @@ def case(tmp_path_factory):
 
 def test_fmpy_simulate_ssp_matches_levelsim(case):
     from fmpy.ssp.simulation import simulate_ssp
-    from fmpy.ssp.ssd import read_ssd
     ssp, ref = case
-    # fmpy's runner ignores the SSD's parameter bindings: hand them over as a parameter set
-    ssd = read_ssd(str(ssp))
-    params = []
-    for comp in ssd.system.elements:
-        for binding in comp.parameterBindings:
-            for pset in binding.parameterValues:
-                for p in pset.parameters:
-                    p.name = f"{comp.name}.{p.name}"
-                    params.append(p)
-
-    class ParameterSet:
-        parameters = params
-
-    res = simulate_ssp(str(ssp), stop_time=DURATION, step_size=STEP, parameter_set=ParameterSet())
+    res = simulate_ssp(str(ssp), stop_time=DURATION, step_size=STEP, parameter_set=fmpy_parameter_set(ssp))
     n = len(ref["roll"])
     # fmpy builds its grid by repeated addition and may take one step more
     assert len(res) in (n, n + 1), (len(res), n)
