@@ -8,7 +8,7 @@ fn fmu_step(c: &mut Criterion) {
     let dir = tempfile::tempdir().unwrap();
     let path = levelsim::export::export_payload_leveler(dir.path(), None)
         .expect("build the workspace first");
-    let fmu = levelsim::importer::Fmu::open(&path).unwrap();
+    let fmu = fmi2_import::Fmu::open(&path).unwrap();
     let r = |n| fmu.vr(n, modeldescription::VarType::Real).unwrap();
     let vin = [
         r("payload_roll"),
@@ -64,7 +64,7 @@ fn controller_update(c: &mut Criterion) {
 
 fn world_step(c: &mut Criterion) {
     let s = levelsim::scenario::Scenario::load("heightmap").unwrap();
-    let mut plant = plant_ode::Plant::new(s.plant_config(), None).unwrap();
+    let mut plant = plant_ode::Plant::new(s.plant.clone(), None).unwrap();
     c.bench_function(
         "plant: one 1 ms world step (3 robots, procedural heightfield)",
         |b| {

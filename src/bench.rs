@@ -2,9 +2,9 @@
 //! prints one JSON object with its wall time; the script repeats them and takes medians.
 
 use crate::Error;
-use crate::importer::Fmu;
 use crate::scenario::{ControllerImpl, PlantImpl, Scenario};
 use crate::sim::{Options, Simulation};
+use fmi2_import::Fmu;
 use modeldescription::VarType;
 use std::time::Instant;
 
@@ -24,9 +24,9 @@ pub fn max_rss_mb() -> f64 {
 
 /// The bare ODE world of `scenario`, pistons pushed by a constant force (no FMI, no controller).
 pub fn bare_plant(scenario: &Scenario, seconds: f64) -> Result<serde_json::Value, Error> {
-    let mut plant = plant_ode::Plant::new(scenario.plant_config(), scenario.base_dir.as_deref())
+    let mut plant = plant_ode::Plant::new(scenario.plant.clone(), scenario.base_dir.as_deref())
         .map_err(|e| Error::Invalid(e.to_string()))?;
-    let h = scenario.physics.step;
+    let h = scenario.plant.physics.step;
     let n = (seconds / h).round() as u64;
     let t0 = Instant::now();
     for _ in 0..n {
@@ -54,7 +54,7 @@ pub fn closed_loop(
         plant: Some(plant),
         ..Default::default()
     };
-    let robots = scenario.robots.len();
+    let robots = scenario.robots().len();
     let mut sim = Simulation::new(scenario, &opts)?;
     let t0 = Instant::now();
     let fault = sim.run_until(seconds)?;
@@ -142,15 +142,15 @@ pub fn scaled(n: usize) -> Result<Scenario, Error> {
     let sx = cols as f64 + 0.6;
     let sy = rows as f64 + 0.6;
     s.name = format!("scaling-{n}");
-    s.robots = robots;
-    s.payload.size = [sx, sy, 0.02];
-    s.payload.mass = 5.0 * n as f64 / 3.0;
+    s.plant.robots = robots;
+    s.plant.payload.size = [sx, sy, 0.02];
+    s.plant.payload.mass = 5.0 * n as f64 / 3.0;
     if let plant_ode::Terrain::Procedural {
         size_x,
         size_y,
         flat_radius,
         ..
-    } = &mut s.terrain
+    } = &mut s.plant.terrain
     {
         *size_x = (*size_x).max(sx + 10.0);
         *size_y = (*size_y).max(sy + 4.0);

@@ -140,8 +140,8 @@ pub fn export_transport_plant(
     scenario: &crate::scenario::Scenario,
     lib_dir: Option<&Path>,
 ) -> Result<PathBuf, Error> {
-    use plant_ode::fmu_model::{Config, TransportPlant};
-    let mut plant = scenario.plant_config();
+    use transport_plant::{Config, TransportPlant};
+    let mut plant = scenario.plant.clone();
     let mut resources = Vec::new();
     if let plant_ode::Terrain::Png { path, .. } = &mut plant.terrain {
         let full = match &scenario.base_dir {
@@ -169,10 +169,10 @@ pub fn export_transport_plant(
     resources.push(("plant.toml".into(), toml_of(&plant)?.into_bytes()));
     for name in crate::scenario::Scenario::builtin_names() {
         let s = crate::scenario::Scenario::load(&name)?;
-        if s.robots.len() == plant.robots.len() {
+        if s.robots().len() == plant.robots.len() {
             resources.push((
                 format!("scenarios/{name}.toml"),
-                toml_of(&s.plant_config())?.into_bytes(),
+                toml_of(&s.plant)?.into_bytes(),
             ));
         }
     }

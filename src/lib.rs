@@ -1,19 +1,21 @@
 //! levelsim: co-simulation of a multi-robot team keeping a payload level.
 //!
-//! The root package is the master: it imports FMUs ([`importer`]), packages our own models as
-//! FMUs ([`export`]), and (see `ARCHITECTURE.md`) wires plant -> IMU -> controller FMUs ->
-//! piston forces -> plant.
+//! The root package is the master: [`scenario`] reads what to run, [`blocks`] makes the
+//! blocks (importing FMUs with `fmi2-import`, or linking the models in), [`wiring`] says which
+//! output feeds which input, [`sim`] steps them, [`run`] and [`output`] write the results.
+//! [`export`] packages our own models as FMUs, [`ssp`] writes the loop for other FMI tools.
+//! See `ARCHITECTURE.md`.
 
 pub mod bench;
+pub mod blocks;
 pub mod export;
-pub mod fmu_plant;
-pub mod importer;
 pub mod info;
-pub mod plots;
+pub mod output;
 pub mod run;
 pub mod scenario;
 pub mod sim;
 pub mod ssp;
+pub mod wiring;
 
 use std::path::{Path, PathBuf};
 
@@ -38,7 +40,7 @@ pub enum Error {
     },
     /// Import failure.
     #[error(transparent)]
-    Import(#[from] importer::ImportError),
+    Import(#[from] fmi2_import::ImportError),
     /// A scenario file is wrong (the message has the line and column, or the field).
     #[error("{source_name}: {message}")]
     Scenario {

@@ -1,6 +1,7 @@
 //! The `levelsim` command line.
 
 use clap::{Parser, Subcommand};
+use levelsim::scenario::{ControllerImpl, Exchange, PlantImpl};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -25,16 +26,21 @@ enum Command {
         out: Option<PathBuf>,
         /// Plant: the linked-in ODE world, or TransportPlant.fmu through the importer.
         #[arg(long, value_enum)]
-        plant: Option<PlantArg>,
+        plant: Option<PlantImpl>,
         /// Controller: PayloadLeveler.fmu per robot, or the same model as a Rust library.
         #[arg(long, value_enum)]
-        controller: Option<ControllerArg>,
+        controller: Option<ControllerImpl>,
         /// Order of exchange within a step.
         #[arg(long, value_enum)]
-        exchange: Option<ExchangeArg>,
+        exchange: Option<Exchange>,
         /// Skip the PNG plots.
         #[arg(long)]
         no_plots: bool,
+        /// Folder to take the FMUs from and export them to: a PayloadLeveler.fmu found there is
+        /// used as it is (e.g. another build); TransportPlant.fmu is exported per scenario to
+        /// DIR/<scenario>/. Default: a temporary folder.
+        #[arg(long)]
+        fmu_dir: Option<PathBuf>,
     },
     /// List the built-in scenarios.
     Scenarios,
@@ -51,10 +57,10 @@ enum Command {
         seconds: f64,
         /// Controller implementation (closed, scaling).
         #[arg(long, value_enum, default_value = "fmu")]
-        controller: ControllerArg,
+        controller: ControllerImpl,
         /// Plant implementation (closed).
         #[arg(long, value_enum, default_value = "native")]
-        plant: PlantArg,
+        plant: PlantImpl,
         /// PayloadLeveler.fmu (controllers).
         #[arg(long)]
         fmu: Option<PathBuf>,
@@ -116,22 +122,6 @@ enum Command {
     },
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum PlantArg {
-    Native,
-    Fmu,
-}
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum ControllerArg {
-    Fmu,
-    Library,
-}
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum ExchangeArg {
-    GaussSeidel,
-    Jacobi,
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
@@ -152,8 +142,9 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             controller,
             exchange,
             no_plots,
+            fmu_dir,
         } => {
-            use levelsim::scenario::{ControllerImpl, Exchange, PlantImpl, Scenario};
+            use levelsim::scenario::Scenario;
             let sc = Scenario::load(&scenario)?;
             if let Some(w) = sc.envelope_warning() {
                 eprintln!("levelsim: warning: {}: {w}", sc.name);
@@ -167,19 +158,10 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                 progress: true,
                 plots: !no_plots,
                 sim: levelsim::sim::Options {
-                    fmu_dir: None,
-                    plant: plant.map(|p| match p {
-                        PlantArg::Native => PlantImpl::Native,
-                        PlantArg::Fmu => PlantImpl::Fmu,
-                    }),
-                    controller: controller.map(|c| match c {
-                        ControllerArg::Fmu => ControllerImpl::Fmu,
-                        ControllerArg::Library => ControllerImpl::Library,
-                    }),
-                    exchange: exchange.map(|e| match e {
-                        ExchangeArg::GaussSeidel => Exchange::GaussSeidel,
-                        ExchangeArg::Jacobi => Exchange::Jacobi,
-                    }),
+                    fmu_dir,
+                    plant,
+                    controller,
+                    exchange,
                 },
             };
             let m = levelsim::run::run(sc, &opts)?;
@@ -201,14 +183,14 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             out,
         } => {
             let sc = levelsim::scenario::Scenario::load(&scenario)?;
-            let mut plant = plant_ode::Plant::new(sc.plant_config(), sc.base_dir.as_deref())
+            let mut plant = plant_ode::Plant::new(sc.plant.clone(), sc.base_dir.as_deref())
                 .map_err(|e| levelsim::Error::Invalid(e.to_string()))?;
             let n = plant.robot_count();
             use std::fmt::Write as _;
-            let mut text = format!("time,{}\n", plant_ode::fmu_model::output_names(n).join(","));
+            let mut text = format!("time,{}\n", transport_plant::output_names(n).join(","));
             let mut values = Vec::new();
             let mut row = |p: &plant_ode::Plant, t: f64, text: &mut String| {
-                plant_ode::fmu_model::output_values(p, &mut values);
+                transport_plant::output_values(p, &mut values);
                 let _ = write!(text, "{t}");
                 for v in &values {
                     let _ = write!(text, ",{v}");
@@ -239,15 +221,8 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             n,
             steps,
         } => {
-            use levelsim::scenario::{ControllerImpl, PlantImpl, Scenario};
-            let ci = match controller {
-                ControllerArg::Fmu => ControllerImpl::Fmu,
-                ControllerArg::Library => ControllerImpl::Library,
-            };
-            let pi = match plant {
-                PlantArg::Native => PlantImpl::Native,
-                PlantArg::Fmu => PlantImpl::Fmu,
-            };
+            use levelsim::scenario::Scenario;
+            let (ci, pi) = (controller, plant);
             let v = match case.as_str() {
                 "bare" => levelsim::bench::bare_plant(&Scenario::load(&scenario)?, seconds)?,
                 "closed" => {
@@ -304,10 +279,10 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             Ok(())
         }
         Command::Info { file, load } => {
-            let md = levelsim::importer::Fmu::read_description(&file)?;
+            let md = fmi2_import::Fmu::read_description(&file)?;
             print_out(&levelsim::info::summary(&md));
             if load {
-                let fmu = levelsim::importer::Fmu::open(&file)?;
+                let fmu = fmi2_import::Fmu::open(&file)?;
                 let inst = fmu.instantiate("levelsim-info", false, false)?;
                 drop(inst);
                 println!(

@@ -2,14 +2,15 @@
 //! the FMUs), for other FMI tools (fmpy's `simulate_ssp`, libcosim's `from_ssp_file`).
 //!
 //! Components: `plant` (TransportPlant.fmu exported for the scenario) and `robot1..N`
-//! (PayloadLeveler.fmu, parameters bound inline). Connections per robot i:
-//! `plant.payload_roll/payload_pitch -> robot{i}.payload_roll/payload_pitch`,
-//! `plant.robot[i].piston_length/piston_velocity -> robot{i}.piston_length/piston_velocity`,
-//! `robot{i}.piston_force -> plant.robot[i].piston_force`. The formation commands come from the
-//! levelsim master, so only standing scenarios (no path) are exported.
+//! (PayloadLeveler.fmu, parameters bound inline). Connections: [`wiring::closed_loop`] without
+//! the motion block (per robot i: `plant.payload_roll/payload_pitch -> robot{i}.*`,
+//! `plant.robot[i].piston_length/piston_velocity -> robot{i}.*`,
+//! `robot{i}.piston_force -> plant.robot[i].piston_force`). The motion law is no FMU yet, so
+//! only standing scenarios (no path) are exported.
 
 use crate::Error;
 use crate::scenario::Scenario;
+use crate::wiring;
 use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -21,9 +22,33 @@ fn esc(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// The SystemStructure.ssd text.
+/// Plant outputs declared as connectors although nothing reads them: what other tools record.
+const RECORDED: [&str; 2] = ["payload_true_roll", "payload_true_pitch"];
+
+/// The SystemStructure.ssd text: components, their connectors and the connections of
+/// [`wiring::closed_loop`] (the same table the levelsim master steps).
 pub fn system_structure(s: &Scenario) -> String {
-    let n = s.robots.len();
+    let n = s.robots().len();
+    let conns = wiring::closed_loop(n, false);
+    // connectors per component, in first-use order: (name, kind)
+    let mut connectors: Vec<(String, Vec<(String, &str)>)> = vec![("plant".into(), Vec::new())];
+    for i in 1..=n {
+        connectors.push((wiring::leveler_block(i), Vec::new()));
+    }
+    let mut add = |block: &str, port: &str, kind: &'static str| {
+        if let Some((_, list)) = connectors.iter_mut().find(|(b, _)| b == block)
+            && !list.iter().any(|(p, _)| p == port)
+        {
+            list.push((port.to_string(), kind));
+        }
+    };
+    for k in RECORDED {
+        add("plant", k, "output");
+    }
+    for c in &conns {
+        add(&c.from.block, &c.from.port, "output");
+        add(&c.to.block, &c.to.port, "input");
+    }
     let mut x = String::new();
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
@@ -34,105 +59,41 @@ pub fn system_structure(s: &Scenario) -> String {
     );
     let _ = writeln!(x, r#"  <ssd:System name="{}">"#, esc(&s.name));
     let _ = writeln!(x, "    <ssd:Elements>");
-    let _ = writeln!(
-        x,
-        r#"      <ssd:Component name="plant" type="application/x-fmu-sharedlibrary" source="resources/TransportPlant.fmu">"#
-    );
-    let _ = writeln!(x, "        <ssd:Connectors>");
-    for name in [
-        "payload_roll",
-        "payload_pitch",
-        "payload_true_roll",
-        "payload_true_pitch",
-    ] {
+    for (k, (block, list)) in connectors.iter().enumerate() {
+        let source = if k == 0 {
+            "TransportPlant.fmu"
+        } else {
+            "PayloadLeveler.fmu"
+        };
         let _ = writeln!(
             x,
-            r#"          <ssd:Connector name="{name}" kind="output"><ssc:Real/></ssd:Connector>"#
-        );
-    }
-    for i in 1..=n {
-        let _ = writeln!(
-            x,
-            r#"          <ssd:Connector name="robot[{i}].piston_force" kind="input"><ssc:Real/></ssd:Connector>"#
-        );
-        for k in ["piston_length", "piston_velocity"] {
-            let _ = writeln!(
-                x,
-                r#"          <ssd:Connector name="robot[{i}].{k}" kind="output"><ssc:Real/></ssd:Connector>"#
-            );
-        }
-    }
-    let _ = writeln!(x, "        </ssd:Connectors>");
-    let _ = writeln!(x, "      </ssd:Component>");
-    for i in 0..n {
-        let (params, mode) = crate::sim::leveler_parameters(s, i);
-        let _ = writeln!(
-            x,
-            r#"      <ssd:Component name="robot{}" type="application/x-fmu-sharedlibrary" source="resources/PayloadLeveler.fmu">"#,
-            i + 1
+            r#"      <ssd:Component name="{}" type="application/x-fmu-sharedlibrary" source="resources/{source}">"#,
+            esc(block)
         );
         let _ = writeln!(x, "        <ssd:Connectors>");
-        for k in [
-            "payload_roll",
-            "payload_pitch",
-            "piston_length",
-            "piston_velocity",
-        ] {
+        for (port, kind) in list {
             let _ = writeln!(
                 x,
-                r#"          <ssd:Connector name="{k}" kind="input"><ssc:Real/></ssd:Connector>"#
+                r#"          <ssd:Connector name="{}" kind="{kind}"><ssc:Real/></ssd:Connector>"#,
+                esc(port)
             );
         }
-        let _ = writeln!(
-            x,
-            r#"          <ssd:Connector name="piston_force" kind="output"><ssc:Real/></ssd:Connector>"#
-        );
         let _ = writeln!(x, "        </ssd:Connectors>");
-        let _ = writeln!(x, "        <ssd:ParameterBindings>");
-        let _ = writeln!(x, "          <ssd:ParameterBinding>");
-        let _ = writeln!(x, "            <ssd:ParameterValues>");
-        let _ = writeln!(
-            x,
-            r#"              <ssv:ParameterSet version="1.0" name="robot{}">"#,
-            i + 1
-        );
-        let _ = writeln!(x, "                <ssv:Parameters>");
-        for (name, value) in params {
-            // `{:?}` prints the shortest text that reads back to the same f64
-            let _ = writeln!(
-                x,
-                r#"                  <ssv:Parameter name="{name}"><ssv:Real value="{value:?}"/></ssv:Parameter>"#
-            );
+        if k > 0 {
+            write_parameters(&mut x, s, k - 1);
         }
-        let _ = writeln!(
-            x,
-            r#"                  <ssv:Parameter name="mode"><ssv:Integer value="{mode}"/></ssv:Parameter>"#
-        );
-        let _ = writeln!(x, "                </ssv:Parameters>");
-        let _ = writeln!(x, "              </ssv:ParameterSet>");
-        let _ = writeln!(x, "            </ssd:ParameterValues>");
-        let _ = writeln!(x, "          </ssd:ParameterBinding>");
-        let _ = writeln!(x, "        </ssd:ParameterBindings>");
         let _ = writeln!(x, "      </ssd:Component>");
     }
     let _ = writeln!(x, "    </ssd:Elements>");
     let _ = writeln!(x, "    <ssd:Connections>");
-    for i in 1..=n {
-        for k in ["payload_roll", "payload_pitch"] {
-            let _ = writeln!(
-                x,
-                r#"      <ssd:Connection startElement="plant" startConnector="{k}" endElement="robot{i}" endConnector="{k}"/>"#
-            );
-        }
-        for k in ["piston_length", "piston_velocity"] {
-            let _ = writeln!(
-                x,
-                r#"      <ssd:Connection startElement="plant" startConnector="robot[{i}].{k}" endElement="robot{i}" endConnector="{k}"/>"#
-            );
-        }
+    for c in &conns {
         let _ = writeln!(
             x,
-            r#"      <ssd:Connection startElement="robot{i}" startConnector="piston_force" endElement="plant" endConnector="robot[{i}].piston_force"/>"#
+            r#"      <ssd:Connection startElement="{}" startConnector="{}" endElement="{}" endConnector="{}"/>"#,
+            esc(&c.from.block),
+            esc(&c.from.port),
+            esc(&c.to.block),
+            esc(&c.to.port)
         );
     }
     let _ = writeln!(x, "    </ssd:Connections>");
@@ -144,6 +105,36 @@ pub fn system_structure(s: &Scenario) -> String {
     );
     let _ = writeln!(x, "</ssd:SystemStructureDescription>");
     x
+}
+
+/// Robot `i`'s (0-based) PayloadLeveler parameters as an inline ParameterBinding.
+fn write_parameters(x: &mut String, s: &Scenario, i: usize) {
+    let (params, mode) = crate::blocks::params::leveler_parameters(s, i);
+    let _ = writeln!(x, "        <ssd:ParameterBindings>");
+    let _ = writeln!(x, "          <ssd:ParameterBinding>");
+    let _ = writeln!(x, "            <ssd:ParameterValues>");
+    let _ = writeln!(
+        x,
+        r#"              <ssv:ParameterSet version="1.0" name="{}">"#,
+        wiring::leveler_block(i + 1)
+    );
+    let _ = writeln!(x, "                <ssv:Parameters>");
+    for (name, value) in params {
+        // `{:?}` prints the shortest text that reads back to the same f64
+        let _ = writeln!(
+            x,
+            r#"                  <ssv:Parameter name="{name}"><ssv:Real value="{value:?}"/></ssv:Parameter>"#
+        );
+    }
+    let _ = writeln!(
+        x,
+        r#"                  <ssv:Parameter name="mode"><ssv:Integer value="{mode}"/></ssv:Parameter>"#
+    );
+    let _ = writeln!(x, "                </ssv:Parameters>");
+    let _ = writeln!(x, "              </ssv:ParameterSet>");
+    let _ = writeln!(x, "            </ssd:ParameterValues>");
+    let _ = writeln!(x, "          </ssd:ParameterBinding>");
+    let _ = writeln!(x, "        </ssd:ParameterBindings>");
 }
 
 /// Write `out/<scenario>.ssp` (zip) and return its path.

@@ -12,7 +12,7 @@ fn setup() -> (PathBuf, PathBuf, String, String) {
         levelsim::export::export_payload_leveler(&d, None).expect("build the workspace first");
     let unz = d.join("unz");
     std::fs::create_dir_all(&unz).unwrap();
-    levelsim::importer::unpack(&fmu_path, &unz).unwrap();
+    fmi2_import::unpack(&fmu_path, &unz).unwrap();
     let md =
         modeldescription::ModelDescription::from_file(&unz.join("modelDescription.xml")).unwrap();
     let exe = d.join("harness");
@@ -39,7 +39,7 @@ fn setup() -> (PathBuf, PathBuf, String, String) {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let uri = fmu::uri::path_to_file_uri(&unz.join("resources"));
+    let uri = fmi2_sys::path_to_file_uri(&unz.join("resources"));
     (
         exe,
         unz.join("binaries/linux64/PayloadLeveler.so"),

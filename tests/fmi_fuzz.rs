@@ -3,8 +3,8 @@
 //! must return fmi2Error (never crash), and a refused call must change nothing. Plus arbitrary
 //! bytes into the modelDescription parser and into fmi2DeSerializeFMUstate.
 
-use fmu::types::*;
-use levelsim::importer::{Fmu, Instance};
+use fmi2_import::{Fmu, Instance};
+use fmi2_sys::*;
 use proptest::prelude::*;
 use std::sync::{Arc, OnceLock};
 

@@ -1,10 +1,10 @@
 //! The generic FMI layer with a toy model that panics or fails on demand: a panic inside model
 //! code must come back as fmi2Error with a logged reason, never unwind into C.
 
+use fmi2_import::LogEnv;
+use fmi2_sys::*;
 use fmu::bytes::{Reader, Writer};
-use fmu::types::*;
 use fmu::{Error, Log, Model, ModelError, ModelMeta, RealVar, Spec, StepOutcome, Store, VarTable};
-use levelsim::importer::LogEnv;
 use std::ffi::CString;
 use std::path::Path;
 

@@ -3,8 +3,8 @@
 //!
 //! Needs `libPayloadLeveler.so` built: `tests/run` builds the workspace first.
 
-use fmu::types::*;
-use levelsim::importer::{Fmu, Instance, LogEnv};
+use fmi2_import::{Fmu, Instance, LogEnv};
+use fmi2_sys::*;
 use std::ffi::CString;
 use std::path::PathBuf;
 use std::ptr::{null, null_mut};

@@ -1,7 +1,7 @@
 //! The importer refuses bad FMUs with an error naming the file and the problem, and writes
 //! nothing outside its temporary folder.
 
-use levelsim::importer::{Fmu, ImportError, unpack_with_limit};
+use fmi2_import::{Fmu, ImportError, unpack_with_limit};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 

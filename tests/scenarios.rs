@@ -34,16 +34,16 @@ fn opts(out: &std::path::Path, controller: ControllerImpl, plant: PlantImpl) -> 
 fn static_tilts_settle_at_the_exact_geometry() {
     for name in ["tilt-5-0", "tilt-0-5", "tilt-5-5", "tilt-0-0"] {
         let s = Scenario::load(name).unwrap();
-        let (roll, pitch) = match &s.terrain {
+        let (roll, pitch) = match &s.plant.terrain {
             plant_ode::Terrain::Tilted {
                 roll_deg,
                 pitch_deg,
             } => (roll_deg.to_radians(), pitch_deg.to_radians()),
             _ => unreachable!(),
         };
-        let r = controller::frame::matrix_from_euler(roll, pitch, 0.0);
-        let n = [r[0][2], r[1][2]];
-        let robots = s.robots.clone();
+        let normal = controller::frame::euler_rotation(roll, pitch, 0.0) * nalgebra::Vector3::z();
+        let n = [normal.x, normal.y];
+        let robots = s.robots().to_vec();
         let mean = s.controller.mean_length;
         let k = robots.len() as f64;
         let (cx, cy) = (

@@ -3,7 +3,8 @@
 //!
 //! Data flow for one robot: payload IMU (roll, pitch) -> [`leveling::Leveler`] (piston length
 //! target from this robot's row of the plane law) -> [`pid::Pid`] (piston force) -> plant.
-//! The team moves with [`formation`] (leader-follower law) over [`kinematics`] (skid steer).
+//! The team moves with [`route`] (the leader's pure pursuit along the route) and [`formation`]
+//! (the followers' slot-keeping law) over [`kinematics`] (skid steer).
 //! [`envelope`] tells which payload tilts a formation can cancel at all.
 //!
 //! # Frame convention (REP-103)
@@ -23,9 +24,11 @@ pub mod frame;
 pub mod kinematics;
 pub mod leveling;
 pub mod pid;
+pub mod route;
 
 pub use envelope::Envelope;
 pub use formation::{FormationLaw, Pose};
 pub use kinematics::SkidSteer;
 pub use leveling::{Leveler, LevelerConfig, LevelingMode, Phase};
 pub use pid::Pid;
+pub use route::{LeaderFollower, PurePursuit};

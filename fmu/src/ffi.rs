@@ -233,7 +233,7 @@ pub unsafe fn instantiate<M: Model>(
         let resources = match unsafe { c_str(resource_location) } {
             None => None,
             Some("") => None,
-            Some(uri) => match crate::uri::file_uri_to_path(uri) {
+            Some(uri) => match fmi2_sys::file_uri_to_path(uri) {
                 Ok(p) => Some(p),
                 Err(e) => {
                     logger.log(

@@ -19,9 +19,12 @@ pub mod bytes;
 pub mod describe;
 pub mod ffi;
 pub mod instance;
+pub mod logger;
+pub mod states;
 pub mod table;
-pub mod types;
-pub mod uri;
+
+/// The FMI 2.0 C types (from `fmi2-sys`, shared with the importer).
+pub use fmi2_sys as types;
 
 pub use describe::describe;
 pub use table::{BooleanVar, IntegerVar, RealVar, Spec, Store, StringVar, Value, VarDef, VarTable};
@@ -35,13 +38,8 @@ pub enum Error {
     #[error("variable table: {0}")]
     Table(String),
     /// The resource location is not a usable file URI.
-    #[error("fmuResourceLocation `{uri}`: {reason}")]
-    Uri {
-        /// The URI as passed.
-        uri: String,
-        /// What is wrong with it.
-        reason: String,
-    },
+    #[error(transparent)]
+    Uri(#[from] fmi2_sys::UriError),
     /// A saved or serialised FMU state does not fit this instance.
     #[error("FMU state: {0}")]
     State(String),

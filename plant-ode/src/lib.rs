@@ -4,17 +4,19 @@
 //!
 //! unsafe code lives only in [`sys`] (generated bindings) and [`ode`] (the safe wrapper).
 
-pub mod fmu_model;
+pub mod config;
 pub mod ode;
 pub mod rng;
+pub mod state;
 pub mod terrain;
 pub mod world;
 
-pub use terrain::{Ground, Plank, Terrain};
-pub use world::{
-    Fault, FaultSpec, ImuSpec, PayloadSpec, PhysicsSpec, Plant, PlantConfig, RobotSensors,
-    RobotSpec, SlowPiston, StuckPiston,
+pub use config::{
+    FaultSpec, ImuSpec, PayloadSpec, PhysicsSpec, PlantConfig, RobotSpec, SlowPiston, StuckPiston,
 };
+pub use state::PlantState;
+pub use terrain::{Ground, Plank, Terrain};
+pub use world::{Fault, Plant, RobotSensors};
 
 /// Raw ODE bindings (bindgen over `ode/ode.h`, `d*` only).
 #[allow(
@@ -38,6 +40,9 @@ pub enum PlantError {
     /// A fault during the run.
     #[error("{0}")]
     Fault(world::Fault),
+    /// A saved state does not fit this plant.
+    #[error("plant state: {0}")]
+    State(String),
 }
 
 #[cfg(test)]

@@ -8,6 +8,7 @@
 #![allow(clippy::missing_safety_doc)]
 
 use crate::sys;
+use nalgebra::{Matrix3, Rotation3, Vector3};
 use std::os::raw::{c_int, c_void};
 use std::sync::Mutex;
 
@@ -196,8 +197,8 @@ impl Ode {
         &mut self,
         mass: f64,
         size: [f64; 3],
-        pos: [f64; 3],
-        rot: &[[f64; 3]; 3],
+        pos: Vector3<f64>,
+        rot: &Rotation3<f64>,
     ) -> BodyId {
         // SAFETY: world alive; dMass is plain data filled by ODE.
         unsafe {
@@ -205,7 +206,7 @@ impl Ode {
             let mut m = sys::dMass::default();
             sys::dMassSetBoxTotal(&mut m, mass, size[0], size[1], size[2]);
             sys::dBodySetMass(b, &m);
-            sys::dBodySetPosition(b, pos[0], pos[1], pos[2]);
+            sys::dBodySetPosition(b, pos.x, pos.y, pos.z);
             sys::dBodySetRotation(b, to_ode(rot).as_ptr());
             self.bodies.push(Body(b));
         }
@@ -217,8 +218,8 @@ impl Ode {
         &mut self,
         mass: f64,
         radius: f64,
-        pos: [f64; 3],
-        rot: &[[f64; 3]; 3],
+        pos: Vector3<f64>,
+        rot: &Rotation3<f64>,
     ) -> BodyId {
         // SAFETY: as above.
         unsafe {
@@ -226,7 +227,7 @@ impl Ode {
             let mut m = sys::dMass::default();
             sys::dMassSetSphereTotal(&mut m, mass, radius);
             sys::dBodySetMass(b, &m);
-            sys::dBodySetPosition(b, pos[0], pos[1], pos[2]);
+            sys::dBodySetPosition(b, pos.x, pos.y, pos.z);
             sys::dBodySetRotation(b, to_ode(rot).as_ptr());
             self.bodies.push(Body(b));
         }
@@ -257,8 +258,8 @@ impl Ode {
         &mut self,
         body: Option<BodyId>,
         size: [f64; 3],
-        pos: [f64; 3],
-        rot: &[[f64; 3]; 3],
+        pos: Vector3<f64>,
+        rot: &Rotation3<f64>,
         surface: usize,
         category: u64,
         collide: u64,
@@ -269,7 +270,7 @@ impl Ode {
             match body {
                 Some(b) => sys::dGeomSetBody(g, self.bodies[b.0].0),
                 None => {
-                    sys::dGeomSetPosition(g, pos[0], pos[1], pos[2]);
+                    sys::dGeomSetPosition(g, pos.x, pos.y, pos.z);
                     sys::dGeomSetRotation(g, to_ode(rot).as_ptr());
                 }
             }
@@ -299,14 +300,14 @@ impl Ode {
     /// A static plane `n . p = d` (n normalised by ODE).
     pub fn add_plane(
         &mut self,
-        n: [f64; 3],
+        n: Vector3<f64>,
         d: f64,
         surface: usize,
         category: u64,
         collide: u64,
     ) -> GeomId {
         // SAFETY: space alive.
-        let g = unsafe { sys::dCreatePlane(self.space.0, n[0], n[1], n[2], d) };
+        let g = unsafe { sys::dCreatePlane(self.space.0, n.x, n.y, n.z, d) };
         self.push_geom(g, surface, category, collide)
     }
 
@@ -360,7 +361,10 @@ impl Ode {
             sys::dGeomHeightfieldDataSetBounds(data, lo - 1.0, hi + 1.0);
             self.heightfields.push(HeightfieldData(data));
             let g = sys::dCreateHeightfield(self.space.0, data, 1);
-            let rot = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]];
+            // ODE heightfields are y-up: turn +90 deg about x so that ODE's y is our z
+            let rot = Rotation3::from_matrix_unchecked(Matrix3::new(
+                1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0,
+            ));
             sys::dGeomSetRotation(g, to_ode(&rot).as_ptr());
             sys::dGeomSetPosition(g, center[0], center[1], 0.0);
             g
@@ -369,13 +373,19 @@ impl Ode {
     }
 
     /// A hinge between `a` and `b` at `anchor`, `axis` (world), with a velocity motor.
-    pub fn add_hinge(&mut self, a: BodyId, b: BodyId, anchor: [f64; 3], axis: [f64; 3]) -> JointId {
+    pub fn add_hinge(
+        &mut self,
+        a: BodyId,
+        b: BodyId,
+        anchor: Vector3<f64>,
+        axis: Vector3<f64>,
+    ) -> JointId {
         // SAFETY: world and bodies alive.
         unsafe {
             let j = sys::dJointCreateHinge(self.world.0, std::ptr::null_mut());
             sys::dJointAttach(j, self.bodies[a.0].0, self.bodies[b.0].0);
-            sys::dJointSetHingeAnchor(j, anchor[0], anchor[1], anchor[2]);
-            sys::dJointSetHingeAxis(j, axis[0], axis[1], axis[2]);
+            sys::dJointSetHingeAnchor(j, anchor.x, anchor.y, anchor.z);
+            sys::dJointSetHingeAxis(j, axis.x, axis.y, axis.z);
             self.joints.push(Joint(j));
         }
         JointId(self.joints.len() - 1)
@@ -387,7 +397,7 @@ impl Ode {
         &mut self,
         a: BodyId,
         b: BodyId,
-        axis: [f64; 3],
+        axis: Vector3<f64>,
         lo: f64,
         hi: f64,
     ) -> JointId {
@@ -395,7 +405,7 @@ impl Ode {
         unsafe {
             let j = sys::dJointCreateSlider(self.world.0, std::ptr::null_mut());
             sys::dJointAttach(j, self.bodies[a.0].0, self.bodies[b.0].0);
-            sys::dJointSetSliderAxis(j, axis[0], axis[1], axis[2]);
+            sys::dJointSetSliderAxis(j, axis.x, axis.y, axis.z);
             sys::dJointSetSliderParam(j, sys::dParamLoStop as c_int, lo);
             sys::dJointSetSliderParam(j, sys::dParamHiStop as c_int, hi);
             sys::dJointSetSliderParam(j, sys::dParamStopERP as c_int, 0.8);
@@ -406,12 +416,12 @@ impl Ode {
     }
 
     /// A ball joint between `a` and `b` at `anchor`.
-    pub fn add_ball(&mut self, a: BodyId, b: BodyId, anchor: [f64; 3]) -> JointId {
+    pub fn add_ball(&mut self, a: BodyId, b: BodyId, anchor: Vector3<f64>) -> JointId {
         // SAFETY: world and bodies alive.
         unsafe {
             let j = sys::dJointCreateBall(self.world.0, std::ptr::null_mut());
             sys::dJointAttach(j, self.bodies[a.0].0, self.bodies[b.0].0);
-            sys::dJointSetBallAnchor(j, anchor[0], anchor[1], anchor[2]);
+            sys::dJointSetBallAnchor(j, anchor.x, anchor.y, anchor.z);
             self.joints.push(Joint(j));
         }
         JointId(self.joints.len() - 1)
@@ -446,31 +456,32 @@ impl Ode {
         }
     }
 
-    /// Position [m].
-    pub fn position(&self, b: BodyId) -> [f64; 3] {
+    /// Position of the body's centre [m], world frame.
+    pub fn position(&self, b: BodyId) -> Vector3<f64> {
         // SAFETY: body alive; ODE returns a pointer to 3 (4) dReals owned by the body.
-        unsafe { read3(sys::dBodyGetPosition(self.bodies[b.0].0)) }
+        Vector3::from(unsafe { read3(sys::dBodyGetPosition(self.bodies[b.0].0)) })
     }
 
-    /// Rotation matrix, row-major.
-    pub fn rotation(&self, b: BodyId) -> [[f64; 3]; 3] {
-        // SAFETY: body alive; ODE returns a pointer to a dMatrix3 (12 dReals).
-        unsafe {
-            let r = std::slice::from_raw_parts(sys::dBodyGetRotation(self.bodies[b.0].0), 12);
-            [[r[0], r[1], r[2]], [r[4], r[5], r[6]], [r[8], r[9], r[10]]]
-        }
+    /// Rotation, body frame to world frame.
+    pub fn rotation(&self, b: BodyId) -> Rotation3<f64> {
+        // SAFETY: body alive; ODE returns a pointer to a dMatrix3 (12 dReals, row-major 3 x 4).
+        let r =
+            unsafe { std::slice::from_raw_parts(sys::dBodyGetRotation(self.bodies[b.0].0), 12) };
+        Rotation3::from_matrix_unchecked(Matrix3::new(
+            r[0], r[1], r[2], r[4], r[5], r[6], r[8], r[9], r[10],
+        ))
     }
 
-    /// Linear velocity [m/s].
-    pub fn linear_velocity(&self, b: BodyId) -> [f64; 3] {
+    /// Linear velocity of the centre [m/s], world frame.
+    pub fn linear_velocity(&self, b: BodyId) -> Vector3<f64> {
         // SAFETY: body alive.
-        unsafe { read3(sys::dBodyGetLinearVel(self.bodies[b.0].0)) }
+        Vector3::from(unsafe { read3(sys::dBodyGetLinearVel(self.bodies[b.0].0)) })
     }
 
-    /// Angular velocity [rad/s] in the world frame.
-    pub fn angular_velocity(&self, b: BodyId) -> [f64; 3] {
+    /// Angular velocity [rad/s], world frame.
+    pub fn angular_velocity(&self, b: BodyId) -> Vector3<f64> {
         // SAFETY: body alive.
-        unsafe { read3(sys::dBodyGetAngularVel(self.bodies[b.0].0)) }
+        Vector3::from(unsafe { read3(sys::dBodyGetAngularVel(self.bodies[b.0].0)) })
     }
 
     /// Number of bodies.
@@ -631,9 +642,21 @@ unsafe fn read3(p: *const f64) -> [f64; 3] {
     unsafe { [*p, *p.add(1), *p.add(2)] }
 }
 
-fn to_ode(r: &[[f64; 3]; 3]) -> [f64; 12] {
+/// A rotation as ODE's dMatrix3 (row-major 3 x 4, the fourth column unused).
+fn to_ode(r: &Rotation3<f64>) -> [f64; 12] {
+    let m = r.matrix();
     [
-        r[0][0], r[0][1], r[0][2], 0.0, r[1][0], r[1][1], r[1][2], 0.0, r[2][0], r[2][1], r[2][2],
+        m[(0, 0)],
+        m[(0, 1)],
+        m[(0, 2)],
+        0.0,
+        m[(1, 0)],
+        m[(1, 1)],
+        m[(1, 2)],
+        0.0,
+        m[(2, 0)],
+        m[(2, 1)],
+        m[(2, 2)],
         0.0,
     ]
 }

@@ -1,6 +1,8 @@
 //! Terrain descriptions (serde, shared with scenario files) and their ground-height functions.
 
 use crate::{PlantError, rng::Rng};
+use controller::frame::euler_rotation;
+use nalgebra::{Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -205,8 +207,8 @@ impl Grid {
 pub enum Ground {
     /// Plane with unit normal n through the origin.
     Plane {
-        /// Unit normal.
-        n: [f64; 3],
+        /// Unit normal, world frame.
+        n: Vector3<f64>,
     },
     /// Flat plus planks.
     Planks(Vec<Plank>),
@@ -214,22 +216,25 @@ pub enum Ground {
     Grid(Grid),
 }
 
+impl Plank {
+    /// The plank's rotation (roll, then pitch; no yaw), plank frame to world frame.
+    pub fn rotation(&self) -> Rotation3<f64> {
+        euler_rotation(self.roll_deg.to_radians(), self.pitch_deg.to_radians(), 0.0)
+    }
+}
+
 impl Terrain {
     /// Sample or set up the terrain. `base` resolves relative PNG paths.
     pub fn ground(&self, base: Option<&std::path::Path>) -> Result<Ground, PlantError> {
         Ok(match self {
-            Terrain::Flat => Ground::Plane { n: [0.0, 0.0, 1.0] },
+            Terrain::Flat => Ground::Plane { n: Vector3::z() },
             Terrain::Tilted {
                 roll_deg,
                 pitch_deg,
             } => {
-                let r = controller::frame::matrix_from_euler(
-                    roll_deg.to_radians(),
-                    pitch_deg.to_radians(),
-                    0.0,
-                );
+                let r = euler_rotation(roll_deg.to_radians(), pitch_deg.to_radians(), 0.0);
                 Ground::Plane {
-                    n: [r[0][2], r[1][2], r[2][2]],
+                    n: r * Vector3::z(),
                 }
             }
             Terrain::Planks { planks } => Ground::Planks(planks.clone()),
@@ -326,23 +331,18 @@ impl Ground {
     /// Ground height [m] at `(x, y)` (top of the highest surface there).
     pub fn height(&self, x: f64, y: f64) -> f64 {
         match self {
-            Ground::Plane { n } => -(n[0] * x + n[1] * y) / n[2],
+            Ground::Plane { n } => -(n.x * x + n.y * y) / n.z,
             Ground::Planks(planks) => planks
                 .iter()
                 .filter_map(|p| {
-                    let r = controller::frame::matrix_from_euler(
-                        p.roll_deg.to_radians(),
-                        p.pitch_deg.to_radians(),
-                        0.0,
-                    );
+                    let r = p.rotation();
                     // top plane through (p.x, p.y, p.z) with normal R z
-                    let n = [r[0][2], r[1][2], r[2][2]];
-                    // local coordinates along the plank's x and y axes
-                    let (ux, uy) = (x - p.x, y - p.y);
-                    let lx = ux * r[0][0] + uy * r[1][0];
-                    let ly = ux * r[0][1] + uy * r[1][1];
-                    (lx.abs() <= p.length / 2.0 && ly.abs() <= p.width / 2.0)
-                        .then(|| p.z - (n[0] * ux + n[1] * uy) / n[2])
+                    let n = r * Vector3::z();
+                    // local coordinates along the plank's x and y axes: R^T (u, 0)
+                    let u = Vector3::new(x - p.x, y - p.y, 0.0);
+                    let local = r.inverse() * u;
+                    (local.x.abs() <= p.length / 2.0 && local.y.abs() <= p.width / 2.0)
+                        .then(|| p.z - (n.x * u.x + n.y * u.y) / n.z)
                 })
                 .fold(0.0, f64::max),
             Ground::Grid(g) => g.height(x, y),

@@ -3,4 +3,4 @@
 //! are found on machines without `libode-dev`.
 #![allow(non_snake_case)]
 
-fmu::export_fmi2!(plant_ode::fmu_model::TransportPlant);
+fmu::export_fmi2!(transport_plant::TransportPlant);

@@ -19,6 +19,46 @@ use fmu::{
 };
 use std::path::Path;
 
+/// Names of the variables a master exchanges every step (a public interface: the README's
+/// table). The variable table below is built from these, and the master, the SSP writer and
+/// the bench use them.
+pub mod names {
+    /// Input: payload roll from the IMU [rad].
+    pub const PAYLOAD_ROLL: &str = "payload_roll";
+    /// Input: payload pitch from the IMU [rad].
+    pub const PAYLOAD_PITCH: &str = "payload_pitch";
+    /// Input: measured piston length [m].
+    pub const PISTON_LENGTH: &str = "piston_length";
+    /// Input: measured piston velocity [m/s].
+    pub const PISTON_VELOCITY: &str = "piston_velocity";
+    /// Input: desired payload roll [rad].
+    pub const TARGET_ROLL: &str = "target_roll";
+    /// Input: desired payload pitch [rad].
+    pub const TARGET_PITCH: &str = "target_pitch";
+    /// Output: piston force [N].
+    pub const PISTON_FORCE: &str = "piston_force";
+    /// Output: piston length target [m].
+    pub const PISTON_TARGET: &str = "piston_target";
+    /// Output (Boolean): the target was clamped.
+    pub const SATURATED: &str = "saturated";
+    /// Output (Boolean): start-up done.
+    pub const LEVELING_ACTIVE: &str = "leveling_active";
+}
+
+/// The exchanged inputs, in the order the master's blocks hold them (all Real).
+pub const INPUTS: [&str; 6] = [
+    names::PAYLOAD_ROLL,
+    names::PAYLOAD_PITCH,
+    names::PISTON_LENGTH,
+    names::PISTON_VELOCITY,
+    names::TARGET_ROLL,
+    names::TARGET_PITCH,
+];
+/// The exchanged Real outputs, in order.
+pub const REAL_OUTPUTS: [&str; 2] = [names::PISTON_FORCE, names::PISTON_TARGET];
+/// The exchanged Boolean outputs, in order.
+pub const BOOLEAN_OUTPUTS: [&str; 2] = [names::SATURATED, names::LEVELING_ACTIVE];
+
 /// Value references of all variables.
 #[derive(Debug, Clone, Copy)]
 struct Vars {
@@ -76,17 +116,17 @@ fn build(t: &mut VarTable) -> Result<Vars, Error> {
         startup_tolerance: t.real("startup_tolerance", p, d.startup_tolerance, Some("m"), (Some(0.0), None), "Leveling starts when |length - mean_length| is below this")?,
         max_tilt_error: t.real("max_tilt_error", p, 0.0, Some("rad"), (Some(0.0), None), "Largest tilt error fed to the law per update (the error vector is scaled; 0 = no limit); piston speed * update_period / (gain * largest lever arm) keeps targets within the pistons' reach")?,
         mode: t.integer("mode", p, 0, (Some(0), Some(1)), "0: paper (L = L_prev + dL), 1: measured (L = L_measured + dL)")?,
-        payload_roll: t.real("payload_roll", Spec::INPUT, 0.0, Some("rad"), free, "Payload roll from the IMU (REP-103, about x, ZYX)")?,
-        payload_pitch: t.real("payload_pitch", Spec::INPUT, 0.0, Some("rad"), free, "Payload pitch from the IMU (REP-103, about y, ZYX)")?,
-        piston_length: t.real("piston_length", Spec::INPUT, 0.0, Some("m"), free, "Measured piston length")?,
-        piston_velocity: t.real("piston_velocity", Spec::INPUT, 0.0, Some("m/s"), free, "Measured piston velocity, positive extending")?,
-        target_roll: t.real("target_roll", Spec::INPUT, 0.0, Some("rad"), free, "Desired payload roll")?,
-        target_pitch: t.real("target_pitch", Spec::INPUT, 0.0, Some("rad"), free, "Desired payload pitch")?,
-        piston_force: t.real("piston_force", Spec::OUTPUT, 0.0, Some("N"), free, "Force to apply to the piston, positive extends it")?,
-        piston_target: t.real("piston_target", Spec::OUTPUT, 0.0, Some("m"), free, "Current piston length target")?,
-        saturated: t.boolean("saturated", Spec::OUTPUT_DISCRETE, false, "The last target had to be clamped to [0, stroke]: the tilt is outside this robot's reach")?,
+        payload_roll: t.real(names::PAYLOAD_ROLL, Spec::INPUT, 0.0, Some("rad"), free, "Payload roll from the IMU (REP-103, about x, ZYX)")?,
+        payload_pitch: t.real(names::PAYLOAD_PITCH, Spec::INPUT, 0.0, Some("rad"), free, "Payload pitch from the IMU (REP-103, about y, ZYX)")?,
+        piston_length: t.real(names::PISTON_LENGTH, Spec::INPUT, 0.0, Some("m"), free, "Measured piston length")?,
+        piston_velocity: t.real(names::PISTON_VELOCITY, Spec::INPUT, 0.0, Some("m/s"), free, "Measured piston velocity, positive extending")?,
+        target_roll: t.real(names::TARGET_ROLL, Spec::INPUT, 0.0, Some("rad"), free, "Desired payload roll")?,
+        target_pitch: t.real(names::TARGET_PITCH, Spec::INPUT, 0.0, Some("rad"), free, "Desired payload pitch")?,
+        piston_force: t.real(names::PISTON_FORCE, Spec::OUTPUT, 0.0, Some("N"), free, "Force to apply to the piston, positive extends it")?,
+        piston_target: t.real(names::PISTON_TARGET, Spec::OUTPUT, 0.0, Some("m"), free, "Current piston length target")?,
+        saturated: t.boolean(names::SATURATED, Spec::OUTPUT_DISCRETE, false, "The last target had to be clamped to [0, stroke]: the tilt is outside this robot's reach")?,
         force_saturated: t.boolean("force_saturated", Spec::OUTPUT_DISCRETE, false, "The last force was clamped to +/- force_max")?,
-        leveling_active: t.boolean("leveling_active", Spec::OUTPUT_DISCRETE, false, "Start-up done, the plane law is active")?,
+        leveling_active: t.boolean(names::LEVELING_ACTIVE, Spec::OUTPUT_DISCRETE, false, "Start-up done, the plane law is active")?,
     })
 }
 

@@ -1,7 +1,7 @@
 //! PNG plots of the paper's figures (plotters, bitmap backend).
 
 use crate::Error;
-use crate::run::Series;
+use crate::output::series::Series;
 use plotters::prelude::*;
 use std::path::Path;
 

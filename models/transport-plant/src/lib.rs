@@ -13,12 +13,14 @@
 //! `robot[i].piston_velocity` [m/s], `robot[i].x`, `robot[i].y` [m], `robot[i].yaw`,
 //! `robot[i].roll`, `robot[i].pitch` [rad].
 
-use crate::{Plant, PlantConfig};
+#![forbid(unsafe_code)]
+
 use fmu::bytes::{Reader, Writer};
 use fmu::{
     Error, Log, Model, ModelError, ModelMeta, RealVar, Spec, StepOutcome, Store, StringVar,
     VarTable,
 };
+use plant_ode::{Plant, PlantConfig, PlantState};
 use std::path::{Path, PathBuf};
 
 /// Configuration read at instantiation.
@@ -91,6 +93,59 @@ pub const PAYLOAD_OUTPUTS: [(&str, &str, &str); 12] = [
     ("payload_y", "m", "Payload centre y"),
     ("payload_z", "m", "Payload centre z"),
 ];
+
+/// Index of the first robot's outputs in [`output_values`]; robot `i` (0-based) starts at
+/// `ROBOT_BASE + i * ROBOT_STRIDE`.
+pub const ROBOT_BASE: usize = PAYLOAD_OUTPUTS.len();
+/// Outputs per robot.
+pub const ROBOT_STRIDE: usize = ROBOT_OUTPUTS.len();
+/// Total number of outputs for `n` robots.
+pub const fn output_count(n: usize) -> usize {
+    ROBOT_BASE + n * ROBOT_STRIDE
+}
+
+/// Positions in the output vector of [`output_values`] (payload part; per-robot offsets are in
+/// [`robot_out`]).
+pub mod out {
+    /// IMU roll, pitch (held) [rad].
+    pub const IMU_ROLL: usize = 0;
+    /// IMU pitch [rad].
+    pub const IMU_PITCH: usize = 1;
+    /// True payload roll [rad].
+    pub const TRUE_ROLL: usize = 6;
+    /// True payload pitch [rad].
+    pub const TRUE_PITCH: usize = 7;
+    /// True payload yaw [rad].
+    pub const YAW: usize = 8;
+    /// Payload centre x [m] (y, z follow).
+    pub const X: usize = 9;
+}
+
+/// Offsets inside one robot's block of outputs (order of [`ROBOT_OUTPUTS`]).
+pub mod robot_out {
+    /// Piston length [m].
+    pub const PISTON_LENGTH: usize = 0;
+    /// Piston velocity [m/s].
+    pub const PISTON_VELOCITY: usize = 1;
+    /// Chassis x [m].
+    pub const X: usize = 2;
+    /// Chassis y [m].
+    pub const Y: usize = 3;
+    /// Chassis yaw [rad].
+    pub const YAW: usize = 4;
+    /// Chassis roll [rad].
+    pub const ROLL: usize = 5;
+    /// Chassis pitch [rad].
+    pub const PITCH: usize = 6;
+}
+
+/// Per-robot input names, `robot[i].<name>` (order of the FMU's inputs).
+pub const ROBOT_INPUT_NAMES: [&str; 3] = [ROBOT_INPUTS[0].0, ROBOT_INPUTS[1].0, ROBOT_INPUTS[2].0];
+
+/// The structured name of robot `i`'s (1-based) variable `name`: `robot[i].name`.
+pub fn robot_var(i: usize, name: &str) -> String {
+    format!("robot[{i}].{name}")
+}
 
 /// Names of all outputs for `n` robots, in the order of [`output_values`].
 pub fn output_names(n: usize) -> Vec<String> {
@@ -318,7 +373,7 @@ impl Model for TransportPlant {
         w.bool(self.plant.is_some());
         w.str(&self.scenario);
         if let Some(p) = &self.plant {
-            p.save(w);
+            write_state(&p.save(), w);
         }
     }
 
@@ -335,10 +390,85 @@ impl Model for TransportPlant {
                 );
                 self.scenario = name;
             }
-            self.plant.as_mut().expect("set").restore(r)?;
+            let st = read_state(r, self.v.inputs.len())?;
+            self.plant
+                .as_mut()
+                .expect("set")
+                .restore(&st)
+                .map_err(|e| Error::State(e.to_string()))?;
         } else {
             self.plant = None;
         }
         Ok(())
     }
+}
+
+/// Serialise a [`PlantState`] (the FMU state's model section).
+fn write_state(st: &PlantState, w: &mut Writer) {
+    w.u64(st.steps);
+    for x in st.imu_held.iter().chain(&st.imu_extra) {
+        w.f64(*x);
+    }
+    w.u64(st.imu_rng);
+    w.u64(st.ode_seed);
+    w.u64(st.bodies.len() as u64);
+    for b in &st.bodies {
+        for x in b {
+            w.f64(*x);
+        }
+    }
+    for i in &st.inputs {
+        for x in i {
+            w.f64(*x);
+        }
+    }
+    w.u64(st.touching.len() as u64);
+    for &(a, b) in &st.touching {
+        w.u64(a as u64);
+        w.u64(b as u64);
+    }
+}
+
+/// Read what [`write_state`] wrote for a plant of `robots` robots.
+fn read_state(r: &mut Reader<'_>, robots: usize) -> Result<PlantState, Error> {
+    let steps = r.u64()?;
+    let imu_held = [r.f64()?, r.f64()?];
+    let imu_extra = [r.f64()?, r.f64()?, r.f64()?, r.f64()?];
+    let imu_rng = r.u64()?;
+    let ode_seed = r.u64()?;
+    let n = r.u64()? as usize;
+    // 7 bodies per robot (chassis, 4 wheels, rod, plate) + the payload
+    if n != 1 + 7 * robots {
+        return Err(Error::State(format!(
+            "{n} bodies; a plant of {robots} robots has {}",
+            1 + 7 * robots
+        )));
+    }
+    let mut bodies = Vec::with_capacity(n);
+    for _ in 0..n {
+        let mut s = [0.0; 13];
+        for x in &mut s {
+            *x = r.f64()?;
+        }
+        bodies.push(s);
+    }
+    let mut inputs = Vec::with_capacity(robots);
+    for _ in 0..robots {
+        inputs.push([r.f64()?, r.f64()?, r.f64()?]);
+    }
+    let nt = r.u64()? as usize;
+    let mut touching = Vec::new();
+    for _ in 0..nt.min(1 << 16) {
+        touching.push((r.u64()? as usize, r.u64()? as usize));
+    }
+    Ok(PlantState {
+        steps,
+        imu_held,
+        imu_extra,
+        imu_rng,
+        ode_seed,
+        bodies,
+        inputs,
+        touching,
+    })
 }

@@ -1,12 +1,21 @@
 //! `fmuResourceLocation`: a `file:` URI (RFC 8089) to a local path.
 
-use crate::Error;
 use std::path::PathBuf;
+
+/// A resource location that is not a usable local `file:` URI.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("fmuResourceLocation `{uri}`: {reason}")]
+pub struct UriError {
+    /// The URI as passed.
+    pub uri: String,
+    /// What is wrong with it.
+    pub reason: String,
+}
 
 /// Turn `file:///a/b%20c`, `file:/a/b`, `file://localhost/a/b` into `/a/b c`. A bare absolute
 /// path is accepted too (some importers pass one). Other hosts and schemes are refused.
-pub fn file_uri_to_path(uri: &str) -> Result<PathBuf, Error> {
-    let err = |reason: &str| Error::Uri {
+pub fn file_uri_to_path(uri: &str) -> Result<PathBuf, UriError> {
+    let err = |reason: &str| UriError {
         uri: uri.to_string(),
         reason: reason.to_string(),
     };

@@ -5,56 +5,58 @@
 //! held at the mean length (leveling gain 0) as the baseline.
 
 use crate::Error;
-use plant_ode::{ImuSpec, PayloadSpec, PhysicsSpec, PlantConfig, RobotSpec, Terrain};
+pub mod file;
+
+use plant_ode::PlantConfig;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// Built-in scenario files (each also as `<name>-uncontrolled`, which `extends` it).
 pub const BUILTIN: &[(&str, &str)] = &[
-    ("plank", include_str!("../scenarios/plank.toml")),
+    ("plank", include_str!("../../scenarios/plank.toml")),
     (
         "plank-uncontrolled",
-        include_str!("../scenarios/plank-uncontrolled.toml"),
+        include_str!("../../scenarios/plank-uncontrolled.toml"),
     ),
-    ("planks", include_str!("../scenarios/planks.toml")),
+    ("planks", include_str!("../../scenarios/planks.toml")),
     (
         "planks-uncontrolled",
-        include_str!("../scenarios/planks-uncontrolled.toml"),
+        include_str!("../../scenarios/planks-uncontrolled.toml"),
     ),
-    ("heightmap", include_str!("../scenarios/heightmap.toml")),
+    ("heightmap", include_str!("../../scenarios/heightmap.toml")),
     (
         "heightmap-uncontrolled",
-        include_str!("../scenarios/heightmap-uncontrolled.toml"),
+        include_str!("../../scenarios/heightmap-uncontrolled.toml"),
     ),
-    ("rough", include_str!("../scenarios/rough.toml")),
+    ("rough", include_str!("../../scenarios/rough.toml")),
     (
         "rough-uncontrolled",
-        include_str!("../scenarios/rough-uncontrolled.toml"),
+        include_str!("../../scenarios/rough-uncontrolled.toml"),
     ),
-    ("tilt-0-0", include_str!("../scenarios/tilt-0-0.toml")),
+    ("tilt-0-0", include_str!("../../scenarios/tilt-0-0.toml")),
     (
         "tilt-0-0-uncontrolled",
-        include_str!("../scenarios/tilt-0-0-uncontrolled.toml"),
+        include_str!("../../scenarios/tilt-0-0-uncontrolled.toml"),
     ),
-    ("tilt-5-0", include_str!("../scenarios/tilt-5-0.toml")),
+    ("tilt-5-0", include_str!("../../scenarios/tilt-5-0.toml")),
     (
         "tilt-5-0-uncontrolled",
-        include_str!("../scenarios/tilt-5-0-uncontrolled.toml"),
+        include_str!("../../scenarios/tilt-5-0-uncontrolled.toml"),
     ),
-    ("tilt-0-5", include_str!("../scenarios/tilt-0-5.toml")),
+    ("tilt-0-5", include_str!("../../scenarios/tilt-0-5.toml")),
     (
         "tilt-0-5-uncontrolled",
-        include_str!("../scenarios/tilt-0-5-uncontrolled.toml"),
+        include_str!("../../scenarios/tilt-0-5-uncontrolled.toml"),
     ),
-    ("tilt-5-5", include_str!("../scenarios/tilt-5-5.toml")),
+    ("tilt-5-5", include_str!("../../scenarios/tilt-5-5.toml")),
     (
         "tilt-5-5-uncontrolled",
-        include_str!("../scenarios/tilt-5-5-uncontrolled.toml"),
+        include_str!("../../scenarios/tilt-5-5-uncontrolled.toml"),
     ),
 ];
 
 /// Order of exchange within a communication step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Exchange {
     /// Plant outputs at t -> controllers step [t, t+h] -> their outputs -> plant steps [t, t+h].
@@ -66,7 +68,7 @@ pub enum Exchange {
 }
 
 /// Which plant implementation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum PlantImpl {
     /// plant-ode linked in.
@@ -77,7 +79,7 @@ pub enum PlantImpl {
 }
 
 /// Which controller implementation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum ControllerImpl {
     /// PayloadLeveler.fmu through the importer (one instance per robot).
@@ -180,82 +182,42 @@ impl Default for PathSpec {
     }
 }
 
-/// A whole scenario.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// A whole scenario: the plant it builds ([`PlantConfig`]) and how the master runs it.
+///
+/// Read from the flat file format (see [`file`]); every plant key of the file lands in
+/// [`Scenario::plant`].
+#[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
     /// Name.
     pub name: String,
     /// What it shows.
-    #[serde(default)]
     pub description: String,
     /// Simulated time [s].
     pub duration: f64,
     /// Communication step [s].
-    #[serde(default = "default_step")]
     pub step: f64,
     /// Exchange order.
-    #[serde(default)]
     pub exchange: Exchange,
-    /// Plant implementation.
-    #[serde(default)]
-    pub plant: PlantImpl,
+    /// Plant implementation (file key `plant`).
+    pub plant_impl: PlantImpl,
     /// Controller implementation.
-    #[serde(default)]
     pub controller_impl: ControllerImpl,
-    /// Seed of everything random (IMU noise, QuickStep ordering); overrides the sub-seeds.
-    #[serde(default = "default_seed")]
+    /// Seed of everything random; `[imu] seed` and `[physics] seed`, where a file sets them,
+    /// win over the seeds derived from this one.
     pub seed: u64,
-    /// Terrain.
-    pub terrain: Terrain,
-    /// Robot positions (x, y) [m] in the payload frame; the first is the leader.
-    pub robots: Vec<[f64; 2]>,
-    /// Robot geometry.
-    #[serde(default)]
-    pub robot: RobotSpec,
-    /// Payload.
-    #[serde(default)]
-    pub payload: PayloadSpec,
-    /// IMU.
-    #[serde(default)]
-    pub imu: ImuSpec,
-    /// Solver.
-    #[serde(default)]
-    pub physics: PhysicsSpec,
-    /// Start pose of the payload centre: x, y [m], yaw [deg].
-    #[serde(default)]
-    pub start: [f64; 3],
+    /// The world: terrain, robots (payload-frame positions [m]; the first is the leader), robot
+    /// geometry, payload, IMU, solver, start pose, initial piston length, injected faults.
+    pub plant: PlantConfig,
     /// Controller.
-    #[serde(default)]
     pub controller: ControllerSpec,
-    /// Injected faults (stuck or slow piston, IMU dropout; IMU noise and bias are in `[imu]`).
-    #[serde(default)]
-    pub faults: plant_ode::FaultSpec,
     /// Leader path.
-    #[serde(default)]
     pub path: PathSpec,
     /// Seconds after start-up before the team moves.
-    #[serde(default = "default_settle")]
     pub settle: f64,
     /// Tilt below which the payload counts as settled [deg].
-    #[serde(default = "default_settle_tol")]
     pub settle_tolerance_deg: f64,
     /// Folder of the file (for relative paths); not part of the file.
-    #[serde(skip)]
     pub base_dir: Option<PathBuf>,
-}
-
-fn default_step() -> f64 {
-    0.001
-}
-fn default_seed() -> u64 {
-    1
-}
-fn default_settle() -> f64 {
-    1.0
-}
-fn default_settle_tol() -> f64 {
-    0.25
 }
 
 impl Scenario {
@@ -267,23 +229,10 @@ impl Scenario {
     /// As [`Scenario::from_toml`]; `dir` resolves a relative `extends` path.
     ///
     /// `extends = "<built-in name or file>"` starts from that scenario and overrides it key by key
-    /// (tables are merged, other values replaced).
+    /// (tables are merged, other values replaced; a table whose `kind` changes is replaced
+    /// whole, so `[terrain] kind = "png"` over a procedural terrain starts a fresh terrain).
     pub fn from_toml_in(text: &str, source: &str, dir: Option<&Path>) -> Result<Self, Error> {
-        let err = |message: String| Error::Scenario {
-            source_name: source.to_string(),
-            message,
-        };
-        let table: toml::Table = toml::from_str(text).map_err(|e| err(e.to_string()))?;
-        let mut s: Scenario = if table.contains_key("extends") {
-            let merged = resolve_extends(table, source, dir, 0)?;
-            toml::Value::Table(merged)
-                .try_into()
-                .map_err(|e: toml::de::Error| err(format!("{e} (after applying `extends`)")))?
-        } else {
-            toml::from_str(text).map_err(|e| err(e.to_string()))?
-        };
-        s.physics.seed = s.seed;
-        s.imu.seed = s.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x0049_4d55;
+        let s = file::parse(text, source, dir)?;
         s.validate(source).map_err(|e| match e {
             Error::Scenario {
                 source_name,
@@ -295,7 +244,7 @@ impl Scenario {
                     .find(|p| *p != "plant configuration")
                     .unwrap_or_default()
                     .to_string();
-                let at = locate(text, &field)
+                let at = file::locate(text, &field)
                     .map(|(l, c)| format!(" (line {l}, column {c})"))
                     .unwrap_or_default();
                 Error::Scenario {
@@ -357,13 +306,13 @@ impl Scenario {
         if !(self.step > 0.0 && self.step <= 0.1) {
             return bad("step", format!("{} s must be in (0, 0.1]", self.step));
         }
-        let n = (self.step / self.physics.step).round();
-        if n < 1.0 || (n * self.physics.step - self.step).abs() > 1e-12 {
+        let n = (self.step / self.plant.physics.step).round();
+        if n < 1.0 || (n * self.plant.physics.step - self.step).abs() > 1e-12 {
             return bad(
                 "step",
                 format!(
                     "{} s must be a multiple of physics.step = {} s",
-                    self.step, self.physics.step
+                    self.step, self.plant.physics.step
                 ),
             );
         }
@@ -373,40 +322,32 @@ impl Scenario {
                 format!("{} m/s must be in [0, 1]", self.path.speed),
             );
         }
-        if self.robot.stroke.is_nan() || self.robot.stroke <= 0.0 {
+        if self.plant.robot.stroke.is_nan() || self.plant.robot.stroke <= 0.0 {
             return bad(
                 "robot.stroke",
-                format!("{} m must be > 0", self.robot.stroke),
+                format!("{} m must be > 0", self.plant.robot.stroke),
             );
         }
-        if self.controller.mean_length < 0.0 || self.controller.mean_length > self.robot.stroke {
+        if self.controller.mean_length < 0.0
+            || self.controller.mean_length > self.plant.robot.stroke
+        {
             return bad(
                 "controller.mean_length",
                 format!(
                     "{} m must be in [0, robot.stroke = {}]",
-                    self.controller.mean_length, self.robot.stroke
+                    self.controller.mean_length, self.plant.robot.stroke
                 ),
             );
         }
-        self.plant_config().validate().map_err(|e| Error::Scenario {
+        self.plant.validate().map_err(|e| Error::Scenario {
             source_name: source.to_string(),
             message: e.to_string(),
         })
     }
 
-    /// The plant part.
-    pub fn plant_config(&self) -> PlantConfig {
-        PlantConfig {
-            terrain: self.terrain.clone(),
-            robots: self.robots.clone(),
-            robot: self.robot.clone(),
-            payload: self.payload.clone(),
-            imu: self.imu.clone(),
-            physics: self.physics.clone(),
-            start: self.start,
-            initial_length: 0.0,
-            faults: self.faults.clone(),
-        }
+    /// Robot positions in the payload frame [m] (`plant.robots`).
+    pub fn robots(&self) -> &[[f64; 2]] {
+        &self.plant.robots
     }
 
     /// Whether the terrain asks more of the pistons than the formation can give: with a level
@@ -414,10 +355,14 @@ impl Scenario {
     /// (every 5 cm, formation turned to the path heading; or at the start pose) the spread
     /// `max h_i - min h_i` must stay within the stroke. `Some(message)` with the numbers if not.
     pub fn envelope_warning(&self) -> Option<String> {
-        let ground = self.terrain.ground(self.base_dir.as_deref()).ok()?;
-        let pts: Vec<(f64, f64)> = self.robots.iter().map(|p| (p[0], p[1])).collect();
-        let env = controller::Envelope::of(&pts, self.robot.stroke);
-        let mut poses = vec![(self.start[0], self.start[1], self.start[2].to_radians())];
+        let ground = self.plant.terrain.ground(self.base_dir.as_deref()).ok()?;
+        let pts: Vec<(f64, f64)> = self.plant.robots.iter().map(|p| (p[0], p[1])).collect();
+        let env = controller::Envelope::of(&pts, self.plant.robot.stroke);
+        let mut poses = vec![(
+            self.plant.start[0],
+            self.plant.start[1],
+            self.plant.start[2].to_radians(),
+        )];
         for w in self.path.waypoints.windows(2) {
             let (dx, dy) = (w[1][0] - w[0][0], w[1][1] - w[0][1]);
             let len = dx.hypot(dy);
@@ -432,6 +377,7 @@ impl Scenario {
         for &(x, y, yaw) in &poses {
             let (c, s) = (yaw.cos(), yaw.sin());
             let h: Vec<f64> = self
+                .plant
                 .robots
                 .iter()
                 .map(|p| ground.height(x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]))
@@ -443,115 +389,19 @@ impl Scenario {
             }
         }
         // Piston travel left for the robots' own tilt and the start-up position.
-        (worst.0 > self.robot.stroke).then(|| {
+        (worst.0 > self.plant.robot.stroke).then(|| {
             format!(
                 "the terrain needs a piston spread of {:.3} m (at x = {:.2}, y = {:.2} m) but the stroke is {} m \
                  (envelope on flat ground: roll {:.1} deg, pitch {:.1} deg): expect saturation",
                 worst.0,
                 worst.1,
                 worst.2,
-                self.robot.stroke,
+                self.plant.robot.stroke,
                 env.roll_max.to_degrees(),
                 env.pitch_max.to_degrees()
             )
         })
     }
-}
-
-/// The table of `extends` (recursively, at most 8 deep) with `table` merged over it.
-fn resolve_extends(
-    mut table: toml::Table,
-    source: &str,
-    dir: Option<&Path>,
-    depth: usize,
-) -> Result<toml::Table, Error> {
-    let err = |message: String| Error::Scenario {
-        source_name: source.to_string(),
-        message,
-    };
-    let Some(ext) = table.remove("extends") else {
-        return Ok(table);
-    };
-    if depth >= 8 {
-        return Err(err("extends: more than 8 levels (a cycle?)".into()));
-    }
-    let name = ext
-        .as_str()
-        .ok_or_else(|| err("extends: must be a string (a built-in name or a file)".into()))?;
-    let (base_text, base_source, base_dir) = match BUILTIN.iter().find(|(n, _)| *n == name) {
-        Some((_, t)) => ((*t).to_string(), format!("scenarios/{name}.toml"), None),
-        None => {
-            let p = match dir {
-                Some(d) if Path::new(name).is_relative() => d.join(name),
-                _ => PathBuf::from(name),
-            };
-            let t =
-                std::fs::read_to_string(&p).map_err(|e| err(format!("extends: `{name}`: {e}")))?;
-            (
-                t,
-                p.display().to_string(),
-                p.parent().map(Path::to_path_buf),
-            )
-        }
-    };
-    let base: toml::Table = toml::from_str(&base_text).map_err(|e| Error::Scenario {
-        source_name: base_source.clone(),
-        message: e.to_string(),
-    })?;
-    let mut merged = resolve_extends(base, &base_source, base_dir.as_deref(), depth + 1)?;
-    merge(&mut merged, table);
-    Ok(merged)
-}
-
-fn merge(into: &mut toml::Table, over: toml::Table) {
-    for (k, v) in over {
-        match (into.get_mut(&k), v) {
-            (Some(toml::Value::Table(a)), toml::Value::Table(b)) => merge(a, b),
-            (_, v) => {
-                into.insert(k, v);
-            }
-        }
-    }
-}
-
-/// Line and column (1-based) of the key of `field` (`payload.mass`, `robots[2]`, `imu.rate`,
-/// `plant configuration: robots`) in a TOML text, if it is written there.
-fn locate(text: &str, field: &str) -> Option<(usize, usize)> {
-    let field = field.rsplit(": ").next().unwrap_or(field).trim();
-    let path: Vec<&str> = field
-        .split('.')
-        .map(|p| p.split('[').next().unwrap_or(p))
-        .collect();
-    let (table, key) = match path.as_slice() {
-        [k] => ("", *k),
-        [t, k] => (*t, *k),
-        [t, .., k] => (*t, *k),
-        [] => return None,
-    };
-    let mut current = String::new();
-    for (i, line) in text.lines().enumerate() {
-        let t = line.trim_start();
-        if let Some(h) = t.strip_prefix('[') {
-            current = h
-                .trim_start_matches('[')
-                .split(']')
-                .next()
-                .unwrap_or("")
-                .trim()
-                .to_string();
-            continue;
-        }
-        if current == table
-            && let Some(rest) = t.strip_prefix(key)
-            && rest.trim_start().starts_with('=')
-        {
-            return Some((i + 1, line.len() - t.len() + 1));
-        }
-    }
-    // a key given as a whole table: [payload] for payload.size etc.
-    text.lines()
-        .position(|l| l.trim() == format!("[{table}]"))
-        .map(|i| (i + 1, 1))
 }
 
 #[cfg(test)]
@@ -563,8 +413,8 @@ mod tests {
         let base = Scenario::load("heightmap").unwrap();
         let u = Scenario::load("heightmap-uncontrolled").unwrap();
         assert!(!u.controller.leveling && base.controller.leveling);
-        assert_eq!(u.terrain, base.terrain);
-        assert_eq!(u.robots, base.robots);
+        assert_eq!(u.plant.terrain, base.plant.terrain);
+        assert_eq!(u.robots(), base.robots());
         assert_eq!(u.duration, base.duration);
         let mut b = base.clone();
         b.make_uncontrolled();

@@ -1,0 +1,363 @@
+//! FMI 2.0 Co-Simulation importer: unzip an `.fmu`, parse its `modelDescription.xml`, load
+//! `binaries/linux64/<modelIdentifier>.so`, resolve all 34 functions, and drive instances.
+//!
+//! [`Fmu`] owns the unpacked folder and the library; [`Instance`] owns one `fmi2Component` and
+//! frees it on drop (git2-rs style). Messages logged by the FMU are collected per instance
+//! (the variadic logger is a small C shim, `logger.c`).
+
+//!
+//! Files: [`archive`] (unzip with checks), [`api`] (the 34-function table), [`logger`] (the C
+//! shim and per-instance log), [`instance`] (one component). unsafe code lives in `api`,
+//! `logger`, `instance` and the `dlopen` in this file; each block has a `// SAFETY:` line.
+
+pub mod api;
+pub mod archive;
+pub mod instance;
+pub mod logger;
+
+pub use api::Api;
+pub use archive::{MAX_UNPACKED_BYTES, read_entry, unpack, unpack_with_limit};
+pub use instance::Instance;
+pub use logger::{LogEnv, LogRecord};
+
+use fmi2_sys::*;
+use modeldescription::{ModelDescription, VarType};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Everything that can go wrong importing or driving an FMU.
+#[derive(Debug, thiserror::Error)]
+pub enum ImportError {
+    /// Not a readable zip.
+    #[error("{path}: not a valid FMU archive (zip): {reason}")]
+    BadZip {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// A zip entry would land outside the unpack folder, or is too big.
+    #[error("{path}: refusing zip entry `{entry}`: {reason}")]
+    UnsafeEntry {
+        /// The file.
+        path: PathBuf,
+        /// The entry name.
+        entry: String,
+        /// Why.
+        reason: String,
+    },
+    /// The archive has no `modelDescription.xml`.
+    #[error("{path}: no modelDescription.xml at the archive root")]
+    MissingDescription {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The description is broken.
+    #[error("{path}: {source}")]
+    Description {
+        /// The file.
+        path: PathBuf,
+        /// The parse error.
+        source: modeldescription::Error,
+    },
+    /// Not FMI 2.0.
+    #[error("{path}: fmiVersion is \"{version}\"; only FMI 2.0 is supported")]
+    WrongVersion {
+        /// The file.
+        path: PathBuf,
+        /// What it says.
+        version: String,
+    },
+    /// No Co-Simulation interface.
+    #[error("{path}: the FMU offers no Co-Simulation interface{}", if *.model_exchange { " (Model Exchange only)" } else { "" })]
+    NotCoSimulation {
+        /// The file.
+        path: PathBuf,
+        /// True if it has Model Exchange.
+        model_exchange: bool,
+    },
+    /// The binary for this platform is missing.
+    #[error("{path}: missing binary {binary}")]
+    MissingBinary {
+        /// The file.
+        path: PathBuf,
+        /// Expected binary path inside the archive.
+        binary: String,
+    },
+    /// dlopen failed.
+    #[error("{path}: cannot load {binary}: {reason}")]
+    Load {
+        /// The FMU.
+        path: PathBuf,
+        /// The shared library (inside the FMU).
+        binary: String,
+        /// dlerror.
+        reason: String,
+    },
+    /// A function is missing from the binary.
+    #[error("{binary}: missing symbol {symbol}")]
+    MissingSymbol {
+        /// The shared library.
+        binary: PathBuf,
+        /// The function.
+        symbol: String,
+    },
+    /// fmi2Instantiate returned NULL.
+    #[error("{model}: fmi2Instantiate failed{}", fmt_log(.log))]
+    Instantiate {
+        /// Model identifier.
+        model: String,
+        /// What the FMU logged.
+        log: Vec<LogRecord>,
+    },
+    /// A call returned an error status.
+    #[error("{model}.{function}: {status}{}", fmt_log(.log))]
+    Call {
+        /// Model identifier (or instance name).
+        model: String,
+        /// The function.
+        function: &'static str,
+        /// Status name.
+        status: &'static str,
+        /// What the FMU logged during the call.
+        log: Vec<LogRecord>,
+    },
+    /// A variable name is not in the description.
+    #[error("{model}: no variable `{name}`{}", .expected.map(|t| format!(" of type {t}")).unwrap_or_default())]
+    UnknownVariable {
+        /// Model identifier.
+        model: String,
+        /// The name.
+        name: String,
+        /// The expected type.
+        expected: Option<VarType>,
+    },
+    /// IO.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+}
+
+fn fmt_log(log: &[LogRecord]) -> String {
+    if log.is_empty() {
+        String::new()
+    } else {
+        let msgs: Vec<_> = log.iter().map(|r| r.message.as_str()).collect();
+        format!(": {}", msgs.join("; "))
+    }
+}
+
+/// An unpacked, loaded FMU.
+pub struct Fmu {
+    /// Where the FMU came from.
+    pub path: PathBuf,
+    /// Parsed description.
+    pub description: ModelDescription,
+    /// The model identifier (CoSimulation).
+    pub identifier: String,
+    /// The resolved functions.
+    pub api: Api,
+    /// Unpacked `resources/` (may not exist).
+    pub resources: PathBuf,
+    // Order matters: the library must be unloaded before the folder is removed.
+    _lib: libloading::Library,
+    _dir: tempfile::TempDir,
+}
+
+impl Fmu {
+    /// Open an `.fmu`: unpack to a temporary folder, parse, check, load.
+    pub fn open(path: &Path) -> Result<Arc<Self>, ImportError> {
+        let dir = tempfile::Builder::new()
+            .prefix("levelsim-fmu-")
+            .tempdir()
+            .map_err(|source| ImportError::Io {
+                path: std::env::temp_dir(),
+                source,
+            })?;
+        unpack(path, dir.path())?;
+        Self::from_unpacked(path, dir)
+    }
+
+    /// Parse and check only (no binary loaded, nothing unpacked but the XML): for
+    /// `levelsim info`.
+    pub fn read_description(path: &Path) -> Result<ModelDescription, ImportError> {
+        let text = read_entry(path, "modelDescription.xml", MAX_UNPACKED_BYTES)?;
+        Self::parse(path, text)
+    }
+
+    fn parse(path: &Path, text: Option<String>) -> Result<ModelDescription, ImportError> {
+        let Some(text) = text else {
+            return Err(ImportError::MissingDescription {
+                path: path.to_path_buf(),
+            });
+        };
+        // Check the version before the schema: an FMI 3 file fails the FMI 2 schema in
+        // confusing ways.
+        if let Some(v) = sniff_version(&text)
+            && v != "2.0"
+        {
+            return Err(ImportError::WrongVersion {
+                path: path.to_path_buf(),
+                version: v,
+            });
+        }
+        let md = ModelDescription::from_xml_named(
+            &text,
+            &format!("{}!modelDescription.xml", path.display()),
+        )
+        .map_err(|source| ImportError::Description {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        if md.fmi_version != "2.0" {
+            return Err(ImportError::WrongVersion {
+                path: path.to_path_buf(),
+                version: md.fmi_version.clone(),
+            });
+        }
+        if md.co_simulation.is_none() {
+            return Err(ImportError::NotCoSimulation {
+                path: path.to_path_buf(),
+                model_exchange: md.model_exchange.is_some(),
+            });
+        }
+        Ok(md)
+    }
+
+    fn from_unpacked(path: &Path, dir: tempfile::TempDir) -> Result<Arc<Self>, ImportError> {
+        let xml = dir.path().join("modelDescription.xml");
+        let text = if xml.is_file() {
+            Some(
+                std::fs::read_to_string(&xml)
+                    .map_err(|source| ImportError::Io { path: xml, source })?,
+            )
+        } else {
+            None
+        };
+        let md = Self::parse(path, text)?;
+        let identifier = md
+            .co_simulation
+            .as_ref()
+            .map(|c| c.model_identifier.clone())
+            .unwrap_or_default();
+        let rel = format!("binaries/linux64/{identifier}.so");
+        let binary = dir.path().join(&rel);
+        if !binary.is_file() {
+            return Err(ImportError::MissingBinary {
+                path: path.to_path_buf(),
+                binary: rel,
+            });
+        }
+        // SAFETY: loading a shared library runs its initialisers; an FMU binary is trusted
+        // code by the nature of FMI (the user chose to simulate it).
+        let lib = unsafe { libloading::Library::new(&binary) }.map_err(|e| {
+            // libloading puts dlerror()'s text in the error's source
+            let mut reason = e.to_string();
+            let mut src = std::error::Error::source(&e);
+            while let Some(s) = src {
+                reason.push_str(&format!(": {s}"));
+                src = s.source();
+            }
+            ImportError::Load {
+                path: path.to_path_buf(),
+                binary: rel.clone(),
+                reason,
+            }
+        })?;
+        let api = Api::load(&lib, &binary)?;
+        Ok(Arc::new(Self {
+            path: path.to_path_buf(),
+            description: md,
+            identifier,
+            api,
+            resources: dir.path().join("resources"),
+            _lib: lib,
+            _dir: dir,
+        }))
+    }
+
+    /// Value reference of the variable `name` of type `t` (Enumeration counts as Integer).
+    pub fn vr(&self, name: &str, t: VarType) -> Result<u32, ImportError> {
+        self.description
+            .variable(name)
+            .filter(|v| {
+                v.var_type() == Some(t)
+                    || (t == VarType::Integer && v.var_type() == Some(VarType::Enumeration))
+            })
+            .map(|v| v.value_reference)
+            .ok_or_else(|| ImportError::UnknownVariable {
+                model: self.identifier.clone(),
+                name: name.to_string(),
+                expected: Some(t),
+            })
+    }
+
+    /// Create an instance (Co-Simulation). `echo` prints the FMU's messages to stderr.
+    pub fn instantiate(
+        self: &Arc<Self>,
+        name: &str,
+        logging_on: bool,
+        echo: bool,
+    ) -> Result<Instance, ImportError> {
+        let env = LogEnv::new(echo);
+        let callbacks = env.callbacks();
+        let cname = cstring_lossy(name);
+        let guid = cstring_lossy(&self.description.guid);
+        let uri = cstring_lossy(&path_to_file_uri(&self.resources));
+        // SAFETY: all strings are valid C strings alive for the call; `callbacks` is a valid
+        // struct (the FMU may copy it); its environment (`env`) is boxed and moves into the
+        // returned Instance, so it outlives the component.
+        let c = unsafe {
+            (self.api.instantiate)(
+                cname.as_ptr(),
+                fmi2CoSimulation,
+                guid.as_ptr(),
+                uri.as_ptr(),
+                &callbacks,
+                fmi2False,
+                logging_on as fmi2Boolean,
+            )
+        };
+        if c.is_null() {
+            return Err(ImportError::Instantiate {
+                model: self.identifier.clone(),
+                log: env.take(),
+            });
+        }
+        Ok(Instance::new(Arc::clone(self), c, env, name))
+    }
+}
+
+fn sniff_version(xml: &str) -> Option<String> {
+    let i = xml.find("fmiVersion")?;
+    let rest = &xml[i + "fmiVersion".len()..];
+    let rest = rest.trim_start().strip_prefix('=')?.trim_start();
+    let q = rest.chars().next()?;
+    if q != '"' && q != '\'' {
+        return None;
+    }
+    let end = rest[1..].find(q)?;
+    Some(rest[1..1 + end].to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sniffs_versions() {
+        assert_eq!(
+            sniff_version(r#"<a fmiVersion="3.0">"#).as_deref(),
+            Some("3.0")
+        );
+        assert_eq!(
+            sniff_version(r#"<a fmiVersion = '2.0'>"#).as_deref(),
+            Some("2.0")
+        );
+        assert_eq!(sniff_version("<a>"), None);
+    }
+}

@@ -1,0 +1,24 @@
+//! The dynamic state of a world as plain data (for FMU state save/restore).
+
+/// The dynamic state of a [`Plant`]: what, with the configuration it was built from, makes the
+/// world continue bit-identically. Plain data; the FMU model serialises it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantState {
+    /// Physics steps taken.
+    pub steps: u64,
+    /// Held IMU roll, pitch [rad].
+    pub imu_held: [f64; 2],
+    /// Held IMU yaw [rad] and body rates [rad/s].
+    pub imu_extra: [f64; 4],
+    /// IMU noise generator state.
+    pub imu_rng: u64,
+    /// QuickStep's reordering seed.
+    pub ode_seed: u64,
+    /// Per body: position (3), quaternion w x y z (4), linear (3) and angular (3) velocity, in
+    /// the world frame.
+    pub bodies: Vec<[f64; 13]>,
+    /// Per robot: piston force [N], v [m/s], omega [rad/s].
+    pub inputs: Vec<[f64; 3]>,
+    /// Surface pairs in contact at the last step.
+    pub touching: Vec<(usize, usize)>,
+}

@@ -1,0 +1,157 @@
+//! The blocks the master wires together. A block has named input and output ports, named after
+//! the FMU variables they stand for (`robot[2].piston_force`, `payload_roll`, ...), and holds
+//! one `f64` per port (Booleans as 0 / 1). The master ([`crate::sim`]) copies outputs to inputs
+//! along the connections of [`crate::wiring`] and steps the blocks; it knows nothing else about
+//! them.
+//!
+//! Adapters, one file each: [`plant_native`] (plant-ode linked in), [`plant_fmu`]
+//! (TransportPlant.fmu), [`leveler_fmu`] (PayloadLeveler.fmu), [`leveler_lib`] (the same model
+//! as a library), [`motion`] (route following and formation, from `controller`). [`factory`]
+//! makes them for a scenario, opening or exporting the FMUs; [`params`] maps a scenario to the
+//! PayloadLeveler parameters.
+
+pub mod factory;
+pub mod leveler_fmu;
+pub mod leveler_lib;
+pub mod motion;
+pub mod params;
+pub mod plant_fmu;
+pub mod plant_native;
+
+use crate::Error;
+use plant_ode::RobotSensors;
+use transport_plant::{ROBOT_BASE, ROBOT_STRIDE, out, robot_out};
+
+/// What a step reports.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Status {
+    /// Go on.
+    Continue,
+    /// The block stopped the run (a plant fault), with the reason.
+    Stop(String),
+}
+
+/// A block's name and ports: the names, and one value per port.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Ports {
+    /// Its name in the diagram (`plant`, `robot1`, `motion`): the SSP component name.
+    pub name: String,
+    /// Input port names, in the order of `inputs`.
+    pub input_names: Vec<String>,
+    /// Output port names, in the order of `outputs`.
+    pub output_names: Vec<String>,
+    /// Input values (written by the master before each step).
+    pub inputs: Vec<f64>,
+    /// Output values at the current time.
+    pub outputs: Vec<f64>,
+}
+
+impl Ports {
+    /// Ports named `inputs` and `outputs`, all values 0.
+    pub fn new(name: &str, inputs: Vec<String>, outputs: Vec<String>) -> Self {
+        Self {
+            name: name.to_string(),
+            inputs: vec![0.0; inputs.len()],
+            outputs: vec![0.0; outputs.len()],
+            input_names: inputs,
+            output_names: outputs,
+        }
+    }
+}
+
+/// One block of the diagram.
+pub trait Block: Send {
+    /// Name and ports.
+    fn ports(&self) -> &Ports;
+    /// Name and ports, to write inputs.
+    fn ports_mut(&mut self) -> &mut Ports;
+    /// Direct feed-through: the outputs at `t` are a function of the inputs at `t` (the motion
+    /// law). Such blocks are evaluated before the stepped ones, and their outputs count as
+    /// values at `t` in either exchange order.
+    fn feedthrough(&self) -> bool {
+        false
+    }
+    /// Step `[t, t + h]` on the current inputs; afterwards the outputs are the values at
+    /// `t + h`.
+    fn step(&mut self, t: f64, h: f64) -> Result<Status, Error>;
+}
+
+/// Port names of a block: `names` as owned strings.
+pub fn ports<S: AsRef<str>>(names: impl IntoIterator<Item = S>) -> Vec<String> {
+    names.into_iter().map(|s| s.as_ref().to_string()).collect()
+}
+
+/// Plant outputs at the current time (decoded from the plant block's outputs).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PlantOutputs {
+    /// IMU roll, pitch [rad] (held samples).
+    pub imu: (f64, f64),
+    /// True payload roll, pitch, yaw [rad] (world frame, ZYX).
+    pub payload_rpy: (f64, f64, f64),
+    /// Payload centre [m], world frame.
+    pub payload_pos: [f64; 3],
+    /// Per robot.
+    pub robots: Vec<RobotSensors>,
+}
+
+impl PlantOutputs {
+    /// Fill from the plant block's outputs (the layout of `transport_plant::output_values`).
+    pub fn decode(&mut self, o: &[f64]) {
+        let n = (o.len() - ROBOT_BASE) / ROBOT_STRIDE;
+        self.imu = (o[out::IMU_ROLL], o[out::IMU_PITCH]);
+        self.payload_rpy = (o[out::TRUE_ROLL], o[out::TRUE_PITCH], o[out::YAW]);
+        self.payload_pos = [o[out::X], o[out::X + 1], o[out::X + 2]];
+        self.robots.resize(n, RobotSensors::default());
+        for (i, r) in self.robots.iter_mut().enumerate() {
+            let b = &o[ROBOT_BASE + ROBOT_STRIDE * i..ROBOT_BASE + ROBOT_STRIDE * (i + 1)];
+            *r = RobotSensors {
+                piston_length: b[robot_out::PISTON_LENGTH],
+                piston_velocity: b[robot_out::PISTON_VELOCITY],
+                x: b[robot_out::X],
+                y: b[robot_out::Y],
+                yaw: b[robot_out::YAW],
+                roll: b[robot_out::ROLL],
+                pitch: b[robot_out::PITCH],
+            };
+        }
+    }
+}
+
+/// One controller's outputs.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LevelerOutputs {
+    /// Force [N].
+    pub force: f64,
+    /// Target [m].
+    pub target: f64,
+    /// Target clamped.
+    pub saturated: bool,
+    /// Start-up done.
+    pub active: bool,
+}
+
+impl LevelerOutputs {
+    /// From a leveler block's outputs (the order of `leveler_fmu::OUTPUTS`).
+    pub fn decode(o: &[f64]) -> Self {
+        Self {
+            force: o[0],
+            target: o[1],
+            saturated: o[2] != 0.0,
+            active: o[3] != 0.0,
+        }
+    }
+}
+
+/// A leveler block's ports: inputs `payload_leveler::INPUTS`; outputs the Real outputs, then
+/// the Boolean ones.
+pub fn leveler_ports(name: &str) -> Ports {
+    Ports::new(
+        name,
+        ports(payload_leveler::INPUTS),
+        ports(
+            payload_leveler::REAL_OUTPUTS
+                .iter()
+                .chain(&payload_leveler::BOOLEAN_OUTPUTS),
+        ),
+    )
+}

@@ -1,0 +1,283 @@
+//! The scenario file format: flat TOML (the plant's keys `terrain`, `robots`, `[robot]`,
+//! `[payload]`, `[imu]`, `[physics]`, `start`, `initial_length`, `[faults]` sit beside the run's
+//! keys), `extends`, and the sub-seeds.
+//!
+//! [`File`] mirrors the file one to one so that serde reports unknown keys and wrong types with
+//! their line and column (serde's `flatten` would lose both, and cannot be combined with
+//! `deny_unknown_fields`); [`File::into_scenario`] destructures it exhaustively, so a key added
+//! here and forgotten there does not compile.
+
+use super::{BUILTIN, ControllerImpl, ControllerSpec, Exchange, PathSpec, PlantImpl, Scenario};
+use crate::Error;
+use plant_ode::{FaultSpec, ImuSpec, PayloadSpec, PhysicsSpec, PlantConfig, RobotSpec, Terrain};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// One scenario file, as written.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct File {
+    name: String,
+    #[serde(default)]
+    description: String,
+    duration: f64,
+    #[serde(default = "default_step")]
+    step: f64,
+    #[serde(default)]
+    exchange: Exchange,
+    #[serde(default)]
+    plant: PlantImpl,
+    #[serde(default)]
+    controller_impl: ControllerImpl,
+    #[serde(default = "default_seed")]
+    seed: u64,
+    terrain: Terrain,
+    robots: Vec<[f64; 2]>,
+    #[serde(default)]
+    robot: RobotSpec,
+    #[serde(default)]
+    payload: PayloadSpec,
+    #[serde(default)]
+    imu: ImuSpec,
+    #[serde(default)]
+    physics: PhysicsSpec,
+    #[serde(default)]
+    start: [f64; 3],
+    #[serde(default)]
+    initial_length: f64,
+    #[serde(default)]
+    controller: ControllerSpec,
+    #[serde(default)]
+    faults: FaultSpec,
+    #[serde(default)]
+    path: PathSpec,
+    #[serde(default = "default_settle")]
+    settle: f64,
+    #[serde(default = "default_settle_tol")]
+    settle_tolerance_deg: f64,
+}
+
+/// Which sub-seeds a file sets itself.
+#[derive(Debug, Clone, Copy, Default)]
+struct SubSeeds {
+    imu: bool,
+    physics: bool,
+}
+
+impl SubSeeds {
+    fn of(table: &toml::Table) -> Self {
+        let has = |t: &str| {
+            table
+                .get(t)
+                .and_then(|v| v.as_table())
+                .is_some_and(|t| t.contains_key("seed"))
+        };
+        Self {
+            imu: has("imu"),
+            physics: has("physics"),
+        }
+    }
+}
+
+/// The IMU noise seed derived from the scenario seed (when `[imu] seed` is not given).
+pub fn derived_imu_seed(seed: u64) -> u64 {
+    seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x0049_4d55
+}
+
+impl File {
+    /// The scenario this file describes; `seeds` says which sub-seeds the file set itself.
+    fn into_scenario(self, seeds: SubSeeds) -> Scenario {
+        let File {
+            name,
+            description,
+            duration,
+            step,
+            exchange,
+            plant,
+            controller_impl,
+            seed,
+            terrain,
+            robots,
+            robot,
+            payload,
+            mut imu,
+            mut physics,
+            start,
+            initial_length,
+            controller,
+            faults,
+            path,
+            settle,
+            settle_tolerance_deg,
+        } = self;
+        if !seeds.physics {
+            physics.seed = seed;
+        }
+        if !seeds.imu {
+            imu.seed = derived_imu_seed(seed);
+        }
+        Scenario {
+            name,
+            description,
+            duration,
+            step,
+            exchange,
+            plant_impl: plant,
+            controller_impl,
+            seed,
+            plant: PlantConfig {
+                terrain,
+                robots,
+                robot,
+                payload,
+                imu,
+                physics,
+                start,
+                initial_length,
+                faults,
+            },
+            controller,
+            path,
+            settle,
+            settle_tolerance_deg,
+            base_dir: None,
+        }
+    }
+}
+
+/// Parse a scenario text (resolving `extends`); not yet validated.
+pub(super) fn parse(text: &str, source: &str, dir: Option<&Path>) -> Result<Scenario, Error> {
+    let err = |message: String| Error::Scenario {
+        source_name: source.to_string(),
+        message,
+    };
+    let table: toml::Table = toml::from_str(text).map_err(|e| err(e.to_string()))?;
+    if table.contains_key("extends") {
+        let merged = resolve_extends(table, source, dir, 0)?;
+        let seeds = SubSeeds::of(&merged);
+        let f: File = toml::Value::Table(merged)
+            .try_into()
+            .map_err(|e: toml::de::Error| err(format!("{e} (after applying `extends`)")))?;
+        Ok(f.into_scenario(seeds))
+    } else {
+        let seeds = SubSeeds::of(&table);
+        // from the text (not the table): serde's errors then carry line and column
+        let f: File = toml::from_str(text).map_err(|e| err(e.to_string()))?;
+        Ok(f.into_scenario(seeds))
+    }
+}
+
+fn default_step() -> f64 {
+    0.001
+}
+fn default_seed() -> u64 {
+    1
+}
+fn default_settle() -> f64 {
+    1.0
+}
+fn default_settle_tol() -> f64 {
+    0.25
+}
+
+/// The table of `extends` (recursively, at most 8 deep) with `table` merged over it.
+fn resolve_extends(
+    mut table: toml::Table,
+    source: &str,
+    dir: Option<&Path>,
+    depth: usize,
+) -> Result<toml::Table, Error> {
+    let err = |message: String| Error::Scenario {
+        source_name: source.to_string(),
+        message,
+    };
+    let Some(ext) = table.remove("extends") else {
+        return Ok(table);
+    };
+    if depth >= 8 {
+        return Err(err("extends: more than 8 levels (a cycle?)".into()));
+    }
+    let name = ext
+        .as_str()
+        .ok_or_else(|| err("extends: must be a string (a built-in name or a file)".into()))?;
+    let (base_text, base_source, base_dir) = match BUILTIN.iter().find(|(n, _)| *n == name) {
+        Some((_, t)) => ((*t).to_string(), format!("scenarios/{name}.toml"), None),
+        None => {
+            let p = match dir {
+                Some(d) if Path::new(name).is_relative() => d.join(name),
+                _ => PathBuf::from(name),
+            };
+            let t =
+                std::fs::read_to_string(&p).map_err(|e| err(format!("extends: `{name}`: {e}")))?;
+            (
+                t,
+                p.display().to_string(),
+                p.parent().map(Path::to_path_buf),
+            )
+        }
+    };
+    let base: toml::Table = toml::from_str(&base_text).map_err(|e| Error::Scenario {
+        source_name: base_source.clone(),
+        message: e.to_string(),
+    })?;
+    let mut merged = resolve_extends(base, &base_source, base_dir.as_deref(), depth + 1)?;
+    merge(&mut merged, table);
+    Ok(merged)
+}
+
+/// Merge `over` into `into` key by key; a table whose `kind` changes is replaced whole (its
+/// other keys belong to the old kind).
+fn merge(into: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (into.get_mut(&k), v) {
+            (Some(toml::Value::Table(a)), toml::Value::Table(b))
+                if b.get("kind").is_none_or(|kind| a.get("kind") == Some(kind)) =>
+            {
+                merge(a, b)
+            }
+            (_, v) => {
+                into.insert(k, v);
+            }
+        }
+    }
+}
+
+/// Line and column (1-based) of the key of `field` (`payload.mass`, `robots[2]`, `imu.rate`,
+/// `plant configuration: robots`) in a TOML text, if it is written there.
+pub(crate) fn locate(text: &str, field: &str) -> Option<(usize, usize)> {
+    let field = field.rsplit(": ").next().unwrap_or(field).trim();
+    let path: Vec<&str> = field
+        .split('.')
+        .map(|p| p.split('[').next().unwrap_or(p))
+        .collect();
+    let (table, key) = match path.as_slice() {
+        [k] => ("", *k),
+        [t, k] => (*t, *k),
+        [t, .., k] => (*t, *k),
+        [] => return None,
+    };
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim_start();
+        if let Some(h) = t.strip_prefix('[') {
+            current = h
+                .trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_string();
+            continue;
+        }
+        if current == table
+            && let Some(rest) = t.strip_prefix(key)
+            && rest.trim_start().starts_with('=')
+        {
+            return Some((i + 1, line.len() - t.len() + 1));
+        }
+    }
+    // a key given as a whole table: [payload] for payload.size etc.
+    text.lines()
+        .position(|l| l.trim() == format!("[{table}]"))
+        .map(|i| (i + 1, 1))
+}
