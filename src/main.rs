@@ -112,13 +112,17 @@ enum Command {
         #[arg(long, default_value = "heightmap")]
         scenario: String,
     },
-    /// Print an FMU's summary (like `fmpy info`).
+    /// Print an FMU's summary (like `fmpy info`); FILE is an .fmu or a modelDescription.xml.
     Info {
-        /// The .fmu file.
+        /// The .fmu file, or a modelDescription.xml.
         file: PathBuf,
-        /// Also load the binary, instantiate and free one instance.
+        /// Also load the binary, instantiate and free one instance (.fmu only).
         #[arg(long)]
         load: bool,
+        /// Write the description as levelsim reads and writes it to this file (a check of the
+        /// reader and writer against other tools).
+        #[arg(long, hide = true)]
+        rewrite_xml: Option<PathBuf>,
     },
 }
 
@@ -278,8 +282,32 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             println!("{}", p.display());
             Ok(())
         }
-        Command::Info { file, load } => {
-            let md = fmi2_import::Fmu::read_description(&file)?;
+        Command::Info {
+            file,
+            load,
+            rewrite_xml,
+        } => {
+            let is_xml = file
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("xml"));
+            if load && is_xml {
+                return Err(levelsim::Error::Invalid(format!(
+                    "{}: --load needs an .fmu (a modelDescription.xml has no binary)",
+                    file.display()
+                )));
+            }
+            let md = if is_xml {
+                modeldescription::ModelDescription::from_file(&file)
+                    .map_err(|e| levelsim::Error::Invalid(e.to_string()))?
+            } else {
+                fmi2_import::Fmu::read_description(&file)?
+            };
+            if let Some(out) = rewrite_xml {
+                let xml = md
+                    .to_xml()
+                    .map_err(|e| levelsim::Error::Invalid(e.to_string()))?;
+                std::fs::write(&out, xml).map_err(|e| levelsim::Error::io(&out, e))?;
+            }
             print_out(&levelsim::info::summary(&md));
             if load {
                 let fmu = fmi2_import::Fmu::open(&file)?;

@@ -66,7 +66,12 @@ fn c_harness_calls_every_function_badly_and_survives() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("all checks held"));
 
     if Command::new("valgrind").arg("--version").output().is_err() {
-        eprintln!("valgrind not installed: memcheck pass skipped");
+        // scripts/setup installs valgrind; under CI a missing one is a failure, not a skip
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "valgrind is not installed (scripts/setup installs it): the memcheck pass cannot run"
+        );
+        eprintln!("valgrind not installed: memcheck pass skipped (run scripts/setup)");
         return;
     }
     let vg = Command::new("valgrind")
@@ -74,9 +79,8 @@ fn c_harness_calls_every_function_badly_and_survives() {
             "--tool=memcheck",
             "--error-exitcode=99",
             "--leak-check=full",
-            "--errors-for-leak-kinds=definite",
-            "--show-leak-kinds=definite",
-            "-q",
+            "--errors-for-leak-kinds=definite,indirect,possible",
+            "--show-leak-kinds=definite,indirect,possible",
         ])
         .arg(&exe)
         .arg(&so)
@@ -87,7 +91,17 @@ fn c_harness_calls_every_function_badly_and_survives() {
     let err = String::from_utf8_lossy(&vg.stderr);
     assert!(
         vg.status.success(),
-        "valgrind found errors or definite leaks:\n{err}"
+        "valgrind found errors or leaks:\n{err}"
     );
-    assert!(!err.contains("definitely lost"), "{err}");
+    assert!(err.contains("ERROR SUMMARY: 0 errors"), "{err}");
+    // nothing lost, of any kind: either every block was freed, or the leak summary says 0
+    if !err.contains("All heap blocks were freed") {
+        for kind in ["definitely lost", "indirectly lost", "possibly lost"] {
+            let line = err
+                .lines()
+                .find(|l| l.contains(kind))
+                .unwrap_or_else(|| panic!("no `{kind}` line in valgrind's summary:\n{err}"));
+            assert!(line.contains(" 0 bytes in 0 blocks"), "{line}\n{err}");
+        }
+    }
 }

@@ -160,15 +160,101 @@ fn injected_faults_degrade_leveling_gracefully() {
         s.duration = 45.0;
         run(s, &opts(&d.path().join("clean"))).unwrap()
     };
+    let column = |dir: &Path, name: &str| -> Vec<(f64, f64)> {
+        let text = std::fs::read_to_string(dir.join("run.csv")).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let k = header.iter().position(|h| *h == name).unwrap();
+        lines
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                (f[0].parse().unwrap(), f[k].parse().unwrap())
+            })
+            .collect()
+    };
+    let max_speed = |xs: &[(f64, f64)]| {
+        xs.windows(2)
+            .map(|w| ((w[1].1 - w[0].1) / (w[1].0 - w[0].0)).abs())
+            .fold(0.0, f64::max)
+    };
     for (name, extra) in cases {
         let text = format!("{base}\n{extra}").replace("duration = 90.0", "duration = 45.0");
         let s = Scenario::from_toml(&text, name).unwrap();
-        let m = run(s, &opts(&d.path().join(name))).unwrap();
+        let dir = d.path().join(name);
+        let m = run(s, &opts(&dir)).unwrap();
         assert_eq!(m.fault, None, "{name}");
         assert!(m.tilt_max_deg < 2.0, "{name}: max tilt {}", m.tilt_max_deg);
         assert!(
             m.tilt_rms_deg >= clean.tilt_rms_deg * 0.99,
             "{name}: a fault cannot improve leveling"
         );
+        // and the fault did what it says
+        match name {
+            "stuck" => {
+                let l = column(&dir, "r2_length");
+                let after: Vec<f64> = l
+                    .iter()
+                    .filter(|(t, _)| *t >= 20.001)
+                    .map(|x| x.1)
+                    .collect();
+                let spread = after.iter().cloned().fold(f64::MIN, f64::max)
+                    - after.iter().cloned().fold(f64::MAX, f64::min);
+                assert!(
+                    spread < 1e-4,
+                    "stuck piston moved {spread} m after t = 20 s"
+                );
+                let before = &l[..l.iter().position(|(t, _)| *t >= 20.0).unwrap()];
+                assert!(
+                    max_speed(before) > 1e-3,
+                    "robot 2's piston moved before it stuck"
+                );
+            }
+            "slow" => {
+                let v = max_speed(&column(&dir, "r1_length"));
+                assert!(
+                    v <= 0.005 * 1.05,
+                    "slow piston ran at {v} m/s (limit 0.005)"
+                );
+                let v_clean = max_speed(&column(&d.path().join("clean"), "r1_length"));
+                assert!(
+                    v_clean > 0.006,
+                    "the limit binds: clean run reaches {v_clean} m/s"
+                );
+            }
+            "dropout" => {
+                let imu = column(&dir, "imu_pitch_deg");
+                let inside: Vec<f64> = imu
+                    .iter()
+                    .filter(|(t, _)| *t >= 20.0 && *t < 26.0)
+                    .map(|x| x.1)
+                    .collect();
+                assert!(inside.len() > 5000);
+                assert!(
+                    inside.iter().all(|x| *x == inside[0]),
+                    "IMU changed during the dropout"
+                );
+                let after: Vec<f64> = imu
+                    .iter()
+                    .filter(|(t, _)| *t >= 26.1 && *t < 27.0)
+                    .map(|x| x.1)
+                    .collect();
+                assert!(
+                    after.iter().any(|x| *x != inside[0]),
+                    "IMU resumed after the dropout"
+                );
+            }
+            "noise" => {
+                let imu = column(&dir, "imu_roll_deg");
+                let truth = column(&dir, "payload_roll_deg");
+                let mean_err =
+                    imu.iter().zip(&truth).map(|(a, b)| a.1 - b.1).sum::<f64>() / imu.len() as f64;
+                // bias 0.003 rad = 0.172 deg on roll (noise averages out; held samples lag)
+                assert!(
+                    (mean_err - 0.003f64.to_degrees()).abs() < 0.03,
+                    "IMU roll bias {mean_err} deg"
+                );
+            }
+            _ => unreachable!(),
+        }
     }
 }

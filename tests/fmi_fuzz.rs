@@ -23,6 +23,44 @@ enum S {
     Init,
     Step,
     Terminated,
+    /// After the model refused its parameters in fmi2ExitInitializationMode.
+    Error,
+}
+
+/// The default `mean_length` [m]: a stroke below it is refused when initialisation ends.
+const MEAN_LENGTH: f64 = 0.125;
+/// The `stroke` variable's minimum [m].
+const STROKE_MIN: f64 = 1e-6;
+
+/// Everything observable of an instance: its serialised FMU state (state machine, time, every
+/// variable, the model's internals), its Reals where fmi2GetReal is allowed, and the last
+/// successful time where fmi2GetRealStatus is allowed.
+fn observe(f: &Fmu, c: fmi2Component, n_real: u32) -> (Vec<u8>, Vec<u64>, Option<u64>) {
+    let a = f.api;
+    // SAFETY: live component; buffers sized as the FMU says.
+    unsafe {
+        let mut p: fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!((a.get_fmu_state)(c, &mut p), fmi2OK);
+        let mut n = 0usize;
+        assert_eq!((a.serialized_fmu_state_size)(c, p, &mut n), fmi2OK);
+        let mut bytes = vec![0u8; n];
+        assert_eq!(
+            (a.serialize_fmu_state)(c, p, bytes.as_mut_ptr() as *mut fmi2Byte, n),
+            fmi2OK
+        );
+        (a.free_fmu_state)(c, &mut p);
+        let vrs: Vec<u32> = (0..n_real).collect();
+        let mut reals = vec![0.0; vrs.len()];
+        let reals = if (a.get_real)(c, vrs.as_ptr(), vrs.len(), reals.as_mut_ptr()) == fmi2OK {
+            reals.iter().map(|x| x.to_bits()).collect()
+        } else {
+            Vec::new()
+        };
+        let mut t = 0.0;
+        let last =
+            ((a.get_real_status)(c, fmi2LastSuccessfulTime, &mut t) == fmi2OK).then(|| t.to_bits());
+        (bytes, reals, last)
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -55,8 +93,8 @@ fn op() -> impl Strategy<Value = Op> {
         (0u32..40).prop_map(Op::GetReal),
         (-1.0f64..1.0).prop_map(Op::SetInput),
         Just(Op::SetNan),
-        // strokes that stay consistent with the default mean_length (0.125 m)
-        (0.13f64..0.5).prop_map(Op::SetFixed),
+        // strokes on both sides of the default mean_length (0.125 m), and below the minimum
+        prop_oneof![(0.0f64..0.5), (0.0f64..2e-6)].prop_map(Op::SetFixed),
         Just(Op::SetOutput),
         Just(Op::StateRoundTrip),
         proptest::collection::vec(any::<u8>(), 0..64).prop_map(Op::DeserializeGarbage),
@@ -70,7 +108,7 @@ fn run_sequence(f: &Arc<Fmu>, ops: &[Op]) -> Result<(), TestCaseError> {
     let c = inst.raw();
     let a = f.api;
     let vr = |n: &str| f.description.variable(n).unwrap().value_reference;
-    let (roll, stroke, force) = (vr("payload_roll"), vr("stroke"), vr("piston_force"));
+    let (roll, stroke_vr, force) = (vr("payload_roll"), vr("stroke"), vr("piston_force"));
     let n_real = f
         .description
         .variables()
@@ -79,9 +117,12 @@ fn run_sequence(f: &Arc<Fmu>, ops: &[Op]) -> Result<(), TestCaseError> {
         .count() as u32;
     let mut s = S::Instantiated;
     let mut t = 0.0f64;
+    let mut stroke = 0.25f64;
     for o in ops {
         inst.take_log();
         let before = s;
+        let seen = observe(f, c, n_real);
+        inst.take_log();
         // SAFETY: live component; every pointer passed is valid for the count given.
         let st = unsafe {
             match o {
@@ -97,7 +138,7 @@ fn run_sequence(f: &Arc<Fmu>, ops: &[Op]) -> Result<(), TestCaseError> {
                 }
                 Op::SetInput(x) => (a.set_real)(c, &roll, 1, x),
                 Op::SetNan => (a.set_real)(c, &roll, 1, &f64::NAN),
-                Op::SetFixed(x) => (a.set_real)(c, &stroke, 1, x),
+                Op::SetFixed(x) => (a.set_real)(c, &stroke_vr, 1, x),
                 Op::SetOutput => (a.set_real)(c, &force, 1, &1.0),
                 Op::StateRoundTrip => {
                     let mut p: fmi2FMUstate = std::ptr::null_mut();
@@ -134,17 +175,19 @@ fn run_sequence(f: &Arc<Fmu>, ops: &[Op]) -> Result<(), TestCaseError> {
         let expect_ok = match o {
             Op::Setup => s == S::Instantiated,
             Op::Enter => s == S::Instantiated,
-            Op::Exit => s == S::Init,
+            Op::Exit => s == S::Init && stroke >= MEAN_LENGTH,
             Op::Step(good) => *good && s == S::Step,
             Op::Terminate => s == S::Step,
             Op::Reset => true,
             Op::GetReal(v) => *v < n_real && s != S::Instantiated,
-            Op::SetInput(_) => s != S::Terminated,
+            Op::SetInput(_) => matches!(s, S::Instantiated | S::Init | S::Step),
             Op::SetNan | Op::SetOutput | Op::DeserializeGarbage(_) | Op::CancelStep => false,
-            Op::SetFixed(_) => matches!(s, S::Instantiated | S::Init),
+            Op::SetFixed(x) => matches!(s, S::Instantiated | S::Init) && *x >= STROKE_MIN,
             Op::StateRoundTrip => true,
             Op::GetStatus => matches!(s, S::Step | S::Terminated),
         };
+        // the model refuses its parameters: fmi2Error and the Error state, by the standard
+        let model_error = matches!(o, Op::Exit) && s == S::Init && stroke < MEAN_LENGTH;
         prop_assert!(st == fmi2OK || st == fmi2Error, "status {st} for {o:?}");
         prop_assert_eq!(st == fmi2OK, expect_ok, "{:?} in {:?} gave {}", o, s, st);
         if st == fmi2OK {
@@ -156,18 +199,32 @@ fn run_sequence(f: &Arc<Fmu>, ops: &[Op]) -> Result<(), TestCaseError> {
                 Op::Reset => {
                     s = S::Instantiated;
                     t = 0.0;
+                    stroke = 0.25;
                 }
+                Op::SetFixed(x) => stroke = *x,
                 _ => {}
             }
+        } else if model_error {
+            let log = inst.take_log();
+            prop_assert!(
+                log.iter().any(|r| r.message.contains("mean_length")),
+                "the refusal names the parameter: {:?}",
+                log
+            );
+            s = S::Error;
         } else {
-            // a refused call says why (through the logger) and changes nothing
+            // a refused call says why (through the logger) and changes nothing the importer
+            // can observe
             prop_assert!(
                 !inst.take_log().is_empty(),
                 "{:?} refused without a logged reason",
                 o
             );
             prop_assert_eq!(s, before);
+            let now = observe(f, c, n_real);
+            prop_assert!(now == seen, "{:?} was refused but changed the instance", o);
         }
+        let _ = t;
     }
     Ok(())
 }

@@ -199,6 +199,55 @@ fn model_failures_map_to_status_and_state() {
 fn description_of_the_toy_is_valid() {
     let md = fmu::describe::<Toy>(&()).unwrap();
     let xml = md.to_xml().unwrap();
+    // the written text says what the model declares (a round trip alone cannot see an
+    // attribute the writer drops): root, CoSimulation, default experiment, each variable
+    let element = |start: &str| -> String {
+        let i = xml
+            .find(start)
+            .unwrap_or_else(|| panic!("no {start} in\n{xml}"));
+        let j = xml[i..]
+            .find("</ScalarVariable>")
+            .map_or_else(|| xml[i..].find("/>").unwrap() + 2, |j| j);
+        xml[i..i + j].to_string()
+    };
+    for want in [
+        r#"fmiVersion="2.0""#,
+        r#"modelName="Toy""#,
+        r#"variableNamingConvention="structured""#,
+    ] {
+        assert!(
+            element("<fmiModelDescription").contains(want),
+            "root lacks {want}"
+        );
+    }
+    let cs = &xml[xml.find("<CoSimulation").unwrap()..];
+    let cs = &cs[..cs.find('>').unwrap()];
+    for want in [
+        r#"modelIdentifier="Toy""#,
+        r#"canGetAndSetFMUstate="true""#,
+        r#"canSerializeFMUstate="true""#,
+        r#"canHandleVariableCommunicationStepSize="true""#,
+    ] {
+        assert!(cs.contains(want), "CoSimulation lacks {want}: {cs}");
+    }
+    let de = element("<DefaultExperiment");
+    assert!(
+        de.contains(r#"stepSize="0.1""#) && de.contains(r#"stopTime="1""#),
+        "{de}"
+    );
+    let u = element(r#"<ScalarVariable name="u""#);
+    for want in [
+        r#"valueReference="0""#,
+        r#"causality="input""#,
+        r#"description="1 panics, 2 fails, 3 discards, 4 stops""#,
+        r#"<Real start="0"/>"#,
+    ] {
+        assert!(u.contains(want), "u lacks {want}: {u}");
+    }
+    let y = element(r#"<ScalarVariable name="y""#);
+    for want in [r#"valueReference="1""#, r#"causality="output""#, "<Real"] {
+        assert!(y.contains(want), "y lacks {want}: {y}");
+    }
     let back = modeldescription::ModelDescription::from_xml(&xml).unwrap();
     assert_eq!(back, md);
     assert_eq!(back.guid, table().0.guid("Toy"));

@@ -489,6 +489,20 @@ fn do_step_checks_time_step_and_stop_time() {
     }
 }
 
+/// An initialised instance whose piston sits at `(x, y)` in the payload frame (so the plane
+/// law gives it its own, non-zero corrections).
+fn ready_at(f: &Arc<Fmu>, name: &str, x: f64, y: f64) -> Instance {
+    let mut i = f.instantiate(name, false, false).unwrap();
+    i.setup_experiment(0.0, Some(10.0)).unwrap();
+    i.enter_initialization_mode().unwrap();
+    i.set_real(&[vr(f, "robot_x"), vr(f, "robot_y")], &[x, y])
+        .unwrap();
+    i.exit_initialization_mode().unwrap();
+    i
+}
+
+/// Step `n` times from `t0` with a tilting payload and the piston around the mean length
+/// (0.125 m), so start-up ends and the plane law acts; returns (force, target) per step.
 fn drive(i: &mut Instance, f: &Fmu, t0: f64, n: usize) -> Vec<[f64; 2]> {
     let ins = [
         vr(f, "payload_roll"),
@@ -497,20 +511,19 @@ fn drive(i: &mut Instance, f: &Fmu, t0: f64, n: usize) -> Vec<[f64; 2]> {
     ];
     let outs = [vr(f, "piston_force"), vr(f, "piston_target")];
     let mut res = Vec::new();
-    let mut t = t0;
     for k in 0..n {
-        let kk = (t * 1000.0).round() + k as f64 * 0.0;
+        let t = t0 + k as f64 * 0.001;
+        let kk = (t * 1000.0).round();
         i.set_real(
             &ins,
             &[
                 0.01 * (0.01 * kk).sin(),
                 0.02 * (0.013 * kk).cos(),
-                0.12 + 0.001 * (0.02 * kk).sin(),
+                0.125 + 0.001 * (0.02 * kk).sin(),
             ],
         )
         .unwrap();
         assert!(i.do_step(t, 0.001).unwrap());
-        t += 0.001;
         let mut o = [0.0; 2];
         i.get_real(&outs, &mut o).unwrap();
         res.push(o);
@@ -518,11 +531,21 @@ fn drive(i: &mut Instance, f: &Fmu, t0: f64, n: usize) -> Vec<[f64; 2]> {
     res
 }
 
+fn leveling_active(i: &mut Instance, f: &Fmu) -> bool {
+    let mut b = [false];
+    i.get_boolean(&[vr(f, "leveling_active")], &mut b).unwrap();
+    b[0]
+}
+
 #[test]
 fn fmu_state_round_trip_is_bit_identical_and_reset_restores_start() {
     let f = open();
-    let mut i = ready(&f, "st");
+    let mut i = ready_at(&f, "st", 0.4, -0.7);
     let first = drive(&mut i, &f, 0.0, 500);
+    assert!(
+        leveling_active(&mut i, &f),
+        "the law must be active in what is saved"
+    );
     let saved = i.save_state().unwrap();
     let a = drive(&mut i, &f, 0.5, 300);
     i.restore_state(&saved).unwrap();
@@ -533,12 +556,31 @@ fn fmu_state_round_trip_is_bit_identical_and_reset_restores_start() {
             .collect::<Vec<_>>()
     };
     assert_eq!(bits(&a), bits(&b));
-    // garbage and truncated states are refused and change nothing
-    assert!(i.restore_state(b"not a state").is_err());
-    assert!(i.restore_state(&saved[..saved.len() - 3]).is_err());
-    let mut bad = saved.clone();
-    bad[8] ^= 0xff;
-    assert!(i.restore_state(&bad).is_err());
+    let targets: Vec<f64> = a.iter().map(|o| o[1]).collect();
+    assert!(
+        targets.iter().any(|&x| (x - 0.125).abs() > 1e-4),
+        "the plane law moved the target off the mean length"
+    );
+    // garbage and truncated states are refused and change nothing: the instance goes on
+    // exactly as from the state it had before the refusals
+    let before = i.save_state().unwrap();
+    let mut bad_id = saved.clone();
+    bad_id[8] ^= 0xff; // the identifier's length prefix
+    let mut bad_model = saved.clone();
+    let k = saved.len() - 8 - 5; // inside the model's own section (before the checksum)
+    bad_model[k] ^= 0x10;
+    for garbage in [
+        b"not a state".to_vec(),
+        saved[..saved.len() - 3].to_vec(),
+        bad_id,
+        bad_model,
+    ] {
+        assert!(i.restore_state(&garbage).is_err());
+    }
+    let after_refusals = drive(&mut i, &f, 0.8, 200);
+    i.restore_state(&before).unwrap();
+    let from_before = drive(&mut i, &f, 0.8, 200);
+    assert_eq!(bits(&after_refusals), bits(&from_before));
     // reset: start values and time
     i.reset().unwrap();
     let mut x = [1.0];
@@ -582,24 +624,35 @@ fn fmu_state_round_trip_is_bit_identical_and_reset_restores_start() {
 #[test]
 fn instances_on_threads_match_sequential_results() {
     let f = open();
+    // each instance its own piston position: results that went to the wrong instance differ
+    let at = |k: usize| (0.1 * k as f64 - 0.8, 0.7 - 0.09 * k as f64);
     let seq: Vec<_> = (0..16)
         .map(|k| {
-            let mut i = ready(&f, &format!("seq{k}"));
-            i.set_real(&[vr(&f, "target_roll")], &[0.001 * k as f64])
-                .unwrap();
-            drive(&mut i, &f, 0.0, 300)
+            let (x, y) = at(k);
+            let mut i = ready_at(&f, &format!("seq{k}"), x, y);
+            let r = drive(&mut i, &f, 0.0, 300);
+            assert!(
+                leveling_active(&mut i, &f),
+                "instance {k} never left start-up"
+            );
+            r
         })
         .collect();
+    for a in 0..16 {
+        for b in a + 1..16 {
+            assert_ne!(
+                seq[a], seq[b],
+                "instances {a} and {b} gave the same results"
+            );
+        }
+    }
     let handles: Vec<_> = (0..16)
         .map(|k| {
             let f = Arc::clone(&f);
+            let (x, y) = at(k);
             // create on this thread, step and free on another
-            let mut i = ready(&f, &format!("par{k}"));
-            std::thread::spawn(move || {
-                i.set_real(&[vr(&f, "target_roll")], &[0.001 * k as f64])
-                    .unwrap();
-                drive(&mut i, &f, 0.0, 300)
-            })
+            let mut i = ready_at(&f, &format!("par{k}"), x, y);
+            std::thread::spawn(move || drive(&mut i, &f, 0.0, 300))
         })
         .collect();
     for (k, h) in handles.into_iter().enumerate() {

@@ -70,13 +70,35 @@ fn static_tilts_settle_at_the_exact_geometry() {
     }
 }
 
+/// On one plank of pitch 6 deg the robots stand tilted with it; a level payload needs the
+/// pistons (along the chassis normal n) to differ by n_x (x_i - x_j): front minus back
+/// = sin(6 deg) * 1.0 m = 0.1045 m, and left and right alike.
 #[test]
-fn plank_settles_level_in_pitch() {
+fn plank_settles_level_in_pitch_at_the_plank_geometry() {
     let s = Scenario::load("plank").unwrap();
+    let pitch = match &s.plant.terrain {
+        plant_ode::Terrain::Planks { planks } => planks[0].pitch_deg.to_radians(),
+        _ => unreachable!(),
+    };
+    let robots = s.robots().to_vec();
     let mut sim = Simulation::new(s, &library()).unwrap();
     assert_eq!(sim.run_until(20.0).unwrap(), None);
-    let pitch = sim.plant_outputs().payload_rpy.1.to_degrees();
-    assert!(pitch.abs() < 0.1, "payload pitch {pitch} deg");
+    let out = sim.plant_outputs();
+    let p = out.payload_rpy.1.to_degrees();
+    assert!(p.abs() < 0.1, "payload pitch {p} deg");
+    let len = |i: usize| out.robots[i].piston_length;
+    for i in 0..robots.len() {
+        for j in 0..robots.len() {
+            let want = pitch.sin() * (robots[i][0] - robots[j][0]);
+            let got = len(i) - len(j);
+            assert!(
+                (got - want).abs() < 2e-3,
+                "robots {} - {}: {got:.4} m, the plank says {want:.4} m",
+                i + 1,
+                j + 1
+            );
+        }
+    }
 }
 
 #[test]
@@ -166,5 +188,44 @@ fn jacobi_and_gauss_seidel_both_level_the_payload() {
         sim.run_until(15.0).unwrap();
         let (r, p, _) = sim.plant_outputs().payload_rpy;
         assert!(r.abs().max(p.abs()).to_degrees() < 0.05, "{ex:?}");
+    }
+}
+
+/// Rigid-body statics: standing level on flat ground, each piston carries its lever-rule share
+/// of the payload's weight plus its own plate and rod. The triangle (-0.5, 1), (-0.5, -1),
+/// (0.5, 0.5) under a payload centred at (0, 0) is statically determinate: sum F = W,
+/// sum F x = 0, sum F y = 0 give F = (W/8, 3W/8, W/2).
+#[test]
+fn steady_piston_forces_are_the_lever_rule_shares_of_the_weight() {
+    let s = Scenario::load("tilt-0-0").unwrap();
+    let g = s.plant.physics.gravity;
+    let w = s.plant.payload.mass * g;
+    let own = (s.plant.robot.plate_mass + s.plant.robot.rod_mass) * g;
+    // solve the 3 x 3 system independently of the expected numbers above
+    let r = s.robots().to_vec();
+    let m = nalgebra::Matrix3::new(
+        1.0, 1.0, 1.0, r[0][0], r[1][0], r[2][0], r[0][1], r[1][1], r[2][1],
+    );
+    let share = m.lu().solve(&nalgebra::Vector3::new(w, 0.0, 0.0)).unwrap();
+    assert!((share - nalgebra::Vector3::new(w / 8.0, 3.0 * w / 8.0, w / 2.0)).norm() < 1e-12);
+    let mut sim = Simulation::new(s, &library()).unwrap();
+    assert_eq!(sim.run_until(15.0).unwrap(), None);
+    // average over the last second
+    let mut mean = [0.0; 3];
+    let steps = 1000;
+    for _ in 0..steps {
+        sim.step().unwrap();
+        for (m, c) in mean.iter_mut().zip(sim.controller_outputs()) {
+            *m += c.force / steps as f64;
+        }
+    }
+    for i in 0..3 {
+        let want = share[i] + own;
+        assert!(
+            (mean[i] - want).abs() < 0.01 * w,
+            "robot {}: piston force {:.3} N, statics say {want:.3} N",
+            i + 1,
+            mean[i]
+        );
     }
 }

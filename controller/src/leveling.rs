@@ -383,13 +383,31 @@ mod tests {
             piston_length: 0.125,
             ..Default::default()
         };
+        // time accumulated as a master does (t += h): communication points drift off the
+        // sample grid by rounding, and every sample must still be hit exactly once
         let mut t = 0.001;
         for _ in 0..1000 {
             l.step(&cfg, t, 0.001, &inp);
-            t = (t * 1000.0 + 1.0).round() / 1000.0;
+            t += 0.001;
         }
-        // one second at 50 Hz
-        assert!((49..=51).contains(&l.updates), "{}", l.updates);
+        // one second from t = 0.001: the samples at 0.02, 0.04, ..., 1.00 s
+        assert_eq!(l.updates, 50);
+        // and a leveler whose start-up ends off the grid takes the next sample
+        let mut l = Leveler::new();
+        let start = LevelerInput {
+            piston_length: cfg.mean_length,
+            ..Default::default()
+        };
+        let mut t = 0.0;
+        for _ in 0..7 {
+            l.step(&cfg, t, 0.001, &start);
+            t += 0.001;
+        }
+        assert_eq!(l.phase, Phase::Leveling);
+        assert_eq!(
+            l.next_update, 0.02,
+            "first plane-law update at the next sample"
+        );
     }
 
     #[test]
@@ -432,23 +450,14 @@ mod tests {
             max_error: 0.01,
             ..Default::default()
         };
-        let (a, b) = (mk(0.5, 1.0), mk(-0.5, -1.0));
-        let (r, p) = (0.08, -0.06); // norm 0.1: scaled by 0.1
-        assert!(
-            (a.correction(r, p)
-                - 0.1
-                    * LevelerConfig {
-                        max_error: 0.0,
-                        ..a
-                    }
-                    .correction(r, p))
-            .abs()
-                < 1e-15
-        );
-        assert!(
-            (a.correction(r, p) + b.correction(r, p)).abs() < 1e-15,
-            "symmetric robots cancel"
-        );
+        // an asymmetric team: robots at (0.5, 1.0) and (-0.3, -0.2), gain 1, centroid 0
+        let (a, b) = (mk(0.5, 1.0), mk(-0.3, -0.2));
+        let (r, p) = (0.08, -0.06); // norm 0.1 > 0.01: both errors scaled by 0.1
+        // dL = gain (pitch x - roll y) with (roll, pitch) = (0.008, -0.006)
+        assert!((a.correction(r, p) - (-0.006 * 0.5 - 0.008 * 1.0)).abs() < 1e-15);
+        assert!((b.correction(r, p) - (-0.006 * -0.3 - 0.008 * -0.2)).abs() < 1e-15);
+        assert!((a.correction(r, p) - (-0.011)).abs() < 1e-15);
+        assert!((b.correction(r, p) - 0.0034).abs() < 1e-15);
         // below the limit: unchanged
         assert_eq!(
             a.correction(0.005, 0.0),

@@ -598,16 +598,26 @@ impl<M: Model> Instance<M> {
         let mut m = Writer::default();
         self.model.save(&mut m);
         w.bytes(&m.buf);
+        // a checksum over everything before it: a corrupted byte anywhere is refused
+        let sum = crate::bytes::fnv1a64(&w.buf);
+        w.u64(sum);
         w.buf
     }
 
     /// Restore a state from [`Instance::serialize`]'s bytes; all-or-nothing.
     pub fn deserialize(&mut self, bytes: &[u8]) -> Result<(), crate::Error> {
         use crate::Error::State as E;
-        if bytes.len() < 8 || &bytes[..8] != SERIAL_HEADER {
+        if bytes.len() < 16 || &bytes[..8] != SERIAL_HEADER {
             return Err(E("not a levelsim FMU state (bad header)".into()));
         }
-        let mut r = Reader::new(&bytes[8..]);
+        let (body, sum) = bytes.split_at(bytes.len() - 8);
+        let sum = u64::from_le_bytes(sum.try_into().expect("8 bytes"));
+        if crate::bytes::fnv1a64(body) != sum {
+            return Err(E(
+                "checksum mismatch: the state was truncated or corrupted".into()
+            ));
+        }
+        let mut r = Reader::new(&body[8..]);
         let id = r.str()?;
         if id != M::IDENTIFIER {
             return Err(E(format!("state of `{id}`, not of `{}`", M::IDENTIFIER)));

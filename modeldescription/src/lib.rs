@@ -244,12 +244,41 @@ pub struct CoSimulation {
     pub source_files: Option<SourceFiles>,
 }
 
-/// `<ModelExchange>` (only parsed; we do not export Model Exchange FMUs).
+/// `<ModelExchange>` (read and written back whole, so that a description passes through
+/// unchanged; we do not export Model Exchange FMUs ourselves).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ModelExchange {
     /// Library name.
     #[serde(rename = "@modelIdentifier")]
     pub model_identifier: String,
+    /// Needs an external tool.
+    #[serde(rename = "@needsExecutionTool", default)]
+    pub needs_execution_tool: bool,
+    /// `fmi2CompletedIntegratorStep` need not be called.
+    #[serde(rename = "@completedIntegratorStepNotNeeded", default)]
+    pub completed_integrator_step_not_needed: bool,
+    /// Only one instance per process.
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
+    pub can_be_instantiated_only_once_per_process: bool,
+    /// Does not use the importer's allocator.
+    #[serde(rename = "@canNotUseMemoryManagementFunctions", default)]
+    pub can_not_use_memory_management_functions: bool,
+    /// `fmi2GetFMUstate`/`fmi2SetFMUstate` work.
+    #[serde(rename = "@canGetAndSetFMUstate", default)]
+    pub can_get_and_set_fmu_state: bool,
+    /// `fmi2SerializeFMUstate` works.
+    #[serde(rename = "@canSerializeFMUstate", default)]
+    pub can_serialize_fmu_state: bool,
+    /// Directional derivatives available.
+    #[serde(rename = "@providesDirectionalDerivative", default)]
+    pub provides_directional_derivative: bool,
+    /// Source files, if shipped.
+    #[serde(
+        rename = "SourceFiles",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
+    pub source_files: Option<SourceFiles>,
 }
 
 /// `<SourceFiles>`.

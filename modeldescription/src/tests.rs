@@ -55,6 +55,93 @@ fn parses_vendor_file_and_ignores_annotations() {
     assert_eq!(en.items[1].name, "SteadyState");
 }
 
+/// Every attribute of an XML text: (element path with sibling indices, attribute, value).
+fn attributes(xml: &str) -> Vec<(String, String, String)> {
+    use quick_xml::events::Event;
+    let mut r = quick_xml::Reader::from_str(xml);
+    let mut path: Vec<String> = Vec::new();
+    // per depth: how many children of each name were seen
+    let mut seen: Vec<std::collections::HashMap<String, usize>> = vec![Default::default()];
+    let mut out = Vec::new();
+    loop {
+        let ev = r.read_event().unwrap();
+        let (e, empty) = match &ev {
+            Event::Start(e) => (e, false),
+            Event::Empty(e) => (e, true),
+            Event::End(_) => {
+                path.pop();
+                seen.pop();
+                continue;
+            }
+            Event::Eof => break,
+            _ => continue,
+        };
+        let name = e.name().0.to_string();
+        let k = seen.last_mut().unwrap().entry(name.clone()).or_insert(0);
+        path.push(format!("{name}[{k}]"));
+        *k += 1;
+        for a in e.attributes() {
+            let a = a.unwrap();
+            out.push((
+                path.join("/"),
+                a.key.0.to_string(),
+                a.normalized_value(quick_xml::XmlVersion::Explicit1_0)
+                    .unwrap()
+                    .into_owned(),
+            ));
+        }
+        if empty {
+            path.pop();
+        } else {
+            seen.push(Default::default());
+        }
+    }
+    out
+}
+
+/// Equal as FMI values: numbers numerically (`0.0` = `0`, `1e-06` = `1.0e-6`), else as text.
+fn same_value(a: &str, b: &str) -> bool {
+    match (a.parse::<f64>(), b.parse::<f64>()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+/// What the crate deliberately does not model: vendor annotations and unknown attributes.
+const NOT_MODELLED: &[&str] = &[
+    "VendorAnnotations",
+    "/Annotations[",
+    "vendorSpecific",
+    "unknownExtra",
+];
+
+#[test]
+fn writing_keeps_every_attribute_of_the_source() {
+    for (name, src) in [("bouncing_ball", BALL), ("vendor_mixed", VENDOR)] {
+        let xml = ModelDescription::from_xml(src).unwrap().to_xml().unwrap();
+        let written = attributes(&xml);
+        let mut checked = 0;
+        for (path, attr, value) in attributes(src) {
+            if NOT_MODELLED.iter().any(|n| path.contains(n) || attr == *n) {
+                continue;
+            }
+            let got = written
+                .iter()
+                .find(|(p, a, _)| *p == path && *a == attr)
+                .unwrap_or_else(|| {
+                    panic!("{name}: {path} @{attr}=\"{value}\" was dropped:\n{xml}")
+                });
+            assert!(
+                same_value(&got.2, &value),
+                "{name}: {path} @{attr}: wrote \"{}\", source has \"{value}\"",
+                got.2
+            );
+            checked += 1;
+        }
+        assert!(checked > 40, "{name}: only {checked} attributes compared");
+    }
+}
+
 #[test]
 fn round_trip_is_lossless() {
     for src in [BALL, VENDOR] {
@@ -138,19 +225,32 @@ fn arbitrary_bytes_never_panic() {
     // A small deterministic fuzz pass (the proptest/cargo-fuzz harness lives in `tests/`).
     let mut seed: u64 = 0x9E3779B97F4A7C15;
     let base = BALL.as_bytes();
+    assert!(BALL.is_ascii());
+    let (mut accepted, mut refused) = (0, 0);
     for _ in 0..2000 {
         let mut bytes = base.to_vec();
-        for _ in 0..8 {
+        for _ in 0..1 + seed % 8 {
             seed ^= seed << 13;
             seed ^= seed >> 7;
             seed ^= seed << 17;
             let pos = (seed as usize) % bytes.len();
-            bytes[pos] = (seed >> 32) as u8;
+            // replacements stay text (ASCII from XML's own alphabet), so every mutant reaches
+            // the parser instead of failing UTF-8 decoding
+            const ALPHABET: &[u8] = b"<>/=\"' &;#?!-_.:09azAZ\n";
+            bytes[pos] = ALPHABET[((seed >> 32) as usize) % ALPHABET.len()];
         }
-        if let Ok(s) = std::str::from_utf8(&bytes) {
-            let _ = ModelDescription::from_xml(s);
+        let text = std::str::from_utf8(&bytes).expect("mutants are text");
+        match ModelDescription::from_xml(text) {
+            Ok(_) => accepted += 1,
+            Err(_) => refused += 1,
         }
         let cut = (seed as usize) % base.len();
         let _ = ModelDescription::from_xml(&BALL[..BALL.floor_char_boundary(cut)]);
     }
+    // all 2000 reached the parser, and the mutations were not all harmless or all fatal
+    assert_eq!(accepted + refused, 2000);
+    assert!(
+        refused > 100 && accepted > 10,
+        "{accepted} accepted, {refused} refused"
+    );
 }

@@ -517,6 +517,49 @@ impl Ode {
         }
     }
 
+    /// Make every body's quaternion a fixed point of ODE's own normalisation, so that
+    /// `dBodySetQuaternion` (which normalises again) gives back exactly the numbers it is
+    /// given: a saved state then restores bit for bit. ODE normalises after every step, but
+    /// that is not idempotent in the last bit (`q / |q|` of a unit `q` can move it by an ulp,
+    /// and again). Each body's quaternion is nudged by single ulps (components in turn, towards
+    /// `|q| = 1`) until setting it reads back the same bits; ODE itself is the judge. Returns
+    /// how many bodies did not settle within `max_rounds` (they keep ODE's own value).
+    pub fn canonicalize_quaternions(&mut self, max_rounds: usize) -> usize {
+        let mut unsettled = 0;
+        for body in &self.bodies {
+            // SAFETY: body alive; ODE returns a pointer to its 4 dReals, read before each set.
+            unsafe {
+                let id = body.0;
+                let get = || {
+                    let p = sys::dBodyGetQuaternion(id);
+                    [*p, *p.add(1), *p.add(2), *p.add(3)]
+                };
+                let mut q: sys::dQuaternion = get();
+                let mut settled = false;
+                for round in 0..max_rounds {
+                    sys::dBodySetQuaternion(id, q.as_ptr());
+                    let back = get();
+                    if (0..4).all(|k| back[k].to_bits() == q[k].to_bits()) {
+                        settled = true;
+                        break;
+                    }
+                    let norm2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+                    let k = round % 4;
+                    if q[k] != 0.0 {
+                        // one ulp of |q_k| towards |q| = 1
+                        q[k] = if (norm2 > 1.0) == (q[k] > 0.0) {
+                            q[k].next_down()
+                        } else {
+                            q[k].next_up()
+                        };
+                    }
+                }
+                unsettled += usize::from(!settled);
+            }
+        }
+        unsettled
+    }
+
     /// QuickStep's random seed (part of the state for bit-identical restores).
     #[allow(clippy::unnecessary_cast)] // c_ulong is not u64 on every platform
     pub fn seed(&self) -> u64 {

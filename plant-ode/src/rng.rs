@@ -39,6 +39,15 @@ mod tests {
             mean.abs() < 0.03 && (var - 1.0).abs() < 0.05,
             "{mean} {var}"
         );
-        assert_eq!(Rng(7).next_u64(), Rng(7).next_u64());
+    }
+
+    #[test]
+    fn splitmix64_known_answers() {
+        // the reference sequence of SplitMix64 from state 0 (Vigna's splitmix64.c)
+        let mut r = Rng(0);
+        assert_eq!(r.next_u64(), 0xe220_a839_7b1d_cdaf);
+        assert_eq!(r.next_u64(), 0x6e78_9e6a_a1b9_65f4);
+        assert_eq!(r.next_u64(), 0x06c4_5d18_8009_454f);
+        assert_eq!(r.next_u64(), 0xf88b_b8a8_724c_81ec);
     }
 }

@@ -392,6 +392,8 @@ impl Plant {
         for _ in 0..n as u64 {
             self.apply_inputs();
             self.ode.step();
+            // keep the state restorable bit for bit (see `Ode::canonicalize_quaternions`)
+            self.ode.canonicalize_quaternions(32);
             self.steps += 1;
             self.time = self.steps as f64 * h;
             if self.steps.is_multiple_of(self.imu_every) {

@@ -183,15 +183,25 @@ fn drive(seconds: f64, v: f64) -> Vec<(f64, f64)> {
         trace.push(plant.imu());
         if k % 100 == 0 {
             for i in 0..3 {
+                // wheel centres one radius (0.05 m) above the ground: sunk by at most 2 mm,
+                // and, once dropped onto the ground (1 s), at least three of four wheels touching
+                // (within 1 cm)
+                let mut touching = 0;
                 for w in plant.wheel_positions(i) {
-                    let g = plant.ground().height(w[0], w[1]);
+                    let gap = w[2] - plant.ground().height(w[0], w[1]) - 0.05;
                     assert!(
-                        w[2] > g + 0.02,
-                        "robot {i} wheel sank to {} m above ground at t = {}",
-                        w[2] - g,
+                        gap > -0.002,
+                        "robot {i} wheel sank {} mm into the ground at t = {}",
+                        -gap * 1e3,
                         plant.time()
                     );
+                    touching += (gap < 0.01) as usize;
                 }
+                assert!(
+                    plant.time() < 1.0 || touching >= 3,
+                    "robot {i} has {touching} wheels on the ground at t = {}",
+                    plant.time()
+                );
             }
         }
     }
@@ -229,15 +239,16 @@ fn same_seed_gives_bit_identical_sensor_traces() {
 
 #[test]
 fn png_heightmap_terrain_is_read_like_gazebo() {
-    // a 5 x 3 grayscale ramp: black at x = -1, white at x = +1; row 0 is the +y edge
+    // a 5 x 3 grayscale image, 50 gray levels per column (x) plus 20 per row: row 0 must be
+    // the +y edge (as Gazebo reads a heightmap image), column 0 the -x edge
     let d = std::env::temp_dir().join(format!("levelsim-png-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     let path = d.join("ramp.png");
     let (w, h) = (5u32, 3u32);
     let mut px = Vec::new();
-    for _y in 0..h {
+    for row in 0..h {
         for x in 0..w {
-            px.push((x * 255 / (w - 1)) as u8);
+            px.push((50 * x + 20 * row) as u8);
         }
     }
     let f = std::fs::File::create(&path).unwrap();
@@ -254,10 +265,17 @@ fn png_heightmap_terrain_is_read_like_gazebo() {
         center_y: 0.0,
     };
     let g = t.ground(Some(&d)).unwrap();
-    assert!((g.height(-1.0, 0.0) - 0.0).abs() < 1e-12);
-    assert!((g.height(1.0, 0.0) - 0.2).abs() < 1e-12);
-    // gray 127 of 255 in the middle column
-    assert!((g.height(0.0, 0.3) - 0.2 * 127.0 / 255.0).abs() < 1e-12);
+    let gray = |v: f64| 0.2 * v / 255.0;
+    // corners: row 0 at y = +0.5, row 2 at y = -0.5; column 0 at x = -1, column 4 at x = +1
+    assert!((g.height(-1.0, 0.5) - gray(0.0)).abs() < 1e-12);
+    assert!((g.height(1.0, 0.5) - gray(200.0)).abs() < 1e-12);
+    assert!((g.height(-1.0, -0.5) - gray(40.0)).abs() < 1e-12);
+    assert!((g.height(1.0, -0.5) - gray(240.0)).abs() < 1e-12);
+    // the middle row and column
+    assert!((g.height(0.0, 0.0) - gray(120.0)).abs() < 1e-12);
+    // between grid points (x = -0.75, y = 0.25: the middle of the first cell), on this
+    // planar image any interpolation gives the mean of the cell's corners 0, 50, 20, 70
+    assert!((g.height(-0.75, 0.25) - gray(35.0)).abs() < 1e-12);
     // and a missing file is an error naming it
     let bad = Terrain::Png {
         path: "nope.png".into(),
@@ -289,4 +307,46 @@ fn imu_is_sampled_at_its_rate_and_held_between_samples() {
         }
     }
     assert!(changes > 50, "only {changes} of 150 samples changed");
+}
+
+/// A saved `PlantState` restores bit for bit: read back at once it is the same state, and
+/// the world continues from it exactly as it did the first time (ODE's quaternion
+/// renormalisation on `dBodySetQuaternion` is made idempotent by the plant).
+#[test]
+fn plant_state_restores_bit_for_bit() {
+    let mut plant = Plant::new(config(procedural()), None).unwrap();
+    let drive = |p: &mut Plant, steps: usize| -> Vec<u64> {
+        let mut bits = Vec::new();
+        for _ in 0..steps {
+            for i in 0..3 {
+                p.set_inputs(i, 25.0 + i as f64, 0.05, 0.01 * i as f64);
+            }
+            p.step(0.001).unwrap();
+            let st = p.save();
+            bits.extend(st.bodies.iter().flatten().map(|x| x.to_bits()));
+        }
+        bits
+    };
+    drive(&mut plant, 500);
+    let saved = plant.save();
+    plant.restore(&saved).unwrap();
+    assert_eq!(plant.save(), saved, "read back at once: the same state");
+    let first = drive(&mut plant, 300);
+    plant.restore(&saved).unwrap();
+    let again = drive(&mut plant, 300);
+    assert!(
+        first == again,
+        "the continuation from a restored state differs"
+    );
+    // and into a second world built from the same configuration
+    let mut other = Plant::new(config(procedural()), None).unwrap();
+    other.restore(&saved).unwrap();
+    assert!(
+        drive(&mut other, 300) == first,
+        "a fresh world restored from the state differs"
+    );
+    // a state of another plant is refused
+    let mut wrong = saved.clone();
+    wrong.bodies.pop();
+    assert!(other.restore(&wrong).is_err());
 }

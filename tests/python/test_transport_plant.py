@@ -73,7 +73,11 @@ def test_the_fmu_loads_with_the_system_libode_hidden(plant_fmu):
             if os.path.exists(p)]
     real = [os.path.realpath(p) for p in libs]
     if not shutil.which("unshare") or os.geteuid() != 0:
-        pytest.skip("needs root and unshare to hide the system libraries in a mount namespace")
+        why = "needs root and unshare (util-linux) to hide the system libraries in a mount namespace"
+        if os.environ.get("CI"):
+            pytest.fail(why + "; CI runs as root with util-linux installed by scripts/setup")
+        pytest.skip(why)
+    assert real, "the system libode/libccd are installed (libode-dev): there is something to hide"
     hide = " && ".join(f"mount --bind /dev/null {p}" for p in real)
     script = f"{hide} && exec \"$@\""
     r = run_loader(plant_fmu, wrap=["unshare", "-m", "sh", "-c", script, "sh"])

@@ -418,19 +418,85 @@ mod tests {
             startup_tolerance: 0.003,
             max_error: 0.004,
         };
-        a.leveler.target = 0.11;
-        a.leveler.phase = Phase::Leveling;
-        a.pid.integral = 3.5;
+        a.leveler = Leveler {
+            target: 0.11,
+            phase: Phase::Leveling,
+            saturated: true,
+            next_update: 1.23,
+            leveling_since: 0.456,
+            updates: 77,
+        };
+        a.pid = Pid {
+            kp: 111.0,
+            ki: 22.0,
+            kd: 3.3,
+            force_max: 44.0,
+            force_bias: -5.5,
+            integral: 3.5,
+            saturated: true,
+        };
+        // every field differs from a fresh model's, so a field the state drops shows
+        let fresh = PayloadLeveler::new(&(), &table).unwrap();
+        let fl = |l: &Leveler| {
+            [
+                l.target.to_bits(),
+                l.phase as u64,
+                l.saturated as u64,
+                l.next_update.to_bits(),
+                l.leveling_since.to_bits(),
+                l.updates,
+            ]
+        };
+        let fp = |p: &Pid| {
+            [
+                p.kp.to_bits(),
+                p.ki.to_bits(),
+                p.kd.to_bits(),
+                p.force_max.to_bits(),
+                p.force_bias.to_bits(),
+                p.integral.to_bits(),
+                p.saturated as u64,
+            ]
+        };
+        let fc = |c: &LevelerConfig| {
+            [
+                c.robot_x,
+                c.robot_y,
+                c.centroid_x,
+                c.centroid_y,
+                c.stroke,
+                c.mean_length,
+                c.gain,
+                c.update_period,
+                c.mode.code() as f64,
+                c.startup_rate,
+                c.startup_tolerance,
+                c.max_error,
+            ]
+            .map(f64::to_bits)
+        };
+        for (k, (x, y)) in fl(&a.leveler).iter().zip(fl(&fresh.leveler)).enumerate() {
+            assert_ne!(*x, y, "leveler field {k} is at its default");
+        }
+        for (k, (x, y)) in fp(&a.pid).iter().zip(fp(&fresh.pid)).enumerate() {
+            assert_ne!(*x, y, "pid field {k} is at its default");
+        }
+        for (k, (x, y)) in fc(&a.cfg).iter().zip(fc(&fresh.cfg)).enumerate() {
+            assert_ne!(*x, y, "config field {k} is at its default");
+        }
         let mut w = Writer::default();
         a.save(&mut w);
         let mut b = PayloadLeveler::new(&(), &table).unwrap();
         let mut r = Reader::new(&w.buf);
         b.restore(&mut r).unwrap();
         assert!(r.at_end(), "restore left bytes unread");
-        assert_eq!(a.cfg, b.cfg);
-        assert_eq!(a.leveler.target, b.leveler.target);
-        assert_eq!(a.leveler.phase, b.leveler.phase);
-        assert_eq!(a.pid, b.pid);
+        assert_eq!(fc(&a.cfg), fc(&b.cfg));
+        assert_eq!(fl(&a.leveler), fl(&b.leveler));
+        assert_eq!(fp(&a.pid), fp(&b.pid));
+        // and saving the restored model gives the same bytes
+        let mut w2 = Writer::default();
+        b.save(&mut w2);
+        assert_eq!(w.buf, w2.buf);
     }
 
     #[test]
