@@ -207,7 +207,7 @@ fn description_of_the_toy_is_valid() {
             .unwrap_or_else(|| panic!("no {start} in\n{xml}"));
         let j = xml[i..]
             .find("</ScalarVariable>")
-            .map_or_else(|| xml[i..].find("/>").unwrap() + 2, |j| j);
+            .unwrap_or_else(|| xml[i..].find("/>").unwrap() + 2);
         xml[i..i + j].to_string()
     };
     for want in [

@@ -384,26 +384,42 @@ mod tests {
             ..Default::default()
         };
         // time accumulated as a master does (t += h): communication points drift off the
-        // sample grid by rounding, and every sample must still be hit exactly once
+        // sample grid by rounding, and every sample must still be taken at its own step
         let mut t = 0.001;
-        for _ in 0..1000 {
+        let mut at = Vec::new();
+        for k in 1..=20_000 {
+            let before = l.updates;
             l.step(&cfg, t, 0.001, &inp);
+            if l.updates > before {
+                at.push(k);
+            }
             t += 0.001;
         }
-        // one second from t = 0.001: the samples at 0.02, 0.04, ..., 1.00 s
-        assert_eq!(l.updates, 50);
-        // and a leveler whose start-up ends off the grid takes the next sample
-        let mut l = Leveler::new();
-        let start = LevelerInput {
-            piston_length: cfg.mean_length,
-            ..Default::default()
+        // 20 s from t = 0.001 (long enough for the drift to matter: in about 600 of these
+        // samples the accumulated time lies a hair below the sample time): the samples at
+        // 0.02, 0.04, ..., 20.00 s, each at the step that starts there (step k starts at k ms)
+        assert_eq!(l.updates, 1000);
+        assert_eq!(at, (1..=1000).map(|j| 20 * j).collect::<Vec<_>>());
+        // and a leveler whose start-up ends a hair after a sample time (t accumulated to
+        // 0.020000000000000004) takes that sample, not the one after
+        // (a fast ramp reaches the mean at once; the piston arrives at step 19)
+        let cfg = LevelerConfig {
+            startup_rate: 100.0,
+            ..cfg
         };
+        let mut l = Leveler::new();
         let mut t = 0.0;
-        for _ in 0..7 {
-            l.step(&cfg, t, 0.001, &start);
+        for k in 0..20 {
+            let off = if k == 19 { 0.0 } else { 0.01 };
+            let inp = LevelerInput {
+                piston_length: cfg.mean_length + off,
+                ..Default::default()
+            };
+            l.step(&cfg, t, 0.001, &inp);
+            assert_eq!(l.phase == Phase::Leveling, k == 19, "step {k}");
             t += 0.001;
         }
-        assert_eq!(l.phase, Phase::Leveling);
+        assert!(t > 0.02, "the accumulated time is past the sample: {t}");
         assert_eq!(
             l.next_update, 0.02,
             "first plane-law update at the next sample"

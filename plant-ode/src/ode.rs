@@ -436,6 +436,18 @@ impl Ode {
         }
     }
 
+    /// Slider joint stops `[lo, hi]` [m] (`lo = hi` locks the joint there).
+    pub fn set_slider_stops(&mut self, j: JointId, lo: f64, hi: f64) {
+        // SAFETY: joint alive and a slider (our own construction).
+        unsafe {
+            let id = self.joints[j.0].0;
+            // ODE ignores stops with lo > hi: set them in an order that never passes through it
+            sys::dJointSetSliderParam(id, sys::dParamHiStop as c_int, hi.max(lo));
+            sys::dJointSetSliderParam(id, sys::dParamLoStop as c_int, lo);
+            sys::dJointSetSliderParam(id, sys::dParamHiStop as c_int, hi);
+        }
+    }
+
     /// Slider velocity motor: target speed [m/s], max force [N].
     pub fn set_slider_motor(&mut self, j: JointId, vel: f64, fmax: f64) {
         // SAFETY: joint alive and a slider.

@@ -19,6 +19,8 @@ pub struct PlantState {
     pub bodies: Vec<[f64; 13]>,
     /// Per robot: piston force [N], v [m/s], omega [rad/s].
     pub inputs: Vec<[f64; 3]>,
+    /// Per robot: the length a stuck piston is locked at [m], if it is.
+    pub locked: Vec<Option<f64>>,
     /// Surface pairs in contact at the last step.
     pub touching: Vec<(usize, usize)>,
 }

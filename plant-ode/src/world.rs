@@ -61,6 +61,8 @@ struct Robot {
     force: f64,
     v: f64,
     omega: f64,
+    /// Length [m] at which a stuck piston is locked (`faults.stuck_piston`), once it is.
+    locked: Option<f64>,
 }
 
 const TERRAIN: u64 = 1;
@@ -243,6 +245,7 @@ impl Plant {
                 force: 0.0,
                 v: 0.0,
                 omega: 0.0,
+                locked: None,
             });
         }
         let pz = plate_top_max + 0.002 + cfg.payload.size[2] / 2.0;
@@ -339,7 +342,12 @@ impl Plant {
                 .as_ref()
                 .is_some_and(|s| s.robot == i + 1 && self.time >= s.at);
             if stuck {
-                // a jammed actuator: holds against any load
+                // a jammed actuator: locked where it stuck (both joint stops there, so the
+                // joint's error correction holds it; a zero-speed motor alone creeps under load)
+                if self.robots[i].locked.is_none() {
+                    self.robots[i].locked = Some(len);
+                    self.ode.set_slider_stops(slider, len, len);
+                }
                 self.ode.set_slider_motor(slider, 0.0, 1e5);
             } else {
                 let at_end = (len >= stroke - 1e-4 && force > 0.0) || (len <= 1e-4 && force < 0.0);
@@ -554,6 +562,7 @@ impl Plant {
                 .iter()
                 .map(|r| [r.force, r.v, r.omega])
                 .collect(),
+            locked: self.robots.iter().map(|r| r.locked).collect(),
             touching: self.ode.touching.clone(),
         }
     }
@@ -577,10 +586,21 @@ impl Plant {
         for (b, s) in st.bodies.iter().enumerate() {
             self.ode.set_body_state(BodyId(b), s);
         }
-        for (rb, [f, v, w]) in self.robots.iter_mut().zip(&st.inputs) {
+        if st.locked.len() != self.robots.len() {
+            return Err(PlantError::State(format!(
+                "{} locked lengths, this plant has {} robots",
+                st.locked.len(),
+                self.robots.len()
+            )));
+        }
+        let stroke = self.cfg.robot.stroke;
+        for ((rb, [f, v, w]), locked) in self.robots.iter_mut().zip(&st.inputs).zip(&st.locked) {
             rb.force = *f;
             rb.v = *v;
             rb.omega = *w;
+            rb.locked = *locked;
+            let (lo, hi) = locked.map_or((0.0, stroke), |l| (l, l));
+            self.ode.set_slider_stops(rb.slider, lo, hi);
         }
         self.steps = st.steps;
         self.time = st.steps as f64 * self.cfg.physics.step;

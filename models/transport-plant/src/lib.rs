@@ -422,6 +422,9 @@ fn write_state(st: &PlantState, w: &mut Writer) {
             w.f64(*x);
         }
     }
+    for l in &st.locked {
+        w.f64(l.unwrap_or(f64::NAN));
+    }
     w.u64(st.touching.len() as u64);
     for &(a, b) in &st.touching {
         w.u64(a as u64);
@@ -456,6 +459,11 @@ fn read_state(r: &mut Reader<'_>, robots: usize) -> Result<PlantState, Error> {
     for _ in 0..robots {
         inputs.push([r.f64()?, r.f64()?, r.f64()?]);
     }
+    let mut locked = Vec::with_capacity(robots);
+    for _ in 0..robots {
+        let l = r.f64()?;
+        locked.push((!l.is_nan()).then_some(l));
+    }
     let nt = r.u64()? as usize;
     let mut touching = Vec::new();
     for _ in 0..nt.min(1 << 16) {
@@ -469,6 +477,7 @@ fn read_state(r: &mut Reader<'_>, robots: usize) -> Result<PlantState, Error> {
         ode_seed,
         bodies,
         inputs,
+        locked,
         touching,
     })
 }
