@@ -555,7 +555,7 @@ fn fmu_state_round_trip_is_bit_identical_and_reset_restores_start() {
             .flat_map(|x| x.map(f64::to_bits))
             .collect::<Vec<_>>()
     };
-    assert_eq!(bits(&a), bits(&b));
+    assert!(bits(&a) == bits(&b), "restored run differs");
     let targets: Vec<f64> = a.iter().map(|o| o[1]).collect();
     assert!(
         targets.iter().any(|&x| (x - 0.125).abs() > 1e-4),
@@ -580,7 +580,10 @@ fn fmu_state_round_trip_is_bit_identical_and_reset_restores_start() {
     let after_refusals = drive(&mut i, &f, 0.8, 200);
     i.restore_state(&before).unwrap();
     let from_before = drive(&mut i, &f, 0.8, 200);
-    assert_eq!(bits(&after_refusals), bits(&from_before));
+    assert!(
+        bits(&after_refusals) == bits(&from_before),
+        "a refused restore changed the instance"
+    );
     // reset: start values and time
     i.reset().unwrap();
     let mut x = [1.0];
@@ -588,9 +591,14 @@ fn fmu_state_round_trip_is_bit_identical_and_reset_restores_start() {
     i.enter_initialization_mode().unwrap();
     i.get_real(&[vr(&f, "payload_roll")], &mut x).unwrap();
     assert_eq!(x[0], 0.0);
+    // parameters are back at their start values too
+    i.get_real(&[vr(&f, "robot_x")], &mut x).unwrap();
+    assert_eq!(x[0], 0.0);
+    i.set_real(&[vr(&f, "robot_x"), vr(&f, "robot_y")], &[0.4, -0.7])
+        .unwrap();
     i.exit_initialization_mode().unwrap();
     let again = drive(&mut i, &f, 0.0, 500);
-    assert_eq!(bits(&first), bits(&again));
+    assert!(bits(&first) == bits(&again), "after reset the run differs");
     // FMU state pointers: NULL and foreign ones are refused
     let c = i.raw();
     let api = f.api;
