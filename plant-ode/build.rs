@@ -17,6 +17,7 @@ fn main() {
         println!("cargo:rerun-if-env-changed={v}");
     }
     println!("cargo:rerun-if-changed=wrapper.h");
+    println!("cargo:rerun-if-changed=src/ode_guard.c");
 
     let mut clang_args: Vec<String> = Vec::new();
     let mut defines: Vec<String> = Vec::new();
@@ -60,6 +61,21 @@ fn main() {
     if defines.len() > 1 {
         panic!("conflicting ODE precision defines: {defines:?}");
     }
+
+    // ODE's error handlers (see src/ode_guard.c), with the same include paths and defines
+    let mut cc = cc::Build::new();
+    cc.file("src/ode_guard.c").warnings(true);
+    for a in &clang_args {
+        if let Some(inc) = a.strip_prefix("-I") {
+            cc.include(inc);
+        } else if let Some(d) = a.strip_prefix("-D") {
+            match d.split_once('=') {
+                Some((k, v)) => cc.define(k, Some(v)),
+                None => cc.define(d, None),
+            };
+        }
+    }
+    cc.compile("levelsim_ode_guard");
 
     let bindings = bindgen::Builder::default()
         .header("wrapper.h")

@@ -183,9 +183,13 @@ fn injected_faults_degrade_leveling_gracefully() {
         let dir = d.path().join(name);
         let m = run(s, &opts(&dir)).unwrap();
         assert_eq!(m.fault, None, "{name}");
-        assert!(m.tilt_max_deg < 2.0, "{name}: max tilt {}", m.tilt_max_deg);
         assert!(
-            m.tilt_rms_deg >= clean.tilt_rms_deg * 0.99,
+            m.tilt_max_deg.unwrap() < 2.0,
+            "{name}: max tilt {}",
+            m.tilt_max_deg.unwrap()
+        );
+        assert!(
+            m.tilt_rms_deg.unwrap() >= clean.tilt_rms_deg.unwrap() * 0.99,
             "{name}: a fault cannot improve leveling"
         );
         // and the fault did what it says

@@ -147,13 +147,21 @@ fn heightmap_meets_its_goals_and_beats_the_baseline() {
     .unwrap();
     assert_eq!(m.fault, None);
     assert!(m.distance_m > 5.0, "the team moved only {} m", m.distance_m);
-    assert!(m.tilt_rms_deg <= 0.15, "rms {}", m.tilt_rms_deg);
-    assert!(m.tilt_max_deg <= 0.5, "max {}", m.tilt_max_deg);
     assert!(
-        u.tilt_rms_deg >= 10.0 * m.tilt_rms_deg,
+        m.tilt_rms_deg.unwrap() <= 0.15,
+        "rms {}",
+        m.tilt_rms_deg.unwrap()
+    );
+    assert!(
+        m.tilt_max_deg.unwrap() <= 0.5,
+        "max {}",
+        m.tilt_max_deg.unwrap()
+    );
+    assert!(
+        u.tilt_rms_deg.unwrap() >= 10.0 * m.tilt_rms_deg.unwrap(),
         "baseline {} vs {}",
-        u.tilt_rms_deg,
-        m.tilt_rms_deg
+        u.tilt_rms_deg.unwrap(),
+        m.tilt_rms_deg.unwrap()
     );
     assert_eq!(m.saturated_s, 0.0);
 }

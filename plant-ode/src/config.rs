@@ -199,73 +199,169 @@ pub struct PlantConfig {
     /// Injected faults.
     #[serde(default)]
     pub faults: FaultSpec,
+    /// Bounds on what the configuration makes (raise them in `[limits]` if you mean it).
+    #[serde(default)]
+    pub limits: Limits,
+}
+
+/// Bounds on the quantities a configuration derives from several fields, so that no value
+/// that passes the per-field checks can allocate without bound or run for ever.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Limits {
+    /// Heightfield grid points (procedural: (size_x / cell + 1) (size_y / cell + 1); PNG:
+    /// pixels). About 24 bytes each (our grid and ODE's copy).
+    pub terrain_cells: u64,
+    /// Robots.
+    pub robots: usize,
+    /// Physics steps of one run (duration / physics.step).
+    pub physics_steps: u64,
+    /// Output rows of one run (duration / step).
+    pub output_rows: u64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            terrain_cells: 4_000_000,
+            robots: 256,
+            physics_steps: 2_000_000_000,
+            output_rows: 50_000_000,
+        }
+    }
+}
+
+/// `value` [unit] must lie in `[min, max]`, written so that NaN fails; a non-zero subnormal
+/// is refused too (it means 0, or a typo). The message names the field, the value and the
+/// range, and starts with `field: ` (the scenario reader finds the line from that).
+pub fn check_range(field: &str, value: f64, min: f64, max: f64, unit: &str) -> Result<(), String> {
+    let u = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    };
+    // `contains` is false for NaN (and for an empty range)
+    if !(min..=max).contains(&value) {
+        return Err(format!("{field}: {value}{u} must be in [{min}, {max}]"));
+    }
+    if value != 0.0 && value.is_subnormal() {
+        return Err(format!(
+            "{field}: {value:e}{u} is subnormal (below {:e}); write 0 if you mean 0",
+            f64::MIN_POSITIVE
+        ));
+    }
+    Ok(())
 }
 
 impl PlantConfig {
-    /// Check the values; errors name the field.
+    /// Check every value and what they make together; errors name the field, the value and
+    /// the valid range.
     pub fn validate(&self) -> Result<(), PlantError> {
-        let bad = |f: &str, m: String| Err(PlantError::Config(format!("{f}: {m}")));
-        if self.robots.len() < 3 {
-            return bad(
-                "robots",
-                format!(
-                    "{} robots; at least 3 are needed to carry a plate",
-                    self.robots.len()
-                ),
-            );
-        }
-        let pts: Vec<(f64, f64)> = self.robots.iter().map(|p| (p[0], p[1])).collect();
-        if !controller::Envelope::controllable(&pts) {
-            return bad(
-                "robots",
-                "all robots lie on one line: roll or pitch cannot be controlled".into(),
-            );
-        }
-        let [sx, sy, _] = self.payload.size;
-        for (i, p) in self.robots.iter().enumerate() {
-            if p[0].abs() > sx / 2.0 || p[1].abs() > sy / 2.0 {
-                return bad(
-                    &format!("robots[{i}]"),
-                    format!(
-                        "({}, {}) m lies outside the payload ({sx} x {sy} m)",
-                        p[0], p[1]
-                    ),
-                );
-            }
-        }
-        if self.payload.mass <= 0.0 {
-            return bad(
-                "payload.mass",
-                format!("{} kg must be > 0", self.payload.mass),
-            );
-        }
-        if self.robot.mass <= 0.0 || self.robot.stroke <= 0.0 || self.robot.piston_max_speed <= 0.0
-        {
-            return bad(
-                "robot",
-                "mass, stroke and piston_max_speed must be > 0".into(),
-            );
-        }
-        if !(0.0..=self.robot.stroke).contains(&self.initial_length) {
-            return bad(
-                "initial_length",
-                format!("{} m must lie in [0, stroke]", self.initial_length),
-            );
-        }
-        if !(self.physics.step > 0.0 && self.physics.step <= 0.01) {
-            return bad(
-                "physics.step",
-                format!("{} s must be in (0, 0.01]", self.physics.step),
-            );
-        }
-        if self.physics.iterations < 1 {
-            return bad(
-                "physics.iterations",
-                format!("{} must be >= 1", self.physics.iterations),
-            );
-        }
+        self.check().map_err(PlantError::Config)
+    }
+
+    fn check(&self) -> Result<(), String> {
+        let r = check_range;
         let n = self.robots.len();
-        for (f, r) in [
+        if n < 3 {
+            return Err(format!(
+                "robots: {n} robots; at least 3 are needed to carry a plate"
+            ));
+        }
+        if n > self.limits.robots {
+            return Err(format!(
+                "robots: {n} robots exceed limits.robots = {}; raise it in [limits] if you mean it",
+                self.limits.robots
+            ));
+        }
+        // robot geometry and actuators (paper Table 1 scale: cm to m, kg to tens of kg)
+        let rb = &self.robot;
+        for (k, x) in rb.chassis.iter().enumerate() {
+            r(&format!("robot.chassis[{k}]"), *x, 0.01, 10.0, "m")?;
+        }
+        r("robot.mass", rb.mass, 0.01, 1e4, "kg")?;
+        r("robot.wheel_radius", rb.wheel_radius, 0.005, 2.0, "m")?;
+        r("robot.wheel_mass", rb.wheel_mass, 0.001, 1e3, "kg")?;
+        r("robot.wheelbase", rb.wheelbase, 0.01, 10.0, "m")?;
+        r("robot.track", rb.track, 0.01, 10.0, "m")?;
+        r("robot.wheel_torque", rb.wheel_torque, 0.0, 1e5, "N m")?;
+        r("robot.wheel_mu", rb.wheel_mu, 0.0, 100.0, "")?;
+        r("robot.track_factor", rb.track_factor, 0.1, 10.0, "")?;
+        r("robot.stroke", rb.stroke, 0.001, 10.0, "m")?;
+        r("robot.rod_mass", rb.rod_mass, 0.001, 1e3, "kg")?;
+        r(
+            "robot.piston_max_speed",
+            rb.piston_max_speed,
+            1e-6,
+            10.0,
+            "m/s",
+        )?;
+        r("robot.plate[0]", rb.plate[0], 0.005, 10.0, "m")?;
+        r("robot.plate[1]", rb.plate[1], 0.001, 1.0, "m")?;
+        r("robot.plate_mass", rb.plate_mass, 0.001, 1e3, "kg")?;
+        let p = &self.payload;
+        r("payload.mass", p.mass, 1e-3, 1e5, "kg")?;
+        for (k, x) in p.size.iter().enumerate() {
+            r(&format!("payload.size[{k}]"), *x, 0.001, 1000.0, "m")?;
+        }
+        r("payload.mu", p.mu, 0.0, 100.0, "")?;
+        // masses ODE can integrate together: its iterative solver copes with mass ratios up
+        // to about 1e4 between bodies that share a joint or a contact
+        let light = rb.plate_mass.min(rb.rod_mass).min(rb.wheel_mass);
+        let ratio = p.mass.max(rb.mass) / light;
+        if ratio > 1e5 {
+            return Err(format!(
+                "payload.mass: {} kg against a {light} kg plate, rod or wheel is a mass ratio of {ratio:.0}; ODE's iterative solver cannot hold ratios above 1e5",
+                p.mass
+            ));
+        }
+        let [sx, sy, _] = p.size;
+        for (i, q) in self.robots.iter().enumerate() {
+            // on the payload: x within its length, y within its width
+            let f = format!("robots[{i}]");
+            r(&f, q[0], -sx / 2.0, sx / 2.0, "m (x, on the payload)")?;
+            r(&f, q[1], -sy / 2.0, sy / 2.0, "m (y, on the payload)")?;
+        }
+        let pts: Vec<(f64, f64)> = self.robots.iter().map(|q| (q[0], q[1])).collect();
+        if !controller::Envelope::controllable(&pts) {
+            return Err(
+                "robots: all robots lie on one line: roll or pitch cannot be controlled".into(),
+            );
+        }
+        r(
+            "initial_length",
+            self.initial_length,
+            0.0,
+            rb.stroke,
+            "m (the stroke)",
+        )?;
+        let ph = &self.physics;
+        r("physics.step", ph.step, 1e-5, 0.01, "s")?;
+        if !(1..=10_000).contains(&ph.iterations) {
+            return Err(format!(
+                "physics.iterations: {} must be in [1, 10000]",
+                ph.iterations
+            ));
+        }
+        r("physics.contact_kp", ph.contact_kp, 1.0, 1e12, "N/m")?;
+        r("physics.contact_kd", ph.contact_kd, 0.0, 1e9, "N s/m")?;
+        r("physics.gravity", ph.gravity, 0.0, 100.0, "m/s2")?;
+        let imu = &self.imu;
+        r(
+            "imu.rate",
+            imu.rate,
+            1e-3,
+            1.0 / ph.step,
+            "Hz (up to the physics rate)",
+        )?;
+        r("imu.noise", imu.noise, 0.0, 1.0, "rad")?;
+        for (k, b) in imu.bias.iter().enumerate() {
+            r(&format!("imu.bias[{k}]"), *b, -1.0, 1.0, "rad")?;
+        }
+        r("start[0]", self.start[0], -1e6, 1e6, "m")?;
+        r("start[1]", self.start[1], -1e6, 1e6, "m")?;
+        r("start[2]", self.start[2], -360.0, 360.0, "deg")?;
+        for (f, robot) in [
             (
                 "faults.stuck_piston.robot",
                 self.faults.stuck_piston.as_ref().map(|s| s.robot),
@@ -275,38 +371,31 @@ impl PlantConfig {
                 self.faults.slow_piston.as_ref().map(|s| s.robot),
             ),
         ] {
-            if let Some(r) = r
-                && !(1..=n).contains(&r)
+            if let Some(robot) = robot
+                && !(1..=n).contains(&robot)
             {
-                return bad(f, format!("{r} must be in 1..={n}"));
+                return Err(format!("{f}: {robot} must be in 1..={n}"));
             }
         }
-        if let Some(s) = &self.faults.slow_piston
-            && (s.max_speed.is_nan() || s.max_speed <= 0.0)
-        {
-            return bad(
+        if let Some(s) = &self.faults.stuck_piston {
+            r("faults.stuck_piston.at", s.at, 0.0, 1e9, "s")?;
+        }
+        if let Some(s) = &self.faults.slow_piston {
+            r(
                 "faults.slow_piston.max_speed",
-                format!("{} m/s must be > 0", s.max_speed),
-            );
+                s.max_speed,
+                1e-6,
+                10.0,
+                "m/s",
+            )?;
         }
         for (k, w) in self.faults.imu_dropout.iter().enumerate() {
-            if w[0].is_nan() || w[1].is_nan() || w[0] > w[1] {
-                return bad(
-                    &format!("faults.imu_dropout[{k}]"),
-                    format!("[{}, {}] must have from <= to", w[0], w[1]),
-                );
-            }
+            let f = format!("faults.imu_dropout[{k}]");
+            r(&f, w[0], 0.0, 1e9, "s")?;
+            r(&f, w[1], w[0], 1e9, "s (from <= to)")?;
         }
-        if !(self.imu.rate > 0.0 && self.imu.rate <= 1.0 / self.physics.step) {
-            return bad(
-                "imu.rate",
-                format!(
-                    "{} Hz must be in (0, {}] (the physics rate)",
-                    self.imu.rate,
-                    1.0 / self.physics.step
-                ),
-            );
-        }
-        Ok(())
+        self.terrain
+            .check(&self.limits)
+            .map_err(|e| format!("terrain.{e}"))
     }
 }

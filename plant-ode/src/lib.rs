@@ -12,7 +12,8 @@ pub mod terrain;
 pub mod world;
 
 pub use config::{
-    FaultSpec, ImuSpec, PayloadSpec, PhysicsSpec, PlantConfig, RobotSpec, SlowPiston, StuckPiston,
+    FaultSpec, ImuSpec, Limits, PayloadSpec, PhysicsSpec, PlantConfig, RobotSpec, SlowPiston,
+    StuckPiston, check_range,
 };
 pub use state::PlantState;
 pub use terrain::{Ground, Plank, Terrain};
@@ -40,6 +41,9 @@ pub enum PlantError {
     /// A fault during the run.
     #[error("{0}")]
     Fault(world::Fault),
+    /// ODE refused to build the world (its message).
+    #[error("ODE refused the world: {0}")]
+    Ode(String),
     /// A saved state does not fit this plant.
     #[error("plant state: {0}")]
     State(String),

@@ -9,6 +9,7 @@
 
 use crate::sys;
 use nalgebra::{Matrix3, Rotation3, Vector3};
+use std::mem::ManuallyDrop;
 use std::os::raw::{c_int, c_void};
 use std::sync::Mutex;
 
@@ -113,9 +114,9 @@ pub struct Ode {
     geom_surface: Vec<usize>,
     heightfields: Vec<HeightfieldData>,
     bodies: Vec<Body>,
-    contacts: JointGroup,
-    space: Space,
-    world: WorldHandle,
+    contacts: ManuallyDrop<JointGroup>,
+    space: ManuallyDrop<Space>,
+    world: ManuallyDrop<WorldHandle>,
     surfaces: Vec<Surface>,
     seed: std::os::raw::c_ulong,
     /// Internal step [s] (soft contact ERP/CFM depend on it).
@@ -124,6 +125,79 @@ pub struct Ode {
     pub last_contacts: usize,
     /// Pairs (surface class a, surface class b) that touched in the last step.
     pub touching: Vec<(usize, usize)>,
+    /// ODE's error message, once a guarded call failed: the world is then in an undefined
+    /// state, is never stepped again and must not be freed (see `Ode::is_poisoned`).
+    poisoned: Option<String>,
+}
+
+unsafe extern "C" {
+    /// `src/ode_guard.c`: install ODE's error, debug and message handlers.
+    fn levelsim_ode_install_handlers();
+    /// The last ODE message of this thread, cleared.
+    fn levelsim_ode_take_message(out: *mut std::os::raw::c_char, n: usize);
+    /// dWorldQuickStep under the guard.
+    fn levelsim_ode_quickstep(
+        w: sys::dWorldID,
+        h: sys::dReal,
+        msg: *mut std::os::raw::c_char,
+        n: usize,
+    ) -> c_int;
+    /// dMassSet{Box,Sphere}Total + dBodySetMass under the guard.
+    fn levelsim_ode_set_mass(
+        b: sys::dBodyID,
+        shape: c_int,
+        mass: sys::dReal,
+        a: sys::dReal,
+        bb: sys::dReal,
+        c: sys::dReal,
+        msg: *mut std::os::raw::c_char,
+        n: usize,
+    ) -> c_int;
+}
+
+/// A guarded call's message buffer as text.
+fn message(buf: &[std::os::raw::c_char]) -> String {
+    let bytes: Vec<u8> = buf
+        .iter()
+        .take_while(|&&c| c != 0)
+        .map(|&c| c as u8)
+        .collect();
+    String::from_utf8_lossy(&bytes).into_owned()
+}
+
+/// ODE's last warning on this thread (`dMessage`), if any, cleared.
+pub fn take_message() -> Option<String> {
+    let mut buf = [0 as std::os::raw::c_char; 512];
+    // SAFETY: the buffer is 512 bytes; the C side writes a NUL-terminated string into it.
+    unsafe { levelsim_ode_take_message(buf.as_mut_ptr(), buf.len()) };
+    let m = message(&buf);
+    (!m.is_empty()).then_some(m)
+}
+
+impl Drop for Ode {
+    fn drop(&mut self) {
+        if self.poisoned.is_some() {
+            // ODE's state is undefined after a caught error: freeing it could crash, so the
+            // world is leaked (the run that hit the error ends anyway).
+            std::mem::forget(std::mem::take(&mut self.joints));
+            std::mem::forget(std::mem::take(&mut self.geoms));
+            std::mem::forget(std::mem::take(&mut self.heightfields));
+            std::mem::forget(std::mem::take(&mut self.bodies));
+            return;
+        }
+        // the order ODE needs: joints, geoms, heightfield data, bodies, then the group, the
+        // space and the world
+        drop(std::mem::take(&mut self.joints));
+        drop(std::mem::take(&mut self.geoms));
+        drop(std::mem::take(&mut self.heightfields));
+        drop(std::mem::take(&mut self.bodies));
+        // SAFETY: each handle is dropped exactly once, here, and not used afterwards.
+        unsafe {
+            ManuallyDrop::drop(&mut self.contacts);
+            ManuallyDrop::drop(&mut self.space);
+            ManuallyDrop::drop(&mut self.world);
+        }
+    }
 }
 
 // SAFETY: the ODE objects are owned exclusively by this value and used only through `&mut self`
@@ -141,8 +215,12 @@ impl Ode {
     pub fn new(g: f64, iterations: i32, step_size: f64, seed: u64) -> Self {
         {
             let _g = lock();
-            // SAFETY: ODE counts dInitODE2/dCloseODE pairs; one pair per world.
-            unsafe { sys::dInitODE2(0) };
+            // SAFETY: ODE counts dInitODE2/dCloseODE pairs; one pair per world. The handlers are
+            // process-wide plain function pointers into ode_guard.c (idempotent to install).
+            unsafe {
+                sys::dInitODE2(0);
+                levelsim_ode_install_handlers();
+            }
         }
         ensure_thread_data();
         // SAFETY: ODE is initialised; plain constructors and setters on the new objects.
@@ -174,14 +252,15 @@ impl Ode {
                 geom_surface: Vec::new(),
                 heightfields: Vec::new(),
                 bodies: Vec::new(),
-                contacts: JointGroup(contacts),
-                space: Space(space),
-                world: WorldHandle(world, threading),
+                contacts: ManuallyDrop::new(JointGroup(contacts)),
+                space: ManuallyDrop::new(Space(space)),
+                world: ManuallyDrop::new(WorldHandle(world, threading)),
                 surfaces: Vec::new(),
                 seed: (seed % (u32::MAX as u64)) as std::os::raw::c_ulong,
                 step_size,
                 last_contacts: 0,
                 touching: Vec::new(),
+                poisoned: None,
             }
         }
     }
@@ -199,18 +278,8 @@ impl Ode {
         size: [f64; 3],
         pos: Vector3<f64>,
         rot: &Rotation3<f64>,
-    ) -> BodyId {
-        // SAFETY: world alive; dMass is plain data filled by ODE.
-        unsafe {
-            let b = sys::dBodyCreate(self.world.0);
-            let mut m = sys::dMass::default();
-            sys::dMassSetBoxTotal(&mut m, mass, size[0], size[1], size[2]);
-            sys::dBodySetMass(b, &m);
-            sys::dBodySetPosition(b, pos.x, pos.y, pos.z);
-            sys::dBodySetRotation(b, to_ode(rot).as_ptr());
-            self.bodies.push(Body(b));
-        }
-        BodyId(self.bodies.len() - 1)
+    ) -> Result<BodyId, String> {
+        self.add_body(0, mass, size, pos, rot)
     }
 
     /// A rigid body with a sphere mass distribution.
@@ -220,18 +289,49 @@ impl Ode {
         radius: f64,
         pos: Vector3<f64>,
         rot: &Rotation3<f64>,
-    ) -> BodyId {
-        // SAFETY: as above.
+    ) -> Result<BodyId, String> {
+        self.add_body(1, mass, [radius, 0.0, 0.0], pos, rot)
+    }
+
+    /// A body with a box (`shape` 0, sides `d`) or sphere (1, radius `d[0]`) mass; ODE's refusal
+    /// of the mass (a bad inertia) is an error with its message, not an abort.
+    fn add_body(
+        &mut self,
+        shape: c_int,
+        mass: f64,
+        d: [f64; 3],
+        pos: Vector3<f64>,
+        rot: &Rotation3<f64>,
+    ) -> Result<BodyId, String> {
+        let mut msg = [0 as std::os::raw::c_char; 512];
+        // SAFETY: world alive; the guarded C call only sets the mass of the new body; the
+        // message buffer is 512 bytes.
         unsafe {
             let b = sys::dBodyCreate(self.world.0);
-            let mut m = sys::dMass::default();
-            sys::dMassSetSphereTotal(&mut m, mass, radius);
-            sys::dBodySetMass(b, &m);
+            self.bodies.push(Body(b));
+            if levelsim_ode_set_mass(
+                b,
+                shape,
+                mass,
+                d[0],
+                d[1],
+                d[2],
+                msg.as_mut_ptr(),
+                msg.len(),
+            ) != 0
+            {
+                self.poisoned = Some(message(&msg));
+                return Err(message(&msg));
+            }
             sys::dBodySetPosition(b, pos.x, pos.y, pos.z);
             sys::dBodySetRotation(b, to_ode(rot).as_ptr());
-            self.bodies.push(Body(b));
         }
-        BodyId(self.bodies.len() - 1)
+        Ok(BodyId(self.bodies.len() - 1))
+    }
+
+    /// True once an ODE error was caught: the world must not be stepped or freed.
+    pub fn is_poisoned(&self) -> bool {
+        self.poisoned.is_some()
     }
 
     fn push_geom(
@@ -547,6 +647,13 @@ impl Ode {
                     [*p, *p.add(1), *p.add(2), *p.add(3)]
                 };
                 let mut q: sys::dQuaternion = get();
+                let norm2 = q.iter().map(|x| x * x).sum::<f64>();
+                if !(norm2 > 0.5 && norm2 < 2.0) {
+                    // a blown-up body (NaN, zero): ODE would assert in its normalisation; the
+                    // plant's fault check reports it after the step
+                    unsettled += 1;
+                    continue;
+                }
                 let mut settled = false;
                 for round in 0..max_rounds {
                     sys::dBodySetQuaternion(id, q.as_ptr());
@@ -584,7 +691,10 @@ impl Ode {
     }
 
     /// One internal step: collide (soft contacts from the surfaces), QuickStep, clear contacts.
-    pub fn step(&mut self) {
+    pub fn step(&mut self) -> Result<(), String> {
+        if let Some(m) = &self.poisoned {
+            return Err(m.clone());
+        }
         ensure_thread_data();
         let mut ctx = CollideCtx {
             world: self.world.0,
@@ -608,7 +718,18 @@ impl Ode {
                 Some(near_callback),
             );
             sys::dRandSetSeed(self.seed);
-            sys::dWorldQuickStep(self.world.0, self.step_size);
+            let mut msg = [0 as std::os::raw::c_char; 512];
+            if levelsim_ode_quickstep(self.world.0, self.step_size, msg.as_mut_ptr(), msg.len())
+                != 0
+            {
+                drop(guard);
+                let mut m = message(&msg);
+                if let Some(w) = take_message() {
+                    m = format!("{m} (after {w})");
+                }
+                self.poisoned = Some(m.clone());
+                return Err(m);
+            }
             self.seed = sys::dRandGetSeed();
             sys::dJointGroupEmpty(self.contacts.0);
         }
@@ -616,6 +737,7 @@ impl Ode {
         assert!(!ctx.panicked, "panic in the ODE collision callback");
         self.last_contacts = ctx.count;
         self.touching = ctx.touching;
+        Ok(())
     }
 }
 

@@ -224,8 +224,109 @@ impl Plank {
 }
 
 impl Terrain {
-    /// Sample or set up the terrain. `base` resolves relative PNG paths.
+    /// Check the terrain's values and the grid it makes against `limits`; errors start with
+    /// the field (`amplitude: ...`, without the `terrain.` prefix).
+    pub fn check(&self, limits: &crate::config::Limits) -> Result<(), String> {
+        let r = crate::config::check_range;
+        let cells = |nx: f64, ny: f64| -> Result<(), String> {
+            let n = nx * ny;
+            if n.is_nan() || n > limits.terrain_cells as f64 {
+                return Err(format!(
+                    "cell: the grid has {nx:.0} x {ny:.0} = {n:.3e} points, more than limits.terrain_cells = {} (about {} MB); raise it in [limits] if you mean it",
+                    limits.terrain_cells,
+                    limits.terrain_cells.saturating_mul(24) / 1_000_000
+                ));
+            }
+            Ok(())
+        };
+        match self {
+            Terrain::Flat => Ok(()),
+            Terrain::Tilted {
+                roll_deg,
+                pitch_deg,
+            } => {
+                r("roll_deg", *roll_deg, -80.0, 80.0, "deg")?;
+                r("pitch_deg", *pitch_deg, -80.0, 80.0, "deg")
+            }
+            Terrain::Planks { planks } => {
+                for (k, p) in planks.iter().enumerate() {
+                    let f = |n: &str| format!("planks[{k}].{n}");
+                    r(&f("x"), p.x, -1e6, 1e6, "m")?;
+                    r(&f("y"), p.y, -1e6, 1e6, "m")?;
+                    r(&f("z"), p.z, -100.0, 100.0, "m")?;
+                    r(&f("length"), p.length, 0.01, 1e4, "m")?;
+                    r(&f("width"), p.width, 0.01, 1e4, "m")?;
+                    r(&f("pitch_deg"), p.pitch_deg, -80.0, 80.0, "deg")?;
+                    r(&f("roll_deg"), p.roll_deg, -80.0, 80.0, "deg")?;
+                }
+                Ok(())
+            }
+            Terrain::Procedural {
+                size_x,
+                size_y,
+                center_x,
+                center_y,
+                cell,
+                amplitude,
+                wavelength,
+                waves,
+                flat_radius,
+                flat_blend,
+                flat_center,
+                ..
+            } => {
+                r("cell", *cell, 1e-3, 100.0, "m")?;
+                r("size_x", *size_x, 2.0 * cell, 1e5, "m (at least two cells)")?;
+                r("size_y", *size_y, 2.0 * cell, 1e5, "m (at least two cells)")?;
+                cells(size_x / cell + 1.0, size_y / cell + 1.0)?;
+                r("center_x", *center_x, -1e6, 1e6, "m")?;
+                r("center_y", *center_y, -1e6, 1e6, "m")?;
+                r("amplitude", *amplitude, 0.0, 100.0, "m")?;
+                r(
+                    "wavelength",
+                    *wavelength,
+                    2.0 * cell,
+                    1e6,
+                    "m (a wave shorter than two grid cells cannot be represented)",
+                )?;
+                if *waves > 1000 {
+                    return Err(format!("waves: {waves} must be in [0, 1000]"));
+                }
+                r("flat_radius", *flat_radius, 0.0, 1e5, "m")?;
+                r("flat_blend", *flat_blend, 0.0, 1e5, "m")?;
+                r("flat_center[0]", flat_center[0], -1e6, 1e6, "m")?;
+                r("flat_center[1]", flat_center[1], -1e6, 1e6, "m")
+            }
+            Terrain::Png {
+                size_x,
+                size_y,
+                height,
+                center_x,
+                center_y,
+                ..
+            } => {
+                r("size_x", *size_x, 0.01, 1e5, "m")?;
+                r("size_y", *size_y, 0.01, 1e5, "m")?;
+                r("height", *height, 0.0, 1000.0, "m")?;
+                r("center_x", *center_x, -1e6, 1e6, "m")?;
+                r("center_y", *center_y, -1e6, 1e6, "m")
+            }
+        }
+    }
+
+    /// Sample or set up the terrain. `base` resolves relative PNG paths. A PNG larger than
+    /// the default `limits.terrain_cells` is refused (see [`Terrain::ground_limited`]).
     pub fn ground(&self, base: Option<&std::path::Path>) -> Result<Ground, PlantError> {
+        self.ground_limited(base, &crate::config::Limits::default())
+    }
+
+    /// As [`Terrain::ground`], with a PNG's pixel count bounded by `limits.terrain_cells`
+    /// (checked from the header, before the image is decoded).
+    pub fn ground_limited(
+        &self,
+        base: Option<&std::path::Path>,
+        limits: &crate::config::Limits,
+    ) -> Result<Ground, PlantError> {
         Ok(match self {
             Terrain::Flat => Ground::Plane { n: Vector3::z() },
             Terrain::Tilted {
@@ -306,7 +407,7 @@ impl Terrain {
                     Some(b) if path.is_relative() => b.join(path),
                     _ => path.clone(),
                 };
-                let (w, hgt, px) = read_gray_png(&full)?;
+                let (w, hgt, px) = read_gray_png(&full, limits.terrain_cells)?;
                 let (nx, ny) = (w, hgt);
                 if nx < 2 || ny < 2 {
                     return Err(PlantError::Config(format!(
@@ -351,12 +452,22 @@ impl Ground {
 }
 
 /// Gray levels in [0, 1], row-major, row 0 at the top of the image.
-fn read_gray_png(path: &std::path::Path) -> Result<(usize, usize, Vec<f64>), PlantError> {
+fn read_gray_png(
+    path: &std::path::Path,
+    max_pixels: u64,
+) -> Result<(usize, usize, Vec<f64>), PlantError> {
     let err = |m: String| PlantError::Config(format!("{}: {m}", path.display()));
     let file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
     let mut dec = png::Decoder::new(std::io::BufReader::new(file));
     dec.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
     let mut reader = dec.read_info().map_err(|e| err(e.to_string()))?;
+    let (iw, ih) = (reader.info().width as u64, reader.info().height as u64);
+    if iw.saturating_mul(ih) > max_pixels {
+        return Err(PlantError::Config(format!(
+            "terrain.path: {} is {iw} x {ih} pixels, more than limits.terrain_cells = {max_pixels}; raise it in [limits] if you mean it",
+            path.display()
+        )));
+    }
     let size = reader
         .output_buffer_size()
         .ok_or_else(|| err("image too large".into()))?;

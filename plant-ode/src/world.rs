@@ -39,12 +39,15 @@ pub enum Fault {
     PayloadFell(String),
     /// A robot tipped over.
     RobotTipped(usize, String),
+    /// ODE reported an error (its message); the world is no longer usable.
+    Ode(String),
 }
 
 impl std::fmt::Display for Fault {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Fault::BlowUp(m) => write!(f, "physics blew up: {m}"),
+            Fault::Ode(m) => write!(f, "ODE failed: {m}"),
             Fault::PayloadFell(m) => write!(f, "payload fell: {m}"),
             Fault::RobotTipped(i, m) => write!(f, "robot {} tipped over: {m}", i + 1),
         }
@@ -94,7 +97,7 @@ impl Plant {
     /// Build the world. `base` resolves relative terrain paths.
     pub fn new(cfg: PlantConfig, base: Option<&std::path::Path>) -> Result<Self, PlantError> {
         cfg.validate()?;
-        let ground = cfg.terrain.ground(base)?;
+        let ground = cfg.terrain.ground_limited(base, &cfg.limits)?;
         let ph = &cfg.physics;
         let mut ode = Ode::new(ph.gravity, ph.iterations, ph.step, ph.seed);
         let soft = |mu: f64| Surface {
@@ -182,7 +185,9 @@ impl Plant {
             // chassis bottom at the wheel centres, wheels 5 mm above the highest ground under them
             let cz = ground_max + spec.wheel_radius + 0.005 + chh / 2.0;
             let cpos = Vector3::new(c_xy.x, c_xy.y, cz);
-            let chassis = ode.add_body_box(spec.mass, spec.chassis, cpos, &r0);
+            let chassis = ode
+                .add_body_box(spec.mass, spec.chassis, cpos, &r0)
+                .map_err(PlantError::Ode)?;
             ode.add_box(
                 Some(chassis),
                 spec.chassis,
@@ -197,7 +202,9 @@ impl Plant {
             let axis = r0 * Vector3::y();
             for (k, w) in wheel_off.iter().enumerate() {
                 let wp = cpos + r0 * Vector3::new(w[0], w[1], -chh / 2.0);
-                let wb = ode.add_body_sphere(spec.wheel_mass, spec.wheel_radius, wp, &r0);
+                let wb = ode
+                    .add_body_sphere(spec.wheel_mass, spec.wheel_radius, wp, &r0)
+                    .map_err(PlantError::Ode)?;
                 ode.add_sphere(wb, spec.wheel_radius, surf_wheel, WHEEL, TERRAIN);
                 wheel_joints[k] = ode.add_hinge(wb, chassis, wp, axis);
                 ode.set_hinge_motor(wheel_joints[k], 0.0, spec.wheel_torque);
@@ -207,7 +214,9 @@ impl Plant {
             let up = r0 * Vector3::z();
             let top0 = cz + chh / 2.0;
             let rod_pos = Vector3::new(cpos.x, cpos.y, top0 + rod_len / 2.0 - 0.02);
-            let rod = ode.add_body_box(spec.rod_mass, [0.04, 0.04, rod_len], rod_pos, &r0);
+            let rod = ode
+                .add_body_box(spec.rod_mass, [0.04, 0.04, rod_len], rod_pos, &r0)
+                .map_err(PlantError::Ode)?;
             let slider = ode.add_slider(rod, chassis, up, 0.0, spec.stroke);
             // The slider's zero is where the rod is when the joint is made (retracted); an
             // initial length is set by moving the rod up after that.
@@ -218,12 +227,14 @@ impl Plant {
                 ode.set_body_state(rod, &s);
             }
             let plate_c = Vector3::new(cpos.x, cpos.y, rod_top + spec.plate[1] / 2.0);
-            let plate = ode.add_body_box(
-                spec.plate_mass,
-                [spec.plate[0], spec.plate[0], spec.plate[1]],
-                plate_c,
-                &r0,
-            );
+            let plate = ode
+                .add_body_box(
+                    spec.plate_mass,
+                    [spec.plate[0], spec.plate[0], spec.plate[1]],
+                    plate_c,
+                    &r0,
+                )
+                .map_err(PlantError::Ode)?;
             ode.add_box(
                 Some(plate),
                 [spec.plate[0], spec.plate[0], spec.plate[1]],
@@ -250,7 +261,9 @@ impl Plant {
         }
         let pz = plate_top_max + 0.002 + cfg.payload.size[2] / 2.0;
         let ppos = Vector3::new(cfg.start[0], cfg.start[1], pz);
-        let payload = ode.add_body_box(cfg.payload.mass, cfg.payload.size, ppos, &r0);
+        let payload = ode
+            .add_body_box(cfg.payload.mass, cfg.payload.size, ppos, &r0)
+            .map_err(PlantError::Ode)?;
         ode.add_box(
             Some(payload),
             cfg.payload.size,
@@ -399,7 +412,9 @@ impl Plant {
         }
         for _ in 0..n as u64 {
             self.apply_inputs();
-            self.ode.step();
+            if let Err(m) = self.ode.step() {
+                return Err(Fault::Ode(format!("{m} at t = {:.3} s", self.time)));
+            }
             // keep the state restorable bit for bit (see `Ode::canonicalize_quaternions`)
             self.ode.canonicalize_quaternions(32);
             self.steps += 1;
@@ -574,6 +589,14 @@ impl Plant {
                 "{} bodies, this plant has {}",
                 st.bodies.len(),
                 self.ode.body_count()
+            )));
+        }
+        if let Some(b) = st.bodies.iter().position(|s| {
+            let q2 = s[3] * s[3] + s[4] * s[4] + s[5] * s[5] + s[6] * s[6];
+            s.iter().any(|x| !x.is_finite()) || !(q2 > 0.5 && q2 < 2.0)
+        }) {
+            return Err(PlantError::State(format!(
+                "body {b} has a non-finite state or no rotation"
             )));
         }
         if st.inputs.len() != self.robots.len() {

@@ -16,6 +16,7 @@ fn config(terrain: Terrain) -> PlantConfig {
         start: [0.0, 0.0, 0.0],
         initial_length: 0.125,
         faults: Default::default(),
+        limits: Default::default(),
     }
 }
 
@@ -349,4 +350,55 @@ fn plant_state_restores_bit_for_bit() {
     let mut wrong = saved.clone();
     wrong.bodies.pop();
     assert!(other.restore(&wrong).is_err());
+}
+
+/// ODE's own error paths: a mass ODE refuses, and a world whose step trips one of ODE's
+/// internal assertions, come back as errors with ODE's message instead of aborting the
+/// process (ODE's default handlers abort); the poisoned world is never stepped again.
+#[test]
+fn ode_internal_errors_are_faults_not_aborts() {
+    use nalgebra::{Rotation3, Vector3};
+    use plant_ode::ode::Ode;
+    let mut ode = Ode::new(9.81, 20, 0.001, 1);
+    let e = ode
+        .add_body_box(
+            -1.0,
+            [0.1, 0.1, 0.1],
+            Vector3::zeros(),
+            &Rotation3::identity(),
+        )
+        .unwrap_err();
+    assert!(e.contains("dMassCheck") || e.contains("mass"), "{e}");
+    assert!(ode.is_poisoned());
+    assert!(ode.step().is_err(), "a poisoned world is not stepped");
+    drop(ode);
+
+    // a spin so fast that the integrated quaternion overflows: ODE asserts in its step
+    let mut ode = Ode::new(9.81, 20, 0.001, 1);
+    let b = ode
+        .add_body_box(
+            1.0,
+            [0.1, 0.1, 0.1],
+            Vector3::zeros(),
+            &Rotation3::identity(),
+        )
+        .unwrap();
+    let mut s = ode.body_state(b);
+    s[10] = 1e300;
+    s[11] = -1e300;
+    ode.set_body_state(b, &s);
+    let e = ode.step().unwrap_err();
+    assert!(e.contains("ODE error"), "{e}");
+    assert!(ode.is_poisoned());
+    // the next world in this process is unaffected
+    let mut fresh = Ode::new(9.81, 20, 0.001, 1);
+    fresh
+        .add_body_box(
+            1.0,
+            [0.1, 0.1, 0.1],
+            Vector3::zeros(),
+            &Rotation3::identity(),
+        )
+        .unwrap();
+    fresh.step().unwrap();
 }

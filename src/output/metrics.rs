@@ -10,10 +10,10 @@ use serde::Serialize;
 pub struct Metrics {
     /// Scenario name.
     pub scenario: String,
-    /// RMS payload tilt after start-up [deg].
-    pub tilt_rms_deg: f64,
-    /// Max payload tilt after start-up [deg].
-    pub tilt_max_deg: f64,
+    /// RMS payload tilt after start-up [deg]; null if start-up did not end within the run.
+    pub tilt_rms_deg: Option<f64>,
+    /// Max payload tilt after start-up [deg]; null if start-up did not end within the run.
+    pub tilt_max_deg: Option<f64>,
     /// Time with at least one piston target clamped [s].
     pub saturated_s: f64,
     /// Time from the end of start-up until the tilt stays below the tolerance [s]; null if it
@@ -107,16 +107,8 @@ impl MetricsAccumulator {
         let start = self.start_pos;
         Metrics {
             scenario,
-            tilt_rms_deg: if self.count > 0 {
-                (self.sum2 / self.count as f64).sqrt()
-            } else {
-                f64::NAN
-            },
-            tilt_max_deg: if self.count > 0 {
-                self.max_tilt
-            } else {
-                f64::NAN
-            },
+            tilt_rms_deg: (self.count > 0).then(|| (self.sum2 / self.count as f64).sqrt()),
+            tilt_max_deg: (self.count > 0).then_some(self.max_tilt),
             saturated_s: self.saturated_s,
             settling_s,
             startup_s: startup_done,
@@ -134,11 +126,18 @@ impl MetricsAccumulator {
 /// The one-line summary.
 pub fn summary(m: &Metrics) -> String {
     let settle = m.settling_s.map_or("never".into(), |s| format!("{s:.2} s"));
+    let tilt = match (m.tilt_rms_deg, m.tilt_max_deg) {
+        (Some(r), Some(x)) => {
+            format!("payload tilt after start-up: rms {r:.3} deg, max {x:.3} deg")
+        }
+        _ => format!(
+            "start-up not finished within the run ({:.2} s): no tilt after start-up to report",
+            m.sim_s
+        ),
+    };
     let mut s = format!(
-        "{}: payload tilt after start-up: rms {:.3} deg, max {:.3} deg; saturated {:.2} s; settling {settle}; start-up {}; {:.1} s simulated in {:.1} s ({:.1}x real time)",
+        "{}: {tilt}; saturated {:.2} s; settling {settle}; start-up {}; {:.1} s simulated in {:.1} s ({:.1}x real time)",
         m.scenario,
-        m.tilt_rms_deg,
-        m.tilt_max_deg,
         m.saturated_s,
         m.startup_s.map_or("never".into(), |s| format!("{s:.2} s")),
         m.sim_s,

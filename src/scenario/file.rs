@@ -9,7 +9,9 @@
 
 use super::{BUILTIN, ControllerImpl, ControllerSpec, Exchange, PathSpec, PlantImpl, Scenario};
 use crate::Error;
-use plant_ode::{FaultSpec, ImuSpec, PayloadSpec, PhysicsSpec, PlantConfig, RobotSpec, Terrain};
+use plant_ode::{
+    FaultSpec, ImuSpec, Limits, PayloadSpec, PhysicsSpec, PlantConfig, RobotSpec, Terrain,
+};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -55,6 +57,8 @@ pub struct File {
     settle: f64,
     #[serde(default = "default_settle_tol")]
     settle_tolerance_deg: f64,
+    #[serde(default)]
+    limits: Limits,
 }
 
 /// Which sub-seeds a file sets itself.
@@ -109,6 +113,7 @@ impl File {
             path,
             settle,
             settle_tolerance_deg,
+            limits,
         } = self;
         if !seeds.physics {
             physics.seed = seed;
@@ -135,6 +140,7 @@ impl File {
                 start,
                 initial_length,
                 faults,
+                limits,
             },
             controller,
             path,

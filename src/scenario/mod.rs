@@ -294,55 +294,115 @@ impl Scenario {
     }
 
     fn validate(&self, source: &str) -> Result<(), Error> {
-        let bad = |field: &str, m: String| {
-            Err(Error::Scenario {
-                source_name: source.to_string(),
-                message: format!("{field}: {m}"),
-            })
-        };
-        if !(self.duration > 0.0 && self.duration.is_finite()) {
-            return bad("duration", format!("{} s must be > 0", self.duration));
-        }
-        if !(self.step > 0.0 && self.step <= 0.1) {
-            return bad("step", format!("{} s must be in (0, 0.1]", self.step));
-        }
-        let n = (self.step / self.plant.physics.step).round();
-        if n < 1.0 || (n * self.plant.physics.step - self.step).abs() > 1e-12 {
-            return bad(
-                "step",
-                format!(
-                    "{} s must be a multiple of physics.step = {} s",
-                    self.step, self.plant.physics.step
-                ),
-            );
-        }
-        if self.path.speed < 0.0 || self.path.speed > 1.0 {
-            return bad(
-                "path.speed",
-                format!("{} m/s must be in [0, 1]", self.path.speed),
-            );
-        }
-        if self.plant.robot.stroke.is_nan() || self.plant.robot.stroke <= 0.0 {
-            return bad(
-                "robot.stroke",
-                format!("{} m must be > 0", self.plant.robot.stroke),
-            );
-        }
-        if self.controller.mean_length < 0.0
-            || self.controller.mean_length > self.plant.robot.stroke
-        {
-            return bad(
-                "controller.mean_length",
-                format!(
-                    "{} m must be in [0, robot.stroke = {}]",
-                    self.controller.mean_length, self.plant.robot.stroke
-                ),
-            );
-        }
         self.plant.validate().map_err(|e| Error::Scenario {
             source_name: source.to_string(),
             message: e.to_string(),
+        })?;
+        self.check().map_err(|message| Error::Scenario {
+            source_name: source.to_string(),
+            message,
         })
+    }
+
+    /// The run's own values and what they make with the plant's; `field: ...` messages.
+    fn check(&self) -> Result<(), String> {
+        let r = plant_ode::check_range;
+        r("duration", self.duration, 1e-3, 1e9, "s")?;
+        r("step", self.step, 1e-5, 0.1, "s")?;
+        let ph = self.plant.physics.step;
+        if !(1e-5..=0.01).contains(&ph) {
+            // reported by the plant's checks, with its range; nothing below divides by it
+            return Ok(());
+        }
+        let n = (self.step / ph).round();
+        if n < 1.0 || (n * ph - self.step).abs() > 1e-12 {
+            return Err(format!(
+                "step: {} s must be a multiple of physics.step = {ph} s",
+                self.step
+            ));
+        }
+        let lim = &self.plant.limits;
+        let steps = self.duration / ph;
+        if steps.is_nan() || steps > lim.physics_steps as f64 {
+            return Err(format!(
+                "duration: {} s at physics.step = {ph} s is {steps:.3e} physics steps, more than limits.physics_steps = {}; raise it in [limits] if you mean it",
+                self.duration, lim.physics_steps
+            ));
+        }
+        let rows = self.duration / self.step;
+        if rows.is_nan() || rows > lim.output_rows as f64 {
+            return Err(format!(
+                "duration: {} s at step = {} s is {rows:.3e} output rows, more than limits.output_rows = {}; raise it in [limits] if you mean it",
+                self.duration, self.step, lim.output_rows
+            ));
+        }
+        let imu = self.plant.imu.rate;
+        if imu > 0.0 && 1.0 / imu > self.duration {
+            return Err(format!(
+                "imu.rate: {imu} Hz samples every {} s, longer than the run ({} s): the controllers would never see a sample",
+                1.0 / imu,
+                self.duration
+            ));
+        }
+        r("settle", self.settle, 0.0, 1e6, "s")?;
+        r(
+            "settle_tolerance_deg",
+            self.settle_tolerance_deg,
+            1e-6,
+            90.0,
+            "deg",
+        )?;
+        let c = &self.controller;
+        r("controller.gain", c.gain, 0.0, 100.0, "")?;
+        r("controller.kp", c.kp, 0.0, 1e9, "N/m")?;
+        r("controller.ki", c.ki, 0.0, 1e9, "N/(m s)")?;
+        r("controller.kd", c.kd, 0.0, 1e9, "N s/m")?;
+        r("controller.force_max", c.force_max, 1e-6, 1e7, "N")?;
+        r(
+            "controller.force_bias",
+            c.force_bias,
+            -1e7,
+            1e7,
+            "N (negative: the static load share)",
+        )?;
+        r("controller.startup_rate", c.startup_rate, 1e-6, 10.0, "m/s")?;
+        r(
+            "controller.mean_length",
+            c.mean_length,
+            0.0,
+            self.plant.robot.stroke,
+            "m (robot.stroke)",
+        )?;
+        r(
+            "controller.max_tilt_error",
+            c.max_tilt_error,
+            -1.0,
+            3.2,
+            "rad (negative: from the piston speed)",
+        )?;
+        r(
+            "controller.target_roll_deg",
+            c.target_roll_deg,
+            -45.0,
+            45.0,
+            "deg",
+        )?;
+        r(
+            "controller.target_pitch_deg",
+            c.target_pitch_deg,
+            -45.0,
+            45.0,
+            "deg",
+        )?;
+        let p = &self.path;
+        r("path.speed", p.speed, 0.0, 1.0, "m/s")?;
+        r("path.lookahead", p.lookahead, 0.01, 100.0, "m")?;
+        r("path.formation_gain", p.formation_gain, 0.0, 100.0, "1/s")?;
+        for (k, w) in p.waypoints.iter().enumerate() {
+            r(&format!("path.waypoints[{k}]"), w[0], -1e6, 1e6, "m")?;
+            r(&format!("path.waypoints[{k}]"), w[1], -1e6, 1e6, "m")?;
+        }
+        Ok(())
     }
 
     /// Robot positions in the payload frame [m] (`plant.robots`).
@@ -367,7 +427,8 @@ impl Scenario {
             let (dx, dy) = (w[1][0] - w[0][0], w[1][1] - w[0][1]);
             let len = dx.hypot(dy);
             let yaw = dy.atan2(dx);
-            let n = (len / 0.05).ceil().max(1.0) as usize;
+            // every 5 cm, at most 10,000 samples a segment
+            let n = (len / 0.05).ceil().clamp(1.0, 10_000.0) as usize;
             for k in 0..=n {
                 let f = k as f64 / n as f64;
                 poses.push((w[0][0] + f * dx, w[0][1] + f * dy, yaw));
@@ -462,7 +523,9 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("duration") && e.contains("> 0") && e.contains("line 3, column 1"),
+            e.contains("duration")
+                && e.contains("must be in [0.001, ")
+                && e.contains("line 3, column 1"),
             "{e}"
         );
     }
@@ -473,21 +536,27 @@ mod tests {
         let bad = |t: &str| Scenario::from_toml(t, "t.toml").unwrap_err().to_string();
         let e = bad(&format!("{text}\n[payload]\nmass = -5.0\n"));
         assert!(
-            e.contains("payload.mass") && e.contains("> 0") && e.contains("line 1"),
+            e.contains("payload.mass") && e.contains("must be in [0.001, ") && e.contains("line 1"),
             "{e}"
         );
         let layout = "robots = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]]";
         let e = bad(&text.replace(layout, "robots = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 5.0]]"));
         assert!(
-            e.contains("robots[2]") && e.contains("outside the payload") && e.contains("line 5"),
+            e.contains("robots[2]") && e.contains("on the payload") && e.contains("line 5"),
             "{e}"
         );
         let e = bad(&text.replace(layout, "robots = [[0.0, 0.0], [0.2, 0.2], [0.4, 0.4]]"));
         assert!(e.contains("one line") && e.contains("line 5"), "{e}");
         let e = bad(&format!("{text}\n[imu]\nrate = 5000.0\n"));
-        assert!(e.contains("imu.rate") && e.contains("(0, 1000]"), "{e}");
+        assert!(
+            e.contains("imu.rate") && e.contains("5000 Hz") && e.contains(", 1000]"),
+            "{e}"
+        );
         let e = bad(&format!("{text}\n[robot]\nstroke = -0.1\n"));
-        assert!(e.contains("robot") && e.contains("> 0"), "{e}");
+        assert!(
+            e.contains("robot.stroke") && e.contains("must be in [0.001, 10]"),
+            "{e}"
+        );
         let e = bad(&text.replace("step = 0.001", "step = 0.0015"));
         assert!(e.contains("multiple of physics.step"), "{e}");
     }

@@ -1,0 +1,175 @@
+//! Every number a user can type: each numeric scenario field, set to NaN, +-inf, 0, -1, a
+//! subnormal, a tiny and a huge value, is either inside the field's valid range (and the
+//! scenario loads) or refused with an error that names the field, the value, the range and the
+//! line. Derived quantities (grid cells, physics steps, output rows, robots) are bounded by
+//! `[limits]`, and the bound can be raised.
+
+use levelsim::scenario::Scenario;
+
+const VALUES: [f64; 8] = [
+    f64::NAN,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    0.0,
+    -1.0,
+    5e-324,
+    1e-300,
+    1e300,
+];
+
+mod common;
+use common::{FIELDS, base, set};
+
+fn load(t: &toml::Table) -> Result<Scenario, String> {
+    let text = toml::to_string(t).unwrap();
+    Scenario::from_toml(&text, "fuzz.toml").map_err(|e| e.to_string())
+}
+
+/// The name a message uses for a TOML path (`robots[1][0]` -> `robots[1]`, the fault tables).
+fn message_name(path: &str) -> String {
+    match path {
+        "robots[1][0]" => "robots[1]".into(),
+        "path.waypoints[1][0]" => "path.waypoints[1]".into(),
+        "faults.imu_dropout[0][1]" => "faults.imu_dropout[0]".into(),
+        p => p.to_string(),
+    }
+}
+
+#[test]
+fn every_bad_number_is_refused_naming_field_value_range_and_line() {
+    assert!(base().contains_key("terrain"));
+    load(&base()).expect("the base scenario is valid");
+    let mut checked = 0;
+    for &(path, lo, hi) in FIELDS {
+        for v in VALUES {
+            let mut t = base();
+            set(&mut t, path, toml::Value::Float(v));
+            let valid = v >= lo && v <= hi && !(v != 0.0 && v.is_subnormal());
+            let r = load(&t);
+            match (&r, valid) {
+                (Ok(_), true) => {}
+                (Err(e), false) => {
+                    let name = message_name(path);
+                    assert!(
+                        e.contains(&name),
+                        "{path} = {v}: error does not name the field: {e}"
+                    );
+                    assert!(
+                        e.contains("must be in [") || e.contains("subnormal"),
+                        "{path} = {v}: error gives no range: {e}"
+                    );
+                    assert!(
+                        e.contains("line "),
+                        "{path} = {v}: error gives no line: {e}"
+                    );
+                    checked += 1;
+                }
+                (Ok(_), false) => panic!("{path} = {v} was accepted (valid range [{lo}, {hi}])"),
+                (Err(e), true) => panic!("{path} = {v} is in [{lo}, {hi}] but refused: {e}"),
+            }
+        }
+    }
+    assert!(checked > 250, "{checked} refusals");
+}
+
+#[test]
+fn integer_fields_and_counts_are_bounded() {
+    for (path, v, needle) in [
+        ("physics.iterations", 0, "physics.iterations"),
+        ("physics.iterations", 1_000_000, "physics.iterations"),
+        ("terrain.waves", 100_000, "terrain.waves"),
+        ("faults.stuck_piston.robot", 9, "faults.stuck_piston.robot"),
+        ("faults.slow_piston.robot", 0, "faults.slow_piston.robot"),
+    ] {
+        let mut t = base();
+        set(&mut t, path, toml::Value::Integer(v));
+        let e = load(&t).unwrap_err();
+        assert!(e.contains(needle), "{path} = {v}: {e}");
+    }
+    // a negative count is a type error with line and column
+    let mut t = base();
+    set(&mut t, "terrain.waves", toml::Value::Integer(-3));
+    let e = load(&t).unwrap_err();
+    assert!(e.contains("line") && e.contains("column"), "{e}");
+}
+
+#[test]
+fn derived_quantities_are_bounded_and_the_bound_can_be_raised() {
+    // grid cells: 1e5 m at 1 mm is 1e16 points
+    let mut t = base();
+    set(&mut t, "terrain.cell", toml::Value::Float(1e-3));
+    set(&mut t, "terrain.size_x", toml::Value::Float(1e5));
+    let e = load(&t).unwrap_err();
+    assert!(
+        e.contains("limits.terrain_cells") && e.contains("terrain.cell"),
+        "{e}"
+    );
+    // a finer grid than the default limit allows, with the limit raised: accepted
+    let mut t = base();
+    set(&mut t, "terrain.cell", toml::Value::Float(0.003));
+    assert!(load(&t).unwrap_err().contains("limits.terrain_cells"));
+    set(
+        &mut t,
+        "limits.terrain_cells",
+        toml::Value::Integer(10_000_000),
+    );
+    load(&t).expect("raised limit");
+    // physics steps and output rows
+    let mut t = base();
+    set(&mut t, "duration", toml::Value::Float(1e8));
+    let e = load(&t).unwrap_err();
+    assert!(
+        e.contains("limits.physics_steps") && e.contains("duration"),
+        "{e}"
+    );
+    set(
+        &mut t,
+        "limits.physics_steps",
+        toml::Value::Integer(i64::MAX),
+    );
+    let e = load(&t).unwrap_err();
+    assert!(e.contains("limits.output_rows"), "{e}");
+    // robots
+    let mut t = base();
+    let many: Vec<toml::Value> = (0..300)
+        .map(|k| {
+            toml::Value::Array(vec![
+                toml::Value::Float(-0.7 + 0.001 * k as f64),
+                toml::Value::Float(if k % 2 == 0 { 1.0 } else { -1.0 }),
+            ])
+        })
+        .collect();
+    t.insert("robots".into(), toml::Value::Array(many));
+    let e = load(&t).unwrap_err();
+    assert!(e.contains("limits.robots"), "{e}");
+}
+
+#[test]
+fn physically_meaningless_combinations_are_named() {
+    // a terrain wave shorter than two grid cells
+    let mut t = base();
+    set(&mut t, "terrain.wavelength", toml::Value::Float(0.06));
+    let e = load(&t).unwrap_err();
+    assert!(
+        e.contains("terrain.wavelength") && e.contains("two grid cells"),
+        "{e}"
+    );
+    // an IMU that never samples within the run
+    let mut t = base();
+    set(&mut t, "duration", toml::Value::Float(0.5));
+    set(&mut t, "imu.rate", toml::Value::Float(1.0));
+    let e = load(&t).unwrap_err();
+    assert!(
+        e.contains("imu.rate") && e.contains("longer than the run"),
+        "{e}"
+    );
+    // masses ODE cannot hold together
+    let mut t = base();
+    set(&mut t, "payload.mass", toml::Value::Float(9e4));
+    set(&mut t, "robot.plate_mass", toml::Value::Float(0.01));
+    let e = load(&t).unwrap_err();
+    assert!(
+        e.contains("payload.mass") && e.contains("mass ratio"),
+        "{e}"
+    );
+}

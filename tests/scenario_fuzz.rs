@@ -1,0 +1,152 @@
+//! Random scenario files, valid and invalid, across the numeric fields: each one, run as a
+//! user would (`levelsim run FILE`, a short run), ends with a scenario error or a named fault
+//! (exit 1, "levelsim: error: ..."), or completes (exit 0) with metrics free of NaN; never a
+//! panic, an abort, a signal, an allocation failure or a hang (each case is killed after 60 s
+//! and fails). Expensive but valid knobs (QuickStep iterations, a 10 us physics step) are kept
+//! to cheap values so that a slow-but-valid run is not mistaken for a hang.
+
+mod common;
+use common::{FIELDS, base, set};
+use proptest::prelude::*;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn exe() -> std::path::PathBuf {
+    std::env::current_exe()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .join("levelsim")
+}
+
+/// A value of one of the classes a user may type.
+fn value(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
+    prop_oneof![
+        4 => (0.0f64..=1.0).prop_map(move |u| lo + u * (hi.min(lo + 1e3) - lo)),
+        1 => Just(f64::NAN),
+        1 => Just(f64::INFINITY),
+        1 => Just(f64::NEG_INFINITY),
+        1 => Just(0.0),
+        1 => -1e3f64..0.0,
+        1 => Just(5e-324),
+        1 => Just(1e-300),
+        1 => Just(1e300),
+    ]
+}
+
+fn case() -> impl Strategy<Value = (Vec<(usize, f64)>, f64)> {
+    let field = (0..FIELDS.len()).prop_flat_map(|k| {
+        let (_, lo, hi) = FIELDS[k];
+        (Just(k), value(lo, hi))
+    });
+    (proptest::collection::vec(field, 1..4), 0.02f64..0.25)
+}
+
+fn run_case(fields: &[(usize, f64)], duration: f64) -> Result<(), TestCaseError> {
+    let mut t = base();
+    set(&mut t, "duration", toml::Value::Float(duration));
+    for &(k, v) in fields {
+        let (path, _, _) = FIELDS[k];
+        // the run length stays short: the duration under test is still fuzzed, but small
+        let v = if path == "duration" && v.is_finite() && v > 0.25 {
+            0.25
+        } else {
+            v
+        };
+        set(&mut t, path, toml::Value::Float(v));
+    }
+    let d = tempfile::tempdir().unwrap();
+    let file = d.path().join("fuzz.toml");
+    std::fs::write(&file, toml::to_string(&t).unwrap()).unwrap();
+    let mut child = Command::new(exe())
+        .args([
+            "run",
+            file.to_str().unwrap(),
+            "--no-plots",
+            "--controller",
+            "library",
+            "--out",
+        ])
+        .arg(d.path().join("out"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if t0.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Err(TestCaseError::fail(format!(
+                "{fields:?}: no end within 60 s"
+            )));
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    let mut err = String::new();
+    use std::io::Read;
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    let code = status.code();
+    OUTCOMES[code.unwrap_or(3).clamp(0, 3) as usize]
+        .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    prop_assert!(code.is_some(), "{:?}: killed by a signal: {}", fields, err);
+    match code.unwrap() {
+        0 => {
+            let m: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(d.path().join("out/metrics.json")).unwrap(),
+            )
+            .unwrap();
+            for (k, v) in m.as_object().unwrap() {
+                let nullable = matches!(
+                    k.as_str(),
+                    "settling_s" | "startup_s" | "fault" | "tilt_rms_deg" | "tilt_max_deg"
+                );
+                prop_assert!(
+                    !v.is_null() || nullable,
+                    "{:?}: metrics.json {} is null (NaN)",
+                    fields,
+                    k
+                );
+            }
+        }
+        1 => prop_assert!(
+            err.contains("levelsim: error: "),
+            "{:?}: exit 1 without a named error: {}",
+            fields,
+            err
+        ),
+        c => prop_assert!(false, "{:?}: exit {}: {}", fields, c, err),
+    }
+    Ok(())
+}
+
+/// Exit 0, exit 1, other, signal: counted so that the test can show it ran real runs.
+static OUTCOMES: [std::sync::atomic::AtomicUsize; 4] =
+    [const { std::sync::atomic::AtomicUsize::new(0) }; 4];
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_scenarios_end_in_an_error_a_named_fault_or_clean_metrics((fields, duration) in case()) {
+        run_case(&fields, duration)?;
+    }
+}
+
+#[test]
+fn the_fuzzed_base_scenario_itself_runs_clean() {
+    let d = tempfile::tempdir().unwrap();
+    run_case(&[], 0.1).unwrap();
+    let _ = d;
+    assert!(OUTCOMES[0].load(std::sync::atomic::Ordering::Relaxed) >= 1);
+}
