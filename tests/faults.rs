@@ -1,6 +1,8 @@
 //! Faults during a run and injected faults: a run that goes wrong stops with a clear message and
 //! a non-zero exit, leaving complete files; injected faults degrade leveling gracefully.
 
+mod common;
+use common::exe;
 use levelsim::run::{RunOptions, run};
 use levelsim::scenario::{ControllerImpl, Scenario};
 use levelsim::sim::Options;
@@ -16,16 +18,6 @@ fn opts(out: &Path) -> RunOptions {
             ..Default::default()
         },
     }
-}
-
-fn exe() -> std::path::PathBuf {
-    std::env::current_exe()
-        .unwrap()
-        .parent()
-        .unwrap()
-        .parent()
-        .unwrap()
-        .join("levelsim")
 }
 
 /// Every CSV row has the header's field count and parses; times increase.

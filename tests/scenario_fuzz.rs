@@ -6,20 +6,10 @@
 //! to cheap values so that a slow-but-valid run is not mistaken for a hang.
 
 mod common;
-use common::{FIELDS, base, set};
+use common::{FIELDS, base, exe, set};
 use proptest::prelude::*;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn exe() -> std::path::PathBuf {
-    std::env::current_exe()
-        .unwrap()
-        .parent()
-        .unwrap()
-        .parent()
-        .unwrap()
-        .join("levelsim")
-}
 
 /// A value of one of the classes a user may type.
 fn value(lo: f64, hi: f64) -> impl Strategy<Value = f64> {

@@ -115,3 +115,14 @@ pub fn set(t: &mut toml::Table, path: &str, v: toml::Value) {
     }
     *slot = v;
 }
+
+/// The `levelsim` binary next to this test binary.
+pub fn exe() -> std::path::PathBuf {
+    std::env::current_exe()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .join("levelsim")
+}
