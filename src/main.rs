@@ -41,6 +41,10 @@ enum Command {
         /// DIR/<scenario>/. Default: a temporary folder.
         #[arg(long)]
         fmu_dir: Option<PathBuf>,
+        /// Longest one fmi2DoStep of an FMU taken from --fmu-dir may take [s]; a hung FMU
+        /// stops the run with its instance name (default 60).
+        #[arg(long)]
+        step_timeout: Option<f64>,
     },
     /// List the built-in scenarios.
     Scenarios,
@@ -147,6 +151,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             exchange,
             no_plots,
             fmu_dir,
+            step_timeout,
         } => {
             use levelsim::scenario::Scenario;
             let sc = Scenario::load(&scenario)?;
@@ -166,6 +171,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                     plant,
                     controller,
                     exchange,
+                    step_timeout,
                 },
             };
             let m = levelsim::run::run(sc, &opts)?;

@@ -63,7 +63,15 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
     let mut fault = None;
     let stop_flag = crate::interrupt_flag();
     while sim.time() < duration - 1e-9 {
-        let f = sim.step()?;
+        // a block that fails mid-run (an FMU returning fmi2Error, fmi2Fatal or fmi2Discard,
+        // or hanging) ends the run like a plant fault: the files are completed
+        let f = match sim.step() {
+            Ok(f) => f,
+            Err(e) => {
+                fault = Some(format!("t = {:.3} s: {e}", sim.time()));
+                break;
+            }
+        };
         let row = sim.row();
         writeln!(csv, "{}", csv_row(&row)).map_err(|e| Error::io(&csv_path, e))?;
         acc.push(&row, sim.startup_done);

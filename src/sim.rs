@@ -40,6 +40,8 @@ pub struct Options {
     pub controller: Option<ControllerImpl>,
     /// Override the exchange order.
     pub exchange: Option<Exchange>,
+    /// Longest an `fmi2DoStep` of an FMU taken from `fmu_dir` may take [s] (default 60).
+    pub step_timeout: Option<f64>,
 }
 
 /// A connection resolved to indices: `blocks[from.0].outputs()[from.1]` feeds
@@ -197,7 +199,7 @@ impl Simulation {
         let plant_impl = opts.plant.unwrap_or(scenario.plant_impl);
         let ctrl_impl = opts.controller.unwrap_or(scenario.controller_impl);
         let exchange = opts.exchange.unwrap_or(scenario.exchange);
-        let mut factory = Factory::new(opts.fmu_dir.as_deref())?;
+        let mut factory = Factory::new(opts.fmu_dir.as_deref(), opts.step_timeout.unwrap_or(60.0))?;
         let n = scenario.robots().len();
         let mut blocks = vec![factory.motion(&scenario)];
         for i in 0..n {

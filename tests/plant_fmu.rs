@@ -16,6 +16,7 @@ fn opts(out: &std::path::Path, plant: PlantImpl) -> RunOptions {
             plant: Some(plant),
             controller: Some(ControllerImpl::Fmu),
             exchange: None,
+            step_timeout: None,
         },
     }
 }

@@ -23,6 +23,7 @@ fn opts(out: &std::path::Path, controller: ControllerImpl, plant: PlantImpl) -> 
             plant: Some(plant),
             controller: Some(controller),
             exchange: None,
+            step_timeout: None,
         },
     }
 }

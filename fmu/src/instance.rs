@@ -485,6 +485,10 @@ impl<M: Model> Instance<M> {
                 self.state = state::ERROR;
                 Err((fmi2Error, format!("{F}: step from {t} failed: {m}")))
             }
+            Err(ModelError::Fatal(m)) => {
+                self.state = state::FATAL;
+                Err((fmi2Fatal, format!("{F}: step from {t} failed fatally: {m}")))
+            }
         }
     }
 

@@ -58,6 +58,10 @@ pub enum ModelError {
     /// `fmi2Error`: the instance cannot continue.
     #[error("{0}")]
     Error(String),
+    /// `fmi2Fatal`: the model's state is corrupted; no function but `fmi2FreeInstance` may be
+    /// called on any instance of it any more.
+    #[error("{0}")]
+    Fatal(String),
 }
 
 /// What a successful step reports.

@@ -231,6 +231,16 @@ impl Default for Limits {
     }
 }
 
+/// A number as a user reads it: plain, or in exponent form when very small or large.
+fn short(x: f64) -> String {
+    let a = x.abs();
+    if x != 0.0 && a.is_finite() && !(1e-4..1e9).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// `value` [unit] must lie in `[min, max]`, written so that NaN fails; a non-zero subnormal
 /// is refused too (it means 0, or a typo). The message names the field, the value and the
 /// range, and starts with `field: ` (the scenario reader finds the line from that).
@@ -242,7 +252,12 @@ pub fn check_range(field: &str, value: f64, min: f64, max: f64, unit: &str) -> R
     };
     // `contains` is false for NaN (and for an empty range)
     if !(min..=max).contains(&value) {
-        return Err(format!("{field}: {value}{u} must be in [{min}, {max}]"));
+        return Err(format!(
+            "{field}: {}{u} must be in [{}, {}]",
+            short(value),
+            short(min),
+            short(max)
+        ));
     }
     if value != 0.0 && value.is_subnormal() {
         return Err(format!(

@@ -1,8 +1,9 @@
 //! Makes the blocks of a scenario: the plant (native or TransportPlant.fmu), one leveler per
 //! robot (PayloadLeveler.fmu or the library) and the motion block. FMUs come from one folder:
 //! [`Factory::fmu_dir`] (default: a private temporary folder). `PayloadLeveler.fmu` found there
-//! is used as it is (so a third-party build can be dropped in); otherwise it is exported there
-//! from the library next to this executable. `TransportPlant.fmu` carries the scenario's plant,
+//! is used as it is (so a third-party build can be dropped in), each instance on a thread of its
+//! own under a watchdog (`step_timeout`: a hung `fmi2DoStep` stops the run); otherwise it is
+//! exported there from the library next to this executable and called directly. `TransportPlant.fmu` carries the scenario's plant,
 //! so it is exported for every scenario, to `<fmu_dir>/<scenario>/TransportPlant.fmu`.
 
 use super::Block;
@@ -16,17 +17,29 @@ use crate::scenario::{ControllerImpl, PlantImpl, Scenario};
 use fmi2_import::Fmu;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::time::Duration;
 
 /// Where FMUs come from, and the FMUs opened so far.
 pub struct Factory {
     dir: PathBuf,
     _tmp: Option<tempfile::TempDir>,
     leveler: Option<Arc<Fmu>>,
+    /// True if PayloadLeveler.fmu was found in the folder (not exported by us): its calls then
+    /// run under the watchdog.
+    external: bool,
+    /// The watchdog's limit on one fmi2DoStep of an external FMU.
+    step_timeout: Duration,
 }
 
 impl Factory {
-    /// FMUs in `dir`, or in a temporary folder removed with the factory.
-    pub fn new(dir: Option<&Path>) -> Result<Self, Error> {
+    /// FMUs in `dir`, or in a temporary folder removed with the factory; an FMU found in
+    /// `dir` (not exported by us) gets `step_timeout` [s] per step.
+    pub fn new(dir: Option<&Path>, step_timeout: f64) -> Result<Self, Error> {
+        if !(step_timeout > 0.0 && step_timeout.is_finite()) {
+            return Err(Error::Invalid(format!(
+                "step timeout {step_timeout} s must be a positive number of seconds"
+            )));
+        }
         let (dir, tmp) = match dir {
             Some(d) => {
                 std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
@@ -44,6 +57,8 @@ impl Factory {
             dir,
             _tmp: tmp,
             leveler: None,
+            external: false,
+            step_timeout: Duration::from_secs_f64(step_timeout),
         })
     }
 
@@ -58,7 +73,9 @@ impl Factory {
             return Ok(Arc::clone(f));
         }
         let path = self.dir.join("PayloadLeveler.fmu");
-        if !path.exists() {
+        if path.exists() {
+            self.external = true;
+        } else {
             crate::export::export_payload_leveler(&self.dir, None)?;
         }
         let f = Fmu::open(&path)?;
@@ -97,7 +114,8 @@ impl Factory {
         Ok(match which {
             ControllerImpl::Fmu => {
                 let fmu = self.payload_leveler()?;
-                Box::new(FmuLeveler::new(&fmu, s, i)?)
+                let watch = self.external.then_some(self.step_timeout);
+                Box::new(FmuLeveler::new(&fmu, s, i, watch)?)
             }
             ControllerImpl::Library => Box::new(LibLeveler::new(s, i)?),
         })

@@ -5,7 +5,8 @@ use crate::Error;
 use crate::scenario::Scenario;
 use fmi2_import::{Fmu, Instance};
 use modeldescription::VarType;
-use std::sync::Arc;
+use std::sync::{Arc, mpsc};
+use std::time::Duration;
 
 /// Value references of the exchanged PayloadLeveler variables, resolved by name once.
 #[derive(Debug, Clone, Copy)]
@@ -40,14 +41,64 @@ impl LevelerVrs {
 
 /// Robot `i`'s PayloadLeveler.fmu instance.
 pub struct FmuLeveler {
+    backend: Backend,
+    ports: Ports,
+}
+
+/// Where the instance's calls run.
+enum Backend {
+    /// In the master's thread (FMUs levelsim exported itself).
+    Direct(Box<Stepper>),
+    /// On a thread of its own, each step under a watchdog (an FMU from elsewhere): a step
+    /// that does not return within `timeout` stops the run; the hung thread is abandoned.
+    Watched {
+        to: mpsc::Sender<(f64, f64, [f64; 6])>,
+        from: mpsc::Receiver<Result<[f64; 4], String>>,
+        timeout: Duration,
+        hung: bool,
+    },
+}
+
+/// The instance and what one step does with it.
+struct Stepper {
     inst: Instance,
     vr: LevelerVrs,
-    ports: Ports,
+    name: String,
+    t: f64,
+    h: f64,
+}
+
+impl Stepper {
+    fn step(&mut self, inputs: &[f64; 6]) -> Result<[f64; 4], Error> {
+        let (t, h) = (self.t, self.h);
+        self.inst.set_real(&self.vr.inputs, inputs)?;
+        if !self.inst.do_step(t, h)? {
+            return Err(Error::Invalid(format!(
+                "{}: fmi2DoStep returned fmi2Discard at t = {t}",
+                self.name
+            )));
+        }
+        self.read()
+    }
+
+    fn read(&mut self) -> Result<[f64; 4], Error> {
+        let mut o = [0.0; 2];
+        self.inst.get_real(&self.vr.reals, &mut o)?;
+        let mut f = [false; 2];
+        self.inst.get_boolean(&self.vr.flags, &mut f)?;
+        Ok([o[0], o[1], f[0] as u8 as f64, f[1] as u8 as f64])
+    }
 }
 
 impl FmuLeveler {
     /// Instantiate and initialise robot `i`'s controller (0-based; named `robot{i+1}`).
-    pub fn new(fmu: &Arc<Fmu>, s: &Scenario, i: usize) -> Result<Self, Error> {
+    /// `timeout`: run its calls on a watched thread (see [`Backend`]).
+    pub fn new(
+        fmu: &Arc<Fmu>,
+        s: &Scenario,
+        i: usize,
+        timeout: Option<Duration>,
+    ) -> Result<Self, Error> {
         let name = format!("robot{}", i + 1);
         let mut inst = fmu.instantiate(&name, false, false)?;
         inst.setup_experiment(0.0, None)?;
@@ -59,24 +110,43 @@ impl FmuLeveler {
         inst.set_integer(&[fmu.vr("mode", VarType::Integer)?], &[mode])?;
         inst.exit_initialization_mode()?;
         let vr = LevelerVrs::resolve(|n, t| Ok(fmu.vr(n, t)?))?;
-        let mut b = Self {
+        let mut ports = leveler_ports(&name);
+        let mut stepper = Stepper {
             inst,
             vr,
-            ports: leveler_ports(&name),
+            name: name.clone(),
+            t: 0.0,
+            h: 0.0,
         };
-        b.read_outputs()?;
-        Ok(b)
-    }
-
-    fn read_outputs(&mut self) -> Result<(), Error> {
-        let mut o = [0.0; 2];
-        self.inst.get_real(&self.vr.reals, &mut o)?;
-        let mut f = [false; 2];
-        self.inst.get_boolean(&self.vr.flags, &mut f)?;
-        self.ports
-            .outputs
-            .copy_from_slice(&[o[0], o[1], f[0] as u8 as f64, f[1] as u8 as f64]);
-        Ok(())
+        ports.outputs.copy_from_slice(&stepper.read()?);
+        let backend = match timeout {
+            None => Backend::Direct(Box::new(stepper)),
+            Some(timeout) => {
+                let (to, rx) = mpsc::channel::<(f64, f64, [f64; 6])>();
+                let (tx, from) = mpsc::channel();
+                std::thread::Builder::new()
+                    .name(format!("fmu-{name}"))
+                    .spawn(move || {
+                        while let Ok((t, h, inputs)) = rx.recv() {
+                            stepper.t = t;
+                            stepper.h = h;
+                            let r = stepper.step(&inputs).map_err(|e| e.to_string());
+                            let failed = r.is_err();
+                            if tx.send(r).is_err() || failed {
+                                break;
+                            }
+                        }
+                    })
+                    .map_err(|e| Error::Invalid(format!("{name}: cannot start its thread: {e}")))?;
+                Backend::Watched {
+                    to,
+                    from,
+                    timeout,
+                    hung: false,
+                }
+            }
+        };
+        Ok(Self { backend, ports })
     }
 }
 
@@ -88,14 +158,43 @@ impl Block for FmuLeveler {
         &mut self.ports
     }
     fn step(&mut self, t: f64, h: f64) -> Result<Status, Error> {
-        self.inst.set_real(&self.vr.inputs, &self.ports.inputs)?;
-        if !self.inst.do_step(t, h)? {
-            return Err(Error::Invalid(format!(
-                "{}: PayloadLeveler discarded the step at t = {t}",
-                self.ports.name
-            )));
-        }
-        self.read_outputs()?;
+        let mut inputs = [0.0; 6];
+        inputs.copy_from_slice(&self.ports.inputs);
+        let out = match &mut self.backend {
+            Backend::Direct(s) => {
+                s.t = t;
+                s.h = h;
+                s.step(&inputs)?
+            }
+            Backend::Watched {
+                to,
+                from,
+                timeout,
+                hung,
+            } => {
+                let name = &self.ports.name;
+                if *hung {
+                    return Err(Error::Invalid(format!("{name}: the FMU hung earlier")));
+                }
+                if to.send((t, h, inputs)).is_err() {
+                    return Err(Error::Invalid(format!("{name}: the FMU's thread ended")));
+                }
+                match from.recv_timeout(*timeout) {
+                    Ok(r) => r.map_err(Error::Invalid)?,
+                    Err(mpsc::RecvTimeoutError::Timeout) => {
+                        *hung = true;
+                        return Err(Error::Invalid(format!(
+                            "{name}: fmi2DoStep at t = {t} did not return within {} s (the FMU hangs; its thread is abandoned)",
+                            timeout.as_secs_f64()
+                        )));
+                    }
+                    Err(mpsc::RecvTimeoutError::Disconnected) => {
+                        return Err(Error::Invalid(format!("{name}: the FMU's thread ended")));
+                    }
+                }
+            }
+        };
+        self.ports.outputs.copy_from_slice(&out);
         Ok(Status::Continue)
     }
 }

@@ -1,0 +1,114 @@
+//! A third-party FMU that fails mid-run: `fmi2Error`, `fmi2Fatal`, `fmi2Discard`, a panic in
+//! its code, or an `fmi2DoStep` that never returns. The run stops with the FMU's instance name
+//! and status (a timeout for the hang), exits non-zero, and leaves complete files. The FMU is
+//! `tests/fmus/faulty-leveler` (PayloadLeveler's variables and law, failing on demand), taken
+//! by `levelsim run --fmu-dir` as a PayloadLeveler.fmu built elsewhere.
+
+mod common;
+use common::exe;
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+/// The faulty FMU, packaged and named PayloadLeveler.fmu in `dir`.
+fn faulty_fmu(dir: &Path) {
+    let md = fmu::describe::<faulty_leveler::FaultyLeveler>(&()).unwrap();
+    let lib = levelsim::export::find_library("FaultyLeveler", None)
+        .expect("build the workspace first (cargo build --release --workspace)");
+    let p = levelsim::export::write_fmu(dir, &md, &lib, &[], &[]).unwrap();
+    std::fs::rename(p, dir.join("PayloadLeveler.fmu")).unwrap();
+}
+
+/// Every CSV row has the header's field count and parses; returns the last time.
+fn complete_csv(dir: &Path) -> f64 {
+    let text = std::fs::read_to_string(dir.join("run.csv")).unwrap();
+    assert!(text.ends_with('\n'), "torn last line");
+    let mut lines = text.lines();
+    let n = lines.next().unwrap().split(',').count();
+    let mut last = 0.0;
+    for l in lines {
+        let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(f.len(), n);
+        last = f[0];
+    }
+    last
+}
+
+#[test]
+fn failing_third_party_fmus_stop_the_run_with_their_name_and_status() {
+    let d = tempfile::tempdir().unwrap();
+    let fmus = d.path().join("fmus");
+    std::fs::create_dir_all(&fmus).unwrap();
+    faulty_fmu(&fmus);
+    let src =
+        include_str!("../scenarios/tilt-5-0.toml").replace("duration = 20.0", "duration = 2.0");
+    let scen = d.path().join("short.toml");
+    std::fs::write(&scen, src).unwrap();
+    for (mode, needle) in [
+        ("none", ""),
+        ("error", "fmi2Error"),
+        ("fatal", "fmi2Fatal"),
+        ("discard", "fmi2Discard"),
+        ("panic", "panic"),
+        ("hang", "did not return within 2 s"),
+    ] {
+        let out = d.path().join(mode);
+        let t0 = Instant::now();
+        let r = Command::new(exe())
+            .args([
+                "run",
+                scen.to_str().unwrap(),
+                "--controller",
+                "fmu",
+                "--no-plots",
+            ])
+            .args([
+                "--step-timeout",
+                "2",
+                "--fmu-dir",
+                fmus.to_str().unwrap(),
+                "--out",
+            ])
+            .arg(&out)
+            .env("LEVELSIM_FAULTY_MODE", mode)
+            .env("LEVELSIM_FAULTY_AT", "0.5")
+            .output()
+            .unwrap();
+        let wall = t0.elapsed();
+        let err = String::from_utf8_lossy(&r.stderr);
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap())
+                .unwrap();
+        let last = complete_csv(&out);
+        if mode == "none" {
+            assert!(r.status.success(), "{mode}: {err}");
+            assert!(m["fault"].is_null());
+            assert!((last - 2.0).abs() < 1e-9);
+            continue;
+        }
+        assert_eq!(r.status.code(), Some(1), "{mode}: {err}");
+        let fault = m["fault"]
+            .as_str()
+            .unwrap_or_else(|| panic!("{mode}: no fault in {m}"));
+        eprintln!("{mode}: exit 1, {wall:?}: {fault}");
+        assert!(
+            fault.contains("robot1") && fault.contains(needle),
+            "{mode}: {fault}"
+        );
+        assert!(
+            err.contains("robot1") && err.contains(needle),
+            "{mode}: {err}"
+        );
+        // the rows up to the failure are all there
+        assert!(
+            (0.49..=0.51).contains(&last),
+            "{mode}: last row at t = {last}"
+        );
+        if mode == "hang" {
+            assert!(
+                wall < Duration::from_secs(20),
+                "hang: the run took {wall:?}"
+            );
+        }
+    }
+}

@@ -1,0 +1,105 @@
+//! A test FMU that behaves like PayloadLeveler (same variables, same law) until it fails the
+//! way a misbehaving third-party FMU does. The failure is read from the environment at
+//! instantiation (the test sets it for the `levelsim` process it starts):
+//! `LEVELSIM_FAULTY_MODE` = `error` | `fatal` | `discard` | `hang` | `panic` (default: none),
+//! `LEVELSIM_FAULTY_AT` = the time [s] from which `fmi2DoStep` fails (default 0.5).
+#![forbid(unsafe_code)]
+
+use fmu::bytes::{Reader, Writer};
+use fmu::{Error, Log, Model, ModelError, ModelMeta, StepOutcome, Store, VarTable};
+use payload_leveler::PayloadLeveler;
+use std::path::Path;
+
+/// How the FMU fails.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Mode {
+    /// It does not.
+    None,
+    /// `fmi2DoStep` returns `fmi2Error`.
+    Error,
+    /// `fmi2DoStep` returns `fmi2Fatal`.
+    Fatal,
+    /// `fmi2DoStep` returns `fmi2Discard`.
+    Discard,
+    /// `fmi2DoStep` never returns.
+    Hang,
+    /// The model code panics (the layer turns that into `fmi2Error`).
+    Panic,
+}
+
+/// PayloadLeveler with a failure.
+pub struct FaultyLeveler {
+    inner: PayloadLeveler,
+    mode: Mode,
+    at: f64,
+}
+
+impl Model for FaultyLeveler {
+    const IDENTIFIER: &'static str = "FaultyLeveler";
+    type Config = ();
+
+    fn config(_: Option<&Path>) -> Result<(), ModelError> {
+        Ok(())
+    }
+    fn meta(_: &()) -> ModelMeta {
+        ModelMeta {
+            model_name: "FaultyLeveler".into(),
+            description: "PayloadLeveler that fails on demand (a test FMU)".into(),
+            default_step: 0.001,
+            default_stop: 10.0,
+        }
+    }
+    fn table(c: &()) -> Result<VarTable, Error> {
+        PayloadLeveler::table(c)
+    }
+    fn new(c: &(), t: &VarTable) -> Result<Self, ModelError> {
+        let mode = match std::env::var("LEVELSIM_FAULTY_MODE").as_deref() {
+            Ok("error") => Mode::Error,
+            Ok("fatal") => Mode::Fatal,
+            Ok("discard") => Mode::Discard,
+            Ok("hang") => Mode::Hang,
+            Ok("panic") => Mode::Panic,
+            _ => Mode::None,
+        };
+        let at = std::env::var("LEVELSIM_FAULTY_AT")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(0.5);
+        Ok(Self {
+            inner: PayloadLeveler::new(c, t)?,
+            mode,
+            at,
+        })
+    }
+    fn initialize(&mut self, s: &mut Store, t: f64, log: &mut dyn Log) -> Result<(), ModelError> {
+        self.inner.initialize(s, t, log)
+    }
+    fn do_step(
+        &mut self,
+        s: &mut Store,
+        t: f64,
+        h: f64,
+        log: &mut dyn Log,
+    ) -> Result<StepOutcome, ModelError> {
+        if t >= self.at {
+            let why = format!("injected failure at t = {t}");
+            match self.mode {
+                Mode::None => {}
+                Mode::Error => return Err(ModelError::Error(why)),
+                Mode::Fatal => return Err(ModelError::Fatal(why)),
+                Mode::Discard => return Err(ModelError::Discard(why)),
+                Mode::Hang => loop {
+                    std::thread::sleep(std::time::Duration::from_secs(3600));
+                },
+                Mode::Panic => panic!("{why}"),
+            }
+        }
+        self.inner.do_step(s, t, h, log)
+    }
+    fn save(&self, w: &mut Writer) {
+        self.inner.save(w)
+    }
+    fn restore(&mut self, r: &mut Reader<'_>) -> Result<(), Error> {
+        self.inner.restore(r)
+    }
+}
