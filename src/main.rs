@@ -45,6 +45,10 @@ enum Command {
         /// stops the run with its instance name (default 60).
         #[arg(long)]
         step_timeout: Option<f64>,
+        /// Write a CSV row every S seconds (a multiple of the step) instead of every step; the
+        /// metrics still see every step.
+        #[arg(long, value_name = "S")]
+        output_interval: Option<f64>,
     },
     /// List the built-in scenarios.
     Scenarios,
@@ -152,6 +156,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             no_plots,
             fmu_dir,
             step_timeout,
+            output_interval,
         } => {
             use levelsim::scenario::Scenario;
             let sc = Scenario::load(&scenario)?;
@@ -166,6 +171,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                 out: out.clone(),
                 progress: true,
                 plots: !no_plots,
+                output_interval,
                 sim: levelsim::sim::Options {
                     fmu_dir,
                     plant,

@@ -2,12 +2,11 @@
 //! (the writers are in [`crate::output`]).
 
 use crate::Error;
-pub use crate::output::csv::{csv_header, csv_row};
+pub use crate::output::csv::{CsvWriter, csv_header, csv_row};
 pub use crate::output::metrics::{Metrics, MetricsAccumulator, summary};
 use crate::output::series::Series;
 use crate::scenario::Scenario;
 use crate::sim::{Options, Simulation};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -22,16 +21,31 @@ pub struct RunOptions {
     pub plots: bool,
     /// Block choices.
     pub sim: Options,
+    /// Write a CSV row every this many seconds (a multiple of the step) instead of every
+    /// step; the metrics are still computed on every step, and the last row is always written.
+    pub output_interval: Option<f64>,
 }
 
 /// Run `scenario` to its end (or a fault); always writes complete, flushed files.
 pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
     std::fs::create_dir_all(&opts.out).map_err(|e| Error::io(&opts.out, e))?;
     let csv_path = opts.out.join("run.csv");
-    let file = std::fs::File::create(&csv_path).map_err(|e| Error::io(&csv_path, e))?;
-    let mut csv = std::io::BufWriter::with_capacity(1 << 20, file);
     let n = scenario.robots().len();
-    writeln!(csv, "{}", csv_header(n)).map_err(|e| Error::io(&csv_path, e))?;
+    let mut csv = CsvWriter::create(&csv_path, &csv_header(n))?;
+    // rows every `every` communication steps (metrics still see every step)
+    let every = match opts.output_interval {
+        None => 1,
+        Some(dt) => {
+            let k = (dt / scenario.step).round();
+            if !(1.0..=1e12).contains(&k) || (k * scenario.step - dt).abs() > 1e-9 * dt.max(1.0) {
+                return Err(Error::Invalid(format!(
+                    "--output-interval {dt} s must be a positive multiple of the step ({} s)",
+                    scenario.step
+                )));
+            }
+            k as u64
+        }
+    };
     let duration = scenario.duration;
     let name = scenario.name.clone();
     let wall = Instant::now();
@@ -73,7 +87,10 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
             }
         };
         let row = sim.row();
-        writeln!(csv, "{}", csv_row(&row)).map_err(|e| Error::io(&csv_path, e))?;
+        let last = f.is_some() || sim.time() >= duration - 1e-9;
+        if sim.steps().is_multiple_of(every) || last {
+            csv.row(&csv_row(&row))?;
+        }
         acc.push(&row, sim.startup_done);
         series.push(&row);
         if let Some(b) = &bar {
@@ -88,7 +105,7 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
             break;
         }
     }
-    csv.flush().map_err(|e| Error::io(&csv_path, e))?;
+    csv.flush()?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }

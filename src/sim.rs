@@ -256,6 +256,11 @@ impl Simulation {
         &self.diagram
     }
 
+    /// Communication steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
     /// Current time [s].
     pub fn time(&self) -> f64 {
         self.time

@@ -13,6 +13,7 @@ fn opts(out: &Path) -> RunOptions {
         out: out.to_path_buf(),
         progress: false,
         plots: false,
+        output_interval: None,
         sim: Options {
             controller: Some(ControllerImpl::Library),
             ..Default::default()

@@ -15,6 +15,7 @@ fn tilt_5_0_matches_the_golden_csv() {
         out: d.path().to_path_buf(),
         progress: false,
         plots: false,
+        output_interval: None,
         sim: Options {
             controller: Some(ControllerImpl::Library),
             ..Default::default()

@@ -11,6 +11,7 @@ fn opts(out: &std::path::Path, plant: PlantImpl) -> RunOptions {
         out: out.to_path_buf(),
         progress: false,
         plots: false,
+        output_interval: None,
         sim: Options {
             fmu_dir: None,
             plant: Some(plant),

@@ -18,6 +18,7 @@ fn opts(out: &std::path::Path, controller: ControllerImpl, plant: PlantImpl) -> 
         out: out.to_path_buf(),
         progress: false,
         plots: false,
+        output_interval: None,
         sim: Options {
             fmu_dir: None,
             plant: Some(plant),

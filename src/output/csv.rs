@@ -76,3 +76,84 @@ pub fn csv_row(r: &Row<'_>) -> String {
     }
     s
 }
+
+/// `run.csv` written in whole rows: rows are buffered and written in large blocks; when a
+/// write fails (a full disk, a vanished folder) the file is cut back to its last complete row,
+/// so the rows written so far stay intact and readable, and the error says how far they go.
+pub struct CsvWriter {
+    file: std::fs::File,
+    path: std::path::PathBuf,
+    buf: Vec<u8>,
+    committed: u64,
+    rows: u64,
+}
+
+impl CsvWriter {
+    /// Create (truncate) `path` and write the header.
+    pub fn create(path: &std::path::Path, header: &str) -> Result<Self, crate::Error> {
+        let file = std::fs::File::create(path).map_err(|e| crate::Error::io(path, e))?;
+        let mut w = Self {
+            file,
+            path: path.to_path_buf(),
+            buf: Vec::with_capacity(1 << 20),
+            committed: 0,
+            rows: 0,
+        };
+        w.buf.extend_from_slice(header.as_bytes());
+        w.buf.push(b'\n');
+        Ok(w)
+    }
+
+    /// Append one row (without its newline).
+    pub fn row(&mut self, line: &str) -> Result<(), crate::Error> {
+        self.buf.extend_from_slice(line.as_bytes());
+        self.buf.push(b'\n');
+        self.rows += 1;
+        if self.buf.len() >= 1 << 20 {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Write what is buffered.
+    pub fn flush(&mut self) -> Result<(), crate::Error> {
+        use std::io::Write;
+        match self.file.write_all(&self.buf) {
+            Ok(()) => {
+                self.committed += self.buf.len() as u64;
+                self.buf.clear();
+                Ok(())
+            }
+            Err(e) => {
+                // keep what reached the file up to its last complete row
+                let len = self
+                    .file
+                    .metadata()
+                    .map(|m| m.len())
+                    .unwrap_or(self.committed);
+                let written = len.saturating_sub(self.committed) as usize;
+                let cut = self.buf[..written.min(self.buf.len())]
+                    .iter()
+                    .rposition(|&b| b == b'\n')
+                    .map_or(0, |i| i + 1);
+                let keep = self.committed + cut as u64;
+                let _ = self.file.set_len(keep);
+                let last_row = self.buf[..cut]
+                    .split(|&b| b == b'\n')
+                    .rev()
+                    .find(|l| !l.is_empty())
+                    .map(|l| String::from_utf8_lossy(l).into_owned());
+                self.committed = keep;
+                self.buf.clear();
+                let upto = last_row
+                    .as_deref()
+                    .and_then(|l| l.split(',').next())
+                    .map_or_else(|| "the header".to_string(), |t| format!("t = {t} s"));
+                Err(crate::Error::Invalid(format!(
+                    "{}: {e}; the file keeps its complete rows, up to {upto}",
+                    self.path.display()
+                )))
+            }
+        }
+    }
+}

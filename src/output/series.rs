@@ -2,9 +2,15 @@
 
 use crate::sim::Row;
 
-/// Down-sampled signals for the plots (every 10 ms).
+/// Most points kept: past it, every other point is dropped and the spacing doubles, so the
+/// memory of a run of any length is bounded (about 2.5 MB for 3 robots).
+pub const MAX_POINTS: usize = 20_000;
+
+/// Down-sampled signals for the plots (every 10 ms, coarser for long runs).
 #[derive(Debug, Default)]
 pub struct Series {
+    /// Spacing of the kept points in units of 10 ms (1, 2, 4, ...; 0 = not started).
+    every: u64,
     /// Time [s].
     pub t: Vec<f64>,
     /// Payload roll, pitch [deg].
@@ -18,11 +24,15 @@ pub struct Series {
 }
 
 impl Series {
-    /// Add a row (kept every 10 ms).
+    /// Add a row (kept on the current spacing).
     pub fn push(&mut self, r: &Row<'_>) {
         let k = (r.time * 1000.0).round() as u64;
-        if !k.is_multiple_of(10) {
+        self.every = self.every.max(1);
+        if !k.is_multiple_of(10 * self.every) {
             return;
+        }
+        if self.t.len() >= MAX_POINTS {
+            self.thin();
         }
         if self.lengths.is_empty() {
             let n = r.plant.robots.len();
@@ -39,6 +49,35 @@ impl Series {
             self.lengths[i].push(rb.piston_length);
             self.robot_tilt[i].push((rb.roll.to_degrees(), rb.pitch.to_degrees()));
             self.xy[i].push((rb.x, rb.y));
+        }
+    }
+
+    /// Double the spacing: keep the points on the coarser grid.
+    fn thin(&mut self) {
+        self.every *= 2;
+        let step = 10 * self.every;
+        let keep: Vec<bool> = self
+            .t
+            .iter()
+            .map(|t| ((t * 1000.0).round() as u64).is_multiple_of(step))
+            .collect();
+        fn apply<T>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = 0;
+            v.retain(|_| {
+                k += 1;
+                keep[k - 1]
+            });
+        }
+        apply(&mut self.t, &keep);
+        apply(&mut self.payload, &keep);
+        for v in &mut self.lengths {
+            apply(v, &keep);
+        }
+        for v in &mut self.robot_tilt {
+            apply(v, &keep);
+        }
+        for v in &mut self.xy {
+            apply(v, &keep);
         }
     }
 }
