@@ -49,6 +49,11 @@ enum Command {
         /// metrics still see every step.
         #[arg(long, value_name = "S")]
         output_interval: Option<f64>,
+        /// Override a scenario key (dotted, as in the file), e.g. `--set controller.gain=0.4`
+        /// or `--set duration=30`; repeatable. The value is TOML (a number, true/false, an
+        /// array) or else a string; it goes through the same checks as the file.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// List the built-in scenarios.
     Scenarios,
@@ -157,9 +162,20 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             fmu_dir,
             step_timeout,
             output_interval,
+            set,
         } => {
             use levelsim::scenario::Scenario;
-            let sc = Scenario::load(&scenario)?;
+            let overrides = set
+                .iter()
+                .map(|kv| {
+                    kv.split_once('=')
+                        .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+                        .ok_or_else(|| {
+                            levelsim::Error::Invalid(format!("--set {kv}: expected KEY=VALUE"))
+                        })
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            let sc = Scenario::load_with(&scenario, &overrides)?;
             if let Some(w) = sc.envelope_warning() {
                 eprintln!("levelsim: warning: {}: {w}", sc.name);
             }

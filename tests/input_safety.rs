@@ -173,3 +173,40 @@ fn physically_meaningless_combinations_are_named() {
         "{e}"
     );
 }
+
+#[test]
+fn set_overrides_go_through_the_same_checks_and_are_named() {
+    let set = |kv: &[(&str, &str)]| {
+        let o: Vec<(String, String)> = kv
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        Scenario::load_with("tilt-5-0", &o)
+    };
+    let s = set(&[
+        ("controller.gain", "0.4"),
+        ("duration", "3"),
+        ("imu.seed", "7"),
+    ])
+    .unwrap();
+    assert_eq!(s.controller.gain, 0.4);
+    assert_eq!(s.duration, 3.0);
+    assert_eq!(s.plant.imu.seed, 7, "a sub-seed given by --set is honoured");
+    for (k, v) in [
+        ("controller.gain", "nan"),
+        ("controller.gain", "-inf"),
+        ("robot.mass", "1e-300"),
+        ("physics.step", "0"),
+        ("duration", "1e300"),
+    ] {
+        let e = set(&[(k, v)]).unwrap_err().to_string();
+        assert!(
+            e.contains(k) && e.contains(&format!("(from --set {k}={v})")),
+            "{e}"
+        );
+    }
+    let e = set(&[("controller.bogus", "1")]).unwrap_err().to_string();
+    assert!(e.contains("bogus"), "{e}");
+    let e = set(&[("duration.x", "1")]).unwrap_err().to_string();
+    assert!(e.contains("not a table"), "{e}");
+}

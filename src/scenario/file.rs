@@ -151,19 +151,32 @@ impl File {
     }
 }
 
-/// Parse a scenario text (resolving `extends`); not yet validated.
-pub(super) fn parse(text: &str, source: &str, dir: Option<&Path>) -> Result<Scenario, Error> {
+/// Parse a scenario text (resolving `extends`, applying `overrides`); not yet validated.
+pub(super) fn parse_with(
+    text: &str,
+    source: &str,
+    dir: Option<&Path>,
+    overrides: &[(String, String)],
+) -> Result<Scenario, Error> {
     let err = |message: String| Error::Scenario {
         source_name: source.to_string(),
         message,
     };
     let table: toml::Table = toml::from_str(text).map_err(|e| err(e.to_string()))?;
-    if table.contains_key("extends") {
-        let merged = resolve_extends(table, source, dir, 0)?;
+    if table.contains_key("extends") || !overrides.is_empty() {
+        let mut merged = resolve_extends(table, source, dir, 0)?;
+        for (k, v) in overrides {
+            set_dotted(&mut merged, k, v).map_err(|m| err(format!("--set {k}={v}: {m}")))?;
+        }
         let seeds = SubSeeds::of(&merged);
+        let what = if overrides.is_empty() {
+            "`extends`"
+        } else {
+            "`extends` and --set"
+        };
         let f: File = toml::Value::Table(merged)
             .try_into()
-            .map_err(|e: toml::de::Error| err(format!("{e} (after applying `extends`)")))?;
+            .map_err(|e: toml::de::Error| err(format!("{e} (after applying {what})")))?;
         Ok(f.into_scenario(seeds))
     } else {
         let seeds = SubSeeds::of(&table);
@@ -184,6 +197,30 @@ fn default_settle() -> f64 {
 }
 fn default_settle_tol() -> f64 {
     0.25
+}
+
+/// Set the dotted `key` (`controller.gain`, `terrain.kind`) of `table` to the TOML value in
+/// `value` (`0.4`, `true`, `[1.0, 2.0]`; anything else is taken as a string). Tables on the way
+/// are created; a key whose parent is not a table is an error.
+pub fn set_dotted(table: &mut toml::Table, key: &str, value: &str) -> Result<(), String> {
+    if key.is_empty() || key.split('.').any(str::is_empty) {
+        return Err("the key must be dotted names, like controller.gain".into());
+    }
+    let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(value.to_string()));
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut cur = table;
+    for p in &parts[..parts.len() - 1] {
+        cur = cur
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()))
+            .as_table_mut()
+            .ok_or_else(|| format!("`{p}` is not a table"))?;
+    }
+    cur.insert(parts[parts.len() - 1].to_string(), parsed);
+    Ok(())
 }
 
 /// The table of `extends` (recursively, at most 8 deep) with `table` merged over it.

@@ -232,7 +232,19 @@ impl Scenario {
     /// (tables are merged, other values replaced; a table whose `kind` changes is replaced
     /// whole, so `[terrain] kind = "png"` over a procedural terrain starts a fresh terrain).
     pub fn from_toml_in(text: &str, source: &str, dir: Option<&Path>) -> Result<Self, Error> {
-        let s = file::parse(text, source, dir)?;
+        Self::from_toml_with(text, source, dir, &[])
+    }
+
+    /// As [`Scenario::from_toml_in`], with `overrides` (dotted key, TOML value text: `--set
+    /// controller.gain=0.4`) applied over the file (and its `extends`) before it is read; they go
+    /// through the same checks, and an error about one of them names it.
+    pub fn from_toml_with(
+        text: &str,
+        source: &str,
+        dir: Option<&Path>,
+        overrides: &[(String, String)],
+    ) -> Result<Self, Error> {
+        let s = file::parse_with(text, source, dir, overrides)?;
         s.validate(source).map_err(|e| match e {
             Error::Scenario {
                 source_name,
@@ -244,9 +256,16 @@ impl Scenario {
                     .find(|p| *p != "plant configuration")
                     .unwrap_or_default()
                     .to_string();
-                let at = file::locate(text, &field)
-                    .map(|(l, c)| format!(" (line {l}, column {c})"))
-                    .unwrap_or_default();
+                let set = overrides.iter().find(|(k, _)| {
+                    let f = field.split('[').next().unwrap_or(&field);
+                    k == f || field.starts_with(&format!("{k}["))
+                });
+                let at = match set {
+                    Some((k, v)) => format!(" (from --set {k}={v})"),
+                    None => file::locate(text, &field)
+                        .map(|(l, c)| format!(" (line {l}, column {c})"))
+                        .unwrap_or_default(),
+                };
                 Error::Scenario {
                     source_name,
                     message: format!("{message}{at}"),
@@ -259,8 +278,13 @@ impl Scenario {
 
     /// A built-in scenario by name (`heightmap`, `heightmap-uncontrolled`, ...), or a file.
     pub fn load(name_or_path: &str) -> Result<Self, Error> {
+        Self::load_with(name_or_path, &[])
+    }
+
+    /// As [`Scenario::load`], with `--set` overrides (see [`Scenario::from_toml_with`]).
+    pub fn load_with(name_or_path: &str, overrides: &[(String, String)]) -> Result<Self, Error> {
         if let Some((name, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
-            return Self::from_toml(text, &format!("scenarios/{name}.toml"));
+            return Self::from_toml_with(text, &format!("scenarios/{name}.toml"), None, overrides);
         }
         let path = Path::new(name_or_path);
         if !path.exists() {
@@ -270,7 +294,8 @@ impl Scenario {
             )));
         }
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let mut s = Self::from_toml_in(&text, &path.display().to_string(), path.parent())?;
+        let mut s =
+            Self::from_toml_with(&text, &path.display().to_string(), path.parent(), overrides)?;
         s.base_dir = path.parent().map(Path::to_path_buf);
         Ok(s)
     }
