@@ -1,0 +1,119 @@
+//! The checks of a whole scenario: the plant's (in `plant-ode`), then the run's own values and
+//! what they make together (physics steps, output rows, the IMU against the run length).
+
+use super::Scenario;
+use crate::Error;
+
+impl Scenario {
+    pub(super) fn validate(&self, source: &str) -> Result<(), Error> {
+        self.plant.validate().map_err(|e| Error::Scenario {
+            source_name: source.to_string(),
+            message: e.to_string(),
+        })?;
+        self.check().map_err(|message| Error::Scenario {
+            source_name: source.to_string(),
+            message,
+        })
+    }
+
+    /// The run's own values and what they make with the plant's; `field: ...` messages.
+    fn check(&self) -> Result<(), String> {
+        let r = plant_ode::check_range;
+        r("duration", self.duration, 1e-3, 1e9, "s")?;
+        r("step", self.step, 1e-5, 0.1, "s")?;
+        let ph = self.plant.physics.step;
+        if !(1e-5..=0.01).contains(&ph) {
+            // reported by the plant's checks, with its range; nothing below divides by it
+            return Ok(());
+        }
+        let n = (self.step / ph).round();
+        if n < 1.0 || (n * ph - self.step).abs() > 1e-12 {
+            return Err(format!(
+                "step: {} s must be a multiple of physics.step = {ph} s",
+                self.step
+            ));
+        }
+        let lim = &self.plant.limits;
+        let steps = self.duration / ph;
+        if steps.is_nan() || steps > lim.physics_steps as f64 {
+            return Err(format!(
+                "duration: {} s at physics.step = {ph} s is {steps:.3e} physics steps, more than limits.physics_steps = {}; raise it in [limits] if you mean it",
+                self.duration, lim.physics_steps
+            ));
+        }
+        let rows = self.duration / self.step;
+        if rows.is_nan() || rows > lim.output_rows as f64 {
+            return Err(format!(
+                "duration: {} s at step = {} s is {rows:.3e} output rows, more than limits.output_rows = {}; raise it in [limits] if you mean it",
+                self.duration, self.step, lim.output_rows
+            ));
+        }
+        let imu = self.plant.imu.rate;
+        if imu > 0.0 && 1.0 / imu > self.duration {
+            return Err(format!(
+                "imu.rate: {imu} Hz samples every {} s, longer than the run ({} s): the controllers would never see a sample",
+                1.0 / imu,
+                self.duration
+            ));
+        }
+        r("settle", self.settle, 0.0, 1e6, "s")?;
+        r(
+            "settle_tolerance_deg",
+            self.settle_tolerance_deg,
+            1e-6,
+            90.0,
+            "deg",
+        )?;
+        let c = &self.controller;
+        r("controller.gain", c.gain, 0.0, 100.0, "")?;
+        r("controller.kp", c.kp, 0.0, 1e9, "N/m")?;
+        r("controller.ki", c.ki, 0.0, 1e9, "N/(m s)")?;
+        r("controller.kd", c.kd, 0.0, 1e9, "N s/m")?;
+        r("controller.force_max", c.force_max, 1e-6, 1e7, "N")?;
+        r(
+            "controller.force_bias",
+            c.force_bias,
+            -1e7,
+            1e7,
+            "N (negative: the static load share)",
+        )?;
+        r("controller.startup_rate", c.startup_rate, 1e-6, 10.0, "m/s")?;
+        r(
+            "controller.mean_length",
+            c.mean_length,
+            0.0,
+            self.plant.robot.stroke,
+            "m (robot.stroke)",
+        )?;
+        r(
+            "controller.max_tilt_error",
+            c.max_tilt_error,
+            -1.0,
+            3.2,
+            "rad (negative: from the piston speed)",
+        )?;
+        r(
+            "controller.target_roll_deg",
+            c.target_roll_deg,
+            -45.0,
+            45.0,
+            "deg",
+        )?;
+        r(
+            "controller.target_pitch_deg",
+            c.target_pitch_deg,
+            -45.0,
+            45.0,
+            "deg",
+        )?;
+        let p = &self.path;
+        r("path.speed", p.speed, 0.0, 1.0, "m/s")?;
+        r("path.lookahead", p.lookahead, 0.01, 100.0, "m")?;
+        r("path.formation_gain", p.formation_gain, 0.0, 100.0, "1/s")?;
+        for (k, w) in p.waypoints.iter().enumerate() {
+            r(&format!("path.waypoints[{k}]"), w[0], -1e6, 1e6, "m")?;
+            r(&format!("path.waypoints[{k}]"), w[1], -1e6, 1e6, "m")?;
+        }
+        Ok(())
+    }
+}
