@@ -15,6 +15,7 @@ pub mod run;
 pub mod scenario;
 pub mod sim;
 pub mod ssp;
+pub mod sweep;
 pub mod wiring;
 
 use std::path::{Path, PathBuf};

@@ -57,6 +57,26 @@ enum Command {
     },
     /// List the built-in scenarios.
     Scenarios,
+    /// A sweep's worker process: one JSON case per stdin line, one JSON outcome per stdout line.
+    #[command(hide = true)]
+    SweepWorker {
+        /// The base scenario (a built-in or a file).
+        base: String,
+    },
+    /// Run a sweep (a base scenario and axes of overrides) in parallel: DIR/sweep.csv has one
+    /// row per run (its overrides and every metric, the same bytes whatever --jobs), and
+    /// DIR/timing.csv the wall times. A run that fails is a row with its error; Ctrl-C keeps
+    /// the finished rows.
+    Sweep {
+        /// The sweep file (TOML: `scenario`, `[set]`, `[axes]`, `[[cases]]`).
+        file: PathBuf,
+        /// Worker threads (default: every core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Output folder (default: out/sweep).
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+    },
     /// Measurement cases for bench/run (prints one JSON object).
     #[command(hide = true)]
     Bench {
@@ -287,6 +307,32 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             let sc = levelsim::scenario::Scenario::load(&scenario)?;
             let p = levelsim::ssp::export(&sc, &out)?;
             println!("{}", p.display());
+            Ok(())
+        }
+        Command::SweepWorker { base } => levelsim::sweep::worker(&base),
+        Command::Sweep { file, jobs, out } => {
+            let _ = ctrlc::set_handler(|| {
+                levelsim::interrupt_flag().store(true, std::sync::atomic::Ordering::Relaxed)
+            });
+            let jobs = jobs.unwrap_or_else(|| {
+                std::thread::available_parallelism().map_or(1, std::num::NonZero::get)
+            });
+            if jobs == 0 {
+                return Err(levelsim::Error::Invalid("--jobs must be at least 1".into()));
+            }
+            let exe = std::env::current_exe().map_err(|e| levelsim::Error::io(&file, e))?;
+            let runner = levelsim::sweep::Runner::Processes(exe);
+            let (done, total) = levelsim::sweep::sweep(&file, &runner, jobs, &out, true)?;
+            print_out(&format!(
+                "sweep: {done} of {total} runs on {jobs} thread(s); wrote {}\n",
+                out.join("sweep.csv").display()
+            ));
+            if done < total {
+                return Err(levelsim::Error::Invalid(format!(
+                    "interrupted (Ctrl-C): {} runs not done; sweep.csv has the finished rows",
+                    total - done
+                )));
+            }
             Ok(())
         }
         Command::Scenarios => {

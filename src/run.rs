@@ -63,48 +63,18 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
     } else {
         None
     };
-    let sc = &sim.scenario;
-    let mut acc = MetricsAccumulator::new(
-        sc.step,
-        (
-            sc.controller.target_roll_deg,
-            sc.controller.target_pitch_deg,
-        ),
-        sc.settle_tolerance_deg,
-        sim.plant_outputs().payload_pos,
-    );
+    let mut acc = accumulator(&sim);
     let mut series = Series::default();
-    let mut fault = None;
-    let stop_flag = crate::interrupt_flag();
-    while sim.time() < duration - 1e-9 {
-        // a block that fails mid-run (an FMU returning fmi2Error, fmi2Fatal or fmi2Discard,
-        // or hanging) ends the run like a plant fault: the files are completed
-        let f = match sim.step() {
-            Ok(f) => f,
-            Err(e) => {
-                fault = Some(format!("t = {:.3} s: {e}", sim.time()));
-                break;
-            }
-        };
-        let row = sim.row();
-        let last = f.is_some() || sim.time() >= duration - 1e-9;
-        if sim.steps().is_multiple_of(every) || last {
-            csv.row(&csv_row(&row))?;
+    let fault = drive(&mut sim, duration, &mut acc, |row, last, steps| {
+        if steps.is_multiple_of(every) || last {
+            csv.row(&csv_row(row))?;
         }
-        acc.push(&row, sim.startup_done);
-        series.push(&row);
+        series.push(row);
         if let Some(b) = &bar {
             b.set_position((row.time * 10.0) as u64);
         }
-        if let Some(f) = f {
-            fault = Some(f);
-            break;
-        }
-        if stop_flag.load(std::sync::atomic::Ordering::Relaxed) {
-            fault = Some(format!("interrupted (Ctrl-C) at t = {:.3} s", row.time));
-            break;
-        }
-    }
+        Ok(())
+    })?;
     csv.flush()?;
     if let Some(b) = bar {
         b.finish_and_clear();
@@ -124,6 +94,72 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
         crate::output::plots::write_all(&opts.out, &series, n)?;
     }
     Ok(metrics)
+}
+
+/// The metrics accumulator for `sim`'s scenario.
+fn accumulator(sim: &Simulation) -> MetricsAccumulator {
+    let sc = &sim.scenario;
+    MetricsAccumulator::new(
+        sc.step,
+        (
+            sc.controller.target_roll_deg,
+            sc.controller.target_pitch_deg,
+        ),
+        sc.settle_tolerance_deg,
+        sim.plant_outputs().payload_pos,
+    )
+}
+
+/// Step `sim` to `duration`, feeding every step to `acc` and to `on_row(row, last, steps)`;
+/// returns why the run stopped early, if it did. A block that fails mid-run (an FMU returning
+/// fmi2Error, fmi2Fatal or fmi2Discard, or hanging) ends the run like a plant fault; so does
+/// Ctrl-C.
+fn drive(
+    sim: &mut Simulation,
+    duration: f64,
+    acc: &mut MetricsAccumulator,
+    mut on_row: impl FnMut(&crate::sim::Row<'_>, bool, u64) -> Result<(), Error>,
+) -> Result<Option<String>, Error> {
+    let stop_flag = crate::interrupt_flag();
+    while sim.time() < duration - 1e-9 {
+        let f = match sim.step() {
+            Ok(f) => f,
+            Err(e) => return Ok(Some(format!("t = {:.3} s: {e}", sim.time()))),
+        };
+        let row = sim.row();
+        let last = f.is_some() || sim.time() >= duration - 1e-9;
+        on_row(&row, last, sim.steps())?;
+        acc.push(&row, sim.startup_done);
+        if f.is_some() {
+            return Ok(f);
+        }
+        if stop_flag.load(std::sync::atomic::Ordering::Relaxed) {
+            return Ok(Some(format!(
+                "interrupted (Ctrl-C) at t = {:.3} s",
+                row.time
+            )));
+        }
+    }
+    Ok(None)
+}
+
+/// Run `scenario` to its end (or a fault) and return its metrics, writing no files (for
+/// sweeps). The same numbers as [`run`].
+pub fn metrics_only(scenario: Scenario, sim_opts: &Options) -> Result<Metrics, Error> {
+    let duration = scenario.duration;
+    let name = scenario.name.clone();
+    let wall = Instant::now();
+    let mut sim = Simulation::new(scenario, sim_opts)?;
+    let mut acc = accumulator(&sim);
+    let fault = drive(&mut sim, duration, &mut acc, |_, _, _| Ok(()))?;
+    Ok(acc.finish(
+        name,
+        sim.startup_done,
+        sim.time(),
+        sim.plant_outputs().payload_pos,
+        wall.elapsed().as_secs_f64(),
+        fault,
+    ))
 }
 
 /// Default output folder of a scenario.

@@ -6,7 +6,7 @@ use serde::Serialize;
 
 /// The numbers of one run (`metrics.json`). Tilt = sqrt(roll^2 + pitch^2) of the true payload
 /// orientation relative to the desired one, from the end of start-up on.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
 pub struct Metrics {
     /// Scenario name.
     pub scenario: String,

@@ -1,0 +1,464 @@
+//! `levelsim sweep SWEEP.toml`: many runs of one base scenario, in parallel on worker
+//! threads, one row of `sweep.csv` per run.
+//!
+//! ```toml
+//! scenario = "tilt-5-0"              # the base: a built-in or a file (relative to this file)
+//! [set]                              # overrides for every run (dotted scenario keys)
+//! duration = 5.0
+//! [axes]                             # the cartesian product of these lists
+//! "controller.gain" = [0.2, 0.3, 0.4]
+//! seed = [1, 2]
+//! [[cases]]                          # and/or explicit runs, each a table of overrides
+//! "controller.kp" = 2000.0
+//! ```
+//!
+//! Every run builds its own world, in a worker process of its own (`levelsim sweep-worker`:
+//! ODE's constraint reordering draws from one process-wide seed, so worlds in one process step
+//! one at a time), so the runs are parallel and the rows the same, byte for byte, whatever the
+//! number of jobs. `sweep.csv` leaves out the
+//! wall-clock metrics for that reason (they are in `timing.csv`). A run that fails is a row with
+//! its error; Ctrl-C stops taking new runs and keeps the finished rows.
+
+use crate::Error;
+use crate::run::{Metrics, metrics_only};
+use crate::scenario::Scenario;
+use crate::sim::Options;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// A sweep file.
+#[derive(Debug, Clone, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// The base scenario.
+    pub scenario: String,
+    /// Overrides for every run.
+    #[serde(default)]
+    pub set: toml::Table,
+    /// Cartesian product of these value lists.
+    #[serde(default)]
+    pub axes: toml::Table,
+    /// Explicit runs.
+    #[serde(default)]
+    pub cases: Vec<toml::Table>,
+}
+
+/// One run: its overrides, as (dotted key, TOML value text).
+pub type Case = Vec<(String, String)>;
+
+/// Largest number of runs one sweep file may make.
+pub const MAX_RUNS: usize = 100_000;
+
+/// A scalar TOML value as `--set` text.
+fn text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// Flatten a table of overrides (`"a.b" = 1` or `[a] b = 1`) into dotted pairs.
+fn flatten(prefix: &str, t: &toml::Table, out: &mut Vec<(String, String)>) {
+    for (k, v) in t {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            toml::Value::Table(inner) => flatten(&key, inner, out),
+            v => out.push((key, text(v))),
+        }
+    }
+}
+
+impl SweepFile {
+    /// Read a sweep file.
+    pub fn load(path: &Path) -> Result<Self, Error> {
+        let t = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        toml::from_str(&t).map_err(|e| Error::Scenario {
+            source_name: path.display().to_string(),
+            message: e.to_string(),
+        })
+    }
+
+    /// The axes' names, in file order (the sweep.csv columns after `run`).
+    pub fn axis_names(&self) -> Vec<String> {
+        let mut keys: Vec<String> = self.axes.keys().cloned().collect();
+        for c in &self.cases {
+            let mut pairs = Vec::new();
+            flatten("", c, &mut pairs);
+            for (k, _) in pairs {
+                if !keys.contains(&k) {
+                    keys.push(k);
+                }
+            }
+        }
+        keys
+    }
+
+    /// Every run's overrides: the fixed `set`, then one point of the product of `axes`
+    /// (the last axis varies fastest), then the explicit `cases`.
+    pub fn cases(&self) -> Result<Vec<Case>, Error> {
+        let mut fixed = Vec::new();
+        flatten("", &self.set, &mut fixed);
+        let mut axes: Vec<(String, Vec<String>)> = Vec::new();
+        for (k, v) in &self.axes {
+            let list = v.as_array().ok_or_else(|| {
+                Error::Invalid(format!("sweep: axes.{k} must be a list of values"))
+            })?;
+            if list.is_empty() {
+                return Err(Error::Invalid(format!("sweep: axes.{k} is empty")));
+            }
+            axes.push((k.clone(), list.iter().map(text).collect()));
+        }
+        let product: f64 = axes.iter().map(|(_, l)| l.len() as f64).product();
+        if product + self.cases.len() as f64 > MAX_RUNS as f64 {
+            return Err(Error::Invalid(format!(
+                "sweep: {product} + {} runs exceed the limit of {MAX_RUNS}",
+                self.cases.len()
+            )));
+        }
+        let mut out = Vec::new();
+        if !axes.is_empty() {
+            for n in 0..product as usize {
+                // mixed-radix digits of n, the last axis fastest
+                let mut c = fixed.clone();
+                let mut rest = n;
+                let mut point = vec![String::new(); axes.len()];
+                for (k, (_, list)) in axes.iter().enumerate().rev() {
+                    point[k] = list[rest % list.len()].clone();
+                    rest /= list.len();
+                }
+                for ((name, _), v) in axes.iter().zip(point) {
+                    c.push((name.clone(), v));
+                }
+                out.push(c);
+            }
+        }
+        for t in &self.cases {
+            let mut c = fixed.clone();
+            flatten("", t, &mut c);
+            out.push(c);
+        }
+        if out.is_empty() {
+            out.push(fixed);
+        }
+        Ok(out)
+    }
+}
+
+/// The outcome of one run.
+#[derive(Debug, Clone)]
+pub enum Outcome {
+    /// It ran (possibly to a fault, which its metrics name).
+    Ran(Metrics),
+    /// It could not start (a scenario error): the message.
+    Failed(String),
+}
+
+/// Where the runs of a sweep execute.
+#[derive(Debug, Clone)]
+pub enum Runner {
+    /// Threads of this process. ODE's constraint reordering draws from one process-wide random
+    /// seed, so worlds step one at a time under a lock (deterministic, not faster).
+    Threads,
+    /// Worker processes of this `levelsim` executable (`levelsim sweep-worker`), each with its
+    /// own ODE: truly parallel, and the same rows as [`Runner::Threads`].
+    Processes(PathBuf),
+}
+
+/// One run in this process.
+fn run_one(base: &str, case: &Case) -> Outcome {
+    match Scenario::load_with(base, case) {
+        Err(e) => Outcome::Failed(e.to_string()),
+        Ok(s) => match metrics_only(s, &Options::default()) {
+            Ok(m) => Outcome::Ran(m),
+            Err(e) => Outcome::Failed(e.to_string()),
+        },
+    }
+}
+
+/// Run every case on `jobs` workers; `progress` is called after each finished run with the
+/// number finished. Unfinished runs (Ctrl-C) are `None`.
+pub fn run_cases(
+    base: &str,
+    cases: &[Case],
+    runner: &Runner,
+    jobs: usize,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<Vec<Option<Outcome>>, Error> {
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<Outcome>>> = Mutex::new(vec![None; cases.len()]);
+    let failure: Mutex<Option<Error>> = Mutex::new(None);
+    let stop = crate::interrupt_flag();
+    let store = |k: usize, outcome: Outcome| {
+        // an interrupted run is not a result
+        let interrupted = matches!(&outcome, Outcome::Ran(m)
+            if m.fault.as_deref().is_some_and(|f| f.starts_with("interrupted")));
+        if !interrupted {
+            results.lock().expect("results")[k] = Some(outcome);
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+        }
+    };
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.clamp(1, cases.len().max(1)) {
+            scope.spawn(|| {
+                let mut worker = match runner {
+                    Runner::Threads => None,
+                    Runner::Processes(exe) => match Worker::start(exe, base) {
+                        Ok(w) => Some(w),
+                        Err(e) => {
+                            failure.lock().expect("failure").get_or_insert(e);
+                            return;
+                        }
+                    },
+                };
+                loop {
+                    if stop.load(Ordering::Relaxed) {
+                        break;
+                    }
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    if k >= cases.len() {
+                        break;
+                    }
+                    let outcome = match &mut worker {
+                        None => run_one(base, &cases[k]),
+                        Some(w) => match w.run(&cases[k]) {
+                            Ok(o) => o,
+                            Err(e) => {
+                                if !stop.load(Ordering::Relaxed) {
+                                    failure.lock().expect("failure").get_or_insert(e);
+                                }
+                                break;
+                            }
+                        },
+                    };
+                    store(k, outcome);
+                }
+            });
+        }
+    });
+    if let Some(e) = failure.into_inner().expect("failure") {
+        return Err(e);
+    }
+    Ok(results.into_inner().expect("results"))
+}
+
+/// A `levelsim sweep-worker` child: one JSON request line in, one JSON answer line out.
+struct Worker {
+    child: std::process::Child,
+    stdin: Option<std::process::ChildStdin>,
+    stdout: std::io::BufReader<std::process::ChildStdout>,
+}
+
+impl Worker {
+    fn start(exe: &Path, base: &str) -> Result<Self, Error> {
+        use std::process::{Command, Stdio};
+        let mut child = Command::new(exe)
+            .args(["sweep-worker", base])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .map_err(|e| Error::io(exe, e))?;
+        let stdin = child.stdin.take().expect("piped");
+        let stdout = std::io::BufReader::new(child.stdout.take().expect("piped"));
+        Ok(Self {
+            child,
+            stdin: Some(stdin),
+            stdout,
+        })
+    }
+
+    fn run(&mut self, case: &Case) -> Result<Outcome, Error> {
+        use std::io::{BufRead, Write};
+        let bad = |m: String| Error::Invalid(format!("sweep worker: {m}"));
+        let line = serde_json::to_string(case).map_err(|e| bad(e.to_string()))?;
+        let stdin = self.stdin.as_mut().expect("open until drop");
+        writeln!(stdin, "{line}").map_err(|e| bad(e.to_string()))?;
+        stdin.flush().map_err(|e| bad(e.to_string()))?;
+        let mut answer = String::new();
+        if self
+            .stdout
+            .read_line(&mut answer)
+            .map_err(|e| bad(e.to_string()))?
+            == 0
+        {
+            return Err(bad("it ended without an answer".into()));
+        }
+        let a: WorkerAnswer = serde_json::from_str(&answer).map_err(|e| bad(e.to_string()))?;
+        Ok(match a {
+            WorkerAnswer::Ran(m) => Outcome::Ran(m),
+            WorkerAnswer::Failed(e) => Outcome::Failed(e),
+        })
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        // closing stdin ends the worker's loop; then it exits
+        drop(self.stdin.take());
+        let _ = self.child.wait();
+    }
+}
+
+/// A worker's answer line.
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+enum WorkerAnswer {
+    Ran(Metrics),
+    Failed(String),
+}
+
+/// The worker side (`levelsim sweep-worker BASE`): read a case per stdin line, answer a line
+/// per case on stdout, until stdin closes.
+pub fn worker(base: &str) -> Result<(), Error> {
+    use std::io::{BufRead, Write};
+    let stdin = std::io::stdin();
+    let mut out = std::io::stdout().lock();
+    for line in stdin.lock().lines() {
+        let line = line.map_err(|e| Error::Invalid(format!("sweep worker: {e}")))?;
+        let case: Case = serde_json::from_str(&line)
+            .map_err(|e| Error::Invalid(format!("sweep worker: {e}")))?;
+        let answer = match run_one(base, &case) {
+            Outcome::Ran(m) => WorkerAnswer::Ran(m),
+            Outcome::Failed(e) => WorkerAnswer::Failed(e),
+        };
+        let text = serde_json::to_string(&answer)
+            .map_err(|e| Error::Invalid(format!("sweep worker: {e}")))?;
+        writeln!(out, "{text}").map_err(|e| Error::Invalid(format!("sweep worker: {e}")))?;
+        out.flush()
+            .map_err(|e| Error::Invalid(format!("sweep worker: {e}")))?;
+    }
+    Ok(())
+}
+
+/// A CSV field: quoted when it holds a comma, a quote or a line break.
+fn field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The metrics columns of sweep.csv (the metrics.json keys without the wall clock).
+pub const METRIC_COLUMNS: [&str; 11] = [
+    "tilt_rms_deg",
+    "tilt_max_deg",
+    "saturated_s",
+    "settling_s",
+    "startup_s",
+    "sim_s",
+    "steps",
+    "settle_tolerance_deg",
+    "distance_m",
+    "scenario",
+    "fault",
+];
+
+/// `sweep.csv` (and `timing.csv`) text for the finished runs.
+pub fn tables(axes: &[String], cases: &[Case], results: &[Option<Outcome>]) -> (String, String) {
+    let mut csv = format!(
+        "run,{},status,error",
+        axes.iter().map(|a| field(a)).collect::<Vec<_>>().join(",")
+    );
+    for c in METRIC_COLUMNS {
+        csv.push(',');
+        csv.push_str(c);
+    }
+    csv.push('\n');
+    let mut timing = String::from("run,wall_s,real_time_factor\n");
+    let num = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+    for (k, r) in results.iter().enumerate() {
+        let Some(r) = r else { continue };
+        let mut row = vec![k.to_string()];
+        for a in axes {
+            row.push(field(
+                cases[k]
+                    .iter()
+                    .rev()
+                    .find(|(key, _)| key == a)
+                    .map_or("", |(_, v)| v.as_str()),
+            ));
+        }
+        match r {
+            Outcome::Failed(e) => {
+                row.push("error".into());
+                row.push(field(e));
+                row.extend(std::iter::repeat_n(String::new(), METRIC_COLUMNS.len()));
+            }
+            Outcome::Ran(m) => {
+                row.push(if m.fault.is_some() { "fault" } else { "ok" }.into());
+                row.push(String::new());
+                row.extend([
+                    num(m.tilt_rms_deg),
+                    num(m.tilt_max_deg),
+                    m.saturated_s.to_string(),
+                    num(m.settling_s),
+                    num(m.startup_s),
+                    m.sim_s.to_string(),
+                    m.steps.to_string(),
+                    m.settle_tolerance_deg.to_string(),
+                    m.distance_m.to_string(),
+                    field(&m.scenario),
+                    field(m.fault.as_deref().unwrap_or("")),
+                ]);
+                timing.push_str(&format!("{k},{},{}\n", m.wall_s, m.real_time_factor));
+            }
+        }
+        csv.push_str(&row.join(","));
+        csv.push('\n');
+    }
+    (csv, timing)
+}
+
+/// Run the sweep file at `path` with `jobs` workers into `out`; returns (finished, total).
+pub fn sweep(
+    path: &Path,
+    runner: &Runner,
+    jobs: usize,
+    out: &Path,
+    progress: bool,
+) -> Result<(usize, usize), Error> {
+    let file = SweepFile::load(path)?;
+    let base = match path.parent() {
+        Some(d) if !Scenario::builtin_names().contains(&file.scenario) => {
+            let p = PathBuf::from(&file.scenario);
+            if p.is_relative() {
+                d.join(p).display().to_string()
+            } else {
+                file.scenario.clone()
+            }
+        }
+        _ => file.scenario.clone(),
+    };
+    let cases = file.cases()?;
+    let axes = file.axis_names();
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let bar = progress.then(|| {
+        let b = indicatif::ProgressBar::new(cases.len() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("sweep [{bar:40}] {pos}/{len} runs {elapsed}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    });
+    let tick = |n: usize| {
+        if let Some(b) = &bar {
+            b.set_position(n as u64);
+        }
+    };
+    let results = run_cases(&base, &cases, runner, jobs, &tick)?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let (csv, timing) = tables(&axes, &cases, &results);
+    let p = out.join("sweep.csv");
+    std::fs::write(&p, csv).map_err(|e| Error::io(&p, e))?;
+    let p = out.join("timing.csv");
+    std::fs::write(&p, timing).map_err(|e| Error::io(&p, e))?;
+    Ok((results.iter().filter(|r| r.is_some()).count(), cases.len()))
+}

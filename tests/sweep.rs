@@ -1,0 +1,66 @@
+//! `levelsim sweep`: the same sweep with one and with two jobs gives byte-identical
+//! `sweep.csv`; a run that cannot start is a row with its error; every axis point is a row.
+
+mod common;
+use common::exe;
+use std::process::Command;
+
+#[test]
+fn one_and_two_jobs_give_identical_rows_and_failed_runs_are_rows() {
+    let d = tempfile::tempdir().unwrap();
+    let file = d.path().join("s.toml");
+    std::fs::write(
+        &file,
+        "scenario = \"tilt-5-0\"\n[set]\nduration = 7.0\ncontroller_impl = \"library\"\n\
+         [axes]\n\"controller.kp\" = [3000.0, 5000.0]\nseed = [1, 2]\n\
+         [[cases]]\n\"controller.gain\" = \"nan\"\n[[cases]]\n\"imu.noise\" = 0.001\n",
+    )
+    .unwrap();
+    let mut csv = Vec::new();
+    for jobs in ["1", "2"] {
+        let out = d.path().join(format!("j{jobs}"));
+        let r = Command::new(exe())
+            .args(["sweep", file.to_str().unwrap(), "--jobs", jobs, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        assert!(String::from_utf8_lossy(&r.stdout).contains("6 of 6 runs"));
+        csv.push(std::fs::read(out.join("sweep.csv")).unwrap());
+        assert!(out.join("timing.csv").is_file());
+    }
+    assert!(
+        csv[0] == csv[1],
+        "sweep.csv differs between --jobs 1 and --jobs 2"
+    );
+    let text = String::from_utf8(csv.remove(0)).unwrap();
+    let rows: Vec<&str> = text.lines().collect();
+    assert_eq!(rows.len(), 7);
+    assert!(
+        rows[0].starts_with(
+            "run,controller.kp,seed,controller.gain,imu.noise,status,error,tilt_rms_deg"
+        )
+    );
+    // the product, the last axis fastest
+    assert!(rows[1].starts_with("0,3000.0,1,") && rows[2].starts_with("1,3000.0,2,"));
+    assert!(rows[3].starts_with("2,5000.0,1,") && rows[4].starts_with("3,5000.0,2,"));
+    assert!(rows[5].contains(",error,") && rows[5].contains("controller.gain: NaN must be in"));
+    assert!(rows[6].contains(",ok,"));
+    // the kp axis did something
+    let rms = |r: &str| r.split(',').nth(7).unwrap().parse::<f64>().unwrap();
+    assert_ne!(rms(rows[1]), rms(rows[3]));
+}
+
+#[test]
+fn a_bad_sweep_file_is_a_clear_error() {
+    let d = tempfile::tempdir().unwrap();
+    let file = d.path().join("s.toml");
+    std::fs::write(&file, "scenario = \"tilt-5-0\"\n[axes]\nseed = 3\n").unwrap();
+    let r = Command::new(exe())
+        .args(["sweep", file.to_str().unwrap(), "--out"])
+        .arg(d.path().join("o"))
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("axes.seed must be a list"));
+}
