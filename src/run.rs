@@ -79,14 +79,7 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let metrics = acc.finish(
-        name,
-        sim.startup_done,
-        sim.time(),
-        sim.plant_outputs().payload_pos,
-        wall.elapsed().as_secs_f64(),
-        fault,
-    );
+    let metrics = finish(&acc, name, &sim, wall, fault);
     let mpath = opts.out.join("metrics.json");
     let json = serde_json::to_string_pretty(&metrics).map_err(|e| Error::Invalid(e.to_string()))?;
     std::fs::write(&mpath, json + "\n").map_err(|e| Error::io(&mpath, e))?;
@@ -152,14 +145,25 @@ pub fn metrics_only(scenario: Scenario, sim_opts: &Options) -> Result<Metrics, E
     let mut sim = Simulation::new(scenario, sim_opts)?;
     let mut acc = accumulator(&sim);
     let fault = drive(&mut sim, duration, &mut acc, |_, _, _| Ok(()))?;
-    Ok(acc.finish(
+    Ok(finish(&acc, name, &sim, wall, fault))
+}
+
+/// The metrics of a finished `sim`.
+fn finish(
+    acc: &MetricsAccumulator,
+    name: String,
+    sim: &Simulation,
+    wall: Instant,
+    fault: Option<String>,
+) -> Metrics {
+    acc.finish(
         name,
         sim.startup_done,
         sim.time(),
         sim.plant_outputs().payload_pos,
         wall.elapsed().as_secs_f64(),
         fault,
-    ))
+    )
 }
 
 /// Default output folder of a scenario.
