@@ -459,7 +459,9 @@ fn read_gray_png(
     let err = |m: String| PlantError::Config(format!("{}: {m}", path.display()));
     let file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
     let mut dec = png::Decoder::new(std::io::BufReader::new(file));
-    dec.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
+    // 16-bit images keep their 16 bits (a real elevation map would arrive as stairs of 1/256
+    // of the range otherwise); fewer bits are expanded to 8
+    dec.set_transformations(png::Transformations::EXPAND);
     let mut reader = dec.read_info().map_err(|e| err(e.to_string()))?;
     let (iw, ih) = (reader.info().width as u64, reader.info().height as u64);
     if iw.saturating_mul(ih) > max_pixels {
@@ -483,11 +485,22 @@ fn read_gray_png(
         png::ColorType::Rgba => 4,
         png::ColorType::Indexed => return Err(err("indexed PNG not expanded".into())),
     };
+    let wide = info.bit_depth == png::BitDepth::Sixteen;
+    let (bytes, full) = if wide { (2, 65535.0) } else { (1, 255.0) };
+    let sample = |i: usize| -> f64 {
+        if wide {
+            f64::from(u16::from_be_bytes([buf[2 * i], buf[2 * i + 1]]))
+        } else {
+            f64::from(buf[i])
+        }
+    };
+    if buf.len() < w * h * ch * bytes {
+        return Err(err("image data shorter than its size".into()));
+    }
+    // gray, or the mean of R, G, B (alpha ignored)
+    let used = ch.min(3);
     let px = (0..w * h)
-        .map(|k| {
-            let p = &buf[k * ch..k * ch + ch.min(3)];
-            p.iter().map(|&v| v as f64).sum::<f64>() / (p.len() as f64 * 255.0)
-        })
+        .map(|k| (0..used).map(|c| sample(k * ch + c)).sum::<f64>() / (used as f64 * full))
         .collect();
     Ok((w, h, px))
 }

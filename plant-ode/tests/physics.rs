@@ -402,3 +402,54 @@ fn ode_internal_errors_are_faults_not_aborts() {
         .unwrap();
     fresh.step().unwrap();
 }
+
+/// A 16-bit grayscale PNG keeps its 16 bits: heights come back within 1/65535 of the range
+/// (with 8 bits they would be stairs of 1/256).
+#[test]
+fn sixteen_bit_png_round_trip() {
+    let d = tempfile_dir("png16");
+    let path = d.join("fine.png");
+    let (w, h) = (257u32, 3u32);
+    // a ramp that steps by 255 levels of 65535 per column: 8 bits could not tell them apart
+    let levels: Vec<u16> = (0..w).map(|x| (x * 255) as u16).collect();
+    let mut data = Vec::new();
+    for _ in 0..h {
+        for l in &levels {
+            data.extend_from_slice(&l.to_be_bytes());
+        }
+    }
+    let f = std::fs::File::create(&path).unwrap();
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(f), w, h);
+    enc.set_color(png::ColorType::Grayscale);
+    enc.set_depth(png::BitDepth::Sixteen);
+    enc.write_header().unwrap().write_image_data(&data).unwrap();
+    let height = 0.25;
+    let t = Terrain::Png {
+        path: "fine.png".into(),
+        size_x: 12.8,
+        size_y: 1.0,
+        height,
+        center_x: 0.0,
+        center_y: 0.0,
+    };
+    let g = t.ground(Some(&d)).unwrap();
+    let dx = 12.8 / (w - 1) as f64;
+    let mut distinct = std::collections::HashSet::new();
+    for (i, l) in levels.iter().enumerate() {
+        let x = -6.4 + i as f64 * dx;
+        let want = height * f64::from(*l) / 65535.0;
+        let got = g.height(x, 0.0);
+        assert!(
+            (got - want).abs() <= height / 65535.0,
+            "column {i}: {got} vs {want}"
+        );
+        distinct.insert(got.to_bits());
+    }
+    assert_eq!(distinct.len(), levels.len(), "every column its own height");
+}
+
+fn tempfile_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("levelsim-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
