@@ -5,7 +5,7 @@
 //! scenario = "tilt-5-0"              # the base: a built-in or a file (relative to this file)
 //! [set]                              # overrides for every run (dotted scenario keys)
 //! duration = 5.0
-//! [axes]                             # the cartesian product of these lists
+//! [axes]                             # the cartesian product of these lists (keys sorted)
 //! "controller.gain" = [0.2, 0.3, 0.4]
 //! seed = [1, 2]
 //! [[cases]]                          # and/or explicit runs, each a table of overrides
@@ -83,7 +83,8 @@ impl SweepFile {
         })
     }
 
-    /// The axes' names, in file order (the sweep.csv columns after `run`).
+    /// The axes' names, sorted (TOML tables are read sorted), then the keys of the explicit
+    /// cases (the sweep.csv columns after `run`).
     pub fn axis_names(&self) -> Vec<String> {
         let mut keys: Vec<String> = self.axes.keys().cloned().collect();
         for c in &self.cases {
@@ -99,7 +100,7 @@ impl SweepFile {
     }
 
     /// Every run's overrides: the fixed `set`, then one point of the product of `axes`
-    /// (the last axis varies fastest), then the explicit `cases`.
+    /// (keys sorted, the last varies fastest), then the explicit `cases`.
     pub fn cases(&self) -> Result<Vec<Case>, Error> {
         let mut fixed = Vec::new();
         flatten("", &self.set, &mut fixed);
