@@ -182,14 +182,15 @@ fn run_one(base: &str, case: &Case) -> Outcome {
 }
 
 /// Run every case on `jobs` workers; `progress` is called after each finished run with the
-/// number finished. Unfinished runs (Ctrl-C) are `None`.
+/// number finished. Unfinished runs (Ctrl-C, or a worker that died) are `None`; a worker that
+/// died other than by Ctrl-C is the error returned beside the results.
 pub fn run_cases(
     base: &str,
     cases: &[Case],
     runner: &Runner,
     jobs: usize,
     progress: &(dyn Fn(usize) + Sync),
-) -> Result<Vec<Option<Outcome>>, Error> {
+) -> (Vec<Option<Outcome>>, Option<Error>) {
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Outcome>>> = Mutex::new(vec![None; cases.len()]);
@@ -230,6 +231,9 @@ pub fn run_cases(
                         Some(w) => match w.run(&cases[k]) {
                             Ok(o) => o,
                             Err(e) => {
+                                // Ctrl-C reaches the workers too; give this process's handler
+                                // a moment before calling it a failure
+                                std::thread::sleep(std::time::Duration::from_millis(200));
                                 if !stop.load(Ordering::Relaxed) {
                                     failure.lock().expect("failure").get_or_insert(e);
                                 }
@@ -242,10 +246,10 @@ pub fn run_cases(
             });
         }
     });
-    if let Some(e) = failure.into_inner().expect("failure") {
-        return Err(e);
-    }
-    Ok(results.into_inner().expect("results"))
+    (
+        results.into_inner().expect("results"),
+        failure.into_inner().expect("failure"),
+    )
 }
 
 /// A `levelsim sweep-worker` child: one JSON request line in, one JSON answer line out.
@@ -317,6 +321,9 @@ enum WorkerAnswer {
 /// per case on stdout, until stdin closes.
 pub fn worker(base: &str) -> Result<(), Error> {
     use std::io::{BufRead, Write};
+    // Ctrl-C in a terminal reaches the workers too: the current run ends "interrupted" and is
+    // answered (the sweep drops it), instead of the worker dying mid-answer
+    let _ = ctrlc::set_handler(|| crate::interrupt_flag().store(true, Ordering::Relaxed));
     let stdin = std::io::stdin();
     let mut out = std::io::stdout().lock();
     for line in stdin.lock().lines() {
@@ -452,7 +459,7 @@ pub fn sweep(
             b.set_position(n as u64);
         }
     };
-    let results = run_cases(&base, &cases, runner, jobs, &tick)?;
+    let (results, failure) = run_cases(&base, &cases, runner, jobs, &tick);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -461,5 +468,8 @@ pub fn sweep(
     std::fs::write(&p, csv).map_err(|e| Error::io(&p, e))?;
     let p = out.join("timing.csv");
     std::fs::write(&p, timing).map_err(|e| Error::io(&p, e))?;
+    if let Some(e) = failure {
+        return Err(e);
+    }
     Ok((results.iter().filter(|r| r.is_some()).count(), cases.len()))
 }

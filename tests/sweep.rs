@@ -64,3 +64,48 @@ fn a_bad_sweep_file_is_a_clear_error() {
     assert_eq!(r.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&r.stderr).contains("axes.seed must be a list"));
 }
+
+#[test]
+fn ctrl_c_keeps_the_finished_rows() {
+    use std::os::unix::process::CommandExt;
+    let d = tempfile::tempdir().unwrap();
+    let file = d.path().join("s.toml");
+    let seeds: Vec<String> = (1..=400).map(|k| k.to_string()).collect();
+    std::fs::write(
+        &file,
+        format!(
+            "scenario = \"tilt-5-0\"\n[set]\nduration = 2.0\ncontroller_impl = \"library\"\n[axes]\nseed = [{}]\n",
+            seeds.join(", ")
+        ),
+    )
+    .unwrap();
+    let out = d.path().join("o");
+    // its own process group, as a terminal's foreground job: Ctrl-C reaches the workers too
+    let mut child = Command::new(exe())
+        .args(["sweep", file.to_str().unwrap(), "--jobs", "2", "--out"])
+        .arg(&out)
+        .process_group(0)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    let pgid = child.id();
+    let k = Command::new("kill")
+        .args(["-s", "INT", "--", &format!("-{pgid}")])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let r = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("interrupted (Ctrl-C)") && err.contains("finished rows"),
+        "{err}"
+    );
+    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let rows = text.lines().count() - 1;
+    assert!((1..400).contains(&rows), "{rows} rows");
+    // the kept rows are complete runs
+    assert!(text.lines().skip(1).all(|l| l.contains(",ok,")), "{text}");
+}
