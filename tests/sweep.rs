@@ -81,7 +81,7 @@ fn ctrl_c_keeps_the_finished_rows() {
     .unwrap();
     let out = d.path().join("o");
     // its own process group, as a terminal's foreground job: Ctrl-C reaches the workers too
-    let mut child = Command::new(exe())
+    let child = Command::new(exe())
         .args(["sweep", file.to_str().unwrap(), "--jobs", "2", "--out"])
         .arg(&out)
         .process_group(0)
