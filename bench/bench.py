@@ -133,6 +133,31 @@ def ssp_cases(out, seconds):
             "fmpy_vs_levelsim": fmpy_wall / ours, "libcosim_vs_levelsim": cosim_wall / ours}
 
 
+def sweep_wall(out, jobs, runs, secs):
+    """Wall time [s] of a sweep of `runs` tilt-5-0 runs of `secs` on `jobs` workers (not pinned:
+    the point is to use the cores), and the sweep.csv bytes."""
+    d = pathlib.Path(tempfile.mkdtemp(dir=out))
+    seeds = ", ".join(str(k) for k in range(1, runs + 1))
+    (d / "s.toml").write_text(f'scenario = "tilt-5-0"\n[set]\nduration = {secs}\ncontroller_impl = "library"\n'
+                              f"[axes]\nseed = [{seeds}]\n")
+    t0 = time.perf_counter()
+    subprocess.run([EXE, "sweep", str(d / "s.toml"), "--jobs", str(jobs), "--out", str(d / "o")],
+                   check=True, capture_output=True)
+    return time.perf_counter() - t0, (d / "o" / "sweep.csv").read_bytes()
+
+
+def output_wall(out, interval, secs):
+    """Wall time [s] of a tilt-5-0 run writing every row, or one row every `interval` s."""
+    d = pathlib.Path(tempfile.mkdtemp(dir=out))
+    args = ["taskset", "-c", "0", EXE, "run", "tilt-5-0", "--controller", "library", "--no-plots",
+            "--set", f"duration={secs}", "--out", str(d)]
+    if interval:
+        args += ["--output-interval", str(interval)]
+    t0 = time.perf_counter()
+    subprocess.run(args, check=True, capture_output=True)
+    return time.perf_counter() - t0, (d / "run.csv").stat().st_size
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default="target/bench")
@@ -189,6 +214,22 @@ def main():
     res["scaling"] = {"sim_s": ssec, "wall_per_sim_s": {str(c): scal[c] for c in counts}}
     res["scaling_exponent"] = slope
 
+    runs, ssecs = (4, 2.0) if q else (8, 10.0)
+    one = repeat(reps, lambda: sweep_wall(out, 1, runs, ssecs))
+    two = repeat(reps, lambda: sweep_wall(out, 2, runs, ssecs))
+    res["sweep"] = {"runs": runs, "sim_s_each": ssecs, "jobs_1_wall_s": stats([x[0] for x in one]),
+                    "jobs_2_wall_s": stats([x[0] for x in two]),
+                    "identical_sweep_csv": len({x[1] for x in one + two}) == 1}
+    res["sweep_speedup_2_jobs"] = statistics.median([x[0] for x in one]) / statistics.median([x[0] for x in two])
+
+    osecs = 5.0 if q else 20.0
+    every = repeat(reps, lambda: output_wall(out, None, osecs))
+    thin = repeat(reps, lambda: output_wall(out, 0.1, osecs))
+    res["output"] = {"sim_s": osecs, "every_step_wall_s": stats([x[0] for x in every]),
+                     "every_step_bytes": every[0][1], "interval_0.1_wall_s": stats([x[0] for x in thin]),
+                     "interval_0.1_bytes": thin[0][1]}
+    res["output_cost"] = statistics.median([x[0] for x in every]) / statistics.median([x[0] for x in thin])
+
     (out / "bench.json").write_text(json.dumps(res, indent=2) + "\n")
     md = ["| case | median | spread (min-max) |", "|---|---|---|"]
     def row(name, s, unit):
@@ -204,7 +245,8 @@ def main():
     md.append("| key | value |")
     md.append("|---|---|")
     for k in ["rtf_closed_loop", "closed_loop_vs_bare_plant", "library_vs_bare_plant", "plant_fmu_vs_bare_plant",
-              "fmpy_vs_levelsim", "libcosim_vs_levelsim", "scaling_exponent", "max_rss_mb"]:
+              "fmpy_vs_levelsim", "libcosim_vs_levelsim", "scaling_exponent", "max_rss_mb",
+              "sweep_speedup_2_jobs", "output_cost"]:
         md.append(f"| `{k}` | {res[k]:.3f} |")
     s = res["ssp_closed_loop"]
     md.append(f"| SSP closed loop ({s['sim_s']:g} s): levelsim / fmpy / libcosim wall | {s['levelsim_wall_s']:.2f} / {s['fmpy_wall_s']:.2f} / {s['libcosim_wall_s']:.2f} s |")
