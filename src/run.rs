@@ -114,6 +114,7 @@ fn drive(
     mut on_row: impl FnMut(&crate::sim::Row<'_>, bool, u64) -> Result<(), Error>,
 ) -> Result<Option<String>, Error> {
     let stop_flag = crate::interrupt_flag();
+    let startup_bound = sim.scenario.startup_bound();
     while sim.time() < duration - 1e-9 {
         let f = match sim.step() {
             Ok(f) => f,
@@ -125,6 +126,9 @@ fn drive(
         acc.push(&row, sim.startup_done);
         if f.is_some() {
             return Ok(f);
+        }
+        if sim.startup_done.is_none() && sim.time() > startup_bound {
+            return Ok(Some(sim.scenario.startup_failure(sim.time())));
         }
         if stop_flag.load(std::sync::atomic::Ordering::Relaxed) {
             return Ok(Some(format!(

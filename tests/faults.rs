@@ -267,3 +267,27 @@ fn injected_faults_degrade_leveling_gracefully() {
         }
     }
 }
+
+/// A payload the pistons cannot lift: start-up never ends, and the run says so (a named
+/// fault with the force needed against force_max) instead of reporting NaN with exit 0.
+#[test]
+fn a_payload_the_pistons_cannot_lift_ends_startup_failed() {
+    let d = tempfile::tempdir().unwrap();
+    let mut s = Scenario::load("tilt-5-0").unwrap();
+    s.plant.payload.mass = 500.0;
+    s.duration = 30.0;
+    let bound = s.startup_bound();
+    let m = run(s, &opts(&d.path().join("heavy"))).unwrap();
+    let f = m.fault.expect("a fault");
+    assert!(
+        f.starts_with("startup_failed") && f.contains("1640 N") && f.contains("force_max is 200 N"),
+        "{f}"
+    );
+    assert!(
+        (m.sim_s - bound).abs() < 0.01,
+        "stopped at {} s, bound {bound} s",
+        m.sim_s
+    );
+    assert_eq!(m.tilt_rms_deg, None);
+    assert_complete(&d.path().join("heavy"));
+}

@@ -5,6 +5,44 @@ use super::Scenario;
 use crate::Error;
 
 impl Scenario {
+    /// How long start-up may take [s]: the ramp to the mean length at `startup_rate`, a full
+    /// stroke at the slowest piston's speed, and 5 s.
+    pub fn startup_bound(&self) -> f64 {
+        let rb = &self.plant.robot;
+        let slowest = self
+            .plant
+            .faults
+            .slow_piston
+            .as_ref()
+            .map_or(rb.piston_max_speed, |s| {
+                s.max_speed.min(rb.piston_max_speed)
+            });
+        self.controller.mean_length / self.controller.startup_rate + rb.stroke / slowest + 5.0
+    }
+
+    /// Why start-up did not end by `t`: the `startup_failed` fault's text.
+    pub fn startup_failure(&self, t: f64) -> String {
+        let n = self.robots().len() as f64;
+        let rb = &self.plant.robot;
+        let need = (self.plant.payload.mass / n + rb.plate_mass + rb.rod_mass)
+            * self.plant.physics.gravity;
+        let fmax = self.controller.force_max;
+        let why = if need > fmax {
+            format!(
+                "the pistons must carry about {need:.0} N each (payload / robots + plate + rod) but force_max is {fmax} N"
+            )
+        } else {
+            format!(
+                "the pistons did not settle at the mean length ({} m) although they need about {need:.0} N each of force_max = {fmax} N",
+                self.controller.mean_length
+            )
+        };
+        format!(
+            "startup_failed: start-up not done after {t:.1} s (bound {:.1} s: mean_length / startup_rate + stroke / slowest piston speed + 5 s); {why}",
+            self.startup_bound()
+        )
+    }
+
     pub(super) fn validate(&self, source: &str) -> Result<(), Error> {
         self.plant.validate().map_err(|e| Error::Scenario {
             source_name: source.to_string(),
