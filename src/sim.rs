@@ -123,8 +123,6 @@ impl Diagram {
 
     /// Copy block `b`'s inputs from the current outputs (`fresh`) or the snapshot at `t`.
     fn gather(&mut self, b: usize, fresh: bool) {
-        // Links never point a block at itself, so the source can be read while the
-        // destination is written: split the borrow through the index order.
         for k in 0..self.links_in[b].len() {
             let l = self.links_in[b][k];
             let v = if fresh {

@@ -135,8 +135,6 @@ proptest! {
 
 #[test]
 fn the_fuzzed_base_scenario_itself_runs_clean() {
-    let d = tempfile::tempdir().unwrap();
     run_case(&[], 0.1).unwrap();
-    let _ = d;
     assert!(OUTCOMES[0].load(std::sync::atomic::Ordering::Relaxed) >= 1);
 }

@@ -232,7 +232,7 @@ impl Terrain {
             let n = nx * ny;
             if n.is_nan() || n > limits.terrain_cells as f64 {
                 return Err(format!(
-                    "cell: the grid has {nx:.0} x {ny:.0} = {n:.3e} points, more than limits.terrain_cells = {} (about {} MB); raise it in [limits] if you mean it",
+                    "cell: the grid has {nx:.0} x {ny:.0} = {n:.3e} points, more than limits.terrain_cells = {} (about {} MB at an estimated 24 bytes a point); raise it in [limits] if you mean it",
                     limits.terrain_cells,
                     limits.terrain_cells.saturating_mul(24) / 1_000_000
                 ));

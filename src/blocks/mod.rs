@@ -131,7 +131,7 @@ pub struct LevelerOutputs {
 }
 
 impl LevelerOutputs {
-    /// From a leveler block's outputs (the order of `leveler_fmu::OUTPUTS`).
+    /// From a leveler block's outputs (the order of [`leveler_ports`]).
     pub fn decode(o: &[f64]) -> Self {
         Self {
             force: o[0],

@@ -59,11 +59,8 @@ impl Scenario {
         let r = plant_ode::check_range;
         r("duration", self.duration, 1e-3, 1e9, "s")?;
         r("step", self.step, 1e-5, 0.1, "s")?;
+        // the plant's checks ran first: physics.step is in range here
         let ph = self.plant.physics.step;
-        if !(1e-5..=0.01).contains(&ph) {
-            // reported by the plant's checks, with its range; nothing below divides by it
-            return Ok(());
-        }
         let n = (self.step / ph).round();
         if n < 1.0 || (n * ph - self.step).abs() > 1e-12 {
             return Err(format!(
