@@ -180,3 +180,25 @@ pub fn export_transport_plant(
     let deps = bundled_dependencies(&lib, &["libode.so.8", "libccd.so.2"])?;
     write_fmu(out_dir, &md, &lib, &deps, &resources)
 }
+
+/// Export `TeamMotion.fmu` for `scenario` (its `[path]`, robots, start pose, track and settle
+/// in `resources/motion.toml`) into `out_dir`.
+pub fn export_team_motion(
+    out_dir: &Path,
+    scenario: &crate::scenario::Scenario,
+    lib_dir: Option<&Path>,
+) -> Result<PathBuf, Error> {
+    let cfg = scenario.motion_config();
+    let md = fmu::describe::<team_motion::TeamMotionFmu>(&cfg)
+        .map_err(|e| Error::Invalid(e.to_string()))?;
+    let text = toml::to_string(&cfg)
+        .map_err(|e| Error::Invalid(format!("motion configuration to TOML: {e}")))?;
+    let lib = find_library("TeamMotion", lib_dir)?;
+    write_fmu(
+        out_dir,
+        &md,
+        &lib,
+        &[],
+        &[("motion.toml".into(), text.into_bytes())],
+    )
+}

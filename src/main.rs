@@ -1,7 +1,7 @@
 //! The `levelsim` command line.
 
 use clap::{Parser, Subcommand};
-use levelsim::scenario::{ControllerImpl, Exchange, PlantImpl};
+use levelsim::scenario::{ControllerImpl, Exchange, MotionImpl, PlantImpl};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -17,7 +17,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario (built-in name or .toml file): writes DIR/run.csv, DIR/metrics.json and
-    /// PNG plots, prints a one-line summary. Exits non-zero if the run stopped on a fault.
+    /// PNG plots, prints a one-line summary. Exits non-zero if the run stopped on a fault or ended before the route did.
     Run {
         /// Built-in scenario name (see `levelsim scenarios`) or a scenario file.
         scenario: String,
@@ -33,6 +33,9 @@ enum Command {
         /// Order of exchange within a step.
         #[arg(long, value_enum)]
         exchange: Option<Exchange>,
+        /// The team's motion: the model as a Rust library (default), or TeamMotion.fmu.
+        #[arg(long, value_enum)]
+        motion: Option<MotionImpl>,
         /// Skip the PNG plots.
         #[arg(long)]
         no_plots: bool,
@@ -104,10 +107,11 @@ enum Command {
         #[arg(long, default_value_t = 10000)]
         steps: usize,
     },
-    /// Write the closed loop of a standing scenario as an SSP package (SystemStructure.ssd +
-    /// TransportPlant.fmu + PayloadLeveler.fmu) to DIR/<scenario>.ssp.
+    /// Write the closed loop of a scenario as an SSP package (SystemStructure.ssd +
+    /// TransportPlant.fmu + PayloadLeveler.fmu, + TeamMotion.fmu when it drives) to
+    /// DIR/<scenario>.ssp.
     Ssp {
-        /// Built-in scenario name or file (without a path to drive).
+        /// Built-in scenario name or file.
         scenario: String,
         /// Output folder.
         #[arg(long, default_value = "out/ssp")]
@@ -137,11 +141,12 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "target/fmu")]
         out: PathBuf,
-        /// Folder holding libPayloadLeveler.so / libTransportPlant.so (default: next to this
+        /// Folder holding libPayloadLeveler.so / libTransportPlant.so / libTeamMotion.so (default: next to this
         /// executable).
         #[arg(long)]
         lib_dir: Option<PathBuf>,
-        /// Scenario whose plant TransportPlant.fmu carries (it fixes the robot count).
+        /// Scenario whose plant TransportPlant.fmu carries and whose route TeamMotion.fmu
+        /// drives (it fixes the robot count).
         #[arg(long, default_value = "heightmap")]
         scenario: String,
     },
@@ -178,6 +183,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             plant,
             controller,
             exchange,
+            motion,
             no_plots,
             fmu_dir,
             step_timeout,
@@ -213,6 +219,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                     plant,
                     controller,
                     exchange,
+                    motion,
                     step_timeout,
                 },
             };
@@ -222,9 +229,13 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                 levelsim::run::summary(&m),
                 out.display()
             ));
-            match m.fault {
-                Some(f) => Err(levelsim::Error::Invalid(format!("run stopped: {f}"))),
-                None => Ok(()),
+            match (&m.fault, m.route_completed) {
+                (Some(f), _) => Err(levelsim::Error::Invalid(format!("run stopped: {f}"))),
+                (None, Some(false)) => Err(levelsim::Error::Invalid(format!(
+                    "route_not_completed: the run ended at {:.1} s before the team reached the end of its route (raise `duration`)",
+                    m.sim_s
+                ))),
+                _ => Ok(()),
             }
         }
         Command::Plant {
@@ -353,6 +364,8 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             println!("{}", p.display());
             let sc = levelsim::scenario::Scenario::load(&scenario)?;
             let p = levelsim::export::export_transport_plant(&out, &sc, lib_dir.as_deref())?;
+            println!("{}", p.display());
+            let p = levelsim::export::export_team_motion(&out, &sc, lib_dir.as_deref())?;
             println!("{}", p.display());
             Ok(())
         }

@@ -100,6 +100,7 @@ fn accumulator(sim: &Simulation) -> MetricsAccumulator {
         ),
         sc.settle_tolerance_deg,
         sim.plant_outputs().payload_pos,
+        sc.path.drives(),
     )
 }
 

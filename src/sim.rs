@@ -22,11 +22,11 @@
 use crate::Error;
 use crate::blocks::factory::Factory;
 use crate::blocks::{Block, Status};
-use crate::scenario::{ControllerImpl, Exchange, PlantImpl, Scenario};
+use crate::scenario::{ControllerImpl, Exchange, MotionImpl, PlantImpl, Scenario};
 use crate::wiring::{self, Connection};
 use std::path::PathBuf;
 
-pub use crate::blocks::{LevelerOutputs, PlantOutputs};
+pub use crate::blocks::{LevelerOutputs, MotionOutputs, PlantOutputs};
 
 /// Where blocks come from.
 #[derive(Debug, Clone, Default)]
@@ -40,6 +40,8 @@ pub struct Options {
     pub controller: Option<ControllerImpl>,
     /// Override the exchange order.
     pub exchange: Option<Exchange>,
+    /// The motion block (default: the library).
+    pub motion: Option<MotionImpl>,
     /// Longest an `fmi2DoStep` of an FMU taken from `fmu_dir` may take [s] (default 60).
     pub step_timeout: Option<f64>,
 }
@@ -172,6 +174,8 @@ pub struct Row<'a> {
     pub plant: &'a PlantOutputs,
     /// Controller outputs.
     pub ctrl: &'a [LevelerOutputs],
+    /// Motion outputs (commands and the team's progress).
+    pub motion: &'a MotionOutputs,
 }
 
 /// A running co-simulation.
@@ -180,12 +184,14 @@ pub struct Simulation {
     pub scenario: Scenario,
     diagram: Diagram,
     plant: usize,
+    motion: usize,
     levelers: Vec<usize>,
     exchange: Exchange,
     time: f64,
     steps: u64,
     last_out: PlantOutputs,
     last_ctrl: Vec<LevelerOutputs>,
+    last_motion: MotionOutputs,
     /// Time at which all controllers finished start-up [s].
     pub startup_done: Option<f64>,
     _factory: Factory,
@@ -199,7 +205,7 @@ impl Simulation {
         let exchange = opts.exchange.unwrap_or(scenario.exchange);
         let mut factory = Factory::new(opts.fmu_dir.as_deref(), opts.step_timeout.unwrap_or(60.0))?;
         let n = scenario.robots().len();
-        let mut blocks = vec![factory.motion(&scenario)];
+        let mut blocks = vec![factory.motion(&scenario, opts.motion.unwrap_or_default())?];
         for i in 0..n {
             let mut b = factory.leveler(&scenario, i, ctrl_impl)?;
             let (tr, tp) = (
@@ -221,6 +227,7 @@ impl Simulation {
         blocks.push(factory.plant(&scenario, plant_impl)?);
         let diagram = Diagram::new(blocks, &wiring::closed_loop(n, true))?;
         let plant = diagram.index("plant").expect("plant block");
+        let motion = diagram.index("motion").expect("motion block");
         let levelers = (1..=n)
             .map(|i| diagram.index(&wiring::leveler_block(i)).expect("leveler"))
             .collect();
@@ -229,11 +236,13 @@ impl Simulation {
             scenario,
             diagram,
             plant,
+            motion,
             levelers,
             exchange,
             time: 0.0,
             steps: 0,
             last_out: PlantOutputs::default(),
+            last_motion: MotionOutputs::default(),
             startup_done: None,
             _factory: factory,
         };
@@ -244,6 +253,8 @@ impl Simulation {
     fn read_outputs(&mut self) {
         self.last_out
             .decode(&self.diagram.blocks[self.plant].ports().outputs);
+        self.last_motion
+            .decode(&self.diagram.blocks[self.motion].ports().outputs);
         for (c, &b) in self.last_ctrl.iter_mut().zip(&self.levelers) {
             *c = LevelerOutputs::decode(&self.diagram.blocks[b].ports().outputs);
         }
@@ -267,6 +278,11 @@ impl Simulation {
     /// Plant outputs at the current time.
     pub fn plant_outputs(&self) -> &PlantOutputs {
         &self.last_out
+    }
+
+    /// Motion outputs of the last step.
+    pub fn motion_outputs(&self) -> &MotionOutputs {
+        &self.last_motion
     }
 
     /// Controller outputs of the last step.
@@ -303,6 +319,7 @@ impl Simulation {
             time: self.time,
             plant: &self.last_out,
             ctrl: &self.last_ctrl,
+            motion: &self.last_motion,
         }
     }
 }

@@ -1,12 +1,14 @@
 //! `levelsim ssp`: the closed loop of a scenario as an SSP 1.0 package (SystemStructure.ssd +
 //! the FMUs), for other FMI tools (fmpy's `simulate_ssp`, libcosim's `from_ssp_file`).
 //!
-//! Components: `plant` (TransportPlant.fmu exported for the scenario) and `robot1..N`
-//! (PayloadLeveler.fmu, parameters bound inline). Connections: [`wiring::closed_loop`] without
-//! the motion block (per robot i: `plant.payload_roll/payload_pitch -> robot{i}.*`,
+//! Components: `plant` (TransportPlant.fmu exported for the scenario), `robot1..N`
+//! (PayloadLeveler.fmu, parameters bound inline) and, when the scenario drives, `motion`
+//! (TeamMotion.fmu exported for the scenario: its route is in its resources). Connections:
+//! [`wiring::closed_loop`] (per robot i: `plant.payload_roll/payload_pitch -> robot{i}.*`,
 //! `plant.robot[i].piston_length/piston_velocity -> robot{i}.*`,
-//! `robot{i}.piston_force -> plant.robot[i].piston_force`). The motion law is no FMU yet, so
-//! only standing scenarios (no path) are exported.
+//! `robot{i}.piston_force -> plant.robot[i].piston_force`; driving: the chassis poses, ball
+//! joints and coupling forces and `robot{i}.leveling_active` (Boolean) into `motion`, its
+//! `robot[i].v/omega` into the plant).
 
 use crate::Error;
 use crate::scenario::Scenario;
@@ -29,11 +31,15 @@ const RECORDED: [&str; 2] = ["payload_true_roll", "payload_true_pitch"];
 /// [`wiring::closed_loop`] (the same table the levelsim master steps).
 pub fn system_structure(s: &Scenario) -> String {
     let n = s.robots().len();
-    let conns = wiring::closed_loop(n, false);
+    let drives = s.path.drives();
+    let conns = wiring::closed_loop(n, drives);
     // connectors per component, in first-use order: (name, kind)
     let mut connectors: Vec<(String, Vec<(String, &str)>)> = vec![("plant".into(), Vec::new())];
     for i in 1..=n {
         connectors.push((wiring::leveler_block(i), Vec::new()));
+    }
+    if drives {
+        connectors.push(("motion".into(), Vec::new()));
     }
     let mut add = |block: &str, port: &str, kind: &'static str| {
         if let Some((_, list)) = connectors.iter_mut().find(|(b, _)| b == block)
@@ -60,10 +66,10 @@ pub fn system_structure(s: &Scenario) -> String {
     let _ = writeln!(x, r#"  <ssd:System name="{}">"#, esc(&s.name));
     let _ = writeln!(x, "    <ssd:Elements>");
     for (k, (block, list)) in connectors.iter().enumerate() {
-        let source = if k == 0 {
-            "TransportPlant.fmu"
-        } else {
-            "PayloadLeveler.fmu"
+        let source = match block.as_str() {
+            "plant" => "TransportPlant.fmu",
+            "motion" => "TeamMotion.fmu",
+            _ => "PayloadLeveler.fmu",
         };
         let _ = writeln!(
             x,
@@ -72,14 +78,20 @@ pub fn system_structure(s: &Scenario) -> String {
         );
         let _ = writeln!(x, "        <ssd:Connectors>");
         for (port, kind) in list {
+            // the start-up flag is the one Boolean the loop exchanges
+            let ty = if port.ends_with(payload_leveler::names::LEVELING_ACTIVE) {
+                "Boolean"
+            } else {
+                "Real"
+            };
             let _ = writeln!(
                 x,
-                r#"          <ssd:Connector name="{}" kind="{kind}"><ssc:Real/></ssd:Connector>"#,
+                r#"          <ssd:Connector name="{}" kind="{kind}"><ssc:{ty}/></ssd:Connector>"#,
                 esc(port)
             );
         }
         let _ = writeln!(x, "        </ssd:Connectors>");
-        if k > 0 {
+        if k > 0 && k <= n {
             write_parameters(&mut x, s, k - 1);
         }
         let _ = writeln!(x, "      </ssd:Component>");
@@ -139,16 +151,14 @@ fn write_parameters(x: &mut String, s: &Scenario, i: usize) {
 
 /// Write `out/<scenario>.ssp` (zip) and return its path.
 pub fn export(s: &Scenario, out: &Path) -> Result<PathBuf, Error> {
-    if s.path.waypoints.len() >= 2 {
-        return Err(Error::Invalid(format!(
-            "scenario `{}` drives a path: its formation commands come from the levelsim master, so \
-             it cannot be exported as a pure FMU system; use a standing scenario (tilt-*, plank, planks)",
-            s.name
-        )));
-    }
     let fmus = tempfile::tempdir().map_err(|e| Error::io(&std::env::temp_dir(), e))?;
     let lev = crate::export::export_payload_leveler(fmus.path(), None)?;
     let plant = crate::export::export_transport_plant(fmus.path(), s, None)?;
+    let motion = if s.path.drives() {
+        Some(crate::export::export_team_motion(fmus.path(), s, None)?)
+    } else {
+        None
+    };
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let path = out.join(format!("{}.ssp", s.name));
     let file = std::fs::File::create(&path).map_err(|e| Error::io(&path, e))?;
@@ -161,10 +171,14 @@ pub fn export(s: &Scenario, out: &Path) -> Result<PathBuf, Error> {
     zip.start_file("SystemStructure.ssd", opts).map_err(zerr)?;
     zip.write_all(system_structure(s).as_bytes())
         .map_err(|e| Error::io(&path, e))?;
-    for (name, p) in [
+    let mut parts = vec![
         ("resources/PayloadLeveler.fmu", &lev),
         ("resources/TransportPlant.fmu", &plant),
-    ] {
+    ];
+    if let Some(m) = &motion {
+        parts.push(("resources/TeamMotion.fmu", m));
+    }
+    for (name, p) in parts {
         let bytes = std::fs::read(p).map_err(|e| Error::io(p, e))?;
         zip.start_file(
             name,

@@ -154,7 +154,7 @@ impl SweepFile {
 #[derive(Debug, Clone)]
 pub enum Outcome {
     /// It ran (possibly to a fault, which its metrics name).
-    Ran(Metrics),
+    Ran(Box<Metrics>),
     /// It could not start (a scenario error): the message.
     Failed(String),
 }
@@ -175,7 +175,7 @@ fn run_one(base: &str, case: &Case) -> Outcome {
     match Scenario::load_with(base, case) {
         Err(e) => Outcome::Failed(e.to_string()),
         Ok(s) => match metrics_only(s, &Options::default()) {
-            Ok(m) => Outcome::Ran(m),
+            Ok(m) => Outcome::Ran(Box::new(m)),
             Err(e) => Outcome::Failed(e.to_string()),
         },
     }
@@ -313,7 +313,7 @@ impl Drop for Worker {
 /// A worker's answer line.
 #[derive(Debug, serde::Serialize, serde::Deserialize)]
 enum WorkerAnswer {
-    Ran(Metrics),
+    Ran(Box<Metrics>),
     Failed(String),
 }
 

@@ -67,7 +67,11 @@ pub fn closed_loop(n: usize, motion: bool) -> Vec<Connection> {
     }
     if motion {
         for i in 1..=n {
-            for k in ["x", "y", "yaw"] {
+            // every motion input but the start-up flag comes from the plant
+            for k in team_motion::INPUTS
+                .iter()
+                .filter(|k| **k != lev::LEVELING_ACTIVE)
+            {
                 let p = robot_var(i, k);
                 v.push(c("plant", &p, "motion", &p));
             }
@@ -77,7 +81,7 @@ pub fn closed_loop(n: usize, motion: bool) -> Vec<Connection> {
                 "motion",
                 &robot_var(i, lev::LEVELING_ACTIVE),
             ));
-            for k in ["v", "omega"] {
+            for k in team_motion::OUTPUTS {
                 let p = robot_var(i, k);
                 v.push(c("motion", &p, "plant", &p));
             }
@@ -102,8 +106,8 @@ mod tests {
                 conn.to
             );
         }
-        // 5 per robot into/out of the levelers, 6 per robot for motion
-        assert_eq!(t.len(), 11 * n);
+        // 5 per robot into/out of the levelers, 10 per robot for motion
+        assert_eq!(t.len(), 15 * n);
         assert!(seen.contains(&Endpoint {
             block: "plant".into(),
             port: "robot[3].omega".into()

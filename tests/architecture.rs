@@ -64,16 +64,34 @@ fn control_laws_and_models_forbid_unsafe() {
 
 #[test]
 fn the_ssp_connections_are_the_wiring_table() {
-    let s = levelsim::scenario::Scenario::load("tilt-5-0").unwrap();
-    let ssd = levelsim::ssp::system_structure(&s);
-    let table = levelsim::wiring::closed_loop(s.robots().len(), false);
-    let written = ssd.matches("<ssd:Connection ").count();
-    assert_eq!(written, table.len());
-    for c in &table {
-        let line = format!(
-            r#"<ssd:Connection startElement="{}" startConnector="{}" endElement="{}" endConnector="{}"/>"#,
-            c.from.block, c.from.port, c.to.block, c.to.port
+    for (name, drives) in [("tilt-5-0", false), ("s-bend", true)] {
+        let s = levelsim::scenario::Scenario::load(name).unwrap();
+        let ssd = levelsim::ssp::system_structure(&s);
+        let table = levelsim::wiring::closed_loop(s.robots().len(), drives);
+        let written = ssd.matches("<ssd:Connection ").count();
+        assert_eq!(written, table.len(), "{name}");
+        for c in &table {
+            let line = format!(
+                r#"<ssd:Connection startElement="{}" startConnector="{}" endElement="{}" endConnector="{}"/>"#,
+                c.from.block, c.from.port, c.to.block, c.to.port
+            );
+            assert!(ssd.contains(&line), "{name}: missing {line}");
+        }
+        assert_eq!(
+            ssd.contains("source=\"resources/TeamMotion.fmu\""),
+            drives,
+            "{name}"
         );
-        assert!(ssd.contains(&line), "missing {line}");
+        // the start-up flag is typed Boolean at both ends
+        if drives {
+            assert!(ssd.contains(
+                r#"<ssd:Connector name="robot[1].leveling_active" kind="input"><ssc:Boolean/>"#
+            ));
+            assert!(
+                ssd.contains(
+                    r#"<ssd:Connector name="leveling_active" kind="output"><ssc:Boolean/>"#
+                )
+            );
+        }
     }
 }

@@ -44,7 +44,7 @@ fn assert_complete(dir: &Path) -> usize {
 
 const FALLING: &str = r#"
 name = "falling"
-description = "payload on slippery plates on a 30 deg slope: it must slide off"
+description = "payload on slippery plates on a 30 deg slope: it must slide (off)"
 duration = 30.0
 robots = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]]
 [terrain]
@@ -63,8 +63,9 @@ fn a_falling_payload_stops_the_run_with_complete_files_and_non_zero_exit() {
     let s = Scenario::from_toml(FALLING, "falling.toml").unwrap();
     let m = run(s, &opts(&d.path().join("api"))).unwrap();
     let fault = m.fault.clone().expect("the run must stop on a fault");
+    // on slippery plates it slides before it falls: the sliding check catches it first
     assert!(
-        fault.contains("payload fell") || fault.contains("tipped"),
+        fault.contains("payload_sliding") || fault.contains("payload fell"),
         "{fault}"
     );
     assert!(m.sim_s < 30.0);
@@ -290,4 +291,67 @@ fn a_payload_the_pistons_cannot_lift_ends_startup_failed() {
     );
     assert_eq!(m.tilt_rms_deg, None);
     assert_complete(&d.path().join("heavy"));
+}
+
+/// A step the wheels cannot climb (25 cm high, wheels of 5 cm radius) across the route: the
+/// team stops against it, the reference waits, and after `stall_s` without progress the run
+/// stops `stalled` with where and how long, complete files, and (CLI) a non-zero exit.
+#[test]
+fn a_step_the_wheels_cannot_climb_ends_stalled() {
+    let d = tempfile::tempdir().unwrap();
+    let file = d.path().join("wall.toml");
+    std::fs::write(
+        &file,
+        r#"extends = "heightmap"
+name = "wall"
+duration = 80.0
+[terrain]
+kind = "planks"
+planks = [{ x = 2.6, y = 0.0, z = 0.125, length = 0.4, width = 4.0, pitch_deg = 0.0 }]
+[path]
+stall_s = 8.0
+"#,
+    )
+    .unwrap();
+    let out = d.path().join("out");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_levelsim"))
+        .args(["run", file.to_str().unwrap(), "--no-plots", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "exit 0: {err}");
+    assert!(
+        err.contains("stalled: the team made no progress for 8.0"),
+        "{err}"
+    );
+    let m: levelsim::run::Metrics =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m.route_completed, Some(false));
+    assert!(m.fault.unwrap().contains("along the route"));
+    assert!(m.sim_s < 80.0, "stopped early: {}", m.sim_s);
+    assert_complete(&out);
+}
+
+/// A run that ends before its route does exits non-zero and says so.
+#[test]
+fn a_run_shorter_than_its_route_exits_non_zero() {
+    let d = tempfile::tempdir().unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_levelsim"))
+        .args([
+            "run",
+            "heightmap",
+            "--no-plots",
+            "--set",
+            "duration=20",
+            "--out",
+        ])
+        .arg(d.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("route_not_completed"), "{err}");
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("ROUTE NOT COMPLETED"), "{out}");
 }

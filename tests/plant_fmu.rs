@@ -17,6 +17,7 @@ fn opts(out: &std::path::Path, plant: PlantImpl) -> RunOptions {
             plant: Some(plant),
             controller: Some(ControllerImpl::Fmu),
             exchange: None,
+            motion: None,
             step_timeout: None,
         },
     }

@@ -136,6 +136,7 @@ fn fmu_dir_is_where_the_fmus_are_taken_from_and_exported_to() {
         plant: Some(levelsim::scenario::PlantImpl::Fmu),
         controller: Some(ControllerImpl::Fmu),
         exchange: None,
+        motion: None,
         step_timeout: None,
     };
     let s = Scenario::load("tilt-0-0").unwrap();

@@ -86,7 +86,10 @@ fn run_case(fields: &[(usize, f64)], duration: f64) -> Result<(), TestCaseError>
         .unwrap()
         .read_to_string(&mut err)
         .unwrap();
-    let code = status.code();
+    // a run that ends before its route does exits 1 (`route_not_completed`) with complete,
+    // clean metrics: the fuzzed runs are short, so that is their usual clean ending
+    let unfinished = status.code() == Some(1) && err.contains("route_not_completed");
+    let code = if unfinished { Some(0) } else { status.code() };
     OUTCOMES[code.unwrap_or(3).clamp(0, 3) as usize]
         .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     prop_assert!(code.is_some(), "{:?}: killed by a signal: {}", fields, err);
@@ -99,7 +102,19 @@ fn run_case(fields: &[(usize, f64)], duration: f64) -> Result<(), TestCaseError>
             for (k, v) in m.as_object().unwrap() {
                 let nullable = matches!(
                     k.as_str(),
-                    "settling_s" | "startup_s" | "fault" | "tilt_rms_deg" | "tilt_max_deg"
+                    "settling_s"
+                        | "startup_s"
+                        | "fault"
+                        | "tilt_rms_deg"
+                        | "tilt_max_deg"
+                        // null until the team has driven / moved / reached the goal
+                        | "time_to_goal_s"
+                        | "mean_speed_ratio"
+                        | "slip_angle_p95_deg"
+                        | "slip_angle_max_deg"
+                        | "coupling_force_p95_n"
+                        | "coupling_force_max_n"
+                        | "formation_error_max_m"
                 );
                 prop_assert!(
                     !v.is_null() || nullable,

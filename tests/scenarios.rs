@@ -24,6 +24,7 @@ fn opts(out: &std::path::Path, controller: ControllerImpl, plant: PlantImpl) -> 
             plant: Some(plant),
             controller: Some(controller),
             exchange: None,
+            motion: None,
             step_timeout: None,
         },
     }
@@ -166,6 +167,69 @@ fn heightmap_meets_its_goals_and_beats_the_baseline() {
         m.tilt_rms_deg.unwrap()
     );
     assert_eq!(m.saturated_s, 0.0);
+    assert_eq!(
+        m.route_completed,
+        Some(true),
+        "heightmap finishes its route"
+    );
+}
+
+/// The curved routes with the rigid-formation law: the route is done at the planned speed,
+/// no robot skids (heading within 5 deg of its own motion, 95 % of the time; 15 deg at most),
+/// and the payload stays level.
+#[test]
+fn curved_routes_are_driven_without_skidding() {
+    for name in ["s-bend", "u-turn"] {
+        let d = tempfile::tempdir().unwrap();
+        let m = run(
+            Scenario::load(name).unwrap(),
+            &opts(d.path(), ControllerImpl::Library, PlantImpl::Native),
+        )
+        .unwrap();
+        assert_eq!(m.fault, None, "{name}");
+        assert_eq!(m.route_completed, Some(true), "{name}");
+        let ratio = m.mean_speed_ratio.unwrap();
+        assert!(ratio >= 0.9, "{name}: speed ratio {ratio}");
+        let (p95, max) = (m.slip_angle_p95_deg.unwrap(), m.slip_angle_max_deg.unwrap());
+        assert!(
+            p95 <= 5.0 && max <= 15.0,
+            "{name}: slip p95 {p95} max {max}"
+        );
+        let tilt = m.tilt_max_deg.unwrap();
+        assert!(tilt <= 0.5, "{name}: tilt max {tilt}");
+        assert!(m.formation_error_max_m.unwrap() < 0.05, "{name}");
+        assert!(m.time_to_goal_s.unwrap() > 0.0, "{name}");
+        // the new columns are there and the progress reaches the route's length
+        let csv = std::fs::read_to_string(d.path().join("run.csv")).unwrap();
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        for c in [
+            "r1_cmd_v",
+            "r3_cmd_omega",
+            "r2_wheel_left",
+            "payload_yaw_deg",
+            "route_progress_m",
+        ] {
+            assert!(header.contains(&c), "{name}: column {c}");
+        }
+        let k = header
+            .iter()
+            .position(|h| *h == "route_progress_m")
+            .unwrap();
+        let last: f64 = csv
+            .lines()
+            .last()
+            .unwrap()
+            .split(',')
+            .nth(k)
+            .unwrap()
+            .parse()
+            .unwrap();
+        let len = Scenario::load(name).unwrap().route().unwrap().length();
+        assert!(
+            (last - len).abs() < 0.06,
+            "{name}: progress {last} of {len}"
+        );
+    }
 }
 
 #[test]

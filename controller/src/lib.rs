@@ -3,8 +3,9 @@
 //!
 //! Data flow for one robot: payload IMU (roll, pitch) -> [`leveling::Leveler`] (piston length
 //! target from this robot's row of the plane law) -> [`pid::Pid`] (piston force) -> plant.
-//! The team moves with [`route`] (the leader's pure pursuit along the route) and [`formation`]
-//! (the followers' slot-keeping law) over [`kinematics`] (skid steer).
+//! The team moves along a [`path::Route`] with [`team`] (the rigid-formation law: every chassis
+//! follows its own attachment point) or, as in the paper, [`route`] (the leader's pure pursuit)
+//! and [`formation`] (the followers' slot-keeping law), over [`kinematics`] (skid steer).
 //! [`envelope`] tells which payload tilts a formation can cancel at all.
 //!
 //! # Frame convention (REP-103)
@@ -23,12 +24,16 @@ pub mod formation;
 pub mod frame;
 pub mod kinematics;
 pub mod leveling;
+pub mod path;
 pub mod pid;
 pub mod route;
+pub mod team;
 
 pub use envelope::Envelope;
 pub use formation::{FormationLaw, Pose};
 pub use kinematics::SkidSteer;
 pub use leveling::{Leveler, LevelerConfig, LevelingMode, Phase};
+pub use path::{Leg, Route, RouteSpec};
 pub use pid::Pid;
 pub use route::{LeaderFollower, PurePursuit};
+pub use team::{Team, TeamConfig, TeamStatus};

@@ -25,6 +25,8 @@ pub struct PurePursuit {
     /// Distance to the last point at which the route counts as done [m].
     pub goal_tolerance: f64,
     done: bool,
+    /// The segment the leader was last nearest to (searches run forward from it).
+    segment: std::cell::Cell<usize>,
 }
 
 impl PurePursuit {
@@ -37,12 +39,18 @@ impl PurePursuit {
             omega_max: 0.5,
             goal_tolerance: 0.05,
             done: false,
+            segment: std::cell::Cell::new(0),
         }
     }
 
     /// True once the leader reached the last point.
     pub fn done(&self) -> bool {
         self.done
+    }
+
+    /// Set whether the route is done (a restored state).
+    pub fn set_done(&mut self, done: bool) {
+        self.done = done;
     }
 
     /// True if there is a route to follow (two points or more).
@@ -57,7 +65,10 @@ impl PurePursuit {
             return (0.0, 0.0);
         }
         let end = *self.path.last().expect("two points");
-        if (end.x - pose.x).hypot(end.y - pose.y) < self.goal_tolerance {
+        // near the end point *and* on the last segment: a closed route starts at its end
+        if (end.x - pose.x).hypot(end.y - pose.y) < self.goal_tolerance
+            && self.nearest_segment(pose.x, pose.y) + 2 >= self.path.len()
+        {
             self.done = true;
             return (0.0, 0.0);
         }
@@ -71,11 +82,20 @@ impl PurePursuit {
         (v, omega)
     }
 
-    /// The goal point: the closest point of the route to `(x, y)`, moved `lookahead` along it.
-    pub fn lookahead_point(&self, x: f64, y: f64) -> Vector2<f64> {
+    /// Index of the segment nearest to `(x, y)` among those the leader has reached (the
+    /// search runs from the last one it was on, so a route crossing itself is followed in
+    /// order).
+    fn nearest_segment(&self, x: f64, y: f64) -> usize {
+        self.closest(x, y).1
+    }
+
+    fn closest(&self, x: f64, y: f64) -> (f64, usize, f64) {
         let p = &self.path;
         let mut best = (f64::INFINITY, 0usize, 0.0f64);
-        for k in 0..p.len() - 1 {
+        let lo = self.segment.get().min(p.len() - 2);
+        // at most 2 m of route ahead of the last segment is searched
+        let mut ahead = 0.0;
+        for k in lo..p.len() - 1 {
             let (a, b) = (p[k], p[k + 1]);
             let (ux, uy) = (b.x - a.x, b.y - a.y);
             let len2 = (ux * ux + uy * uy).max(1e-12);
@@ -85,7 +105,19 @@ impl PurePursuit {
             if d < best.0 {
                 best = (d, k, t);
             }
+            ahead += len2.sqrt();
+            if ahead > 2.0 && k > best.1 {
+                break;
+            }
         }
+        self.segment.set(best.1);
+        best
+    }
+
+    /// The goal point: the closest point of the route to `(x, y)`, moved `lookahead` along it.
+    pub fn lookahead_point(&self, x: f64, y: f64) -> Vector2<f64> {
+        let p = &self.path;
+        let best = self.closest(x, y);
         let (_, mut k, t) = best;
         let (a, b) = (p[k], p[k + 1]);
         let mut q = Vector2::new(a.x + t * (b.x - a.x), a.y + t * (b.y - a.y));

@@ -110,6 +110,9 @@ impl Drop for WorldHandle {
 /// One ODE world with its space and everything in it. Field order is drop order.
 pub struct Ode {
     joints: Vec<Joint>,
+    /// Force feedback buffers of the joints that report it; ODE writes into them on every step,
+    /// so they live (boxed, never moved) as long as the joints, and are dropped after them.
+    feedback: Vec<(JointId, Box<sys::dJointFeedback>)>,
     geoms: Vec<Geom>,
     geom_surface: Vec<usize>,
     heightfields: Vec<HeightfieldData>,
@@ -180,6 +183,7 @@ impl Drop for Ode {
             // ODE's state is undefined after a caught error: freeing it could crash, so the
             // world is leaked (the run that hit the error ends anyway).
             std::mem::forget(std::mem::take(&mut self.joints));
+            std::mem::forget(std::mem::take(&mut self.feedback));
             std::mem::forget(std::mem::take(&mut self.geoms));
             std::mem::forget(std::mem::take(&mut self.heightfields));
             std::mem::forget(std::mem::take(&mut self.bodies));
@@ -188,6 +192,7 @@ impl Drop for Ode {
         // the order ODE needs: joints, geoms, heightfield data, bodies, then the group, the
         // space and the world
         drop(std::mem::take(&mut self.joints));
+        drop(std::mem::take(&mut self.feedback));
         drop(std::mem::take(&mut self.geoms));
         drop(std::mem::take(&mut self.heightfields));
         drop(std::mem::take(&mut self.bodies));
@@ -248,6 +253,7 @@ impl Ode {
             let contacts = sys::dJointGroupCreate(0);
             Self {
                 joints: Vec::new(),
+                feedback: Vec::new(),
                 geoms: Vec::new(),
                 geom_surface: Vec::new(),
                 heightfields: Vec::new(),
@@ -525,6 +531,48 @@ impl Ode {
             self.joints.push(Joint(j));
         }
         JointId(self.joints.len() - 1)
+    }
+
+    /// Ask ODE to report the forces joint `j` applies (see [`Ode::joint_force`]).
+    pub fn enable_feedback(&mut self, j: JointId) {
+        // SAFETY: plain-old-data C struct; all-zero is a valid value.
+        let mut fb: Box<sys::dJointFeedback> = Box::new(unsafe { std::mem::zeroed() });
+        // SAFETY: joint alive; the box's address is stable and it outlives the joint (the
+        // `feedback` field is dropped after `joints`, see `Drop for Ode`).
+        unsafe { sys::dJointSetFeedback(self.joints[j.0].0, &mut *fb) };
+        self.feedback.push((j, fb));
+    }
+
+    /// Force [N] (world frame) joint `j` applied to its first body in the last step; zero if
+    /// its feedback is not enabled or no step was taken.
+    pub fn joint_force(&self, j: JointId) -> Vector3<f64> {
+        self.feedback
+            .iter()
+            .find(|(k, _)| *k == j)
+            .map_or(Vector3::zeros(), |(_, fb)| {
+                Vector3::new(fb.f1[0], fb.f1[1], fb.f1[2])
+            })
+    }
+
+    /// Overwrite the force feedback of joint `j` (a restored state's last force).
+    pub fn set_joint_force(&mut self, j: JointId, f: Vector3<f64>) {
+        if let Some((_, fb)) = self.feedback.iter_mut().find(|(k, _)| *k == j) {
+            fb.f1 = [f.x, f.y, f.z, 0.0];
+        }
+    }
+
+    /// A ball joint's anchor [m], world frame (on its first body).
+    pub fn ball_anchor(&self, j: JointId) -> Vector3<f64> {
+        let mut a = [0.0; 4];
+        // SAFETY: joint alive and a ball joint (our own construction); ODE writes a dVector3.
+        unsafe { sys::dJointGetBallAnchor(self.joints[j.0].0, a.as_mut_ptr()) };
+        Vector3::new(a[0], a[1], a[2])
+    }
+
+    /// Hinge rate [rad/s] (of the first body relative to the second, about the axis).
+    pub fn hinge_rate(&self, j: JointId) -> f64 {
+        // SAFETY: joint alive and a hinge (our own construction).
+        unsafe { sys::dJointGetHingeAngleRate(self.joints[j.0].0) }
     }
 
     /// Hinge velocity motor: target rate [rad/s], max torque [N m].

@@ -21,6 +21,8 @@ pub struct PlantState {
     pub inputs: Vec<[f64; 3]>,
     /// Per robot: the length a stuck piston is locked at [m], if it is.
     pub locked: Vec<Option<f64>>,
+    /// Per robot: the ball joint's last force on the plate [N], world frame.
+    pub coupling: Vec<[f64; 3]>,
     /// Surface pairs in contact at the last step.
     pub touching: Vec<(usize, usize)>,
 }

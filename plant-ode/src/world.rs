@@ -28,6 +28,26 @@ pub struct RobotSensors {
     pub roll: f64,
     /// Pitch [rad].
     pub pitch: f64,
+    /// Chassis velocity x, y [m/s], world frame.
+    pub vx: f64,
+    /// Chassis velocity y [m/s], world frame.
+    pub vy: f64,
+    /// Mean rate of the two left wheels [rad/s] (positive drives forward).
+    pub wheel_left: f64,
+    /// Mean rate of the two right wheels [rad/s].
+    pub wheel_right: f64,
+    /// Horizontal force the robot's plate pushes the payload with, x [N], world frame (the
+    /// ball joint's force on the plate over the last physics step).
+    pub coupling_fx: f64,
+    /// The same, y [N], world frame.
+    pub coupling_fy: f64,
+    /// Ball joint (where the plate holds the payload) x [m], world frame.
+    pub ball_x: f64,
+    /// Ball joint y [m], world frame.
+    pub ball_y: f64,
+    /// How far the plate has slid from where it started under the payload [m] (payload frame,
+    /// horizontal).
+    pub plate_slide: f64,
 }
 
 /// What stopped a run.
@@ -39,6 +59,8 @@ pub enum Fault {
     PayloadFell(String),
     /// A robot tipped over.
     RobotTipped(usize, String),
+    /// The payload slid on robot `.0`'s plate (0-based).
+    PayloadSliding(usize, String),
     /// ODE reported an error (its message); the world is no longer usable.
     Ode(String),
 }
@@ -50,6 +72,13 @@ impl std::fmt::Display for Fault {
             Fault::Ode(m) => write!(f, "ODE failed: {m}"),
             Fault::PayloadFell(m) => write!(f, "payload fell: {m}"),
             Fault::RobotTipped(i, m) => write!(f, "robot {} tipped over: {m}", i + 1),
+            Fault::PayloadSliding(i, m) => {
+                write!(
+                    f,
+                    "payload_sliding: the payload slid on robot {}'s plate: {m}",
+                    i + 1
+                )
+            }
         }
     }
 }
@@ -66,6 +95,10 @@ struct Robot {
     omega: f64,
     /// Length [m] at which a stuck piston is locked (`faults.stuck_piston`), once it is.
     locked: Option<f64>,
+    /// The ball joint (plate, rod); its force feedback is the coupling force.
+    ball: JointId,
+    /// Where the plate sits under the payload: payload frame x, y [m].
+    home: [f64; 2],
 }
 
 const TERRAIN: u64 = 1;
@@ -244,7 +277,8 @@ impl Plant {
                 PLATE,
                 PAYLOAD | TERRAIN,
             );
-            ode.add_ball(plate, rod, Vector3::new(cpos.x, cpos.y, rod_top));
+            let ball = ode.add_ball(plate, rod, Vector3::new(cpos.x, cpos.y, rod_top));
+            ode.enable_feedback(ball);
             plate_top_max = plate_top_max.max(rod_top + spec.plate[1]);
             robots.push(Robot {
                 chassis,
@@ -257,6 +291,8 @@ impl Plant {
                 v: 0.0,
                 omega: 0.0,
                 locked: None,
+                ball,
+                home: *p,
             });
         }
         let pz = plate_top_max + 0.002 + cfg.payload.size[2] / 2.0;
@@ -472,6 +508,19 @@ impl Plant {
                 self.time
             )));
         }
+        let limit = 0.5 * self.cfg.robot.plate[0];
+        for i in 0..self.robots.len() {
+            let moved = self.plate_slide(i);
+            if moved > limit {
+                return Err(Fault::PayloadSliding(
+                    i,
+                    format!(
+                        "its plate is {moved:.3} m from where it started under the payload (limit: half the plate, {limit:.3} m: the support points are no longer where the plane law puts them) at t = {:.3} s",
+                        self.time
+                    ),
+                ));
+            }
+        }
         for (i, rb) in self.robots.iter().enumerate() {
             let up = self.ode.rotation(rb.chassis)[(2, 2)];
             if up < 60f64.to_radians().cos() {
@@ -535,6 +584,10 @@ impl Plant {
         let p = self.ode.position(rb.chassis);
         let r = self.ode.rotation(rb.chassis);
         let (roll, pitch) = roll_pitch(&r);
+        let v = self.ode.linear_velocity(rb.chassis);
+        let wr = |k: usize| self.ode.hinge_rate(rb.wheel_joints[k]);
+        let f = self.ode.joint_force(rb.ball);
+        let ball = self.ode.ball_anchor(rb.ball);
         RobotSensors {
             piston_length: len,
             piston_velocity: vel,
@@ -543,7 +596,26 @@ impl Plant {
             yaw: yaw(&r),
             roll,
             pitch,
+            vx: v.x,
+            vy: v.y,
+            // hinges are (wheel, chassis) about the chassis' +y: positive rolls forward
+            wheel_left: 0.5 * (wr(0) + wr(2)),
+            wheel_right: 0.5 * (wr(1) + wr(3)),
+            coupling_fx: f.x,
+            coupling_fy: f.y,
+            ball_x: ball.x,
+            ball_y: ball.y,
+            plate_slide: self.plate_slide(i),
         }
+    }
+
+    /// How far robot `i`'s plate has slid from where it started under the payload [m].
+    pub fn plate_slide(&self, i: usize) -> f64 {
+        let rb = &self.robots[i];
+        let q = self
+            .payload_pose()
+            .inverse_transform_point(&self.ode.position(rb.plate).into());
+        (q.x - rb.home[0]).hypot(q.y - rb.home[1])
     }
 
     /// Plate top centre of robot `i` [m] (where it meets the payload).
@@ -578,6 +650,11 @@ impl Plant {
                 .map(|r| [r.force, r.v, r.omega])
                 .collect(),
             locked: self.robots.iter().map(|r| r.locked).collect(),
+            coupling: self
+                .robots
+                .iter()
+                .map(|r| self.ode.joint_force(r.ball).into())
+                .collect(),
             touching: self.ode.touching.clone(),
         }
     }
@@ -615,6 +692,16 @@ impl Plant {
                 st.locked.len(),
                 self.robots.len()
             )));
+        }
+        if st.coupling.len() != self.robots.len() {
+            return Err(PlantError::State(format!(
+                "{} coupling forces, this plant has {} robots",
+                st.coupling.len(),
+                self.robots.len()
+            )));
+        }
+        for (rb, f) in self.robots.iter().zip(&st.coupling) {
+            self.ode.set_joint_force(rb.ball, Vector3::from(*f));
         }
         let stroke = self.cfg.robot.stroke;
         for ((rb, [f, v, w]), locked) in self.robots.iter_mut().zip(&st.inputs).zip(&st.locked) {

@@ -1,5 +1,6 @@
 //! Makes the blocks of a scenario: the plant (native or TransportPlant.fmu), one leveler per
-//! robot (PayloadLeveler.fmu or the library) and the motion block. FMUs come from one folder:
+//! robot (PayloadLeveler.fmu or the library) and the motion block (the library or
+//! TeamMotion.fmu, exported per scenario like the plant). FMUs come from one folder:
 //! [`Factory::fmu_dir`] (default: a private temporary folder). `PayloadLeveler.fmu` found there
 //! is used as it is (so a third-party build can be dropped in), each instance on a thread of its
 //! own under a watchdog (`step_timeout`: a hung `fmi2DoStep` stops the run); otherwise it is
@@ -10,10 +11,11 @@ use super::Block;
 use super::leveler_fmu::FmuLeveler;
 use super::leveler_lib::LibLeveler;
 use super::motion::Motion;
+use super::motion_fmu::FmuMotion;
 use super::plant_fmu::FmuPlant;
 use super::plant_native::NativePlant;
 use crate::Error;
-use crate::scenario::{ControllerImpl, PlantImpl, Scenario};
+use crate::scenario::{ControllerImpl, MotionImpl, PlantImpl, Scenario};
 use fmi2_import::Fmu;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -121,8 +123,21 @@ impl Factory {
         })
     }
 
+    /// TeamMotion.fmu exported for `s`.
+    pub fn team_motion(&mut self, s: &Scenario) -> Result<Arc<Fmu>, Error> {
+        let dir = self.dir.join(&s.name);
+        let path = crate::export::export_team_motion(&dir, s, None)?;
+        Ok(Fmu::open(&path)?)
+    }
+
     /// The motion block.
-    pub fn motion(&mut self, s: &Scenario) -> Box<dyn Block> {
-        Box::new(Motion::new(s))
+    pub fn motion(&mut self, s: &Scenario, which: MotionImpl) -> Result<Box<dyn Block>, Error> {
+        Ok(match which {
+            MotionImpl::Library => Box::new(Motion::new(s)?),
+            MotionImpl::Fmu => {
+                let fmu = self.team_motion(s)?;
+                Box::new(FmuMotion::new(&fmu, s.robots().len())?)
+            }
+        })
     }
 }

@@ -14,6 +14,7 @@ pub mod factory;
 pub mod leveler_fmu;
 pub mod leveler_lib;
 pub mod motion;
+pub mod motion_fmu;
 pub mod params;
 pub mod plant_fmu;
 pub mod plant_native;
@@ -112,8 +113,58 @@ impl PlantOutputs {
                 yaw: b[robot_out::YAW],
                 roll: b[robot_out::ROLL],
                 pitch: b[robot_out::PITCH],
+                vx: b[robot_out::VX],
+                vy: b[robot_out::VY],
+                wheel_left: b[robot_out::WHEEL_LEFT],
+                wheel_right: b[robot_out::WHEEL_RIGHT],
+                coupling_fx: b[robot_out::COUPLING_FX],
+                coupling_fy: b[robot_out::COUPLING_FY],
+                ball_x: b[robot_out::BALL_X],
+                ball_y: b[robot_out::BALL_Y],
+                plate_slide: b[robot_out::PLATE_SLIDE],
             };
         }
+    }
+}
+
+/// The motion block's outputs, decoded.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MotionOutputs {
+    /// Per robot: commanded speed [m/s] and yaw rate [rad/s].
+    pub cmd: Vec<(f64, f64)>,
+    /// The team's progress along the route [m].
+    pub progress_m: f64,
+    /// The reference's progress [m].
+    pub reference_m: f64,
+    /// The reference's speed [m/s].
+    pub speed: f64,
+    /// The route's planned speed at the team's progress [m/s].
+    pub planned_speed: f64,
+    /// Largest distance of a robot from its slot on the estimated payload [m].
+    pub formation_error_m: f64,
+    /// The team reached the route's end.
+    pub done: bool,
+    /// The team is told to drive.
+    pub driving: bool,
+}
+
+impl MotionOutputs {
+    /// Fill from the motion block's outputs (`robot[i].v`, `robot[i].omega`, then
+    /// [`team_motion::TEAM_OUTPUTS`]).
+    pub fn decode(&mut self, o: &[f64]) {
+        use team_motion::team_out as t;
+        let n = (o.len() - team_motion::TEAM_OUTPUTS.len()) / 2;
+        self.cmd.clear();
+        self.cmd
+            .extend(o[..2 * n].chunks_exact(2).map(|c| (c[0], c[1])));
+        let b = &o[2 * n..];
+        self.progress_m = b[t::PROGRESS];
+        self.reference_m = b[t::REFERENCE];
+        self.speed = b[t::SPEED];
+        self.planned_speed = b[t::PLANNED_SPEED];
+        self.formation_error_m = b[t::FORMATION_ERROR];
+        self.done = b[t::DONE] != 0.0;
+        self.driving = b[t::DRIVING] != 0.0;
     }
 }
 

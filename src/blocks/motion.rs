@@ -1,71 +1,44 @@
-//! The team's motion as a block: the leader follows the scenario's route by pure pursuit, the
-//! followers keep their slots ([`controller::LeaderFollower`]). Inputs per robot `i`:
-//! `robot[i].x`, `robot[i].y`, `robot[i].yaw` (from the plant) and `robot[i].leveling_active`
-//! (from its leveler); outputs `robot[i].v`, `robot[i].omega` (to the plant). The team waits
-//! until every leveler has finished start-up, then `settle` seconds more.
+//! The team's motion as a block: [`team_motion::TeamMotion`] (the route and the team's driving
+//! law, rigid formation or the paper's leader-follower). Inputs per robot `i`: `robot[i].x`,
+//! `robot[i].y`, `robot[i].yaw` (from the plant) and `robot[i].leveling_active` (from its
+//! leveler); outputs `robot[i].v`, `robot[i].omega` (to the plant), then the team's outputs
+//! ([`team_motion::TEAM_OUTPUTS`]: route progress, reference, speeds, formation error, done).
 
 use super::{Block, Ports, Status};
 use crate::Error;
 use crate::scenario::Scenario;
-use controller::formation::{FormationLaw, Pose};
-use controller::{LeaderFollower, PurePursuit};
-use nalgebra::{Isometry2, Point2, Vector2};
+use team_motion::{INPUTS, OUTPUTS, TEAM_OUTPUTS, TeamMotion};
 
-/// Per-robot input ports, in order.
-pub const INPUTS: [&str; 4] = ["x", "y", "yaw", "leveling_active"];
-/// Per-robot output ports, in order.
-pub const OUTPUTS: [&str; 2] = ["v", "omega"];
-
-/// Route following + formation for the whole team.
+/// Route following and the team law for the whole team.
 pub struct Motion {
-    team: LeaderFollower,
-    settle: f64,
-    startup_done: Option<f64>,
+    model: TeamMotion,
     ports: Ports,
-    poses: Vec<Pose>,
-    cmds: Vec<(f64, f64)>,
 }
 
 impl Motion {
-    /// From the scenario: the leader (robot 1) follows the route shifted by its own offset from
-    /// the payload centre (turned by the start yaw); slots are the robots' offsets from it.
-    pub fn new(s: &Scenario) -> Self {
+    /// From the scenario's `[path]`, robots, start pose and `settle`.
+    pub fn new(s: &Scenario) -> Result<Self, Error> {
         let n = s.robots().len();
-        let start = Isometry2::rotation(s.plant.start[2].to_radians());
-        let off = s.robots()[0];
-        let shift = start * Vector2::new(off[0], off[1]);
-        let path = s
-            .path
-            .waypoints
-            .iter()
-            .map(|w| (Point2::new(w[0], w[1]) + shift).coords)
-            .collect();
-        let slots = s
-            .robots()
-            .iter()
-            .map(|p| (p[0] - off[0], p[1] - off[1]))
-            .collect();
+        let model = TeamMotion::new(s.motion_config()).map_err(|message| Error::Scenario {
+            source_name: s.name.clone(),
+            message,
+        })?;
         let mut input_names = Vec::new();
         let mut output_names = Vec::new();
         for i in 1..=n {
             input_names.extend(INPUTS.iter().map(|k| transport_plant::robot_var(i, k)));
             output_names.extend(OUTPUTS.iter().map(|k| transport_plant::robot_var(i, k)));
         }
-        Self {
-            team: LeaderFollower {
-                route: PurePursuit::new(path, s.path.speed, s.path.lookahead),
-                law: FormationLaw {
-                    k: s.path.formation_gain,
-                    ..Default::default()
-                },
-                slots,
-            },
-            settle: s.settle,
-            startup_done: None,
+        output_names.extend(TEAM_OUTPUTS.iter().map(|o| o.0.to_string()));
+        Ok(Self {
+            model,
             ports: Ports::new("motion", input_names, output_names),
-            poses: vec![Pose::default(); n],
-            cmds: Vec::with_capacity(n),
-        }
+        })
+    }
+
+    /// The model (its route and status).
+    pub fn model(&self) -> &TeamMotion {
+        &self.model
     }
 }
 
@@ -79,26 +52,13 @@ impl Block for Motion {
     fn feedthrough(&self) -> bool {
         true
     }
-    fn step(&mut self, t: f64, _h: f64) -> Result<Status, Error> {
-        let k = INPUTS.len();
-        let mut all_active = true;
-        for (p, u) in self.poses.iter_mut().zip(self.ports.inputs.chunks_exact(k)) {
-            *p = Pose {
-                x: u[0],
-                y: u[1],
-                yaw: u[2],
-            };
-            all_active &= u[3] != 0.0;
-        }
-        if self.startup_done.is_none() && all_active {
-            self.startup_done = Some(t);
-        }
-        let go = self.startup_done.is_some_and(|ts| t >= ts + self.settle);
-        self.team.commands(&self.poses, go, &mut self.cmds);
-        for (o, c) in self.ports.outputs.chunks_exact_mut(2).zip(&self.cmds) {
-            o[0] = c.0;
-            o[1] = c.1;
-        }
-        Ok(Status::Continue)
+    fn step(&mut self, t: f64, h: f64) -> Result<Status, Error> {
+        let Ports {
+            inputs, outputs, ..
+        } = &mut self.ports;
+        Ok(match self.model.step(t, h, inputs, outputs) {
+            Some(reason) => Status::Stop(reason),
+            None => Status::Continue,
+        })
     }
 }

@@ -32,6 +32,20 @@ pub fn csv_header(n: usize) -> String {
     for i in 1..=n {
         h.push(format!("r{i}_saturated"));
     }
+    for i in 1..=n {
+        for k in [
+            "cmd_v",
+            "cmd_omega",
+            "wheel_left",
+            "wheel_right",
+            "coupling_n",
+            "plate_slide_m",
+        ] {
+            h.push(format!("r{i}_{k}"));
+        }
+    }
+    h.push("payload_yaw_deg".into());
+    h.push("route_progress_m".into());
     h.join(",")
 }
 
@@ -74,6 +88,18 @@ pub fn csv_row(r: &Row<'_>) -> String {
     for c in r.ctrl {
         let _ = write!(s, ",{}", c.saturated as u8);
     }
+    for (k, rb) in r.plant.robots.iter().enumerate() {
+        let (v, w) = r.motion.cmd.get(k).copied().unwrap_or((0.0, 0.0));
+        let _ = write!(
+            s,
+            ",{v},{w},{},{},{},{}",
+            rb.wheel_left,
+            rb.wheel_right,
+            rb.coupling_fx.hypot(rb.coupling_fy),
+            rb.plate_slide
+        );
+    }
+    let _ = write!(s, ",{},{}", d(r.plant.payload_rpy.2), r.motion.progress_m);
     s
 }
 

@@ -33,8 +33,83 @@ pub struct Metrics {
     pub settle_tolerance_deg: f64,
     /// Distance the payload travelled [m].
     pub distance_m: f64,
+    /// The team reached the end of its route; null for a scenario without a route.
+    pub route_completed: Option<bool>,
+    /// From the team's start (start-up and settle over) to the end of the route [s]; null if
+    /// not reached.
+    pub time_to_goal_s: Option<f64>,
+    /// Route progress achieved over the route's planned speed (its curvature, wheel-speed and
+    /// acceleration limits) integrated over the driving time; null if the team never drove.
+    pub mean_speed_ratio: Option<f64>,
+    /// 95th percentile over robots and steps of the angle between a robot's heading and its own
+    /// velocity (its displacement over the last 0.1 s) while it moves faster than 1 cm/s
+    /// (driving backwards is not slip) [deg], to 0.01 deg; null if no robot moved.
+    pub slip_angle_p95_deg: Option<f64>,
+    /// Largest such angle [deg]; null if no robot moved.
+    pub slip_angle_max_deg: Option<f64>,
+    /// 95th percentile over robots and steps after start-up of the horizontal force a plate
+    /// transmits to the payload (ball-joint feedback) [N], to 0.05 N.
+    pub coupling_force_p95_n: Option<f64>,
+    /// Largest such force [N].
+    pub coupling_force_max_n: Option<f64>,
+    /// Largest distance of a robot from its slot on the estimated payload after start-up [m].
+    pub formation_error_max_m: Option<f64>,
     /// Why the run stopped early, if it did.
     pub fault: Option<String>,
+}
+
+/// Slip angles use the chassis' displacement over this long [s].
+pub const SLIP_WINDOW_S: f64 = 0.1;
+
+/// A histogram of non-negative values with fixed bins (bounded memory, exact max): quantiles to
+/// the bin width.
+#[derive(Debug, Clone)]
+struct Histogram {
+    width: f64,
+    bins: Vec<u64>,
+    count: u64,
+    max: f64,
+}
+
+impl Histogram {
+    fn new(width: f64, top: f64) -> Self {
+        Self {
+            width,
+            bins: vec![0; (top / width).ceil() as usize + 1],
+            count: 0,
+            max: 0.0,
+        }
+    }
+
+    fn push(&mut self, x: f64) {
+        if !x.is_finite() {
+            return;
+        }
+        let k = ((x.max(0.0) / self.width) as usize).min(self.bins.len() - 1);
+        self.bins[k] += 1;
+        self.count += 1;
+        self.max = self.max.max(x);
+    }
+
+    /// The `q` quantile (upper edge of its bin, at most the max); None if empty.
+    fn quantile(&self, q: f64) -> Option<f64> {
+        if self.count == 0 {
+            return None;
+        }
+        let want = (q * self.count as f64).ceil().max(1.0) as u64;
+        let mut seen = 0;
+        for (k, b) in self.bins.iter().enumerate() {
+            seen += b;
+            if seen >= want {
+                return Some(((k + 1) as f64 * self.width).min(self.max));
+            }
+        }
+        Some(self.max)
+    }
+
+    fn max(&self) -> Option<f64> {
+        (self.count > 0).then_some(self.max)
+    }
 }
 
 /// Accumulates the metrics over a run, one row at a time (every communication step).
@@ -49,12 +124,30 @@ pub struct MetricsAccumulator {
     saturated_s: f64,
     last_violation: Option<f64>,
     start_pos: [f64; 3],
+    drives: bool,
+    /// Per robot, its chassis (x, y, yaw) over the last [`SLIP_WINDOW_S`] (a ring).
+    recent: Vec<std::collections::VecDeque<(f64, f64)>>,
+    slip: Histogram,
+    coupling: Histogram,
+    formation_max: Option<f64>,
+    go_time: Option<f64>,
+    goal_time: Option<f64>,
+    progress_start: f64,
+    progress_end: f64,
+    planned_integral: f64,
 }
 
 impl MetricsAccumulator {
     /// For a run with communication step `h` [s], desired roll and pitch [deg], settling
-    /// tolerance [deg], starting with the payload at `start_pos` [m].
-    pub fn new(h: f64, target_deg: (f64, f64), settle_tol: f64, start_pos: [f64; 3]) -> Self {
+    /// tolerance [deg], starting with the payload at `start_pos` [m]; `drives`: the scenario
+    /// has a route.
+    pub fn new(
+        h: f64,
+        target_deg: (f64, f64),
+        settle_tol: f64,
+        start_pos: [f64; 3],
+        drives: bool,
+    ) -> Self {
         Self {
             h,
             target_deg,
@@ -65,6 +158,16 @@ impl MetricsAccumulator {
             saturated_s: 0.0,
             last_violation: None,
             start_pos,
+            drives,
+            recent: Vec::new(),
+            slip: Histogram::new(0.01, 180.0),
+            coupling: Histogram::new(0.05, 5000.0),
+            formation_max: None,
+            go_time: None,
+            goal_time: None,
+            progress_start: 0.0,
+            progress_end: 0.0,
+            planned_integral: 0.0,
         }
     }
 
@@ -85,6 +188,41 @@ impl MetricsAccumulator {
             if tilt > self.settle_tol {
                 self.last_violation = Some(row.time);
             }
+            for rb in &row.plant.robots {
+                self.coupling.push(rb.coupling_fx.hypot(rb.coupling_fy));
+            }
+            let f = row.motion.formation_error_m;
+            self.formation_max = Some(self.formation_max.map_or(f, |m: f64| m.max(f)));
+        }
+        // slip: the chassis' displacement over the last SLIP_WINDOW_S against its heading now
+        // (contact chatter of single physics steps is not the robot's motion)
+        let window = ((SLIP_WINDOW_S / self.h).round() as usize).max(1);
+        self.recent
+            .resize_with(row.plant.robots.len(), Default::default);
+        for (rb, hist) in row.plant.robots.iter().zip(&mut self.recent) {
+            hist.push_back((rb.x, rb.y));
+            if hist.len() > window {
+                let (x0, y0) = hist.pop_front().expect("non-empty");
+                let (dx, dy) = (rb.x - x0, rb.y - y0);
+                if dx.hypot(dy) > 0.01 * SLIP_WINDOW_S {
+                    let a = controller::path::wrap(dy.atan2(dx) - rb.yaw).abs();
+                    self.slip.push(a.min(std::f64::consts::PI - a).to_degrees());
+                }
+            }
+        }
+        let m = row.motion;
+        if m.driving {
+            if self.go_time.is_none() {
+                // the step that produced this row started at time - h
+                self.go_time = Some(row.time - self.h);
+                self.progress_start = m.progress_m;
+            }
+            self.planned_integral += m.planned_speed * self.h;
+            self.progress_end = m.progress_m;
+        }
+        if m.done && self.goal_time.is_none() {
+            self.goal_time = Some(row.time - self.h);
+            self.progress_end = m.progress_m;
         }
     }
 
@@ -118,6 +256,15 @@ impl MetricsAccumulator {
             steps: (sim_s / self.h).round() as u64,
             settle_tolerance_deg: self.settle_tol,
             distance_m: (end_pos[0] - start[0]).hypot(end_pos[1] - start[1]),
+            route_completed: self.drives.then_some(self.goal_time.is_some()),
+            time_to_goal_s: self.goal_time.zip(self.go_time).map(|(g, s)| g - s),
+            mean_speed_ratio: (self.planned_integral > 0.0)
+                .then(|| (self.progress_end - self.progress_start) / self.planned_integral),
+            slip_angle_p95_deg: self.slip.quantile(0.95),
+            slip_angle_max_deg: self.slip.max(),
+            coupling_force_p95_n: self.coupling.quantile(0.95),
+            coupling_force_max_n: self.coupling.max(),
+            formation_error_max_m: self.formation_max,
             fault,
         }
     }
@@ -144,6 +291,25 @@ pub fn summary(m: &Metrics) -> String {
         m.wall_s,
         m.real_time_factor
     );
+    if let Some(done) = m.route_completed {
+        let opt = |x: Option<f64>, u: &str| x.map_or("-".into(), |v| format!("{v:.2}{u}"));
+        if done {
+            s.push_str(&format!(
+                "; route completed in {} (speed ratio {})",
+                opt(m.time_to_goal_s, " s"),
+                opt(m.mean_speed_ratio, "")
+            ));
+        } else {
+            s.push_str("; ROUTE NOT COMPLETED");
+        }
+        s.push_str(&format!(
+            "; slip p95 {} max {}; coupling p95 {} max {}",
+            opt(m.slip_angle_p95_deg, " deg"),
+            opt(m.slip_angle_max_deg, " deg"),
+            opt(m.coupling_force_p95_n, " N"),
+            opt(m.coupling_force_max_n, " N")
+        ));
+    }
     if let Some(f) = &m.fault {
         s.push_str(&format!("; STOPPED: {f}"));
     }

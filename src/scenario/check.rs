@@ -149,6 +149,36 @@ impl Scenario {
             r(&format!("path.waypoints[{k}]"), w[0], -1e6, 1e6, "m")?;
             r(&format!("path.waypoints[{k}]"), w[1], -1e6, 1e6, "m")?;
         }
+        r("path.corner_radius", p.corner_radius, 0.0, 1e3, "m")?;
+        r("path.transition", p.transition, 0.0, 100.0, "m")?;
+        r("path.accel", p.accel, 1e-4, 10.0, "m/s^2")?;
+        r("path.omega_max", p.omega_max, 1e-3, 10.0, "rad/s")?;
+        r("path.wheel_max", p.wheel_max, 1e-3, 10.0, "m/s")?;
+        r("path.compliance", p.compliance, 0.0, 1.0, "m/(s N)")?;
+        r("path.heading_gain", p.heading_gain, 0.0, 100.0, "1/s")?;
+        r("path.goal_tolerance", p.goal_tolerance, 1e-3, 10.0, "m")?;
+        r("path.stall_s", p.stall_s, 0.1, 1e6, "s")?;
+        for (k, l) in p.legs.iter().enumerate() {
+            let f = |name: &str| format!("path.legs[{k}].{name}");
+            if let Some(x) = l.line {
+                r(&f("line"), x, 1e-3, 1e5, "m")?;
+            }
+            if let Some(x) = l.arc {
+                r(&f("arc"), x, 1e-2, 1e5, "m")?;
+            }
+            if let Some(x) = l.angle_deg {
+                r(&f("angle_deg"), x, -3600.0, 3600.0, "deg")?;
+            }
+            if let Some(x) = l.turn_deg {
+                r(&f("turn_deg"), x, -3600.0, 3600.0, "deg")?;
+            }
+            if let Some(x) = l.turn_to_deg {
+                r(&f("turn_to_deg"), x, -360.0, 360.0, "deg")?;
+            }
+        }
+        if p.drives() {
+            self.route()?;
+        }
         Ok(())
     }
 }

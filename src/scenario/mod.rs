@@ -34,6 +34,32 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "rough-uncontrolled",
         include_str!("../../scenarios/rough-uncontrolled.toml"),
     ),
+    ("s-bend", include_str!("../../scenarios/s-bend.toml")),
+    (
+        "s-bend-uncontrolled",
+        include_str!("../../scenarios/s-bend-uncontrolled.toml"),
+    ),
+    ("u-turn", include_str!("../../scenarios/u-turn.toml")),
+    (
+        "u-turn-uncontrolled",
+        include_str!("../../scenarios/u-turn-uncontrolled.toml"),
+    ),
+    (
+        "turn-in-place",
+        include_str!("../../scenarios/turn-in-place.toml"),
+    ),
+    (
+        "turn-in-place-uncontrolled",
+        include_str!("../../scenarios/turn-in-place-uncontrolled.toml"),
+    ),
+    (
+        "figure-eight",
+        include_str!("../../scenarios/figure-eight.toml"),
+    ),
+    (
+        "figure-eight-uncontrolled",
+        include_str!("../../scenarios/figure-eight-uncontrolled.toml"),
+    ),
     ("tilt-0-0", include_str!("../../scenarios/tilt-0-0.toml")),
     (
         "tilt-0-0-uncontrolled",
@@ -76,6 +102,17 @@ pub enum PlantImpl {
     #[default]
     Native,
     /// TransportPlant.fmu through the importer.
+    Fmu,
+}
+
+/// Which implementation of the team's motion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum MotionImpl {
+    /// The team-motion model called as a Rust library (a feed-through block).
+    #[default]
+    Library,
+    /// TeamMotion.fmu through the importer (a stepped block).
     Fmu,
 }
 
@@ -158,30 +195,7 @@ impl Default for ControllerSpec {
     }
 }
 
-/// The leader's path.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PathSpec {
-    /// Waypoints (x, y) [m] of the payload centre, in order; empty: stand still.
-    pub waypoints: Vec<[f64; 2]>,
-    /// Speed [m/s].
-    pub speed: f64,
-    /// Pure-pursuit look-ahead [m].
-    pub lookahead: f64,
-    /// Formation gain [1/s].
-    pub formation_gain: f64,
-}
-
-impl Default for PathSpec {
-    fn default() -> Self {
-        Self {
-            waypoints: Vec::new(),
-            speed: 0.08,
-            lookahead: 0.6,
-            formation_gain: 1.0,
-        }
-    }
-}
+pub use team_motion::{LegSpec, MotionLaw, PathSpec};
 
 /// A whole scenario: the plant it builds ([`PlantConfig`]) and how the master runs it.
 ///
@@ -317,6 +331,24 @@ impl Scenario {
             "{} (baseline: pistons held at the mean length)",
             self.description
         );
+    }
+
+    /// The route of the payload centre ([`controller::path`]); `Err` names the leg.
+    pub fn route(&self) -> Result<controller::Route, String> {
+        self.motion_config().route()
+    }
+
+    /// The team-motion model's configuration: `[path]`, the robots, the start pose, the
+    /// robot's effective track and `settle`.
+    pub fn motion_config(&self) -> team_motion::MotionConfig {
+        let rb = &self.plant.robot;
+        team_motion::MotionConfig {
+            path: self.path.clone(),
+            robots: self.plant.robots.clone(),
+            start: self.plant.start,
+            track: rb.track * rb.track_factor,
+            settle: self.settle,
+        }
     }
 
     /// Robot positions in the payload frame [m] (`plant.robots`).

@@ -40,7 +40,7 @@ const ROBOT_INPUTS: [(&str, &str, &str); 3] = [
 ];
 
 /// Per-robot outputs: `robot[i].<name>`, unit, description (order of [`output_values`]).
-pub const ROBOT_OUTPUTS: [(&str, &str, &str); 7] = [
+pub const ROBOT_OUTPUTS: [(&str, &str, &str); 16] = [
     ("piston_length", "m", "Piston length"),
     (
         "piston_velocity",
@@ -52,6 +52,39 @@ pub const ROBOT_OUTPUTS: [(&str, &str, &str); 7] = [
     ("yaw", "rad", "Chassis yaw"),
     ("roll", "rad", "Chassis roll (REP-103, ZYX)"),
     ("pitch", "rad", "Chassis pitch (REP-103, ZYX)"),
+    ("vx", "m/s", "Chassis velocity x, world frame"),
+    ("vy", "m/s", "Chassis velocity y, world frame"),
+    (
+        "wheel_left",
+        "rad/s",
+        "Mean rate of the left wheels, positive forward",
+    ),
+    (
+        "wheel_right",
+        "rad/s",
+        "Mean rate of the right wheels, positive forward",
+    ),
+    (
+        "coupling_fx",
+        "N",
+        "Horizontal force of the plate on the payload, x, world frame (ball-joint feedback)",
+    ),
+    (
+        "coupling_fy",
+        "N",
+        "Horizontal force of the plate on the payload, y, world frame (ball-joint feedback)",
+    ),
+    (
+        "ball_x",
+        "m",
+        "Ball joint (where the plate holds the payload) x, world frame",
+    ),
+    ("ball_y", "m", "Ball joint y, world frame"),
+    (
+        "plate_slide",
+        "m",
+        "How far the plate has slid from where it started under the payload",
+    ),
 ];
 
 /// Payload outputs: name, unit, description (first in [`output_values`]).
@@ -137,6 +170,24 @@ pub mod robot_out {
     pub const ROLL: usize = 5;
     /// Chassis pitch [rad].
     pub const PITCH: usize = 6;
+    /// Chassis velocity x [m/s], world frame (y follows).
+    pub const VX: usize = 7;
+    /// Chassis velocity y [m/s], world frame.
+    pub const VY: usize = 8;
+    /// Left wheels' rate [rad/s].
+    pub const WHEEL_LEFT: usize = 9;
+    /// Right wheels' rate [rad/s].
+    pub const WHEEL_RIGHT: usize = 10;
+    /// Coupling force x [N], world frame.
+    pub const COUPLING_FX: usize = 11;
+    /// Coupling force y [N], world frame.
+    pub const COUPLING_FY: usize = 12;
+    /// Ball joint x [m], world frame.
+    pub const BALL_X: usize = 13;
+    /// Ball joint y [m], world frame.
+    pub const BALL_Y: usize = 14;
+    /// Plate slide [m].
+    pub const PLATE_SLIDE: usize = 15;
 }
 
 /// Per-robot input names, `robot[i].<name>` (order of the FMU's inputs).
@@ -175,6 +226,15 @@ pub fn output_values(p: &Plant, out: &mut Vec<f64>) {
             s.yaw,
             s.roll,
             s.pitch,
+            s.vx,
+            s.vy,
+            s.wheel_left,
+            s.wheel_right,
+            s.coupling_fx,
+            s.coupling_fy,
+            s.ball_x,
+            s.ball_y,
+            s.plate_slide,
         ]);
     }
 }
@@ -425,6 +485,11 @@ fn write_state(st: &PlantState, w: &mut Writer) {
     for l in &st.locked {
         w.f64(l.unwrap_or(f64::NAN));
     }
+    for c in &st.coupling {
+        for x in c {
+            w.f64(*x);
+        }
+    }
     w.u64(st.touching.len() as u64);
     for &(a, b) in &st.touching {
         w.u64(a as u64);
@@ -464,6 +529,10 @@ fn read_state(r: &mut Reader<'_>, robots: usize) -> Result<PlantState, Error> {
         let l = r.f64()?;
         locked.push((!l.is_nan()).then_some(l));
     }
+    let mut coupling = Vec::with_capacity(robots);
+    for _ in 0..robots {
+        coupling.push([r.f64()?, r.f64()?, r.f64()?]);
+    }
     let nt = r.u64()? as usize;
     let mut touching = Vec::new();
     for _ in 0..nt.min(1 << 16) {
@@ -478,6 +547,7 @@ fn read_state(r: &mut Reader<'_>, robots: usize) -> Result<PlantState, Error> {
         bodies,
         inputs,
         locked,
+        coupling,
         touching,
     })
 }

@@ -1,0 +1,708 @@
+//! The rigid-formation team law: every robot's chassis follows the velocity of its own
+//! attachment point on the one rigid payload.
+//!
+//! # Derivation
+//! The payload is a rigid body; robot `i` holds it at `r_i` (payload frame, [m]) through a ball
+//! joint on a piston fixed to its chassis centre, so (horizontally) the chassis centre *is* the
+//! attachment point and the chassis yaw is free. A planar twist of the payload, centre velocity
+//! `v_c` and yaw rate `omega_c`, moves attachment point `i` at
+//!
+//! `p_i' = v_c + omega_c J R(psi) r_i`     (`J` = +90 deg rotation),
+//!
+//! so a skid-steer robot (which cannot move sideways) can carry its share without skidding only
+//! if its heading is aligned with `p_i'` and its speed is `|p_i'|`: `theta_i = atan2(p_i')`,
+//! `v_i = |p_i'|`, `omega_i = d theta_i / dt`. Where `|p_i'|` is small (the point is near the
+//! instantaneous centre of rotation) the robot pivots in place to the direction the point will
+//! move in. A robot may also drive backwards (heading `atan2(p_i') + pi`) when that is the nearer
+//! alignment: reversing is not slip.
+//!
+//! The route ([`crate::path::Route`]) gives `P(u)` and the twist per unit `u`
+//! `(c'(u), psi'(u))`; the reference advances at `u' = s`. Per robot the point direction per unit
+//! `u` is `d_i(u) = c'(u) + psi'(u) J R(psi(u)) r_i`.
+//!
+//! ## Feedback
+//! The team's pose is estimated from the robots' positions by a least-squares rigid fit of the
+//! slots `r_i` (2-D Kabsch: yaw `= atan2(sum r_i x q_i, sum r_i . q_i)` over centred points). Pose
+//! error `e = P(u) - P_est` (centre and yaw) corrects the whole team's twist, so robots never
+//! fight each other: `v_c = s c'(u) + k_pose e_c`, `omega_c = s psi'(u) + k_yaw e_psi`. Each
+//! robot adds its own formation error `e_i` (its slot on the estimated payload minus its
+//! position) with `k_formation`, to its speed only: the commanded point velocity is
+//! `w_i = v_c + omega_c J R r_i + k_f e_i`, `v_i = w_i . h_i` (the component along the
+//! heading). The heading target is the direction of the rigid part,
+//! `max(s, s_min) d_i + (v_c - s c') + (omega_c - s psi') J R r_i` (dominated by the route's
+//! direction even while the reference waits): a robot turned against the rigid payload to
+//! close its own slot error would only push the others (and the payload slides on its plates).
+//! `omega_i = s d theta_i/du + k_heading (theta_i* - theta_i)`; a robot more than `align_stop`
+//! off its target has its speed faded out (zero at twice that): it pivots first.
+//!
+//! ## Speed
+//! The reference speed `s` is planned per sample along the route: at most the route's speed,
+//! at most `omega_max / |d theta_i/du|` and `wheel_max / (|d_i| + |d theta_i/du| W/2)` for every
+//! robot (a skid-steer side's rim speed is `|v| + |omega| W/2`), zero where some robot's direction
+//! jumps (a turn in place begins or ends), then limited by `accel` forwards and backwards (it
+//! stops at the end). While running, `s` rises at most by `accel` per second and is scaled by two
+//! gates in `[0, 1]`: heading (every robot whose point moves must be within `align_go` of its
+//! target; at `align_stop` the reference waits while the robots pivot) and lag (the reference
+//! waits for a team more than `lag_go` behind it, stopping at `lag_stop`), and formation (a
+//! robot 2 cm or more from its slot on the estimated payload, blocked or slipping, slows the
+//! whole team, pose feedback included, to a stop at 4 cm). Pose feedback is capped at half the
+//! route's speed. So the reference never
+//! runs away from a team that cannot follow, and a team that makes no progress is seen as
+//! stalled ([`Team::stalled_for`]).
+
+use crate::path::{DU, Route, wrap};
+use nalgebra::{Rotation2, Vector2};
+
+/// Settings of the rigid-formation law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TeamConfig {
+    /// Route speed [m/s] (in `u`).
+    pub speed: f64,
+    /// Acceleration limit of the reference [m/s^2].
+    pub accel: f64,
+    /// Robot yaw-rate limit [rad/s].
+    pub omega_max: f64,
+    /// Rim-speed limit of a skid-steer side [m/s].
+    pub wheel_max: f64,
+    /// Effective track width (geometric x track factor) [m].
+    pub track: f64,
+    /// Team pose gain [1/s].
+    pub k_pose: f64,
+    /// Team yaw gain [1/s].
+    pub k_yaw: f64,
+    /// Per-robot formation gain [1/s].
+    pub k_formation: f64,
+    /// Heading gain [1/s].
+    pub k_heading: f64,
+    /// Heading error below which the reference runs at full speed [rad].
+    pub align_go: f64,
+    /// Heading error at which the reference waits [rad].
+    pub align_stop: f64,
+    /// Lag behind the reference below which it runs at full speed [m].
+    pub lag_go: f64,
+    /// Lag at which the reference waits [m].
+    pub lag_stop: f64,
+    /// Distance of the centre to the route's end at which it counts as reached [m].
+    pub goal_tolerance: f64,
+    /// Admittance: velocity a robot yields per newton it pushes the payload with [m/(s N)].
+    pub compliance: f64,
+}
+
+impl Default for TeamConfig {
+    fn default() -> Self {
+        Self {
+            speed: 0.08,
+            accel: 0.05,
+            omega_max: 0.6,
+            wheel_max: 0.3,
+            track: 0.22,
+            k_pose: 0.5,
+            k_yaw: 0.5,
+            k_formation: 0.5,
+            k_heading: 2.0,
+            align_go: 3f64.to_radians(),
+            align_stop: 10f64.to_radians(),
+            lag_go: 0.10,
+            lag_stop: 0.25,
+            goal_tolerance: 0.05,
+            compliance: 2e-3,
+        }
+    }
+}
+
+/// A robot's pose: position [m] and heading [rad], world frame.
+pub use crate::formation::Pose;
+
+/// Commands and status of one update.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TeamStatus {
+    /// Reference progress `u` [m].
+    pub reference_m: f64,
+    /// The team's progress (its estimated pose projected on the route) [m].
+    pub progress_m: f64,
+    /// Reference speed `s` [m/s].
+    pub speed: f64,
+    /// Planned speed at the team's progress [m/s] (the route's own limits, no gates).
+    pub planned_speed: f64,
+    /// Largest distance of a robot from its slot on the estimated payload [m].
+    pub formation_error_m: f64,
+    /// Estimated payload centre [m] and yaw [rad].
+    pub estimate: Pose,
+    /// True once the team reached the end of the route (final).
+    pub done: bool,
+}
+
+/// The team law's state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Team {
+    route: Route,
+    cfg: TeamConfig,
+    slots: Vec<Vector2<f64>>,
+    plan: Vec<f64>,
+    u: f64,
+    s: f64,
+    progress: f64,
+    best: (f64, f64),
+    reverse: Vec<bool>,
+    formation: f64,
+    done: bool,
+}
+
+impl Team {
+    /// The law for robots at `slots` (payload frame [m]) along `route`.
+    pub fn new(route: Route, slots: &[(f64, f64)], cfg: TeamConfig) -> Self {
+        let slots: Vec<Vector2<f64>> = slots.iter().map(|&(x, y)| Vector2::new(x, y)).collect();
+        let plan = plan_speed(&route, &slots, &cfg);
+        Self {
+            reverse: vec![false; slots.len()],
+            route,
+            cfg,
+            slots,
+            plan,
+            u: 0.0,
+            s: 0.0,
+            progress: 0.0,
+            best: (0.0, 0.0),
+            formation: 0.0,
+            done: false,
+        }
+    }
+
+    /// The route.
+    pub fn route(&self) -> &Route {
+        &self.route
+    }
+
+    /// The planned speed per sample [m/s].
+    pub fn plan(&self) -> &[f64] {
+        &self.plan
+    }
+
+    /// Planned speed at `u` [m/s].
+    pub fn planned_at(&self, u: f64) -> f64 {
+        self.plan[self.route.index(u).min(self.plan.len() - 1)]
+    }
+
+    /// True once the team reached the end.
+    pub fn done(&self) -> bool {
+        self.done
+    }
+
+    /// The law's dynamic state as plain numbers (reference, speed, progress, stall clock,
+    /// formation error, done, then each robot's reversing flag), for FMU state save/restore.
+    pub fn state(&self) -> Vec<f64> {
+        let mut v = vec![
+            self.u,
+            self.s,
+            self.progress,
+            self.best.0,
+            self.best.1,
+            self.formation,
+            if self.done { 1.0 } else { 0.0 },
+        ];
+        v.extend(self.reverse.iter().map(|&r| if r { 1.0 } else { 0.0 }));
+        v
+    }
+
+    /// Restore what [`Team::state`] returned (for the same route and robots).
+    pub fn set_state(&mut self, x: &[f64]) -> Result<(), String> {
+        let n = 7 + self.reverse.len();
+        if x.len() != n || x.iter().any(|v| !v.is_finite()) {
+            return Err(format!(
+                "team state: {} finite numbers expected, got {}",
+                n,
+                x.len()
+            ));
+        }
+        self.u = x[0].clamp(0.0, self.route.length());
+        self.s = x[1];
+        self.progress = x[2];
+        self.best = (x[3], x[4]);
+        self.formation = x[5];
+        self.done = x[6] != 0.0;
+        for (r, v) in self.reverse.iter_mut().zip(&x[7..]) {
+            *r = *v != 0.0;
+        }
+        Ok(())
+    }
+
+    /// Seconds since the team's progress last grew by 2 cm, at time `t` [s].
+    pub fn stalled_for(&self, t: f64) -> f64 {
+        t - self.best.1
+    }
+
+    /// Restart the stall clock at `t` (when the team is told to go).
+    pub fn start_clock(&mut self, t: f64) {
+        self.best = (self.progress, t);
+    }
+
+    /// Least-squares rigid fit of the slots to the robots' positions: payload centre and yaw.
+    pub fn estimate(&self, robots: &[Pose]) -> Pose {
+        let n = robots.len().min(self.slots.len());
+        if n == 0 {
+            return Pose::default();
+        }
+        let q: Vec<Vector2<f64>> = robots[..n].iter().map(|p| Vector2::new(p.x, p.y)).collect();
+        let qm = q.iter().sum::<Vector2<f64>>() / n as f64;
+        let rm = self.slots[..n].iter().sum::<Vector2<f64>>() / n as f64;
+        let (mut cross, mut dot) = (0.0, 0.0);
+        for (r, p) in self.slots[..n].iter().zip(&q) {
+            let (a, b) = (r - rm, p - qm);
+            cross += a.perp(&b);
+            dot += a.dot(&b);
+        }
+        let yaw = if n >= 2 && cross.hypot(dot) > 1e-12 {
+            cross.atan2(dot)
+        } else {
+            robots[0].yaw
+        };
+        let c = qm - Rotation2::new(yaw) * rm;
+        Pose {
+            x: c.x,
+            y: c.y,
+            yaw,
+        }
+    }
+
+    /// Measure the team at `robots` at time `t` [s] without commanding it: its estimated pose,
+    /// progress along the route and formation error (the stall clock runs). For laws of
+    /// their own (the leader-follower law), whose progress is measured the same way.
+    pub fn observe(&mut self, robots: &[Pose], t: f64) -> TeamStatus {
+        let est = self.measure(robots, t);
+        self.u = self.progress;
+        TeamStatus {
+            reference_m: self.u,
+            progress_m: self.progress,
+            speed: 0.0,
+            planned_speed: self.planned_at(self.progress),
+            formation_error_m: self.formation,
+            estimate: est,
+            done: self.done,
+        }
+    }
+
+    /// Mark the route as done (a law of its own decided it).
+    pub fn finish(&mut self) {
+        self.done = true;
+    }
+
+    fn measure(&mut self, robots: &[Pose], t: f64) -> Pose {
+        let est = self.estimate(robots);
+        let ce = Vector2::new(est.x, est.y);
+        let len = self.route.length();
+        // the team's progress: nearest pose near the reference (a figure eight crosses itself)
+        let lo = (self.progress - 0.5).max(0.0);
+        let hi = (self.u + 0.5).min(len);
+        self.progress = self.route.project(ce, est.yaw, lo, hi);
+        if self.progress > self.best.0 + 0.02 {
+            self.best = (self.progress, t);
+        }
+        let re = Rotation2::new(est.yaw);
+        self.formation = 0.0;
+        for (r, p) in self.slots.iter().zip(robots) {
+            self.formation = self
+                .formation
+                .max((ce + re * r - Vector2::new(p.x, p.y)).norm());
+        }
+        est
+    }
+
+    /// Commands `(v, omega)` [m/s, rad/s] for every robot at `robots` into `out`, advancing the
+    /// reference by `dt` [s] at time `t` [s]; `forces` are the horizontal forces [N] (world
+    /// frame) each robot pushes the payload with (empty: none measured); `go` = false holds the
+    /// team (the reference waits).
+    pub fn update(
+        &mut self,
+        robots: &[Pose],
+        forces: &[Vector2<f64>],
+        go: bool,
+        t: f64,
+        dt: f64,
+        out: &mut Vec<(f64, f64)>,
+    ) -> TeamStatus {
+        let cfg = self.cfg;
+        let est = self.measure(robots, t);
+        let ce = Vector2::new(est.x, est.y);
+        let re = Rotation2::new(est.yaw);
+        let formation = self.formation;
+        let len = self.route.length();
+        let (cref, yref) = self.route.pose(self.u);
+        if !self.done && !self.route.is_empty() && self.u >= len - 1e-9 {
+            let (cend, yend) = self.route.pose(len);
+            if (cend - ce).norm() < cfg.goal_tolerance
+                && wrap(yend - est.yaw).abs() < 2f64.to_radians()
+            {
+                self.done = true;
+            }
+        }
+        let status = |s: &Self, speed| TeamStatus {
+            reference_m: s.u,
+            progress_m: s.progress,
+            speed,
+            planned_speed: s.planned_at(s.progress),
+            formation_error_m: formation,
+            estimate: est,
+            done: s.done,
+        };
+        out.clear();
+        if !go || self.done || self.route.is_empty() {
+            out.resize(robots.len(), (0.0, 0.0));
+            self.s = 0.0;
+            return status(self, 0.0);
+        }
+        let (dc, dpsi) = self.route.rate(self.u);
+        // the twist's feedback part (world frame): team pose error, then per robot its slot
+        // a robot that cannot follow (blocked, slipping) opens the formation: the whole team
+        // then waits, pose feedback included, rather than push the payload off its plate
+        let g_form = ((0.04 - formation) / 0.02).clamp(0.0, 1.0);
+        // pose feedback, at most half the route's speed
+        let cap = |v: Vector2<f64>, m: f64| if v.norm() > m { v * (m / v.norm()) } else { v };
+        let fb_c = g_form * cap(cfg.k_pose * (cref - ce), 0.5 * cfg.speed);
+        let fb_yaw = g_form
+            * (cfg.k_yaw * wrap(yref - est.yaw)).clamp(
+                -0.5 * cfg.speed / self.route.rho,
+                0.5 * cfg.speed / self.route.rho,
+            );
+        let rot_ref = Rotation2::new(yref);
+        let (dc2, dpsi2) = self.route.rate(self.u + DU);
+        let (_, yref2) = self.route.pose(self.u + DU);
+        let rot_ref2 = Rotation2::new(yref2);
+        let s_dir = self.s.max(0.5 * cfg.speed);
+        let mut worst_align = 0.0f64;
+        let mut ff_omega = Vec::with_capacity(robots.len());
+        let mut targets = Vec::with_capacity(robots.len());
+        for (i, (r, p)) in self.slots.iter().zip(robots).enumerate() {
+            let rr = re * r;
+            let d = dc + dpsi * perp(rot_ref * r);
+            let d2 = dc2 + dpsi2 * perp(rot_ref2 * r);
+            let e_i = cfg.k_formation * (ce + rr - Vector2::new(p.x, p.y));
+            // the team's correction is one rigid twist (robots cannot fight over it); the
+            // robot's own slot error only sets its speed along its heading, never its heading
+            // (turning a robot against the rigid payload only pushes the others)
+            // admittance: yield to the force this robot pushes the payload with
+            let yield_v = -cfg.compliance * forces.get(i).copied().unwrap_or_else(Vector2::zeros);
+            let team_fb = fb_c + fb_yaw * perp(rr);
+            let fb = team_fb + e_i + yield_v;
+            let q = s_dir * d + team_fb;
+            let here = p.yaw;
+            let mut target = if q.norm() > 1e-6 {
+                q.y.atan2(q.x)
+            } else {
+                here
+            };
+            // drive backwards when that is the nearer alignment (with 20 deg of hysteresis)
+            let fwd = wrap(target - here).abs();
+            let back = wrap(target + std::f64::consts::PI - here).abs();
+            if self.reverse[i] {
+                if fwd + 20f64.to_radians() < back {
+                    self.reverse[i] = false;
+                }
+            } else if back + 20f64.to_radians() < fwd {
+                self.reverse[i] = true;
+            }
+            if self.reverse[i] {
+                target += std::f64::consts::PI;
+            }
+            let err = wrap(target - here);
+            // points that barely move (near the centre of rotation) need no alignment
+            if d.norm() > 0.1 {
+                worst_align = worst_align.max(err.abs());
+            }
+            let dtheta = if d.norm() > 1e-3 && d2.norm() > 1e-3 {
+                wrap(d2.y.atan2(d2.x) - d.y.atan2(d.x)) / DU
+            } else {
+                0.0
+            };
+            ff_omega.push(dtheta);
+            targets.push((err, fb, d));
+        }
+        let gate = |x: f64, go: f64, stop: f64| ((stop - x) / (stop - go)).clamp(0.0, 1.0);
+        let lag = (self.u - self.progress).max(0.0);
+        let g = gate(worst_align, cfg.align_go, cfg.align_stop)
+            .min(gate(lag, cfg.lag_go, cfg.lag_stop))
+            .min(g_form);
+        let creep = 0.1 * cfg.speed;
+        let want = self.planned_at(self.u).max(creep) * g;
+        self.s = want.min(self.s + cfg.accel * dt).max(0.0);
+        let s = self.s;
+        for ((p, &(err, fb, d)), ff) in robots.iter().zip(&targets).zip(&ff_omega) {
+            let w = s * d + fb;
+            let h = Vector2::new(p.yaw.cos(), p.yaw.sin());
+            // a robot far off its heading target pivots first: driving along a wrong heading
+            // only pushes the payload sideways
+            let aligned = gate(err.abs(), cfg.align_stop, 2.0 * cfg.align_stop);
+            let v = (aligned * w.dot(&h)).clamp(-cfg.wheel_max, cfg.wheel_max);
+            let omega = (s * ff + cfg.k_heading * err).clamp(-cfg.omega_max, cfg.omega_max);
+            out.push((v, omega));
+        }
+        self.u = (self.u + s * dt).min(len);
+        status(self, s)
+    }
+}
+
+/// `J v`: `v` turned by +90 deg.
+fn perp(v: Vector2<f64>) -> Vector2<f64> {
+    Vector2::new(-v.y, v.x)
+}
+
+/// The planned reference speed per sample (see the module docs).
+fn plan_speed(route: &Route, slots: &[Vector2<f64>], cfg: &TeamConfig) -> Vec<f64> {
+    let smp = route.samples();
+    let n = smp.len();
+    let dir = |k: usize, r: &Vector2<f64>| {
+        let (dc, dpsi) = route.rate(k as f64 * DU + 0.5 * DU);
+        dc + dpsi * perp(Rotation2::new(smp[k].yaw) * r)
+    };
+    let mut plan = vec![cfg.speed; n];
+    if n == 0 {
+        return plan;
+    }
+    for (k, slot_limit) in plan.iter_mut().enumerate().take(n.saturating_sub(1)) {
+        let mut lim = cfg.speed;
+        for r in slots {
+            let d = dir(k, r);
+            let dn = d.norm();
+            let dth = if k + 1 < n - 1 {
+                let d2 = dir(k + 1, r);
+                if dn > 1e-3 && d2.norm() > 1e-3 {
+                    let a = wrap(d2.y.atan2(d2.x) - d.y.atan2(d.x));
+                    if a.abs() > 5f64.to_radians() || (d2.norm() - dn).abs() > 0.5 {
+                        // a jump in direction or speed: stop here and pivot
+                        lim = 0.0;
+                    }
+                    a.abs() / DU
+                } else {
+                    if (dn > 0.1) != (d2.norm() > 0.1) {
+                        lim = 0.0;
+                    }
+                    0.0
+                }
+            } else {
+                0.0
+            };
+            if dth > 0.0 {
+                lim = lim.min(cfg.omega_max / dth);
+            }
+            let rim = dn + dth * cfg.track / 2.0;
+            if rim > 1e-9 {
+                lim = lim.min(cfg.wheel_max / rim);
+            }
+        }
+        *slot_limit = lim;
+    }
+    plan[n - 1] = 0.0;
+    // acceleration limits: backwards (to stop in time), then forwards (from rest)
+    for k in (0..n - 1).rev() {
+        plan[k] = plan[k].min((plan[k + 1].powi(2) + 2.0 * cfg.accel * DU).sqrt());
+    }
+    plan[0] = 0.0f64.max(plan[0].min((2.0 * cfg.accel * DU).sqrt()));
+    for k in 1..n {
+        plan[k] = plan[k].min((plan[k - 1].powi(2) + 2.0 * cfg.accel * DU).sqrt());
+    }
+    plan
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::path::{Leg, RouteSpec};
+    use std::f64::consts::PI;
+
+    const SLOTS: [(f64, f64); 3] = [(-0.5, 1.0), (-0.5, -1.0), (0.5, 0.5)];
+
+    fn route(waypoints: &[(f64, f64)], corner: f64, legs: Vec<Leg>) -> Route {
+        let rho = SLOTS.iter().map(|s| s.0.hypot(s.1)).fold(0.0, f64::max);
+        Route::new(&RouteSpec {
+            start: (0.0, 0.0, 0.0),
+            waypoints: waypoints.iter().map(|&(x, y)| Vector2::new(x, y)).collect(),
+            corner_radius: corner,
+            legs,
+            transition: 1.0,
+            rho,
+        })
+        .unwrap()
+    }
+
+    /// Ideal unicycles carrying a rigid body: each robot integrates its own command; the
+    /// "payload" is the rigid fit. Returns (max slip-free violation: the largest distance of a
+    /// robot from its slot on the fitted body, max heading error against its attachment point's
+    /// velocity while that moves faster than 1 cm/s [rad], time to the goal [s], done).
+    fn drive(r: Route, t_max: f64) -> (f64, f64, f64, bool, Team) {
+        let mut team = Team::new(r, &SLOTS, TeamConfig::default());
+        let mut poses: Vec<Pose> = SLOTS
+            .iter()
+            .map(|&(x, y)| Pose { x, y, yaw: 0.0 })
+            .collect();
+        let dt = 0.01;
+        let mut out = Vec::new();
+        let (mut formation, mut slip) = (0.0f64, 0.0f64);
+        let mut t = 0.0;
+        let mut prev_est = team.estimate(&poses);
+        while t < t_max {
+            let st = team.update(&poses, &[], true, t, dt, &mut out);
+            if st.done {
+                return (formation, slip, t, true, team);
+            }
+            formation = formation.max(st.formation_error_m);
+            for (p, &(v, w)) in poses.iter_mut().zip(&out) {
+                *p = p.step(v, w, dt);
+            }
+            t += dt;
+            // the attachment points' velocities of the fitted rigid body vs each heading
+            let est = team.estimate(&poses);
+            let (dx, dy) = (est.x - prev_est.x, est.y - prev_est.y);
+            let dyaw = wrap(est.yaw - prev_est.yaw);
+            for (s, p) in SLOTS.iter().zip(&poses) {
+                let r = Rotation2::new(est.yaw) * Vector2::new(s.0, s.1);
+                let vel = (Vector2::new(dx, dy) + dyaw * perp(r)) / dt;
+                if vel.norm() > 0.01 {
+                    let a = wrap(vel.y.atan2(vel.x) - p.yaw);
+                    // reversing is not slip
+                    let a = a.abs().min(PI - a.abs());
+                    slip = slip.max(a);
+                }
+            }
+            prev_est = est;
+        }
+        (formation, slip, t, false, team)
+    }
+
+    #[test]
+    fn straight_line_runs_at_speed_and_stops_at_the_end() {
+        let (form, slip, t, done, team) =
+            drive(route(&[(0.0, 0.0), (4.0, 0.0)], 1.0, vec![]), 200.0);
+        assert!(done, "reached the goal");
+        // 4 m at 0.08 m/s plus about 2 x speed / accel for the ramps
+        assert!(t < 4.0 / 0.08 + 3.0, "{t}");
+        assert!(form < 0.01 && slip < 1f64.to_radians(), "{form} {slip}");
+        assert!(team.plan().iter().all(|&v| v <= 0.08 + 1e-12));
+    }
+
+    #[test]
+    fn arc_s_bend_and_u_turn_keep_the_rigid_body() {
+        let cases = [
+            (
+                "arc",
+                route(
+                    &[],
+                    0.0,
+                    vec![
+                        Leg::Line(1.0),
+                        Leg::Arc {
+                            radius: 2.5,
+                            angle: PI / 2.0,
+                        },
+                        Leg::Line(1.0),
+                    ],
+                ),
+            ),
+            (
+                "s-bend",
+                route(
+                    &[],
+                    0.0,
+                    vec![
+                        Leg::Line(1.0),
+                        Leg::Arc {
+                            radius: 2.5,
+                            angle: PI / 3.0,
+                        },
+                        Leg::Arc {
+                            radius: 2.5,
+                            angle: -PI / 3.0,
+                        },
+                        Leg::Line(1.0),
+                    ],
+                ),
+            ),
+            (
+                "u-turn",
+                route(
+                    &[],
+                    0.0,
+                    vec![
+                        Leg::Line(1.0),
+                        Leg::Arc {
+                            radius: 2.5,
+                            angle: PI,
+                        },
+                        Leg::Line(1.0),
+                    ],
+                ),
+            ),
+        ];
+        for (name, r) in cases {
+            let len = r.length();
+            let (form, slip, t, done, _) = drive(r, 600.0);
+            assert!(done, "{name}: not done after {t} s");
+            assert!(form < 0.02, "{name}: formation error {form}");
+            assert!(
+                slip < 5f64.to_radians(),
+                "{name}: slip {} deg",
+                slip.to_degrees()
+            );
+            assert!(t < 1.3 * len / 0.08 + 5.0, "{name}: {t} s for {len} m");
+        }
+    }
+
+    #[test]
+    fn turn_in_place_pivots_then_rotates_about_the_centre() {
+        let r = route(&[], 0.0, vec![Leg::Turn(PI / 2.0)]);
+        let (form, slip, t, done, team) = drive(r, 300.0);
+        assert!(done, "{t}");
+        assert!(form < 0.02, "{form}");
+        assert!(slip < 10f64.to_radians(), "{}", slip.to_degrees());
+        let e = team.estimate(&[]);
+        assert_eq!(e, Pose::default());
+    }
+
+    #[test]
+    fn estimate_recovers_a_rigid_pose() {
+        let team = Team::new(
+            route(&[(0.0, 0.0), (1.0, 0.0)], 0.0, vec![]),
+            &SLOTS,
+            TeamConfig::default(),
+        );
+        let (c, yaw) = (Vector2::new(1.5, -2.0), 0.7);
+        let poses: Vec<Pose> = SLOTS
+            .iter()
+            .map(|&(x, y)| {
+                let p = c + Rotation2::new(yaw) * Vector2::new(x, y);
+                Pose {
+                    x: p.x,
+                    y: p.y,
+                    yaw: 0.0,
+                }
+            })
+            .collect();
+        let e = team.estimate(&poses);
+        assert!(
+            (e.x - 1.5).abs() < 1e-12 && (e.y + 2.0).abs() < 1e-12 && (e.yaw - 0.7).abs() < 1e-12
+        );
+    }
+
+    #[test]
+    fn a_team_that_cannot_move_holds_the_reference_and_stalls() {
+        let mut team = Team::new(
+            route(&[(0.0, 0.0), (4.0, 0.0)], 0.0, vec![]),
+            &SLOTS,
+            TeamConfig::default(),
+        );
+        let poses: Vec<Pose> = SLOTS
+            .iter()
+            .map(|&(x, y)| Pose { x, y, yaw: 0.0 })
+            .collect();
+        let mut out = Vec::new();
+        team.start_clock(0.0);
+        let mut st = TeamStatus::default();
+        for k in 0..3000 {
+            st = team.update(&poses, &[], true, k as f64 * 0.01, 0.01, &mut out);
+        }
+        assert!(
+            st.reference_m <= 0.25 + 0.01,
+            "reference waits: {}",
+            st.reference_m
+        );
+        assert!(team.stalled_for(30.0) > 29.0);
+    }
+}

@@ -1,0 +1,361 @@
+//! TeamMotion.fmu: [`TeamMotion`](crate::TeamMotion) behind an FMI variable table (the same
+//! export layer as the other models). The route and the team come from
+//! `resources/motion.toml` (a [`MotionConfig`], written by `levelsim export`/`ssp` from a
+//! scenario); the robot count fixes the table.
+//!
+//! Semantics of a step `[t, t + h]`: the commands are computed from the inputs at `t` and are
+//! the outputs from then on (a sampled controller): a master that exchanges after every step
+//! (Jacobi, as fmpy and libcosim do) hands them to the plant for `[t + h, t + 2h]`.
+
+use crate::{INPUTS, MotionConfig, MotionLaw, OUTPUTS, TEAM_OUTPUTS, TeamMotion};
+use fmu::bytes::{Reader, Writer};
+use fmu::{
+    BooleanVar, Error, IntegerVar, Log, Model, ModelError, ModelMeta, RealVar, Spec, StepOutcome,
+    Store, VarTable,
+};
+use std::path::Path;
+
+/// Value references.
+#[derive(Debug, Clone)]
+struct Vars {
+    speed: RealVar,
+    formation_gain: RealVar,
+    compliance: RealVar,
+    heading_gain: RealVar,
+    settle: RealVar,
+    law: IntegerVar,
+    /// Per robot: the Real inputs of [`INPUTS`] (all but `leveling_active`).
+    inputs: Vec<[RealVar; 7]>,
+    /// Per robot: `leveling_active`.
+    active: Vec<BooleanVar>,
+    /// Per robot: `v`, `omega`.
+    outputs: Vec<[RealVar; 2]>,
+    /// The Real team outputs (the first five of [`TEAM_OUTPUTS`]).
+    team: [RealVar; 5],
+    /// `route_done`, `route_driving`.
+    flags: [BooleanVar; 2],
+}
+
+const INPUT_DOCS: [(&str, &str); 7] = [
+    ("m", "Chassis x, world frame (from the plant)"),
+    ("m", "Chassis y, world frame"),
+    ("rad", "Chassis yaw"),
+    (
+        "m",
+        "Ball joint x, world frame (where the plate holds the payload)",
+    ),
+    ("m", "Ball joint y, world frame"),
+    (
+        "N",
+        "Horizontal force this robot's plate pushes the payload with, x, world frame",
+    ),
+    (
+        "N",
+        "Horizontal force this robot's plate pushes the payload with, y, world frame",
+    ),
+];
+
+fn build(t: &mut VarTable, c: &MotionConfig) -> Result<Vars, Error> {
+    let p = Spec::PARAMETER;
+    let pos = (Some(0.0), None);
+    let path = &c.path;
+    let speed = t.real(
+        "speed",
+        p,
+        path.speed,
+        Some("m/s"),
+        (Some(0.0), Some(1.0)),
+        "Route speed (of the payload centre; on turns in place, of the farthest robot)",
+    )?;
+    let formation_gain = t.real(
+        "formation_gain",
+        p,
+        path.formation_gain,
+        Some("1/s"),
+        pos,
+        "Slot gain (rigid law: each robot's speed; paper law: the followers)",
+    )?;
+    let compliance = t.real(
+        "compliance",
+        p,
+        path.compliance,
+        Some("m/(s.N)"),
+        pos,
+        "Rigid law: speed a robot yields per newton it pushes the payload with",
+    )?;
+    let heading_gain = t.real(
+        "heading_gain",
+        p,
+        path.heading_gain,
+        Some("1/s"),
+        pos,
+        "Rigid law: heading gain",
+    )?;
+    let settle = t.real(
+        "settle",
+        p,
+        c.settle,
+        Some("s"),
+        pos,
+        "Seconds after every leveler finished start-up before the team moves",
+    )?;
+    let law = t.integer("law", p, if path.law == MotionLaw::LeaderFollower { 1 } else { 0 }, (Some(0), Some(1)), "0: rigid formation (every chassis follows its ball joint), 1: the paper's leader-follower law")?;
+    let n = c.robots.len();
+    let mut inputs = Vec::with_capacity(n);
+    let mut active = Vec::with_capacity(n);
+    let mut outputs = Vec::with_capacity(n);
+    for i in 1..=n {
+        let mut ins = [RealVar(0); 7];
+        for (k, (unit, doc)) in INPUT_DOCS.iter().enumerate() {
+            ins[k] = t.real(
+                &format!("robot[{i}].{}", INPUTS[k]),
+                Spec::INPUT,
+                0.0,
+                Some(unit),
+                (None, None),
+                doc,
+            )?;
+        }
+        inputs.push(ins);
+        active.push(t.boolean(
+            &format!("robot[{i}].{}", INPUTS[7]),
+            Spec::INPUT_DISCRETE,
+            false,
+            "This robot's leveler finished start-up",
+        )?);
+        outputs.push([
+            t.real(
+                &format!("robot[{i}].{}", OUTPUTS[0]),
+                Spec::OUTPUT,
+                0.0,
+                Some("m/s"),
+                (None, None),
+                "Body speed command (skid steer), to the plant",
+            )?,
+            t.real(
+                &format!("robot[{i}].{}", OUTPUTS[1]),
+                Spec::OUTPUT,
+                0.0,
+                Some("rad/s"),
+                (None, None),
+                "Yaw rate command (skid steer), to the plant",
+            )?,
+        ]);
+    }
+    let mut team = [RealVar(0); 5];
+    for (k, (name, unit, doc)) in TEAM_OUTPUTS[..5].iter().enumerate() {
+        team[k] = t.real(name, Spec::OUTPUT, 0.0, Some(unit), (None, None), doc)?;
+    }
+    let flags = [
+        t.boolean(
+            TEAM_OUTPUTS[5].0,
+            Spec::OUTPUT_DISCRETE,
+            false,
+            TEAM_OUTPUTS[5].2,
+        )?,
+        t.boolean(
+            TEAM_OUTPUTS[6].0,
+            Spec::OUTPUT_DISCRETE,
+            false,
+            TEAM_OUTPUTS[6].2,
+        )?,
+    ];
+    Ok(Vars {
+        speed,
+        formation_gain,
+        compliance,
+        heading_gain,
+        settle,
+        law,
+        inputs,
+        active,
+        outputs,
+        team,
+        flags,
+    })
+}
+
+/// Read `motion.toml`.
+pub fn read_config(path: &Path) -> Result<MotionConfig, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let c: MotionConfig = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    if c.robots.is_empty() || c.robots.len() > 4096 {
+        return Err(format!(
+            "{}: {} robots; 1 to 4096 are supported",
+            path.display(),
+            c.robots.len()
+        ));
+    }
+    Ok(c)
+}
+
+/// The model behind `TeamMotion.fmu`.
+#[derive(Debug, Clone)]
+pub struct TeamMotionFmu {
+    cfg: MotionConfig,
+    v: Vars,
+    model: Option<TeamMotion>,
+    inputs: Vec<f64>,
+    outputs: Vec<f64>,
+}
+
+impl TeamMotionFmu {
+    fn write_outputs(&self, s: &mut Store) {
+        let n = self.v.outputs.len();
+        for (vars, o) in self.v.outputs.iter().zip(self.outputs.chunks_exact(2)) {
+            s.set_real(vars[0], o[0]);
+            s.set_real(vars[1], o[1]);
+        }
+        let team = &self.outputs[2 * n..];
+        for (v, x) in self.v.team.iter().zip(team) {
+            s.set_real(*v, *x);
+        }
+        s.set_boolean(self.v.flags[0], team[5] != 0.0);
+        s.set_boolean(self.v.flags[1], team[6] != 0.0);
+    }
+
+    fn configured(&self, s: &Store) -> Result<MotionConfig, ModelError> {
+        let v = &self.v;
+        let mut c = self.cfg.clone();
+        c.path.speed = s.real(v.speed);
+        c.path.formation_gain = s.real(v.formation_gain);
+        c.path.compliance = s.real(v.compliance);
+        c.path.heading_gain = s.real(v.heading_gain);
+        c.settle = s.real(v.settle);
+        c.path.law = match s.integer(v.law) {
+            0 => MotionLaw::Rigid,
+            1 => MotionLaw::LeaderFollower,
+            k => {
+                return Err(ModelError::Error(format!(
+                    "law = {k}: must be 0 (rigid) or 1 (leader-follower)"
+                )));
+            }
+        };
+        Ok(c)
+    }
+}
+
+impl Model for TeamMotionFmu {
+    const IDENTIFIER: &'static str = "TeamMotion";
+    type Config = MotionConfig;
+
+    fn config(resources: Option<&Path>) -> Result<MotionConfig, ModelError> {
+        let res = resources.ok_or_else(|| {
+            ModelError::Error("no resource location: resources/motion.toml is needed".into())
+        })?;
+        read_config(&res.join("motion.toml")).map_err(ModelError::Error)
+    }
+
+    fn meta(c: &MotionConfig) -> ModelMeta {
+        ModelMeta {
+            model_name: "TeamMotion".into(),
+            description: format!(
+                "Route following and the team's driving law for {} skid-steer robots carrying one rigid payload (rigid formation: every chassis follows its ball joint; or the paper's leader-follower law). One instance for the team.",
+                c.robots.len()
+            ),
+            default_step: 0.002,
+            default_stop: 60.0,
+        }
+    }
+
+    fn table(c: &MotionConfig) -> Result<VarTable, Error> {
+        let mut t = VarTable::new();
+        build(&mut t, c)?;
+        Ok(t)
+    }
+
+    fn new(c: &MotionConfig, _t: &VarTable) -> Result<Self, ModelError> {
+        let mut t = VarTable::new();
+        let v = build(&mut t, c).map_err(|e| ModelError::Error(e.to_string()))?;
+        let n = c.robots.len();
+        Ok(Self {
+            cfg: c.clone(),
+            v,
+            model: None,
+            inputs: vec![0.0; INPUTS.len() * n],
+            outputs: vec![0.0; 2 * n + TEAM_OUTPUTS.len()],
+        })
+    }
+
+    fn initialize(&mut self, s: &mut Store, _t: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
+        let c = self.configured(s)?;
+        self.model = Some(TeamMotion::new(c).map_err(ModelError::Error)?);
+        self.outputs.iter_mut().for_each(|o| *o = 0.0);
+        self.write_outputs(s);
+        Ok(())
+    }
+
+    fn do_step(
+        &mut self,
+        s: &mut Store,
+        t: f64,
+        h: f64,
+        _log: &mut dyn Log,
+    ) -> Result<StepOutcome, ModelError> {
+        let model = self
+            .model
+            .as_mut()
+            .ok_or_else(|| ModelError::Error("not initialised".into()))?;
+        let k = INPUTS.len();
+        for (i, (vars, act)) in self.v.inputs.iter().zip(&self.v.active).enumerate() {
+            let u = &mut self.inputs[k * i..k * (i + 1)];
+            for (slot, var) in u.iter_mut().zip(vars) {
+                *slot = s.real(*var);
+            }
+            u[7] = if s.boolean(*act) { 1.0 } else { 0.0 };
+        }
+        let stop = model.step(t, h, &self.inputs, &mut self.outputs);
+        self.write_outputs(s);
+        Ok(match stop {
+            None => StepOutcome::Continue,
+            Some(reason) => StepOutcome::Terminate(reason),
+        })
+    }
+
+    fn save(&self, w: &mut Writer) {
+        w.bool(self.model.is_some());
+        if let Some(m) = &self.model {
+            let st = m.state();
+            w.u64(st.len() as u64);
+            for x in st {
+                w.f64(x);
+            }
+            for x in &self.outputs {
+                w.f64(*x);
+            }
+        }
+    }
+
+    fn restore(&mut self, r: &mut Reader<'_>) -> Result<(), Error> {
+        if !r.bool()? {
+            self.model = None;
+            return Ok(());
+        }
+        let n = r.u64()? as usize;
+        if n > 7 + 3 + self.v.inputs.len() {
+            return Err(Error::State(format!(
+                "{n} state numbers for {} robots",
+                self.v.inputs.len()
+            )));
+        }
+        let mut st = Vec::with_capacity(n);
+        for _ in 0..n {
+            st.push(r.f64()?);
+        }
+        let mut outs = vec![0.0; self.outputs.len()];
+        for o in &mut outs {
+            *o = r.f64()?;
+        }
+        if self.model.is_none() {
+            // saved after initialisation: rebuild from the exported configuration
+            self.model = Some(TeamMotion::new(self.cfg.clone()).map_err(Error::State)?);
+        }
+        self.model
+            .as_mut()
+            .expect("set")
+            .set_state(&st)
+            .map_err(Error::State)?;
+        self.outputs = outs;
+        Ok(())
+    }
+}

@@ -1,0 +1,119 @@
+//! TeamMotion.fmu through the importer, as a block. Unlike the library block it is a stepped
+//! block (not feed-through): `fmi2DoStep(t, h)` computes the commands from the inputs at `t`,
+//! as any FMI master sees it. Under Gauss-Seidel (it steps first, on the plant's outputs at `t`)
+//! the loop is the library's; under Jacobi the plant gets the commands one step later, as in
+//! fmpy's and libcosim's runs of the SSP.
+
+use super::{Block, Ports, Status};
+use crate::Error;
+use fmi2_import::{Fmu, Instance};
+use modeldescription::VarType;
+use std::sync::Arc;
+use team_motion::{INPUTS, OUTPUTS, TEAM_OUTPUTS};
+
+/// TeamMotion.fmu.
+pub struct FmuMotion {
+    inst: Instance,
+    /// Real inputs (all of [`INPUTS`] but `leveling_active`), robot by robot.
+    vr_real_in: Vec<u32>,
+    /// `robot[i].leveling_active`.
+    vr_bool_in: Vec<u32>,
+    /// Real outputs: every robot's `v`, `omega`, then the Real team outputs.
+    vr_real_out: Vec<u32>,
+    /// `route_done`, `route_driving`.
+    vr_bool_out: Vec<u32>,
+    real_in: Vec<f64>,
+    bool_in: Vec<bool>,
+    bool_out: Vec<bool>,
+    ports: Ports,
+}
+
+impl FmuMotion {
+    /// Instantiate and initialise `fmu` (exported for a team of `n` robots).
+    pub fn new(fmu: &Arc<Fmu>, n: usize) -> Result<Self, Error> {
+        let mut inst = fmu.instantiate("motion", false, false)?;
+        inst.setup_experiment(0.0, None)?;
+        inst.enter_initialization_mode()?;
+        inst.exit_initialization_mode()?;
+        let vr = |name: &str, t| fmu.vr(name, t).map_err(Error::from);
+        let (mut input_names, mut output_names) = (Vec::new(), Vec::new());
+        let (mut vr_real_in, mut vr_bool_in, mut vr_real_out) =
+            (Vec::new(), Vec::new(), Vec::new());
+        for i in 1..=n {
+            for k in INPUTS {
+                let name = transport_plant::robot_var(i, k);
+                if k == "leveling_active" {
+                    vr_bool_in.push(vr(&name, VarType::Boolean)?);
+                } else {
+                    vr_real_in.push(vr(&name, VarType::Real)?);
+                }
+                input_names.push(name);
+            }
+            for k in OUTPUTS {
+                let name = transport_plant::robot_var(i, k);
+                vr_real_out.push(vr(&name, VarType::Real)?);
+                output_names.push(name);
+            }
+        }
+        for (name, _, _) in &TEAM_OUTPUTS[..5] {
+            vr_real_out.push(vr(name, VarType::Real)?);
+        }
+        let vr_bool_out = vec![
+            vr(TEAM_OUTPUTS[5].0, VarType::Boolean)?,
+            vr(TEAM_OUTPUTS[6].0, VarType::Boolean)?,
+        ];
+        output_names.extend(TEAM_OUTPUTS.iter().map(|o| o.0.to_string()));
+        let mut b = Self {
+            inst,
+            real_in: vec![0.0; vr_real_in.len()],
+            bool_in: vec![false; vr_bool_in.len()],
+            bool_out: vec![false; 2],
+            vr_real_in,
+            vr_bool_in,
+            vr_real_out,
+            vr_bool_out,
+            ports: Ports::new("motion", input_names, output_names),
+        };
+        b.read()?;
+        Ok(b)
+    }
+
+    fn read(&mut self) -> Result<(), Error> {
+        let m = self.vr_real_out.len();
+        self.inst
+            .get_real(&self.vr_real_out, &mut self.ports.outputs[..m])?;
+        self.inst
+            .get_boolean(&self.vr_bool_out, &mut self.bool_out)?;
+        for (o, f) in self.ports.outputs[m..].iter_mut().zip(&self.bool_out) {
+            *o = if *f { 1.0 } else { 0.0 };
+        }
+        Ok(())
+    }
+}
+
+impl Block for FmuMotion {
+    fn ports(&self) -> &Ports {
+        &self.ports
+    }
+    fn ports_mut(&mut self) -> &mut Ports {
+        &mut self.ports
+    }
+    fn step(&mut self, t: f64, h: f64) -> Result<Status, Error> {
+        let k = INPUTS.len();
+        for (i, u) in self.ports.inputs.chunks_exact(k).enumerate() {
+            self.real_in[(k - 1) * i..(k - 1) * (i + 1)].copy_from_slice(&u[..k - 1]);
+            self.bool_in[i] = u[k - 1] != 0.0;
+        }
+        self.inst.set_real(&self.vr_real_in, &self.real_in)?;
+        self.inst.set_boolean(&self.vr_bool_in, &self.bool_in)?;
+        let ok = self.inst.do_step(t, h)?;
+        self.read()?;
+        if ok {
+            Ok(Status::Continue)
+        } else {
+            Ok(Status::Stop(self.inst.terminated_reason().unwrap_or_else(
+                || format!("TeamMotion discarded the step at t = {t}"),
+            )))
+        }
+    }
+}
