@@ -6,6 +6,10 @@ use levelsim::run::{RunOptions, run};
 use levelsim::scenario::{ControllerImpl, PlantImpl, Scenario};
 use levelsim::sim::Options;
 
+/// The tests here compare worlds bit for bit: one at a time (ODE's reordering seed is per
+/// process).
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn opts(out: &std::path::Path, plant: PlantImpl) -> RunOptions {
     RunOptions {
         out: out.to_path_buf(),
@@ -34,6 +38,7 @@ fn numbers(path: &std::path::Path) -> Vec<Vec<f64>> {
 
 #[test]
 fn native_plant_and_plant_fmu_give_the_same_csv() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let mut s = Scenario::load("heightmap").unwrap();
     s.duration = 8.0;
     let d = tempfile::tempdir().unwrap();
@@ -49,4 +54,34 @@ fn native_plant_and_plant_fmu_give_the_same_csv() {
         }
     }
     assert!(worst <= 1e-9, "largest difference {worst}");
+}
+
+/// TeamMotion.fmu against the library motion block under Gauss-Seidel (the FMU steps first,
+/// on the plant's outputs at t, as the feed-through library block is evaluated): the same run,
+/// byte for byte, on a driving scenario.
+#[test]
+fn team_motion_fmu_and_library_give_the_same_csv_under_gauss_seidel() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let d = tempfile::tempdir().unwrap();
+    let mut s = Scenario::load("s-bend").unwrap();
+    s.duration = 12.0;
+    let mut csv = Vec::new();
+    for motion in [
+        levelsim::scenario::MotionImpl::Library,
+        levelsim::scenario::MotionImpl::Fmu,
+    ] {
+        let out = d.path().join(format!("{motion:?}"));
+        let mut o = opts(&out, PlantImpl::Native);
+        o.sim.controller = Some(ControllerImpl::Library);
+        o.sim.motion = Some(motion);
+        let m = run(s.clone(), &o).unwrap();
+        assert_eq!(
+            m.route_completed,
+            Some(false),
+            "12 s is too short for the route"
+        );
+        assert!(m.distance_m > 0.2, "the team drove: {} m", m.distance_m);
+        csv.push(std::fs::read(out.join("run.csv")).unwrap());
+    }
+    assert!(csv[0] == csv[1], "library and FMU motion differ");
 }

@@ -232,6 +232,27 @@ fn curved_routes_are_driven_without_skidding() {
     }
 }
 
+/// A turn in place: the route blends the stop-turn-go into one curve (no robot pivots under
+/// the payload at a standstill), and the team gets round and on with the payload level. Its
+/// slip is the known weak spot (robots near the moving centre of rotation turn fast while
+/// they barely move); this checks what it does reach.
+#[test]
+fn turn_in_place_gets_round_with_the_payload_level() {
+    let d = tempfile::tempdir().unwrap();
+    let s = Scenario::load("turn-in-place").unwrap();
+    let end_yaw = s.route().unwrap().pose(f64::INFINITY).1;
+    assert!((end_yaw - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+    let m = run(
+        s,
+        &opts(d.path(), ControllerImpl::Library, PlantImpl::Native),
+    )
+    .unwrap();
+    assert_eq!(m.fault, None);
+    assert_eq!(m.route_completed, Some(true));
+    assert!(m.tilt_max_deg.unwrap() <= 0.5);
+    assert!(m.coupling_force_max_n.unwrap() < 40.0);
+}
+
 #[test]
 fn rough_terrain_shows_and_reports_saturation() {
     let s = Scenario::load("rough").unwrap();

@@ -15,12 +15,15 @@
 //!    in place. Explicit legs (`Line`, `Arc`, `TurnTo`) follow.
 //! 2. Sampling every [`DU`] metres: per sample the heading, whether the centre translates, and
 //!    `kappa = dpsi/du`.
-//! 3. Curvature blending: on every stretch between turns in place, `kappa(u)` is averaged over a
-//!    window of `transition` metres (a box filter, zero outside the stretch). Line-to-arc joins
-//!    then have a curvature ramp (a clothoid-like transition) instead of a jump, so every
-//!    attachment point's velocity direction turns continuously. The blended route stays within
-//!    about `transition^2 kappa / 24` of the line-arc route; its end is the end of the blended
-//!    route.
+//! 3. Blending: `|dc/du|` and `kappa(u)` are averaged over a window of `transition` metres (a
+//!    box filter whose window shrinks near the route's ends; the total turn is kept exactly). Line-to-arc joins then have a
+//!    curvature ramp (a clothoid-like transition) instead of a jump, and a turn in place is
+//!    entered and left on a short curve where translation fades out as rotation fades in: every
+//!    attachment point's velocity direction turns continuously, so no robot has to pivot under
+//!    the payload (a skid-steer robot pivots badly under load). The blended route stays within
+//!    about `transition^2 kappa / 24` of the line-arc route (a turn in place cuts its corner by
+//!    about `transition / 4`); its end is the end of the blended route. `transition = 0` keeps
+//!    the sharp joins: the robots then stop and pivot there.
 //! 4. Integration: `psi_{k+1} = psi_k + kappa_k DU`, `c_{k+1} = c_k + DU (cos, sin)(psi_k +
 //!    kappa_k DU / 2)` on driving samples.
 
@@ -245,11 +248,11 @@ impl Route {
             };
             raw.extend(std::iter::repeat_n((translate, kappa), m));
         }
-        let kappa = blend(&raw, spec.transition);
+        let blended = blend(&raw, spec.transition);
         let mut samples = Vec::with_capacity(raw.len() + 1);
         let mut c = Vector2::new(spec.start.0, spec.start.1);
         let mut yaw = spec.start.2;
-        for (&(tr, _), &k) in raw.iter().zip(&kappa) {
+        for &(tr, k) in &blended {
             samples.push(Sample {
                 c,
                 yaw,
@@ -330,35 +333,38 @@ impl Route {
     }
 }
 
-/// `kappa` blended by a box filter of `width` metres within each stretch between turns in
-/// place (turn samples keep their own rate).
-fn blend(raw: &[(f64, f64)], width: f64) -> Vec<f64> {
-    let mut out: Vec<f64> = raw.iter().map(|r| r.1).collect();
+/// `(translate, kappa)` per sample blended by a symmetric box filter of `width` metres (each
+/// sample spread over its window, which shrinks near the route's ends, so the route keeps its
+/// start, its length of travel and its total turn): line-arc joins
+/// get a curvature ramp, and the joins of a turn in place with the legs around it become a
+/// short curve on which translation fades out while rotation fades in, so no robot's direction
+/// jumps and none has to pivot there.
+fn blend(raw: &[(f64, f64)], width: f64) -> Vec<(f64, f64)> {
     let half = ((width / DU) / 2.0).round() as usize;
-    if half == 0 {
-        return out;
+    let n = raw.len();
+    if half == 0 || n == 0 {
+        return raw.to_vec();
     }
-    let mut k = 0;
-    while k < raw.len() {
-        if raw[k].0 == 0.0 {
-            k += 1;
-            continue;
-        }
-        let start = k;
-        while k < raw.len() && raw[k].0 != 0.0 {
-            k += 1;
-        }
-        let seg = &raw[start..k];
-        // prefix sums for the moving average
-        let mut pre = vec![0.0; seg.len() + 1];
-        for (j, r) in seg.iter().enumerate() {
-            pre[j + 1] = pre[j] + r.1;
-        }
-        let w = (2 * half + 1) as f64;
-        for j in 0..seg.len() {
-            let a = j.saturating_sub(half);
-            let b = (j + half + 1).min(seg.len());
-            out[start + j] = (pre[b] - pre[a]) / w;
+    // prefix sums for the moving averages
+    let mut pre = vec![(0.0, 0.0); n + 1];
+    for (j, r) in raw.iter().enumerate() {
+        pre[j + 1] = (pre[j].0 + r.0, pre[j].1 + r.1);
+    }
+    let mut out: Vec<(f64, f64)> = (0..n)
+        .map(|j| {
+            let h = half.min(j).min(n - 1 - j);
+            let (a, b) = (j - h, j + h + 1);
+            let w = (b - a) as f64;
+            ((pre[b].0 - pre[a].0) / w, (pre[b].1 - pre[a].1) / w)
+        })
+        .collect();
+    // the shrunk windows at the ends lose (or gain) a little turn: give it back on the
+    // samples that turn, in proportion, so the route's total turn is exact
+    let lost: f64 = pre[n].1 - out.iter().map(|o| o.1).sum::<f64>();
+    let weight: f64 = raw.iter().map(|r| r.1.abs()).sum();
+    if lost.abs() > 1e-9 && weight > 0.0 {
+        for (o, r) in out.iter_mut().zip(raw) {
+            o.1 += lost * r.1.abs() / weight;
         }
     }
     out
@@ -434,11 +440,12 @@ mod tests {
 
     #[test]
     fn sharp_corner_or_zero_radius_turns_in_place() {
+        // without blending: a pure turn about the corner
         let r = Route::new(&spec(
             &[(0.0, 0.0), (2.0, 0.0), (2.0, 2.0)],
             0.0,
             vec![],
-            0.5,
+            0.0,
         ))
         .unwrap();
         let turning: Vec<&Sample> = r.samples().iter().filter(|s| s.translate == 0.0).collect();
@@ -447,6 +454,33 @@ mod tests {
             turning
                 .iter()
                 .all(|s| (s.c - Vector2::new(2.0, 0.0)).norm() < 1e-9)
+        );
+        // blended over 0.5 m: translation fades out and back in without a jump, the pure
+        // rotation stays within transition / 4 of the corner, and the turn is kept
+        let b = Route::new(&spec(
+            &[(0.0, 0.0), (2.0, 0.0), (2.0, 2.0)],
+            0.0,
+            vec![],
+            0.5,
+        ))
+        .unwrap();
+        let steps = b
+            .samples()
+            .windows(2)
+            .map(|w| (w[1].translate - w[0].translate).abs())
+            .fold(0.0, f64::max);
+        assert!(steps <= 1.0 / 51.0 + 1e-12, "translation ramps: {steps}");
+        let pure: Vec<&Sample> = b.samples().iter().filter(|s| s.translate < 1e-12).collect();
+        assert!(!pure.is_empty());
+        assert!(
+            pure.iter()
+                .all(|s| (s.c - Vector2::new(2.0, 0.0)).norm() < 0.5 / 4.0 + 0.01)
+        );
+        let (end, yaw) = b.pose(b.length());
+        // (the blended corner moves the end by a centimetre or two)
+        assert!(
+            (yaw - PI / 2.0).abs() < 1e-9 && (end - Vector2::new(2.0, 2.0)).norm() < 0.03,
+            "{end} {yaw}"
         );
         assert!((r.length() - (4.0 + PI / 2.0)).abs() < 0.011);
         let (end, yaw) = r.pose(r.length());

@@ -368,13 +368,22 @@ impl Team {
         let (_, yref2) = self.route.pose(self.u + DU);
         let rot_ref2 = Rotation2::new(yref2);
         let s_dir = self.s.max(0.5 * cfg.speed);
+        let at_stop = self.planned_at(self.u) < 1e-9;
         let mut worst_align = 0.0f64;
         let mut ff_omega = Vec::with_capacity(robots.len());
         let mut targets = Vec::with_capacity(robots.len());
         for (i, (r, p)) in self.slots.iter().zip(robots).enumerate() {
             let rr = re * r;
-            let d = dc + dpsi * perp(rot_ref * r);
+            let d_here = dc + dpsi * perp(rot_ref * r);
             let d2 = dc2 + dpsi2 * perp(rot_ref2 * r);
+            // the direction jumps here (a turn in place begins or ends; the plan stops the
+            // reference at such a sample): steer for the next leg's direction already, so the
+            // robots pivot while the reference waits, and feed no rate forward across the jump
+            let jump = d_here.norm() > 1e-3
+                && d2.norm() > 1e-3
+                && wrap(d2.y.atan2(d2.x) - d_here.y.atan2(d_here.x)).abs() > 2f64.to_radians()
+                || (d_here.norm() > 0.1) != (d2.norm() > 0.1);
+            let d = if jump && at_stop { d2 } else { d_here };
             let e_i = cfg.k_formation * (ce + rr - Vector2::new(p.x, p.y));
             // the team's correction is one rigid twist (robots cannot fight over it); the
             // robot's own slot error only sets its speed along its heading, never its heading
@@ -408,7 +417,7 @@ impl Team {
             if d.norm() > 0.1 {
                 worst_align = worst_align.max(err.abs());
             }
-            let dtheta = if d.norm() > 1e-3 && d2.norm() > 1e-3 {
+            let dtheta = if !jump && d.norm() > 1e-3 && d2.norm() > 1e-3 {
                 wrap(d2.y.atan2(d2.x) - d.y.atan2(d.x)) / DU
             } else {
                 0.0

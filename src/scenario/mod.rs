@@ -357,8 +357,8 @@ impl Scenario {
     }
 
     /// Whether the terrain asks more of the pistons than the formation can give: with a level
-    /// payload robot i needs `L_i = c - h_i` (h = ground height under it), so along the path
-    /// (every 5 cm, formation turned to the path heading; or at the start pose) the spread
+    /// payload robot i needs `L_i = c - h_i` (h = ground height under it), so along the route
+    /// (every 5 cm, formation turned with the payload; and at the start pose) the spread
     /// `max h_i - min h_i` must stay within the stroke. `Some(message)` with the numbers if not.
     pub fn envelope_warning(&self) -> Option<String> {
         let ground = self.plant.terrain.ground(self.base_dir.as_deref()).ok()?;
@@ -369,16 +369,16 @@ impl Scenario {
             self.plant.start[1],
             self.plant.start[2].to_radians(),
         )];
-        for w in self.path.waypoints.windows(2) {
-            let (dx, dy) = (w[1][0] - w[0][0], w[1][1] - w[0][1]);
-            let len = dx.hypot(dy);
-            let yaw = dy.atan2(dx);
-            // every 5 cm, at most 10,000 samples a segment
-            let n = (len / 0.05).ceil().clamp(1.0, 10_000.0) as usize;
-            for k in 0..=n {
-                let f = k as f64 / n as f64;
-                poses.push((w[0][0] + f * dx, w[0][1] + f * dy, yaw));
-            }
+        // along the route every 5 cm, the formation turned with the payload
+        if let Ok(route) = self.route() {
+            let every = (0.05 / controller::path::DU).round().max(1.0) as usize;
+            poses.extend(
+                route
+                    .samples()
+                    .iter()
+                    .step_by(every)
+                    .map(|s| (s.c.x, s.c.y, s.yaw)),
+            );
         }
         let mut worst = (0.0f64, 0.0, 0.0);
         for &(x, y, yaw) in &poses {
