@@ -230,6 +230,27 @@ def main():
                      "interval_0.1_bytes": thin[0][1]}
     res["output_cost"] = statistics.median([x[0] for x in every]) / statistics.median([x[0] for x in thin])
 
+    # accuracy against speed: `levelsim frontier` on heightmap (pinned to one core); the presets'
+    # rows of its grid against its converged reference
+    fsecs = 15.0 if q else 40.0
+    fdir = out / "frontier"
+    r = subprocess.run(["taskset", "-c", "0", EXE, "frontier", "heightmap", "--duration", str(fsecs),
+                        "--out", str(fdir)], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(r.stderr)
+    import csv as _csv
+    rows = list(_csv.DictReader(open(fdir / "frontier.csv")))
+    # the presets of src/scenario/file.rs FIDELITY (heightmap's 2 ms communication step raised to
+    # a multiple of the physics step)
+    presets = {"default": (0.002, 20, 1.6, 0.002), "fast": (0.005, 20, 1.6, 0.005)}
+    for name, (ps, it, sor, comm) in presets.items():
+        hit = [x for x in rows if x["kind"] == "grid" and float(x["physics_step"]) == ps
+               and int(x["iterations"]) == it and float(x["sor"]) == sor and abs(float(x["step"]) - comm) < 1e-12]
+        res[f"rtf_{name}"] = float(hit[0]["real_time_factor"])
+        res[f"{name}_max_tilt_dev_deg"] = float(hit[0]["max_tilt_dev_deg"])
+        res[f"{name}_max_length_dev_mm"] = float(hit[0]["max_length_dev_mm"])
+    res["frontier"] = {"sim_s": fsecs, "rows": rows}
+
     (out / "bench.json").write_text(json.dumps(res, indent=2) + "\n")
     md = ["| case | median | spread (min-max) |", "|---|---|---|"]
     def row(name, s, unit):
@@ -246,7 +267,8 @@ def main():
     md.append("|---|---|")
     for k in ["rtf_closed_loop", "closed_loop_vs_bare_plant", "library_vs_bare_plant", "plant_fmu_vs_bare_plant",
               "fmpy_vs_levelsim", "libcosim_vs_levelsim", "scaling_exponent", "max_rss_mb",
-              "sweep_speedup_2_jobs", "output_cost"]:
+              "sweep_speedup_2_jobs", "output_cost", "rtf_default", "default_max_tilt_dev_deg",
+              "rtf_fast", "fast_max_tilt_dev_deg"]:
         md.append(f"| `{k}` | {res[k]:.3f} |")
     s = res["ssp_closed_loop"]
     md.append(f"| SSP closed loop ({s['sim_s']:g} s): levelsim / fmpy / libcosim wall | {s['levelsim_wall_s']:.2f} / {s['fmpy_wall_s']:.2f} / {s['libcosim_wall_s']:.2f} s |")

@@ -9,6 +9,7 @@
 pub mod bench;
 pub mod blocks;
 pub mod export;
+pub mod frontier;
 pub mod info;
 pub mod output;
 pub mod run;

@@ -36,6 +36,10 @@ enum Command {
         /// The team's motion: the model as a Rust library (default), or TeamMotion.fmu.
         #[arg(long, value_enum)]
         motion: Option<MotionImpl>,
+        /// Physics preset (`[physics] fidelity`): reference | default | fast; a physics step
+        /// or iteration count the scenario gives itself still wins.
+        #[arg(long, value_parser = ["reference", "default", "fast"])]
+        fidelity: Option<String>,
         /// Skip the PNG plots.
         #[arg(long)]
         no_plots: bool,
@@ -79,6 +83,23 @@ enum Command {
         /// Output folder (default: out/sweep).
         #[arg(long, default_value = "out/sweep")]
         out: PathBuf,
+    },
+    /// Accuracy against speed: a converged reference (physics step halved and iterations
+    /// doubled until the payload-tilt trace moves by less than 0.005 deg), then a grid of
+    /// physics settings (step, iterations, over-relaxation, communication step), each compared
+    /// with it; writes DIR/frontier.csv and DIR/frontier.png.
+    Frontier {
+        /// Built-in scenario name or file.
+        scenario: String,
+        /// Output folder (default: out/frontier/<scenario>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Simulated time of every run [s] (default: the scenario's duration).
+        #[arg(long)]
+        duration: Option<f64>,
+        /// A three-setting grid (for tests).
+        #[arg(long, hide = true)]
+        quick: bool,
     },
     /// Measurement cases for bench/run (prints one JSON object).
     #[command(hide = true)]
@@ -184,6 +205,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             controller,
             exchange,
             motion,
+            fidelity,
             no_plots,
             fmu_dir,
             step_timeout,
@@ -201,6 +223,10 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                         })
                 })
                 .collect::<Result<Vec<_>, _>>()?;
+            let mut overrides = overrides;
+            if let Some(f) = fidelity {
+                overrides.push(("physics.fidelity".into(), format!("\"{f}\"")));
+            }
             let sc = Scenario::load_with(&scenario, &overrides)?;
             if let Some(w) = sc.envelope_warning() {
                 eprintln!("levelsim: warning: {}: {w}", sc.name);
@@ -321,6 +347,44 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             Ok(())
         }
         Command::SweepWorker { base } => levelsim::sweep::worker(&base),
+        Command::Frontier {
+            scenario,
+            out,
+            duration,
+            quick,
+        } => {
+            let mut sc = levelsim::scenario::Scenario::load(&scenario)?;
+            if let Some(d) = duration {
+                sc.duration = d;
+            }
+            let out = out.unwrap_or_else(|| PathBuf::from("out/frontier").join(&sc.name));
+            let pts = levelsim::frontier::frontier(
+                &sc,
+                &levelsim::frontier::grid(quick),
+                &out,
+                |p| {
+                    let st = &p.setting;
+                    eprintln!(
+                        "{:12} {:>7} s {:>4} it  sor {:<4} comm {:>6} s: {:>7.1}x real time, tilt dev {:.4} deg, length dev {:.3} mm, end dev {:.4} m",
+                        p.kind,
+                        st.physics_step,
+                        st.iterations,
+                        st.sor,
+                        levelsim::frontier::comm_step(st.step, st.physics_step),
+                        p.real_time_factor,
+                        p.max_tilt_dev_deg,
+                        p.max_length_dev_mm,
+                        p.final_pos_dev_m
+                    );
+                },
+            )?;
+            print_out(&format!(
+                "{} settings against the reference; wrote {}/frontier.csv and frontier.png\n",
+                pts.iter().filter(|p| p.kind == "grid").count(),
+                out.display()
+            ));
+            Ok(())
+        }
         Command::Sweep { file, jobs, out } => {
             let _ = ctrlc::set_handler(|| {
                 levelsim::interrupt_flag().store(true, std::sync::atomic::Ordering::Relaxed)

@@ -353,7 +353,7 @@ fn field(s: &str) -> String {
 }
 
 /// The metrics columns of sweep.csv (the metrics.json keys without the wall clock).
-pub const METRIC_COLUMNS: [&str; 11] = [
+pub const METRIC_COLUMNS: [&str; 19] = [
     "tilt_rms_deg",
     "tilt_max_deg",
     "saturated_s",
@@ -365,6 +365,14 @@ pub const METRIC_COLUMNS: [&str; 11] = [
     "distance_m",
     "scenario",
     "fault",
+    "route_completed",
+    "time_to_goal_s",
+    "mean_speed_ratio",
+    "slip_angle_p95_deg",
+    "slip_angle_max_deg",
+    "coupling_force_p95_n",
+    "coupling_force_max_n",
+    "formation_error_max_m",
 ];
 
 /// `sweep.csv` (and `timing.csv`) text for the finished runs.
@@ -413,6 +421,14 @@ pub fn tables(axes: &[String], cases: &[Case], results: &[Option<Outcome>]) -> (
                     m.distance_m.to_string(),
                     field(&m.scenario),
                     field(m.fault.as_deref().unwrap_or("")),
+                    m.route_completed.map_or(String::new(), |b| b.to_string()),
+                    num(m.time_to_goal_s),
+                    num(m.mean_speed_ratio),
+                    num(m.slip_angle_p95_deg),
+                    num(m.slip_angle_max_deg),
+                    num(m.coupling_force_p95_n),
+                    num(m.coupling_force_max_n),
+                    num(m.formation_error_max_m),
                 ]);
                 timing.push_str(&format!("{k},{},{}\n", m.wall_s, m.real_time_factor));
             }

@@ -165,3 +165,41 @@ fn fmu_dir_is_where_the_fmus_are_taken_from_and_exported_to() {
     .to_string();
     assert!(e.contains("PayloadLeveler.fmu") && e.contains("zip"), "{e}");
 }
+
+/// `[physics] fidelity` fills the physics step, iterations and over-relaxation from its preset
+/// where the file does not give them, and raises the communication step to a multiple; an
+/// explicit value wins; an unknown preset names the known ones.
+#[test]
+fn fidelity_presets_fill_what_the_file_does_not_give() {
+    let fast = Scenario::from_toml(
+        "extends = \"heightmap\"\nname = \"f\"\n[physics]\nfidelity = \"fast\"\n",
+        "f.toml",
+    )
+    .unwrap();
+    let (_, step, it, sor) = levelsim::scenario::file::FIDELITY[2];
+    assert_eq!(fast.plant.physics.step, step);
+    assert_eq!(fast.plant.physics.iterations as i64, it);
+    assert_eq!(fast.plant.physics.sor, sor);
+    // heightmap's 2 ms communication step is raised to a multiple of 5 ms
+    assert!((fast.step - 0.005).abs() < 1e-12, "{}", fast.step);
+    let own = Scenario::load_with(
+        "heightmap",
+        &[
+            ("physics.fidelity".into(), "\"fast\"".into()),
+            ("physics.iterations".into(), "35".into()),
+        ],
+    )
+    .unwrap();
+    assert_eq!(own.plant.physics.iterations, 35, "an explicit value wins");
+    assert_eq!(own.plant.physics.step, step);
+    let e = Scenario::from_toml(
+        "extends = \"heightmap\"\nname = \"f\"\n[physics]\nfidelity = \"ultra\"\n",
+        "f.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("`ultra` is not a preset (reference, default, fast)"),
+        "{e}"
+    );
+}

@@ -35,8 +35,24 @@ fn opts(out: &std::path::Path, controller: ControllerImpl, plant: PlantImpl) -> 
 /// the mean at mean_length.
 #[test]
 fn static_tilts_settle_at_the_exact_geometry() {
+    static_tilts_at(None);
+}
+
+/// The same geometry at the `default` and `fast` physics presets.
+#[test]
+fn static_tilts_settle_at_the_exact_geometry_at_the_faster_presets() {
+    static_tilts_at(Some("default"));
+    static_tilts_at(Some("fast"));
+}
+
+fn static_tilts_at(fidelity: Option<&str>) {
     for name in ["tilt-5-0", "tilt-0-5", "tilt-5-5", "tilt-0-0"] {
-        let s = Scenario::load(name).unwrap();
+        let overrides: Vec<(String, String)> = fidelity
+            .map(|f| ("physics.fidelity".to_string(), format!("\"{f}\"")))
+            .into_iter()
+            .collect();
+        let s = Scenario::load_with(name, &overrides).unwrap();
+        let name = format!("{name} at {}", fidelity.unwrap_or("the scenario's physics"));
         let (roll, pitch) = match &s.plant.terrain {
             plant_ode::Terrain::Tilted {
                 roll_deg,

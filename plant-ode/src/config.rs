@@ -115,6 +115,9 @@ pub struct PhysicsSpec {
     pub step: f64,
     /// QuickStep iterations (Gazebo's heightmap world: 50).
     pub iterations: i32,
+    /// QuickStep's successive over-relaxation factor (ODE's default 1.3).
+    #[serde(default = "default_sor")]
+    pub sor: f64,
     /// Contact stiffness [N/m].
     pub contact_kp: f64,
     /// Contact damping [N s/m].
@@ -130,12 +133,17 @@ impl Default for PhysicsSpec {
         Self {
             step: 0.001,
             iterations: 50,
+            sor: 1.3,
             contact_kp: 2e5,
             contact_kd: 2e3,
             gravity: 9.81,
             seed: 1,
         }
     }
+}
+
+fn default_sor() -> f64 {
+    1.3
 }
 
 /// A piston that locks at its current length from time `at` on.
@@ -352,6 +360,7 @@ impl PlantConfig {
         )?;
         let ph = &self.physics;
         r("physics.step", ph.step, 1e-5, 0.01, "s")?;
+        r("physics.sor", ph.sor, 0.1, 2.0, "")?;
         if !(1..=10_000).contains(&ph.iterations) {
             return Err(format!(
                 "physics.iterations: {} must be in [1, 10000]",

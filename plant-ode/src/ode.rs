@@ -241,6 +241,7 @@ impl Ode {
             );
             sys::dWorldSetGravity(world, 0.0, 0.0, -g);
             sys::dWorldSetQuickStepNumIterations(world, iterations);
+            sys::dWorldSetQuickStepW(world, 1.3);
             sys::dWorldSetERP(world, 0.2);
             sys::dWorldSetCFM(world, 1e-7);
             sys::dWorldSetContactSurfaceLayer(world, 0.0005);
@@ -642,6 +643,12 @@ impl Ode {
     pub fn angular_velocity(&self, b: BodyId) -> Vector3<f64> {
         // SAFETY: body alive.
         Vector3::from(unsafe { read3(sys::dBodyGetAngularVel(self.bodies[b.0].0)) })
+    }
+
+    /// QuickStep's over-relaxation factor.
+    pub fn set_sor(&mut self, w: f64) {
+        // SAFETY: world alive; a plain setter.
+        unsafe { sys::dWorldSetQuickStepW(self.world.0, w) };
     }
 
     /// Number of bodies.

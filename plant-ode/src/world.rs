@@ -133,6 +133,7 @@ impl Plant {
         let ground = cfg.terrain.ground_limited(base, &cfg.limits)?;
         let ph = &cfg.physics;
         let mut ode = Ode::new(ph.gravity, ph.iterations, ph.step, ph.seed);
+        ode.set_sor(ph.sor);
         let soft = |mu: f64| Surface {
             mu,
             kp: ph.contact_kp,

@@ -163,11 +163,16 @@ pub(super) fn parse_with(
         message,
     };
     let table: toml::Table = toml::from_str(text).map_err(|e| err(e.to_string()))?;
-    if table.contains_key("extends") || !overrides.is_empty() {
+    let has_fidelity = table
+        .get("physics")
+        .and_then(|p| p.as_table())
+        .is_some_and(|p| p.contains_key("fidelity"));
+    if table.contains_key("extends") || !overrides.is_empty() || has_fidelity {
         let mut merged = resolve_extends(table, source, dir, 0)?;
         for (k, v) in overrides {
             set_dotted(&mut merged, k, v).map_err(|m| err(format!("--set {k}={v}: {m}")))?;
         }
+        apply_fidelity(&mut merged).map_err(err)?;
         let seeds = SubSeeds::of(&merged);
         let what = if overrides.is_empty() {
             "`extends`"
@@ -184,6 +189,52 @@ pub(super) fn parse_with(
         let f: File = toml::from_str(text).map_err(|e| err(e.to_string()))?;
         Ok(f.into_scenario(seeds))
     }
+}
+
+/// The physics presets of `[physics] fidelity` (and `levelsim run --fidelity`): name, physics
+/// step [s], QuickStep iterations, over-relaxation. Chosen on `levelsim frontier heightmap`
+/// (README, "Speed and accuracy").
+pub const FIDELITY: [(&str, f64, i64, f64); 3] = [
+    ("reference", 0.0005, 100, 1.3),
+    ("default", 0.002, 20, 1.6),
+    ("fast", 0.005, 20, 1.6),
+];
+
+/// Replace `[physics] fidelity` by its preset's `step`, `iterations` and `sor` where the
+/// scenario does not give them itself; the communication step is then raised to the nearest
+/// multiple of the physics step if it is not one.
+fn apply_fidelity(t: &mut toml::Table) -> Result<(), String> {
+    let Some(physics) = t.get_mut("physics").and_then(|p| p.as_table_mut()) else {
+        return Ok(());
+    };
+    let Some(f) = physics.remove("fidelity") else {
+        return Ok(());
+    };
+    let name = f.as_str().ok_or("physics.fidelity: must be a string")?;
+    let &(_, step, iterations, sor) = FIDELITY.iter().find(|p| p.0 == name).ok_or_else(|| {
+        format!(
+            "physics.fidelity: `{name}` is not a preset ({})",
+            FIDELITY.map(|p| p.0).join(", ")
+        )
+    })?;
+    physics.entry("step").or_insert(toml::Value::Float(step));
+    physics
+        .entry("iterations")
+        .or_insert(toml::Value::Integer(iterations));
+    physics.entry("sor").or_insert(toml::Value::Float(sor));
+    let h = physics
+        .get("step")
+        .and_then(|v| v.as_float())
+        .unwrap_or(step);
+    let comm = t
+        .get("step")
+        .and_then(|v| v.as_float())
+        .unwrap_or_else(default_step);
+    let k = (comm / h).round().max(1.0);
+    if (k * h - comm).abs() > 1e-9 * comm.max(1.0) {
+        t.insert("step".into(), toml::Value::Float(k * h));
+    }
+    Ok(())
 }
 
 fn default_step() -> f64 {
