@@ -266,7 +266,7 @@ pub fn frontier(
         points.push(p);
     }
     write_csv(out, &points)?;
-    crate::output::plots::frontier_plot(&out.join("frontier.png"), &base.name, &points)?;
+    crate::output::plots::frontier_plot(&out.join("frontier.png"), &base.name, base.step, &points)?;
     Ok(points)
 }
 

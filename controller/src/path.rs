@@ -189,10 +189,8 @@ impl Route {
         } else {
             1.0
         };
+        // (no waypoints: no polyline legs; `polyline_legs` needs two points)
         let mut legs = polyline_legs(spec.start, &spec.waypoints, spec.corner_radius.max(0.0));
-        if spec.waypoints.is_empty() {
-            legs.clear();
-        }
         let n_poly = legs.len();
         legs.extend_from_slice(&spec.legs);
         // heading after each leg, to resolve TurnTo

@@ -146,6 +146,8 @@ pub struct Team {
     reverse: Vec<bool>,
     formation: f64,
     done: bool,
+    /// Per-robot working values of one update (kept to reuse the allocation).
+    scratch: Vec<(f64, Vector2<f64>, Vector2<f64>, f64)>,
 }
 
 impl Team {
@@ -165,6 +167,7 @@ impl Team {
             best: (0.0, 0.0),
             formation: 0.0,
             done: false,
+            scratch: Vec::new(),
         }
     }
 
@@ -242,11 +245,11 @@ impl Team {
         if n == 0 {
             return Pose::default();
         }
-        let q: Vec<Vector2<f64>> = robots[..n].iter().map(|p| Vector2::new(p.x, p.y)).collect();
-        let qm = q.iter().sum::<Vector2<f64>>() / n as f64;
+        let q = robots[..n].iter().map(|p| Vector2::new(p.x, p.y));
+        let qm = q.clone().sum::<Vector2<f64>>() / n as f64;
         let rm = self.slots[..n].iter().sum::<Vector2<f64>>() / n as f64;
         let (mut cross, mut dot) = (0.0, 0.0);
-        for (r, p) in self.slots[..n].iter().zip(&q) {
+        for (r, p) in self.slots[..n].iter().zip(q) {
             let (a, b) = (r - rm, p - qm);
             cross += a.perp(&b);
             dot += a.dot(&b);
@@ -370,8 +373,9 @@ impl Team {
         let s_dir = self.s.max(0.5 * cfg.speed);
         let at_stop = self.planned_at(self.u) < 1e-9;
         let mut worst_align = 0.0f64;
-        let mut ff_omega = Vec::with_capacity(robots.len());
-        let mut targets = Vec::with_capacity(robots.len());
+        // per robot: heading error, feedback velocity, direction per unit u, heading rate per u
+        let mut targets = std::mem::take(&mut self.scratch);
+        targets.clear();
         for (i, (r, p)) in self.slots.iter().zip(robots).enumerate() {
             let rr = re * r;
             let d_here = dc + dpsi * perp(rot_ref * r);
@@ -422,8 +426,7 @@ impl Team {
             } else {
                 0.0
             };
-            ff_omega.push(dtheta);
-            targets.push((err, fb, d));
+            targets.push((err, fb, d, dtheta));
         }
         let gate = |x: f64, go: f64, stop: f64| ((stop - x) / (stop - go)).clamp(0.0, 1.0);
         let lag = (self.u - self.progress).max(0.0);
@@ -434,7 +437,7 @@ impl Team {
         let want = self.planned_at(self.u).max(creep) * g;
         self.s = want.min(self.s + cfg.accel * dt).max(0.0);
         let s = self.s;
-        for ((p, &(err, fb, d)), ff) in robots.iter().zip(&targets).zip(&ff_omega) {
+        for (p, &(err, fb, d, ff)) in robots.iter().zip(&targets) {
             let w = s * d + fb;
             let h = Vector2::new(p.yaw.cos(), p.yaw.sin());
             // a robot far off its heading target pivots first: driving along a wrong heading
@@ -444,6 +447,7 @@ impl Team {
             let omega = (s * ff + cfg.k_heading * err).clamp(-cfg.omega_max, cfg.omega_max);
             out.push((v, omega));
         }
+        self.scratch = targets;
         self.u = (self.u + s * dt).min(len);
         status(self, s)
     }

@@ -510,8 +510,9 @@ impl Plant {
             )));
         }
         let limit = 0.5 * self.cfg.robot.plate[0];
+        let pose = self.payload_pose();
         for i in 0..self.robots.len() {
-            let moved = self.plate_slide(i);
+            let moved = self.plate_slide_under(&pose, i);
             if moved > limit {
                 return Err(Fault::PayloadSliding(
                     i,
@@ -612,10 +613,13 @@ impl Plant {
 
     /// How far robot `i`'s plate has slid from where it started under the payload [m].
     pub fn plate_slide(&self, i: usize) -> f64 {
+        self.plate_slide_under(&self.payload_pose(), i)
+    }
+
+    /// [`Plant::plate_slide`] with the payload's pose already at hand.
+    fn plate_slide_under(&self, payload: &Isometry3<f64>, i: usize) -> f64 {
         let rb = &self.robots[i];
-        let q = self
-            .payload_pose()
-            .inverse_transform_point(&self.ode.position(rb.plate).into());
+        let q = payload.inverse_transform_point(&self.ode.position(rb.plate).into());
         (q.x - rb.home[0]).hypot(q.y - rb.home[1])
     }
 

@@ -35,11 +35,6 @@ impl Motion {
             ports: Ports::new("motion", input_names, output_names),
         })
     }
-
-    /// The model (its route and status).
-    pub fn model(&self) -> &TeamMotion {
-        &self.model
-    }
 }
 
 impl Block for Motion {

@@ -168,10 +168,13 @@ pub fn write_all(out: &Path, s: &Series, n: usize) -> Result<(), Error> {
 }
 
 /// `frontier.png`: each setting's real-time factor against its largest payload-tilt deviation
-/// from the converged reference (log-log), labelled `step/iterations[/sor][@comm step]`.
+/// from the converged reference (log-log), labelled `step/iterations[ wSOR][ @comm step]`; the
+/// communication step is shown where it is neither the physics step nor the scenario's own
+/// (`base_step` [s]).
 pub fn frontier_plot(
     path: &Path,
     scenario: &str,
+    base_step: f64,
     points: &[crate::frontier::Point],
 ) -> Result<(), Error> {
     ensure_font()?;
@@ -225,7 +228,7 @@ pub fn frontier_plot(
                 label.push_str(&format!(" w{}", s.sor));
             }
             let comm = crate::frontier::comm_step(s.step, s.physics_step);
-            if (comm - s.physics_step).abs() > 1e-12 && (comm - 0.002).abs() > 1e-12 {
+            if (comm - s.physics_step).abs() > 1e-12 && (comm - base_step).abs() > 1e-12 {
                 label.push_str(&format!(" @{}ms", comm * 1e3));
             }
             Text::new(

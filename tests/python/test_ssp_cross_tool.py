@@ -1,15 +1,13 @@
 """The closed loop as SSP: fmpy's simulate_ssp and libcosim (libcosimpy) against `levelsim run`
 with the same exchange order (Jacobi: every block steps on the outputs of the previous step)."""
-import csv
 import math
 import pathlib
-import subprocess
 
 import numpy as np
 import pytest
 
 from conftest import ROOT, levelsim_exe
-from ssp_util import fmpy_parameter_set
+from ssp_util import fmpy_parameter_set, ssp_and_jacobi_run
 
 DURATION, STEP = 10.0, 0.001
 
@@ -20,13 +18,8 @@ def case(tmp_path_factory):
     src = (ROOT / "scenarios" / "tilt-5-0.toml").read_text()
     scen = d / "tilt-short.toml"
     scen.write_text(src.replace('name = "tilt-5-0"', 'name = "tilt-short"').replace("duration = 20.0", f"duration = {DURATION}"))
-    exe = str(levelsim_exe())
-    subprocess.run([exe, "ssp", str(scen), "--out", str(d)], check=True, capture_output=True)
-    out = d / "run"
-    subprocess.run([exe, "run", str(scen), "--out", str(out), "--exchange", "jacobi", "--plant", "fmu",
-                    "--no-plots"], check=True, capture_output=True)
-    with open(out / "run.csv") as f:
-        rows = list(csv.DictReader(f))
+    r, rows = ssp_and_jacobi_run(str(levelsim_exe()), scen, d)
+    assert r.returncode == 0, r.stderr
     ref = {
         "roll": np.array([math.radians(float(r["payload_roll_deg"])) for r in rows]),
         "pitch": np.array([math.radians(float(r["payload_pitch_deg"])) for r in rows]),

@@ -2,7 +2,6 @@
 TeamMotion) in fmpy's simulate_ssp and libcosim against `levelsim run --exchange jacobi
 --plant fmu --motion fmu` (the same exchange: every FMU steps on the outputs of the previous
 step, the motion commands reach the plant one step after they were computed)."""
-import csv
 import math
 import pathlib
 import shutil
@@ -16,7 +15,7 @@ import pytest
 from fmpy.validation import validate_fmu
 
 from conftest import levelsim_exe
-from ssp_util import fmpy_parameter_set
+from ssp_util import fmpy_parameter_set, ssp_and_jacobi_run
 
 DURATION, STEP = 12.0, 0.002
 
@@ -47,15 +46,9 @@ def case(tmp_path_factory):
     scen = d / "drive-short.toml"
     # the s-bend's team starts driving at ~6.3 s: 12 s covers start-up and the first metres
     scen.write_text(f'extends = "s-bend"\nname = "drive-short"\nduration = {DURATION}\n')
-    exe = str(levelsim_exe())
-    subprocess.run([exe, "ssp", str(scen), "--out", str(d)], check=True, capture_output=True)
-    out = d / "run"
-    r = subprocess.run([exe, "run", str(scen), "--out", str(out), "--exchange", "jacobi", "--plant", "fmu",
-                        "--motion", "fmu", "--controller", "fmu", "--no-plots"], capture_output=True, text=True)
+    r, rows = ssp_and_jacobi_run(str(levelsim_exe()), scen, d, "--motion", "fmu", "--controller", "fmu")
     # 12 s does not finish the route: the run says so with its exit code, and writes its files
     assert r.returncode != 0 and "route_not_completed" in r.stderr, r.stderr
-    with open(out / "run.csv") as f:
-        rows = list(csv.DictReader(f))
     ref = {
         "roll": np.array([math.radians(float(r["payload_roll_deg"])) for r in rows]),
         "x1": np.array([float(r["r1_x"]) for r in rows]),

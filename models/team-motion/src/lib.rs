@@ -15,7 +15,7 @@
 //! reference.
 
 use controller::formation::{FormationLaw, Pose};
-use controller::{LeaderFollower, PurePursuit, Route, Team, TeamStatus};
+use controller::{LeaderFollower, PurePursuit, Route, Team};
 use nalgebra::{Isometry2, Point2, Vector2};
 use serde::{Deserialize, Serialize};
 
@@ -278,25 +278,18 @@ impl MotionConfig {
     }
 }
 
-/// The paper's law with what it needs.
-#[derive(Debug, Clone)]
-struct Paper {
-    team: LeaderFollower,
-}
-
 /// The model's state.
 #[derive(Debug, Clone)]
 pub struct TeamMotion {
     cfg: MotionConfig,
     team: Team,
-    paper: Option<Paper>,
-    drives: bool,
+    /// The paper's law, when it is the one chosen.
+    paper: Option<LeaderFollower>,
     startup_done: Option<f64>,
     go_since: Option<f64>,
     poses: Vec<Pose>,
     forces: Vec<Vector2<f64>>,
     cmds: Vec<(f64, f64)>,
-    status: TeamStatus,
 }
 
 impl TeamMotion {
@@ -324,20 +317,17 @@ impl TeamMotion {
                 .iter()
                 .map(|p| (p[0] - off[0], p[1] - off[1]))
                 .collect();
-            Paper {
-                team: LeaderFollower {
-                    route: PurePursuit::new(path, cfg.path.speed, cfg.path.lookahead),
-                    law: FormationLaw {
-                        k: cfg.path.formation_gain,
-                        ..Default::default()
-                    },
-                    slots,
+            LeaderFollower {
+                route: PurePursuit::new(path, cfg.path.speed, cfg.path.lookahead),
+                law: FormationLaw {
+                    k: cfg.path.formation_gain,
+                    ..Default::default()
                 },
+                slots,
             }
         });
         let n = cfg.robots.len();
         Ok(Self {
-            drives: cfg.path.drives(),
             team,
             paper,
             startup_done: None,
@@ -345,19 +335,8 @@ impl TeamMotion {
             poses: vec![Pose::default(); n],
             forces: Vec::with_capacity(n),
             cmds: Vec::with_capacity(n),
-            status: TeamStatus::default(),
             cfg,
         })
-    }
-
-    /// Number of robots.
-    pub fn robots(&self) -> usize {
-        self.poses.len()
-    }
-
-    /// The rigid law (its route and planned speeds).
-    pub fn team(&self) -> &Team {
-        &self.team
     }
 
     /// The dynamic state as plain numbers (start-up and go times, NaN = not yet; the paper
@@ -368,7 +347,7 @@ impl TeamMotion {
             self.go_since.unwrap_or(f64::NAN),
             self.paper
                 .as_ref()
-                .map_or(0.0, |p| if p.team.route.done() { 1.0 } else { 0.0 }),
+                .map_or(0.0, |p| if p.route.done() { 1.0 } else { 0.0 }),
         ];
         v.extend(self.team.state());
         v
@@ -383,24 +362,9 @@ impl TeamMotion {
         self.startup_done = t(x[0]);
         self.go_since = t(x[1]);
         if let Some(p) = &mut self.paper {
-            p.team.route.set_done(x[2] != 0.0);
+            p.route.set_done(x[2] != 0.0);
         }
         self.team.set_state(&x[3..])
-    }
-
-    /// The configuration.
-    pub fn config(&self) -> &MotionConfig {
-        &self.cfg
-    }
-
-    /// The last update's status.
-    pub fn status(&self) -> &TeamStatus {
-        &self.status
-    }
-
-    /// When the team was told to go [s], if it was.
-    pub fn go_since(&self) -> Option<f64> {
-        self.go_since
     }
 
     /// One update at time `t` over `dt` [s]: `inputs` are the [`INPUTS`] of every robot in
@@ -421,7 +385,7 @@ impl TeamMotion {
         if self.startup_done.is_none() && all_active {
             self.startup_done = Some(t);
         }
-        let go = self.drives
+        let go = self.cfg.path.drives()
             && self
                 .startup_done
                 .is_some_and(|ts| t >= ts + self.cfg.settle - 1e-9);
@@ -430,27 +394,27 @@ impl TeamMotion {
             self.team.start_clock(t);
         }
         let mut stop = None;
-        self.status = match &mut self.paper {
+        let status = match &mut self.paper {
             None => self
                 .team
                 .update(&self.poses, &self.forces, go, t, dt, &mut self.cmds),
             Some(p) => {
                 // the paper's law places robots by their chassis; measure the team by the same
-                p.team.commands(&self.poses, go, &mut self.cmds);
-                if p.team.route.done() && go {
+                p.commands(&self.poses, go, &mut self.cmds);
+                if p.route.done() && go {
                     self.team.finish();
                 }
                 self.team.observe(&self.poses, t)
             }
         };
-        if go && !self.status.done && self.team.stalled_for(t) > self.cfg.path.stall_s {
-            let e = self.status.estimate;
+        if go && !status.done && self.team.stalled_for(t) > self.cfg.path.stall_s {
+            let e = status.estimate;
             stop = Some(format!(
                 "stalled: the team made no progress for {:.1} s while commanded to move, at x = {:.2} m, y = {:.2} m ({:.2} of {:.2} m along the route) at t = {t:.2} s",
                 self.team.stalled_for(t),
                 e.x,
                 e.y,
-                self.status.progress_m,
+                status.progress_m,
                 self.team.route().length()
             ));
         }
@@ -459,7 +423,7 @@ impl TeamMotion {
             o[1] = c.1;
         }
         let b = 2 * self.poses.len();
-        let s = &self.status;
+        let s = &status;
         let team = [
             s.progress_m,
             s.reference_m,
