@@ -353,7 +353,7 @@ fn field(s: &str) -> String {
 }
 
 /// The metrics columns of sweep.csv (the metrics.json keys without the wall clock).
-pub const METRIC_COLUMNS: [&str; 19] = [
+pub const METRIC_COLUMNS: [&str; 21] = [
     "tilt_rms_deg",
     "tilt_max_deg",
     "saturated_s",
@@ -373,6 +373,8 @@ pub const METRIC_COLUMNS: [&str; 19] = [
     "coupling_force_p95_n",
     "coupling_force_max_n",
     "formation_error_max_m",
+    "preview_fallback_s",
+    "governor_limited_s",
 ];
 
 /// `sweep.csv` (and `timing.csv`) text for the finished runs.
@@ -429,6 +431,8 @@ pub fn tables(axes: &[String], cases: &[Case], results: &[Option<Outcome>]) -> (
                     num(m.coupling_force_p95_n),
                     num(m.coupling_force_max_n),
                     num(m.formation_error_max_m),
+                    num(m.preview_fallback_s),
+                    num(m.governor_limited_s),
                 ]);
                 timing.push_str(&format!("{k},{},{}\n", m.wall_s, m.real_time_factor));
             }

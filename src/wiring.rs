@@ -47,7 +47,8 @@ pub fn leveler_block(i: usize) -> String {
 
 /// The closed loop of `n` robots: per robot i, the IMU's held roll and pitch and the piston's
 /// length and velocity into its leveler, its force into the plant; with `motion`, the chassis
-/// poses and start-up flags into the motion block and its speed commands into the plant.
+/// poses, look-ahead and start-up flags into the motion block, its speed commands into the
+/// plant and its preview (tilt rates the ground ahead will cause) into every leveler.
 pub fn closed_loop(n: usize, motion: bool) -> Vec<Connection> {
     let mut v = Vec::new();
     for i in 1..=n {
@@ -85,6 +86,10 @@ pub fn closed_loop(n: usize, motion: bool) -> Vec<Connection> {
                 let p = robot_var(i, k);
                 v.push(c("motion", &p, "plant", &p));
             }
+            // the team's preview (from every robot's look-ahead) into each leveler
+            for k in [lev::PREVIEW_ROLL_RATE, lev::PREVIEW_PITCH_RATE] {
+                v.push(c("motion", k, &leveler_block(i), k));
+            }
         }
     }
     v
@@ -106,8 +111,9 @@ mod tests {
                 conn.to
             );
         }
-        // 5 per robot into/out of the levelers, 10 per robot for motion
-        assert_eq!(t.len(), 15 * n);
+        // 5 per robot into/out of the levelers; for motion 13 from the plant, the start-up
+        // flag, 2 commands and the 2 preview rates into the leveler
+        assert_eq!(t.len(), (5 + 18) * n);
         assert!(seen.contains(&Endpoint {
             block: "plant".into(),
             port: "robot[3].omega".into()

@@ -293,11 +293,14 @@ fn a_payload_the_pistons_cannot_lift_ends_startup_failed() {
     assert_complete(&d.path().join("heavy"));
 }
 
-/// A step the wheels cannot climb (25 cm high, wheels of 5 cm radius) across the route: the
-/// team stops against it, the reference waits, and after `stall_s` without progress the run
-/// stops `stalled` with where and how long, complete files, and (CLI) a non-zero exit.
+/// A step the wheels cannot climb (20 cm high, wheels of 5 cm radius) across the route. With
+/// the governor off the team stops against it, the reference waits, and after `stall_s`
+/// without progress the run stops `stalled` with where and how long. With the governor on (the
+/// default) the look-ahead sees that the step needs more stroke than the pistons have: the team
+/// slows and stops in front of it, nothing saturates, and the run stops `governor_stopped`.
+/// Both: complete files and (CLI) a non-zero exit.
 #[test]
-fn a_step_the_wheels_cannot_climb_ends_stalled() {
+fn a_step_the_wheels_cannot_climb_ends_stalled_or_governor_stopped() {
     let d = tempfile::tempdir().unwrap();
     let file = d.path().join("wall.toml");
     std::fs::write(
@@ -307,30 +310,41 @@ name = "wall"
 duration = 80.0
 [terrain]
 kind = "planks"
-planks = [{ x = 2.6, y = 0.0, z = 0.125, length = 0.4, width = 4.0, pitch_deg = 0.0 }]
+planks = [{ x = 2.6, y = 0.0, z = 0.2, length = 0.4, width = 4.0, pitch_deg = 0.0 }]
 [path]
 stall_s = 8.0
 "#,
     )
     .unwrap();
-    let out = d.path().join("out");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_levelsim"))
-        .args(["run", file.to_str().unwrap(), "--no-plots", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success(), "exit 0: {err}");
-    assert!(
-        err.contains("stalled: the team made no progress for 8.0"),
-        "{err}"
-    );
-    let m: levelsim::run::Metrics =
-        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
-    assert_eq!(m.route_completed, Some(false));
-    assert!(m.fault.unwrap().contains("along the route"));
-    assert!(m.sim_s < 80.0, "stopped early: {}", m.sim_s);
-    assert_complete(&out);
+    for (governor, expect) in [
+        (false, "stalled: the team made no progress for 8.0"),
+        (true, "governor_stopped: the ground ahead needs more stroke"),
+    ] {
+        let out = d.path().join(format!("out-{governor}"));
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_levelsim"))
+            .args(["run", file.to_str().unwrap(), "--no-plots", "--set"])
+            .arg(format!("path.governor={governor}"))
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "exit 0: {err}");
+        assert!(err.contains(expect), "governor {governor}: {err}");
+        let m: levelsim::run::Metrics =
+            serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap())
+                .unwrap();
+        assert_eq!(m.route_completed, Some(false));
+        assert!(m.fault.unwrap().contains("along the route"));
+        assert!(m.sim_s < 80.0, "stopped early: {}", m.sim_s);
+        if governor {
+            assert_eq!(m.saturated_s, 0.0, "the governor let a piston saturate");
+            // it stopped in front of the step (the front robot 0.5 m ahead of the centre,
+            // the step's near edge at 2.4 m), not against it
+            assert!(m.distance_m < 1.9 - 0.1, "stopped at {} m", m.distance_m);
+        }
+        assert_complete(&out);
+    }
 }
 
 /// A run that ends before its route does exits non-zero and says so.

@@ -269,19 +269,34 @@ fn turn_in_place_gets_round_with_the_payload_level() {
     assert!(m.coupling_force_max_n.unwrap() < 40.0);
 }
 
+/// `rough` asks more of the pistons than they have. Without the governor they saturate and the
+/// payload tilts; with it (the default) the team slows and stops in front of that ground:
+/// nothing saturates, and the run says why it stopped (`governor_stopped`).
 #[test]
-fn rough_terrain_shows_and_reports_saturation() {
+fn rough_terrain_saturates_without_the_governor_and_stops_in_front_of_it_with_it() {
     let s = Scenario::load("rough").unwrap();
     assert!(s.envelope_warning().is_some());
     let d = tempfile::tempdir().unwrap();
+    let mut off = s.clone();
+    off.path.governor = false;
     let m = run(
-        s,
+        off,
         &opts(d.path(), ControllerImpl::Library, PlantImpl::Native),
     )
     .unwrap();
     assert!(m.saturated_s > 1.0, "saturated {} s", m.saturated_s);
     let json = std::fs::read_to_string(d.path().join("metrics.json")).unwrap();
     assert!(json.contains("\"saturated_s\""));
+    let m = run(
+        s,
+        &opts(d.path(), ControllerImpl::Library, PlantImpl::Native),
+    )
+    .unwrap();
+    assert_eq!(m.saturated_s, 0.0, "saturated with the governor");
+    let f = m.fault.unwrap_or_default();
+    assert!(f.starts_with("governor_stopped"), "{f}");
+    assert!(m.governor_limited_s.unwrap() > 1.0);
+    assert!(m.tilt_max_deg.unwrap() < 0.5, "{:?}", m.tilt_max_deg);
 }
 
 #[test]

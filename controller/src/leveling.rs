@@ -18,6 +18,14 @@
 //! - [`LevelingMode::Measured`]: `L = L_measured + dL`: a proportional law on the measured
 //!   length, which does not pile up corrections when the piston lags.
 //!
+//! Preview feed-forward ([`crate::preview`]): with `preview_gain` > 0 every update adds
+//! `preview_gain * T * (pitch' (x_i - x_c) - roll' (y_i - y_c))`, the piston's share of the
+//! tilt rate `(roll', pitch')` the ground ahead is about to cause (`T` the update period). In
+//! [`LevelingMode::Paper`] the target integrates it (the piston follows the ground before the
+//! payload tilts; the feedback only sees what the preview missed); in
+//! [`LevelingMode::Measured`] it is one sample's worth of rate on top of the measured length.
+//! A preview of zero (no sensor, a dropout) leaves the feedback law alone.
+//!
 //! Start-up: the target first ramps from the length measured at the first update to
 //! `mean_length` at `startup_rate`; leveling starts once the piston is within `startup_tolerance`
 //! of the mean (the paper's plots: pistons rise from 0 to the mean, then balance).
@@ -84,6 +92,8 @@ pub struct LevelerConfig {
     /// Set it to `piston speed * update_period / (gain * largest lever arm)` and the targets
     /// never run ahead of what the pistons can follow (the paper mode's pile-up).
     pub max_error: f64,
+    /// Gain on the preview feed-forward [1]: 1 applies it as derived, 0 turns it off.
+    pub preview_gain: f64,
 }
 
 impl Default for LevelerConfig {
@@ -101,6 +111,7 @@ impl Default for LevelerConfig {
             startup_rate: 0.05,
             startup_tolerance: 0.002,
             max_error: 0.0,
+            preview_gain: 1.0,
         }
     }
 }
@@ -147,9 +158,19 @@ pub struct LevelerInput {
     pub target_pitch: f64,
     /// Measured piston length [m].
     pub piston_length: f64,
+    /// Preview: the roll rate the ground ahead is about to cause [rad/s] (0: none).
+    pub preview_roll_rate: f64,
+    /// Preview: the pitch rate the ground ahead is about to cause [rad/s].
+    pub preview_pitch_rate: f64,
 }
 
 impl LevelerConfig {
+    /// This robot's piston rate [m/s] that cancels a tilt rate `(roll', pitch')` [rad/s]
+    /// (the plane law's row without gain or limit: the feed-forward).
+    pub fn rate_for(&self, roll_rate: f64, pitch_rate: f64) -> f64 {
+        pitch_rate * (self.robot_x - self.centroid_x) - roll_rate * (self.robot_y - self.centroid_y)
+    }
+
     /// The plane-law correction `dL` [m] for a tilt error (see the module docs).
     pub fn correction(&self, roll_error: f64, pitch_error: f64) -> f64 {
         let norm = roll_error.hypot(pitch_error);
@@ -197,7 +218,10 @@ impl Leveler {
                         LevelingMode::Paper => self.target,
                         LevelingMode::Measured => input.piston_length,
                     };
-                    self.set_clamped(cfg, base + dl);
+                    let ff = cfg.preview_gain
+                        * cfg.update_period
+                        * cfg.rate_for(input.preview_roll_rate, input.preview_pitch_rate);
+                    self.set_clamped(cfg, base + dl + ff);
                     self.updates += 1;
                     // Keep to the sample grid even if a step was long.
                     while self.next_update <= t + eps {
@@ -483,6 +507,37 @@ mod tests {
             }
             .correction(0.005, 0.0)
         );
+    }
+
+    #[test]
+    fn preview_moves_the_target_by_its_rate_and_can_be_turned_off() {
+        let cfg = LevelerConfig {
+            robot_x: 0.5,
+            robot_y: -1.0,
+            centroid_x: 0.1,
+            ..Default::default()
+        };
+        let mut l = leveling(&cfg);
+        let inp = LevelerInput {
+            piston_length: 0.125,
+            preview_roll_rate: 0.01,
+            preview_pitch_rate: -0.02,
+            ..Default::default()
+        };
+        l.step(&cfg, 0.02, 0.02, &inp);
+        // one period of -0.02 * 0.4 - 0.01 * -1.0 = 0.002 m/s
+        assert!(
+            (l.target - (0.125 + 0.02 * 0.002)).abs() < 1e-15,
+            "{}",
+            l.target
+        );
+        let off = LevelerConfig {
+            preview_gain: 0.0,
+            ..cfg
+        };
+        let mut l = leveling(&off);
+        l.step(&off, 0.02, 0.02, &inp);
+        assert_eq!(l.target, 0.125);
     }
 
     #[test]

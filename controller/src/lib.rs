@@ -6,7 +6,8 @@
 //! The team moves along a [`path::Route`] with [`team`] (the rigid-formation law: every chassis
 //! follows its own attachment point) or, as in the paper, [`route`] (the leader's pure pursuit)
 //! and [`formation`] (the followers' slot-keeping law), over [`kinematics`] (skid steer).
-//! [`envelope`] tells which payload tilts a formation can cancel at all.
+//! [`envelope`] tells which payload tilts a formation can cancel at all; [`preview`] turns a
+//! look-ahead of the ground into a feed-forward tilt rate and a speed cap.
 //!
 //! # Frame convention (REP-103)
 //! x forward, y left, z up. Roll `phi` about x, pitch `theta` about y, yaw `psi` about z, all
@@ -26,6 +27,7 @@ pub mod kinematics;
 pub mod leveling;
 pub mod path;
 pub mod pid;
+pub mod preview;
 pub mod route;
 pub mod team;
 
@@ -35,5 +37,6 @@ pub use kinematics::SkidSteer;
 pub use leveling::{Leveler, LevelerConfig, LevelingMode, Phase};
 pub use path::{Leg, Route, RouteSpec};
 pub use pid::Pid;
+pub use preview::{GovernorConfig, Limit, PlaneFit, Preview};
 pub use route::{LeaderFollower, PurePursuit};
 pub use team::{Team, TeamConfig, TeamStatus};

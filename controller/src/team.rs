@@ -146,6 +146,8 @@ pub struct Team {
     reverse: Vec<bool>,
     formation: f64,
     done: bool,
+    /// Cap on the reference speed [m/s] (a speed governor's; infinite: none).
+    speed_cap: f64,
     /// Per-robot working values of one update (kept to reuse the allocation).
     scratch: Vec<(f64, Vector2<f64>, Vector2<f64>, f64)>,
 }
@@ -167,8 +169,15 @@ impl Team {
             best: (0.0, 0.0),
             formation: 0.0,
             done: false,
+            speed_cap: f64::INFINITY,
             scratch: Vec::new(),
         }
+    }
+
+    /// Cap the reference speed at `cap` [m/s] from the next update on (a governor's; NaN or
+    /// infinite: no cap). The cap may stop the team (0); it is not part of [`Team::state`].
+    pub fn set_speed_cap(&mut self, cap: f64) {
+        self.speed_cap = if cap >= 0.0 { cap } else { f64::INFINITY };
     }
 
     /// The route.
@@ -434,7 +443,7 @@ impl Team {
             .min(gate(lag, cfg.lag_go, cfg.lag_stop))
             .min(g_form);
         let creep = 0.1 * cfg.speed;
-        let want = self.planned_at(self.u).max(creep) * g;
+        let want = (self.planned_at(self.u).max(creep) * g).min(self.speed_cap);
         self.s = want.min(self.s + cfg.accel * dt).max(0.0);
         let s = self.s;
         for (p, &(err, fb, d, ff)) in robots.iter().zip(&targets) {

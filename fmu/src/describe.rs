@@ -8,6 +8,7 @@ use modeldescription::{Causality, Initial, VarType};
 /// SI exponents of the units our models use (name, kg, m, s, rad). An unknown unit is an error,
 /// so every unit in the XML has a definition.
 const UNITS: &[(&str, i32, i32, i32, i32)] = &[
+    ("1", 0, 0, 0, 0),
     ("m", 0, 1, 0, 0),
     ("m/s", 0, 1, -1, 0),
     ("m/s2", 0, 1, -2, 0),

@@ -107,6 +107,45 @@ impl Default for ImuSpec {
     }
 }
 
+/// Rays per robot of the look-ahead sensor (fixed: it sets the plant's output layout).
+pub const LOOKAHEAD_POINTS: usize = 4;
+
+/// The look-ahead terrain sensor every robot carries: rays cast straight down at points ahead
+/// of the chassis centre, along its heading (behind it while it reverses), giving the ground
+/// height under where the robot will be.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LookaheadSpec {
+    /// Carry the sensor; false removes it (no rays; heights 0, `lookahead_ok` 0).
+    pub enabled: bool,
+    /// Distances ahead of the chassis centre along its heading [m], one ray each, increasing.
+    pub distances: [f64; LOOKAHEAD_POINTS],
+    /// Sample rate [Hz]; readings are held between samples.
+    pub rate: f64,
+    /// Standard deviation of white noise on each height [m].
+    pub noise: f64,
+    /// Probability that one robot's sample is lost [1] (its readings hold, `lookahead_ok` 0).
+    pub dropout_probability: f64,
+    /// Windows [from, to] [s] in which no robot gets a reading.
+    pub dropout: Vec<[f64; 2]>,
+    /// Seed of the noise and the dropouts.
+    pub seed: u64,
+}
+
+impl Default for LookaheadSpec {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            distances: [0.0, 0.15, 0.3, 0.45],
+            rate: 50.0,
+            noise: 0.0,
+            dropout_probability: 0.0,
+            dropout: Vec::new(),
+            seed: 7,
+        }
+    }
+}
+
 /// Solver settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -195,6 +234,9 @@ pub struct PlantConfig {
     /// IMU.
     #[serde(default)]
     pub imu: ImuSpec,
+    /// The look-ahead terrain sensor on every robot.
+    #[serde(default)]
+    pub lookahead: LookaheadSpec,
     /// Solver.
     #[serde(default)]
     pub physics: PhysicsSpec,
@@ -381,6 +423,37 @@ impl PlantConfig {
         r("imu.noise", imu.noise, 0.0, 1.0, "rad")?;
         for (k, b) in imu.bias.iter().enumerate() {
             r(&format!("imu.bias[{k}]"), *b, -1.0, 1.0, "rad")?;
+        }
+        let la = &self.lookahead;
+        for (k, d) in la.distances.iter().enumerate() {
+            let lo = if k == 0 { 0.0 } else { la.distances[k - 1] };
+            r(
+                &format!("lookahead.distances[{k}]"),
+                *d,
+                lo,
+                5.0,
+                "m (ahead, increasing)",
+            )?;
+        }
+        r(
+            "lookahead.rate",
+            la.rate,
+            1e-3,
+            1.0 / ph.step,
+            "Hz (up to the physics rate)",
+        )?;
+        r("lookahead.noise", la.noise, 0.0, 1.0, "m")?;
+        r(
+            "lookahead.dropout_probability",
+            la.dropout_probability,
+            0.0,
+            1.0,
+            "",
+        )?;
+        for (k, w) in la.dropout.iter().enumerate() {
+            let f = format!("lookahead.dropout[{k}]");
+            r(&f, w[0], 0.0, 1e9, "s")?;
+            r(&f, w[1], w[0], 1e9, "s (from <= to)")?;
         }
         r("start[0]", self.start[0], -1e6, 1e6, "m")?;
         r("start[1]", self.start[1], -1e6, 1e6, "m")?;

@@ -12,8 +12,8 @@ pub mod terrain;
 pub mod world;
 
 pub use config::{
-    FaultSpec, ImuSpec, Limits, PayloadSpec, PhysicsSpec, PlantConfig, RobotSpec, SlowPiston,
-    StuckPiston, check_range,
+    FaultSpec, ImuSpec, LOOKAHEAD_POINTS, Limits, LookaheadSpec, PayloadSpec, PhysicsSpec,
+    PlantConfig, RobotSpec, SlowPiston, StuckPiston, check_range,
 };
 pub use state::PlantState;
 pub use terrain::{Ground, Plank, Terrain};

@@ -418,6 +418,59 @@ impl Ode {
         self.push_geom(g, surface, category, collide)
     }
 
+    /// A ray geom of `length` [m] outside the space: it takes no part in a step's collisions
+    /// (no contact joints, no effect on the dynamics); [`Ode::cast_ray`] casts it.
+    pub fn add_ray(&mut self, length: f64) -> GeomId {
+        // SAFETY: a geom in no space (NULL is allowed); owned by us, destroyed with the others.
+        let g = unsafe { sys::dCreateRay(std::ptr::null_mut(), length) };
+        let id = self.push_geom(g, 0, 0, 0);
+        // SAFETY: `g` is the ray just created: report every hit, not only the first found
+        unsafe {
+            sys::dGeomRaySetFirstContact(g, 0);
+            sys::dGeomRaySetBackfaceCull(g, 1);
+        }
+        id
+    }
+
+    /// Cast `ray` (from [`Ode::add_ray`]) from `origin` along the unit vector `dir` over
+    /// `length` [m] against the geoms `targets`: the nearest hit point (world frame), or `None`.
+    pub fn cast_ray(
+        &self,
+        ray: GeomId,
+        origin: Vector3<f64>,
+        dir: Vector3<f64>,
+        length: f64,
+        targets: &[GeomId],
+    ) -> Option<Vector3<f64>> {
+        ensure_thread_data();
+        let r = self.geoms[ray.0].0;
+        let mut best: Option<(f64, Vector3<f64>)> = None;
+        // SAFETY: `r` and the targets are live geoms of this world; dCollide writes at most
+        // MAX_CONTACTS contact geoms into the zeroed buffer whose stride it is told.
+        unsafe {
+            sys::dGeomRaySetLength(r, length);
+            sys::dGeomRaySet(r, origin.x, origin.y, origin.z, dir.x, dir.y, dir.z);
+            for t in targets {
+                let mut contacts: [sys::dContactGeom; MAX_CONTACTS] = std::mem::zeroed();
+                let n = sys::dCollide(
+                    r,
+                    self.geoms[t.0].0,
+                    MAX_CONTACTS as c_int,
+                    &mut contacts[0],
+                    std::mem::size_of::<sys::dContactGeom>() as c_int,
+                );
+                for c in contacts.iter().take(n.max(0) as usize) {
+                    let p = Vector3::new(c.pos[0], c.pos[1], c.pos[2]);
+                    let d = (p - origin).dot(&dir);
+                    if d.is_finite() && best.is_none_or(|(b, _)| d < b) {
+                        best = Some((d, p));
+                    }
+                }
+            }
+        }
+        best.map(|(_, p)| p)
+    }
+
     /// A static heightfield over `[-size_x/2, size_x/2] x [-size_y/2, size_y/2]` centred at
     /// `(cx, cy)`, heights [m] row-major by world `(ix, iy)`: `h[iy * nx + ix]`, y increasing.
     #[allow(clippy::too_many_arguments)]

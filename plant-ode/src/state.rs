@@ -23,6 +23,10 @@ pub struct PlantState {
     pub locked: Vec<Option<f64>>,
     /// Per robot: the ball joint's last force on the plate [N], world frame.
     pub coupling: Vec<[f64; 3]>,
+    /// Per robot: the look-ahead sensor's held heights [m] and whether the last sample was good.
+    pub lookahead: Vec<([f64; crate::config::LOOKAHEAD_POINTS], bool)>,
+    /// Look-ahead noise and dropout generator state.
+    pub lookahead_rng: u64,
     /// Surface pairs in contact at the last step.
     pub touching: Vec<(usize, usize)>,
 }

@@ -92,6 +92,14 @@ pub enum Terrain {
         /// Centre of the pad (x, y) [m].
         #[serde(default)]
         flat_center: [f64; 2],
+        /// Wave directions lie within `direction_spread_deg` of this heading [deg] (with the
+        /// default spread of 180 every direction is equally likely).
+        #[serde(default)]
+        direction_deg: f64,
+        /// Half-width of the wave directions' range [deg]: small values give ridges across
+        /// `direction_deg`.
+        #[serde(default = "default_spread")]
+        direction_spread_deg: f64,
     },
     /// A heightfield from a grayscale PNG (like Gazebo's heightmap worlds): black = 0,
     /// white = `height` [m]; the image spans `size_x` by `size_y`, row 0 at +y.
@@ -121,6 +129,9 @@ fn default_waves() -> usize {
 }
 fn default_blend() -> f64 {
     1.0
+}
+fn default_spread() -> f64 {
+    180.0
 }
 
 /// A sampled height grid: `h[iy * nx + ix]` at `x = x0 + ix * dx`, `y = y0 + iy * dy`.
@@ -273,8 +284,18 @@ impl Terrain {
                 flat_radius,
                 flat_blend,
                 flat_center,
+                direction_deg,
+                direction_spread_deg,
                 ..
             } => {
+                r("direction_deg", *direction_deg, -360.0, 360.0, "deg")?;
+                r(
+                    "direction_spread_deg",
+                    *direction_spread_deg,
+                    0.0,
+                    180.0,
+                    "deg",
+                )?;
                 r("cell", *cell, 1e-3, 100.0, "m")?;
                 r("size_x", *size_x, 2.0 * cell, 1e5, "m (at least two cells)")?;
                 r("size_y", *size_y, 2.0 * cell, 1e5, "m (at least two cells)")?;
@@ -352,6 +373,8 @@ impl Terrain {
                 flat_radius,
                 flat_blend,
                 flat_center,
+                direction_deg,
+                direction_spread_deg,
             } => {
                 if !(*cell > 0.0 && *size_x > 2.0 * cell && *size_y > 2.0 * cell) {
                     return Err(PlantError::Config(format!(
@@ -363,7 +386,13 @@ impl Terrain {
                 let mut rng = Rng(*seed ^ 0x7465_7272_6169_6e00);
                 let comps: Vec<(f64, f64, f64, f64)> = (0..*waves)
                     .map(|_| {
-                        let dir = rng.uniform() * std::f64::consts::TAU;
+                        let u = rng.uniform();
+                        let dir = if *direction_spread_deg >= 180.0 {
+                            // every direction (kept exactly as before the spread existed)
+                            u * std::f64::consts::TAU
+                        } else {
+                            (direction_deg + (2.0 * u - 1.0) * direction_spread_deg).to_radians()
+                        };
                         let lambda = wavelength * (1.0 + rng.uniform());
                         let phase = rng.uniform() * std::f64::consts::TAU;
                         let amp = amplitude * (0.5 + 0.5 * rng.uniform());

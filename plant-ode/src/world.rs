@@ -2,7 +2,7 @@
 //! plates, the payload, and the IMU on it.
 
 use crate::PlantError;
-use crate::config::PlantConfig;
+use crate::config::{LOOKAHEAD_POINTS, PlantConfig};
 use crate::ode::{BodyId, JointId, Ode, Surface};
 use crate::rng::Rng;
 use crate::state::PlantState;
@@ -48,6 +48,12 @@ pub struct RobotSensors {
     /// How far the plate has slid from where it started under the payload [m] (payload frame,
     /// horizontal).
     pub plate_slide: f64,
+    /// Look-ahead sensor: ground height [m, world z] at `lookahead.distances[k]` ahead of the
+    /// chassis centre along its heading (behind it while the robot reverses), held between
+    /// samples; the last good reading while `lookahead_ok` is false.
+    pub lookahead: [f64; LOOKAHEAD_POINTS],
+    /// The last look-ahead sample was good (false: no sensor, a dropout, or a ray missed).
+    pub lookahead_ok: bool,
 }
 
 /// What stopped a run.
@@ -99,7 +105,13 @@ struct Robot {
     ball: JointId,
     /// Where the plate sits under the payload: payload frame x, y [m].
     home: [f64; 2],
+    /// Held look-ahead heights [m] and whether the last sample was good.
+    lookahead: ([f64; LOOKAHEAD_POINTS], bool),
 }
+
+/// Look-ahead rays start this far above the chassis centre [m] and reach this far down.
+const RAY_RISE: f64 = 1.0;
+const RAY_LENGTH: f64 = 3.0;
 
 const TERRAIN: u64 = 1;
 const WHEEL: u64 = 2;
@@ -124,6 +136,11 @@ pub struct Plant {
     imu_rng: Rng,
     surf_terrain: usize,
     surf_payload: usize,
+    /// The terrain's geoms (what look-ahead rays hit) and the ray they are cast with.
+    terrain_geoms: Vec<crate::ode::GeomId>,
+    ray: crate::ode::GeomId,
+    lookahead_every: u64,
+    lookahead_rng: Rng,
 }
 
 impl Plant {
@@ -144,29 +161,30 @@ impl Plant {
         let surf_body = ode.add_surface(soft(0.5));
         let surf_plate = ode.add_surface(soft(cfg.payload.mu));
         let surf_payload = ode.add_surface(soft(cfg.payload.mu));
+        let mut terrain_geoms = Vec::new();
         match &ground {
             Ground::Plane { n } => {
-                ode.add_plane(
+                terrain_geoms.push(ode.add_plane(
                     *n,
                     0.0,
                     surf_terrain,
                     TERRAIN,
                     WHEEL | CHASSIS | PAYLOAD | PLATE,
-                );
+                ));
             }
             Ground::Planks(planks) => {
-                ode.add_plane(
+                terrain_geoms.push(ode.add_plane(
                     Vector3::z(),
                     0.0,
                     surf_terrain,
                     TERRAIN,
                     WHEEL | CHASSIS | PAYLOAD | PLATE,
-                );
+                ));
                 for p in planks {
                     let r = p.rotation();
                     let t = 0.2;
                     let c = Vector3::new(p.x, p.y, p.z) + r * Vector3::new(0.0, 0.0, -t / 2.0);
-                    ode.add_box(
+                    terrain_geoms.push(ode.add_box(
                         None,
                         [p.length, p.width, t],
                         c,
@@ -174,13 +192,13 @@ impl Plant {
                         surf_terrain,
                         TERRAIN,
                         WHEEL | CHASSIS | PAYLOAD | PLATE,
-                    );
+                    ));
                 }
             }
             Ground::Grid(g) => {
                 let sx = g.dx * (g.nx - 1) as f64;
                 let sy = g.dy * (g.ny - 1) as f64;
-                ode.add_heightfield(
+                terrain_geoms.push(ode.add_heightfield(
                     &g.h,
                     g.nx,
                     g.ny,
@@ -190,9 +208,10 @@ impl Plant {
                     surf_terrain,
                     TERRAIN,
                     WHEEL | CHASSIS | PAYLOAD | PLATE,
-                );
+                ));
             }
         }
+        let ray = ode.add_ray(RAY_LENGTH);
         let spec = cfg.robot.clone();
         let yaw0 = cfg.start[2].to_radians();
         let r0 = euler_rotation(0.0, 0.0, yaw0);
@@ -294,6 +313,7 @@ impl Plant {
                 locked: None,
                 ball,
                 home: *p,
+                lookahead: ([0.0; LOOKAHEAD_POINTS], false),
             });
         }
         let pz = plate_top_max + 0.002 + cfg.payload.size[2] / 2.0;
@@ -317,6 +337,8 @@ impl Plant {
             track_factor: spec.track_factor,
         };
         let imu_rng = Rng(cfg.imu.seed);
+        let lookahead_every = ((1.0 / cfg.lookahead.rate) / ph.step).round().max(1.0) as u64;
+        let lookahead_rng = Rng(cfg.lookahead.seed ^ 0x6c6f_6f6b_6168_6561);
         let mut plant = Self {
             ode,
             ground,
@@ -331,9 +353,14 @@ impl Plant {
             imu_rng,
             surf_terrain,
             surf_payload,
+            terrain_geoms,
+            ray,
+            lookahead_every,
+            lookahead_rng,
             cfg,
         };
         plant.sample_imu();
+        plant.sample_lookahead();
         Ok(plant)
     }
 
@@ -438,6 +465,65 @@ impl Plant {
         self.imu_extra = [yaw(&rot), w.x, w.y, w.z];
     }
 
+    /// One look-ahead sample for every robot: a ray cast straight down from `RAY_RISE` above
+    /// the chassis centre at each distance ahead along the heading (behind while the robot's
+    /// speed command is negative); the nearest terrain hit's height, plus noise. A lost sample
+    /// (a dropout window, the dropout probability, or a ray that hit nothing) holds the last
+    /// heights and clears `ok`.
+    fn sample_lookahead(&mut self) {
+        let la = &self.cfg.lookahead;
+        if !la.enabled {
+            return;
+        }
+        let t = self.time;
+        let window = la.dropout.iter().any(|w| t >= w[0] && t < w[1]);
+        let (distances, noise, p_drop) = (la.distances, la.noise, la.dropout_probability);
+        for i in 0..self.robots.len() {
+            // draw in a fixed order whatever happens, so the sequence does not depend on hits
+            let lost = p_drop > 0.0 && self.lookahead_rng.uniform() < p_drop;
+            let mut n = [0.0; LOOKAHEAD_POINTS];
+            if noise > 0.0 {
+                for x in &mut n {
+                    *x = noise * self.lookahead_rng.normal();
+                }
+            }
+            if window || lost {
+                self.robots[i].lookahead.1 = false;
+                continue;
+            }
+            let rb = &self.robots[i];
+            let p = self.ode.position(rb.chassis);
+            let x_axis = self.ode.rotation(rb.chassis) * Vector3::x();
+            let flat = Vector3::new(x_axis.x, x_axis.y, 0.0);
+            let ahead = if flat.norm() > 1e-9 {
+                flat.normalize() * if rb.v < 0.0 { -1.0 } else { 1.0 }
+            } else {
+                Vector3::x()
+            };
+            let mut h = [0.0; LOOKAHEAD_POINTS];
+            let mut ok = true;
+            for (k, d) in distances.iter().enumerate() {
+                let from = p + ahead * *d + Vector3::new(0.0, 0.0, RAY_RISE);
+                match self.ode.cast_ray(
+                    self.ray,
+                    from,
+                    -Vector3::z(),
+                    RAY_LENGTH,
+                    &self.terrain_geoms,
+                ) {
+                    Some(hit) => h[k] = hit.z + n[k],
+                    None => ok = false,
+                }
+            }
+            let held = &mut self.robots[i].lookahead;
+            if ok {
+                *held = (h, true);
+            } else {
+                held.1 = false;
+            }
+        }
+    }
+
     /// Advance by `dt` [s] (a whole number of internal steps); stops early on a fault.
     pub fn step(&mut self, dt: f64) -> Result<(), Fault> {
         let h = self.cfg.physics.step;
@@ -458,6 +544,9 @@ impl Plant {
             self.time = self.steps as f64 * h;
             if self.steps.is_multiple_of(self.imu_every) {
                 self.sample_imu();
+            }
+            if self.steps.is_multiple_of(self.lookahead_every) {
+                self.sample_lookahead();
             }
         }
         self.check()
@@ -608,6 +697,8 @@ impl Plant {
             ball_x: ball.x,
             ball_y: ball.y,
             plate_slide: self.plate_slide(i),
+            lookahead: rb.lookahead.0,
+            lookahead_ok: rb.lookahead.1,
         }
     }
 
@@ -660,6 +751,8 @@ impl Plant {
                 .iter()
                 .map(|r| self.ode.joint_force(r.ball).into())
                 .collect(),
+            lookahead: self.robots.iter().map(|r| r.lookahead).collect(),
+            lookahead_rng: self.lookahead_rng.0,
             touching: self.ode.touching.clone(),
         }
     }
@@ -705,6 +798,17 @@ impl Plant {
                 self.robots.len()
             )));
         }
+        if st.lookahead.len() != self.robots.len() {
+            return Err(PlantError::State(format!(
+                "{} look-ahead readings, this plant has {} robots",
+                st.lookahead.len(),
+                self.robots.len()
+            )));
+        }
+        for (rb, l) in self.robots.iter_mut().zip(&st.lookahead) {
+            rb.lookahead = *l;
+        }
+        self.lookahead_rng = Rng(st.lookahead_rng);
         for (rb, f) in self.robots.iter().zip(&st.coupling) {
             self.ode.set_joint_force(rb.ball, Vector3::from(*f));
         }

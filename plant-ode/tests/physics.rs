@@ -1,7 +1,7 @@
 //! Physics checks of the ODE world (release profile: `tests/run`).
 
 use controller::Pid;
-use plant_ode::{Plant, PlantConfig, Terrain};
+use plant_ode::{Ground, LOOKAHEAD_POINTS, Plank, Plant, PlantConfig, Terrain};
 
 const PAPER: [[f64; 2]; 3] = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]];
 
@@ -12,6 +12,7 @@ fn config(terrain: Terrain) -> PlantConfig {
         robot: Default::default(),
         payload: Default::default(),
         imu: Default::default(),
+        lookahead: Default::default(),
         physics: Default::default(),
         start: [0.0, 0.0, 0.0],
         initial_length: 0.125,
@@ -159,6 +160,8 @@ fn procedural() -> Terrain {
         flat_radius: 0.0,
         flat_blend: 1.0,
         flat_center: [0.0, 0.0],
+        direction_deg: 0.0,
+        direction_spread_deg: 180.0,
     }
 }
 
@@ -452,4 +455,152 @@ fn tempfile_dir(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("levelsim-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
+}
+
+/// Where robot `i`'s look-ahead rays land: `distances[k]` ahead of the chassis centre along
+/// its horizontal heading.
+fn ray_points(plant: &Plant, i: usize) -> [(f64, f64); LOOKAHEAD_POINTS] {
+    let pose = plant.robot_pose(i);
+    let x = pose.rotation * nalgebra::Vector3::x();
+    let h = nalgebra::Vector2::new(x.x, x.y).normalize();
+    let d = plant.config().lookahead.distances;
+    let c = pose.translation.vector;
+    std::array::from_fn(|k| (c.x + h.x * d[k], c.y + h.y * d[k]))
+}
+
+/// Largest twist `|h00 + h11 - h01 - h10| / 2` of a grid cell: how far a surface of two
+/// triangles per cell (ODE's heightfield) can lie from the bilinear one through the same
+/// samples, anywhere.
+fn grid_twist(g: &Ground) -> f64 {
+    let Ground::Grid(g) = g else { return 0.0 };
+    let mut m: f64 = 0.0;
+    for j in 0..g.ny - 1 {
+        for i in 0..g.nx - 1 {
+            let at = |a: usize, b: usize| g.h[b * g.nx + a];
+            m = m.max((at(i, j) + at(i + 1, j + 1) - at(i + 1, j) - at(i, j + 1)).abs() / 2.0);
+        }
+    }
+    m
+}
+
+/// Look-ahead rays read the ground: exactly on planes and planks, and on a heightfield within
+/// the grid's interpolation error of the terrain's own (bilinear) height; while the team drives,
+/// and reverses, every sample lands where the heading points.
+#[test]
+fn lookahead_rays_read_the_ground() {
+    let tilted = Terrain::Tilted {
+        roll_deg: 4.0,
+        pitch_deg: -6.0,
+    };
+    let planks = Terrain::Planks {
+        planks: vec![Plank {
+            x: 0.8,
+            y: 0.5,
+            z: 0.05,
+            length: 2.0,
+            width: 1.5,
+            pitch_deg: -5.0,
+            roll_deg: 0.0,
+        }],
+    };
+    for (name, terrain) in [
+        ("tilted", tilted),
+        ("planks", planks),
+        ("grid", procedural()),
+    ] {
+        let mut cfg = config(terrain);
+        cfg.lookahead.distances = [0.0, 0.2, 0.4, 0.6];
+        cfg.start = [0.0, 0.0, 30.0];
+        let mut plant = Plant::new(cfg, None).unwrap();
+        let tol = 1e-6 + grid_twist(plant.ground());
+        let mut worst: f64 = 0.0;
+        let mut pid = pids(3);
+        let dt = 0.02;
+        for step in 0..200 {
+            // forward at 30 deg, then backwards: the rays point along the travel direction
+            let (v, w) = if step < 100 { (0.1, 0.0) } else { (-0.08, 0.0) };
+            for (i, p) in pid.iter_mut().enumerate() {
+                let s = plant.robot(i);
+                let f = p.update(0.125, s.piston_length, s.piston_velocity, dt);
+                plant.set_inputs(i, f, v, w);
+            }
+            plant.step(dt).unwrap_or_else(|e| panic!("{name}: {e}"));
+            for i in 0..3 {
+                let s = plant.robot(i);
+                assert!(
+                    s.lookahead_ok,
+                    "{name}: robot {i} lost its sample at step {step}"
+                );
+                let mut pts = ray_points(&plant, i);
+                if v < 0.0 {
+                    // reversing: the rays look behind
+                    let c = plant.robot_pose(i).translation.vector;
+                    for p in &mut pts {
+                        *p = (2.0 * c.x - p.0, 2.0 * c.y - p.1);
+                    }
+                }
+                for (k, &(x, y)) in pts.iter().enumerate() {
+                    let e = (s.lookahead[k] - plant.ground().height(x, y)).abs();
+                    worst = worst.max(e);
+                }
+            }
+        }
+        eprintln!("{name}: largest ray error {worst:.2e} m (bound {tol:.2e} m)");
+        assert!(
+            worst <= tol,
+            "{name}: ray height off by {worst} m (bound {tol} m)"
+        );
+    }
+}
+
+/// Noise has the configured spread; dropout windows and a dropout probability clear
+/// `lookahead_ok` and hold the last heights; a plant without the sensor reports nothing.
+#[test]
+fn lookahead_noise_and_dropouts() {
+    let mut cfg = config(Terrain::Flat);
+    cfg.lookahead.noise = 0.01;
+    cfg.lookahead.dropout = vec![[0.5, 0.7]];
+    cfg.lookahead.dropout_probability = 0.2;
+    let mut plant = Plant::new(cfg.clone(), None).unwrap();
+    let (mut sum2, mut n, mut lost, mut in_window_ok) = (0.0, 0usize, 0usize, 0usize);
+    let mut pid = pids(3);
+    let dt = 0.02;
+    for step in 0..500 {
+        let before: Vec<_> = (0..3).map(|i| plant.robot(i).lookahead).collect();
+        for (i, p) in pid.iter_mut().enumerate() {
+            let s = plant.robot(i);
+            let f = p.update(0.125, s.piston_length, s.piston_velocity, dt);
+            plant.set_inputs(i, f, 0.0, 0.0);
+        }
+        plant.step(dt).unwrap();
+        // the sample is taken at the step's last physics step, at the plant's time
+        let t = plant.time();
+        for (i, b) in before.iter().enumerate() {
+            let s = plant.robot(i);
+            if s.lookahead_ok {
+                if (0.5..0.7).contains(&t) {
+                    in_window_ok += 1;
+                }
+                for h in s.lookahead {
+                    sum2 += h * h;
+                    n += 1;
+                }
+            } else {
+                lost += 1;
+                assert_eq!(
+                    &s.lookahead, b,
+                    "a lost sample holds the last heights (step {step})"
+                );
+            }
+        }
+    }
+    let sd = (sum2 / n as f64).sqrt();
+    eprintln!("noise sd {sd:.4} m over {n} heights, {lost} of 1500 samples lost");
+    assert!((0.009..0.011).contains(&sd), "noise sd {sd}");
+    // 20 % of 1500, plus the window's 10 samples per robot
+    assert!((230..=370).contains(&lost), "{lost} samples lost");
+    assert_eq!(in_window_ok, 0, "a sample inside a dropout window");
+    cfg.lookahead.enabled = false;
+    let plant = Plant::new(cfg, None).unwrap();
+    assert!(!plant.robot(0).lookahead_ok);
 }

@@ -8,11 +8,14 @@ use modeldescription::VarType;
 use std::sync::{Arc, mpsc};
 use std::time::Duration;
 
+/// Number of exchanged inputs.
+const N_IN: usize = payload_leveler::INPUTS.len();
+
 /// Value references of the exchanged PayloadLeveler variables, resolved by name once.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct LevelerVrs {
     /// `payload_leveler::INPUTS`.
-    pub inputs: [u32; 6],
+    pub inputs: [u32; N_IN],
     /// `payload_leveler::REAL_OUTPUTS`.
     pub reals: [u32; 2],
     /// `payload_leveler::BOOLEAN_OUTPUTS`.
@@ -22,7 +25,7 @@ pub(crate) struct LevelerVrs {
 impl LevelerVrs {
     pub(crate) fn resolve(vr: impl Fn(&str, VarType) -> Result<u32, Error>) -> Result<Self, Error> {
         let mut v = Self {
-            inputs: [0; 6],
+            inputs: [0; N_IN],
             reals: [0; 2],
             flags: [0; 2],
         };
@@ -52,7 +55,7 @@ enum Backend {
     /// On a thread of its own, each step under a watchdog (an FMU from elsewhere): a step
     /// that does not return within `timeout` stops the run; the hung thread is abandoned.
     Watched {
-        to: mpsc::Sender<(f64, f64, [f64; 6])>,
+        to: mpsc::Sender<(f64, f64, [f64; N_IN])>,
         from: mpsc::Receiver<Result<[f64; 4], String>>,
         timeout: Duration,
         hung: bool,
@@ -69,7 +72,7 @@ struct Stepper {
 }
 
 impl Stepper {
-    fn step(&mut self, inputs: &[f64; 6]) -> Result<[f64; 4], Error> {
+    fn step(&mut self, inputs: &[f64; N_IN]) -> Result<[f64; 4], Error> {
         let (t, h) = (self.t, self.h);
         self.inst.set_real(&self.vr.inputs, inputs)?;
         if !self.inst.do_step(t, h)? {
@@ -122,7 +125,7 @@ impl FmuLeveler {
         let backend = match timeout {
             None => Backend::Direct(Box::new(stepper)),
             Some(timeout) => {
-                let (to, rx) = mpsc::channel::<(f64, f64, [f64; 6])>();
+                let (to, rx) = mpsc::channel::<(f64, f64, [f64; N_IN])>();
                 let (tx, from) = mpsc::channel();
                 std::thread::Builder::new()
                     .name(format!("fmu-{name}"))
@@ -158,7 +161,7 @@ impl Block for FmuLeveler {
         &mut self.ports
     }
     fn step(&mut self, t: f64, h: f64) -> Result<Status, Error> {
-        let mut inputs = [0.0; 6];
+        let mut inputs = [0.0; N_IN];
         inputs.copy_from_slice(&self.ports.inputs);
         let out = match &mut self.backend {
             Backend::Direct(s) => {

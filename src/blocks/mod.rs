@@ -122,6 +122,8 @@ impl PlantOutputs {
                 ball_x: b[robot_out::BALL_X],
                 ball_y: b[robot_out::BALL_Y],
                 plate_slide: b[robot_out::PLATE_SLIDE],
+                lookahead: std::array::from_fn(|k| b[robot_out::LOOKAHEAD + k]),
+                lookahead_ok: b[robot_out::LOOKAHEAD_OK] != 0.0,
             };
         }
     }
@@ -142,6 +144,14 @@ pub struct MotionOutputs {
     pub planned_speed: f64,
     /// Largest distance of a robot from its slot on the estimated payload [m].
     pub formation_error_m: f64,
+    /// Preview: roll and pitch rate the ground ahead is about to cause [rad/s].
+    pub preview_rate: (f64, f64),
+    /// Every look-ahead sample good (the preview is on).
+    pub preview_ok: bool,
+    /// The governor's speed cap [m/s].
+    pub governor_speed: f64,
+    /// What the governor limits: 0 nothing, 1 a piston's rate, 2 the stroke ahead.
+    pub governor_limit: u8,
     /// The team reached the route's end.
     pub done: bool,
     /// The team is told to drive.
@@ -163,6 +173,10 @@ impl MotionOutputs {
         self.speed = b[t::SPEED];
         self.planned_speed = b[t::PLANNED_SPEED];
         self.formation_error_m = b[t::FORMATION_ERROR];
+        self.preview_rate = (b[t::PREVIEW_ROLL_RATE], b[t::PREVIEW_PITCH_RATE]);
+        self.preview_ok = b[t::PREVIEW_OK] != 0.0;
+        self.governor_speed = b[t::GOVERNOR_SPEED];
+        self.governor_limit = b[t::GOVERNOR_LIMIT] as u8;
         self.done = b[t::DONE] != 0.0;
         self.driving = b[t::DRIVING] != 0.0;
     }

@@ -9,7 +9,7 @@ use crate::Error;
 use fmi2_import::{Fmu, Instance};
 use modeldescription::VarType;
 use std::sync::Arc;
-use team_motion::{INPUTS, OUTPUTS, TEAM_OUTPUTS};
+use team_motion::{INPUTS, OUTPUTS, TEAM_OUTPUTS, team_out};
 
 /// TeamMotion.fmu.
 pub struct FmuMotion {
@@ -42,7 +42,7 @@ impl FmuMotion {
         for i in 1..=n {
             for k in INPUTS {
                 let name = transport_plant::robot_var(i, k);
-                if k == "leveling_active" {
+                if k == INPUTS[team_motion::input::ACTIVE] {
                     vr_bool_in.push(vr(&name, VarType::Boolean)?);
                 } else {
                     vr_real_in.push(vr(&name, VarType::Real)?);
@@ -55,12 +55,12 @@ impl FmuMotion {
                 output_names.push(name);
             }
         }
-        for (name, _, _) in &TEAM_OUTPUTS[..5] {
+        for (name, _, _) in &TEAM_OUTPUTS[..team_out::REALS] {
             vr_real_out.push(vr(name, VarType::Real)?);
         }
         let vr_bool_out = vec![
-            vr(TEAM_OUTPUTS[5].0, VarType::Boolean)?,
-            vr(TEAM_OUTPUTS[6].0, VarType::Boolean)?,
+            vr(TEAM_OUTPUTS[team_out::DONE].0, VarType::Boolean)?,
+            vr(TEAM_OUTPUTS[team_out::DRIVING].0, VarType::Boolean)?,
         ];
         output_names.extend(TEAM_OUTPUTS.iter().map(|o| o.0.to_string()));
         let mut b = Self {

@@ -53,6 +53,14 @@ pub fn leveler_parameters(s: &Scenario, i: usize) -> (Vec<(&'static str, f64)>, 
             ("update_period", 1.0 / s.plant.imu.rate),
             ("startup_rate", c.startup_rate),
             ("max_tilt_error", max_err),
+            (
+                "preview_gain",
+                if c.leveling && c.preview && s.plant.lookahead.enabled {
+                    1.0
+                } else {
+                    0.0
+                },
+            ),
         ],
         mode,
     )

@@ -46,6 +46,15 @@ pub fn csv_header(n: usize) -> String {
     }
     h.push("payload_yaw_deg".into());
     h.push("route_progress_m".into());
+    for k in [
+        "preview_ok",
+        "preview_roll_rate_dps",
+        "preview_pitch_rate_dps",
+        "governor_speed_mps",
+        "governor_limit",
+    ] {
+        h.push(k.into());
+    }
     h.join(",")
 }
 
@@ -99,7 +108,17 @@ pub fn csv_row(r: &Row<'_>) -> String {
             rb.plate_slide
         );
     }
-    let _ = write!(s, ",{},{}", d(r.plant.payload_rpy.2), r.motion.progress_m);
+    let m = &r.motion;
+    let _ = write!(s, ",{},{}", d(r.plant.payload_rpy.2), m.progress_m);
+    let _ = write!(
+        s,
+        ",{},{},{},{},{}",
+        m.preview_ok as u8,
+        d(m.preview_rate.0),
+        d(m.preview_rate.1),
+        m.governor_speed,
+        m.governor_limit
+    );
     s
 }
 

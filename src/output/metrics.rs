@@ -54,6 +54,15 @@ pub struct Metrics {
     pub coupling_force_max_n: Option<f64>,
     /// Largest distance of a robot from its slot on the estimated payload after start-up [m].
     pub formation_error_max_m: Option<f64>,
+    /// Time after start-up while the team drove with the look-ahead's preview missing (a
+    /// dropout, a ray that hit nothing, the sensor removed): the levelers ran on feedback
+    /// alone [s]; null for a scenario without a route.
+    #[serde(default)]
+    pub preview_fallback_s: Option<f64>,
+    /// Time while the team drove with the speed governor holding it below the route's speed
+    /// (a piston's rate, or the stroke ahead) [s]; null for a scenario without a route.
+    #[serde(default)]
+    pub governor_limited_s: Option<f64>,
     /// Why the run stopped early, if it did.
     pub fault: Option<String>,
 }
@@ -135,6 +144,8 @@ pub struct MetricsAccumulator {
     progress_start: f64,
     progress_end: f64,
     planned_integral: f64,
+    preview_fallback_s: f64,
+    governor_limited_s: f64,
 }
 
 impl MetricsAccumulator {
@@ -168,6 +179,8 @@ impl MetricsAccumulator {
             progress_start: 0.0,
             progress_end: 0.0,
             planned_integral: 0.0,
+            preview_fallback_s: 0.0,
+            governor_limited_s: 0.0,
         }
     }
 
@@ -219,6 +232,12 @@ impl MetricsAccumulator {
             }
             self.planned_integral += m.planned_speed * self.h;
             self.progress_end = m.progress_m;
+            if !m.preview_ok {
+                self.preview_fallback_s += self.h;
+            }
+            if m.governor_limit != 0 {
+                self.governor_limited_s += self.h;
+            }
         }
         if m.done && self.goal_time.is_none() {
             self.goal_time = Some(row.time - self.h);
@@ -265,6 +284,8 @@ impl MetricsAccumulator {
             coupling_force_p95_n: self.coupling.quantile(0.95),
             coupling_force_max_n: self.coupling.max(),
             formation_error_max_m: self.formation_max,
+            preview_fallback_s: self.drives.then_some(self.preview_fallback_s),
+            governor_limited_s: self.drives.then_some(self.governor_limited_s),
             fault,
         }
     }
@@ -309,6 +330,12 @@ pub fn summary(m: &Metrics) -> String {
             opt(m.coupling_force_p95_n, " N"),
             opt(m.coupling_force_max_n, " N")
         ));
+        if let Some(x) = m.governor_limited_s.filter(|x| *x > 0.0) {
+            s.push_str(&format!("; governor limited {x:.1} s"));
+        }
+        if let Some(x) = m.preview_fallback_s.filter(|x| *x > 0.0) {
+            s.push_str(&format!("; preview missing (feedback only) {x:.1} s"));
+        }
     }
     if let Some(f) = &m.fault {
         s.push_str(&format!("; STOPPED: {f}"));

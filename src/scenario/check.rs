@@ -127,6 +127,7 @@ impl Scenario {
             3.2,
             "rad (negative: from the piston speed)",
         )?;
+        r("controller.preview_lead", c.preview_lead, 0.0, 10.0, "s")?;
         r(
             "controller.target_roll_deg",
             c.target_roll_deg,
@@ -158,6 +159,7 @@ impl Scenario {
         r("path.heading_gain", p.heading_gain, 0.0, 100.0, "1/s")?;
         r("path.goal_tolerance", p.goal_tolerance, 1e-3, 10.0, "m")?;
         r("path.stall_s", p.stall_s, 0.1, 1e6, "s")?;
+        r("path.governor_margin", p.governor_margin, 0.01, 1.0, "")?;
         for (k, l) in p.legs.iter().enumerate() {
             let f = |name: &str| format!("path.legs[{k}].{name}");
             if let Some(x) = l.line {

@@ -10,7 +10,8 @@
 use super::{BUILTIN, ControllerImpl, ControllerSpec, Exchange, PathSpec, PlantImpl, Scenario};
 use crate::Error;
 use plant_ode::{
-    FaultSpec, ImuSpec, Limits, PayloadSpec, PhysicsSpec, PlantConfig, RobotSpec, Terrain,
+    FaultSpec, ImuSpec, Limits, LookaheadSpec, PayloadSpec, PhysicsSpec, PlantConfig, RobotSpec,
+    Terrain,
 };
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -42,6 +43,8 @@ pub struct File {
     #[serde(default)]
     imu: ImuSpec,
     #[serde(default)]
+    lookahead: LookaheadSpec,
+    #[serde(default)]
     physics: PhysicsSpec,
     #[serde(default)]
     start: [f64; 3],
@@ -66,6 +69,7 @@ pub struct File {
 struct SubSeeds {
     imu: bool,
     physics: bool,
+    lookahead: bool,
 }
 
 impl SubSeeds {
@@ -79,6 +83,7 @@ impl SubSeeds {
         Self {
             imu: has("imu"),
             physics: has("physics"),
+            lookahead: has("lookahead"),
         }
     }
 }
@@ -105,6 +110,7 @@ impl File {
             robot,
             payload,
             mut imu,
+            mut lookahead,
             mut physics,
             start,
             initial_length,
@@ -121,6 +127,9 @@ impl File {
         if !seeds.imu {
             imu.seed = derived_imu_seed(seed);
         }
+        if !seeds.lookahead {
+            lookahead.seed = derived_imu_seed(seed) ^ 0x4c41;
+        }
         Scenario {
             name,
             description,
@@ -136,6 +145,7 @@ impl File {
                 robot,
                 payload,
                 imu,
+                lookahead,
                 physics,
                 start,
                 initial_length,

@@ -34,6 +34,15 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "rough-uncontrolled",
         include_str!("../../scenarios/rough-uncontrolled.toml"),
     ),
+    ("rugged", include_str!("../../scenarios/rugged.toml")),
+    (
+        "rugged-feedback",
+        include_str!("../../scenarios/rugged-feedback.toml"),
+    ),
+    (
+        "rugged-uncontrolled",
+        include_str!("../../scenarios/rugged-uncontrolled.toml"),
+    ),
     ("s-bend", include_str!("../../scenarios/s-bend.toml")),
     (
         "s-bend-uncontrolled",
@@ -167,6 +176,11 @@ pub struct ControllerSpec {
     /// Largest tilt error per update [rad]; negative: piston speed * IMU period / (gain *
     /// largest lever arm), so targets never outrun the pistons; 0: no limit.
     pub max_tilt_error: f64,
+    /// Preview feed-forward from the look-ahead sensor ([`controller::preview`]); with it off
+    /// (or the sensor removed) the levelers run on feedback alone.
+    pub preview: bool,
+    /// How far ahead in time the preview reads the ground [s] (the piston's tracking lag).
+    pub preview_lead: f64,
     /// Desired payload roll [deg].
     pub target_roll_deg: f64,
     /// Desired payload pitch [deg].
@@ -189,6 +203,8 @@ impl Default for ControllerSpec {
             mean_length: 0.125,
             centroid: true,
             max_tilt_error: -1.0,
+            preview: true,
+            preview_lead: 0.5,
             target_roll_deg: 0.0,
             target_pitch_deg: 0.0,
         }
@@ -324,6 +340,9 @@ impl Scenario {
     pub fn make_uncontrolled(&mut self) {
         self.name = format!("{}-uncontrolled", self.name);
         self.controller.leveling = false;
+        // the baseline drives as the paper's team did: no preview, no governor
+        self.controller.preview = false;
+        self.path.governor = false;
         // Paper mode with gain 0: the target stays at the mean length (measured mode with gain
         // 0 would follow the piston wherever the load pushes it).
         self.controller.mode = Mode::Paper;
@@ -348,6 +367,9 @@ impl Scenario {
             start: self.plant.start,
             track: rb.track * rb.track_factor,
             settle: self.settle,
+            lookahead: self.plant.lookahead.distances,
+            preview_lead: self.controller.preview_lead,
+            piston: [rb.piston_max_speed, rb.stroke],
         }
     }
 

@@ -35,6 +35,10 @@ pub mod names {
     pub const TARGET_ROLL: &str = "target_roll";
     /// Input: desired payload pitch [rad].
     pub const TARGET_PITCH: &str = "target_pitch";
+    /// Input: the roll rate the ground ahead is about to cause [rad/s] (the preview; 0 = none).
+    pub const PREVIEW_ROLL_RATE: &str = "preview_roll_rate";
+    /// Input: the pitch rate the ground ahead is about to cause [rad/s].
+    pub const PREVIEW_PITCH_RATE: &str = "preview_pitch_rate";
     /// Output: piston force [N].
     pub const PISTON_FORCE: &str = "piston_force";
     /// Output: piston length target [m].
@@ -46,13 +50,15 @@ pub mod names {
 }
 
 /// The exchanged inputs, in the order the master's blocks hold them (all Real).
-pub const INPUTS: [&str; 6] = [
+pub const INPUTS: [&str; 8] = [
     names::PAYLOAD_ROLL,
     names::PAYLOAD_PITCH,
     names::PISTON_LENGTH,
     names::PISTON_VELOCITY,
     names::TARGET_ROLL,
     names::TARGET_PITCH,
+    names::PREVIEW_ROLL_RATE,
+    names::PREVIEW_PITCH_RATE,
 ];
 /// The exchanged Real outputs, in order.
 pub const REAL_OUTPUTS: [&str; 2] = [names::PISTON_FORCE, names::PISTON_TARGET];
@@ -78,6 +84,7 @@ struct Vars {
     startup_rate: RealVar,
     startup_tolerance: RealVar,
     max_tilt_error: RealVar,
+    preview_gain: RealVar,
     mode: IntegerVar,
     payload_roll: RealVar,
     payload_pitch: RealVar,
@@ -85,6 +92,8 @@ struct Vars {
     piston_velocity: RealVar,
     target_roll: RealVar,
     target_pitch: RealVar,
+    preview_roll_rate: RealVar,
+    preview_pitch_rate: RealVar,
     piston_force: RealVar,
     piston_target: RealVar,
     saturated: BooleanVar,
@@ -115,6 +124,7 @@ fn build(t: &mut VarTable) -> Result<Vars, Error> {
         startup_rate: t.real("startup_rate", p, d.startup_rate, Some("m/s"), (Some(1e-9), None), "Speed of the start-up ramp of the target to mean_length")?,
         startup_tolerance: t.real("startup_tolerance", p, d.startup_tolerance, Some("m"), (Some(0.0), None), "Leveling starts when |length - mean_length| is below this")?,
         max_tilt_error: t.real("max_tilt_error", p, 0.0, Some("rad"), (Some(0.0), None), "Largest tilt error fed to the law per update (the error vector is scaled; 0 = no limit); piston speed * update_period / (gain * largest lever arm) keeps targets within the pistons' reach")?,
+        preview_gain: t.real("preview_gain", p, d.preview_gain, None, pos, "Gain on the preview feed-forward [1]: every update adds preview_gain * update_period * (preview_pitch_rate (robot_x - centroid_x) - preview_roll_rate (robot_y - centroid_y)); 0 turns it off")?,
         mode: t.integer("mode", p, 0, (Some(0), Some(1)), "0: paper (L = L_prev + dL), 1: measured (L = L_measured + dL)")?,
         payload_roll: t.real(names::PAYLOAD_ROLL, Spec::INPUT, 0.0, Some("rad"), free, "Payload roll from the IMU (REP-103, about x, ZYX)")?,
         payload_pitch: t.real(names::PAYLOAD_PITCH, Spec::INPUT, 0.0, Some("rad"), free, "Payload pitch from the IMU (REP-103, about y, ZYX)")?,
@@ -122,6 +132,8 @@ fn build(t: &mut VarTable) -> Result<Vars, Error> {
         piston_velocity: t.real(names::PISTON_VELOCITY, Spec::INPUT, 0.0, Some("m/s"), free, "Measured piston velocity, positive extending")?,
         target_roll: t.real(names::TARGET_ROLL, Spec::INPUT, 0.0, Some("rad"), free, "Desired payload roll")?,
         target_pitch: t.real(names::TARGET_PITCH, Spec::INPUT, 0.0, Some("rad"), free, "Desired payload pitch")?,
+        preview_roll_rate: t.real(names::PREVIEW_ROLL_RATE, Spec::INPUT, 0.0, Some("rad/s"), free, "Preview: the payload roll rate the ground ahead is about to cause (from a look-ahead sensor; 0 = none, the feedback law alone)")?,
+        preview_pitch_rate: t.real(names::PREVIEW_PITCH_RATE, Spec::INPUT, 0.0, Some("rad/s"), free, "Preview: the payload pitch rate the ground ahead is about to cause")?,
         piston_force: t.real(names::PISTON_FORCE, Spec::OUTPUT, 0.0, Some("N"), free, "Force to apply to the piston, positive extends it")?,
         piston_target: t.real(names::PISTON_TARGET, Spec::OUTPUT, 0.0, Some("m"), free, "Current piston length target")?,
         saturated: t.boolean(names::SATURATED, Spec::OUTPUT_DISCRETE, false, "The last target had to be clamped to [0, stroke]: the tilt is outside this robot's reach")?,
@@ -162,6 +174,7 @@ impl PayloadLeveler {
             startup_rate: s.real(v.startup_rate),
             startup_tolerance: s.real(v.startup_tolerance),
             max_error: s.real(v.max_tilt_error),
+            preview_gain: s.real(v.preview_gain),
         };
         if !(0.0..=self.cfg.stroke).contains(&self.cfg.mean_length) {
             return Err(ModelError::Error(format!(
@@ -253,6 +266,8 @@ impl Model for PayloadLeveler {
             target_roll: s.real(v.target_roll),
             target_pitch: s.real(v.target_pitch),
             piston_length: s.real(v.piston_length),
+            preview_roll_rate: s.real(v.preview_roll_rate),
+            preview_pitch_rate: s.real(v.preview_pitch_rate),
         };
         let was = self.leveler.phase;
         let target = self.leveler.step(&self.cfg, t, h, &input);
@@ -287,6 +302,7 @@ impl Model for PayloadLeveler {
             c.startup_rate,
             c.startup_tolerance,
             c.max_error,
+            c.preview_gain,
         ] {
             w.f64(x);
         }
@@ -310,7 +326,7 @@ impl Model for PayloadLeveler {
     }
 
     fn restore(&mut self, r: &mut Reader<'_>) -> Result<(), Error> {
-        let mut f = [0.0; 11];
+        let mut f = [0.0; 12];
         for x in &mut f {
             *x = r.f64()?;
         }
@@ -329,6 +345,7 @@ impl Model for PayloadLeveler {
             startup_rate: f[8],
             startup_tolerance: f[9],
             max_error: f[10],
+            preview_gain: f[11],
         };
         self.leveler.target = r.f64()?;
         self.leveler.phase = match r.u64()? {
@@ -417,6 +434,7 @@ mod tests {
             startup_rate: 0.02,
             startup_tolerance: 0.003,
             max_error: 0.004,
+            preview_gain: 0.5,
         };
         a.leveler = Leveler {
             target: 0.11,
@@ -472,6 +490,7 @@ mod tests {
                 c.startup_rate,
                 c.startup_tolerance,
                 c.max_error,
+                c.preview_gain,
             ]
             .map(f64::to_bits)
         };

@@ -7,7 +7,7 @@
 //! the outputs from then on (a sampled controller): a master that exchanges after every step
 //! (Jacobi, as fmpy and libcosim do) hands them to the plant for `[t + h, t + 2h]`.
 
-use crate::{INPUTS, MotionConfig, MotionLaw, OUTPUTS, TEAM_OUTPUTS, TeamMotion};
+use crate::{INPUTS, MotionConfig, MotionLaw, OUTPUTS, TEAM_OUTPUTS, TeamMotion, input, team_out};
 use fmu::bytes::{Reader, Writer};
 use fmu::{
     BooleanVar, Error, IntegerVar, Log, Model, ModelError, ModelMeta, RealVar, Spec, StepOutcome,
@@ -24,22 +24,27 @@ struct Vars {
     heading_gain: RealVar,
     settle: RealVar,
     law: IntegerVar,
-    /// Per robot: the Real inputs of [`INPUTS`] (all but `leveling_active`).
-    inputs: Vec<[RealVar; 7]>,
+    /// Per robot: the Real inputs of [`INPUTS`] (all but the last, `leveling_active`).
+    inputs: Vec<[RealVar; input::ACTIVE]>,
     /// Per robot: `leveling_active`.
     active: Vec<BooleanVar>,
     /// Per robot: `v`, `omega`.
     outputs: Vec<[RealVar; 2]>,
-    /// The Real team outputs (the first five of [`TEAM_OUTPUTS`]).
-    team: [RealVar; 5],
+    /// The Real team outputs (the first [`team_out::REALS`] of [`TEAM_OUTPUTS`]).
+    team: [RealVar; team_out::REALS],
     /// `route_done`, `route_driving`.
     flags: [BooleanVar; 2],
 }
 
-const INPUT_DOCS: [(&str, &str); 7] = [
+const INPUT_DOCS: [(&str, &str); input::ACTIVE] = [
     ("m", "Chassis x, world frame (from the plant)"),
     ("m", "Chassis y, world frame"),
     ("rad", "Chassis yaw"),
+    (
+        "m/s",
+        "Chassis velocity x, world frame (the preview's speed)",
+    ),
+    ("m/s", "Chassis velocity y, world frame"),
     (
         "m",
         "Ball joint x, world frame (where the plate holds the payload)",
@@ -52,6 +57,18 @@ const INPUT_DOCS: [(&str, &str); 7] = [
     (
         "N",
         "Horizontal force this robot's plate pushes the payload with, y, world frame",
+    ),
+    ("m", "Piston length (the governor's stroke check)"),
+    (
+        "m",
+        "Look-ahead: ground height (world z) at distances[0] ahead (the plant's robot[i].lookahead_h1)",
+    ),
+    ("m", "Look-ahead: ground height at distances[1] ahead"),
+    ("m", "Look-ahead: ground height at distances[2] ahead"),
+    ("m", "Look-ahead: ground height at distances[3] ahead"),
+    (
+        "1",
+        "Look-ahead sample good (1) or missing (0: preview off, the governor holds its cap)",
     ),
 ];
 
@@ -105,7 +122,7 @@ fn build(t: &mut VarTable, c: &MotionConfig) -> Result<Vars, Error> {
     let mut active = Vec::with_capacity(n);
     let mut outputs = Vec::with_capacity(n);
     for i in 1..=n {
-        let mut ins = [RealVar(0); 7];
+        let mut ins = [RealVar(0); input::ACTIVE];
         for (k, (unit, doc)) in INPUT_DOCS.iter().enumerate() {
             ins[k] = t.real(
                 &format!("robot[{i}].{}", INPUTS[k]),
@@ -118,7 +135,7 @@ fn build(t: &mut VarTable, c: &MotionConfig) -> Result<Vars, Error> {
         }
         inputs.push(ins);
         active.push(t.boolean(
-            &format!("robot[{i}].{}", INPUTS[7]),
+            &format!("robot[{i}].{}", INPUTS[input::ACTIVE]),
             Spec::INPUT_DISCRETE,
             false,
             "This robot's leveler finished start-up",
@@ -142,24 +159,19 @@ fn build(t: &mut VarTable, c: &MotionConfig) -> Result<Vars, Error> {
             )?,
         ]);
     }
-    let mut team = [RealVar(0); 5];
-    for (k, (name, unit, doc)) in TEAM_OUTPUTS[..5].iter().enumerate() {
+    let mut team = [RealVar(0); team_out::REALS];
+    for (k, (name, unit, doc)) in TEAM_OUTPUTS[..team_out::REALS].iter().enumerate() {
         team[k] = t.real(name, Spec::OUTPUT, 0.0, Some(unit), (None, None), doc)?;
     }
-    let flags = [
+    let flag = |t: &mut VarTable, k: usize| {
         t.boolean(
-            TEAM_OUTPUTS[5].0,
+            TEAM_OUTPUTS[k].0,
             Spec::OUTPUT_DISCRETE,
             false,
-            TEAM_OUTPUTS[5].2,
-        )?,
-        t.boolean(
-            TEAM_OUTPUTS[6].0,
-            Spec::OUTPUT_DISCRETE,
-            false,
-            TEAM_OUTPUTS[6].2,
-        )?,
-    ];
+            TEAM_OUTPUTS[k].2,
+        )
+    };
+    let flags = [flag(t, team_out::DONE)?, flag(t, team_out::DRIVING)?];
     Ok(Vars {
         speed,
         formation_gain,
@@ -210,8 +222,8 @@ impl TeamMotionFmu {
         for (v, x) in self.v.team.iter().zip(team) {
             s.set_real(*v, *x);
         }
-        s.set_boolean(self.v.flags[0], team[5] != 0.0);
-        s.set_boolean(self.v.flags[1], team[6] != 0.0);
+        s.set_boolean(self.v.flags[0], team[team_out::DONE] != 0.0);
+        s.set_boolean(self.v.flags[1], team[team_out::DRIVING] != 0.0);
     }
 
     fn configured(&self, s: &Store) -> Result<MotionConfig, ModelError> {
@@ -302,7 +314,7 @@ impl Model for TeamMotionFmu {
             for (slot, var) in u.iter_mut().zip(vars) {
                 *slot = s.real(*var);
             }
-            u[7] = if s.boolean(*act) { 1.0 } else { 0.0 };
+            u[input::ACTIVE] = if s.boolean(*act) { 1.0 } else { 0.0 };
         }
         let stop = model.step(t, h, &self.inputs, &mut self.outputs);
         self.write_outputs(s);
@@ -332,7 +344,7 @@ impl Model for TeamMotionFmu {
             return Ok(());
         }
         let n = r.u64()? as usize;
-        if n > 7 + 3 + self.v.inputs.len() {
+        if n > 16 + self.v.inputs.len() {
             return Err(Error::State(format!(
                 "{n} state numbers for {} robots",
                 self.v.inputs.len()

@@ -22,22 +22,54 @@ use serde::{Deserialize, Serialize};
 pub mod fmu_model;
 pub use fmu_model::TeamMotionFmu;
 
-/// Per-robot input ports `robot[i].<name>`, in order.
-pub const INPUTS: [&str; 8] = [
+/// Per-robot input ports `robot[i].<name>`, in order (all Real but the last, Boolean
+/// `leveling_active`; the look-ahead names are the plant's outputs).
+pub const INPUTS: [&str; 16] = [
     "x",
     "y",
     "yaw",
+    "vx",
+    "vy",
     "ball_x",
     "ball_y",
     "coupling_fx",
     "coupling_fy",
+    "piston_length",
+    "lookahead_h1",
+    "lookahead_h2",
+    "lookahead_h3",
+    "lookahead_h4",
+    "lookahead_ok",
     "leveling_active",
 ];
+
+/// Positions in one robot's block of [`INPUTS`].
+pub mod input {
+    /// Chassis yaw [rad].
+    pub const YAW: usize = 2;
+    /// Chassis velocity x [m/s], world frame (y follows).
+    pub const VX: usize = 3;
+    /// Ball joint x [m], world frame (y follows).
+    pub const BALL_X: usize = 5;
+    /// Coupling force x [N], world frame (y follows).
+    pub const COUPLING_FX: usize = 7;
+    /// Piston length [m].
+    pub const PISTON_LENGTH: usize = 9;
+    /// First look-ahead height [m] ([`LOOKAHEAD`] of them).
+    pub const LOOKAHEAD_H: usize = 10;
+    /// Look-ahead sample good (0/1).
+    pub const LOOKAHEAD_OK: usize = 14;
+    /// Leveler start-up done (0/1; the one Boolean, last).
+    pub const ACTIVE: usize = 15;
+    /// Look-ahead heights per robot.
+    pub const LOOKAHEAD: usize = 4;
+}
 /// Per-robot output ports `robot[i].<name>`, in order.
 pub const OUTPUTS: [&str; 2] = ["v", "omega"];
 
-/// Team outputs after the robots': name, unit, description.
-pub const TEAM_OUTPUTS: [(&str, &str, &str); 7] = [
+/// Team outputs after the robots': name, unit, description. All Real but the last two
+/// (Boolean in TeamMotion.fmu).
+pub const TEAM_OUTPUTS: [(&str, &str, &str); 12] = [
     (
         "route_progress",
         "m",
@@ -58,6 +90,31 @@ pub const TEAM_OUTPUTS: [(&str, &str, &str); 7] = [
         "formation_error",
         "m",
         "Largest distance of a robot from its slot on the estimated payload",
+    ),
+    (
+        "preview_roll_rate",
+        "rad/s",
+        "Preview: the payload roll rate the ground ahead is about to cause (look-ahead, read preview_lead ahead); 0 while preview_ok is 0",
+    ),
+    (
+        "preview_pitch_rate",
+        "rad/s",
+        "Preview: the payload pitch rate the ground ahead is about to cause",
+    ),
+    (
+        "preview_ok",
+        "1",
+        "1 while every robot's look-ahead sample is good; 0: the levelers run on feedback alone",
+    ),
+    (
+        "governor_speed",
+        "m/s",
+        "The speed governor's cap (the route speed when nothing limits it)",
+    ),
+    (
+        "governor_limit",
+        "1",
+        "What the governor limits: 0 nothing, 1 a piston's rate, 2 a piston's stroke ahead",
     ),
     (
         "route_done",
@@ -83,10 +140,22 @@ pub mod team_out {
     pub const PLANNED_SPEED: usize = 3;
     /// Formation error [m].
     pub const FORMATION_ERROR: usize = 4;
+    /// Preview roll rate [rad/s].
+    pub const PREVIEW_ROLL_RATE: usize = 5;
+    /// Preview pitch rate [rad/s].
+    pub const PREVIEW_PITCH_RATE: usize = 6;
+    /// Preview good (0/1).
+    pub const PREVIEW_OK: usize = 7;
+    /// Governor cap [m/s].
+    pub const GOVERNOR_SPEED: usize = 8;
+    /// Governor limit (0 none, 1 rate, 2 stroke).
+    pub const GOVERNOR_LIMIT: usize = 9;
     /// Done (0/1).
-    pub const DONE: usize = 5;
+    pub const DONE: usize = 10;
     /// Driving (0/1).
-    pub const DRIVING: usize = 6;
+    pub const DRIVING: usize = 11;
+    /// The Real team outputs come first: this many.
+    pub const REALS: usize = 10;
 }
 
 /// How the team drives.
@@ -162,6 +231,12 @@ pub struct PathSpec {
     pub goal_tolerance: f64,
     /// The run stops `stalled` after this long without 2 cm of progress while driving [s].
     pub stall_s: f64,
+    /// Speed governor ([`controller::preview`]): from the look-ahead, cap the speed where a
+    /// piston would need more than `governor_margin` of its top speed, and slow down and stop
+    /// before ground that needs more stroke than the pistons have.
+    pub governor: bool,
+    /// Fraction of the piston's top speed the ground may ask for [1].
+    pub governor_margin: f64,
 }
 
 impl Default for PathSpec {
@@ -182,6 +257,8 @@ impl Default for PathSpec {
             compliance: 2e-3,
             goal_tolerance: 0.05,
             stall_s: 15.0,
+            governor: true,
+            governor_margin: 0.6,
         }
     }
 }
@@ -208,6 +285,25 @@ pub struct MotionConfig {
     pub track: f64,
     /// Seconds after start-up before the team moves.
     pub settle: f64,
+    /// The plant's look-ahead: ray distances ahead of each chassis [m] (`lookahead.distances`).
+    #[serde(default = "default_lookahead")]
+    pub lookahead: [f64; input::LOOKAHEAD],
+    /// How far ahead in time the preview reads the ground [s] (the piston's lag).
+    #[serde(default = "default_lead")]
+    pub preview_lead: f64,
+    /// Piston top speed [m/s] and stroke [m] (what the governor protects).
+    #[serde(default = "default_piston")]
+    pub piston: [f64; 2],
+}
+
+fn default_lookahead() -> [f64; input::LOOKAHEAD] {
+    [0.0, 0.15, 0.3, 0.45]
+}
+fn default_lead() -> f64 {
+    0.5
+}
+fn default_piston() -> [f64; 2] {
+    [0.03, 0.25]
 }
 
 impl MotionConfig {
@@ -278,6 +374,13 @@ impl MotionConfig {
     }
 }
 
+/// What the governor did, for the stop message.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Governed {
+    cap: f64,
+    limit: controller::Limit,
+}
+
 /// The model's state.
 #[derive(Debug, Clone)]
 pub struct TeamMotion {
@@ -290,6 +393,16 @@ pub struct TeamMotion {
     poses: Vec<Pose>,
     forces: Vec<Vector2<f64>>,
     cmds: Vec<(f64, f64)>,
+    /// The preview over the team's slots (`None`: the slots lie on one line).
+    preview: Option<controller::Preview>,
+    governor: controller::GovernorConfig,
+    /// The last cap, held while a look-ahead sample is missing.
+    governed: Governed,
+    /// The last time [s] the governor held the team for the stroke ahead, and why.
+    stroke_held: Option<(f64, controller::Limit)>,
+    heights: Vec<f64>,
+    lengths: Vec<f64>,
+    speeds: Vec<f64>,
 }
 
 impl TeamMotion {
@@ -327,6 +440,17 @@ impl TeamMotion {
             }
         });
         let n = cfg.robots.len();
+        let preview = controller::PlaneFit::new(&slots).map(|fit| controller::Preview {
+            fit,
+            distances: cfg.lookahead.to_vec(),
+            lead: cfg.preview_lead,
+        });
+        let governor = controller::GovernorConfig {
+            piston_max_speed: cfg.piston[0],
+            stroke: cfg.piston[1],
+            margin: cfg.path.governor_margin,
+            ..Default::default()
+        };
         Ok(Self {
             team,
             paper,
@@ -335,6 +459,16 @@ impl TeamMotion {
             poses: vec![Pose::default(); n],
             forces: Vec::with_capacity(n),
             cmds: Vec::with_capacity(n),
+            preview,
+            governor,
+            governed: Governed {
+                cap: f64::INFINITY,
+                limit: controller::Limit::None,
+            },
+            stroke_held: None,
+            heights: vec![0.0; n * input::LOOKAHEAD],
+            lengths: vec![0.0; n],
+            speeds: vec![0.0; n],
             cfg,
         })
     }
@@ -348,6 +482,7 @@ impl TeamMotion {
             self.paper
                 .as_ref()
                 .map_or(0.0, |p| if p.route.done() { 1.0 } else { 0.0 }),
+            self.governed.cap,
         ];
         v.extend(self.team.state());
         v
@@ -355,7 +490,7 @@ impl TeamMotion {
 
     /// Restore what [`TeamMotion::state`] returned (for the same configuration).
     pub fn set_state(&mut self, x: &[f64]) -> Result<(), String> {
-        if x.len() < 3 {
+        if x.len() < 4 {
             return Err(format!("motion state: {} numbers is too short", x.len()));
         }
         let t = |v: f64| (!v.is_nan()).then_some(v);
@@ -364,7 +499,9 @@ impl TeamMotion {
         if let Some(p) = &mut self.paper {
             p.route.set_done(x[2] != 0.0);
         }
-        self.team.set_state(&x[3..])
+        // the limit is only told in messages; a restored run re-derives it at its next sample
+        self.governed.cap = x[3];
+        self.team.set_state(&x[4..])
     }
 
     /// One update at time `t` over `dt` [s]: `inputs` are the [`INPUTS`] of every robot in
@@ -373,15 +510,69 @@ impl TeamMotion {
     pub fn step(&mut self, t: f64, dt: f64, inputs: &[f64], outputs: &mut [f64]) -> Option<String> {
         let k = INPUTS.len();
         let mut all_active = true;
+        let mut all_seen = true;
         let rigid = self.paper.is_none();
-        for (p, u) in self.poses.iter_mut().zip(inputs.chunks_exact(k)) {
-            let (x, y) = if rigid { (u[3], u[4]) } else { (u[0], u[1]) };
-            *p = Pose { x, y, yaw: u[2] };
-            all_active &= u[7] != 0.0;
+        let nk = input::LOOKAHEAD;
+        for (i, (p, u)) in self
+            .poses
+            .iter_mut()
+            .zip(inputs.chunks_exact(k))
+            .enumerate()
+        {
+            let b = input::BALL_X;
+            let (x, y) = if rigid {
+                (u[b], u[b + 1])
+            } else {
+                (u[0], u[1])
+            };
+            let yaw = u[input::YAW];
+            *p = Pose { x, y, yaw };
+            all_active &= u[input::ACTIVE] != 0.0;
+            all_seen &= u[input::LOOKAHEAD_OK] != 0.0;
+            self.heights[i * nk..(i + 1) * nk]
+                .copy_from_slice(&u[input::LOOKAHEAD_H..input::LOOKAHEAD_H + nk]);
+            self.lengths[i] = u[input::PISTON_LENGTH];
+            // the speed it moves at along its heading (a robot held back by an obstacle asks
+            // nothing of its piston, whatever it was told)
+            self.speeds[i] = u[input::VX] * yaw.cos() + u[input::VX + 1] * yaw.sin();
         }
+        // preview and governor: only on good samples (a missing one leaves the levelers on
+        // feedback and holds the last cap)
+        let seen = all_seen && self.preview.is_some();
+        let (roll_rate, pitch_rate) = match (&self.preview, seen) {
+            (Some(p), true) => p.limit_rate(
+                p.tilt_rate(&self.heights, &self.speeds),
+                self.governor.piston_max_speed,
+            ),
+            _ => (0.0, 0.0),
+        };
+        // (the stroke check needs the pistons where leveling put them: after start-up)
+        if let (Some(p), true, true, true) =
+            (&self.preview, seen, self.cfg.path.governor, all_active)
+        {
+            let (cap, limit) = p.govern(
+                &self.heights,
+                &self.lengths,
+                self.cfg.path.speed,
+                &self.governor,
+            );
+            self.governed = Governed { cap, limit };
+            if matches!(limit, controller::Limit::Stroke { .. }) && cap < self.cfg.path.speed {
+                self.stroke_held = Some((t, limit));
+            }
+        }
+        if !self.cfg.path.governor {
+            self.governed = Governed {
+                cap: f64::INFINITY,
+                limit: controller::Limit::None,
+            };
+        }
+        let cap = self.governed.cap;
+        self.team.set_speed_cap(cap);
         self.forces.clear();
+        let f = input::COUPLING_FX;
         self.forces
-            .extend(inputs.chunks_exact(k).map(|u| Vector2::new(u[5], u[6])));
+            .extend(inputs.chunks_exact(k).map(|u| Vector2::new(u[f], u[f + 1])));
         if self.startup_done.is_none() && all_active {
             self.startup_done = Some(t);
         }
@@ -401,6 +592,13 @@ impl TeamMotion {
             Some(p) => {
                 // the paper's law places robots by their chassis; measure the team by the same
                 p.commands(&self.poses, go, &mut self.cmds);
+                // the governor scales the whole team's commands
+                let f = (cap / self.cfg.path.speed.max(1e-9)).min(1.0);
+                if f < 1.0 {
+                    for c in &mut self.cmds {
+                        *c = (c.0 * f, c.1 * f);
+                    }
+                }
                 if p.route.done() && go {
                     self.team.finish();
                 }
@@ -409,14 +607,41 @@ impl TeamMotion {
         };
         if go && !status.done && self.team.stalled_for(t) > self.cfg.path.stall_s {
             let e = status.estimate;
-            stop = Some(format!(
-                "stalled: the team made no progress for {:.1} s while commanded to move, at x = {:.2} m, y = {:.2} m ({:.2} of {:.2} m along the route) at t = {t:.2} s",
-                self.team.stalled_for(t),
-                e.x,
-                e.y,
-                status.progress_m,
-                self.team.route().length()
-            ));
+            // the governor held the team for the stroke within the stall window: it stopped
+            // the team, the ground did not
+            let held = self
+                .stroke_held
+                .filter(|(at, _)| t - at < self.cfg.path.stall_s)
+                .map(|(_, l)| l);
+            stop = Some(
+                if let Some(controller::Limit::Stroke {
+                    robot,
+                    at_m,
+                    length_m,
+                }) = held
+                {
+                    format!(
+                        "governor_stopped: the ground ahead needs more stroke than the pistons have: robot {} would need a length of {length_m:.3} m {at_m:.2} m ahead (stroke {:.3} m, {:.3} m kept from either end); the team stopped there rather than tilt the payload, at x = {:.2} m, y = {:.2} m ({:.2} of {:.2} m along the route), held {:.1} s, at t = {t:.2} s",
+                        robot + 1,
+                        self.governor.stroke,
+                        self.governor.stroke_margin,
+                        e.x,
+                        e.y,
+                        status.progress_m,
+                        self.team.route().length(),
+                        self.team.stalled_for(t),
+                    )
+                } else {
+                    format!(
+                        "stalled: the team made no progress for {:.1} s while commanded to move, at x = {:.2} m, y = {:.2} m ({:.2} of {:.2} m along the route) at t = {t:.2} s",
+                        self.team.stalled_for(t),
+                        e.x,
+                        e.y,
+                        status.progress_m,
+                        self.team.route().length()
+                    )
+                },
+            );
         }
         for (o, c) in outputs.chunks_exact_mut(2).zip(&self.cmds) {
             o[0] = c.0;
@@ -430,6 +655,19 @@ impl TeamMotion {
             s.speed,
             s.planned_speed,
             s.formation_error_m,
+            roll_rate,
+            pitch_rate,
+            if seen { 1.0 } else { 0.0 },
+            if cap.is_finite() {
+                cap.min(self.cfg.path.speed)
+            } else {
+                self.cfg.path.speed
+            },
+            if self.cfg.path.governor && cap < self.cfg.path.speed {
+                self.governed.limit.code()
+            } else {
+                0.0
+            },
             if s.done { 1.0 } else { 0.0 },
             if go && !s.done { 1.0 } else { 0.0 },
         ];

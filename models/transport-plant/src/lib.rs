@@ -40,7 +40,7 @@ const ROBOT_INPUTS: [(&str, &str, &str); 3] = [
 ];
 
 /// Per-robot outputs: `robot[i].<name>`, unit, description (order of [`output_values`]).
-pub const ROBOT_OUTPUTS: [(&str, &str, &str); 16] = [
+pub const ROBOT_OUTPUTS: [(&str, &str, &str); 21] = [
     ("piston_length", "m", "Piston length"),
     (
         "piston_velocity",
@@ -84,6 +84,31 @@ pub const ROBOT_OUTPUTS: [(&str, &str, &str); 16] = [
         "plate_slide",
         "m",
         "How far the plate has slid from where it started under the payload",
+    ),
+    (
+        "lookahead_h1",
+        "m",
+        "Look-ahead sensor: ground height (world z) lookahead.distances[0] ahead of the chassis centre along its heading (behind while reversing); held, the last good reading while lookahead_ok = 0",
+    ),
+    (
+        "lookahead_h2",
+        "m",
+        "Look-ahead sensor: ground height lookahead.distances[1] ahead",
+    ),
+    (
+        "lookahead_h3",
+        "m",
+        "Look-ahead sensor: ground height lookahead.distances[2] ahead",
+    ),
+    (
+        "lookahead_h4",
+        "m",
+        "Look-ahead sensor: ground height lookahead.distances[3] ahead",
+    ),
+    (
+        "lookahead_ok",
+        "1",
+        "1 when the last look-ahead sample was good; 0: no sensor, a dropout, or a ray missed",
     ),
 ];
 
@@ -188,6 +213,10 @@ pub mod robot_out {
     pub const BALL_Y: usize = 14;
     /// Plate slide [m].
     pub const PLATE_SLIDE: usize = 15;
+    /// First look-ahead height [m] (`plant_ode::LOOKAHEAD_POINTS` of them follow in order).
+    pub const LOOKAHEAD: usize = 16;
+    /// Look-ahead sample good (0/1).
+    pub const LOOKAHEAD_OK: usize = 20;
 }
 
 /// Per-robot input names, `robot[i].<name>` (order of the FMU's inputs).
@@ -236,6 +265,8 @@ pub fn output_values(p: &Plant, out: &mut Vec<f64>) {
             s.ball_y,
             s.plate_slide,
         ]);
+        out.extend(s.lookahead);
+        out.push(if s.lookahead_ok { 1.0 } else { 0.0 });
     }
 }
 
@@ -490,6 +521,13 @@ fn write_state(st: &PlantState, w: &mut Writer) {
             w.f64(*x);
         }
     }
+    for (h, ok) in &st.lookahead {
+        for x in h {
+            w.f64(*x);
+        }
+        w.bool(*ok);
+    }
+    w.u64(st.lookahead_rng);
     w.u64(st.touching.len() as u64);
     for &(a, b) in &st.touching {
         w.u64(a as u64);
@@ -533,6 +571,15 @@ fn read_state(r: &mut Reader<'_>, robots: usize) -> Result<PlantState, Error> {
     for _ in 0..robots {
         coupling.push([r.f64()?, r.f64()?, r.f64()?]);
     }
+    let mut lookahead = Vec::with_capacity(robots);
+    for _ in 0..robots {
+        let mut h = [0.0; plant_ode::LOOKAHEAD_POINTS];
+        for x in &mut h {
+            *x = r.f64()?;
+        }
+        lookahead.push((h, r.bool()?));
+    }
+    let lookahead_rng = r.u64()?;
     let nt = r.u64()? as usize;
     let mut touching = Vec::new();
     for _ in 0..nt.min(1 << 16) {
@@ -548,6 +595,8 @@ fn read_state(r: &mut Reader<'_>, robots: usize) -> Result<PlantState, Error> {
         inputs,
         locked,
         coupling,
+        lookahead,
+        lookahead_rng,
         touching,
     })
 }
