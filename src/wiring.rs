@@ -111,9 +111,9 @@ mod tests {
                 conn.to
             );
         }
-        // 5 per robot into/out of the levelers; for motion 13 from the plant, the start-up
+        // 5 per robot into/out of the levelers; for motion 15 from the plant, the start-up
         // flag, 2 commands and the 2 preview rates into the leveler
-        assert_eq!(t.len(), (5 + 18) * n);
+        assert_eq!(t.len(), (5 + 20) * n);
         assert!(seen.contains(&Endpoint {
             block: "plant".into(),
             port: "robot[3].omega".into()

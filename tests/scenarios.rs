@@ -355,3 +355,100 @@ fn steady_piston_forces_are_the_lever_rule_shares_of_the_weight() {
         );
     }
 }
+
+/// The terrain: on `rugged` (slopes near 20 deg under the robots, inside the stroke) the
+/// feedback law alone is always late and tilts the payload past a degree; the look-ahead's
+/// preview with the governor (the default) keeps it within 0.5 deg while the team still drives
+/// at 60 % or more of its planned speed, and nothing saturates.
+#[test]
+fn rugged_preview_and_governor_keep_the_payload_level_where_feedback_tilts_it() {
+    let d = tempfile::tempdir().unwrap();
+    let o = opts(d.path(), ControllerImpl::Library, PlantImpl::Native);
+    let best = run(Scenario::load("rugged").unwrap(), &o).unwrap();
+    let feedback = run(Scenario::load("rugged-feedback").unwrap(), &o).unwrap();
+    eprintln!(
+        "rugged: tilt max {:?}, ratio {:?}; feedback: tilt max {:?}",
+        best.tilt_max_deg, best.mean_speed_ratio, feedback.tilt_max_deg
+    );
+    assert_eq!(best.fault, None);
+    assert_eq!(best.route_completed, Some(true));
+    assert!(best.tilt_max_deg.unwrap() <= 0.5, "{:?}", best.tilt_max_deg);
+    assert!(best.mean_speed_ratio.unwrap() >= 0.6);
+    assert_eq!(best.saturated_s, 0.0);
+    assert!(
+        best.governor_limited_s.unwrap() > 0.0,
+        "the governor never acted"
+    );
+    assert_eq!(best.preview_fallback_s, Some(0.0));
+    // the baseline shows the problem the preview solves
+    assert!(
+        feedback.tilt_max_deg.unwrap() > 1.0,
+        "{:?}",
+        feedback.tilt_max_deg
+    );
+    assert_eq!(feedback.governor_limited_s, Some(0.0));
+}
+
+/// Look-ahead dropouts: while samples are missing the team drives on and the levelers run on
+/// feedback alone (preview_ok 0 in run.csv, no preview rate), and `preview_fallback_s` says
+/// for how long.
+#[test]
+fn lookahead_dropouts_fall_back_to_feedback_and_are_counted() {
+    let d = tempfile::tempdir().unwrap();
+    let s = Scenario::load_with(
+        "heightmap",
+        &[
+            ("duration".into(), "40".into()),
+            ("lookahead.dropout".into(), "[[20.0, 25.0]]".into()),
+        ],
+    )
+    .unwrap();
+    let m = run(
+        s,
+        &opts(d.path(), ControllerImpl::Library, PlantImpl::Native),
+    )
+    .unwrap();
+    let fallback = m.preview_fallback_s.unwrap();
+    // 5 s without samples; the held ok flag turns at the samples around the window's edges
+    assert!((4.9..=5.1).contains(&fallback), "fallback {fallback} s");
+    let text = std::fs::read_to_string(d.path().join("run.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let (t, ok, rate) = (
+        col("time"),
+        col("preview_ok"),
+        col("preview_pitch_rate_dps"),
+    );
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        let time: f64 = f[t].parse().unwrap();
+        if (20.1..24.9).contains(&time) {
+            assert_eq!(f[ok], "0", "at {time} s");
+            assert_eq!(f[rate].parse::<f64>().unwrap(), 0.0, "at {time} s");
+        }
+        if (26.0..39.0).contains(&time) {
+            assert_eq!(f[ok], "1", "at {time} s");
+        }
+    }
+    // random dropouts: counted, and the run still levels
+    let s = Scenario::load_with(
+        "heightmap",
+        &[
+            ("duration".into(), "40".into()),
+            ("lookahead.dropout_probability".into(), "0.2".into()),
+        ],
+    )
+    .unwrap();
+    let m = run(
+        s,
+        &opts(d.path(), ControllerImpl::Library, PlantImpl::Native),
+    )
+    .unwrap();
+    assert!(
+        m.preview_fallback_s.unwrap() > 1.0,
+        "{:?}",
+        m.preview_fallback_s
+    );
+    assert!(m.tilt_max_deg.unwrap() < 0.1, "{:?}", m.tilt_max_deg);
+}

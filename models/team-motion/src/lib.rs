@@ -538,7 +538,8 @@ impl TeamMotion {
         }
         // preview and governor: only on good samples (a missing one leaves the levelers on
         // feedback and holds the last cap)
-        let seen = all_seen && self.preview.is_some();
+        // (a team without a route previews nothing: it stands, as in an SSP without TeamMotion)
+        let seen = all_seen && self.preview.is_some() && self.cfg.path.drives();
         let (roll_rate, pitch_rate) = match (&self.preview, seen) {
             (Some(p), true) => p.limit_rate(
                 p.tilt_rate(&self.heights, &self.speeds),
