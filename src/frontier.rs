@@ -38,13 +38,34 @@ pub struct Setting {
     pub sor: f64,
     /// Communication step [s] (raised to a multiple of the physics step).
     pub step: f64,
+    /// ODE's global ERP [1].
+    pub erp: f64,
+    /// ODE's global CFM [1].
+    pub cfm: f64,
+    /// Most contact points per colliding pair (a wheel on the ground).
+    pub contacts: usize,
 }
 
 impl Setting {
+    /// Where the reference ladder starts: 1 ms, 50 iterations, ODE's SOR 1.3 and the world's
+    /// ERP 0.2, CFM 1e-7, 8 contacts per pair (the communication step is the scenario's).
+    pub const REFERENCE_START: Setting = Setting {
+        physics_step: 0.001,
+        iterations: 50,
+        sor: 1.3,
+        step: 0.002,
+        erp: 0.2,
+        cfm: 1e-7,
+        contacts: 8,
+    };
+
     fn apply(&self, s: &mut Scenario) {
         s.plant.physics.step = self.physics_step;
         s.plant.physics.iterations = self.iterations;
         s.plant.physics.sor = self.sor;
+        s.plant.physics.erp = self.erp;
+        s.plant.physics.cfm = self.cfm;
+        s.plant.physics.contacts = self.contacts;
         s.step = comm_step(self.step, self.physics_step);
     }
 }
@@ -61,6 +82,14 @@ pub fn grid(quick: bool) -> Vec<Setting> {
         iterations,
         sor,
         step,
+        ..Setting::REFERENCE_START
+    };
+    // the `default` preset with one of ERP, CFM, contacts per pair changed
+    let d = |erp, cfm, contacts| Setting {
+        erp,
+        cfm,
+        contacts,
+        ..s(0.002, 20, 1.6, 0.002)
     };
     if quick {
         return vec![
@@ -86,6 +115,11 @@ pub fn grid(quick: bool) -> Vec<Setting> {
         s(0.005, 10, 1.3, 0.005),
         s(0.005, 20, 1.3, 0.01),
         s(0.01, 20, 1.3, 0.01),
+        d(0.1, 1e-7, 8),
+        d(0.4, 1e-7, 8),
+        d(0.2, 1e-5, 8),
+        d(0.2, 1e-7, 4),
+        d(0.2, 1e-7, 2),
     ]
 }
 
@@ -191,10 +225,8 @@ pub fn frontier(
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let mut points = Vec::new();
     let mut level = Setting {
-        physics_step: 0.001,
-        iterations: 50,
-        sor: 1.3,
         step: base.step,
+        ..Setting::REFERENCE_START
     };
     let run_at = |st: &Setting| {
         let mut s = base.clone();
@@ -272,12 +304,12 @@ pub fn frontier(
 
 fn write_csv(out: &Path, points: &[Point]) -> Result<(), Error> {
     let mut s = String::from(
-        "kind,physics_step,iterations,sor,step,real_time_factor,max_tilt_dev_deg,max_length_dev_mm,final_pos_dev_m\n",
+        "kind,physics_step,iterations,sor,step,real_time_factor,max_tilt_dev_deg,max_length_dev_mm,final_pos_dev_m,erp,cfm,contacts\n",
     );
     for p in points {
         let st = &p.setting;
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
             p.kind,
             st.physics_step,
             st.iterations,
@@ -286,7 +318,10 @@ fn write_csv(out: &Path, points: &[Point]) -> Result<(), Error> {
             p.real_time_factor,
             p.max_tilt_dev_deg,
             p.max_length_dev_mm,
-            p.final_pos_dev_m
+            p.final_pos_dev_m,
+            st.erp,
+            st.cfm,
+            st.contacts
         ));
     }
     let path = out.join("frontier.csv");

@@ -56,6 +56,10 @@ enum Command {
         /// metrics still see every step.
         #[arg(long, value_name = "S")]
         output_interval: Option<f64>,
+        /// The per-step table: `csv` (run.csv) or `arrow` (run.arrow, an Arrow IPC file that
+        /// pandas.read_feather and polars.read_ipc read; same columns).
+        #[arg(long, value_parser = ["csv", "arrow"], default_value = "csv")]
+        format: String,
         /// Override a scenario key (dotted, as in the file), e.g. `--set controller.gain=0.4`
         /// or `--set duration=30`; repeatable. The value is TOML (a number, true/false, an
         /// array) or else a string; it goes through the same checks as the file.
@@ -210,6 +214,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             fmu_dir,
             step_timeout,
             output_interval,
+            format,
             set,
         } => {
             use levelsim::scenario::Scenario;
@@ -240,6 +245,11 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                 progress: true,
                 plots: !no_plots,
                 output_interval,
+                format: if format == "arrow" {
+                    levelsim::run::Format::Arrow
+                } else {
+                    levelsim::run::Format::Csv
+                },
                 sim: levelsim::sim::Options {
                     fmu_dir,
                     plant,

@@ -10,6 +10,40 @@ use crate::sim::{Options, Simulation};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The format of the per-step table.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Format {
+    /// `run.csv` (shortest round-trip numbers: the same run gives the same bytes).
+    #[default]
+    Csv,
+    /// `run.arrow`: an Arrow IPC file (Feather v2), the same columns as Float64.
+    Arrow,
+}
+
+/// Where the rows go: one of the formats behind one interface.
+enum Sink {
+    Csv(CsvWriter),
+    Arrow(Box<crate::output::arrow::ArrowWriter>, Vec<f64>),
+}
+
+impl Sink {
+    fn row(&mut self, row: &crate::sim::Row<'_>) -> Result<(), Error> {
+        match self {
+            Sink::Csv(w) => w.row(&csv_row(row)),
+            Sink::Arrow(w, buf) => {
+                crate::output::csv::row_values(row, buf);
+                w.row(buf)
+            }
+        }
+    }
+    fn finish(&mut self) -> Result<(), Error> {
+        match self {
+            Sink::Csv(w) => w.flush(),
+            Sink::Arrow(w, _) => w.finish().map(|_| ()),
+        }
+    }
+}
+
 /// Settings of one run.
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
@@ -24,14 +58,27 @@ pub struct RunOptions {
     /// Write a CSV row every this many seconds (a multiple of the step) instead of every
     /// step; the metrics are still computed on every step, and the last row is always written.
     pub output_interval: Option<f64>,
+    /// The table's format (`run.csv` or `run.arrow`).
+    pub format: Format,
 }
 
 /// Run `scenario` to its end (or a fault); always writes complete, flushed files.
 pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
     std::fs::create_dir_all(&opts.out).map_err(|e| Error::io(&opts.out, e))?;
-    let csv_path = opts.out.join("run.csv");
     let n = scenario.robots().len();
-    let mut csv = CsvWriter::create(&csv_path, &csv_header(n))?;
+    let mut sink = match opts.format {
+        Format::Csv => Sink::Csv(CsvWriter::create(
+            &opts.out.join("run.csv"),
+            &csv_header(n),
+        )?),
+        Format::Arrow => Sink::Arrow(
+            Box::new(crate::output::arrow::ArrowWriter::create(
+                &opts.out.join("run.arrow"),
+                &crate::output::csv::columns(n),
+            )?),
+            Vec::new(),
+        ),
+    };
     // rows every `every` communication steps (metrics still see every step)
     let every = match opts.output_interval {
         None => 1,
@@ -67,7 +114,7 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
     let mut series = Series::default();
     let fault = drive(&mut sim, duration, &mut acc, |row, last, steps| {
         if steps.is_multiple_of(every) || last {
-            csv.row(&csv_row(row))?;
+            sink.row(row)?;
         }
         series.push(row);
         if let Some(b) = &bar {
@@ -75,7 +122,7 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
         }
         Ok(())
     })?;
-    csv.flush()?;
+    sink.finish()?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }

@@ -14,6 +14,7 @@ fn opts(out: &Path) -> RunOptions {
         progress: false,
         plots: false,
         output_interval: None,
+        format: Default::default(),
         sim: Options {
             controller: Some(ControllerImpl::Library),
             ..Default::default()

@@ -16,6 +16,7 @@ fn tilt_5_0_matches_the_golden_csv() {
         progress: false,
         plots: false,
         output_interval: None,
+        format: Default::default(),
         sim: Options {
             controller: Some(ControllerImpl::Library),
             ..Default::default()

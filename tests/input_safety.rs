@@ -77,6 +77,8 @@ fn integer_fields_and_counts_are_bounded() {
     for (path, v, needle) in [
         ("physics.iterations", 0, "physics.iterations"),
         ("physics.iterations", 1_000_000, "physics.iterations"),
+        ("physics.contacts", 0, "physics.contacts"),
+        ("physics.contacts", 9, "physics.contacts"),
         ("terrain.waves", 100_000, "terrain.waves"),
         ("faults.stuck_piston.robot", 9, "faults.stuck_piston.robot"),
         ("faults.slow_piston.robot", 0, "faults.slow_piston.robot"),

@@ -15,6 +15,7 @@ fn opts(out: &std::path::Path, interval: Option<f64>) -> RunOptions {
         progress: false,
         plots: false,
         output_interval: interval,
+        format: Default::default(),
         sim: Options {
             controller: Some(ControllerImpl::Library),
             ..Default::default()

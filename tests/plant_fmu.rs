@@ -16,6 +16,7 @@ fn opts(out: &std::path::Path, plant: PlantImpl) -> RunOptions {
         progress: false,
         plots: false,
         output_interval: None,
+        format: Default::default(),
         sim: Options {
             fmu_dir: None,
             plant: Some(plant),

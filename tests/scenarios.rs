@@ -19,6 +19,7 @@ fn opts(out: &std::path::Path, controller: ControllerImpl, plant: PlantImpl) -> 
         progress: false,
         plots: false,
         output_interval: None,
+        format: Default::default(),
         sim: Options {
             fmu_dir: None,
             plant: Some(plant),

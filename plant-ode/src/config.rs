@@ -157,6 +157,12 @@ pub struct PhysicsSpec {
     /// QuickStep's successive over-relaxation factor (ODE's default 1.3).
     #[serde(default = "default_sor")]
     pub sor: f64,
+    /// ODE's global error reduction parameter (joints: ball, sliders, hinges) [1].
+    pub erp: f64,
+    /// ODE's global constraint force mixing (joint softness) [1].
+    pub cfm: f64,
+    /// Most contact points per colliding pair of geoms (a wheel on the terrain) [1].
+    pub contacts: usize,
     /// Contact stiffness [N/m].
     pub contact_kp: f64,
     /// Contact damping [N s/m].
@@ -173,6 +179,9 @@ impl Default for PhysicsSpec {
             step: 0.001,
             iterations: 50,
             sor: 1.3,
+            erp: 0.2,
+            cfm: 1e-7,
+            contacts: 8,
             contact_kp: 2e5,
             contact_kd: 2e3,
             gravity: 9.81,
@@ -407,6 +416,15 @@ impl PlantConfig {
             return Err(format!(
                 "physics.iterations: {} must be in [1, 10000]",
                 ph.iterations
+            ));
+        }
+        r("physics.erp", ph.erp, 0.01, 1.0, "")?;
+        r("physics.cfm", ph.cfm, 0.0, 1.0, "")?;
+        if !(1..=crate::ode::MAX_CONTACTS).contains(&ph.contacts) {
+            return Err(format!(
+                "physics.contacts: {} must be in [1, {}]",
+                ph.contacts,
+                crate::ode::MAX_CONTACTS
             ));
         }
         r("physics.contact_kp", ph.contact_kp, 1.0, 1e12, "N/m")?;

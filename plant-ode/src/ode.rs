@@ -124,6 +124,8 @@ pub struct Ode {
     seed: std::os::raw::c_ulong,
     /// Internal step [s] (soft contact ERP/CFM depend on it).
     pub step_size: f64,
+    /// Most contact points per colliding pair.
+    max_contacts: usize,
     /// Contact joints created in the last step.
     pub last_contacts: usize,
     /// Pairs (surface class a, surface class b) that touched in the last step.
@@ -265,6 +267,7 @@ impl Ode {
                 surfaces: Vec::new(),
                 seed: (seed % (u32::MAX as u64)) as std::os::raw::c_ulong,
                 step_size,
+                max_contacts: MAX_CONTACTS,
                 last_contacts: 0,
                 touching: Vec::new(),
                 poisoned: None,
@@ -793,6 +796,20 @@ impl Ode {
         self.seed as u64
     }
 
+    /// ODE's global ERP and CFM (joint error correction and softness).
+    pub fn set_erp_cfm(&mut self, erp: f64, cfm: f64) {
+        // SAFETY: world alive; plain setters.
+        unsafe {
+            sys::dWorldSetERP(self.world.0, erp);
+            sys::dWorldSetCFM(self.world.0, cfm);
+        }
+    }
+
+    /// Most contact points per colliding pair (1 to [`MAX_CONTACTS`]).
+    pub fn set_max_contacts(&mut self, n: usize) {
+        self.max_contacts = n.clamp(1, MAX_CONTACTS);
+    }
+
     /// Set the seed.
     pub fn set_seed(&mut self, s: u64) {
         self.seed = s as std::os::raw::c_ulong;
@@ -810,6 +827,7 @@ impl Ode {
             surfaces: &self.surfaces,
             geom_surface: &self.geom_surface,
             h: self.step_size,
+            max_contacts: self.max_contacts,
             count: 0,
             touching: std::mem::take(&mut self.touching),
             panicked: false,
@@ -855,12 +873,15 @@ struct CollideCtx<'a> {
     surfaces: &'a [Surface],
     geom_surface: &'a [usize],
     h: f64,
+    max_contacts: usize,
     count: usize,
     touching: Vec<(usize, usize)>,
     panicked: bool,
 }
 
-const MAX_CONTACTS: usize = 8;
+/// Most contact points one collision of two geoms may give (and the largest
+/// `physics.contacts`).
+pub const MAX_CONTACTS: usize = 8;
 
 unsafe extern "C" fn near_callback(data: *mut c_void, o1: sys::dGeomID, o2: sys::dGeomID) {
     // SAFETY: `data` is the CollideCtx passed to dSpaceCollide by `Ode::step`, alive for the call.
@@ -894,7 +915,7 @@ unsafe fn collide_pair(ctx: &mut CollideCtx, o1: sys::dGeomID, o2: sys::dGeomID)
         let n = sys::dCollide(
             o1,
             o2,
-            MAX_CONTACTS as c_int,
+            ctx.max_contacts.clamp(1, MAX_CONTACTS) as c_int,
             &mut contacts[0].geom,
             std::mem::size_of::<sys::dContact>() as c_int,
         );

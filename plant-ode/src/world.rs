@@ -151,6 +151,8 @@ impl Plant {
         let ph = &cfg.physics;
         let mut ode = Ode::new(ph.gravity, ph.iterations, ph.step, ph.seed);
         ode.set_sor(ph.sor);
+        ode.set_erp_cfm(ph.erp, ph.cfm);
+        ode.set_max_contacts(ph.contacts);
         let soft = |mu: f64| Surface {
             mu,
             kp: ph.contact_kp,

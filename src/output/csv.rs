@@ -5,6 +5,11 @@ use crate::sim::Row;
 
 /// CSV header for `n` robots.
 pub fn csv_header(n: usize) -> String {
+    columns(n).join(",")
+}
+
+/// Column names of `run.csv` (and `run.arrow`) for `n` robots, in order.
+pub fn columns(n: usize) -> Vec<String> {
     let mut h = vec![
         "time".to_string(),
         "payload_roll_deg".into(),
@@ -55,25 +60,17 @@ pub fn csv_header(n: usize) -> String {
     ] {
         h.push(k.into());
     }
-    h.join(",")
+    h
 }
 
-/// One CSV line (shortest round-trip formatting: same numbers, same bytes).
-pub fn csv_row(r: &Row<'_>) -> String {
-    use std::fmt::Write as _;
+/// One row's values in the order of [`csv_header`]: the one source of `run.csv` and
+/// `run.arrow` (flags are 0/1).
+pub fn row_values(r: &Row<'_>, v: &mut Vec<f64>) {
     let d = f64::to_degrees;
-    let mut s = String::with_capacity(512);
-    let _ = write!(
-        s,
-        "{},{},{}",
-        r.time,
-        d(r.plant.payload_rpy.0),
-        d(r.plant.payload_rpy.1)
-    );
+    v.clear();
+    v.extend([r.time, d(r.plant.payload_rpy.0), d(r.plant.payload_rpy.1)]);
     for (rb, c) in r.plant.robots.iter().zip(r.ctrl) {
-        let _ = write!(
-            s,
-            ",{},{},{},{},{},{},{},{}",
+        v.extend([
             rb.piston_length,
             c.target,
             c.force,
@@ -81,44 +78,54 @@ pub fn csv_row(r: &Row<'_>) -> String {
             d(rb.pitch),
             rb.x,
             rb.y,
-            d(rb.yaw)
-        );
+            d(rb.yaw),
+        ]);
     }
     let p = &r.plant;
-    let _ = write!(
-        s,
-        ",{},{},{},{},{}",
+    v.extend([
         d(p.imu.0),
         d(p.imu.1),
         p.payload_pos[0],
         p.payload_pos[1],
-        p.payload_pos[2]
-    );
-    for c in r.ctrl {
-        let _ = write!(s, ",{}", c.saturated as u8);
-    }
+        p.payload_pos[2],
+    ]);
+    v.extend(r.ctrl.iter().map(|c| if c.saturated { 1.0 } else { 0.0 }));
     for (k, rb) in r.plant.robots.iter().enumerate() {
-        let (v, w) = r.motion.cmd.get(k).copied().unwrap_or((0.0, 0.0));
-        let _ = write!(
-            s,
-            ",{v},{w},{},{},{},{}",
+        let (cv, cw) = r.motion.cmd.get(k).copied().unwrap_or((0.0, 0.0));
+        v.extend([
+            cv,
+            cw,
             rb.wheel_left,
             rb.wheel_right,
             rb.coupling_fx.hypot(rb.coupling_fy),
-            rb.plate_slide
-        );
+            rb.plate_slide,
+        ]);
     }
     let m = &r.motion;
-    let _ = write!(s, ",{},{}", d(r.plant.payload_rpy.2), m.progress_m);
-    let _ = write!(
-        s,
-        ",{},{},{},{},{}",
-        m.preview_ok as u8,
+    v.extend([
+        d(r.plant.payload_rpy.2),
+        m.progress_m,
+        if m.preview_ok { 1.0 } else { 0.0 },
         d(m.preview_rate.0),
         d(m.preview_rate.1),
         m.governor_speed,
-        m.governor_limit
-    );
+        f64::from(m.governor_limit),
+    ]);
+}
+
+/// One CSV line (shortest round-trip formatting: same numbers, same bytes; a flag's 0/1 prints
+/// as `0`/`1`).
+pub fn csv_row(r: &Row<'_>) -> String {
+    use std::fmt::Write as _;
+    let mut v = Vec::with_capacity(128);
+    row_values(r, &mut v);
+    let mut s = String::with_capacity(16 * v.len());
+    for (k, x) in v.iter().enumerate() {
+        if k > 0 {
+            s.push(',');
+        }
+        let _ = write!(s, "{x}");
+    }
     s
 }
 

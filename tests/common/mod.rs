@@ -31,6 +31,16 @@ pub const FIELDS: &[(&str, f64, f64)] = &[
     ("imu.noise", 0.0, 1.0),
     ("imu.bias[0]", -1.0, 1.0),
     ("physics.contact_kp", 1.0, 1e12),
+    ("physics.erp", 0.01, 1.0),
+    ("physics.cfm", 0.0, 1.0),
+    ("lookahead.rate", 1e-3, 1000.0),
+    ("lookahead.noise", 0.0, 1.0),
+    ("lookahead.dropout_probability", 0.0, 1.0),
+    ("lookahead.distances[1]", 0.0, 0.3),
+    ("controller.preview_lead", 0.0, 10.0),
+    ("path.governor_margin", 0.01, 1.0),
+    ("terrain.direction_deg", -360.0, 360.0),
+    ("terrain.direction_spread_deg", 0.0, 180.0),
     ("physics.contact_kd", 0.0, 1e9),
     ("physics.gravity", 0.0, 100.0),
     ("controller.gain", 0.0, 100.0),
@@ -74,7 +84,7 @@ pub fn base() -> toml::Table {
     t.insert("faults".into(), toml::Value::Table(faults));
     // the arrays the field list indexes, at their defaults
     let extra: toml::Table = toml::from_str(
-        "start = [0.0, 0.0, 0.0]\n[terrain]\nflat_center = [0.0, 0.0]\n[robot]\nchassis = [0.3, 0.2, 0.1]\nplate = [0.16, 0.01]\n[payload]\nsize = [1.6, 2.6, 0.02]\n[imu]\nbias = [0.0, 0.0]\n",
+        "start = [0.0, 0.0, 0.0]\n[terrain]\nflat_center = [0.0, 0.0]\n[robot]\nchassis = [0.3, 0.2, 0.1]\nplate = [0.16, 0.01]\n[payload]\nsize = [1.6, 2.6, 0.02]\n[imu]\nbias = [0.0, 0.0]\n[lookahead]\ndistances = [0.0, 0.15, 0.3, 0.45]\n",
     )
     .unwrap();
     for (k, v) in extra {
