@@ -375,11 +375,14 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                 |p| {
                     let st = &p.setting;
                     eprintln!(
-                        "{:12} {:>7} s {:>4} it  sor {:<4} comm {:>6} s: {:>7.1}x real time, tilt dev {:.4} deg, length dev {:.3} mm, end dev {:.4} m",
+                        "{:12} {:>7} s {:>4} it  sor {:<4} erp {:<4} cfm {:<6e} contacts {} comm {:>6} s: {:>7.1}x real time, tilt dev {:.4} deg, length dev {:.3} mm, end dev {:.4} m",
                         p.kind,
                         st.physics_step,
                         st.iterations,
                         st.sor,
+                        st.erp,
+                        st.cfm,
+                        st.contacts,
                         levelsim::frontier::comm_step(st.step, st.physics_step),
                         p.real_time_factor,
                         p.max_tilt_dev_deg,
