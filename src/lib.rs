@@ -8,6 +8,7 @@
 
 pub mod bench;
 pub mod blocks;
+pub mod compare;
 pub mod export;
 pub mod frontier;
 pub mod info;

@@ -88,6 +88,18 @@ enum Command {
         #[arg(long, default_value = "out/sweep")]
         out: PathBuf,
     },
+    /// Two finished runs side by side (e.g. a run against its -uncontrolled baseline): their
+    /// payload tilt and piston lengths overlaid (DIR/compare_tilt.png, compare_pistons.png; A
+    /// solid, B dashed) and their metrics in one table (printed and DIR/compare.md).
+    Compare {
+        /// The first run's folder (run.csv, metrics.json).
+        a: PathBuf,
+        /// The second run's folder.
+        b: PathBuf,
+        /// Output folder (default: out/compare/<A>-vs-<B>, by scenario name).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Accuracy against speed: a converged reference (physics step halved and iterations
     /// doubled until the payload-tilt trace moves by less than 0.005 deg), then a grid of
     /// physics settings (step, iterations, over-relaxation, communication step), each compared
@@ -357,6 +369,21 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             Ok(())
         }
         Command::SweepWorker { base } => levelsim::sweep::worker(&base),
+        Command::Compare { a, b, out } => {
+            let name = |d: &PathBuf| levelsim::compare::RunData::read(d).map(|r| r.name);
+            let out = match out {
+                Some(o) => o,
+                None => {
+                    PathBuf::from("out/compare").join(format!("{}-vs-{}", name(&a)?, name(&b)?))
+                }
+            };
+            let table = levelsim::compare::compare(&a, &b, &out)?;
+            print_out(&format!(
+                "{table}wrote {}/compare_tilt.png, compare_pistons.png, compare.md\n",
+                out.display()
+            ));
+            Ok(())
+        }
         Command::Frontier {
             scenario,
             out,

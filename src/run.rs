@@ -131,7 +131,9 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
     let json = serde_json::to_string_pretty(&metrics).map_err(|e| Error::Invalid(e.to_string()))?;
     std::fs::write(&mpath, json + "\n").map_err(|e| Error::io(&mpath, e))?;
     if opts.plots {
-        crate::output::plots::write_all(&opts.out, &series, n)?;
+        let sc = &sim.scenario;
+        let ground = sc.plant.terrain.ground(sc.base_dir.as_deref()).ok();
+        crate::output::plots::write_all(&opts.out, &series, n, ground.as_ref())?;
     }
     Ok(metrics)
 }

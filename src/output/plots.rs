@@ -95,8 +95,14 @@ fn line_plot(
     Ok(())
 }
 
-/// Write `payload_tilt.png`, `pistons.png`, `robot_tilt.png`, `path.png` into `out`.
-pub fn write_all(out: &Path, s: &Series, n: usize) -> Result<(), Error> {
+/// Write `payload_tilt.png`, `pistons.png`, `robot_tilt.png`, `path.png` into `out`; `ground`
+/// (the terrain) is drawn under the paths when given.
+pub fn write_all(
+    out: &Path,
+    s: &Series,
+    n: usize,
+    ground: Option<&plant_ode::Ground>,
+) -> Result<(), Error> {
     ensure_font()?;
     let t = &s.t;
     line_plot(
@@ -154,16 +160,157 @@ pub fn write_all(out: &Path, s: &Series, n: usize) -> Result<(), Error> {
         "angle [deg]",
         &tilt,
     )?;
-    let paths: Vec<Curve> = (0..n)
-        .map(|i| (format!("robot {}", i + 1), s.xy[i].clone()))
+    path_plot(&out.join("path.png"), s, n, ground)
+}
+
+/// Colour of a terrain height `u` in [0, 1] (low: deep green, high: light sand), shaded by
+/// `light` in [0, 1].
+fn terrain_colour(u: f64, light: f64) -> RGBColor {
+    let stops = [
+        (0.0, [38.0, 94.0, 64.0]),
+        (0.5, [140.0, 150.0, 90.0]),
+        (1.0, [226.0, 212.0, 170.0]),
+    ];
+    let u = u.clamp(0.0, 1.0);
+    let (a, b) = if u < 0.5 {
+        (stops[0], stops[1])
+    } else {
+        (stops[1], stops[2])
+    };
+    let f = (u - a.0) / (b.0 - a.0);
+    let k = 0.45 + 0.55 * light.clamp(0.0, 1.0);
+    let c = |j: usize| {
+        ((a.1[j] + f * (b.1[j] - a.1[j])) * k)
+            .round()
+            .clamp(0.0, 255.0) as u8
+    };
+    RGBColor(c(0), c(1), c(2))
+}
+
+/// `path.png`: the robots' tracks from above, to scale, over the terrain's height (colour) and
+/// relief (hill shading, light from the north-west), with every stretch where a robot's
+/// piston target was clamped marked in red.
+pub fn path_plot(
+    path: &Path,
+    s: &Series,
+    n: usize,
+    ground: Option<&plant_ode::Ground>,
+) -> Result<(), Error> {
+    ensure_font()?;
+    let err = |e: String| Error::Invalid(format!("{}: {e}", path.display()));
+    let pts = || s.xy.iter().flatten();
+    let (mut x0, mut x1) = range(pts().map(|p| p.0));
+    let (mut y0, mut y1) = range(pts().map(|p| p.1));
+    // a margin around the tracks, and one scale for x and y
+    let pad = 0.6;
+    (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+    let (pw, ph_max) = (1000.0, 900.0);
+    let mut ph = pw * (y1 - y0) / (x1 - x0);
+    if ph > ph_max {
+        let grow = (x1 - x0) * (ph / ph_max - 1.0) / 2.0;
+        (x0, x1) = (x0 - grow, x1 + grow);
+        ph = ph_max;
+    } else if ph < 250.0 {
+        let grow = (y1 - y0) * (250.0 / ph - 1.0) / 2.0;
+        (y0, y1) = (y0 - grow, y1 + grow);
+        ph = 250.0;
+    }
+    let (w, h) = (pw as u32 + 110, ph as u32 + 100);
+    let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    // the terrain on a grid of 4-pixel cells
+    let cells_x = (pw / 4.0) as usize;
+    let cells_y = (ph / 4.0).max(1.0) as usize;
+    let (dx, dy) = ((x1 - x0) / cells_x as f64, (y1 - y0) / cells_y as f64);
+    let mut relief = Vec::new();
+    let mut span = (f64::INFINITY, f64::NEG_INFINITY);
+    if let Some(g) = ground {
+        for j in 0..cells_y {
+            for i in 0..cells_x {
+                let (x, y) = (x0 + (i as f64 + 0.5) * dx, y0 + (j as f64 + 0.5) * dy);
+                let z = g.height(x, y);
+                let zx = (g.height(x + dx, y) - g.height(x - dx, y)) / (2.0 * dx);
+                let zy = (g.height(x, y + dy) - g.height(x, y - dy)) / (2.0 * dy);
+                // Lambert: normal (-zx, -zy, 1) against light from the north-west, 45 deg up
+                let nrm = (zx * zx + zy * zy + 1.0).sqrt();
+                let l = nalgebra::Vector3::new(-1.0, 1.0, 2f64.sqrt()).normalize();
+                let light = (-zx * l.x - zy * l.y + l.z) / nrm;
+                span = (span.0.min(z), span.1.max(z));
+                relief.push((i, j, z, light));
+            }
+        }
+    }
+    let caption = if ground.is_some() {
+        format!(
+            "Paths over the terrain (height {:.3} to {:.3} m; red: piston target clamped)",
+            span.0, span.1
+        )
+    } else {
+        "Paths from above (red: piston target clamped)".to_string()
+    };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(caption, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(44)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x [m]")
+        .y_desc("y [m]")
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    let flat = (span.1 - span.0) < 1e-9;
+    chart
+        .draw_series(relief.iter().map(|&(i, j, z, light)| {
+            let u = if flat {
+                0.5
+            } else {
+                (z - span.0) / (span.1 - span.0)
+            };
+            let (cx, cy) = (x0 + i as f64 * dx, y0 + j as f64 * dy);
+            Rectangle::new(
+                [(cx, cy), (cx + dx, cy + dy)],
+                terrain_colour(u, light).filled(),
+            )
+        }))
+        .map_err(|e| err(e.to_string()))?;
+    let red = RGBColor(220, 20, 20);
+    for i in 0..n {
+        let c = COLORS[i % COLORS.len()];
+        chart
+            .draw_series(LineSeries::new(s.xy[i].iter().copied(), c.stroke_width(3)))
+            .map_err(|e| err(e.to_string()))?
+            .label(format!("robot {}", i + 1))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
+    }
+    let marks: Vec<(f64, f64)> = (0..n)
+        .flat_map(|i| {
+            s.xy[i]
+                .iter()
+                .zip(&s.saturated[i])
+                .filter(|(_, sat)| **sat)
+                .map(|(p, _)| *p)
+        })
         .collect();
-    line_plot(
-        &out.join("path.png"),
-        "Paths from above",
-        "x [m]",
-        "y [m]",
-        &paths,
-    )?;
+    if !marks.is_empty() {
+        chart
+            .draw_series(marks.iter().map(|&p| Circle::new(p, 4, red.filled())))
+            .map_err(|e| err(e.to_string()))?
+            .label("piston target clamped")
+            .legend(move |(x, y)| Circle::new((x + 10, y), 4, red.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 16))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    root.present().map_err(|e| err(e.to_string()))?;
     Ok(())
 }
 
@@ -240,6 +387,67 @@ pub fn frontier_plot(
                 ("sans-serif", 14),
             )
         }))
+        .map_err(|e| err(e.to_string()))?;
+    root.present().map_err(|e| err(e.to_string()))?;
+    Ok(())
+}
+
+/// Two runs' curves on one time axis: the first half of `curves` (run A) solid, the second
+/// half (run B) dashed in the same colours.
+pub fn overlay_plot(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    curves: &[(String, Vec<(f64, f64)>)],
+) -> Result<(), Error> {
+    ensure_font()?;
+    let err = |e: String| Error::Invalid(format!("{}: {e}", path.display()));
+    let root = BitMapBackend::new(path, (1100, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let (x0, x1) = range(curves.iter().flat_map(|c| c.1.iter().map(|p| p.0)));
+    let (y0, y1) = range(curves.iter().flat_map(|c| c.1.iter().map(|p| p.1)));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(44)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc("time [s]")
+        .y_desc(y_label)
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    let half = curves
+        .iter()
+        .filter(|c| c.0.starts_with("A "))
+        .count()
+        .max(1);
+    for (k, (name, pts)) in curves.iter().enumerate() {
+        let c = COLORS[(k % half) % COLORS.len()];
+        let style = c.stroke_width(2);
+        if name.starts_with("A ") {
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), style))
+                .map_err(|e| err(e.to_string()))?
+                .label(name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+        } else {
+            chart
+                .draw_series(DashedLineSeries::new(pts.iter().copied(), 8, 5, style))
+                .map_err(|e| err(e.to_string()))?
+                .label(name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 8, y)], style));
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
         .map_err(|e| err(e.to_string()))?;
     root.present().map_err(|e| err(e.to_string()))?;
     Ok(())

@@ -21,6 +21,10 @@ pub struct Series {
     pub robot_tilt: Vec<Vec<(f64, f64)>>,
     /// Robot x, y [m].
     pub xy: Vec<Vec<(f64, f64)>>,
+    /// Per robot: its target was clamped at some step since the previous kept point.
+    pub saturated: Vec<Vec<bool>>,
+    /// Saturation seen since the last kept point, per robot.
+    pending: Vec<bool>,
 }
 
 impl Series {
@@ -28,6 +32,10 @@ impl Series {
     pub fn push(&mut self, r: &Row<'_>) {
         let k = (r.time * 1000.0).round() as u64;
         self.every = self.every.max(1);
+        self.pending.resize(r.ctrl.len(), false);
+        for (p, c) in self.pending.iter_mut().zip(r.ctrl) {
+            *p |= c.saturated;
+        }
         if !k.is_multiple_of(10 * self.every) {
             return;
         }
@@ -39,6 +47,7 @@ impl Series {
             self.lengths = vec![Vec::new(); n];
             self.robot_tilt = vec![Vec::new(); n];
             self.xy = vec![Vec::new(); n];
+            self.saturated = vec![Vec::new(); n];
         }
         self.t.push(r.time);
         self.payload.push((
@@ -49,7 +58,9 @@ impl Series {
             self.lengths[i].push(rb.piston_length);
             self.robot_tilt[i].push((rb.roll.to_degrees(), rb.pitch.to_degrees()));
             self.xy[i].push((rb.x, rb.y));
+            self.saturated[i].push(self.pending.get(i).copied().unwrap_or(false));
         }
+        self.pending.iter_mut().for_each(|p| *p = false);
     }
 
     /// Double the spacing: keep the points on the coarser grid.
@@ -77,6 +88,18 @@ impl Series {
             apply(v, &keep);
         }
         for v in &mut self.xy {
+            apply(v, &keep);
+        }
+        // a dropped point's saturation moves to the next kept point
+        for v in &mut self.saturated {
+            let mut carry = false;
+            for (x, k) in v.iter_mut().zip(&keep) {
+                carry |= *x;
+                if *k {
+                    *x = carry;
+                    carry = false;
+                }
+            }
             apply(v, &keep);
         }
     }
