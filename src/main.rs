@@ -60,6 +60,10 @@ enum Command {
         /// pandas.read_feather and polars.read_ipc read; same columns).
         #[arg(long, value_parser = ["csv", "arrow"], default_value = "csv")]
         format: String,
+        /// Also write DIR/run.mcap for Foxglove: frame transforms (/tf), the scene with the
+        /// terrain (/scene) and every run.csv column (/signals), at 20 Hz.
+        #[arg(long)]
+        mcap: bool,
         /// Override a scenario key (dotted, as in the file), e.g. `--set controller.gain=0.4`
         /// or `--set duration=30`; repeatable. The value is TOML (a number, true/false, an
         /// array) or else a string; it goes through the same checks as the file.
@@ -227,6 +231,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             step_timeout,
             output_interval,
             format,
+            mcap,
             set,
         } => {
             use levelsim::scenario::Scenario;
@@ -257,6 +262,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                 progress: true,
                 plots: !no_plots,
                 output_interval,
+                mcap,
                 format: if format == "arrow" {
                     levelsim::run::Format::Arrow
                 } else {

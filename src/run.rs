@@ -60,6 +60,8 @@ pub struct RunOptions {
     pub output_interval: Option<f64>,
     /// The table's format (`run.csv` or `run.arrow`).
     pub format: Format,
+    /// Also write `run.mcap` (Foxglove schemas, see [`crate::output::mcap`]).
+    pub mcap: bool,
 }
 
 /// Run `scenario` to its end (or a fault); always writes complete, flushed files.
@@ -112,9 +114,24 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
     };
     let mut acc = accumulator(&sim);
     let mut series = Series::default();
+    let mut mcap = if opts.mcap {
+        let sc = &sim.scenario;
+        let ground = sc.plant.terrain.ground(sc.base_dir.as_deref()).ok();
+        Some(crate::output::mcap::McapWriter::create(
+            &opts.out.join("run.mcap"),
+            sc,
+            ground,
+            crate::output::csv::columns(n),
+        )?)
+    } else {
+        None
+    };
     let fault = drive(&mut sim, duration, &mut acc, |row, last, steps| {
         if steps.is_multiple_of(every) || last {
             sink.row(row)?;
+        }
+        if let Some(m) = &mut mcap {
+            m.row(row, last)?;
         }
         series.push(row);
         if let Some(b) = &bar {
@@ -123,6 +140,9 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
         Ok(())
     })?;
     sink.finish()?;
+    if let Some(m) = &mut mcap {
+        m.finish()?;
+    }
     if let Some(b) = bar {
         b.finish_and_clear();
     }

@@ -15,6 +15,7 @@ fn opts(out: &Path) -> RunOptions {
         plots: false,
         output_interval: None,
         format: Default::default(),
+        mcap: false,
         sim: Options {
             controller: Some(ControllerImpl::Library),
             ..Default::default()

@@ -17,6 +17,7 @@ fn tilt_5_0_matches_the_golden_csv() {
         plots: false,
         output_interval: None,
         format: Default::default(),
+        mcap: false,
         sim: Options {
             controller: Some(ControllerImpl::Library),
             ..Default::default()

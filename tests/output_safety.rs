@@ -16,6 +16,7 @@ fn opts(out: &std::path::Path, interval: Option<f64>) -> RunOptions {
         plots: false,
         output_interval: interval,
         format: Default::default(),
+        mcap: false,
         sim: Options {
             controller: Some(ControllerImpl::Library),
             ..Default::default()

@@ -17,6 +17,7 @@ fn opts(out: &std::path::Path, plant: PlantImpl) -> RunOptions {
         plots: false,
         output_interval: None,
         format: Default::default(),
+        mcap: false,
         sim: Options {
             fmu_dir: None,
             plant: Some(plant),

@@ -20,6 +20,7 @@ fn opts(out: &std::path::Path, controller: ControllerImpl, plant: PlantImpl) -> 
         plots: false,
         output_interval: None,
         format: Default::default(),
+        mcap: false,
         sim: Options {
             fmu_dir: None,
             plant: Some(plant),

@@ -3,6 +3,7 @@
 
 pub mod arrow;
 pub mod csv;
+pub mod mcap;
 pub mod metrics;
 pub mod plots;
 pub mod series;
