@@ -64,6 +64,10 @@ enum Command {
         /// terrain (/scene) and every run.csv column (/signals), at 20 Hz.
         #[arg(long)]
         mcap: bool,
+        /// Also write DIR/replay.html: the run in 3D in the browser (one self-contained file,
+        /// three.js inlined; works offline).
+        #[arg(long)]
+        replay: bool,
         /// Override a scenario key (dotted, as in the file), e.g. `--set controller.gain=0.4`
         /// or `--set duration=30`; repeatable. The value is TOML (a number, true/false, an
         /// array) or else a string; it goes through the same checks as the file.
@@ -91,6 +95,15 @@ enum Command {
         /// Output folder (default: out/sweep).
         #[arg(long, default_value = "out/sweep")]
         out: PathBuf,
+    },
+    /// Write DIR/replay.html for a finished run (its run.csv and metrics.json).
+    Replay {
+        /// The run's folder.
+        dir: PathBuf,
+        /// The scenario the run was made from (default: metrics.json's `scenario`, a
+        /// built-in name); needed for the terrain and the robots' geometry.
+        #[arg(long)]
+        scenario: Option<String>,
     },
     /// Two finished runs side by side (e.g. a run against its -uncontrolled baseline): their
     /// payload tilt and piston lengths overlaid (DIR/compare_tilt.png, compare_pistons.png; A
@@ -232,6 +245,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             output_interval,
             format,
             mcap,
+            replay,
             set,
         } => {
             use levelsim::scenario::Scenario;
@@ -263,6 +277,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                 plots: !no_plots,
                 output_interval,
                 mcap,
+                replay,
                 format: if format == "arrow" {
                     levelsim::run::Format::Arrow
                 } else {
@@ -375,6 +390,24 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             Ok(())
         }
         Command::SweepWorker { base } => levelsim::sweep::worker(&base),
+        Command::Replay { dir, scenario } => {
+            let data = levelsim::compare::RunData::read(&dir)?;
+            let name = scenario.unwrap_or_else(|| data.name.clone());
+            let sc = levelsim::scenario::Scenario::load(&name)?;
+            let frames = levelsim::output::replay::Frames::from_table(&data.columns, &data.rows)?;
+            let ground = sc.plant.terrain.ground(sc.base_dir.as_deref()).ok();
+            let fault = data.metrics.get("fault").and_then(|v| v.as_str());
+            let path = dir.join("replay.html");
+            let bytes =
+                levelsim::output::replay::write_html(&path, &sc, ground.as_ref(), &frames, fault)?;
+            print_out(&format!(
+                "wrote {} ({} frames, {:.1} MB)\n",
+                path.display(),
+                frames.len(),
+                bytes as f64 / 1e6
+            ));
+            Ok(())
+        }
         Command::Compare { a, b, out } => {
             let name = |d: &PathBuf| levelsim::compare::RunData::read(d).map(|r| r.name);
             let out = match out {

@@ -62,6 +62,8 @@ pub struct RunOptions {
     pub format: Format,
     /// Also write `run.mcap` (Foxglove schemas, see [`crate::output::mcap`]).
     pub mcap: bool,
+    /// Also write `replay.html` (see [`crate::output::replay`]).
+    pub replay: bool,
 }
 
 /// Run `scenario` to its end (or a fault); always writes complete, flushed files.
@@ -126,9 +128,21 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
     } else {
         None
     };
+    let columns = crate::output::csv::columns(n);
+    let mut replay = if opts.replay {
+        // three.js must be there before the run, not found missing after it
+        crate::output::replay::viewer_dir()?;
+        Some((crate::output::replay::Frames::new(&columns, n)?, Vec::new()))
+    } else {
+        None
+    };
     let fault = drive(&mut sim, duration, &mut acc, |row, last, steps| {
         if steps.is_multiple_of(every) || last {
             sink.row(row)?;
+        }
+        if let Some((frames, buf)) = &mut replay {
+            crate::output::csv::row_values(row, buf);
+            frames.push(buf, last);
         }
         if let Some(m) = &mut mcap {
             m.row(row, last)?;
@@ -147,6 +161,17 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
         b.finish_and_clear();
     }
     let metrics = finish(&acc, name, &sim, wall, fault);
+    if let Some((frames, _)) = &replay {
+        let sc = &sim.scenario;
+        let ground = sc.plant.terrain.ground(sc.base_dir.as_deref()).ok();
+        crate::output::replay::write_html(
+            &opts.out.join("replay.html"),
+            sc,
+            ground.as_ref(),
+            frames,
+            metrics.fault.as_deref(),
+        )?;
+    }
     let mpath = opts.out.join("metrics.json");
     let json = serde_json::to_string_pretty(&metrics).map_err(|e| Error::Invalid(e.to_string()))?;
     std::fs::write(&mpath, json + "\n").map_err(|e| Error::io(&mpath, e))?;

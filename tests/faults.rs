@@ -16,6 +16,7 @@ fn opts(out: &Path) -> RunOptions {
         output_interval: None,
         format: Default::default(),
         mcap: false,
+        replay: false,
         sim: Options {
             controller: Some(ControllerImpl::Library),
             ..Default::default()

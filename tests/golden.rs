@@ -18,6 +18,7 @@ fn tilt_5_0_matches_the_golden_csv() {
         output_interval: None,
         format: Default::default(),
         mcap: false,
+        replay: false,
         sim: Options {
             controller: Some(ControllerImpl::Library),
             ..Default::default()

@@ -17,6 +17,7 @@ fn opts(out: &std::path::Path, interval: Option<f64>) -> RunOptions {
         output_interval: interval,
         format: Default::default(),
         mcap: false,
+        replay: false,
         sim: Options {
             controller: Some(ControllerImpl::Library),
             ..Default::default()

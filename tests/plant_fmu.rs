@@ -18,6 +18,7 @@ fn opts(out: &std::path::Path, plant: PlantImpl) -> RunOptions {
         output_interval: None,
         format: Default::default(),
         mcap: false,
+        replay: false,
         sim: Options {
             fmu_dir: None,
             plant: Some(plant),

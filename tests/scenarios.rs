@@ -21,6 +21,7 @@ fn opts(out: &std::path::Path, controller: ControllerImpl, plant: PlantImpl) -> 
         output_interval: None,
         format: Default::default(),
         mcap: false,
+        replay: false,
         sim: Options {
             fmu_dir: None,
             plant: Some(plant),

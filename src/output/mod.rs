@@ -6,4 +6,5 @@ pub mod csv;
 pub mod mcap;
 pub mod metrics;
 pub mod plots;
+pub mod replay;
 pub mod series;

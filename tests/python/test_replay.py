@@ -1,0 +1,53 @@
+"""`levelsim run --replay`: replay.html opened in headless Chromium (Debian's `chromium`,
+installed by scripts/setup): screenshots at two slider positions show the terrain and the
+payload, and the scene moved between them; the file needs nothing but itself."""
+import pathlib
+import re
+import shutil
+import subprocess
+
+import numpy as np
+from PIL import Image
+
+from conftest import levelsim_exe
+
+
+def screenshot(html: pathlib.Path, out: pathlib.Path, t: float) -> np.ndarray:
+    chromium = shutil.which("chromium")
+    assert chromium, "chromium is not installed (scripts/setup installs it)"
+    subprocess.run(
+        [chromium, "--headless=new", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
+         "--enable-unsafe-swiftshader", "--window-size=1200,800", "--hide-scrollbars",
+         "--virtual-time-budget=4000", f"--screenshot={out}", f"{html.as_uri()}#t={t}&follow=0"],
+        check=True, capture_output=True, timeout=120,
+    )
+    return np.asarray(Image.open(out).convert("RGB")).astype(int)
+
+
+def test_replay_draws_terrain_and_payload_and_moves(tmp_path):
+    subprocess.run(
+        [str(levelsim_exe()), "run", "heightmap", "--no-plots", "--replay", "--set", "duration=40",
+         "--out", str(tmp_path)],
+        check=False, capture_output=True,
+    )
+    html = tmp_path / "replay.html"
+    text = html.read_text()
+    # self-contained: no script or stylesheet from elsewhere
+    assert not re.search(r'<script[^>]+src=|<link[^>]+href=', text)
+    assert "data:text/javascript;base64," in text
+    a = screenshot(html, tmp_path / "a.png", 2.0)
+    b = screenshot(html, tmp_path / "b.png", 38.0)
+    scene_rows = int(a.shape[0] * 0.6)  # the 3D view is the top 62 % of the page
+    for img in (a, b):
+        view = img[:scene_rows]
+        r, g, bl = view[..., 0], view[..., 1], view[..., 2]
+        colours = len({tuple(p) for p in view[::4, ::4].reshape(-1, 3)})
+        assert colours > 200, f"a blank or flat page: {colours} colours"
+        payload = ((r > 150) & (g > 60) & (g < 170) & (bl < 80) & (r - g > 50)).sum()
+        assert payload > 3000, f"payload (orange) pixels: {payload}"
+        terrain = ((g > r) & (g > bl) & (g > 80)).sum()
+        assert terrain > 20000, f"terrain (green) pixels: {terrain}"
+    moved = (np.abs(a[:scene_rows] - b[:scene_rows]).sum(axis=2) > 30).mean()
+    assert moved > 0.01, f"only {moved:.4f} of the scene changed between t = 2 s and 38 s"
+    # the time cursor moved in the plots too
+    assert (np.abs(a[scene_rows:] - b[scene_rows:]).sum(axis=2) > 30).sum() > 100
