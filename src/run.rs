@@ -22,14 +22,17 @@ pub enum Format {
 
 /// Where the rows go: one of the formats behind one interface.
 enum Sink {
-    Csv(CsvWriter),
+    Csv(CsvWriter, Vec<f64>),
     Arrow(Box<crate::output::arrow::ArrowWriter>, Vec<f64>),
 }
 
 impl Sink {
     fn row(&mut self, row: &crate::sim::Row<'_>) -> Result<(), Error> {
         match self {
-            Sink::Csv(w) => w.row(&csv_row(row)),
+            Sink::Csv(w, buf) => {
+                crate::output::csv::row_values(row, buf);
+                w.values(buf)
+            }
             Sink::Arrow(w, buf) => {
                 crate::output::csv::row_values(row, buf);
                 w.row(buf)
@@ -38,7 +41,7 @@ impl Sink {
     }
     fn finish(&mut self) -> Result<(), Error> {
         match self {
-            Sink::Csv(w) => w.flush(),
+            Sink::Csv(w, _) => w.flush(),
             Sink::Arrow(w, _) => w.finish().map(|_| ()),
         }
     }
@@ -71,10 +74,10 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
     std::fs::create_dir_all(&opts.out).map_err(|e| Error::io(&opts.out, e))?;
     let n = scenario.robots().len();
     let mut sink = match opts.format {
-        Format::Csv => Sink::Csv(CsvWriter::create(
-            &opts.out.join("run.csv"),
-            &csv_header(n),
-        )?),
+        Format::Csv => Sink::Csv(
+            CsvWriter::create(&opts.out.join("run.csv"), &csv_header(n))?,
+            Vec::new(),
+        ),
         Format::Arrow => Sink::Arrow(
             Box::new(crate::output::arrow::ArrowWriter::create(
                 &opts.out.join("run.arrow"),

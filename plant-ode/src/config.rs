@@ -39,6 +39,21 @@ pub struct RobotSpec {
     pub plate_mass: f64,
 }
 
+impl RobotSpec {
+    /// Height of the chassis centre above flat ground under it [m] (the wheel centres' height
+    /// plus half the chassis: the chassis' bottom is at the wheel centres, as `Plant` builds it).
+    pub fn chassis_centre_height(&self) -> f64 {
+        self.wheel_radius + self.chassis[2] / 2.0
+    }
+
+    /// Height of the plate's centre above the chassis centre along the chassis' z axis at
+    /// piston `length` [m]: half the chassis, the rod's 3 cm above the chassis top at length 0,
+    /// half the plate.
+    pub fn plate_centre_above_chassis(&self, length: f64) -> f64 {
+        self.chassis[2] / 2.0 + 0.03 + length + self.plate[1] / 2.0
+    }
+}
+
 impl Default for RobotSpec {
     fn default() -> Self {
         Self {

@@ -604,3 +604,32 @@ fn lookahead_noise_and_dropouts() {
     let plant = Plant::new(cfg, None).unwrap();
     assert!(!plant.robot(0).lookahead_ok);
 }
+
+/// The heights the viewers place robots and plates at (`RobotSpec::chassis_centre_height`,
+/// `plate_centre_above_chassis`) are the world's: on flat ground at rest, and with the pistons
+/// at several lengths.
+#[test]
+fn robot_geometry_heights_match_the_world() {
+    let mut plant = Plant::new(config(Terrain::Flat), None).unwrap();
+    for target in [0.125, 0.05, 0.2] {
+        hold(&mut plant, target, 3.0, 0.1, 0.0);
+        for i in 0..3 {
+            let spec = &plant.config().robot;
+            let pose = plant.robot_pose(i);
+            let len = plant.robot(i).piston_length;
+            // the chassis sinks into the soft contacts by about a millimetre
+            let cz = pose.translation.vector.z;
+            assert!(
+                (cz - spec.chassis_centre_height()).abs() < 3e-3,
+                "robot {i}: chassis at {cz} m, geometry says {}",
+                spec.chassis_centre_height()
+            );
+            let local = pose.inverse_transform_point(&plant.plate_position(i).into());
+            let want = spec.plate_centre_above_chassis(len);
+            assert!(
+                (local.z - want).abs() < 1e-3 && local.x.hypot(local.y) < 1e-3,
+                "robot {i} at length {len}: plate at {local} in the chassis frame, geometry says z = {want}"
+            );
+        }
+    }
+}

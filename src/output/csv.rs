@@ -167,6 +167,25 @@ impl CsvWriter {
         Ok(())
     }
 
+    /// Append one row of values (as [`csv_row`] formats them: shortest round-trip), straight
+    /// into the buffer.
+    pub fn values(&mut self, v: &[f64]) -> Result<(), crate::Error> {
+        use std::io::Write as _;
+        for (k, x) in v.iter().enumerate() {
+            if k > 0 {
+                self.buf.push(b',');
+            }
+            // writing into a Vec cannot fail
+            let _ = write!(self.buf, "{x}");
+        }
+        self.buf.push(b'\n');
+        self.rows += 1;
+        if self.buf.len() >= 1 << 20 {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
     /// Write what is buffered.
     pub fn flush(&mut self) -> Result<(), crate::Error> {
         use std::io::Write;

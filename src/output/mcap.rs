@@ -43,9 +43,8 @@ pub struct McapWriter {
     columns: Vec<String>,
     values: Vec<f64>,
     ground: Option<Ground>,
-    /// Chassis centre above the ground [m]; plate frame above the chassis centre at length 0.
-    chassis_z: f64,
-    plate_z0: f64,
+    /// The robots' geometry (chassis and plate heights).
+    robot: plant_ode::RobotSpec,
     messages: u64,
 }
 
@@ -112,9 +111,6 @@ impl McapWriter {
         let signals = w
             .add_channel(s_sig, "/signals", "json", &none)
             .map_err(err)?;
-        let rb = &scenario.plant.robot;
-        let chassis_z = rb.wheel_radius + rb.chassis[2] / 2.0;
-        let plate_z0 = rb.chassis[2] / 2.0 + 0.03 + rb.plate[1] / 2.0;
         let mut me = Self {
             w,
             path: path.to_path_buf(),
@@ -125,8 +121,7 @@ impl McapWriter {
             values: Vec::with_capacity(columns.len()),
             columns,
             ground,
-            chassis_z,
-            plate_z0,
+            robot: scenario.plant.robot.clone(),
             messages: 0,
         };
         let entities = me.scene(scenario);
@@ -274,7 +269,8 @@ impl McapWriter {
         let payload = tf("world", "payload", p.payload_pos, &q);
         self.write(self.tf, t, &payload)?;
         for (i, rb) in p.robots.iter().enumerate() {
-            let z = self.ground.as_ref().map_or(0.0, |g| g.height(rb.x, rb.y)) + self.chassis_z;
+            let z = self.ground.as_ref().map_or(0.0, |g| g.height(rb.x, rb.y))
+                + self.robot.chassis_centre_height();
             let q = UnitQuaternion::from_euler_angles(rb.roll, rb.pitch, rb.yaw);
             let name = format!("robot{}", i + 1);
             let m = tf("world", &name, [rb.x, rb.y, z], &q);
@@ -282,7 +278,11 @@ impl McapWriter {
             let m = tf(
                 &name,
                 &format!("{name}/plate"),
-                [0.0, 0.0, self.plate_z0 + rb.piston_length],
+                [
+                    0.0,
+                    0.0,
+                    self.robot.plate_centre_above_chassis(rb.piston_length),
+                ],
                 &UnitQuaternion::identity(),
             );
             self.write(self.tf, t, &m)?;

@@ -57,8 +57,30 @@ fn line_plot(
     y_label: &str,
     curves: &[Curve<'_>],
 ) -> Result<(), Error> {
+    lines_plot(
+        path,
+        (1000, 560),
+        title,
+        x_label,
+        y_label,
+        curves,
+        |k, _| (COLORS[k % COLORS.len()], false),
+    )
+}
+
+/// Curves on one chart of `size` pixels; `style(k, name)` gives curve k its colour and
+/// whether it is dashed.
+fn lines_plot(
+    path: &Path,
+    size: (u32, u32),
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    curves: &[Curve<'_>],
+    style: impl Fn(usize, &str) -> (RGBColor, bool),
+) -> Result<(), Error> {
     let err = |e: String| Error::Invalid(format!("{}: {e}", path.display()));
-    let root = BitMapBackend::new(path, (1000, 560)).into_drawing_area();
+    let root = BitMapBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let (x0, x1) = range(curves.iter().flat_map(|c| c.1.iter().map(|p| p.0)));
     let (y0, y1) = range(curves.iter().flat_map(|c| c.1.iter().map(|p| p.1)));
@@ -77,12 +99,18 @@ fn line_plot(
         .draw()
         .map_err(|e| err(e.to_string()))?;
     for (k, (name, pts)) in curves.iter().enumerate() {
-        let c = COLORS[k % COLORS.len()];
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
+        let (c, dashed) = style(k, name);
+        let st = c.stroke_width(2);
+        let series = if dashed {
+            chart.draw_series(DashedLineSeries::new(pts.iter().copied(), 8, 5, st))
+        } else {
+            chart.draw_series(LineSeries::new(pts.iter().copied(), st))
+        };
+        let seg = if dashed { 8 } else { 20 };
+        series
             .map_err(|e| err(e.to_string()))?
             .label(name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + seg, y)], st));
     }
     chart
         .configure_series_labels()
@@ -392,8 +420,8 @@ pub fn frontier_plot(
     Ok(())
 }
 
-/// Two runs' curves on one time axis: the first half of `curves` (run A) solid, the second
-/// half (run B) dashed in the same colours.
+/// Two runs' curves on one time axis: run A's (names starting `A `) solid, run B's dashed in
+/// the same colours.
 pub fn overlay_plot(
     path: &Path,
     title: &str,
@@ -401,54 +429,18 @@ pub fn overlay_plot(
     curves: &[(String, Vec<(f64, f64)>)],
 ) -> Result<(), Error> {
     ensure_font()?;
-    let err = |e: String| Error::Invalid(format!("{}: {e}", path.display()));
-    let root = BitMapBackend::new(path, (1100, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-    let (x0, x1) = range(curves.iter().flat_map(|c| c.1.iter().map(|p| p.0)));
-    let (y0, y1) = range(curves.iter().flat_map(|c| c.1.iter().map(|p| p.1)));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(44)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc("time [s]")
-        .y_desc(y_label)
-        .label_style(("sans-serif", 16))
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
     let half = curves
         .iter()
         .filter(|c| c.0.starts_with("A "))
         .count()
         .max(1);
-    for (k, (name, pts)) in curves.iter().enumerate() {
-        let c = COLORS[(k % half) % COLORS.len()];
-        let style = c.stroke_width(2);
-        if name.starts_with("A ") {
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), style))
-                .map_err(|e| err(e.to_string()))?
-                .label(name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-        } else {
-            chart
-                .draw_series(DashedLineSeries::new(pts.iter().copied(), 8, 5, style))
-                .map_err(|e| err(e.to_string()))?
-                .label(name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 8, y)], style));
-        }
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    root.present().map_err(|e| err(e.to_string()))?;
-    Ok(())
+    lines_plot(
+        path,
+        (1100, 600),
+        title,
+        "time [s]",
+        y_label,
+        curves,
+        |k, name| (COLORS[(k % half) % COLORS.len()], !name.starts_with("A ")),
+    )
 }

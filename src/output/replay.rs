@@ -19,33 +19,38 @@ pub const FRAME_S: f64 = 0.1;
 /// Terrain vertices per side at most.
 const TERRAIN_CELLS: usize = 160;
 
+/// Payload columns a replay uses, first in every frame (time first).
+const PAYLOAD_COLUMNS: [&str; 7] = [
+    "time",
+    "payload_x",
+    "payload_y",
+    "payload_z",
+    "payload_roll_deg",
+    "payload_pitch_deg",
+    "payload_yaw_deg",
+];
+/// Per-robot columns (`r{i}_<name>`), robot by robot after the payload's; `x`, `y` first.
+const ROBOT_COLUMNS: [&str; 7] = [
+    "x",
+    "y",
+    "roll_deg",
+    "pitch_deg",
+    "yaw_deg",
+    "length",
+    "saturated",
+];
+
+/// Robot `i`'s (0-based) x, y in a frame.
+fn robot_xy(frame: &[f64], i: usize) -> (f64, f64) {
+    let b = PAYLOAD_COLUMNS.len() + ROBOT_COLUMNS.len() * i;
+    (frame[b], frame[b + 1])
+}
+
 /// The columns of run.csv a replay uses (for `n` robots).
 fn wanted(n: usize) -> Vec<String> {
-    let mut v: Vec<String> = [
-        "time",
-        "payload_x",
-        "payload_y",
-        "payload_z",
-        "payload_roll_deg",
-        "payload_pitch_deg",
-        "payload_yaw_deg",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
+    let mut v: Vec<String> = PAYLOAD_COLUMNS.iter().map(|s| s.to_string()).collect();
     for i in 1..=n {
-        for k in [
-            "x",
-            "y",
-            "roll_deg",
-            "pitch_deg",
-            "yaw_deg",
-            "length",
-            "target",
-            "saturated",
-        ] {
-            v.push(format!("r{i}_{k}"));
-        }
+        v.extend(ROBOT_COLUMNS.iter().map(|k| format!("r{i}_{k}")));
     }
     v
 }
@@ -217,7 +222,6 @@ pub fn write_html(
     let module = read("build/three.module.js")?.replace("'./three.core.js'", "'three-core'");
     let orbit = read("examples/jsm/controls/OrbitControls.js")?;
     let rb = &scenario.plant.robot;
-    let chassis_z = rb.wheel_radius + rb.chassis[2] / 2.0;
     // the data: every frame's columns, plus each chassis' height on the terrain
     let mut data = String::with_capacity(frames.rows.len() * 64 * (frames.n + 1));
     data.push_str("{\"columns\":[");
@@ -227,18 +231,16 @@ pub fn write_html(
         let _ = write!(data, "{}\"{c}\"", if k > 0 { "," } else { "" });
     }
     data.push_str("],\"rows\":[");
-    let width = wanted(frames.n).len();
     for (j, r) in frames.rows.iter().enumerate() {
         data.push_str(if j > 0 { ",[" } else { "[" });
         for (k, x) in r.iter().enumerate() {
             let _ = write!(data, "{}{}", if k > 0 { "," } else { "" }, num(*x));
         }
         for i in 0..frames.n {
-            let (x, y) = (r[7 + 8 * i], r[8 + 8 * i]);
-            let z = ground.map_or(0.0, |g| g.height(x, y)) + chassis_z;
+            let (x, y) = robot_xy(r, i);
+            let z = ground.map_or(0.0, |g| g.height(x, y)) + rb.chassis_centre_height();
             let _ = write!(data, ",{}", num(z));
         }
-        debug_assert_eq!(r.len(), width);
         data.push(']');
     }
     data.push_str("],");
@@ -254,7 +256,7 @@ pub fn write_html(
         rb.plate[0],
         rb.plate[1],
         rb.stroke,
-        rb.chassis[2] / 2.0 + 0.03 + rb.plate[1] / 2.0,
+        rb.plate_centre_above_chassis(0.0),
         scenario.plant.payload.size[0],
         scenario.plant.payload.size[1],
         scenario.plant.payload.size[2],
@@ -310,7 +312,7 @@ fn terrain_json(ground: Option<&Ground>, frames: &Frames) -> String {
     );
     for r in &frames.rows {
         for i in 0..n {
-            let (x, y) = (r[7 + 8 * i], r[8 + 8 * i]);
+            let (x, y) = robot_xy(r, i);
             (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
         }
     }

@@ -562,12 +562,7 @@ impl TeamMotion {
                 self.stroke_held = Some((t, limit));
             }
         }
-        if !self.cfg.path.governor {
-            self.governed = Governed {
-                cap: f64::INFINITY,
-                limit: controller::Limit::None,
-            };
-        }
+        // (with the governor off the cap stays at its initial infinity)
         let cap = self.governed.cap;
         self.team.set_speed_cap(cap);
         self.forces.clear();
