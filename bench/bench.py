@@ -158,6 +158,36 @@ def output_wall(out, interval, secs):
     return time.perf_counter() - t0, (d / "run.csv").stat().st_size
 
 
+PY_CALL = """
+import json, sys, time
+t0 = time.perf_counter()
+import levelsim
+t1 = time.perf_counter()
+r = levelsim.run("tilt-5-0")
+t2 = time.perf_counter()
+print(json.dumps({"import_s": t1 - t0, "call_s": t2 - t1, "rows": len(r), "ok": r.ok}))
+"""
+
+
+def python_vs_cli(out):
+    """One `tilt-5-0` run (20 s simulated, every row kept), pinned to core 0: the CLI's wall
+    (process start to exit, writing run.csv and metrics.json, no plots) and, in a fresh
+    interpreter, the wall of the `levelsim.run(...)` call (returning the columns as numpy
+    arrays) and of the whole Python process."""
+    d = pathlib.Path(tempfile.mkdtemp(dir=out))
+    t0 = time.perf_counter()
+    subprocess.run(["taskset", "-c", "0", EXE, "run", "tilt-5-0", "--no-plots", "--out", str(d)],
+                   check=True, capture_output=True)
+    cli = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    r = subprocess.run(["taskset", "-c", "0", sys.executable, "-c", PY_CALL], check=True,
+                       capture_output=True, text=True)
+    proc = time.perf_counter() - t0
+    py = json.loads(r.stdout.strip().splitlines()[-1])
+    assert py["ok"] and py["rows"] == 20000, py
+    return cli, py["call_s"], proc, py["import_s"]
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default="target/bench")
@@ -230,6 +260,17 @@ def main():
                      "interval_0.1_bytes": thin[0][1]}
     res["output_cost"] = statistics.median([x[0] for x in every]) / statistics.median([x[0] for x in thin])
 
+    # the Python package's call against the CLI (alternating, so drift hits both alike)
+    pv = repeat(reps, lambda: python_vs_cli(out))
+    res["python"] = {"scenario": "tilt-5-0", "sim_s": 20.0,
+                     "cli_wall_s": stats([x[0] for x in pv]),
+                     "python_call_wall_s": stats([x[1] for x in pv]),
+                     "python_process_wall_s": stats([x[2] for x in pv]),
+                     "import_s": stats([x[3] for x in pv])}
+    res["python_overhead"] = statistics.median([x[1] for x in pv]) / statistics.median([x[0] for x in pv]) - 1.0
+    res["python_process_overhead"] = (statistics.median([x[2] for x in pv])
+                                      / statistics.median([x[0] for x in pv]) - 1.0)
+
     # accuracy against speed: `levelsim frontier` on heightmap (pinned to one core); the presets'
     # rows of its grid against its converged reference
     fsecs = 15.0 if q else 40.0
@@ -268,7 +309,7 @@ def main():
     for k in ["rtf_closed_loop", "closed_loop_vs_bare_plant", "library_vs_bare_plant", "plant_fmu_vs_bare_plant",
               "fmpy_vs_levelsim", "libcosim_vs_levelsim", "scaling_exponent", "max_rss_mb",
               "sweep_speedup_2_jobs", "output_cost", "rtf_default", "default_max_tilt_dev_deg",
-              "rtf_fast", "fast_max_tilt_dev_deg"]:
+              "rtf_fast", "fast_max_tilt_dev_deg", "python_overhead", "python_process_overhead"]:
         md.append(f"| `{k}` | {res[k]:.3f} |")
     s = res["ssp_closed_loop"]
     md.append(f"| SSP closed loop ({s['sim_s']:g} s): levelsim / fmpy / libcosim wall | {s['levelsim_wall_s']:.2f} / {s['fmpy_wall_s']:.2f} / {s['libcosim_wall_s']:.2f} s |")

@@ -6,14 +6,25 @@ use modeldescription::ModelDescription;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Where to look for `lib<identifier>.so`: `$LEVELSIM_FMU_LIB_DIR`, then the folder of the
-/// running executable and its parent (so it works from `target/<profile>/` and from
-/// `target/<profile>/deps/` in tests).
+static LIBRARY_DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+
+/// Make [`find_library`] look in `dir` first (once per process; the Python package points it at
+/// the libraries its wheel ships). Later calls are ignored; returns whether this one took.
+pub fn set_library_dir(dir: PathBuf) -> bool {
+    LIBRARY_DIR.set(dir).is_ok()
+}
+
+/// Where to look for `lib<identifier>.so`: `lib_dir`, the folder given to [`set_library_dir`],
+/// `$LEVELSIM_FMU_LIB_DIR`, then the folder of the running executable and its parent (so it
+/// works from `target/<profile>/` and from `target/<profile>/deps/` in tests).
 pub fn find_library(identifier: &str, lib_dir: Option<&Path>) -> Result<PathBuf, Error> {
     let file = format!("lib{identifier}.so");
     let mut dirs: Vec<PathBuf> = Vec::new();
     if let Some(d) = lib_dir {
         dirs.push(d.to_path_buf());
+    }
+    if let Some(d) = LIBRARY_DIR.get() {
+        dirs.push(d.clone());
     }
     if let Some(d) = std::env::var_os("LEVELSIM_FMU_LIB_DIR") {
         dirs.push(PathBuf::from(d));

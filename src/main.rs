@@ -475,7 +475,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                 return Err(levelsim::Error::Invalid("--jobs must be at least 1".into()));
             }
             let exe = std::env::current_exe().map_err(|e| levelsim::Error::io(&file, e))?;
-            let runner = levelsim::sweep::Runner::Processes(exe);
+            let runner = levelsim::sweep::Runner::cli(exe);
             let (done, total) = levelsim::sweep::sweep(&file, &runner, jobs, &out, true)?;
             print_out(&format!(
                 "sweep: {done} of {total} runs on {jobs} thread(s); wrote {}\n",

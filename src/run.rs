@@ -8,6 +8,7 @@ use crate::output::series::Series;
 use crate::scenario::Scenario;
 use crate::sim::{Options, Simulation};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// The format of the per-step table.
@@ -86,20 +87,7 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
             Vec::new(),
         ),
     };
-    // rows every `every` communication steps (metrics still see every step)
-    let every = match opts.output_interval {
-        None => 1,
-        Some(dt) => {
-            let k = (dt / scenario.step).round();
-            if !(1.0..=1e12).contains(&k) || (k * scenario.step - dt).abs() > 1e-9 * dt.max(1.0) {
-                return Err(Error::Invalid(format!(
-                    "--output-interval {dt} s must be a positive multiple of the step ({} s)",
-                    scenario.step
-                )));
-            }
-            k as u64
-        }
-    };
+    let every = row_stride(opts.output_interval, scenario.step)?;
     let duration = scenario.duration;
     let name = scenario.name.clone();
     let wall = Instant::now();
@@ -139,7 +127,8 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
     } else {
         None
     };
-    let fault = drive(&mut sim, duration, &mut acc, |row, last, steps| {
+    let stop = crate::interrupt_flag();
+    let fault = drive(&mut sim, duration, &mut acc, stop, |row, last, steps| {
         if steps.is_multiple_of(every) || last {
             sink.row(row)?;
         }
@@ -201,17 +190,34 @@ fn accumulator(sim: &Simulation) -> MetricsAccumulator {
     )
 }
 
+/// Rows every this many communication steps for `--output-interval` `interval` [s] (metrics
+/// still see every step): `interval` must be a positive multiple of `step`.
+fn row_stride(interval: Option<f64>, step: f64) -> Result<u64, Error> {
+    match interval {
+        None => Ok(1),
+        Some(dt) => {
+            let k = (dt / step).round();
+            if !(1.0..=1e12).contains(&k) || (k * step - dt).abs() > 1e-9 * dt.max(1.0) {
+                return Err(Error::Invalid(format!(
+                    "--output-interval {dt} s must be a positive multiple of the step ({step} s)"
+                )));
+            }
+            Ok(k as u64)
+        }
+    }
+}
+
 /// Step `sim` to `duration`, feeding every step to `acc` and to `on_row(row, last, steps)`;
 /// returns why the run stopped early, if it did. A block that fails mid-run (an FMU returning
 /// fmi2Error, fmi2Fatal or fmi2Discard, or hanging) ends the run like a plant fault; so does
-/// Ctrl-C.
+/// `stop` turning true (Ctrl-C: the CLI's handler sets [`crate::interrupt_flag`]).
 fn drive(
     sim: &mut Simulation,
     duration: f64,
     acc: &mut MetricsAccumulator,
+    stop_flag: &AtomicBool,
     mut on_row: impl FnMut(&crate::sim::Row<'_>, bool, u64) -> Result<(), Error>,
 ) -> Result<Option<String>, Error> {
-    let stop_flag = crate::interrupt_flag();
     let startup_bound = sim.scenario.startup_bound();
     while sim.time() < duration - 1e-9 {
         let f = match sim.step() {
@@ -228,7 +234,7 @@ fn drive(
         if sim.startup_done.is_none() && sim.time() > startup_bound {
             return Ok(Some(sim.scenario.startup_failure(sim.time())));
         }
-        if stop_flag.load(std::sync::atomic::Ordering::Relaxed) {
+        if stop_flag.load(Ordering::Relaxed) {
             return Ok(Some(format!(
                 "interrupted (Ctrl-C) at t = {:.3} s",
                 row.time
@@ -239,15 +245,71 @@ fn drive(
 }
 
 /// Run `scenario` to its end (or a fault) and return its metrics, writing no files (for
-/// sweeps). The same numbers as [`run`].
+/// sweeps). The same numbers as [`run`]; Ctrl-C ([`crate::interrupt_flag`]) stops it.
 pub fn metrics_only(scenario: Scenario, sim_opts: &Options) -> Result<Metrics, Error> {
+    metrics_until(scenario, sim_opts, crate::interrupt_flag())
+}
+
+/// [`metrics_only`], stopped (fault `interrupted ...`) when `stop` turns true.
+pub fn metrics_until(
+    scenario: Scenario,
+    sim_opts: &Options,
+    stop: &AtomicBool,
+) -> Result<Metrics, Error> {
     let duration = scenario.duration;
     let name = scenario.name.clone();
     let wall = Instant::now();
     let mut sim = Simulation::new(scenario, sim_opts)?;
     let mut acc = accumulator(&sim);
-    let fault = drive(&mut sim, duration, &mut acc, |_, _, _| Ok(()))?;
+    let fault = drive(&mut sim, duration, &mut acc, stop, |_, _, _| Ok(()))?;
     Ok(finish(&acc, name, &sim, wall, fault))
+}
+
+/// run.csv's table in memory: the column names and the values, row after row.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Table {
+    /// The run.csv columns ([`crate::output::csv::columns`]).
+    pub columns: Vec<String>,
+    /// `rows x columns.len()` values, row-major: exactly the numbers run.csv holds.
+    pub values: Vec<f64>,
+}
+
+impl Table {
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.values.len() / self.columns.len().max(1)
+    }
+}
+
+/// Run `scenario` like [`run`], keeping the rows in memory instead of writing files (the Python
+/// binding's `levelsim.run`): the same rows as run.csv (every `output_interval` seconds and the
+/// last, or every step) and the same metrics. `stop` turning true ends it `interrupted`.
+pub fn run_to_table(
+    scenario: Scenario,
+    sim_opts: &Options,
+    output_interval: Option<f64>,
+    stop: &AtomicBool,
+) -> Result<(Metrics, Table), Error> {
+    let every = row_stride(output_interval, scenario.step)?;
+    let n = scenario.robots().len();
+    let columns = crate::output::csv::columns(n);
+    let rows_hint = (scenario.duration / scenario.step / every as f64).ceil();
+    let mut values = Vec::with_capacity((rows_hint.clamp(0.0, 1e7) as usize + 1) * columns.len());
+    let duration = scenario.duration;
+    let name = scenario.name.clone();
+    let wall = Instant::now();
+    let mut sim = Simulation::new(scenario, sim_opts)?;
+    let mut acc = accumulator(&sim);
+    let mut buf = Vec::new();
+    let fault = drive(&mut sim, duration, &mut acc, stop, |row, last, steps| {
+        if steps.is_multiple_of(every) || last {
+            crate::output::csv::row_values(row, &mut buf);
+            values.extend_from_slice(&buf);
+        }
+        Ok(())
+    })?;
+    let metrics = finish(&acc, name, &sim, wall, fault);
+    Ok((metrics, Table { columns, values }))
 }
 
 /// The metrics of a finished `sim`.

@@ -165,6 +165,19 @@ impl Diagram {
     }
 }
 
+/// The desired orientation [rad] of a leveler: constant inputs, not connected to any block.
+fn set_leveler_target(b: &mut dyn Block, roll_rad: f64, pitch_rad: f64) {
+    let p = b.ports_mut();
+    for (name, v) in [
+        (payload_leveler::names::TARGET_ROLL, roll_rad),
+        (payload_leveler::names::TARGET_PITCH, pitch_rad),
+    ] {
+        if let Some(k) = p.input_names.iter().position(|n| n == name) {
+            p.inputs[k] = v;
+        }
+    }
+}
+
 /// The signals at the current time (borrowed from the simulation).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Row<'a> {
@@ -212,16 +225,7 @@ impl Simulation {
                 scenario.controller.target_roll_deg.to_radians(),
                 scenario.controller.target_pitch_deg.to_radians(),
             );
-            // the desired orientation is a constant input (unconnected)
-            let p = b.ports_mut();
-            for (name, v) in [
-                (payload_leveler::names::TARGET_ROLL, tr),
-                (payload_leveler::names::TARGET_PITCH, tp),
-            ] {
-                if let Some(k) = p.input_names.iter().position(|n| n == name) {
-                    p.inputs[k] = v;
-                }
-            }
+            set_leveler_target(b.as_mut(), tr, tp);
             blocks.push(b);
         }
         blocks.push(factory.plant(&scenario, plant_impl)?);
@@ -311,6 +315,36 @@ impl Simulation {
             }
         }
         Ok(None)
+    }
+
+    /// Set every leveler's desired payload orientation [rad] (the constant inputs
+    /// `target_roll`, `target_pitch`, from the scenario's `controller.target_*_deg` until then);
+    /// it takes effect from the next step.
+    pub fn set_target(&mut self, roll_rad: f64, pitch_rad: f64) -> Result<(), Error> {
+        if !(roll_rad.abs() <= std::f64::consts::FRAC_PI_2
+            && pitch_rad.abs() <= std::f64::consts::FRAC_PI_2)
+        {
+            return Err(Error::Invalid(format!(
+                "set_target: roll {roll_rad} rad and pitch {pitch_rad} rad must be within [-pi/2, pi/2]"
+            )));
+        }
+        for &b in &self.levelers {
+            set_leveler_target(self.diagram.blocks[b].as_mut(), roll_rad, pitch_rad);
+        }
+        Ok(())
+    }
+
+    /// The levelers' blocks, robot 1 first.
+    pub fn leveler_blocks(&self) -> Vec<&dyn crate::blocks::Block> {
+        self.levelers
+            .iter()
+            .map(|&b| self.diagram.blocks[b].as_ref())
+            .collect()
+    }
+
+    /// The plant's block (its port names and values).
+    pub fn plant_block(&self) -> &dyn crate::blocks::Block {
+        self.diagram.blocks[self.plant].as_ref()
     }
 
     /// The current row.

@@ -20,12 +20,12 @@
 //! its error; Ctrl-C stops taking new runs and keeps the finished rows.
 
 use crate::Error;
-use crate::run::{Metrics, metrics_only};
+use crate::run::{Metrics, metrics_until};
 use crate::scenario::Scenario;
 use crate::sim::Options;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// A sweep file.
 #[derive(Debug, Clone, serde::Deserialize)]
@@ -50,8 +50,8 @@ pub type Case = Vec<(String, String)>;
 /// Largest number of runs one sweep file may make.
 pub const MAX_RUNS: usize = 100_000;
 
-/// A scalar TOML value as `--set` text.
-fn text(v: &toml::Value) -> String {
+/// A TOML value as `--set` text (strings bare, everything else as TOML writes it).
+pub fn text(v: &toml::Value) -> String {
     match v {
         toml::Value::String(s) => s.clone(),
         other => other.to_string(),
@@ -165,16 +165,34 @@ pub enum Runner {
     /// Threads of this process. ODE's constraint reordering draws from one process-wide random
     /// seed, so worlds step one at a time under a lock (deterministic, not faster).
     Threads,
-    /// Worker processes of this `levelsim` executable (`levelsim sweep-worker`), each with its
-    /// own ODE: truly parallel, and the same rows as [`Runner::Threads`].
-    Processes(PathBuf),
+    /// Worker processes, each with its own ODE: truly parallel, and the same rows as
+    /// [`Runner::Threads`]. Each is `program args.. BASE` speaking the line protocol of
+    /// [`worker`]: the CLI starts itself (`levelsim sweep-worker`), the Python package its
+    /// interpreter (`python -m levelsim._worker`).
+    Processes {
+        /// The program.
+        program: PathBuf,
+        /// Its arguments before the base scenario.
+        args: Vec<String>,
+    },
 }
 
-/// One run in this process.
-fn run_one(base: &str, case: &Case) -> Outcome {
+impl Runner {
+    /// Worker processes of the `levelsim` executable `exe` (`levelsim sweep-worker BASE`).
+    pub fn cli(exe: PathBuf) -> Self {
+        Runner::Processes {
+            program: exe,
+            args: vec!["sweep-worker".into()],
+        }
+    }
+}
+
+/// One run of `base` with the overrides `case`, in this process (what a sweep's worker does
+/// per case); `stop` turning true ends it `interrupted`.
+pub fn run_one(base: &str, case: &Case, stop: &AtomicBool) -> Outcome {
     match Scenario::load_with(base, case) {
         Err(e) => Outcome::Failed(e.to_string()),
-        Ok(s) => match metrics_only(s, &Options::default()) {
+        Ok(s) => match metrics_until(s, &Options::default(), stop) {
             Ok(m) => Outcome::Ran(Box::new(m)),
             Err(e) => Outcome::Failed(e.to_string()),
         },
@@ -182,20 +200,20 @@ fn run_one(base: &str, case: &Case) -> Outcome {
 }
 
 /// Run every case on `jobs` workers; `progress` is called after each finished run with the
-/// number finished. Unfinished runs (Ctrl-C, or a worker that died) are `None`; a worker that
-/// died other than by Ctrl-C is the error returned beside the results.
+/// number finished. Unfinished runs (`stop` turned true (Ctrl-C), or a worker that died) are
+/// `None`; a worker that died other than by a stop is the error returned beside the results.
 pub fn run_cases(
     base: &str,
     cases: &[Case],
     runner: &Runner,
     jobs: usize,
+    stop: &AtomicBool,
     progress: &(dyn Fn(usize) + Sync),
 ) -> (Vec<Option<Outcome>>, Option<Error>) {
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Outcome>>> = Mutex::new(vec![None; cases.len()]);
     let failure: Mutex<Option<Error>> = Mutex::new(None);
-    let stop = crate::interrupt_flag();
     let store = |k: usize, outcome: Outcome| {
         // an interrupted run is not a result
         let interrupted = matches!(&outcome, Outcome::Ran(m)
@@ -210,7 +228,8 @@ pub fn run_cases(
             scope.spawn(|| {
                 let mut worker = match runner {
                     Runner::Threads => None,
-                    Runner::Processes(exe) => match Worker::start(exe, base) {
+                    Runner::Processes { program, args } => match Worker::start(program, args, base)
+                    {
                         Ok(w) => Some(w),
                         Err(e) => {
                             failure.lock().expect("failure").get_or_insert(e);
@@ -227,7 +246,7 @@ pub fn run_cases(
                         break;
                     }
                     let outcome = match &mut worker {
-                        None => run_one(base, &cases[k]),
+                        None => run_one(base, &cases[k], stop),
                         Some(w) => match w.run(&cases[k]) {
                             Ok(o) => o,
                             Err(e) => {
@@ -260,10 +279,11 @@ struct Worker {
 }
 
 impl Worker {
-    fn start(exe: &Path, base: &str) -> Result<Self, Error> {
+    fn start(exe: &Path, args: &[String], base: &str) -> Result<Self, Error> {
         use std::process::{Command, Stdio};
         let mut child = Command::new(exe)
-            .args(["sweep-worker", base])
+            .args(args)
+            .arg(base)
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
@@ -330,7 +350,7 @@ pub fn worker(base: &str) -> Result<(), Error> {
         let line = line.map_err(|e| Error::Invalid(format!("sweep worker: {e}")))?;
         let case: Case = serde_json::from_str(&line)
             .map_err(|e| Error::Invalid(format!("sweep worker: {e}")))?;
-        let answer = match run_one(base, &case) {
+        let answer = match run_one(base, &case, crate::interrupt_flag()) {
             Outcome::Ran(m) => WorkerAnswer::Ran(m),
             Outcome::Failed(e) => WorkerAnswer::Failed(e),
         };
@@ -479,7 +499,7 @@ pub fn sweep(
             b.set_position(n as u64);
         }
     };
-    let (results, failure) = run_cases(&base, &cases, runner, jobs, &tick);
+    let (results, failure) = run_cases(&base, &cases, runner, jobs, crate::interrupt_flag(), &tick);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -492,4 +512,30 @@ pub fn sweep(
         return Err(e);
     }
     Ok((results.iter().filter(|r| r.is_some()).count(), cases.len()))
+}
+
+#[cfg(test)]
+mod tests {
+    /// A worker's metrics reach the sweep as the same doubles: its answer is JSON, and
+    /// serde_json's default float parser can be a unit in the last place off
+    /// (`float_roundtrip` makes it exact; sweep.csv was off in the 17th digit without it).
+    #[test]
+    fn worker_answers_keep_every_bit_of_the_metrics() {
+        // 1.9154757030272302 came back as ...305 before float_roundtrip
+        let awkward = [
+            1.9154757030272302,
+            3.8436218164629965,
+            0.1 + 0.2,
+            1e-300,
+            5e-324,
+        ];
+        for v in awkward {
+            let answer: Vec<Option<f64>> = vec![Some(v), None, Some(-v)];
+            let text = serde_json::to_string(&answer).unwrap();
+            let back: Vec<Option<f64>> = serde_json::from_str(&text).unwrap();
+            let bits =
+                |a: &[Option<f64>]| a.iter().map(|x| x.map(f64::to_bits)).collect::<Vec<_>>();
+            assert_eq!(bits(&back), bits(&answer), "{text}");
+        }
+    }
 }

@@ -1,0 +1,222 @@
+"""levelsim.sweep: local worker processes, `levelsim sweep` (CLI), and a real Dask cluster
+(LocalCluster: 2 worker processes on loopback, no dashboard), with a worker killed mid-sweep."""
+
+import csv
+import os
+import signal
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import levelsim
+from cli_util import cli  # noqa: F401 (a fixture)
+
+distributed = pytest.importorskip("distributed")
+
+# 8 runs of about a second each
+BASE = "tilt-5-0"
+AXES = {"terrain.roll_deg": [2.0, 3.0, 4.0, 5.0], "controller.kp": [1500.0, 2500.0]}
+SET = {"duration": 8.0}
+
+
+def same(a: pd.DataFrame, b: pd.DataFrame, columns) -> None:
+    """Equal cells, bit for bit (NaN and None count as equal to themselves)."""
+    assert len(a) == len(b)
+    for c in columns:
+        for x, y in zip(a[c], b[c]):
+            if isinstance(x, float) and isinstance(y, float) and np.isnan(x) and np.isnan(y):
+                continue
+            if x is None and y is None:
+                continue
+            assert x == y, (c, x, y)
+
+
+@pytest.fixture(scope="module")
+def local() -> pd.DataFrame:
+    return levelsim.sweep(BASE, AXES, set=SET, jobs=2)
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+        protocol="tcp",
+    ) as c, Client(c) as client:
+        yield c, client
+
+
+def test_local_sweep_rows(local):
+    assert len(local) == 8
+    assert list(local.columns[:5]) == ["run", "controller.kp", "terrain.roll_deg", "status", "error"]
+    assert list(local.columns[5 : 5 + len(levelsim.METRIC_COLUMNS)]) == levelsim.METRIC_COLUMNS
+    assert (local["status"] == "ok").all(), local[["status", "error"]]
+    # keys sorted, the last varies fastest
+    assert list(local["terrain.roll_deg"][:4]) == [2.0, 3.0, 4.0, 5.0]
+    assert list(local["controller.kp"][::4]) == [1500.0, 2500.0]
+    assert local["tilt_rms_deg"].nunique() == 8  # every run is its own
+
+
+def test_local_sweep_equals_levelsim_sweep(cli, tmp_path, local):
+    f = tmp_path / "sweep.toml"
+    f.write_text(
+        'scenario = "tilt-5-0"\n[set]\nduration = 8.0\n[axes]\n'
+        '"terrain.roll_deg" = [2.0, 3.0, 4.0, 5.0]\n"controller.kp" = [1500.0, 2500.0]\n'
+    )
+    subprocess.run([str(cli), "sweep", str(f), "--out", str(tmp_path / "o"), "--jobs", "2"],
+                   check=True, capture_output=True)
+    with open(tmp_path / "o" / "sweep.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == len(local)
+    for row, (_, mine) in zip(rows, local.iterrows()):
+        assert row["status"] == mine["status"]
+        assert float(row["terrain.roll_deg"]) == mine["terrain.roll_deg"]
+        assert float(row["controller.kp"]) == mine["controller.kp"]
+        for c in levelsim.METRIC_COLUMNS:
+            cell, v = row[c], mine[c]
+            if cell == "":
+                assert v is None or (isinstance(v, float) and np.isnan(v)), (c, v)
+            elif c in ("scenario", "fault"):
+                assert cell == v, (c, cell, v)
+            elif c == "route_completed":
+                assert cell == str(v).lower(), (c, cell, v)
+            else:
+                assert float(cell) == v, (c, cell, v)
+
+
+def listening(client) -> list:
+    """The listening sockets of this process (the scheduler), the workers and their nannies."""
+    import psutil
+
+    pids = {os.getpid(), *client.run(os.getpid).values()}
+    for p in list(pids):
+        pids |= {q.pid for q in psutil.Process(p).parents()[:1]}  # the nannies
+    return [
+        s.laddr
+        for p in pids
+        for s in psutil.Process(p).net_connections(kind="inet")
+        if s.status == psutil.CONN_LISTEN
+    ]
+
+
+def test_dask_sweep_equals_the_local_sweep_bit_for_bit(cluster, local):
+    c, client = cluster
+    assert all(a.startswith("tcp://127.0.0.1:") for a in client.scheduler_info()["workers"])
+    assert len(client.scheduler_info()["workers"]) == 2
+    # loopback only; no dashboard (bokeh) connected to the scheduler's HTTP server
+    socks = listening(client)
+    assert len(socks) >= 5 and all(a.ip == "127.0.0.1" for a in socks), socks
+    import urllib.error
+    import urllib.request
+
+    host, port = next(iter(c.scheduler.http_server._sockets.values())).getsockname()[:2]
+    assert host == "127.0.0.1"
+    assert urllib.request.urlopen(f"http://127.0.0.1:{port}/health").status == 200
+    with pytest.raises(urllib.error.HTTPError) as e:
+        urllib.request.urlopen(f"http://127.0.0.1:{port}/status")  # the dashboard's page
+    assert e.value.code == 404
+    d = levelsim.sweep(BASE, AXES, client=client, set=SET)
+    assert list(d.columns) == list(local.columns)
+    same(d, local, ["run", "controller.kp", "terrain.roll_deg", "status", "error",
+                    *levelsim.METRIC_COLUMNS])
+    # the runs went to both workers (one task per run)
+    assert d["wall_s"].notna().all()
+
+
+def test_a_worker_killed_mid_sweep_is_retried_and_nothing_is_missing(cluster, local):
+    c, client = cluster
+    pids = client.run(os.getpid)  # worker address -> pid
+    killed = {}
+
+    def kill_one_busy_worker():
+        # wait until a worker is in the middle of a run, then kill its process
+        deadline = time.time() + 60
+        while time.time() < deadline and not killed:
+            busy = {w: ts for w, ts in client.processing().items() if ts}
+            done = sum(1 for f in futures_seen if f.status == "finished")
+            if busy and done >= 1:
+                w = sorted(busy)[0]
+                time.sleep(0.3)  # into its run
+                os.kill(pids[w], signal.SIGKILL)
+                killed[w] = pids[w]
+            time.sleep(0.05)
+
+    # watch the futures the sweep submits (the scheduler's view: tasks per worker)
+    futures_seen = []
+    real_map = client.map
+
+    def map_and_watch(*a, **k):
+        fs = real_map(*a, **k)
+        futures_seen.extend(fs)
+        return fs
+
+    client.map = map_and_watch
+    t = threading.Thread(target=kill_one_busy_worker)
+    t.start()
+    try:
+        d = levelsim.sweep(BASE, AXES, client=client, set=SET)
+    finally:
+        t.join()
+        client.map = real_map
+    assert killed, "no worker was killed: the sweep finished before one was busy"
+    (addr, pid), = killed.items()
+    # the nanny restarted it: a new process
+    client.wait_for_workers(2, timeout=60)
+    assert pid not in client.run(os.getpid).values()
+    # every run is there, with the numbers of the local sweep
+    assert (d["status"] == "ok").all(), d[["status", "error"]]
+    same(d, local, ["run", "controller.kp", "terrain.roll_deg", *levelsim.METRIC_COLUMNS])
+
+
+def test_a_run_that_cannot_start_is_a_row_with_its_error(cluster):
+    c, client = cluster
+    axes = {"controller.gain": [0.3, "abc"]}
+    for cl in (None, client):
+        d = levelsim.sweep(BASE, axes, client=cl, set={"duration": 1.0})
+        assert list(d["status"]) == ["ok", "error"]
+        assert "controller.gain" in d["error"][1] and "invalid type" in d["error"][1]
+        assert np.isnan(d["tilt_rms_deg"][1]) or d["tilt_rms_deg"][1] is None
+
+
+def test_a_task_dask_gives_up_on_is_named_in_the_frame():
+    """allowed-failures = 0: the first worker death fails its task (KilledWorker): the frame
+    says which runs failed and why, the rest ran."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                          dashboard_address=None) as c, Client(c) as client:
+            pids = client.run(os.getpid)
+            victim = {}
+
+            def kill_when_busy():
+                deadline = time.time() + 60
+                while time.time() < deadline and not victim:
+                    busy = {w: ts for w, ts in client.processing().items() if ts}
+                    if busy:
+                        w = sorted(busy)[0]
+                        time.sleep(0.3)
+                        os.kill(pids[w], signal.SIGKILL)
+                        victim[w] = busy[w]
+                    time.sleep(0.05)
+
+            t = threading.Thread(target=kill_when_busy)
+            t.start()
+            d = levelsim.sweep(BASE, {"controller.gain": [0.2, 0.3, 0.4, 0.5]}, client=client,
+                               set={"duration": 4.0}, retries=0)
+            t.join()
+    assert victim
+    failed = d[d["status"] == "error"]
+    assert len(d) == 4 and 1 <= len(failed) <= 2, d[["status", "error"]]
+    assert all("KilledWorker" in e for e in failed["error"]), list(failed["error"])
+    assert (d[d["status"] != "error"]["status"] == "ok").all()
