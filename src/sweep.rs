@@ -223,14 +223,35 @@ pub fn run_cases(
             progress(done.fetch_add(1, Ordering::Relaxed) + 1);
         }
     };
+    // the worker processes, so that a stop ends the runs they are in (a notebook's Ctrl-C
+    // reaches this process only, not its children)
+    let children: Mutex<Vec<std::sync::Arc<Mutex<std::process::Child>>>> = Mutex::new(Vec::new());
+    let running = AtomicUsize::new(jobs.clamp(1, cases.len().max(1)));
     std::thread::scope(|scope| {
+        if matches!(runner, Runner::Processes { .. }) {
+            scope.spawn(|| {
+                while running.load(Ordering::Relaxed) > 0 {
+                    if stop.load(Ordering::Relaxed) {
+                        for c in children.lock().expect("children").iter() {
+                            let _ = c.lock().expect("child").kill();
+                        }
+                        break;
+                    }
+                    std::thread::sleep(std::time::Duration::from_millis(20));
+                }
+            });
+        }
         for _ in 0..jobs.clamp(1, cases.len().max(1)) {
             scope.spawn(|| {
+                let _done = Finished(&running);
                 let mut worker = match runner {
                     Runner::Threads => None,
                     Runner::Processes { program, args } => match Worker::start(program, args, base)
                     {
-                        Ok(w) => Some(w),
+                        Ok(w) => {
+                            children.lock().expect("children").push(w.child.clone());
+                            Some(w)
+                        }
                         Err(e) => {
                             failure.lock().expect("failure").get_or_insert(e);
                             return;
@@ -271,9 +292,19 @@ pub fn run_cases(
     )
 }
 
+/// Counts a worker thread out when it ends (however it ends).
+struct Finished<'a>(&'a AtomicUsize);
+
+impl Drop for Finished<'_> {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::Relaxed);
+    }
+}
+
 /// A `levelsim sweep-worker` child: one JSON request line in, one JSON answer line out.
 struct Worker {
-    child: std::process::Child,
+    /// Shared with the stop watcher, which kills it when the sweep stops.
+    child: std::sync::Arc<Mutex<std::process::Child>>,
     stdin: Option<std::process::ChildStdin>,
     stdout: std::io::BufReader<std::process::ChildStdout>,
 }
@@ -292,7 +323,7 @@ impl Worker {
         let stdin = child.stdin.take().expect("piped");
         let stdout = std::io::BufReader::new(child.stdout.take().expect("piped"));
         Ok(Self {
-            child,
+            child: std::sync::Arc::new(Mutex::new(child)),
             stdin: Some(stdin),
             stdout,
         })
@@ -326,7 +357,7 @@ impl Drop for Worker {
     fn drop(&mut self) {
         // closing stdin ends the worker's loop; then it exits
         drop(self.stdin.take());
-        let _ = self.child.wait();
+        let _ = self.child.lock().map(|mut c| c.wait());
     }
 }
 

@@ -220,3 +220,42 @@ def test_a_task_dask_gives_up_on_is_named_in_the_frame():
     assert len(d) == 4 and 1 <= len(failed) <= 2, d[["status", "error"]]
     assert all("KilledWorker" in e for e in failed["error"]), list(failed["error"])
     assert (d[d["status"] != "error"]["status"] == "ok").all()
+
+
+def test_ctrl_c_stops_a_local_sweep_and_its_workers():
+    """SIGINT to the Python process alone (what a notebook's interrupt sends): the sweep raises
+    KeyboardInterrupt at once and its worker processes are gone, though each run has a minute
+    to go."""
+    import psutil
+    import subprocess
+    import sys
+    import textwrap
+
+    script = textwrap.dedent(
+        """
+        import levelsim
+        print("start", flush=True)
+        try:
+            levelsim.sweep("heightmap", {"seed": [1, 2, 3, 4]}, jobs=2)
+        except KeyboardInterrupt:
+            print("interrupted", flush=True)
+            raise SystemExit(3)
+        """
+    )
+    p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True,
+                         start_new_session=True)  # no terminal's SIGINT to the group
+    assert p.stdout.readline().strip() == "start"
+    deadline = time.time() + 30
+    workers = []
+    while time.time() < deadline and len(workers) < 2:
+        workers = psutil.Process(p.pid).children()
+        time.sleep(0.1)
+    assert len(workers) == 2, workers
+    time.sleep(1.0)  # the workers are into their first runs
+    t0 = time.perf_counter()
+    os.kill(p.pid, signal.SIGINT)
+    out, _ = p.communicate(timeout=30)
+    assert p.returncode == 3 and "interrupted" in out, out
+    assert time.perf_counter() - t0 < 5.0
+    gone, alive = psutil.wait_procs(workers, timeout=5)
+    assert not alive, alive
