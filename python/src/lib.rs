@@ -94,11 +94,9 @@ fn interruptible<T: Send>(
     let mut raised: Option<PyErr> = None;
     let out = std::thread::scope(|s| {
         let worker = s.spawn(|| {
-            let out = work(&stop);
-            let (m, c) = &done;
-            *m.lock().unwrap_or_else(|p| p.into_inner()) = true;
-            c.notify_all();
-            out
+            // tells the waiting thread when `work` ends, returning or panicking
+            let _signal = Done(&done);
+            work(&stop)
         });
         loop {
             let finished = py.detach(|| {
@@ -125,6 +123,17 @@ fn interruptible<T: Send>(
         return Err(e);
     }
     out.map_err(|_| PyRuntimeError::new_err("levelsim: the run panicked (a bug; please report it)"))
+}
+
+/// Sets the flag and wakes the waiter when dropped.
+struct Done<'a>(&'a (Mutex<bool>, Condvar));
+
+impl Drop for Done<'_> {
+    fn drop(&mut self) {
+        let (m, c) = self.0;
+        *m.lock().unwrap_or_else(|p| p.into_inner()) = true;
+        c.notify_all();
+    }
 }
 
 /// The built-in scenario names.
