@@ -1,5 +1,6 @@
-"""levelsim.sweep: local worker processes, `levelsim sweep` (CLI), and a real Dask cluster
-(LocalCluster: 2 worker processes on loopback, no dashboard), with a worker killed mid-sweep."""
+"""levelsim.sweep: local worker processes, `levelsim sweep` (CLI), and real Dask clusters
+(LocalCluster: 2 worker processes on loopback, no dashboard, a worker killed mid-sweep; and
+`dask scheduler` + `dask worker` processes, as the README tells a cluster to be started)."""
 
 import csv
 import os
@@ -7,6 +8,7 @@ import signal
 import subprocess
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -259,3 +261,42 @@ def test_ctrl_c_stops_a_local_sweep_and_its_workers():
     assert time.perf_counter() - t0 < 5.0
     gone, alive = psutil.wait_procs(workers, timeout=5)
     assert not alive, alive
+
+
+def test_a_cluster_started_the_way_the_readme_says(tmp_path, local):
+    """`dask scheduler` and `dask worker` as separate processes (what a real cluster runs), a
+    Client by scheduler file, and a scenario file sent by its absolute path."""
+    import shutil
+    import subprocess
+    import sys
+
+    from distributed import Client
+
+    dask_cli = shutil.which("dask", path=str(Path(sys.executable).parent))
+    assert dask_cli, "the dask command (distributed) is not in the venv"
+    scenario = tmp_path / "tilted.toml"
+    scenario.write_text('extends = "tilt-5-0"\n')
+    sched_file = tmp_path / "scheduler.json"
+    procs = [subprocess.Popen([dask_cli, "scheduler", "--host", "127.0.0.1", "--port", "0",
+                               "--no-dashboard", "--scheduler-file", str(sched_file)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        deadline = time.time() + 60
+        while not sched_file.exists() and time.time() < deadline:
+            time.sleep(0.1)
+        procs.append(subprocess.Popen(
+            [dask_cli, "worker", "--scheduler-file", str(sched_file), "--nworkers", "2",
+             "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd="/"))
+        with Client(scheduler_file=str(sched_file)) as client:
+            client.wait_for_workers(2, timeout=60)
+            d = levelsim.sweep(scenario, AXES, client=client, set=SET)
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
+    assert (d["status"] == "ok").all(), d[["status", "error"]]
+    # the same runs (the file extends tilt-5-0), every metric but the scenario's name
+    metrics = [c for c in levelsim.METRIC_COLUMNS if c != "scenario"]
+    same(d, local, ["run", "controller.kp", "terrain.roll_deg", *metrics])
