@@ -261,7 +261,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                 .collect::<Result<Vec<_>, _>>()?;
             let mut overrides = overrides;
             if let Some(f) = fidelity {
-                overrides.push(("physics.fidelity".into(), format!("\"{f}\"")));
+                overrides.push(Scenario::fidelity_override(&f));
             }
             let sc = Scenario::load_with(&scenario, &overrides)?;
             if let Some(w) = sc.envelope_warning() {

@@ -256,12 +256,24 @@ pub fn metrics_until(
     sim_opts: &Options,
     stop: &AtomicBool,
 ) -> Result<Metrics, Error> {
+    execute(scenario, sim_opts, stop, |_, _, _| Ok(()))
+}
+
+/// Build `scenario`'s simulation, [`drive`] it to its end with `on_row` and return its metrics
+/// (what [`metrics_until`] and [`run_to_table`] share; [`run`] also needs the simulation for
+/// its writers).
+fn execute(
+    scenario: Scenario,
+    sim_opts: &Options,
+    stop: &AtomicBool,
+    on_row: impl FnMut(&crate::sim::Row<'_>, bool, u64) -> Result<(), Error>,
+) -> Result<Metrics, Error> {
     let duration = scenario.duration;
     let name = scenario.name.clone();
     let wall = Instant::now();
     let mut sim = Simulation::new(scenario, sim_opts)?;
     let mut acc = accumulator(&sim);
-    let fault = drive(&mut sim, duration, &mut acc, stop, |_, _, _| Ok(()))?;
+    let fault = drive(&mut sim, duration, &mut acc, stop, on_row)?;
     Ok(finish(&acc, name, &sim, wall, fault))
 }
 
@@ -272,13 +284,6 @@ pub struct Table {
     pub columns: Vec<String>,
     /// `rows x columns.len()` values, row-major: exactly the numbers run.csv holds.
     pub values: Vec<f64>,
-}
-
-impl Table {
-    /// Number of rows.
-    pub fn rows(&self) -> usize {
-        self.values.len() / self.columns.len().max(1)
-    }
 }
 
 /// Run `scenario` like [`run`], keeping the rows in memory instead of writing files (the Python
@@ -295,20 +300,14 @@ pub fn run_to_table(
     let columns = crate::output::csv::columns(n);
     let rows_hint = (scenario.duration / scenario.step / every as f64).ceil();
     let mut values = Vec::with_capacity((rows_hint.clamp(0.0, 1e7) as usize + 1) * columns.len());
-    let duration = scenario.duration;
-    let name = scenario.name.clone();
-    let wall = Instant::now();
-    let mut sim = Simulation::new(scenario, sim_opts)?;
-    let mut acc = accumulator(&sim);
     let mut buf = Vec::new();
-    let fault = drive(&mut sim, duration, &mut acc, stop, |row, last, steps| {
+    let metrics = execute(scenario, sim_opts, stop, |row, last, steps| {
         if steps.is_multiple_of(every) || last {
             crate::output::csv::row_values(row, &mut buf);
             values.extend_from_slice(&buf);
         }
         Ok(())
     })?;
-    let metrics = finish(&acc, name, &sim, wall, fault);
     Ok((metrics, Table { columns, values }))
 }
 

@@ -398,19 +398,20 @@ fn rugged_preview_and_governor_keep_the_payload_level_where_feedback_tilts_it() 
 #[test]
 fn lookahead_dropouts_fall_back_to_feedback_and_are_counted() {
     let d = tempfile::tempdir().unwrap();
-    let s = Scenario::load_with(
-        "heightmap",
-        &[
-            ("duration".into(), "40".into()),
-            ("lookahead.dropout".into(), "[[20.0, 25.0]]".into()),
-        ],
-    )
-    .unwrap();
-    let m = run(
-        s,
-        &opts(d.path(), ControllerImpl::Library, PlantImpl::Native),
-    )
-    .unwrap();
+    // 40 s of heightmap with one look-ahead key set
+    let heightmap_with = |key: &str, value: &str| {
+        let s = Scenario::load_with(
+            "heightmap",
+            &[("duration".into(), "40".into()), (key.into(), value.into())],
+        )
+        .unwrap();
+        run(
+            s,
+            &opts(d.path(), ControllerImpl::Library, PlantImpl::Native),
+        )
+        .unwrap()
+    };
+    let m = heightmap_with("lookahead.dropout", "[[20.0, 25.0]]");
     let fallback = m.preview_fallback_s.unwrap();
     // 5 s without samples; the held ok flag turns at the samples around the window's edges
     assert!((4.9..=5.1).contains(&fallback), "fallback {fallback} s");
@@ -435,19 +436,7 @@ fn lookahead_dropouts_fall_back_to_feedback_and_are_counted() {
         }
     }
     // random dropouts: counted, and the run still levels
-    let s = Scenario::load_with(
-        "heightmap",
-        &[
-            ("duration".into(), "40".into()),
-            ("lookahead.dropout_probability".into(), "0.2".into()),
-        ],
-    )
-    .unwrap();
-    let m = run(
-        s,
-        &opts(d.path(), ControllerImpl::Library, PlantImpl::Native),
-    )
-    .unwrap();
+    let m = heightmap_with("lookahead.dropout_probability", "0.2");
     assert!(
         m.preview_fallback_s.unwrap() > 1.0,
         "{:?}",

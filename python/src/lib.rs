@@ -162,7 +162,7 @@ fn load(
 ) -> PyResult<Scenario> {
     let mut case = case_of(overrides)?;
     if let Some(f) = fidelity {
-        case.push(("physics.fidelity".into(), format!("\"{f}\"")));
+        case.push(Scenario::fidelity_override(f));
     }
     Scenario::load_with(scenario, &case).map_err(py_err)
 }

@@ -95,6 +95,26 @@ def test_local_sweep_equals_levelsim_sweep(cli, tmp_path, local):
                 assert float(cell) == v, (c, cell, v)
 
 
+def start_killer(client, pids, killed, ready=lambda: True) -> threading.Thread:
+    """A thread that, once `ready()`, SIGKILLs the process of a worker in the middle of a task
+    (0.3 s into it) and records it in `killed` (address -> pid); gives up after 60 s."""
+
+    def kill():
+        deadline = time.time() + 60
+        while time.time() < deadline and not killed:
+            busy = [w for w, tasks in client.processing().items() if tasks]
+            if busy and ready():
+                w = sorted(busy)[0]
+                time.sleep(0.3)  # into its run
+                os.kill(pids[w], signal.SIGKILL)
+                killed[w] = pids[w]
+            time.sleep(0.05)
+
+    t = threading.Thread(target=kill)
+    t.start()
+    return t
+
+
 def listening(client) -> list:
     """The listening sockets of this process (the scheduler), the workers and their nannies."""
     import psutil
@@ -130,7 +150,7 @@ def test_dask_sweep_equals_the_local_sweep_bit_for_bit(cluster, local):
     assert list(d.columns) == list(local.columns)
     same(d, local, ["run", "controller.kp", "terrain.roll_deg", "status", "error",
                     *levelsim.METRIC_COLUMNS])
-    # the runs went to both workers (one task per run)
+    # every run reports its wall time (the wall-clock columns follow the metrics)
     assert d["wall_s"].notna().all()
 
 
@@ -138,19 +158,6 @@ def test_a_worker_killed_mid_sweep_is_retried_and_nothing_is_missing(cluster, lo
     c, client = cluster
     pids = client.run(os.getpid)  # worker address -> pid
     killed = {}
-
-    def kill_one_busy_worker():
-        # wait until a worker is in the middle of a run, then kill its process
-        deadline = time.time() + 60
-        while time.time() < deadline and not killed:
-            busy = {w: ts for w, ts in client.processing().items() if ts}
-            done = sum(1 for f in futures_seen if f.status == "finished")
-            if busy and done >= 1:
-                w = sorted(busy)[0]
-                time.sleep(0.3)  # into its run
-                os.kill(pids[w], signal.SIGKILL)
-                killed[w] = pids[w]
-            time.sleep(0.05)
 
     # watch the futures the sweep submits (the scheduler's view: tasks per worker)
     futures_seen = []
@@ -162,8 +169,9 @@ def test_a_worker_killed_mid_sweep_is_retried_and_nothing_is_missing(cluster, lo
         return fs
 
     client.map = map_and_watch
-    t = threading.Thread(target=kill_one_busy_worker)
-    t.start()
+    # once a run has finished, kill a worker in the middle of its run
+    t = start_killer(client, pids, killed,
+                     ready=lambda: any(f.status == "finished" for f in futures_seen))
     try:
         d = levelsim.sweep(BASE, AXES, client=client, set=SET)
     finally:
@@ -201,19 +209,7 @@ def test_a_task_dask_gives_up_on_is_named_in_the_frame():
             pids = client.run(os.getpid)
             victim = {}
 
-            def kill_when_busy():
-                deadline = time.time() + 60
-                while time.time() < deadline and not victim:
-                    busy = {w: ts for w, ts in client.processing().items() if ts}
-                    if busy:
-                        w = sorted(busy)[0]
-                        time.sleep(0.3)
-                        os.kill(pids[w], signal.SIGKILL)
-                        victim[w] = busy[w]
-                    time.sleep(0.05)
-
-            t = threading.Thread(target=kill_when_busy)
-            t.start()
+            t = start_killer(client, pids, victim)
             d = levelsim.sweep(BASE, {"controller.gain": [0.2, 0.3, 0.4, 0.5]}, client=client,
                                set={"duration": 4.0}, retries=0)
             t.join()

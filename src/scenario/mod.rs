@@ -312,6 +312,11 @@ impl Scenario {
         Self::load_with(name_or_path, &[])
     }
 
+    /// The override `--fidelity PRESET` stands for (`physics.fidelity = "PRESET"`).
+    pub fn fidelity_override(preset: &str) -> (String, String) {
+        ("physics.fidelity".into(), format!("\"{preset}\""))
+    }
+
     /// As [`Scenario::load`], with `--set` overrides (see [`Scenario::from_toml_with`]).
     pub fn load_with(name_or_path: &str, overrides: &[(String, String)]) -> Result<Self, Error> {
         if let Some((name, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
