@@ -1,12 +1,14 @@
 //! `levelsim frontier`: how far each physics setting's run is from a converged one, against
 //! how fast it runs.
 //!
-//! 1. Reference: the run at 1 ms / 50 iterations, then with the physics step halved and the
-//!    iterations doubled, until two successive runs differ by less than [`CONVERGED_DEG`] in the
-//!    payload-tilt trace, or until that difference stops shrinking (the floor of QuickStep's own
-//!    noise: refining further moves the trace no less); at most [`MAX_LEVELS`] refinements. The
-//!    coarser run of the last pair is the reference. `reference-N` rows of the CSV show each
-//!    pair's difference: the last one is the reference's own uncertainty.
+//! 1. Reference ladder: the scenario at [`LADDER`] (2 ms / 25 iterations, then the physics step
+//!    halved and the iterations doubled, to 0.25 ms / 200). Each successive pair is compared
+//!    after start-up (from the later of the two runs' start-up ends): largest payload-tilt trace
+//!    difference [deg], piston-length difference [mm], payload-position difference [mm]. The
+//!    ladder has converged when the tilt differences shrink from pair to pair and the last pair
+//!    is within [`CONVERGED_DEG`], [`CONVERGED_LENGTH_MM`] and [`CONVERGED_POSITION_MM`]; the
+//!    finest run is then the reference. `reference-N` rows of the CSV show each pair's
+//!    differences (row N: level N against level N + 1).
 //! 2. Grid: every [`Setting`] is run once (library controllers, no files) and compared with the
 //!    reference on its own output times (the reference interpolated linearly): largest payload
 //!    tilt deviation `|(roll, pitch) - (roll, pitch)_ref|` [deg], largest piston-length
@@ -20,12 +22,15 @@ use crate::sim::{Options, Simulation};
 use std::path::Path;
 use std::time::Instant;
 
-/// Two reference levels closer than this in the tilt trace count as converged [deg] (a fifth of
-/// the `default` preset's 0.05 deg budget; below about 0.008 deg the traces stop shrinking:
-/// QuickStep's own noise).
+/// The last pair of the ladder converged when its payload-tilt traces differ by less than this
+/// after start-up [deg] (half the `default` preset's 0.02 deg budget).
 pub const CONVERGED_DEG: f64 = 0.01;
-/// Most refinement levels of the reference.
-pub const MAX_LEVELS: usize = 4;
+/// ... and its piston lengths by less than this [mm].
+pub const CONVERGED_LENGTH_MM: f64 = 0.5;
+/// ... and its payload positions by less than this [mm].
+pub const CONVERGED_POSITION_MM: f64 = 5.0;
+/// The reference ladder: physics step [s] and QuickStep iterations, coarsest first.
+pub const LADDER: [(f64, i32); 4] = [(0.002, 25), (0.001, 50), (0.0005, 100), (0.00025, 200)];
 
 /// One physics setting.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,11 +52,12 @@ pub struct Setting {
 }
 
 impl Setting {
-    /// Where the reference ladder starts: 1 ms, 50 iterations, ODE's SOR 1.3 and the world's
-    /// ERP 0.2, CFM 1e-7, 8 contacts per pair (the communication step is the scenario's).
+    /// The reference ladder's settings apart from step and iterations: ODE's SOR 1.3 and the
+    /// world's ERP 0.2, CFM 1e-7, 8 contacts per pair (the communication step is the
+    /// scenario's).
     pub const REFERENCE_START: Setting = Setting {
-        physics_step: 0.001,
-        iterations: 50,
+        physics_step: 0.002,
+        iterations: 25,
         sor: 1.3,
         step: 0.002,
         erp: 0.2,
@@ -130,6 +136,10 @@ struct Trace {
     rp: Vec<(f64, f64)>,
     /// Per row: every piston length [m].
     len: Vec<Vec<f64>>,
+    /// Per row: payload position [m].
+    pos: Vec<[f64; 3]>,
+    /// End of start-up [s], if reached.
+    startup: Option<f64>,
     end: [f64; 3],
     rtf: f64,
 }
@@ -146,6 +156,8 @@ fn record(s: &Scenario) -> Result<Trace, Error> {
         t: Vec::new(),
         rp: Vec::new(),
         len: Vec::new(),
+        pos: Vec::new(),
+        startup: None,
         end: [0.0; 3],
         rtf: 0.0,
     };
@@ -161,15 +173,29 @@ fn record(s: &Scenario) -> Result<Trace, Error> {
         tr.rp.push((o.payload_rpy.0, o.payload_rpy.1));
         tr.len
             .push(o.robots.iter().map(|r| r.piston_length).collect());
+        tr.pos.push(o.payload_pos);
     }
+    tr.startup = sim.startup_done;
     tr.end = sim.plant_outputs().payload_pos;
     tr.rtf = duration / wall.elapsed().as_secs_f64().max(1e-9);
     Ok(tr)
 }
 
-/// Deviations of `c` from `r`: (tilt [deg], piston length [mm], final position [m]).
-fn deviation(c: &Trace, r: &Trace) -> (f64, f64, f64) {
-    let (mut tilt, mut len) = (0.0f64, 0.0f64);
+/// Deviations of `c` from `r` at `c`'s output times from `from` [s] on.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Deviation {
+    /// Largest payload-tilt difference [deg].
+    tilt_deg: f64,
+    /// Largest piston-length difference [mm].
+    length_mm: f64,
+    /// Largest payload-position difference [mm].
+    position_mm: f64,
+    /// Final payload position difference [m].
+    end_m: f64,
+}
+
+fn deviation(c: &Trace, r: &Trace, from: f64) -> Deviation {
+    let (mut tilt, mut len, mut pos) = (0.0f64, 0.0f64, 0.0f64);
     let mut j = 0;
     for (k, &t) in c.t.iter().enumerate() {
         while j + 1 < r.t.len() && r.t[j + 1] < t {
@@ -177,6 +203,9 @@ fn deviation(c: &Trace, r: &Trace) -> (f64, f64, f64) {
         }
         if j + 1 >= r.t.len() {
             break;
+        }
+        if t < from {
+            continue;
         }
         let (t0, t1) = (r.t[j], r.t[j + 1]);
         let f = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
@@ -189,12 +218,24 @@ fn deviation(c: &Trace, r: &Trace) -> (f64, f64, f64) {
         for (i, l) in c.len[k].iter().enumerate() {
             len = len.max((l - lerp(r.len[j][i], r.len[j + 1][i])).abs());
         }
+        if let (Some(cp), Some(a), Some(b)) = (c.pos.get(k), r.pos.get(j), r.pos.get(j + 1)) {
+            let d = (0..3)
+                .map(|i| (cp[i] - lerp(a[i], b[i])).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            pos = pos.max(d);
+        }
     }
     let end = (0..3)
         .map(|i| (c.end[i] - r.end[i]).powi(2))
         .sum::<f64>()
         .sqrt();
-    (tilt, len * 1e3, end)
+    Deviation {
+        tilt_deg: tilt,
+        length_mm: len * 1e3,
+        position_mm: pos * 1e3,
+        end_m: end,
+    }
 }
 
 /// One row of `frontier.csv`.
@@ -212,69 +253,113 @@ pub struct Point {
     pub max_length_dev_mm: f64,
     /// Final payload position deviation [m].
     pub final_pos_dev_m: f64,
+    /// Largest payload-position deviation over the trace [mm] (after start-up on the ladder).
+    pub max_pos_dev_mm: f64,
+}
+
+/// The reference ladder's verdict.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ladder {
+    /// One row per successive pair (`reference-N`: level N against N + 1).
+    pub pairs: Vec<Point>,
+    /// The tilt differences shrink and the last pair is within the limits.
+    pub converged: bool,
+    /// Why not, if not.
+    pub reason: String,
+}
+
+impl Ladder {
+    /// Judge a ladder's pairs against the limits.
+    pub fn judge(pairs: Vec<Point>) -> Self {
+        let mut why = Vec::new();
+        for w in pairs.windows(2) {
+            if w[1].max_tilt_dev_deg >= w[0].max_tilt_dev_deg {
+                why.push(format!(
+                    "the tilt difference grew from {} to {}: {:.4} -> {:.4} deg",
+                    w[0].kind, w[1].kind, w[0].max_tilt_dev_deg, w[1].max_tilt_dev_deg
+                ));
+            }
+        }
+        if let Some(l) = pairs.last() {
+            if !(l.max_tilt_dev_deg <= CONVERGED_DEG) {
+                why.push(format!(
+                    "last tilt difference {:.4} deg > {CONVERGED_DEG} deg",
+                    l.max_tilt_dev_deg
+                ));
+            }
+            if !(l.max_length_dev_mm <= CONVERGED_LENGTH_MM) {
+                why.push(format!(
+                    "last piston-length difference {:.3} mm > {CONVERGED_LENGTH_MM} mm",
+                    l.max_length_dev_mm
+                ));
+            }
+            if !(l.max_pos_dev_mm <= CONVERGED_POSITION_MM) {
+                why.push(format!(
+                    "last position difference {:.2} mm > {CONVERGED_POSITION_MM} mm",
+                    l.max_pos_dev_mm
+                ));
+            }
+        } else {
+            why.push("no pair".into());
+        }
+        Ladder {
+            converged: why.is_empty(),
+            reason: why.join("; "),
+            pairs,
+        }
+    }
 }
 
 /// Run the reference ladder and `settings` on `base`; write `frontier.csv` and `frontier.png`
 /// into `out`; `progress` is told each finished row.
+/// `on_ladder` is told the ladder's verdict before the grid runs. A ladder that did not
+/// converge is an error, after the grid has run against its finest level and the files are
+/// written.
 pub fn frontier(
     base: &Scenario,
     settings: &[Setting],
     out: &Path,
     mut progress: impl FnMut(&Point),
+    mut on_ladder: impl FnMut(&Ladder),
 ) -> Result<Vec<Point>, Error> {
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let mut points = Vec::new();
-    let mut level = Setting {
-        step: base.step,
-        ..Setting::REFERENCE_START
-    };
     let run_at = |st: &Setting| {
         let mut s = base.clone();
         st.apply(&mut s);
         record(&s)
     };
-    let mut prev = run_at(&level)?;
-    let mut reference = None;
-    let mut last_change = None;
-    for k in 1..=MAX_LEVELS {
-        let next = Setting {
-            physics_step: level.physics_step / 2.0,
-            iterations: level.iterations * 2,
-            ..level
-        };
-        let tr = run_at(&next)?;
-        let (dt, dl, dp) = deviation(&prev, &tr);
+    let levels: Vec<Setting> = LADDER
+        .iter()
+        .map(|&(physics_step, iterations)| Setting {
+            physics_step,
+            iterations,
+            step: base.step,
+            ..Setting::REFERENCE_START
+        })
+        .collect();
+    let mut prev = run_at(&levels[0])?;
+    let mut pairs = Vec::new();
+    for (k, next) in levels.iter().enumerate().skip(1) {
+        let tr = run_at(next)?;
+        let from = prev.startup.unwrap_or(0.0).max(tr.startup.unwrap_or(0.0));
+        let d = deviation(&prev, &tr, from);
         let p = Point {
             kind: format!("reference-{k}"),
-            setting: level,
+            setting: levels[k - 1],
             real_time_factor: prev.rtf,
-            max_tilt_dev_deg: dt,
-            max_length_dev_mm: dl,
-            final_pos_dev_m: dp,
+            max_tilt_dev_deg: d.tilt_deg,
+            max_length_dev_mm: d.length_mm,
+            final_pos_dev_m: d.end_m,
+            max_pos_dev_mm: d.position_mm,
         };
         progress(&p);
-        points.push(p);
-        // converged: the coarser of the pair is within CONVERGED_DEG of the finer; or the
-        // change stopped shrinking (QuickStep's own noise floor): refining buys nothing more
-        let floor = last_change.is_some_and(|c: f64| dt >= c);
-        if dt < CONVERGED_DEG || floor {
-            reference = Some((level, prev));
-            break;
-        }
-        last_change = Some(dt);
-        level = next;
+        pairs.push(p);
         prev = tr;
     }
-    let Some((reference_setting, reference_trace)) = reference else {
-        let _ = write_csv(out, &points);
-        return Err(Error::Invalid(format!(
-            "{}: the reference did not converge within {MAX_LEVELS} refinements (last change {:.4} deg, \
-             more than {CONVERGED_DEG} deg); see {}",
-            base.name,
-            points.last().map_or(f64::NAN, |p| p.max_tilt_dev_deg),
-            out.join("frontier.csv").display()
-        )));
-    };
+    let (reference_setting, reference_trace) = (levels[levels.len() - 1], prev);
+    let ladder = Ladder::judge(pairs);
+    on_ladder(&ladder);
+    let mut points = ladder.pairs.clone();
     points.push(Point {
         kind: "reference".into(),
         setting: reference_setting,
@@ -282,34 +367,51 @@ pub fn frontier(
         max_tilt_dev_deg: 0.0,
         max_length_dev_mm: 0.0,
         final_pos_dev_m: 0.0,
+        max_pos_dev_mm: 0.0,
     });
     for st in settings {
         let tr = run_at(st)?;
-        let (dt, dl, dp) = deviation(&tr, &reference_trace);
+        let d = deviation(&tr, &reference_trace, 0.0);
         let p = Point {
             kind: "grid".into(),
             setting: *st,
             real_time_factor: tr.rtf,
-            max_tilt_dev_deg: dt,
-            max_length_dev_mm: dl,
-            final_pos_dev_m: dp,
+            max_tilt_dev_deg: d.tilt_deg,
+            max_length_dev_mm: d.length_mm,
+            final_pos_dev_m: d.end_m,
+            max_pos_dev_mm: d.position_mm,
         };
         progress(&p);
         points.push(p);
     }
     write_csv(out, &points)?;
-    crate::output::plots::frontier_plot(&out.join("frontier.png"), &base.name, base.step, &points)?;
+    if !settings.is_empty() {
+        crate::output::plots::frontier_plot(
+            &out.join("frontier.png"),
+            &base.name,
+            base.step,
+            &points,
+        )?;
+    }
+    if !ladder.converged {
+        return Err(Error::Invalid(format!(
+            "{}: the reference ladder did not converge ({}); see {}",
+            base.name,
+            ladder.reason,
+            out.join("frontier.csv").display()
+        )));
+    }
     Ok(points)
 }
 
 fn write_csv(out: &Path, points: &[Point]) -> Result<(), Error> {
     let mut s = String::from(
-        "kind,physics_step,iterations,sor,step,real_time_factor,max_tilt_dev_deg,max_length_dev_mm,final_pos_dev_m,erp,cfm,contacts\n",
+        "kind,physics_step,iterations,sor,step,real_time_factor,max_tilt_dev_deg,max_length_dev_mm,final_pos_dev_m,erp,cfm,contacts,max_pos_dev_mm\n",
     );
     for p in points {
         let st = &p.setting;
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             p.kind,
             st.physics_step,
             st.iterations,
@@ -321,7 +423,8 @@ fn write_csv(out: &Path, points: &[Point]) -> Result<(), Error> {
             p.final_pos_dev_m,
             st.erp,
             st.cfm,
-            st.contacts
+            st.contacts,
+            p.max_pos_dev_mm
         ));
     }
     let path = out.join("frontier.csv");
@@ -337,6 +440,8 @@ mod tests {
             t: t.to_vec(),
             rp: roll.iter().map(|&r| (r, 0.0)).collect(),
             len: t.iter().map(|_| vec![0.1]).collect(),
+            pos: t.iter().map(|_| [0.0; 3]).collect(),
+            startup: None,
             end: [0.0; 3],
             rtf: 1.0,
         }
@@ -352,9 +457,14 @@ mod tests {
             &ct,
             &ct.iter().map(|t| 10.0 * t + 0.001).collect::<Vec<_>>(),
         );
-        let (dt, dl, dp) = deviation(&c, &r);
-        assert!((dt - 0.001f64.to_degrees()).abs() < 1e-9, "{dt}");
-        assert_eq!((dl, dp), (0.0, 0.0));
+        let d = deviation(&c, &r, 0.0);
+        assert!((d.tilt_deg - 0.001f64.to_degrees()).abs() < 1e-9, "{d:?}");
+        assert_eq!((d.length_mm, d.position_mm, d.end_m), (0.0, 0.0, 0.0));
+        // from a time on: the candidate's earlier rows do not count
+        let mut c2 = c;
+        c2.rp[0].0 += 1.0;
+        assert!(deviation(&c2, &r, 0.003).tilt_deg < 0.06);
+        assert!(deviation(&c2, &r, 0.0).tilt_deg > 50.0);
     }
 
     #[test]

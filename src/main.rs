@@ -133,6 +133,9 @@ enum Command {
         /// A three-setting grid (for tests).
         #[arg(long, hide = true)]
         quick: bool,
+        /// Only the reference ladder (2 ms -> 0.25 ms) and its verdict, no grid.
+        #[arg(long)]
+        ladder_only: bool,
     },
     /// Measurement cases for bench/run (prints one JSON object).
     #[command(hide = true)]
@@ -428,20 +431,26 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             out,
             duration,
             quick,
+            ladder_only,
         } => {
             let mut sc = levelsim::scenario::Scenario::load(&scenario)?;
             if let Some(d) = duration {
                 sc.duration = d;
             }
             let out = out.unwrap_or_else(|| PathBuf::from("out/frontier").join(&sc.name));
+            let grid = if ladder_only {
+                Vec::new()
+            } else {
+                levelsim::frontier::grid(quick)
+            };
             let pts = levelsim::frontier::frontier(
                 &sc,
-                &levelsim::frontier::grid(quick),
+                &grid,
                 &out,
                 |p| {
                     let st = &p.setting;
                     eprintln!(
-                        "{:12} {:>7} s {:>4} it  sor {:<4} erp {:<4} cfm {:<6e} contacts {} comm {:>6} s: {:>7.1}x real time, tilt dev {:.4} deg, length dev {:.3} mm, end dev {:.4} m",
+                        "{:12} {:>7} s {:>4} it  sor {:<4} erp {:<4} cfm {:<6e} contacts {} comm {:>6} s: {:>7.1}x real time, tilt dev {:.4} deg, length dev {:.3} mm, position dev {:.2} mm, end dev {:.4} m",
                         p.kind,
                         st.physics_step,
                         st.iterations,
@@ -453,8 +462,32 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                         p.real_time_factor,
                         p.max_tilt_dev_deg,
                         p.max_length_dev_mm,
+                        p.max_pos_dev_mm,
                         p.final_pos_dev_m
                     );
+                },
+                |ladder| {
+                    let mut t = String::from(
+                        "reference ladder (each pair after start-up: level N against N + 1)\n\
+                         pair          physics step  iterations  tilt [deg]  length [mm]  position [mm]\n",
+                    );
+                    for p in &ladder.pairs {
+                        t.push_str(&format!(
+                            "{:12} {:>9.5} s {:>11} {:>11.4} {:>12.3} {:>14.2}\n",
+                            p.kind,
+                            p.setting.physics_step,
+                            p.setting.iterations,
+                            p.max_tilt_dev_deg,
+                            p.max_length_dev_mm,
+                            p.max_pos_dev_mm
+                        ));
+                    }
+                    if ladder.converged {
+                        t.push_str("converged\n");
+                    } else {
+                        t.push_str(&format!("not converged: {}\n", ladder.reason));
+                    }
+                    print_out(&t);
                 },
             )?;
             print_out(&format!(

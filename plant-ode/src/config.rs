@@ -25,6 +25,14 @@ pub struct RobotSpec {
     pub wheel_torque: f64,
     /// Wheel-ground friction coefficient.
     pub wheel_mu: f64,
+    /// Longitudinal slip compliance of a wheel [1]: the slip ratio (sliding speed over rolling
+    /// speed along the wheel) per unit of friction used (longitudinal force over the wheel's
+    /// static load). Gazebo's `slip_compliance_longitudinal`; 0 is Coulomb stick.
+    pub wheel_slip_longitudinal: f64,
+    /// Lateral slip compliance of a wheel [1]: tan(slip angle) per unit of friction used
+    /// (lateral force over the wheel's static load); 1 / this is the cornering stiffness per
+    /// unit load [1/rad] of a linear tyre. Gazebo's `slip_compliance_lateral`.
+    pub wheel_slip_lateral: f64,
     /// Skid-steer effective/geometric track ratio.
     pub track_factor: f64,
     /// Piston stroke [m].
@@ -65,6 +73,8 @@ impl Default for RobotSpec {
             track: 0.26,
             wheel_torque: 5.0,
             wheel_mu: 1.0,
+            wheel_slip_longitudinal: 0.1,
+            wheel_slip_lateral: 0.1,
             track_factor: 1.5,
             stroke: 0.25,
             rod_mass: 0.3,
@@ -176,8 +186,13 @@ pub struct PhysicsSpec {
     pub erp: f64,
     /// ODE's global constraint force mixing (joint softness) [1].
     pub cfm: f64,
-    /// Most contact points per colliding pair of geoms (a wheel on the terrain) [1].
+    /// Most contact points per colliding pair of geoms ODE's collider makes [1] (a wheel on a
+    /// heightfield only with `wheel_contact = "mesh"`).
     pub contacts: usize,
+    /// How a wheel touches a sampled terrain: `smooth` (one contact per wheel from the
+    /// bilinear surface, continuous normal) or `mesh` (ODE's triangulated heightfield, up to
+    /// `contacts` points whose normals jump at triangle edges; the model before 2026-12).
+    pub wheel_contact: WheelContact,
     /// Contact stiffness [N/m].
     pub contact_kp: f64,
     /// Contact damping [N s/m].
@@ -197,12 +212,25 @@ impl Default for PhysicsSpec {
             erp: 0.2,
             cfm: 1e-7,
             contacts: 8,
+            wheel_contact: WheelContact::Smooth,
             contact_kp: 2e5,
             contact_kd: 2e3,
             gravity: 9.81,
             seed: 1,
         }
     }
+}
+
+/// How a wheel touches a sampled terrain (`physics.wheel_contact`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum WheelContact {
+    /// One contact per wheel on the smooth surface: bilinear height, gradient interpolated
+    /// bilinearly between the samples' central differences (continuous normal).
+    #[default]
+    Smooth,
+    /// ODE's sphere-heightfield collider on the triangulated samples.
+    Mesh,
 }
 
 fn default_sor() -> f64 {
@@ -343,6 +371,15 @@ pub fn check_range(field: &str, value: f64, min: f64, max: f64, unit: &str) -> R
 }
 
 impl PlantConfig {
+    /// The static load of one wheel on level ground [N]: a quarter of one robot's weight
+    /// (chassis, wheels, rod, plate) plus a quarter of its even share of the payload.
+    pub fn static_wheel_load(&self) -> f64 {
+        let rb = &self.robot;
+        let robot = rb.mass + 4.0 * rb.wheel_mass + rb.rod_mass + rb.plate_mass;
+        let share = self.payload.mass / self.robots.len().max(1) as f64;
+        ((robot + share) * self.physics.gravity / 4.0).max(1e-3)
+    }
+
     /// Check every value and what they make together; errors name the field, the value and
     /// the valid range.
     pub fn validate(&self) -> Result<(), PlantError> {
@@ -376,6 +413,20 @@ impl PlantConfig {
         r("robot.wheel_torque", rb.wheel_torque, 0.0, 1e5, "N m")?;
         r("robot.wheel_mu", rb.wheel_mu, 0.0, 100.0, "")?;
         r("robot.track_factor", rb.track_factor, 0.1, 10.0, "")?;
+        r(
+            "robot.wheel_slip_longitudinal",
+            rb.wheel_slip_longitudinal,
+            0.0,
+            10.0,
+            "",
+        )?;
+        r(
+            "robot.wheel_slip_lateral",
+            rb.wheel_slip_lateral,
+            0.0,
+            10.0,
+            "",
+        )?;
         r("robot.stroke", rb.stroke, 0.001, 10.0, "m")?;
         r("robot.rod_mass", rb.rod_mass, 0.001, 1e3, "kg")?;
         r(

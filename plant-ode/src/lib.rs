@@ -13,7 +13,7 @@ pub mod world;
 
 pub use config::{
     FaultSpec, ImuSpec, LOOKAHEAD_POINTS, Limits, LookaheadSpec, PayloadSpec, PhysicsSpec,
-    PlantConfig, RobotSpec, SlowPiston, StuckPiston, check_range,
+    PlantConfig, RobotSpec, SlowPiston, StuckPiston, WheelContact, check_range,
 };
 pub use state::PlantState;
 pub use terrain::{Ground, Plank, Terrain};

@@ -43,7 +43,37 @@ pub struct Surface {
     pub kp: f64,
     /// Contact damping [N s/m].
     pub kd: f64,
+    /// Rolling-wheel friction, for a class of sphere geoms on bodies that spin about their own
+    /// y axis (the wheels); `None` for isotropic Coulomb friction.
+    pub wheel: Option<WheelSurface>,
 }
+
+/// A wheel's contact friction, after Gazebo's wheel surfaces (`fdir1` and the WheelSlip
+/// plugin): the first friction direction is the rolling direction (axle x contact normal), and
+/// both directions get ODE's force-dependent slip (FDS) scaled by the wheel's rolling speed, so
+/// that a spinning wheel behaves as a linear tyre below the Coulomb limit (lateral force =
+/// normal load x tan(slip angle) / `lateral`) and a wheel at rest sticks.
+///
+/// ODE's FDS makes the contact's sliding speed proportional to the friction force,
+/// `v = slip F`; with `slip = compliance x |rolling speed| / normal_force` this is
+/// `F / normal_force = (v / |rolling speed|) / compliance`: a slip ratio (longitudinal) or the
+/// tangent of the slip angle (lateral) per unit of friction coefficient used.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelSurface {
+    /// Wheel radius [m] (rolling speed = |spin rate about the axle| x radius).
+    pub radius: f64,
+    /// Longitudinal slip compliance [1]: slip ratio per unit of (friction force / normal load).
+    pub longitudinal: f64,
+    /// Lateral slip compliance [1]: tan(slip angle) per unit of (friction force / normal load).
+    pub lateral: f64,
+    /// Nominal normal load of one wheel [N] (the static share it carries).
+    pub normal_force: f64,
+}
+
+/// A ground surface given as a function, for smooth wheel contact: `(x, y) -> (height [m],
+/// [dh/dx, dh/dy] [1])`, world frame. The gradient must be continuous for the contact normal
+/// to be.
+pub type SmoothGround = std::sync::Arc<dyn Fn(f64, f64) -> (f64, [f64; 2]) + Send + Sync>;
 
 struct Joint(sys::dJointID);
 impl Drop for Joint {
@@ -121,6 +151,9 @@ pub struct Ode {
     space: ManuallyDrop<Space>,
     world: ManuallyDrop<WorldHandle>,
     surfaces: Vec<Surface>,
+    /// A static geom whose contacts with sphere geoms are computed from a smooth surface
+    /// instead of ODE's collider (see [`Ode::set_smooth_ground`]).
+    smooth: Option<(usize, SmoothGround)>,
     seed: std::os::raw::c_ulong,
     /// Internal step [s] (soft contact ERP/CFM depend on it).
     pub step_size: f64,
@@ -265,6 +298,7 @@ impl Ode {
                 space: ManuallyDrop::new(Space(space)),
                 world: ManuallyDrop::new(WorldHandle(world, threading)),
                 surfaces: Vec::new(),
+                smooth: None,
                 seed: (seed % (u32::MAX as u64)) as std::os::raw::c_ulong,
                 step_size,
                 max_contacts: MAX_CONTACTS,
@@ -405,6 +439,14 @@ impl Ode {
             g
         };
         self.push_geom(g, surface, category, collide)
+    }
+
+    /// Contacts of sphere geoms with the static geom `ground` are taken from `surface` (one
+    /// contact per sphere, continuous normal) instead of ODE's collider, whose heightfield is
+    /// triangulated: its normals jump at triangle edges and a sphere touches up to eight
+    /// triangles at once. Other geoms still collide with `ground` through ODE.
+    pub fn set_smooth_ground(&mut self, ground: GeomId, surface: SmoothGround) {
+        self.smooth = Some((ground.0, surface));
     }
 
     /// A static plane `n . p = d` (n normalised by ODE).
@@ -826,6 +868,7 @@ impl Ode {
             group: self.contacts.0,
             surfaces: &self.surfaces,
             geom_surface: &self.geom_surface,
+            smooth: self.smooth.as_ref().map(|(g, f)| (*g, &**f)),
             h: self.step_size,
             max_contacts: self.max_contacts,
             count: 0,
@@ -872,6 +915,10 @@ struct CollideCtx<'a> {
     group: sys::dJointGroupID,
     surfaces: &'a [Surface],
     geom_surface: &'a [usize],
+    smooth: Option<(
+        usize,
+        &'a (dyn Fn(f64, f64) -> (f64, [f64; 2]) + Send + Sync),
+    )>,
     h: f64,
     max_contacts: usize,
     count: usize,
@@ -912,13 +959,50 @@ unsafe fn collide_pair(ctx: &mut CollideCtx, o1: sys::dGeomID, o2: sys::dGeomID)
         let s2 = ctx.geom_surface[i2];
         let (a, b) = (ctx.surfaces[s1], ctx.surfaces[s2]);
         let mut contacts: [sys::dContact; MAX_CONTACTS] = std::mem::zeroed();
-        let n = sys::dCollide(
-            o1,
-            o2,
-            ctx.max_contacts.clamp(1, MAX_CONTACTS) as c_int,
-            &mut contacts[0].geom,
-            std::mem::size_of::<sys::dContact>() as c_int,
-        );
+        let smooth = ctx.smooth.filter(|(g, _)| *g == i1 || *g == i2);
+        let n = match smooth {
+            Some((g, surface)) => {
+                // the other geom: a sphere gets the smooth contact, anything else ODE's
+                let other = if g == i1 { o2 } else { o1 };
+                if sys::dGeomGetClass(other) == sys::dSphereClass as c_int {
+                    let c = Vector3::from(read3(sys::dGeomGetPosition(other)));
+                    let r = sys::dGeomSphereGetRadius(other);
+                    match smooth_contact(surface, c, r) {
+                        Some((pos, normal, depth)) => {
+                            // ODE's convention: the normal points into the first geom's body
+                            let (sign, g1, g2) = if g == i1 {
+                                (-1.0, o1, o2)
+                            } else {
+                                (1.0, o1, o2)
+                            };
+                            let cg = &mut contacts[0].geom;
+                            cg.pos = [pos.x, pos.y, pos.z, 0.0];
+                            cg.normal = [sign * normal.x, sign * normal.y, sign * normal.z, 0.0];
+                            cg.depth = depth;
+                            cg.g1 = g1;
+                            cg.g2 = g2;
+                            1
+                        }
+                        None => 0,
+                    }
+                } else {
+                    sys::dCollide(
+                        o1,
+                        o2,
+                        ctx.max_contacts.clamp(1, MAX_CONTACTS) as c_int,
+                        &mut contacts[0].geom,
+                        std::mem::size_of::<sys::dContact>() as c_int,
+                    )
+                }
+            }
+            None => sys::dCollide(
+                o1,
+                o2,
+                ctx.max_contacts.clamp(1, MAX_CONTACTS) as c_int,
+                &mut contacts[0].geom,
+                std::mem::size_of::<sys::dContact>() as c_int,
+            ),
+        };
         if n <= 0 {
             return;
         }
@@ -930,9 +1014,30 @@ unsafe fn collide_pair(ctx: &mut CollideCtx, o1: sys::dGeomID, o2: sys::dGeomID)
         let erp = h * kp / (h * kp + kd);
         let cfm = 1.0 / (h * kp + kd);
         let mu = (a.mu * b.mu).sqrt();
+        // a wheel's rolling direction and rolling speed, from its body
+        let wheel = match (a.wheel, b.wheel) {
+            (Some(w), _) if !b1.is_null() => Some((w, b1)),
+            (_, Some(w)) if !b2.is_null() => Some((w, b2)),
+            _ => None,
+        };
         for c in contacts.iter_mut().take(n as usize) {
-            c.surface.mode =
-                (sys::dContactApprox1 | sys::dContactSoftERP | sys::dContactSoftCFM) as c_int;
+            let mut mode = sys::dContactApprox1 | sys::dContactSoftERP | sys::dContactSoftCFM;
+            if let Some((w, body)) = wheel {
+                let rot = sys::dBodyGetRotation(body);
+                // the body's y axis in the world frame: column 1 of ODE's row-major 3 x 4
+                let axle = Vector3::new(*rot.add(1), *rot.add(5), *rot.add(9));
+                let spin = Vector3::from(read3(sys::dBodyGetAngularVel(body))).dot(&axle);
+                let n = Vector3::new(c.geom.normal[0], c.geom.normal[1], c.geom.normal[2]);
+                let roll = axle.cross(&n);
+                if let Some(roll) = roll.try_normalize(1e-9) {
+                    let per_newton = (spin * w.radius).abs() / w.normal_force;
+                    mode |= sys::dContactFDir1 | sys::dContactSlip1 | sys::dContactSlip2;
+                    c.fdir1 = [roll.x, roll.y, roll.z, 0.0];
+                    c.surface.slip1 = w.longitudinal * per_newton;
+                    c.surface.slip2 = w.lateral * per_newton;
+                }
+            }
+            c.surface.mode = mode as c_int;
             c.surface.mu = mu;
             c.surface.soft_erp = erp;
             c.surface.soft_cfm = cfm;
@@ -941,6 +1046,28 @@ unsafe fn collide_pair(ctx: &mut CollideCtx, o1: sys::dGeomID, o2: sys::dGeomID)
             ctx.count += 1;
         }
     }
+}
+
+/// The contact of a sphere (centre `c`, radius `r`) with the surface `z = height(x, y)`: the
+/// point is found by two fixed-point passes (the foot of the sphere along the local normal),
+/// the surface is taken as its tangent plane there. Returns (point on the sphere, outward
+/// ground normal, depth) when they overlap.
+fn smooth_contact(
+    surface: &dyn Fn(f64, f64) -> (f64, [f64; 2]),
+    c: Vector3<f64>,
+    r: f64,
+) -> Option<(Vector3<f64>, Vector3<f64>, f64)> {
+    let normal = |g: [f64; 2]| Vector3::new(-g[0], -g[1], 1.0).normalize();
+    let (mut x, mut y) = (c.x, c.y);
+    let (mut h, mut g) = surface(x, y);
+    for _ in 0..2 {
+        let foot = c - r * normal(g);
+        (x, y) = (foot.x, foot.y);
+        (h, g) = surface(x, y);
+    }
+    let n = normal(g);
+    let depth = r - n.dot(&(c - Vector3::new(x, y, h)));
+    (depth > 0.0 && depth.is_finite()).then(|| (c - r * n, n, depth))
 }
 
 unsafe fn read3(p: *const f64) -> [f64; 3] {

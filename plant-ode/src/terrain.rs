@@ -195,6 +195,49 @@ impl Grid {
         a * (1.0 - ty) + b * ty
     }
 
+    /// Height [m] and a continuous gradient [dh/dx, dh/dy] at `(x, y)`: the samples' central
+    /// differences (one-sided at the border), interpolated bilinearly like the height. The
+    /// height is the bilinear one ([`Grid::height`]); the gradient is smooth across cell edges,
+    /// where the bilinear surface's own gradient jumps.
+    pub fn height_and_slope(&self, x: f64, y: f64) -> (f64, [f64; 2]) {
+        let fx = ((x - self.x0) / self.dx).clamp(0.0, (self.nx - 1) as f64);
+        let fy = ((y - self.y0) / self.dy).clamp(0.0, (self.ny - 1) as f64);
+        let ix = (fx.floor() as usize).min(self.nx - 2);
+        let iy = (fy.floor() as usize).min(self.ny - 2);
+        let (tx, ty) = (fx - ix as f64, fy - iy as f64);
+        let at = |i: usize, j: usize| self.h[j * self.nx + i];
+        let grad = |i: usize, j: usize| {
+            let (i0, i1) = (i.saturating_sub(1), (i + 1).min(self.nx - 1));
+            let (j0, j1) = (j.saturating_sub(1), (j + 1).min(self.ny - 1));
+            [
+                (at(i1, j) - at(i0, j)) / ((i1 - i0) as f64 * self.dx),
+                (at(i, j1) - at(i, j0)) / ((j1 - j0) as f64 * self.dy),
+            ]
+        };
+        let mix = |a: f64, b: f64, c: f64, d: f64| {
+            (a * (1.0 - tx) + b * tx) * (1.0 - ty) + (c * (1.0 - tx) + d * tx) * ty
+        };
+        let (g00, g10, g01, g11) = (
+            grad(ix, iy),
+            grad(ix + 1, iy),
+            grad(ix, iy + 1),
+            grad(ix + 1, iy + 1),
+        );
+        let h = mix(
+            at(ix, iy),
+            at(ix + 1, iy),
+            at(ix, iy + 1),
+            at(ix + 1, iy + 1),
+        );
+        (
+            h,
+            [
+                mix(g00[0], g10[0], g01[0], g11[0]),
+                mix(g00[1], g10[1], g01[1], g11[1]),
+            ],
+        )
+    }
+
     /// Largest slope [rad] between neighbouring samples.
     pub fn max_slope(&self) -> f64 {
         let mut m: f64 = 0.0;

@@ -2,8 +2,8 @@
 //! plates, the payload, and the IMU on it.
 
 use crate::PlantError;
-use crate::config::{LOOKAHEAD_POINTS, PlantConfig};
-use crate::ode::{BodyId, JointId, Ode, Surface};
+use crate::config::{LOOKAHEAD_POINTS, PlantConfig, WheelContact};
+use crate::ode::{BodyId, JointId, Ode, Surface, WheelSurface};
 use crate::rng::Rng;
 use crate::state::PlantState;
 use crate::terrain::Ground;
@@ -157,9 +157,18 @@ impl Plant {
             mu,
             kp: ph.contact_kp,
             kd: ph.contact_kd,
+            wheel: None,
         };
         let surf_terrain = ode.add_surface(soft(1.0));
-        let surf_wheel = ode.add_surface(soft(cfg.robot.wheel_mu));
+        let surf_wheel = ode.add_surface(Surface {
+            wheel: Some(WheelSurface {
+                radius: cfg.robot.wheel_radius,
+                longitudinal: cfg.robot.wheel_slip_longitudinal,
+                lateral: cfg.robot.wheel_slip_lateral,
+                normal_force: cfg.static_wheel_load(),
+            }),
+            ..soft(cfg.robot.wheel_mu)
+        });
         let surf_body = ode.add_surface(soft(0.5));
         let surf_plate = ode.add_surface(soft(cfg.payload.mu));
         let surf_payload = ode.add_surface(soft(cfg.payload.mu));
@@ -200,7 +209,7 @@ impl Plant {
             Ground::Grid(g) => {
                 let sx = g.dx * (g.nx - 1) as f64;
                 let sy = g.dy * (g.ny - 1) as f64;
-                terrain_geoms.push(ode.add_heightfield(
+                let field = ode.add_heightfield(
                     &g.h,
                     g.nx,
                     g.ny,
@@ -210,7 +219,15 @@ impl Plant {
                     surf_terrain,
                     TERRAIN,
                     WHEEL | CHASSIS | PAYLOAD | PLATE,
-                ));
+                );
+                if ph.wheel_contact == WheelContact::Smooth {
+                    let grid = std::sync::Arc::new(g.clone());
+                    ode.set_smooth_ground(
+                        field,
+                        std::sync::Arc::new(move |x, y| grid.height_and_slope(x, y)),
+                    );
+                }
+                terrain_geoms.push(field);
             }
         }
         let ray = ode.add_ray(RAY_LENGTH);

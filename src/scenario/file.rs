@@ -189,15 +189,17 @@ pub(super) fn parse_with(
         } else {
             "`extends` and --set"
         };
+        let given = PhysicsGiven::of(&merged);
         let f: File = toml::Value::Table(merged)
             .try_into()
             .map_err(|e: toml::de::Error| err(format!("{e} (after applying {what})")))?;
-        Ok(f.into_scenario(seeds))
+        Ok(given.fill(f.into_scenario(seeds)))
     } else {
         let seeds = SubSeeds::of(&table);
+        let given = PhysicsGiven::of(&table);
         // from the text (not the table): serde's errors then carry line and column
         let f: File = toml::from_str(text).map_err(|e| err(e.to_string()))?;
-        Ok(f.into_scenario(seeds))
+        Ok(given.fill(f.into_scenario(seeds)))
     }
 }
 
@@ -209,6 +211,57 @@ pub const FIDELITY: [(&str, f64, i64, f64); 3] = [
     ("default", 0.002, 20, 1.6),
     ("fast", 0.005, 20, 1.6),
 ];
+
+/// The preset every scenario gets where it names none (`[physics] fidelity`) and does not set
+/// the physics step, iterations or over-relaxation itself.
+pub const DEFAULT_FIDELITY: &str = "default";
+
+/// Which of the preset's keys a scenario's `[physics]` table gives itself.
+struct PhysicsGiven {
+    step: bool,
+    iterations: bool,
+    sor: bool,
+    comm_step: bool,
+}
+
+impl PhysicsGiven {
+    fn of(t: &toml::Table) -> Self {
+        let physics = t.get("physics").and_then(|p| p.as_table());
+        let has = |k: &str| physics.is_some_and(|p| p.contains_key(k));
+        Self {
+            step: has("step"),
+            iterations: has("iterations"),
+            sor: has("sor"),
+            comm_step: t.contains_key("step"),
+        }
+    }
+
+    /// The [`DEFAULT_FIDELITY`] preset's values where the scenario gave none (a named preset
+    /// has already filled them in), the communication step raised to the nearest multiple of
+    /// the physics step when the scenario did not set it.
+    fn fill(&self, mut s: Scenario) -> Scenario {
+        let &(_, step, iterations, sor) = FIDELITY
+            .iter()
+            .find(|p| p.0 == DEFAULT_FIDELITY)
+            .expect("the default preset is in the table");
+        let ph = &mut s.plant.physics;
+        if !self.step {
+            ph.step = step;
+        }
+        if !self.iterations {
+            ph.iterations = iterations as i32;
+        }
+        if !self.sor {
+            ph.sor = sor;
+        }
+        let h = ph.step;
+        let k = (s.step / h).round().max(1.0);
+        if (!self.comm_step || !self.step) && (k * h - s.step).abs() > 1e-9 * s.step.max(1.0) {
+            s.step = k * h;
+        }
+        s
+    }
+}
 
 /// Replace `[physics] fidelity` by its preset's `step`, `iterations` and `sor` where the
 /// scenario does not give them itself; the communication step is then raised to the nearest

@@ -1,0 +1,255 @@
+//! The physical laws the wheel-ground contact and the pistons claim (README, "The plant's
+//! physics"): a parked robot holds on a slope below atan(mu) and slides above it, turning in
+//! place takes the skid-steer's scrub torque, and a piston loaded past its force cap
+//! back-drives to its stop. The slopes are sampled terrain (a 16-bit PNG ramp), so the wheels
+//! touch it through the smooth contact; the turn is on a flat sampled terrain.
+
+use controller::Pid;
+use plant_ode::{Plant, PlantConfig, Terrain};
+
+const PAPER: [[f64; 2]; 3] = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]];
+const DT: f64 = 0.002;
+
+/// A `size` x `size` m ramp rising along +x at `slope_deg` (or flat for 0), as a 16-bit PNG in a
+/// fresh folder; the terrain refers to it.
+fn ramp(name: &str, slope_deg: f64, size: f64) -> (std::path::PathBuf, Terrain) {
+    let d = std::env::temp_dir().join(format!("levelsim-wheels-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let n = (size / 0.05).round() as u32 + 1;
+    let height = (size * slope_deg.to_radians().tan()).max(0.01);
+    let mut data = Vec::new();
+    for _ in 0..n {
+        for x in 0..n {
+            let level = if slope_deg == 0.0 {
+                0
+            } else {
+                (f64::from(x) / f64::from(n - 1) * 65535.0).round() as u16
+            };
+            data.extend_from_slice(&level.to_be_bytes());
+        }
+    }
+    let f = std::fs::File::create(d.join("ramp.png")).unwrap();
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(f), n, n);
+    enc.set_color(png::ColorType::Grayscale);
+    enc.set_depth(png::BitDepth::Sixteen);
+    enc.write_header().unwrap().write_image_data(&data).unwrap();
+    let t = Terrain::Png {
+        path: "ramp.png".into(),
+        size_x: size,
+        size_y: size,
+        height,
+        center_x: 0.0,
+        center_y: 0.0,
+    };
+    (d, t)
+}
+
+fn config(terrain: Terrain, yaw_deg: f64) -> PlantConfig {
+    PlantConfig {
+        terrain,
+        robots: PAPER.to_vec(),
+        robot: Default::default(),
+        payload: Default::default(),
+        imu: Default::default(),
+        lookahead: Default::default(),
+        physics: Default::default(),
+        start: [0.0, 0.0, yaw_deg],
+        initial_length: 0.125,
+        faults: Default::default(),
+        limits: Default::default(),
+    }
+}
+
+/// Step `seconds` with every piston held at its initial length by a PID (`force_max` [N]) and
+/// every robot commanded (v, omega).
+fn run(plant: &mut Plant, seconds: f64, force_max: f64, v: f64, omega: f64) {
+    let targets = vec![0.125; plant.robot_count()];
+    run_to(plant, &targets, seconds, force_max, v, omega);
+}
+
+/// [`run`] with piston `i` held at `targets[i]` [m].
+fn run_to(plant: &mut Plant, targets: &[f64], seconds: f64, force_max: f64, v: f64, omega: f64) {
+    let mut pid: Vec<Pid> = (0..plant.robot_count())
+        .map(|_| Pid {
+            force_bias: 21.0_f64.min(force_max),
+            force_max,
+            ..Default::default()
+        })
+        .collect();
+    for _ in 0..(seconds / DT).round() as usize {
+        for (i, p) in pid.iter_mut().enumerate() {
+            let s = plant.robot(i);
+            let f = p.update(targets[i], s.piston_length, s.piston_velocity, DT);
+            plant.set_inputs(i, f, v, omega);
+        }
+        plant.step(DT).unwrap_or_else(|e| panic!("fault: {e}"));
+    }
+}
+
+fn positions(plant: &Plant) -> Vec<[f64; 2]> {
+    (0..plant.robot_count())
+        .map(|i| {
+            let s = plant.robot(i);
+            [s.x, s.y]
+        })
+        .collect()
+}
+
+/// Largest chassis displacement [m] over `seconds` of standing still on a slope rising along
+/// world +x, after 4 s in which the pistons level the payload. The team is compact along the
+/// slope (0.2 m, so 5 cm of height at 15 deg, inside the stroke) whatever its heading.
+fn creep(slope_deg: f64, yaw_deg: f64, mu: f64, seconds: f64) -> f64 {
+    let (d, t) = ramp(&format!("{slope_deg}-{yaw_deg}-{mu}"), slope_deg, 6.0);
+    let mut cfg = config(t, yaw_deg);
+    cfg.robot.wheel_mu = mu;
+    if let Ok(v) = std::env::var("PHYS") {
+        let v: Vec<f64> = v.split(',').map(|x| x.parse().unwrap()).collect();
+        cfg.physics.step = v[0];
+        cfg.physics.iterations = v[1] as i32;
+        cfg.physics.sor = v[2];
+    }
+    // payload frame: x along the heading; up the slope is payload +x at yaw 0, -y at yaw 90
+    cfg.robots = if yaw_deg == 0.0 {
+        vec![[-0.1, 1.0], [-0.1, -1.0], [0.1, 0.0]]
+    } else {
+        vec![[0.8, 0.1], [-0.8, 0.1], [0.0, -0.1]]
+    };
+    let mut plant = Plant::new(cfg, Some(&d)).unwrap();
+    // level: each piston shorter by its ground's height above the team's mean
+    let h: Vec<f64> = (0..3)
+        .map(|i| {
+            let s = plant.robot(i);
+            plant.ground().height(s.x, s.y)
+        })
+        .collect();
+    let mean = h.iter().sum::<f64>() / 3.0;
+    let targets: Vec<f64> = h.iter().map(|h| 0.125 - (h - mean)).collect();
+    run_to(&mut plant, &targets, 4.0, 60.0, 0.0, 0.0);
+    let before = positions(&plant);
+    run_to(&mut plant, &targets, seconds, 60.0, 0.0, 0.0);
+    let after = positions(&plant);
+    for i in 0..3 {
+        let s = plant.robot(i);
+        eprintln!(
+            "robot {i}: wheels {:.5} {:.5} rad/s, v {:.6} {:.6} m/s",
+            s.wheel_left, s.wheel_right, s.vx, s.vy
+        );
+    }
+    before
+        .iter()
+        .zip(&after)
+        .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+        .fold(0.0, f64::max)
+}
+
+/// Parked on a 15 deg slope with mu 1 (atan(mu) = 45 deg), facing up the slope and across it:
+/// wheels at rest stick (their slip compliance scales with their rolling speed, zero here).
+#[test]
+fn parked_on_a_15_deg_slope_a_robot_creeps_less_than_1_mm_in_10_s() {
+    for yaw in [0.0, 90.0] {
+        let c = creep(15.0, yaw, 1.0, 10.0);
+        eprintln!("heading {yaw} deg: creep {:.4} mm in 10 s", c * 1e3);
+        assert!(c < 1e-3, "heading {yaw} deg: crept {c} m in 10 s");
+    }
+}
+
+/// Past atan(mu) the same team slides: mu 0.2 (atan = 11.3 deg) on the 15 deg slope.
+#[test]
+fn past_atan_mu_a_parked_robot_slides() {
+    let c = creep(15.0, 90.0, 0.2, 3.0);
+    eprintln!("mu 0.2 on 15 deg: moved {c:.3} m in 3 s");
+    // sliding at (sin 15 - 0.2 cos 15) g = 0.6 m/s2 would cover metres; a creep would not
+    assert!(c > 0.2, "moved only {c} m in 3 s");
+}
+
+/// Yaw rate [rad/s] of each robot turning in place (v = 0, omega = 0.5 rad/s) on flat
+/// sampled ground with the wheel motors' torque limited to `torque` [N m], over 0.7 s after
+/// 0.5 s (turning robots also shift a little, and the payload couples them: a longer turn
+/// slides the payload off a plate).
+fn turn_rates(torque: f64) -> Vec<f64> {
+    let (d, t) = ramp(&format!("flat-{torque}"), 0.0, 6.0);
+    let mut cfg = config(t, 0.0);
+    cfg.robot.wheel_torque = torque;
+    let mut plant = Plant::new(cfg, Some(&d)).unwrap();
+    run(&mut plant, 0.5, 60.0, 0.0, 0.5);
+    let yaw0: Vec<f64> = (0..3).map(|i| plant.robot(i).yaw).collect();
+    run(&mut plant, 0.7, 60.0, 0.0, 0.5);
+    (0..3)
+        .map(|i| {
+            let mut dy = plant.robot(i).yaw - yaw0[i];
+            dy = (dy + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                - std::f64::consts::PI;
+            dy / 0.7
+        })
+        .collect()
+}
+
+/// The scrub estimate: a skid-steer turning in place slides every wheel sideways at the
+/// Coulomb limit (mu N, friction box) at lever arm a = wheelbase / 2, so the wheels' driving
+/// forces at lever arm b = track / 2 must make mu W a: each of the four wheel motors needs
+/// tau = mu W a r / (4 b), W the robot's whole normal load (its own weight plus its lever-rule
+/// share of the payload). With a torque cap 20 % below the estimate the robot must not turn;
+/// 20 % above it, it must.
+#[test]
+fn turning_in_place_takes_the_scrub_friction_torque() {
+    let cfg = config(Terrain::Flat, 0.0);
+    let rb = &cfg.robot;
+    let g = cfg.physics.gravity;
+    let own = rb.mass + 4.0 * rb.wheel_mass + rb.rod_mass + rb.plate_mass;
+    // lever rule: barycentric coordinates of the payload centre (0, 0) in the triangle
+    let [a, b, c] = PAPER;
+    let det = (b[1] - c[1]) * (a[0] - c[0]) + (c[0] - b[0]) * (a[1] - c[1]);
+    let l1 = ((b[1] - c[1]) * (0.0 - c[0]) + (c[0] - b[0]) * (0.0 - c[1])) / det;
+    let l2 = ((c[1] - a[1]) * (0.0 - c[0]) + (a[0] - c[0]) * (0.0 - c[1])) / det;
+    let shares = [l1, l2, 1.0 - l1 - l2];
+    let estimate: Vec<f64> = shares
+        .iter()
+        .map(|s| {
+            let w = (own + s * cfg.payload.mass) * g;
+            rb.wheel_mu * w * (rb.wheelbase / 2.0) * rb.wheel_radius / (4.0 * rb.track / 2.0)
+        })
+        .collect();
+    eprintln!("scrub torque estimate per wheel: {estimate:.3?} N m");
+    let (lo, hi) = (
+        estimate.iter().cloned().fold(f64::INFINITY, f64::min),
+        estimate.iter().cloned().fold(0.0, f64::max),
+    );
+    let stalled = turn_rates(0.8 * lo);
+    let turning = turn_rates(1.2 * hi);
+    eprintln!("yaw rates at 0.8 x: {stalled:.3?}, at 1.2 x: {turning:.3?} rad/s");
+    for (i, w) in stalled.iter().enumerate() {
+        assert!(
+            w.abs() < 0.05,
+            "robot {i} turned at {w} rad/s below the estimate"
+        );
+    }
+    for (i, w) in turning.iter().enumerate() {
+        assert!(
+            *w > 0.1,
+            "robot {i} turned only at {w} rad/s above the estimate"
+        );
+    }
+}
+
+/// A piston whose force cap is below its load back-drives to its lower stop (no brake holds
+/// it); with the cap above the load it holds its length.
+#[test]
+fn a_piston_loaded_past_its_force_cap_back_drives_to_its_stop() {
+    let (d, t) = ramp("cap", 0.0, 6.0);
+    let mut plant = Plant::new(config(t.clone(), 0.0), Some(&d)).unwrap();
+    // each piston carries its share of the 5 kg payload plus its plate: about 15-25 N
+    run(&mut plant, 3.0, 8.0, 0.0, 0.0);
+    for i in 0..3 {
+        let l = plant.robot(i).piston_length;
+        assert!(l < 0.01, "robot {i}: length {l} m with an 8 N cap");
+    }
+    let mut plant = Plant::new(config(t, 0.0), Some(&d)).unwrap();
+    run(&mut plant, 3.0, 60.0, 0.0, 0.0);
+    for i in 0..3 {
+        let l = plant.robot(i).piston_length;
+        assert!(
+            (l - 0.125).abs() < 1e-3,
+            "robot {i}: length {l} m with a 60 N cap"
+        );
+    }
+}
