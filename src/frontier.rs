@@ -312,12 +312,13 @@ impl Ladder {
 
 /// Run the reference ladder and `settings` on `base`; write `frontier.csv` and `frontier.png`
 /// into `out`; `progress` is told each finished row.
-/// `on_ladder` is told the ladder's verdict before the grid runs. A ladder that did not
+/// The ladder runs its first `levels` (2 to 4) levels. `on_ladder` is told the ladder's verdict before the grid runs. A ladder that did not
 /// converge is an error, after the grid has run against its finest level and the files are
 /// written.
 pub fn frontier(
     base: &Scenario,
     settings: &[Setting],
+    levels: usize,
     out: &Path,
     mut progress: impl FnMut(&Point),
     mut on_ladder: impl FnMut(&Ladder),
@@ -330,6 +331,7 @@ pub fn frontier(
     };
     let levels: Vec<Setting> = LADDER
         .iter()
+        .take(levels.clamp(2, LADDER.len()))
         .map(|&(physics_step, iterations)| Setting {
             physics_step,
             iterations,

@@ -136,6 +136,9 @@ enum Command {
         /// Only the reference ladder (2 ms -> 0.25 ms) and its verdict, no grid.
         #[arg(long)]
         ladder_only: bool,
+        /// Ladder levels to run, coarsest first (2 to 4; fewer for quick checks).
+        #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u8).range(2..=4))]
+        levels: u8,
     },
     /// Measurement cases for bench/run (prints one JSON object).
     #[command(hide = true)]
@@ -432,6 +435,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             duration,
             quick,
             ladder_only,
+            levels,
         } => {
             let mut sc = levelsim::scenario::Scenario::load(&scenario)?;
             if let Some(d) = duration {
@@ -446,6 +450,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             let pts = levelsim::frontier::frontier(
                 &sc,
                 &grid,
+                usize::from(levels),
                 &out,
                 |p| {
                     let st = &p.setting;

@@ -22,7 +22,7 @@ fn frontier_writes_the_reference_ladder_and_the_grid() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "kind,physics_step,iterations,sor,step,real_time_factor,max_tilt_dev_deg,max_length_dev_mm,final_pos_dev_m,erp,cfm,contacts"
+        "kind,physics_step,iterations,sor,step,real_time_factor,max_tilt_dev_deg,max_length_dev_mm,final_pos_dev_m,erp,cfm,contacts,max_pos_dev_mm"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     let kinds: Vec<&str> = rows.iter().map(|r| r[0]).collect();
@@ -31,23 +31,23 @@ fn frontier_writes_the_reference_ladder_and_the_grid() {
         .iter()
         .rposition(|r| r[0].starts_with("reference-"))
         .unwrap();
-    // the last pair of the ladder differs by less than the convergence limit, or by no less
-    // than the pair before it (the solver's noise floor)
-    let dev: f64 = rows[last_ladder][6].parse().unwrap();
-    let before: Option<f64> = last_ladder
-        .checked_sub(1)
-        .map(|k| rows[k][6].parse().unwrap());
-    assert!(
-        dev < levelsim::frontier::CONVERGED_DEG || before.is_some_and(|b| dev >= b),
-        "{dev} after {before:?}"
-    );
+    // the whole ladder ran (2 -> 0.25 ms: three pairs) and converged (the command succeeded):
+    // the tilt differences shrink and the last pair is within the limits
+    assert_eq!(last_ladder, 2, "{kinds:?}");
+    let tilt_devs: Vec<f64> = rows[..=last_ladder]
+        .iter()
+        .map(|r| r[6].parse().unwrap())
+        .collect();
+    assert!(tilt_devs.windows(2).all(|w| w[1] < w[0]), "{tilt_devs:?}");
+    assert!(tilt_devs[2] <= levelsim::frontier::CONVERGED_DEG, "{tilt_devs:?}");
+    assert!(out_text(&o).contains("converged"), "{}", out_text(&o));
     let reference = rows
         .iter()
         .find(|r| r[0] == "reference")
         .expect("a reference row");
     let (ref_step, ref_it): (f64, i32) =
         (reference[1].parse().unwrap(), reference[2].parse().unwrap());
-    assert!(ref_step <= 0.001 && ref_it >= 50);
+    assert_eq!((ref_step, ref_it), (0.00025, 200), "the finest level is the reference");
     let grid: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == "grid").collect();
     assert_eq!(grid.len(), levelsim::frontier::grid(true).len());
     for r in &grid {
@@ -59,4 +59,8 @@ fn frontier_writes_the_reference_ladder_and_the_grid() {
     let tilt = |r: &Vec<&str>| r[6].parse::<f64>().unwrap();
     assert!(tilt(grid[2]) > tilt(grid[0]), "{grid:?}");
     assert!(d.path().join("frontier.png").is_file());
+}
+
+fn out_text(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
 }

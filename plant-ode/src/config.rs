@@ -221,6 +221,16 @@ impl Default for PhysicsSpec {
     }
 }
 
+/// The physics presets (`[physics] fidelity`, `levelsim run --fidelity`): name, physics step
+/// [s], QuickStep iterations, over-relaxation. `default` is what every scenario gets unless it
+/// says otherwise; `reference` is for publication numbers; chosen on `levelsim frontier`
+/// (README, "Speed and accuracy").
+pub const PRESETS: [(&str, f64, i32, f64); 3] = [
+    ("reference", 0.0005, 100, 1.3),
+    ("default", 0.002, 20, 1.6),
+    ("fast", 0.005, 20, 1.6),
+];
+
 /// How a wheel touches a sampled terrain (`physics.wheel_contact`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]

@@ -52,7 +52,7 @@ fn config(terrain: Terrain, yaw_deg: f64) -> PlantConfig {
         payload: Default::default(),
         imu: Default::default(),
         lookahead: Default::default(),
-        physics: Default::default(),
+        physics: preset("default"),
         start: [0.0, 0.0, yaw_deg],
         initial_length: 0.125,
         faults: Default::default(),
@@ -97,22 +97,21 @@ fn positions(plant: &Plant) -> Vec<[f64; 2]> {
 
 /// Largest chassis displacement [m] over `seconds` of standing still on a slope rising along
 /// world +x, after 4 s in which the pistons level the payload. The team is compact along the
-/// slope (0.2 m, so 5 cm of height at 15 deg, inside the stroke) whatever its heading.
-fn creep(slope_deg: f64, yaw_deg: f64, mu: f64, seconds: f64) -> f64 {
-    let (d, t) = ramp(&format!("{slope_deg}-{yaw_deg}-{mu}"), slope_deg, 6.0);
+/// slope (0.3 m, so 8 cm of height at 15 deg, inside the stroke) whatever its heading.
+/// `wheel_mu` is the wheels' own coefficient (the contact's is its geometric mean with the
+/// terrain's 1).
+fn creep(physics: &str, slope_deg: f64, yaw_deg: f64, wheel_mu: f64, seconds: f64) -> f64 {
+    let (d, t) = ramp(&format!("{physics}-{slope_deg}-{yaw_deg}-{wheel_mu}"), slope_deg, 6.0);
     let mut cfg = config(t, yaw_deg);
-    cfg.robot.wheel_mu = mu;
-    if let Ok(v) = std::env::var("PHYS") {
-        let v: Vec<f64> = v.split(',').map(|x| x.parse().unwrap()).collect();
-        cfg.physics.step = v[0];
-        cfg.physics.iterations = v[1] as i32;
-        cfg.physics.sor = v[2];
-    }
-    // payload frame: x along the heading; up the slope is payload +x at yaw 0, -y at yaw 90
-    cfg.robots = if yaw_deg == 0.0 {
-        vec![[-0.1, 1.0], [-0.1, -1.0], [0.1, 0.0]]
+    cfg.robot.wheel_mu = wheel_mu;
+    cfg.physics = preset(physics);
+    // payload frame: x along the heading; up the slope is payload +x at yaw 0, -y at yaw 90;
+    // a payload 0.6 m along the slope, so that its level edges stay clear of the ground
+    let t = cfg.payload.size[2];
+    (cfg.robots, cfg.payload.size) = if yaw_deg == 0.0 {
+        (vec![[-0.15, 0.4], [-0.15, -0.4], [0.15, 0.0]], [0.6, 1.1, t])
     } else {
-        vec![[0.8, 0.1], [-0.8, 0.1], [0.0, -0.1]]
+        (vec![[0.4, 0.15], [-0.4, 0.15], [0.0, -0.15]], [1.1, 0.6, t])
     };
     let mut plant = Plant::new(cfg, Some(&d)).unwrap();
     // level: each piston shorter by its ground's height above the team's mean
@@ -142,24 +141,83 @@ fn creep(slope_deg: f64, yaw_deg: f64, mu: f64, seconds: f64) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The physics preset `name` (the scenario layer's `[physics] fidelity`, same table).
+fn preset(name: &str) -> plant_ode::PhysicsSpec {
+    let &(_, step, iterations, sor) = plant_ode::config::PRESETS
+        .iter()
+        .find(|p| p.0 == name)
+        .unwrap();
+    plant_ode::PhysicsSpec {
+        step,
+        iterations,
+        sor,
+        ..Default::default()
+    }
+}
+
 /// Parked on a 15 deg slope with mu 1 (atan(mu) = 45 deg), facing up the slope and across it:
 /// wheels at rest stick (their slip compliance scales with their rolling speed, zero here).
+/// At the `reference` preset: QuickStep's unconverged friction rows let a parked robot creep at
+/// coarser settings (README, "The plant's physics": 6.9 mm in 10 s at `default`).
 #[test]
 fn parked_on_a_15_deg_slope_a_robot_creeps_less_than_1_mm_in_10_s() {
     for yaw in [0.0, 90.0] {
-        let c = creep(15.0, yaw, 1.0, 10.0);
+        let c = creep("reference", 15.0, yaw, 1.0, 10.0);
         eprintln!("heading {yaw} deg: creep {:.4} mm in 10 s", c * 1e3);
         assert!(c < 1e-3, "heading {yaw} deg: crept {c} m in 10 s");
     }
 }
 
-/// Past atan(mu) the same team slides: mu 0.2 (atan = 11.3 deg) on the 15 deg slope.
+/// Past atan(mu) the same team slides: mu 0.2 (atan = 11.3 deg) on the 15 deg slope. A
+/// contact's mu is the geometric mean of its two surfaces' (the terrain's is 1), so the wheels
+/// get 0.04. Sliding robots soon tear the payload off a plate (a fault), so the test watches
+/// the first 1.5 s.
 #[test]
 fn past_atan_mu_a_parked_robot_slides() {
-    let c = creep(15.0, 90.0, 0.2, 3.0);
-    eprintln!("mu 0.2 on 15 deg: moved {c:.3} m in 3 s");
-    // sliding at (sin 15 - 0.2 cos 15) g = 0.6 m/s2 would cover metres; a creep would not
-    assert!(c > 0.2, "moved only {c} m in 3 s");
+    for (wheel_mu, slides) in [(0.04, true), (1.0, false)] {
+        let (d, t) = ramp(&format!("slide-{wheel_mu}"), 15.0, 6.0);
+        let mut cfg = config(t, 90.0);
+        cfg.robot.wheel_mu = wheel_mu;
+        let size_z = cfg.payload.size[2];
+        (cfg.robots, cfg.payload.size) = (
+            vec![[0.4, 0.15], [-0.4, 0.15], [0.0, -0.15]],
+            [1.1, 0.6, size_z],
+        );
+        let mut plant = Plant::new(cfg, Some(&d)).unwrap();
+        let start = positions(&plant);
+        let mut pid: Vec<Pid> = (0..3)
+            .map(|_| Pid {
+                force_bias: 21.0,
+                force_max: 60.0,
+                ..Default::default()
+            })
+            .collect();
+        'run: for _ in 0..(1.5 / DT).round() as usize {
+            for (i, p) in pid.iter_mut().enumerate() {
+                let s = plant.robot(i);
+                let f = p.update(0.125, s.piston_length, s.piston_velocity, DT);
+                plant.set_inputs(i, f, 0.0, 0.0);
+            }
+            if plant.step(DT).is_err() {
+                break 'run;
+            }
+        }
+        // downhill is world -x
+        let moved = start
+            .iter()
+            .zip(positions(&plant))
+            .map(|(a, b)| a[0] - b[0])
+            .fold(f64::NEG_INFINITY, f64::max);
+        eprintln!("contact mu {:.2} on 15 deg: slid {moved:.4} m downhill in 1.5 s", wheel_mu.sqrt());
+        if slides {
+            // (sin 15 - 0.2 cos 15) g = 0.64 m/s2: 0.7 m in 1.5 s if nothing held it
+            assert!(moved > 0.3, "mu {wheel_mu}: moved only {moved} m");
+        } else {
+            // settling onto the slope from the start pose only (the creep test measures the
+            // standing still)
+            assert!(moved < 0.05, "mu {wheel_mu}: moved {moved} m");
+        }
+    }
 }
 
 /// Yaw rate [rad/s] of each robot turning in place (v = 0, omega = 0.5 rad/s) on flat

@@ -206,11 +206,14 @@ pub(super) fn parse_with(
 /// The physics presets of `[physics] fidelity` (and `levelsim run --fidelity`): name, physics
 /// step [s], QuickStep iterations, over-relaxation. Chosen on `levelsim frontier heightmap`
 /// (README, "Speed and accuracy").
-pub const FIDELITY: [(&str, f64, i64, f64); 3] = [
-    ("reference", 0.0005, 100, 1.3),
-    ("default", 0.002, 20, 1.6),
-    ("fast", 0.005, 20, 1.6),
-];
+pub const FIDELITY: [(&str, f64, i64, f64); 3] = {
+    let p = plant_ode::config::PRESETS;
+    [
+        (p[0].0, p[0].1, p[0].2 as i64, p[0].3),
+        (p[1].0, p[1].1, p[1].2 as i64, p[1].3),
+        (p[2].0, p[2].1, p[2].2 as i64, p[2].3),
+    ]
+};
 
 /// The preset every scenario gets where it names none (`[physics] fidelity`) and does not set
 /// the physics step, iterations or over-relaxation itself.
