@@ -292,6 +292,29 @@ def main():
         res[f"{name}_max_length_dev_mm"] = float(hit[0]["max_length_dev_mm"])
     res["frontier"] = {"sim_s": fsecs, "rows": rows}
 
+    # the main job as shipped (scripts/main: heightmap at the default preset, run.csv and plots)
+    # (the whole process: simulation, run.csv, metrics.json and the plots)
+    mains = []
+    for _ in range(1 if q else 3):
+        t0 = time.perf_counter()
+        r = subprocess.run(["taskset", "-c", "0", EXE, "run", "heightmap", "--out", str(out / "main")],
+                           capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+        if r.returncode != 0:
+            raise RuntimeError(r.stderr)
+        m = json.loads((out / "main" / "metrics.json").read_text())
+        mains.append(m["sim_s"] / wall)
+    res["rtf_main"] = statistics.median(mains)
+
+    # the s-bend reference ladder (2 -> 0.25 ms), its last pair's tilt difference after start-up
+    lsecs = 20.0 if q else 60.0
+    r = subprocess.run(["taskset", "-c", "0", EXE, "frontier", "s-bend", "--duration", str(lsecs),
+                        "--ladder-only", "--out", str(out / "ladder-s-bend")], capture_output=True, text=True)
+    lrows = [x for x in _csv.DictReader(open(out / "ladder-s-bend" / "frontier.csv"))
+             if x["kind"].startswith("reference-")]
+    res["ladder_s_bend"] = {"sim_s": lsecs, "converged": r.returncode == 0, "rows": lrows}
+    res["ladder_last_change_deg"] = float(lrows[-1]["max_tilt_dev_deg"])
+
     (out / "bench.json").write_text(json.dumps(res, indent=2) + "\n")
     md = ["| case | median | spread (min-max) |", "|---|---|---|"]
     def row(name, s, unit):
@@ -309,7 +332,8 @@ def main():
     for k in ["rtf_closed_loop", "closed_loop_vs_bare_plant", "library_vs_bare_plant", "plant_fmu_vs_bare_plant",
               "fmpy_vs_levelsim", "libcosim_vs_levelsim", "scaling_exponent", "max_rss_mb",
               "sweep_speedup_2_jobs", "output_cost", "rtf_default", "default_max_tilt_dev_deg",
-              "rtf_fast", "fast_max_tilt_dev_deg", "python_overhead", "python_process_overhead"]:
+              "rtf_fast", "fast_max_tilt_dev_deg", "python_overhead", "python_process_overhead",
+              "rtf_main", "ladder_last_change_deg"]:
         md.append(f"| `{k}` | {res[k]:.3f} |")
     s = res["ssp_closed_loop"]
     md.append(f"| SSP closed loop ({s['sim_s']:g} s): levelsim / fmpy / libcosim wall | {s['levelsim_wall_s']:.2f} / {s['fmpy_wall_s']:.2f} / {s['libcosim_wall_s']:.2f} s |")
