@@ -229,13 +229,19 @@ impl Grid {
             at(ix, iy + 1),
             at(ix + 1, iy + 1),
         );
-        (
-            h,
-            [
-                mix(g00[0], g10[0], g01[0], g11[0]),
-                mix(g00[1], g10[1], g01[1], g11[1]),
-            ],
-        )
+        // outside the grid the height is clamped, so it does not change along that axis
+        let inside = |v: f64, lo: f64, d: f64, n: usize| v >= lo && v <= lo + d * (n - 1) as f64;
+        let gx = if inside(x, self.x0, self.dx, self.nx) {
+            mix(g00[0], g10[0], g01[0], g11[0])
+        } else {
+            0.0
+        };
+        let gy = if inside(y, self.y0, self.dy, self.ny) {
+            mix(g00[1], g10[1], g01[1], g11[1])
+        } else {
+            0.0
+        };
+        (h, [gx, gy])
     }
 
     /// Largest slope [rad] between neighbouring samples.
@@ -575,4 +581,65 @@ fn read_gray_png(
         .map(|k| (0..used).map(|c| sample(k * ch + c)).sum::<f64>() / (used as f64 * full))
         .collect();
     Ok((w, h, px))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Grid;
+
+    fn grid(f: impl Fn(f64, f64) -> f64) -> Grid {
+        Grid::sample(21, 11, [2.0, 1.0], [0.0, 0.0], |_, _, x, y| f(x, y))
+    }
+
+    /// On a plane the smooth contact's surface is the plane: height and slope exact (the
+    /// central differences of a linear function are its gradient, at the border too).
+    #[test]
+    fn height_and_slope_of_a_plane_are_exact() {
+        let g = grid(|x, y| 0.3 * x - 0.2 * y + 0.05);
+        for &(x, y) in &[(0.0, 0.0), (0.537, -0.21), (-0.99, 0.49), (0.95, 0.33)] {
+            let (h, s) = g.height_and_slope(x, y);
+            assert!(
+                (h - (0.3 * x - 0.2 * y + 0.05)).abs() < 1e-12,
+                "{x} {y}: {h}"
+            );
+            assert!(
+                (s[0] - 0.3).abs() < 1e-12 && (s[1] + 0.2).abs() < 1e-12,
+                "{s:?}"
+            );
+            assert_eq!(h, g.height(x, y), "the same height as the bilinear surface");
+        }
+        // outside the grid the clamped height is flat along the clamped axis
+        let (_, s) = g.height_and_slope(5.0, 0.1);
+        assert_eq!(s[0], 0.0);
+        assert!((s[1] + 0.2).abs() < 1e-12);
+    }
+
+    /// The bilinear surface's own gradient jumps at a cell edge; the smooth slope does not (its
+    /// values just left and right of the edge differ by O(eps)), and its height is continuous.
+    #[test]
+    fn slope_is_continuous_across_cell_edges() {
+        let g = grid(|x, y| (3.0 * x).sin() * (2.0 * y).cos() * 0.1);
+        let eps = 1e-9;
+        let mut jumps = 0;
+        for k in 1..20 {
+            let x = -1.0 + k as f64 * 0.1;
+            let (ha, sa) = g.height_and_slope(x - eps, 0.123);
+            let (hb, sb) = g.height_and_slope(x + eps, 0.123);
+            assert!((ha - hb).abs() < 1e-9);
+            assert!(
+                (sa[0] - sb[0]).abs() < 1e-6 && (sa[1] - sb[1]).abs() < 1e-6,
+                "x {x}: {sa:?} {sb:?}"
+            );
+            // while the bilinear height's one-sided slopes differ there (except where the
+            // surface has no curvature along x)
+            let d = 1e-6;
+            let left = (g.height(x - d, 0.123) - g.height(x - 2.0 * d, 0.123)) / d;
+            let right = (g.height(x + 2.0 * d, 0.123) - g.height(x + d, 0.123)) / d;
+            jumps += usize::from((left - right).abs() > 1e-3);
+        }
+        assert!(
+            jumps >= 15,
+            "the bilinear slope jumped at {jumps} of 19 edges"
+        );
+    }
 }
