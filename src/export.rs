@@ -154,7 +154,7 @@ pub fn export_transport_plant(
     use transport_plant::{Config, TransportPlant};
     let mut plant = scenario.plant.clone();
     let mut resources = Vec::new();
-    if let plant_ode::Terrain::Png { path, .. } = &mut plant.terrain {
+    if let Some(path) = plant.terrain.file_path_mut() {
         let full = match &scenario.base_dir {
             Some(b) if path.is_relative() => b.join(&*path),
             _ => path.clone(),

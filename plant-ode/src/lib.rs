@@ -5,6 +5,7 @@
 //! unsafe code lives only in [`sys`] (generated bindings) and [`ode`] (the safe wrapper).
 
 pub mod config;
+pub mod geotiff;
 pub mod ode;
 pub mod rng;
 pub mod state;
@@ -16,7 +17,7 @@ pub use config::{
     PlantConfig, RobotSpec, SlowPiston, StuckPiston, WheelContact, check_range,
 };
 pub use state::PlantState;
-pub use terrain::{Ground, Plank, Terrain};
+pub use terrain::{Ground, Nodata, Plank, Terrain};
 pub use world::{Fault, Plant, RobotSensors};
 
 /// Raw ODE bindings (bindgen over `ode/ode.h`, `d*` only).

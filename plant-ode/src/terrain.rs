@@ -119,6 +119,101 @@ pub enum Terrain {
         #[serde(default)]
         center_y: f64,
     },
+    /// Elevation data as a GeoTIFF (one band; 8-32-bit integer or 32/64-bit float samples;
+    /// see [`crate::geotiff`] for the tags and frames). The world origin is the map point
+    /// `start` (default: the window's centre), at height 0: world `x = X - start[0]`,
+    /// `y = Y - start[1]`, `z = vertical_scale (h - h(start))`, with X east and Y north in the
+    /// file's map metres.
+    Geotiff {
+        /// The file (relative to the scenario file).
+        path: PathBuf,
+        /// Window along the map x [m] (default: the whole file); samples whose centres lie in it.
+        #[serde(default)]
+        x_range: Option<[f64; 2]>,
+        /// Window along the map y [m].
+        #[serde(default)]
+        y_range: Option<[f64; 2]>,
+        /// Sample spacing x, y [m], overriding the file's ModelPixelScale.
+        #[serde(default)]
+        pixel_size: Option<[f64; 2]>,
+        /// Map coordinates [m] of the tiepoint pixel's corner (pixel-is-area) or of sample
+        /// (0, 0) (pixel-is-point), overriding the file's ModelTiepoint.
+        #[serde(default)]
+        origin: Option<[f64; 2]>,
+        /// Heights are multiplied by this [1] (1: the file's units are metres).
+        #[serde(default = "default_vertical_scale")]
+        vertical_scale: f64,
+        /// Map point [m] where the team starts (the world origin).
+        #[serde(default)]
+        start: Option<[f64; 2]>,
+        /// What to do with nodata samples: `refuse` the file (the default) or `fill` them from
+        /// their valid neighbours.
+        #[serde(default)]
+        nodata: Nodata,
+    },
+    /// Rough ground with a physical spectrum: an isotropic self-affine surface (von Karman
+    /// spectrum, `S(k) ~ (1 + (k correlation_length)^2)^-(hurst + 1)`) of RMS height `rms`, by
+    /// the spectral representation method (`waves` cosines at log-spaced wavenumbers from the
+    /// terrain's size to the grid's Nyquist limit, seeded directions and phases), scaled so the
+    /// amplitudes' RMS is exactly `rms`; optional flat start pad as for `procedural`.
+    Fractal {
+        /// Size along x [m].
+        size_x: f64,
+        /// Size along y [m].
+        size_y: f64,
+        /// Centre x [m].
+        #[serde(default)]
+        center_x: f64,
+        /// Centre y [m].
+        #[serde(default)]
+        center_y: f64,
+        /// Grid spacing [m].
+        #[serde(default = "default_cell")]
+        cell: f64,
+        /// RMS height [m].
+        rms: f64,
+        /// Correlation length [m]: wavelengths much longer than it carry no more energy.
+        correlation_length: f64,
+        /// Hurst exponent [1] in [0, 1]: 1 smooth, 0.5 Brownian, near 0 rough at every scale.
+        #[serde(default = "default_hurst")]
+        hurst: f64,
+        /// Number of cosines.
+        #[serde(default = "default_fractal_waves")]
+        waves: usize,
+        /// Seed.
+        #[serde(default)]
+        seed: u64,
+        /// Flat start pad radius [m] (0 = none).
+        #[serde(default)]
+        flat_radius: f64,
+        /// Blend width [m].
+        #[serde(default = "default_blend")]
+        flat_blend: f64,
+        /// Centre of the pad (x, y) [m].
+        #[serde(default)]
+        flat_center: [f64; 2],
+    },
+}
+
+/// What a GeoTIFF's nodata samples become.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Nodata {
+    /// A file with nodata inside the window is refused (with the count).
+    #[default]
+    Refuse,
+    /// Filled from the valid neighbours, ring by ring.
+    Fill,
+}
+
+fn default_vertical_scale() -> f64 {
+    1.0
+}
+fn default_hurst() -> f64 {
+    0.8
+}
+fn default_fractal_waves() -> usize {
+    300
 }
 
 fn default_cell() -> f64 {
@@ -381,6 +476,82 @@ impl Terrain {
                 r("center_x", *center_x, -1e6, 1e6, "m")?;
                 r("center_y", *center_y, -1e6, 1e6, "m")
             }
+            Terrain::Geotiff {
+                x_range,
+                y_range,
+                pixel_size,
+                origin,
+                vertical_scale,
+                start,
+                ..
+            } => {
+                for (name, v) in [("x_range", x_range), ("y_range", y_range)] {
+                    if let Some([a, b]) = v {
+                        r(&format!("{name}[0]"), *a, -1e8, 1e8, "m")?;
+                        r(&format!("{name}[1]"), *b, -1e8, 1e8, "m")?;
+                        if !(b > a) {
+                            return Err(format!("{name}: [{a}, {b}] must be increasing"));
+                        }
+                    }
+                }
+                if let Some(p) = pixel_size {
+                    r("pixel_size[0]", p[0], 1e-4, 1e5, "m")?;
+                    r("pixel_size[1]", p[1], 1e-4, 1e5, "m")?;
+                }
+                for (name, v) in [("origin", origin), ("start", start)] {
+                    if let Some(p) = v {
+                        r(&format!("{name}[0]"), p[0], -1e8, 1e8, "m")?;
+                        r(&format!("{name}[1]"), p[1], -1e8, 1e8, "m")?;
+                    }
+                }
+                r("vertical_scale", *vertical_scale, 0.0, 1e3, "")
+            }
+            Terrain::Fractal {
+                size_x,
+                size_y,
+                center_x,
+                center_y,
+                cell,
+                rms,
+                correlation_length,
+                hurst,
+                waves,
+                flat_radius,
+                flat_blend,
+                flat_center,
+                ..
+            } => {
+                r("cell", *cell, 0.005, 10.0, "m")?;
+                r("size_x", *size_x, 2.0 * cell, 1e5, "m (at least two cells)")?;
+                r("size_y", *size_y, 2.0 * cell, 1e5, "m (at least two cells)")?;
+                cells(size_x / cell + 1.0, size_y / cell + 1.0)?;
+                r("center_x", *center_x, -1e6, 1e6, "m")?;
+                r("center_y", *center_y, -1e6, 1e6, "m")?;
+                r("rms", *rms, 0.0, 100.0, "m")?;
+                r(
+                    "correlation_length",
+                    *correlation_length,
+                    2.0 * cell,
+                    1e5,
+                    "m (at least two grid cells)",
+                )?;
+                r("hurst", *hurst, 0.0, 1.0, "")?;
+                if !(1..=1000).contains(waves) {
+                    return Err(format!("waves: {waves} must be in [1, 1000]"));
+                }
+                r("flat_radius", *flat_radius, 0.0, 1e5, "m")?;
+                r("flat_blend", *flat_blend, 0.0, 1e5, "m")?;
+                r("flat_center[0]", flat_center[0], -1e6, 1e6, "m")?;
+                r("flat_center[1]", flat_center[1], -1e6, 1e6, "m")
+            }
+        }
+    }
+
+    /// The file this terrain reads, if any (relative paths against the scenario's folder).
+    pub fn file_path_mut(&mut self) -> Option<&mut PathBuf> {
+        match self {
+            Terrain::Png { path, .. } | Terrain::Geotiff { path, .. } => Some(path),
+            _ => None,
         }
     }
 
@@ -462,14 +633,7 @@ impl Terrain {
                             })
                             .sum::<f64>();
                         // the start pad: smoothstep from 0 (inside) to 1 (outside the blend)
-                        let w = if *flat_radius > 0.0 {
-                            let r = (x - flat_center[0]).hypot(y - flat_center[1]);
-                            let u = ((r - flat_radius) / flat_blend.max(1e-9)).clamp(0.0, 1.0);
-                            u * u * (3.0 - 2.0 * u)
-                        } else {
-                            1.0
-                        };
-                        w * noise
+                        pad_weight(x, y, *flat_radius, *flat_blend, *flat_center) * noise
                     },
                 ))
             }
@@ -502,8 +666,199 @@ impl Terrain {
                     |i, j, _, _| px[(ny - 1 - j) * nx + i] * height,
                 ))
             }
+            Terrain::Geotiff {
+                path,
+                x_range,
+                y_range,
+                pixel_size,
+                origin,
+                vertical_scale,
+                start,
+                nodata,
+            } => {
+                let full = match base {
+                    Some(b) if path.is_relative() => b.join(path),
+                    _ => path.clone(),
+                };
+                geotiff_grid(
+                    &full,
+                    limits.terrain_cells,
+                    (*x_range, *y_range),
+                    (*pixel_size, *origin),
+                    *vertical_scale,
+                    *start,
+                    *nodata,
+                )?
+            }
+            Terrain::Fractal {
+                size_x,
+                size_y,
+                center_x,
+                center_y,
+                cell,
+                rms,
+                correlation_length,
+                hurst,
+                waves,
+                seed,
+                flat_radius,
+                flat_blend,
+                flat_center,
+            } => {
+                if !(*cell > 0.0 && *size_x > 2.0 * cell && *size_y > 2.0 * cell) {
+                    return Err(PlantError::Config(format!(
+                        "terrain.fractal: size {size_x} x {size_y} m must span at least two cells of {cell} m"
+                    )));
+                }
+                let nx = (size_x / cell).round() as usize + 1;
+                let ny = (size_y / cell).round() as usize + 1;
+                let comps = fractal_components(
+                    *rms,
+                    *correlation_length,
+                    *hurst,
+                    *waves,
+                    *seed,
+                    size_x.max(*size_y),
+                    *cell,
+                );
+                Ground::Grid(Grid::sample(
+                    nx,
+                    ny,
+                    [*size_x, *size_y],
+                    [*center_x, *center_y],
+                    |_, _, x, y| {
+                        let h = comps
+                            .iter()
+                            .map(|&(kx, ky, p, a)| a * (kx * x + ky * y + p).cos())
+                            .sum::<f64>();
+                        pad_weight(x, y, *flat_radius, *flat_blend, *flat_center) * h
+                    },
+                ))
+            }
         })
     }
+}
+
+/// The start pad's weight: 0 inside `radius` of `center`, smoothstep to 1 over `blend`.
+fn pad_weight(x: f64, y: f64, radius: f64, blend: f64, center: [f64; 2]) -> f64 {
+    if radius > 0.0 {
+        let r = (x - center[0]).hypot(y - center[1]);
+        let u = ((r - radius) / blend.max(1e-9)).clamp(0.0, 1.0);
+        u * u * (3.0 - 2.0 * u)
+    } else {
+        1.0
+    }
+}
+
+/// The fractal surface's cosines `(kx, ky [rad/m], phase [rad], amplitude [m])`: wavenumbers
+/// log-spaced from 2 pi / `size` to the grid's Nyquist pi / `cell`, each in a seeded direction,
+/// the amplitude of each from the 2-D von Karman spectrum over its share of ln k
+/// (`a^2 ~ S(k) k^2`), all scaled so that `sum a^2 / 2 = rms^2`.
+fn fractal_components(
+    rms: f64,
+    correlation_length: f64,
+    hurst: f64,
+    waves: usize,
+    seed: u64,
+    size: f64,
+    cell: f64,
+) -> Vec<(f64, f64, f64, f64)> {
+    let mut rng = Rng(seed ^ 0x6672_6163_7461_6c00);
+    let (k0, k1) = (std::f64::consts::TAU / size, std::f64::consts::PI / cell);
+    let mut comps: Vec<(f64, f64, f64, f64)> = (0..waves)
+        .map(|j| {
+            // stratified in ln k: one wave per equal slice, jittered inside it
+            let u = (j as f64 + rng.uniform()) / waves as f64;
+            let k = k0 * (k1 / k0).powf(u);
+            let dir = rng.uniform() * std::f64::consts::TAU;
+            let phase = rng.uniform() * std::f64::consts::TAU;
+            let s = (1.0 + (k * correlation_length).powi(2)).powf(-(hurst + 1.0));
+            (k * dir.cos(), k * dir.sin(), phase, (s * k * k).sqrt())
+        })
+        .collect();
+    let power: f64 = comps.iter().map(|c| c.3 * c.3 / 2.0).sum();
+    let scale = if power > 0.0 { rms / power.sqrt() } else { 0.0 };
+    for c in &mut comps {
+        c.3 *= scale;
+    }
+    comps
+}
+
+/// A GeoTIFF's window as a grid in the world frame (see [`Terrain::Geotiff`]).
+fn geotiff_grid(
+    path: &std::path::Path,
+    max_pixels: u64,
+    (x_range, y_range): (Option<[f64; 2]>, Option<[f64; 2]>),
+    (pixel_size, origin): (Option<[f64; 2]>, Option<[f64; 2]>),
+    vertical_scale: f64,
+    start: Option<[f64; 2]>,
+    nodata: Nodata,
+) -> Result<Ground, PlantError> {
+    let err = |m: String| PlantError::Config(format!("terrain.path: {}: {m}", path.display()));
+    let r = crate::geotiff::read(path, max_pixels, pixel_size, origin)?;
+    // columns and rows whose sample centres lie in the window
+    let pick = |n: usize, at: &dyn Fn(usize) -> f64, range: Option<[f64; 2]>| -> Vec<usize> {
+        (0..n)
+            .filter(|&i| range.is_none_or(|[a, b]| at(i) >= a && at(i) <= b))
+            .collect()
+    };
+    let cols = pick(r.width, &|c| r.x0 + c as f64 * r.dx, x_range);
+    let rows = pick(r.height, &|j| r.y0 - j as f64 * r.dy, y_range);
+    if cols.len() < 2 || rows.len() < 2 {
+        return Err(err(format!(
+            "the window holds {} x {} samples (the file spans x {:.3} to {:.3}, y {:.3} to {:.3} m): at least 2 x 2 are needed",
+            cols.len(),
+            rows.len(),
+            r.x0,
+            r.x0 + (r.width - 1) as f64 * r.dx,
+            r.y0 - (r.height - 1) as f64 * r.dy,
+            r.y0
+        )));
+    }
+    let (nx, ny) = (cols.len(), rows.len());
+    // south to north: our rows increase in y
+    let mut h: Vec<f64> = Vec::with_capacity(nx * ny);
+    for &row in rows.iter().rev() {
+        for &c in &cols {
+            h.push(r.samples[row * r.width + c]);
+        }
+    }
+    let missing = h.iter().filter(|v| v.is_nan()).count();
+    if missing > 0 {
+        match nodata {
+            Nodata::Refuse => {
+                return Err(err(format!(
+                    "{missing} of the window's {} samples are nodata; set terrain.nodata = \"fill\" to fill them from their neighbours, or choose a window without them",
+                    nx * ny
+                )));
+            }
+            Nodata::Fill => {
+                if !crate::geotiff::fill_nodata(&mut h, nx, ny) {
+                    return Err(err("every sample in the window is nodata".into()));
+                }
+            }
+        }
+    }
+    let map_x0 = r.x0 + cols[0] as f64 * r.dx;
+    let map_y0 = r.y0 - rows[rows.len() - 1] as f64 * r.dy;
+    let [sx, sy] = start.unwrap_or([
+        map_x0 + (nx - 1) as f64 * r.dx / 2.0,
+        map_y0 + (ny - 1) as f64 * r.dy / 2.0,
+    ]);
+    let mut grid = Grid {
+        nx,
+        ny,
+        x0: map_x0 - sx,
+        y0: map_y0 - sy,
+        dx: r.dx,
+        dy: r.dy,
+        h,
+    };
+    let h0 = grid.height(0.0, 0.0);
+    for v in &mut grid.h {
+        *v = vertical_scale * (*v - h0);
+    }
+    Ok(Ground::Grid(grid))
 }
 
 impl Ground {

@@ -1,0 +1,346 @@
+//! GeoTIFF terrain: the files are written here with known tags, then read back through the
+//! terrain (georeferencing, window, start, vertical scale, integer and float samples, nodata,
+//! size limit) and driven on by a plant (the heights its wheels stand on are the file's).
+
+use plant_ode::{Ground, Limits, Nodata, Plant, PlantConfig, Terrain};
+use std::path::{Path, PathBuf};
+use tiff::encoder::{TiffEncoder, colortype};
+use tiff::tags::Tag;
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("levelsim-geotiff-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Tags of a north-up raster: pixel (0, 0)'s corner at map (x0, y0), pixel size (sx, sy).
+struct Geo {
+    x0: f64,
+    y0: f64,
+    sx: f64,
+    sy: f64,
+    nodata: Option<&'static str>,
+    point: bool,
+}
+
+fn write_u16(path: &Path, w: u32, h: u32, data: &[u16], g: &Geo) {
+    let f = std::fs::File::create(path).unwrap();
+    let mut enc = TiffEncoder::new(std::io::BufWriter::new(f)).unwrap();
+    let mut img = enc.new_image::<colortype::Gray16>(w, h).unwrap();
+    tags(img.encoder(), g);
+    img.write_data(data).unwrap();
+}
+
+fn write_f32(path: &Path, w: u32, h: u32, data: &[f32], g: &Geo) {
+    let f = std::fs::File::create(path).unwrap();
+    let mut enc = TiffEncoder::new(std::io::BufWriter::new(f)).unwrap();
+    let mut img = enc.new_image::<colortype::Gray32Float>(w, h).unwrap();
+    tags(img.encoder(), g);
+    img.write_data(data).unwrap();
+}
+
+fn tags<W: std::io::Write + std::io::Seek, K: tiff::encoder::TiffKind>(
+    e: &mut tiff::encoder::DirectoryEncoder<'_, W, K>,
+    g: &Geo,
+) {
+    e.write_tag(Tag::Unknown(33550), &[g.sx, g.sy, 0.0][..])
+        .unwrap();
+    e.write_tag(Tag::Unknown(33922), &[0.0, 0.0, 0.0, g.x0, g.y0, 0.0][..])
+        .unwrap();
+    // GeoKeyDirectory: version 1.1.0, one key: GTRasterTypeGeoKey = 1 (area) or 2 (point)
+    let raster = if g.point { 2u16 } else { 1 };
+    e.write_tag(
+        Tag::Unknown(34735),
+        &[1u16, 1, 0, 1, 1025, 0, 1, raster][..],
+    )
+    .unwrap();
+    if let Some(n) = g.nodata {
+        e.write_tag(Tag::Unknown(42113), n).unwrap();
+    }
+}
+
+/// The terrain's keys other than the path (a struct, for `..Default::default()`).
+struct Keys {
+    x_range: Option<[f64; 2]>,
+    y_range: Option<[f64; 2]>,
+    pixel_size: Option<[f64; 2]>,
+    start: Option<[f64; 2]>,
+    vertical_scale: f64,
+    nodata: Nodata,
+}
+
+impl Default for Keys {
+    fn default() -> Self {
+        Keys {
+            x_range: None,
+            y_range: None,
+            pixel_size: None,
+            start: None,
+            vertical_scale: 1.0,
+            nodata: Nodata::Refuse,
+        }
+    }
+}
+
+fn geotiff(path: &str, k: Keys) -> Terrain {
+    Terrain::Geotiff {
+        path: path.into(),
+        x_range: k.x_range,
+        y_range: k.y_range,
+        pixel_size: k.pixel_size,
+        origin: None,
+        vertical_scale: k.vertical_scale,
+        start: k.start,
+        nodata: k.nodata,
+    }
+}
+
+fn terrain(path: &str) -> Terrain {
+    geotiff(path, Keys::default())
+}
+
+fn grid(g: &Ground) -> &plant_ode::terrain::Grid {
+    match g {
+        Ground::Grid(g) => g,
+        _ => panic!("a grid"),
+    }
+}
+
+/// A 16-bit file with heights `value(c, r) = 100 + 3 c + 7 r` (in the file's units) at a UTM-like
+/// origin: every sample lands where the tags put it, relative to the start point, its height
+/// relative to the start's.
+#[test]
+fn integer_samples_land_where_the_tags_put_them() {
+    let d = dir("u16");
+    let (w, h) = (40u32, 30u32);
+    let value = |c: u32, r: u32| 100 + 3 * c + 7 * r;
+    let data: Vec<u16> = (0..h)
+        .flat_map(|r| (0..w).map(move |c| value(c, r) as u16))
+        .collect();
+    let g = Geo {
+        x0: 500_000.0,
+        y0: 4_100_000.0,
+        sx: 0.5,
+        sy: 0.25,
+        nodata: None,
+        point: false,
+    };
+    write_u16(&d.join("dem.tif"), w, h, &data, &g);
+    // start at the centre of pixel (10, 20): map (500000 + 10.5 * 0.5, 4100000 - 20.5 * 0.25)
+    let start = [500_005.25, 4_099_994.875];
+    let t = geotiff(
+        "dem.tif",
+        Keys {
+            start: Some(start),
+            vertical_scale: 0.01,
+            ..Default::default()
+        },
+    );
+    let ground = t.ground(Some(&d)).unwrap();
+    let gr = grid(&ground);
+    assert_eq!((gr.nx, gr.ny), (40, 30));
+    assert_eq!((gr.dx, gr.dy), (0.5, 0.25));
+    for (c, r) in [(0u32, 0u32), (10, 20), (39, 29), (17, 3)] {
+        let x = 500_000.0 + (f64::from(c) + 0.5) * 0.5 - start[0];
+        let y = 4_100_000.0 - (f64::from(r) + 0.5) * 0.25 - start[1];
+        let want = 0.01 * (f64::from(value(c, r)) - f64::from(value(10, 20)));
+        let got = ground.height(x, y);
+        assert!(
+            (got - want).abs() < 1e-9,
+            "pixel ({c}, {r}): {got} vs {want}"
+        );
+    }
+    // between samples: bilinear, i.e. exact on this plane
+    let got = ground.height(0.25, -0.125);
+    let want = 0.01 * (3.0 * 0.5 + 7.0 * 0.5);
+    assert!((got - want).abs() < 1e-9, "{got} vs {want}");
+}
+
+/// 32-bit floats, a window in map metres and pixel-is-point (the tiepoint is the first sample).
+#[test]
+fn float_samples_a_window_and_pixel_is_point() {
+    let d = dir("f32");
+    let (w, h) = (50u32, 20u32);
+    let value =
+        |c: u32, r: u32| (f64::from(c) * 0.3).sin() as f32 * 2.0 + f64::from(r) as f32 * 0.01;
+    let data: Vec<f32> = (0..h)
+        .flat_map(|r| (0..w).map(move |c| value(c, r)))
+        .collect();
+    let g = Geo {
+        x0: 1000.0,
+        y0: 2000.0,
+        sx: 1.0,
+        sy: 1.0,
+        nodata: None,
+        point: true,
+    };
+    write_f32(&d.join("dem.tif"), w, h, &data, &g);
+    let t = geotiff(
+        "dem.tif",
+        Keys {
+            x_range: Some([1010.0, 1030.0]),
+            y_range: Some([1985.0, 1995.0]),
+            start: Some([1010.0, 1990.0]),
+            ..Default::default()
+        },
+    );
+    let ground = t.ground(Some(&d)).unwrap();
+    let gr = grid(&ground);
+    // columns 10..=30, rows 5..=15 (y 1995 down to 1985)
+    assert_eq!((gr.nx, gr.ny), (21, 11));
+    assert_eq!((gr.x0, gr.y0), (0.0, -5.0));
+    let h0 = f64::from(value(10, 10));
+    for (c, r) in [(10u32, 10u32), (30, 5), (20, 15), (11, 12)] {
+        let x = f64::from(c) + 1000.0 - 1010.0;
+        let y = 2000.0 - f64::from(r) - 1990.0;
+        let want = f64::from(value(c, r)) - h0;
+        assert!((ground.height(x, y) - want).abs() < 1e-6, "({c}, {r})");
+    }
+    // the pixel size given overrides the tags
+    let t = geotiff(
+        "dem.tif",
+        Keys {
+            pixel_size: Some([2.0, 2.0]),
+            ..Default::default()
+        },
+    );
+    assert_eq!(grid(&t.ground(Some(&d)).unwrap()).dx, 2.0);
+}
+
+/// Nodata: refused by default (with the count), or filled from the neighbours.
+#[test]
+fn nodata_is_refused_or_filled() {
+    let d = dir("nodata");
+    let (w, h) = (8u32, 6u32);
+    let mut data: Vec<f32> = vec![5.0; (w * h) as usize];
+    data[(2 * w + 3) as usize] = -9999.0;
+    data[(2 * w + 4) as usize] = -9999.0;
+    let g = Geo {
+        x0: 0.0,
+        y0: 6.0,
+        sx: 1.0,
+        sy: 1.0,
+        nodata: Some("-9999"),
+        point: false,
+    };
+    write_f32(&d.join("holes.tif"), w, h, &data, &g);
+    let e = terrain("holes.tif")
+        .ground(Some(&d))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("2 of the window's 48 samples are nodata"), "{e}");
+    let t = geotiff(
+        "holes.tif",
+        Keys {
+            nodata: Nodata::Fill,
+            start: Some([0.5, 0.5]),
+            ..Default::default()
+        },
+    );
+    let ground = t.ground(Some(&d)).unwrap();
+    assert!(
+        grid(&ground).h.iter().all(|v| *v == 0.0),
+        "filled with the neighbours' 5 m"
+    );
+}
+
+/// A file larger than `limits.terrain_cells` is refused from its header, with its size named.
+#[test]
+fn a_file_too_large_for_the_limits_is_refused() {
+    let d = dir("large");
+    let (w, h) = (300u32, 200u32);
+    let data = vec![0u16; (w * h) as usize];
+    let g = Geo {
+        x0: 0.0,
+        y0: 0.0,
+        sx: 1.0,
+        sy: 1.0,
+        nodata: None,
+        point: false,
+    };
+    write_u16(&d.join("big.tif"), w, h, &data, &g);
+    let limits = Limits {
+        terrain_cells: 50_000,
+        ..Default::default()
+    };
+    let e = terrain("big.tif")
+        .ground_limited(Some(&d), &limits)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("300 x 200 pixels") && e.contains("limits.terrain_cells = 50000"),
+        "{e}"
+    );
+    let e = terrain("missing.tif")
+        .ground(Some(&d))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("missing.tif"), "{e}");
+    std::fs::write(d.join("text.tif"), "not a tiff").unwrap();
+    let e = terrain("text.tif")
+        .ground(Some(&d))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not a TIFF file"), "{e}");
+}
+
+/// A team standing on a GeoTIFF ramp: each wheel's contact is on the file's surface (the
+/// chassis sits at the file's height under it plus the wheel geometry).
+#[test]
+fn a_team_stands_on_the_files_heights() {
+    let d = dir("stand");
+    let (w, h) = (121u32, 121u32);
+    // 5 cm pixels, heights rising 0.1 m per metre east (0.005 per pixel), in millimetres
+    let data: Vec<u16> = (0..h)
+        .flat_map(|_| (0..w).map(|c| (1000 + 5 * c) as u16))
+        .collect();
+    let g = Geo {
+        x0: 0.0,
+        y0: 6.0,
+        sx: 0.05,
+        sy: 0.05,
+        nodata: None,
+        point: false,
+    };
+    write_u16(&d.join("ramp.tif"), w, h, &data, &g);
+    let t = geotiff(
+        "ramp.tif",
+        Keys {
+            vertical_scale: 0.001,
+            ..Default::default()
+        },
+    );
+    let cfg = PlantConfig {
+        terrain: t,
+        robots: vec![[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]],
+        robot: Default::default(),
+        payload: Default::default(),
+        imu: Default::default(),
+        lookahead: Default::default(),
+        physics: Default::default(),
+        start: [0.0, 0.0, 0.0],
+        initial_length: 0.125,
+        faults: Default::default(),
+        limits: Default::default(),
+    };
+    let rb = cfg.robot.clone();
+    let mut plant = Plant::new(cfg, Some(&d)).unwrap();
+    for _ in 0..1000 {
+        for i in 0..3 {
+            plant.set_inputs(i, 25.0, 0.0, 0.0);
+        }
+        plant.step(0.001).unwrap();
+    }
+    for i in 0..3 {
+        for wp in plant.wheel_positions(i) {
+            let ground = plant.ground().height(wp[0], wp[1]);
+            // the sphere's lowest point on a 0.1 slope sits r (1 / cos - 1) below its centre's
+            // vertical: within a millimetre of the radius
+            let gap = wp[2] - rb.wheel_radius - ground;
+            assert!(
+                gap.abs() < 2e-3,
+                "robot {i} wheel at {wp:?}: {gap} m above the file's ground"
+            );
+        }
+    }
+}
