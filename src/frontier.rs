@@ -10,8 +10,8 @@
 //!    finest run is then the reference. `reference-N` rows of the CSV show each pair's
 //!    differences (row N: level N against level N + 1).
 //! 2. Grid: every [`Setting`] is run once (library controllers, no files) and compared with the
-//!    reference on its own output times (the reference interpolated linearly): largest payload
-//!    tilt deviation `|(roll, pitch) - (roll, pitch)_ref|` [deg], largest piston-length
+//!    reference on its own output times after start-up (the reference interpolated linearly;
+//!    from the later of the two start-up ends, as on the ladder): largest payload tilt deviation `|(roll, pitch) - (roll, pitch)_ref|` [deg], largest piston-length
 //!    deviation over all robots [mm], final payload position deviation [m], real-time factor.
 //! 3. `frontier.csv` (one row per setting and per reference level) and `frontier.png` (real-time
 //!    factor against the tilt deviation).
@@ -373,7 +373,11 @@ pub fn frontier(
     });
     for st in settings {
         let tr = run_at(st)?;
-        let d = deviation(&tr, &reference_trace, 0.0);
+        let from = tr
+            .startup
+            .unwrap_or(0.0)
+            .max(reference_trace.startup.unwrap_or(0.0));
+        let d = deviation(&tr, &reference_trace, from);
         let p = Point {
             kind: "grid".into(),
             setting: *st,

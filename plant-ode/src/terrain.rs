@@ -940,7 +940,58 @@ fn read_gray_png(
 
 #[cfg(test)]
 mod tests {
-    use super::Grid;
+    use super::{Grid, Ground, Terrain};
+
+    fn fractal(rms: f64, hurst: f64, seed: u64) -> Grid {
+        let t = Terrain::Fractal {
+            size_x: 16.0,
+            size_y: 16.0,
+            center_x: 0.0,
+            center_y: 0.0,
+            cell: 0.05,
+            rms,
+            correlation_length: 1.0,
+            hurst,
+            waves: 300,
+            seed,
+            flat_radius: 0.0,
+            flat_blend: 1.0,
+            flat_center: [0.0, 0.0],
+        };
+        t.check(&Default::default()).unwrap();
+        match t.ground(None).unwrap() {
+            Ground::Grid(g) => g,
+            _ => unreachable!(),
+        }
+    }
+
+    fn rms_of(v: impl Iterator<Item = f64> + Clone) -> f64 {
+        let n = v.clone().count() as f64;
+        let mean = v.clone().sum::<f64>() / n;
+        (v.map(|x| (x - mean).powi(2)).sum::<f64>() / n).sqrt()
+    }
+
+    /// The fractal surface has the RMS height asked for (sampled over 16 x 16 correlation
+    /// lengths: within 15 %), is the same for the same seed and another for another, and a
+    /// lower Hurst exponent is rougher at short wavelengths (steeper slopes at the same RMS).
+    #[test]
+    fn fractal_terrain_has_its_rms_and_its_roughness() {
+        let a = fractal(0.02, 0.8, 1);
+        let rms = rms_of(a.h.iter().copied());
+        assert!((rms / 0.02 - 1.0).abs() < 0.15, "rms {rms}");
+        assert_eq!(a, fractal(0.02, 0.8, 1));
+        assert_ne!(a.h, fractal(0.02, 0.8, 2).h);
+        let slope_rms = |g: &Grid| {
+            rms_of((0..g.ny).flat_map(|j| {
+                (0..g.nx - 1).map(move |i| (g.h[j * g.nx + i + 1] - g.h[j * g.nx + i]) / g.dx)
+            }))
+        };
+        let (smooth, rough) = (slope_rms(&a), slope_rms(&fractal(0.02, 0.2, 1)));
+        assert!(
+            rough > 1.5 * smooth,
+            "slope rms {rough} (H 0.2) vs {smooth} (H 0.8)"
+        );
+    }
 
     fn grid(f: impl Fn(f64, f64) -> f64) -> Grid {
         Grid::sample(21, 11, [2.0, 1.0], [0.0, 0.0], |_, _, x, y| f(x, y))
