@@ -46,8 +46,44 @@ pub fn find_library(identifier: &str, lib_dir: Option<&Path>) -> Result<PathBuf,
     }
 }
 
-/// Write `<out_dir>/<identifier>.fmu`. Entries have fixed timestamps, so the same inputs give the
-/// same bytes.
+/// `generationDateAndTime` (xs:dateTime, UTC): `$SOURCE_DATE_EPOCH` if set (reproducible
+/// builds), else now.
+pub fn generation_date_and_time() -> String {
+    let secs = std::env::var("SOURCE_DATE_EPOCH")
+        .ok()
+        .and_then(|s| s.trim().parse::<i64>().ok())
+        .unwrap_or_else(|| {
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs() as i64)
+        });
+    xs_date_time(secs)
+}
+
+/// Unix seconds as `YYYY-MM-DDThh:mm:ssZ`.
+fn xs_date_time(secs: i64) -> String {
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // civil from days (H. Hinnant's algorithm)
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
+
+/// Write `<out_dir>/<identifier>.fmu` (mode 0644, as the SSP's). Entries have fixed timestamps,
+/// so the same inputs give the same bytes (with `SOURCE_DATE_EPOCH` set: the model
+/// description's `generationDateAndTime` is otherwise the time of export).
 pub fn write_fmu(
     out_dir: &Path,
     md: &ModelDescription,
@@ -77,6 +113,10 @@ pub fn write_fmu(
         .unix_permissions(0o644);
     let zerr = |e: zip::result::ZipError| Error::Invalid(format!("writing {}: {e}", tmp.display()));
     zip.start_file("modelDescription.xml", opts).map_err(zerr)?;
+    let mut md = md.clone();
+    if md.generation_date_and_time.is_none() {
+        md.generation_date_and_time = Some(generation_date_and_time());
+    }
     let xml = md.to_xml().map_err(|e| Error::Invalid(e.to_string()))?;
     zip.write_all(xml.as_bytes())
         .map_err(|e| Error::io(&tmp, e))?;
@@ -101,6 +141,11 @@ pub fn write_fmu(
         zip.write_all(bytes).map_err(|e| Error::io(&tmp, e))?;
     }
     zip.finish().map_err(zerr)?;
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&tmp, std::fs::Permissions::from_mode(0o644))
+            .map_err(|e| Error::io(&tmp, e))?;
+    }
     partial
         .persist(&path)
         .map_err(|e| Error::io(&path, e.error))?;
@@ -212,4 +257,18 @@ pub fn export_team_motion(
         &[],
         &[("motion.toml".into(), text.into_bytes())],
     )
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn unix_seconds_become_an_xs_date_time_in_utc() {
+        for (secs, want) in [
+            (1_797_450_005_i64, "2026-12-16T19:40:05Z"),
+            (951_782_400, "2000-02-29T00:00:00Z"),
+            (0, "1970-01-01T00:00:00Z"),
+        ] {
+            assert_eq!(super::xs_date_time(secs), want);
+        }
+    }
 }
