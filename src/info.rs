@@ -23,6 +23,11 @@ pub fn summary(md: &ModelDescription) -> String {
     let _ = writeln!(s, "  Description        {}", opt(&md.description));
     let _ = writeln!(s, "  GUID               {}", md.guid);
     let _ = writeln!(s, "  Generation Tool    {}", opt(&md.generation_tool));
+    let _ = writeln!(
+        s,
+        "  Generation Date    {}",
+        opt(&md.generation_date_and_time)
+    );
     if let Some(cs) = &md.co_simulation {
         let _ = writeln!(s, "  Model Identifier   {}", cs.model_identifier);
         let _ = writeln!(
@@ -32,51 +37,172 @@ pub fn summary(md: &ModelDescription) -> String {
         );
     }
     if let Some(de) = &md.default_experiment {
-        let _ = writeln!(
-            s,
-            "  Default Experiment start {} s, stop {} s, step {} s",
-            de.start_time.unwrap_or(0.0),
-            de.stop_time.map_or("-".into(), |x| x.to_string()),
-            de.step_size.map_or("-".into(), |x| x.to_string())
-        );
+        let mut e = format!("start {} s", de.start_time.unwrap_or(0.0));
+        if let Some(x) = de.stop_time {
+            let _ = write!(e, ", stop {x} s");
+        }
+        if let Some(x) = de.step_size {
+            let _ = write!(e, ", step {x} s");
+        }
+        let _ = writeln!(s, "  Default Experiment {e}");
     }
-    let _ = writeln!(s, "\nVariables (input, output)\n");
-    let _ = writeln!(
-        s,
-        "  {:<28} {:<10} {:<10} {:>12} {:<8} Description",
-        "Name", "Causality", "Type", "Start", "Unit"
-    );
-    for v in md.variables() {
-        let start = match v.var_type() {
-            Some(VarType::Real) => v.real.as_ref().and_then(|r| r.start).map(|x| x.to_string()),
-            Some(VarType::Integer) => v
-                .integer
-                .as_ref()
-                .and_then(|r| r.start)
-                .map(|x| x.to_string()),
-            Some(VarType::Boolean) => v
-                .boolean
-                .as_ref()
-                .and_then(|r| r.start)
-                .map(|x| x.to_string()),
-            Some(VarType::String) => v.string.as_ref().and_then(|r| r.start.clone()),
-            Some(VarType::Enumeration) => v
-                .enumeration
-                .as_ref()
-                .and_then(|r| r.start)
-                .map(|x| x.to_string()),
-            None => None,
+    // one table per causality, columns as wide as their widest entry
+    let rows: Vec<[String; 6]> = md
+        .variables()
+        .iter()
+        .map(|v| {
+            [
+                v.name.clone(),
+                format!("{:?}", v.causality).to_lowercase(),
+                v.var_type().map_or("?".into(), |t| t.to_string()),
+                start_value(v).unwrap_or_default(),
+                v.unit().unwrap_or("").to_string(),
+                v.description.clone().unwrap_or_default(),
+            ]
+        })
+        .collect();
+    let header = ["Name", "Causality", "Type", "Start", "Unit", "Description"];
+    let width = |k: usize| {
+        rows.iter()
+            .map(|r| r[k].chars().count())
+            .chain([header[k].len()])
+            .max()
+            .unwrap_or(0)
+    };
+    let w: Vec<usize> = (0..5).map(width).collect();
+    for (title, causalities) in [
+        (
+            "Parameters",
+            &["parameter", "calculatedparameter", "structuralparameter"][..],
+        ),
+        ("Inputs", &["input"][..]),
+        ("Outputs", &["output"][..]),
+        ("Other variables", &["local", "independent"][..]),
+    ] {
+        let these: Vec<&[String; 6]> = rows
+            .iter()
+            .filter(|r| causalities.contains(&r[1].as_str()))
+            .collect();
+        if these.is_empty() {
+            continue;
+        }
+        let _ = writeln!(s, "\n{title} ({})\n", these.len());
+        let line = |r: [&str; 6]| {
+            format!(
+                "  {:<w0$}  {:<w1$}  {:<w2$}  {:>w3$}  {:<w4$}  {}",
+                r[0],
+                r[1],
+                r[2],
+                r[3],
+                r[4],
+                r[5],
+                w0 = w[0],
+                w1 = w[1],
+                w2 = w[2],
+                w3 = w[3],
+                w4 = w[4]
+            )
         };
-        let _ = writeln!(
-            s,
-            "  {:<28} {:<10} {:<10} {:>12} {:<8} {}",
-            v.name,
-            format!("{:?}", v.causality).to_lowercase(),
-            v.var_type().map_or("?".into(), |t| t.to_string()),
-            start.unwrap_or_default(),
-            v.unit().unwrap_or(""),
-            v.description.clone().unwrap_or_default()
-        );
+        let _ = writeln!(s, "{}", line(header).trim_end());
+        for r in these {
+            let _ = writeln!(
+                s,
+                "{}",
+                line([&r[0], &r[1], &r[2], &r[3], &r[4], &r[5]]).trim_end()
+            );
+        }
     }
     s
+}
+
+/// A variable's start value as text, if it has one.
+fn start_value(v: &modeldescription::ScalarVariable) -> Option<String> {
+    match v.var_type() {
+        Some(VarType::Real) => v.real.as_ref().and_then(|r| r.start).map(|x| x.to_string()),
+        Some(VarType::Integer) => v
+            .integer
+            .as_ref()
+            .and_then(|r| r.start)
+            .map(|x| x.to_string()),
+        Some(VarType::Boolean) => v
+            .boolean
+            .as_ref()
+            .and_then(|r| r.start)
+            .map(|x| x.to_string()),
+        Some(VarType::String) => v.string.as_ref().and_then(|r| r.start.clone()),
+        Some(VarType::Enumeration) => v
+            .enumeration
+            .as_ref()
+            .and_then(|r| r.start)
+            .map(|x| x.to_string()),
+        None => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use modeldescription::ModelDescription;
+
+    const XML: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="M" guid="{g}" generationDateAndTime="2026-12-16T19:40:05Z">
+  <CoSimulation modelIdentifier="M"/>
+  <DefaultExperiment startTime="0" stopTime="10"/>
+  <ModelVariables>
+    <ScalarVariable name="k" valueReference="1" causality="parameter" variability="fixed"><Real start="2"/></ScalarVariable>
+    <ScalarVariable name="k2" valueReference="2" causality="calculatedParameter" variability="fixed" initial="calculated"><Real/></ScalarVariable>
+    <ScalarVariable name="u" valueReference="3" causality="input"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="a_much_longer_output_name_than_28_columns" valueReference="4" causality="output"><Real/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="4"/></Outputs></ModelStructure>
+</fmiModelDescription>"#;
+
+    /// Parameters are not listed as inputs or outputs; a long causality or name does not push
+    /// the columns out of line; a missing step size is left out, not printed as "-".
+    #[test]
+    fn summary_groups_by_causality_and_aligns_its_columns() {
+        let md = ModelDescription::from_xml(XML).unwrap();
+        let s = super::summary(&md);
+        assert!(s.contains("Generation Date    2026-12-16T19:40:05Z"), "{s}");
+        assert!(
+            s.contains("Default Experiment start 0 s, stop 10 s\n"),
+            "{s}"
+        );
+        let between = |a: &str, b: &str| {
+            let i = s.find(a).unwrap_or_else(|| panic!("{a} in {s}"));
+            let j = s.find(b).unwrap_or_else(|| panic!("{b} in {s}"));
+            s[i..j].to_string()
+        };
+        let p = between("Parameters (2)", "Inputs (1)");
+        assert!(
+            p.contains(" k ") && p.contains("calculatedparameter") && !p.contains(" u "),
+            "{p}"
+        );
+        assert!(between("Inputs (1)", "Outputs (1)").contains(" u "));
+        // every row's Type column starts at the same offset
+        let kinds = [
+            "Causality",
+            "parameter",
+            "calculatedparameter",
+            "input",
+            "output",
+        ];
+        let lines: Vec<&str> = s
+            .lines()
+            .filter(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .is_some_and(|c| kinds.contains(&c))
+            })
+            .collect();
+        // where the third column (Type) starts
+        let at: Vec<usize> = lines
+            .iter()
+            .map(|l| {
+                let c = l.split_whitespace().nth(2).unwrap();
+                l.find(&format!(" {c}")).unwrap()
+            })
+            .collect();
+        assert!(at.windows(2).all(|w| w[0] == w[1]), "{lines:#?}");
+        assert_eq!(lines.len(), 4 + 3, "{s}");
+    }
 }
