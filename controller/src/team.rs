@@ -53,6 +53,73 @@
 use crate::path::{DU, Route, wrap};
 use nalgebra::{Rotation2, Vector2};
 
+/// What held the reference speed down at the last update: the smallest of the law's gates (or
+/// the speed cap), with the value that set it. A stall names it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Hold {
+    /// Nothing: the reference ran at its planned speed.
+    #[default]
+    Nothing,
+    /// The heading gate: robot `robot` (0-based) was `error_rad` off its heading target.
+    Heading {
+        /// Robot index (0-based).
+        robot: usize,
+        /// Heading error [rad].
+        error_rad: f64,
+        /// The gate's value [1] (0 = the reference waits).
+        gate: f64,
+    },
+    /// The lag gate: the team was `lag_m` behind the reference.
+    Lag {
+        /// Lag [m].
+        lag_m: f64,
+        /// The gate's value [1].
+        gate: f64,
+    },
+    /// The formation gate: a robot was `error_m` from its slot on the estimated payload.
+    Formation {
+        /// Largest slot error [m].
+        error_m: f64,
+        /// The gate's value [1].
+        gate: f64,
+    },
+    /// The speed cap (a governor's) below the planned speed.
+    SpeedCap {
+        /// The cap [m/s].
+        cap_m_s: f64,
+    },
+}
+
+impl std::fmt::Display for Hold {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Hold::Nothing => write!(f, "no gate (the reference ran at its planned speed)"),
+            Hold::Heading {
+                robot,
+                error_rad,
+                gate,
+            } => write!(
+                f,
+                "the heading gate at {gate:.2}: robot {} was {:.1} deg off its heading target",
+                robot + 1,
+                error_rad.to_degrees()
+            ),
+            Hold::Lag { lag_m, gate } => write!(
+                f,
+                "the lag gate at {gate:.2}: the team was {lag_m:.3} m behind the reference"
+            ),
+            Hold::Formation { error_m, gate } => write!(
+                f,
+                "the formation gate at {gate:.2}: a robot was {:.1} cm from its slot on the payload (blocked or slipping)",
+                error_m * 100.0
+            ),
+            Hold::SpeedCap { cap_m_s } => {
+                write!(f, "the speed cap: {cap_m_s:.4} m/s (the governor)")
+            }
+        }
+    }
+}
+
 /// Settings of the rigid-formation law.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TeamConfig {
@@ -150,6 +217,8 @@ pub struct Team {
     speed_cap: f64,
     /// Per-robot working values of one update (kept to reuse the allocation).
     scratch: Vec<(f64, Vector2<f64>, Vector2<f64>, f64)>,
+    /// What held the reference at the last update (diagnostic; not part of the state).
+    hold: Hold,
 }
 
 impl Team {
@@ -171,6 +240,7 @@ impl Team {
             done: false,
             speed_cap: f64::INFINITY,
             scratch: Vec::new(),
+            hold: Hold::Nothing,
         }
     }
 
@@ -241,6 +311,11 @@ impl Team {
     /// Seconds since the team's progress last grew by 2 cm, at time `t` [s].
     pub fn stalled_for(&self, t: f64) -> f64 {
         t - self.best.1
+    }
+
+    /// What held the reference speed down at the last update (named by a stall).
+    pub fn holding(&self) -> Hold {
+        self.hold
     }
 
     /// Restart the stall clock at `t` (when the team is told to go).
@@ -382,6 +457,7 @@ impl Team {
         let s_dir = self.s.max(0.5 * cfg.speed);
         let at_stop = self.planned_at(self.u) < 1e-9;
         let mut worst_align = 0.0f64;
+        let mut worst_robot = 0;
         // per robot: heading error, feedback velocity, direction per unit u, heading rate per u
         let mut targets = std::mem::take(&mut self.scratch);
         targets.clear();
@@ -427,8 +503,9 @@ impl Team {
             }
             let err = wrap(target - here);
             // points that barely move (near the centre of rotation) need no alignment
-            if d.norm() > 0.1 {
-                worst_align = worst_align.max(err.abs());
+            if d.norm() > 0.1 && err.abs() > worst_align {
+                worst_align = err.abs();
+                worst_robot = i;
             }
             let dtheta = if !jump && d.norm() > 1e-3 && d2.norm() > 1e-3 {
                 wrap(d2.y.atan2(d2.x) - d.y.atan2(d.x)) / DU
@@ -439,11 +516,37 @@ impl Team {
         }
         let gate = |x: f64, go: f64, stop: f64| ((stop - x) / (stop - go)).clamp(0.0, 1.0);
         let lag = (self.u - self.progress).max(0.0);
-        let g = gate(worst_align, cfg.align_go, cfg.align_stop)
-            .min(gate(lag, cfg.lag_go, cfg.lag_stop))
-            .min(g_form);
+        let (g_align, g_lag) = (
+            gate(worst_align, cfg.align_go, cfg.align_stop),
+            gate(lag, cfg.lag_go, cfg.lag_stop),
+        );
+        let g = g_align.min(g_lag).min(g_form);
         let creep = 0.1 * cfg.speed;
-        let want = (self.planned_at(self.u).max(creep) * g).min(self.speed_cap);
+        let planned = self.planned_at(self.u).max(creep);
+        let want = (planned * g).min(self.speed_cap);
+        self.hold = if g >= 1.0 && self.speed_cap >= planned {
+            Hold::Nothing
+        } else if self.speed_cap < planned * g {
+            Hold::SpeedCap {
+                cap_m_s: self.speed_cap,
+            }
+        } else if g == g_align {
+            Hold::Heading {
+                robot: worst_robot,
+                error_rad: worst_align,
+                gate: g_align,
+            }
+        } else if g == g_lag {
+            Hold::Lag {
+                lag_m: lag,
+                gate: g_lag,
+            }
+        } else {
+            Hold::Formation {
+                error_m: formation,
+                gate: g_form,
+            }
+        };
         self.s = want.min(self.s + cfg.accel * dt).max(0.0);
         let s = self.s;
         for (p, &(err, fb, d, ff)) in robots.iter().zip(&targets) {
@@ -726,5 +829,40 @@ mod tests {
             st.reference_m
         );
         assert!(team.stalled_for(30.0) > 29.0);
+        // what held it: the team stands at the start while the reference ran 0.25 m ahead
+        match team.holding() {
+            Hold::Lag { lag_m, gate } => {
+                assert!(
+                    (lag_m - st.reference_m).abs() < 0.02 && gate < 0.05,
+                    "{lag_m} {gate}"
+                );
+            }
+            h => panic!("held by {h}"),
+        }
+        assert!(team.holding().to_string().starts_with("the lag gate"));
+        // a robot turned 90 deg off its heading holds it by the heading gate
+        let mut team = Team::new(
+            route(&[(0.0, 0.0), (4.0, 0.0)], 0.0, vec![]),
+            &SLOTS,
+            TeamConfig::default(),
+        );
+        let mut turned = poses.clone();
+        turned[1].yaw = std::f64::consts::FRAC_PI_2;
+        team.start_clock(0.0);
+        for k in 0..50 {
+            team.update(&turned, &[], true, k as f64 * 0.01, 0.01, &mut out);
+        }
+        match team.holding() {
+            Hold::Heading {
+                robot, error_rad, ..
+            } => {
+                assert_eq!(robot, 1);
+                assert!(
+                    (error_rad - std::f64::consts::FRAC_PI_2).abs() < 0.05,
+                    "{error_rad}"
+                );
+            }
+            h => panic!("held by {h}"),
+        }
     }
 }

@@ -629,12 +629,13 @@ impl TeamMotion {
                     )
                 } else {
                     format!(
-                        "stalled: the team made no progress for {:.1} s while commanded to move, at x = {:.2} m, y = {:.2} m ({:.2} of {:.2} m along the route) at t = {t:.2} s",
+                        "stalled: the team made no progress for {:.1} s while commanded to move, at x = {:.2} m, y = {:.2} m ({:.2} of {:.2} m along the route) at t = {t:.2} s; held by {}",
                         self.team.stalled_for(t),
                         e.x,
                         e.y,
                         status.progress_m,
-                        self.team.route().length()
+                        self.team.route().length(),
+                        self.team.holding()
                     )
                 },
             );
