@@ -315,6 +315,18 @@ def main():
     res["ladder_s_bend"] = {"sim_s": lsecs, "converged": r.returncode == 0, "rows": lrows}
     res["ladder_last_change_deg"] = float(lrows[-1]["max_tilt_dev_deg"])
 
+    # the rough-ground campaign (bench/campaign.toml: 30 seeds x 2 roughness classes), full
+    # runs only (about 7 minutes on 2 cores)
+    if not q:
+        cdir = out / "campaign"
+        r = subprocess.run([EXE, "sweep", "bench/campaign.toml", "--jobs", "2", "--out", str(cdir)],
+                           capture_output=True, text=True)
+        if r.returncode != 0:
+            raise RuntimeError(r.stderr)
+        sys.path.insert(0, str(pathlib.Path(__file__).parent))
+        import campaign
+        res["campaign"] = campaign.summary(list(__import__("csv").DictReader(open(cdir / "sweep.csv"))))
+
     (out / "bench.json").write_text(json.dumps(res, indent=2) + "\n")
     md = ["| case | median | spread (min-max) |", "|---|---|---|"]
     def row(name, s, unit):
