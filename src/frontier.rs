@@ -257,6 +257,11 @@ pub struct Point {
     pub max_pos_dev_mm: f64,
 }
 
+/// `x <= limit`, false for NaN.
+fn within(x: f64, limit: f64) -> bool {
+    x <= limit
+}
+
 /// The reference ladder's verdict.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ladder {
@@ -281,19 +286,19 @@ impl Ladder {
             }
         }
         if let Some(l) = pairs.last() {
-            if !(l.max_tilt_dev_deg <= CONVERGED_DEG) {
+            if !within(l.max_tilt_dev_deg, CONVERGED_DEG) {
                 why.push(format!(
                     "last tilt difference {:.4} deg > {CONVERGED_DEG} deg",
                     l.max_tilt_dev_deg
                 ));
             }
-            if !(l.max_length_dev_mm <= CONVERGED_LENGTH_MM) {
+            if !within(l.max_length_dev_mm, CONVERGED_LENGTH_MM) {
                 why.push(format!(
                     "last piston-length difference {:.3} mm > {CONVERGED_LENGTH_MM} mm",
                     l.max_length_dev_mm
                 ));
             }
-            if !(l.max_pos_dev_mm <= CONVERGED_POSITION_MM) {
+            if !within(l.max_pos_dev_mm, CONVERGED_POSITION_MM) {
                 why.push(format!(
                     "last position difference {:.2} mm > {CONVERGED_POSITION_MM} mm",
                     l.max_pos_dev_mm

@@ -73,7 +73,10 @@ pub struct WheelSurface {
 /// A ground surface given as a function, for smooth wheel contact: `(x, y) -> (height [m],
 /// [dh/dx, dh/dy] [1])`, world frame. The gradient must be continuous for the contact normal
 /// to be.
-pub type SmoothGround = std::sync::Arc<dyn Fn(f64, f64) -> (f64, [f64; 2]) + Send + Sync>;
+pub type SmoothGround = std::sync::Arc<SurfaceFn>;
+
+/// `(x, y) -> (height, gradient)` of a [`SmoothGround`].
+pub type SurfaceFn = dyn Fn(f64, f64) -> (f64, [f64; 2]) + Send + Sync;
 
 struct Joint(sys::dJointID);
 impl Drop for Joint {
@@ -915,10 +918,7 @@ struct CollideCtx<'a> {
     group: sys::dJointGroupID,
     surfaces: &'a [Surface],
     geom_surface: &'a [usize],
-    smooth: Option<(
-        usize,
-        &'a (dyn Fn(f64, f64) -> (f64, [f64; 2]) + Send + Sync),
-    )>,
+    smooth: Option<(usize, &'a SurfaceFn)>,
     h: f64,
     max_contacts: usize,
     count: usize,

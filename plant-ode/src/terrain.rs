@@ -489,7 +489,7 @@ impl Terrain {
                     if let Some([a, b]) = v {
                         r(&format!("{name}[0]"), *a, -1e8, 1e8, "m")?;
                         r(&format!("{name}[1]"), *b, -1e8, 1e8, "m")?;
-                        if !(b > a) {
+                        if b <= a {
                             return Err(format!("{name}: [{a}, {b}] must be increasing"));
                         }
                     }
