@@ -520,9 +520,10 @@ mod tests {
         );
         let e = bad(&text.replace(layout, "robots = [[0.0, 0.0], [0.2, 0.2], [0.4, 0.4]]"));
         assert!(e.contains("one line") && e.contains("line 5"), "{e}");
+        // up to the physics rate: 500 Hz at the default preset's 2 ms
         let e = bad(&format!("{text}\n[imu]\nrate = 5000.0\n"));
         assert!(
-            e.contains("imu.rate") && e.contains("5000 Hz") && e.contains(", 1000]"),
+            e.contains("imu.rate") && e.contains("5000 Hz") && e.contains(", 500]"),
             "{e}"
         );
         let e = bad(&format!("{text}\n[robot]\nstroke = -0.1\n"));
@@ -530,7 +531,15 @@ mod tests {
             e.contains("robot.stroke") && e.contains("must be in [0.001, 10]"),
             "{e}"
         );
-        let e = bad(&text.replace("step = 0.001", "step = 0.0015"));
+        // a communication step that is no multiple of a physics step the file gives itself (with
+        // the preset's, the communication step is raised to the next multiple)
+        let e = bad(&format!(
+            "{}\n[physics]\nstep = 0.001\n",
+            text.replace("step = 0.001", "step = 0.0015")
+        ));
         assert!(e.contains("multiple of physics.step"), "{e}");
+        let s = Scenario::from_toml(&text.replace("step = 0.001", "step = 0.0015"), "t.toml")
+            .unwrap();
+        assert_eq!((s.step, s.plant.physics.step), (0.002, 0.002));
     }
 }
