@@ -30,6 +30,9 @@ fn decimated_output_keeps_every_steps_metrics_and_exact_times() {
     let mut s = Scenario::load("tilt-5-0").unwrap();
     s.duration = 6.0;
     let d = tempfile::tempdir().unwrap();
+    // the communication step (2 ms: the default preset's physics step)
+    let h = s.step;
+    let per_row = (0.25 / h).round() as usize;
     let full = run(s.clone(), &opts(&d.path().join("full"), None)).unwrap();
     let thin = run(s, &opts(&d.path().join("thin"), Some(0.25))).unwrap();
     // the same metrics (they see every step either way), apart from the wall clock
@@ -49,7 +52,7 @@ fn decimated_output_keeps_every_steps_metrics_and_exact_times() {
     assert_eq!(times.len(), 24);
     // step counting: row k is at exactly k * 0.25 s, printed in shortest form
     for (k, t) in times.iter().enumerate() {
-        let want = (k + 1) as f64 * 250.0 * 0.001;
+        let want = ((k + 1) * per_row) as f64 * h;
         assert_eq!(t.parse::<f64>().unwrap(), want, "row {k}");
     }
     assert_eq!(times.last().unwrap(), "6");
@@ -57,7 +60,7 @@ fn decimated_output_keeps_every_steps_metrics_and_exact_times() {
     let full_text = std::fs::read_to_string(d.path().join("full/run.csv")).unwrap();
     let full_rows: Vec<&str> = full_text.lines().skip(1).collect();
     for (k, row) in text.lines().skip(1).enumerate() {
-        assert_eq!(row, full_rows[250 * (k + 1) - 1]);
+        assert_eq!(row, full_rows[per_row * (k + 1) - 1]);
     }
     let e = run(
         Scenario::load("tilt-5-0").unwrap(),
@@ -123,7 +126,7 @@ fn a_full_disk_is_a_clear_error_and_the_rows_so_far_stay_intact() {
         include_str!("../scenarios/tilt-5-0.toml").replace("duration = 20.0", "duration = 10.0"),
     )
     .unwrap();
-    // 10 s at 1 ms is 10,000 rows of ~450 bytes: far more than 1 MiB
+    // 10 s at 2 ms is 5,000 rows of ~450 bytes: far more than 1 MiB
     let Some((code, err, csv)) = run_on_mount("size=1m", scen.to_str().unwrap()) else {
         return;
     };
@@ -141,8 +144,9 @@ fn a_full_disk_is_a_clear_error_and_the_rows_so_far_stay_intact() {
         rows += 1;
     }
     assert!(csv.ends_with('\n') && rows > 100, "{rows} rows kept");
+    let h = levelsim::scenario::Scenario::load("tilt-5-0").unwrap().step;
     assert!(
-        err.contains(&format!("up to t = {} s", rows as f64 * 0.001)),
+        err.contains(&format!("up to t = {} s", rows as f64 * h)),
         "{err}"
     );
 }
