@@ -538,8 +538,8 @@ mod tests {
             text.replace("step = 0.001", "step = 0.0015")
         ));
         assert!(e.contains("multiple of physics.step"), "{e}");
-        let s = Scenario::from_toml(&text.replace("step = 0.001", "step = 0.0015"), "t.toml")
-            .unwrap();
+        let s =
+            Scenario::from_toml(&text.replace("step = 0.001", "step = 0.0015"), "t.toml").unwrap();
         assert_eq!((s.step, s.plant.physics.step), (0.002, 0.002));
     }
 }
