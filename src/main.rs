@@ -409,7 +409,17 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             Ok(())
         }
         Command::Compare { a, b, out } => {
-            let name = |d: &PathBuf| levelsim::compare::RunData::read(d).map(|r| r.name);
+            // the names come from the runs' metrics.json: one plain folder name each, or no
+            // default folder
+            let name = |d: &PathBuf| {
+                let n = levelsim::compare::RunData::read(d)?.name;
+                levelsim::scenario::check_name(&n).map(|()| n).map_err(|e| {
+                    levelsim::Error::Invalid(format!(
+                        "{}: metrics.json: scenario: {e}; give --out",
+                        d.display()
+                    ))
+                })
+            };
             let out = match out {
                 Some(o) => o,
                 None => {

@@ -151,6 +151,7 @@ fn write_parameters(x: &mut String, s: &Scenario, i: usize) {
 
 /// Write `out/<scenario>.ssp` (zip) and return its path.
 pub fn export(s: &Scenario, out: &Path) -> Result<PathBuf, Error> {
+    let name = s.file_name()?;
     let fmus = tempfile::tempdir().map_err(|e| Error::io(&std::env::temp_dir(), e))?;
     let lev = crate::export::export_payload_leveler(fmus.path(), None)?;
     let plant = crate::export::export_transport_plant(fmus.path(), s, None)?;
@@ -160,7 +161,7 @@ pub fn export(s: &Scenario, out: &Path) -> Result<PathBuf, Error> {
         None
     };
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let path = out.join(format!("{}.ssp", s.name));
+    let path = out.join(format!("{name}.ssp"));
     let file = std::fs::File::create(&path).map_err(|e| Error::io(&path, e))?;
     let mut zip = zip::ZipWriter::new(file);
     let opts = zip::write::SimpleFileOptions::default()

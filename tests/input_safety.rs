@@ -212,3 +212,56 @@ fn set_overrides_go_through_the_same_checks_and_are_named() {
     let e = set(&[("duration.x", "1")]).unwrap_err().to_string();
     assert!(e.contains("not a table"), "{e}");
 }
+
+#[test]
+fn the_name_is_one_plain_file_name_so_outputs_stay_in_the_users_folder() {
+    for bad in [
+        "../escape",
+        "/tmp/abs",
+        "a/b",
+        "..",
+        ".",
+        ".hidden",
+        "--help",
+        "",
+        "nul\0byte",
+        "tab\tname",
+        "back\\slash",
+    ] {
+        let mut t = base();
+        t.insert("name".into(), toml::Value::String(bad.into()));
+        let e = load(&t).unwrap_err();
+        assert!(
+            e.contains("name: ") && e.contains("must be a single file name") && e.contains("line "),
+            "name = {bad:?}: {e}"
+        );
+        // and through --set, named as the override
+        let o = vec![("name".to_string(), format!("{bad:?}"))];
+        let e = Scenario::load_with("tilt-5-0", &o).unwrap_err().to_string();
+        assert!(e.contains("(from --set name="), "--set name={bad:?}: {e}");
+    }
+    let long = "x".repeat(101); // one more than the longest name
+    let mut t = base();
+    t.insert("name".into(), toml::Value::String(long.clone()));
+    let e = load(&t).unwrap_err();
+    assert!(e.contains("must be a single file name") && e.len() < 600, "{e}");
+    for good in ["heightmap", "tilt-5-0", "run_2.v3", "A+B"] {
+        let mut t = base();
+        t.insert("name".into(), toml::Value::String(good.into()));
+        load(&t).unwrap_or_else(|e| panic!("{good}: {e}"));
+    }
+    // a scenario built in code is checked again where its name becomes a path
+    let mut s = Scenario::load("tilt-5-0").unwrap();
+    s.name = "../../outside".into();
+    let d = tempfile::tempdir().unwrap();
+    let e = levelsim::ssp::export(&s, &d.path().join("ssp")).unwrap_err();
+    assert!(e.to_string().contains("scenario name"), "{e}");
+    let opts = levelsim::sim::Options {
+        fmu_dir: Some(d.path().join("fmus")),
+        plant: Some(levelsim::scenario::PlantImpl::Fmu),
+        ..Default::default()
+    };
+    let e = levelsim::sim::Simulation::new(s, &opts).err().unwrap();
+    assert!(e.to_string().contains("scenario name"), "{e}");
+    assert!(!d.path().join("outside").exists() && !d.path().parent().unwrap().join("outside").exists());
+}

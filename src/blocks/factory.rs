@@ -87,7 +87,7 @@ impl Factory {
 
     /// TransportPlant.fmu exported for `s`.
     pub fn transport_plant(&mut self, s: &Scenario) -> Result<Arc<Fmu>, Error> {
-        let dir = self.dir.join(&s.name);
+        let dir = self.dir.join(s.file_name()?);
         let path = crate::export::export_transport_plant(&dir, s, None)?;
         Ok(Fmu::open(&path)?)
     }
@@ -125,7 +125,7 @@ impl Factory {
 
     /// TeamMotion.fmu exported for `s`.
     pub fn team_motion(&mut self, s: &Scenario) -> Result<Arc<Fmu>, Error> {
-        let dir = self.dir.join(&s.name);
+        let dir = self.dir.join(s.file_name()?);
         let path = crate::export::export_team_motion(&dir, s, None)?;
         Ok(Fmu::open(&path)?)
     }

@@ -4,7 +4,39 @@
 use super::Scenario;
 use crate::Error;
 
+/// Longest scenario name [bytes].
+pub const MAX_NAME_LEN: usize = 100;
+
+/// Whether `name` can name a scenario: it becomes one folder or file name under the user's
+/// output folder (`out/<name>`, `<fmu-dir>/<name>/`, `<name>.ssp`), so it must be a single,
+/// plain path component: 1 to [`MAX_NAME_LEN`] ASCII letters, digits, `-`, `_`, `.` or `+`,
+/// starting with a letter, a digit or `_` (no `/`, no `..`, no hidden or flag-like name).
+/// `Err` says what is wrong, with the name quoted.
+pub fn check_name(name: &str) -> Result<(), String> {
+    let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.' | '+');
+    let first_ok = name
+        .chars()
+        .next()
+        .is_some_and(|c| c.is_ascii_alphanumeric() || c == '_');
+    if name.is_empty() || name.len() > MAX_NAME_LEN || !first_ok || !name.chars().all(allowed) {
+        let shown: String = name.chars().take(MAX_NAME_LEN).collect();
+        let more = if shown.len() < name.len() { "..." } else { "" };
+        return Err(format!(
+            "{shown:?}{more} must be a single file name: 1 to {MAX_NAME_LEN} ASCII letters, digits, '-', '_', '.' or '+', starting with a letter, a digit or '_' (it names the output folder out/<name>)"
+        ));
+    }
+    Ok(())
+}
+
 impl Scenario {
+    /// The name as a folder or file name under an output folder ([`check_name`] again: a
+    /// scenario built in code, not read from a file, has not been through the checks).
+    pub fn file_name(&self) -> Result<&str, Error> {
+        check_name(&self.name)
+            .map(|()| self.name.as_str())
+            .map_err(|e| Error::Invalid(format!("scenario name: {e}")))
+    }
+
     /// How long start-up may take [s]: the ramp to the mean length at `startup_rate`, a full
     /// stroke at the slowest piston's speed, and 5 s.
     pub fn startup_bound(&self) -> f64 {
@@ -56,6 +88,7 @@ impl Scenario {
 
     /// The run's own values and what they make with the plant's; `field: ...` messages.
     fn check(&self) -> Result<(), String> {
+        check_name(&self.name).map_err(|e| format!("name: {e}"))?;
         let r = plant_ode::check_range;
         r("duration", self.duration, 1e-3, 1e9, "s")?;
         r("step", self.step, 1e-5, 0.1, "s")?;

@@ -6,6 +6,7 @@
 
 use crate::Error;
 mod check;
+pub use check::{MAX_NAME_LEN, check_name};
 pub mod file;
 
 use plant_ode::PlantConfig;
