@@ -4,6 +4,7 @@
 use crate::Error;
 pub use crate::output::csv::{CsvWriter, csv_header, csv_row};
 pub use crate::output::metrics::{Metrics, MetricsAccumulator, summary};
+use crate::output::Staged;
 use crate::output::series::Series;
 use crate::scenario::Scenario;
 use crate::sim::{Options, Simulation};
@@ -71,27 +72,40 @@ pub struct RunOptions {
 }
 
 /// Run `scenario` to its end (or a fault); always writes complete, flushed files.
+///
+/// Nothing is written before the options are checked and the simulation is built; `run.csv`
+/// (or `run.arrow`), `run.mcap`, `replay.html` and `metrics.json` are written under temporary
+/// names ([`Staged`]) and renamed into place at the end, `metrics.json` last. A write that
+/// fails mid-run (a full disk) still puts the table's complete rows under its name.
 pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
-    std::fs::create_dir_all(&opts.out).map_err(|e| Error::io(&opts.out, e))?;
-    let n = scenario.robots().len();
-    let mut sink = match opts.format {
-        Format::Csv => Sink::Csv(
-            CsvWriter::create(&opts.out.join("run.csv"), &csv_header(n))?,
-            Vec::new(),
-        ),
-        Format::Arrow => Sink::Arrow(
-            Box::new(crate::output::arrow::ArrowWriter::create(
-                &opts.out.join("run.arrow"),
-                &crate::output::csv::columns(n),
-            )?),
-            Vec::new(),
-        ),
-    };
     let every = row_stride(opts.output_interval, scenario.step)?;
+    let n = scenario.robots().len();
+    let columns = crate::output::csv::columns(n);
+    let mut replay = if opts.replay {
+        // three.js must be there before the run, not found missing after it
+        crate::output::replay::viewer_dir()?;
+        Some((crate::output::replay::Frames::new(&columns, n)?, Vec::new()))
+    } else {
+        None
+    };
     let duration = scenario.duration;
     let name = scenario.name.clone();
     let wall = Instant::now();
     let mut sim = Simulation::new(scenario, &opts.sim)?;
+    // the first file touched
+    std::fs::create_dir_all(&opts.out).map_err(|e| Error::io(&opts.out, e))?;
+    let (mut table, mut sink) = match opts.format {
+        Format::Csv => {
+            let st = Staged::new(&opts.out.join("run.csv"));
+            let w = CsvWriter::create_as(st.tmp(), st.path(), &csv_header(n))?;
+            (st, Sink::Csv(w, Vec::new()))
+        }
+        Format::Arrow => {
+            let st = Staged::new(&opts.out.join("run.arrow"));
+            let w = crate::output::arrow::ArrowWriter::create(st.tmp(), &columns)?;
+            (st, Sink::Arrow(Box::new(w), Vec::new()))
+        }
+    };
     let bar = if opts.progress {
         let b = indicatif::ProgressBar::new((duration * 10.0).round() as u64);
         b.set_style(
@@ -107,28 +121,21 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
     };
     let mut acc = accumulator(&sim);
     let mut series = Series::default();
+    let mut mcap_file = Staged::new(&opts.out.join("run.mcap"));
     let mut mcap = if opts.mcap {
         let sc = &sim.scenario;
         let ground = sc.plant.terrain.ground(sc.base_dir.as_deref()).ok();
         Some(crate::output::mcap::McapWriter::create(
-            &opts.out.join("run.mcap"),
+            mcap_file.tmp(),
             sc,
             ground,
-            crate::output::csv::columns(n),
+            columns.clone(),
         )?)
     } else {
         None
     };
-    let columns = crate::output::csv::columns(n);
-    let mut replay = if opts.replay {
-        // three.js must be there before the run, not found missing after it
-        crate::output::replay::viewer_dir()?;
-        Some((crate::output::replay::Frames::new(&columns, n)?, Vec::new()))
-    } else {
-        None
-    };
     let stop = crate::interrupt_flag();
-    let fault = drive(&mut sim, duration, &mut acc, stop, |row, last, steps| {
+    let driven = drive(&mut sim, duration, &mut acc, stop, |row, last, steps| {
         if steps.is_multiple_of(every) || last {
             sink.row(row)?;
         }
@@ -144,10 +151,20 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
             b.set_position((row.time * 10.0) as u64);
         }
         Ok(())
-    })?;
-    sink.finish()?;
+    })
+    .and_then(|f| sink.finish().map(|()| f));
+    let fault = match driven {
+        Ok(f) => f,
+        Err(e) => {
+            // the table keeps its complete rows (the error says how far they go)
+            let _ = table.commit();
+            return Err(e);
+        }
+    };
+    table.commit()?;
     if let Some(m) = &mut mcap {
         m.finish()?;
+        mcap_file.commit()?;
     }
     if let Some(b) = bar {
         b.finish_and_clear();
@@ -156,17 +173,20 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
     if let Some((frames, _)) = &replay {
         let sc = &sim.scenario;
         let ground = sc.plant.terrain.ground(sc.base_dir.as_deref()).ok();
+        let mut html = Staged::new(&opts.out.join("replay.html"));
         crate::output::replay::write_html(
-            &opts.out.join("replay.html"),
+            html.tmp(),
             sc,
             ground.as_ref(),
             frames,
             metrics.fault.as_deref(),
         )?;
+        html.commit()?;
     }
-    let mpath = opts.out.join("metrics.json");
+    let mut mfile = Staged::new(&opts.out.join("metrics.json"));
     let json = serde_json::to_string_pretty(&metrics).map_err(|e| Error::Invalid(e.to_string()))?;
-    std::fs::write(&mpath, json + "\n").map_err(|e| Error::io(&mpath, e))?;
+    std::fs::write(mfile.tmp(), json + "\n").map_err(|e| Error::io(mfile.path(), e))?;
+    mfile.commit()?;
     if opts.plots {
         let sc = &sim.scenario;
         let ground = sc.plant.terrain.ground(sc.base_dir.as_deref()).ok();

@@ -177,3 +177,44 @@ fn an_unwritable_output_folder_is_a_clear_error() {
         assert!(err.contains("Read-only file system"), "{err}");
     }
 }
+
+#[test]
+fn a_run_that_cannot_start_touches_no_file_and_results_appear_whole() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("run");
+    std::fs::create_dir_all(&out).unwrap();
+    for f in ["run.csv", "metrics.json"] {
+        std::fs::write(out.join(f), "an older run's\n").unwrap();
+    }
+    let mut s = Scenario::load("tilt-5-0").unwrap();
+    s.duration = 0.5;
+    // a bad option, checked before anything is written
+    assert!(run(s.clone(), &opts(&out, Some(0.0015))).is_err());
+    // a simulation that cannot be built (the watchdog's limit is refused)
+    let mut bad = opts(&out, None);
+    bad.sim.step_timeout = Some(-1.0);
+    assert!(run(s.clone(), &bad).is_err());
+    for f in ["run.csv", "metrics.json"] {
+        assert_eq!(
+            std::fs::read_to_string(out.join(f)).unwrap(),
+            "an older run's\n",
+            "{f} was touched by a run that never started"
+        );
+    }
+    // nor is a folder made for it
+    let fresh = d.path().join("fresh");
+    assert!(run(s.clone(), &opts(&fresh, Some(0.0015))).is_err());
+    assert!(!fresh.exists());
+    // a run that starts replaces the files whole, and leaves no temporary file behind
+    run(s, &opts(&out, None)).unwrap();
+    assert!(std::fs::read_to_string(out.join("run.csv")).unwrap().starts_with("time,"));
+    assert!(std::fs::read_to_string(out.join("metrics.json")).unwrap().contains("tilt_rms_deg"));
+    let names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        names.iter().all(|n| !n.ends_with(".partial")),
+        "{names:?}"
+    );
+}

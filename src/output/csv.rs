@@ -143,7 +143,17 @@ pub struct CsvWriter {
 impl CsvWriter {
     /// Create (truncate) `path` and write the header.
     pub fn create(path: &std::path::Path, header: &str) -> Result<Self, crate::Error> {
-        let file = std::fs::File::create(path).map_err(|e| crate::Error::io(path, e))?;
+        Self::create_as(path, path, header)
+    }
+
+    /// As [`CsvWriter::create`], writing to `file` (a temporary name, see
+    /// [`crate::output::Staged`]) while messages name `path` (the file it becomes).
+    pub fn create_as(
+        file: &std::path::Path,
+        path: &std::path::Path,
+        header: &str,
+    ) -> Result<Self, crate::Error> {
+        let file = std::fs::File::create(file).map_err(|e| crate::Error::io(path, e))?;
         let mut w = Self {
             file,
             path: path.to_path_buf(),
