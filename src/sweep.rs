@@ -114,7 +114,12 @@ impl SweepFile {
             }
             axes.push((k.clone(), list.iter().map(text).collect()));
         }
-        let product: f64 = axes.iter().map(|(_, l)| l.len() as f64).product();
+        // no axes: no product (an empty product is 1, a run that is not there)
+        let product: f64 = if axes.is_empty() {
+            0.0
+        } else {
+            axes.iter().map(|(_, l)| l.len() as f64).product()
+        };
         if product + self.cases.len() as f64 > MAX_RUNS as f64 {
             return Err(Error::Invalid(format!(
                 "sweep: {product} + {} runs exceed the limit of {MAX_RUNS}",
@@ -430,14 +435,11 @@ pub const METRIC_COLUMNS: [&str; 21] = [
 
 /// `sweep.csv` (and `timing.csv`) text for the finished runs.
 pub fn tables(axes: &[String], cases: &[Case], results: &[Option<Outcome>]) -> (String, String) {
-    let mut csv = format!(
-        "run,{},status,error",
-        axes.iter().map(|a| field(a)).collect::<Vec<_>>().join(",")
-    );
-    for c in METRIC_COLUMNS {
-        csv.push(',');
-        csv.push_str(c);
-    }
+    // no axes: no empty column between `run` and `status`
+    let mut header = vec!["run".to_string()];
+    header.extend(axes.iter().map(|a| field(a)));
+    header.extend(["status", "error"].into_iter().chain(METRIC_COLUMNS).map(String::from));
+    let mut csv = header.join(",");
     csv.push('\n');
     let mut timing = String::from("run,wall_s,real_time_factor\n");
     let num = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());

@@ -109,3 +109,21 @@ fn ctrl_c_keeps_the_finished_rows() {
     // the kept rows are complete runs
     assert!(text.lines().skip(1).all(|l| l.contains(",ok,")), "{text}");
 }
+
+#[test]
+fn no_axes_means_no_empty_column_and_no_phantom_run() {
+    use levelsim::sweep::{MAX_RUNS, SweepFile, tables};
+    // explicit cases only: exactly MAX_RUNS of them fit (the empty product is not a run)
+    let f = SweepFile {
+        scenario: "tilt-5-0".into(),
+        set: Default::default(),
+        axes: Default::default(),
+        cases: vec![toml::Table::new(); MAX_RUNS],
+    };
+    assert_eq!(f.cases().unwrap().len(), MAX_RUNS);
+    // the header has no empty column where the axes would be
+    let (csv, _) = tables(&[], &[vec![]], &[None]);
+    let header = csv.lines().next().unwrap();
+    assert!(header.starts_with("run,status,error,tilt_rms_deg"), "{header}");
+    assert!(!header.contains(",,"), "{header}");
+}
