@@ -481,9 +481,20 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             let jobs = jobs.unwrap_or_else(|| {
                 std::thread::available_parallelism().map_or(1, std::num::NonZero::get)
             });
+            let max = levelsim::sweep::max_jobs();
             if jobs == 0 {
-                return Err(levelsim::Error::Invalid("--jobs must be at least 1".into()));
+                return Err(levelsim::Error::Invalid(format!(
+                    "--jobs 0 must be in [1, {max}] (4 per core)"
+                )));
             }
+            let jobs = if jobs > max {
+                eprintln!(
+                    "levelsim: warning: --jobs {jobs} capped at {max} (4 per core: more workers only queue for the cores)"
+                );
+                max
+            } else {
+                jobs
+            };
             let exe = std::env::current_exe().map_err(|e| levelsim::Error::io(&file, e))?;
             let runner = levelsim::sweep::Runner::cli(exe);
             let (done, total) = levelsim::sweep::sweep(&file, &runner, jobs, &out, true)?;

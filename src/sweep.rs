@@ -187,9 +187,16 @@ impl Runner {
     pub fn cli(exe: PathBuf) -> Self {
         Runner::Processes {
             program: exe,
-            args: vec!["sweep-worker".into()],
+            // `--`: a base named like a flag (`--help`) is the base, not an option
+            args: vec!["sweep-worker".into(), "--".into()],
         }
     }
+}
+
+/// The most worker processes a sweep starts: 4 per core (more only queue for the cores and
+/// cost a process each).
+pub fn max_jobs() -> usize {
+    4 * std::thread::available_parallelism().map_or(1, std::num::NonZero::get)
 }
 
 /// One run of `base` with the overrides `case`, in this process (what a sweep's worker does
@@ -215,6 +222,7 @@ pub fn run_cases(
     stop: &AtomicBool,
     progress: &(dyn Fn(usize) + Sync),
 ) -> (Vec<Option<Outcome>>, Option<Error>) {
+    let jobs = jobs.min(max_jobs());
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Outcome>>> = Mutex::new(vec![None; cases.len()]);
@@ -516,6 +524,14 @@ pub fn sweep(
         }
         _ => file.scenario.clone(),
     };
+    if !Scenario::builtin_names().contains(&base) && !Path::new(&base).is_file() {
+        return Err(Error::Invalid(format!(
+            "{}: scenario: `{}` is neither a built-in scenario ({}) nor a file",
+            path.display(),
+            file.scenario,
+            Scenario::builtin_names().join(", ")
+        )));
+    }
     let cases = file.cases()?;
     let axes = file.axis_names();
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;

@@ -265,3 +265,15 @@ fn the_name_is_one_plain_file_name_so_outputs_stay_in_the_users_folder() {
     assert!(e.to_string().contains("scenario name"), "{e}");
     assert!(!d.path().join("outside").exists() && !d.path().parent().unwrap().join("outside").exists());
 }
+
+#[test]
+fn a_set_error_names_the_override_that_was_applied() {
+    // the same key twice: the last one wins, and it is the one the error names
+    let o: Vec<(String, String)> = [("duration", "3"), ("duration", "-5")]
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    let e = Scenario::load_with("tilt-5-0", &o).unwrap_err().to_string();
+    assert!(e.contains("(from --set duration=-5)"), "{e}");
+    assert!(!e.contains("duration=3"), "{e}");
+}

@@ -127,3 +127,48 @@ fn no_axes_means_no_empty_column_and_no_phantom_run() {
     assert!(header.starts_with("run,status,error,tilt_rms_deg"), "{header}");
     assert!(!header.contains(",,"), "{header}");
 }
+
+#[test]
+fn a_base_named_like_a_flag_is_a_clear_error_and_jobs_are_capped() {
+    let d = tempfile::tempdir().unwrap();
+    // a relative sweep file, so that the base stays `--help` (not joined to a folder)
+    std::fs::write(d.path().join("s.toml"), "scenario = \"--help\"\n").unwrap();
+    let r = Command::new(exe())
+        .current_dir(d.path())
+        .args(["sweep", "s.toml", "--out", "o"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(err.contains("`--help` is neither a built-in scenario"), "{err}");
+    // a worker is never started with the base as a flag: it answers (the base is no scenario)
+    // instead of printing its help and ending without an answer
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let runner = levelsim::sweep::Runner::cli(exe());
+    let (results, failure) =
+        levelsim::sweep::run_cases("--help", &[vec![]], &runner, 1, &stop, &|_| {});
+    assert!(failure.is_none(), "{failure:?}");
+    match &results[0] {
+        Some(levelsim::sweep::Outcome::Failed(e)) => {
+            assert!(e.contains("`--help` is neither a built-in scenario"), "{e}")
+        }
+        other => panic!("{other:?}"),
+    }
+    // --jobs far above the cores is capped, and says so
+    std::fs::write(
+        d.path().join("one.toml"),
+        "scenario = \"tilt-0-0\"\n[set]\nduration = 0.2\ncontroller_impl = \"library\"\n",
+    )
+    .unwrap();
+    let r = Command::new(exe())
+        .current_dir(d.path())
+        .args(["sweep", "one.toml", "--jobs", "1000000", "--out", "o1"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    assert!(err.contains("--jobs 1000000 capped at"), "{err}");
+    let text = std::fs::read_to_string(d.path().join("o1/sweep.csv")).unwrap();
+    assert_eq!(text.lines().count(), 2, "{text}");
+    assert!(text.starts_with("run,status,error,"), "{text}");
+}

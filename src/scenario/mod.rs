@@ -288,7 +288,8 @@ impl Scenario {
                     .find(|p| *p != "plant configuration")
                     .unwrap_or_default()
                     .to_string();
-                let set = overrides.iter().find(|(k, _)| {
+                // the last override of a key is the one applied
+                let set = overrides.iter().rev().find(|(k, _)| {
                     let f = field.split('[').next().unwrap_or(&field);
                     k == f || field.starts_with(&format!("{k}["))
                 });
