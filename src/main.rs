@@ -300,6 +300,10 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             ));
             match (&m.fault, m.route_completed) {
                 (Some(f), _) => Err(levelsim::Error::Invalid(format!("run stopped: {f}"))),
+                (None, _) if m.startup_s.is_none() => Err(levelsim::Error::Invalid(format!(
+                    "startup_not_done: the run ended at {:.1} s before start-up did (the metrics after start-up are empty; raise `duration`)",
+                    m.sim_s
+                ))),
                 (None, Some(false)) => Err(levelsim::Error::Invalid(format!(
                     "route_not_completed: the run ended at {:.1} s before the team reached the end of its route (raise `duration`)",
                     m.sim_s

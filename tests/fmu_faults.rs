@@ -40,8 +40,9 @@ fn failing_third_party_fmus_stop_the_run_with_their_name_and_status() {
     let fmus = d.path().join("fmus");
     std::fs::create_dir_all(&fmus).unwrap();
     faulty_fmu(&fmus);
+    // 7 s: start-up (6.25 s) is done, so the run without a failure is a success
     let src =
-        include_str!("../scenarios/tilt-5-0.toml").replace("duration = 20.0", "duration = 2.0");
+        include_str!("../scenarios/tilt-5-0.toml").replace("duration = 20.0", "duration = 7.0");
     let scen = d.path().join("short.toml");
     std::fs::write(&scen, src).unwrap();
     for (mode, needle) in [
@@ -83,7 +84,7 @@ fn failing_third_party_fmus_stop_the_run_with_their_name_and_status() {
         if mode == "none" {
             assert!(r.status.success(), "{mode}: {err}");
             assert!(m["fault"].is_null());
-            assert!((last - 2.0).abs() < 1e-9);
+            assert!((last - 7.0).abs() < 1e-9);
             continue;
         }
         assert_eq!(r.status.code(), Some(1), "{mode}: {err}");

@@ -218,3 +218,25 @@ fn a_run_that_cannot_start_touches_no_file_and_results_appear_whole() {
         "{names:?}"
     );
 }
+
+#[test]
+fn a_standing_run_that_ends_before_start_up_is_not_a_success() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("short");
+    let r = Command::new(exe())
+        .args(["run", "tilt-0-0", "--controller", "library", "--no-plots"])
+        .args(["--set", "duration=1", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("startup_not_done") && err.contains("before start-up"),
+        "{err}"
+    );
+    // the files are still complete
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert!(m["startup_s"].is_null(), "{m}");
+}
