@@ -113,3 +113,51 @@ fn failing_third_party_fmus_stop_the_run_with_their_name_and_status() {
         }
     }
 }
+
+/// `levelsim run` of a 7 s tilt-5-0 (start-up done at 6.25 s) with the faulty FMU from `fmus` in `mode` (failing from
+/// 0.5 s), its temporary files under `tmp`; extra arguments after.
+fn run_faulty(
+    fmus: &Path,
+    tmp: &Path,
+    out: &Path,
+    mode: &str,
+    extra: &[&str],
+) -> std::process::Output {
+    let scen = out.with_extension("toml");
+    std::fs::write(
+        &scen,
+        include_str!("../scenarios/tilt-5-0.toml").replace("duration = 20.0", "duration = 7.0"),
+    )
+    .unwrap();
+    std::fs::create_dir_all(tmp).unwrap();
+    Command::new(exe())
+        .args(["run", scen.to_str().unwrap(), "--controller", "fmu", "--no-plots"])
+        .args(["--fmu-dir", fmus.to_str().unwrap(), "--out"])
+        .arg(out)
+        .args(extra)
+        .env("LEVELSIM_FAULTY_MODE", mode)
+        .env("LEVELSIM_FAULTY_AT", "0.5")
+        .env("TMPDIR", tmp)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn step_timeouts_out_of_range_are_refused_with_the_range() {
+    let d = tempfile::tempdir().unwrap();
+    let fmus = d.path().join("fmus");
+    std::fs::create_dir_all(&fmus).unwrap();
+    faulty_fmu(&fmus);
+    for v in ["1e308", "1e-9", "0", "nan", "-1"] {
+        let out = d.path().join(format!("t{v}"));
+        let arg = format!("--step-timeout={v}");
+        let r = run_faulty(&fmus, &d.path().join("tmp"), &out, "none", &[&arg]);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(1), "{v}: {err}");
+        assert!(
+            err.contains("--step-timeout: ") && err.contains("must be in [0.01, 1000000]"),
+            "{v}: {err}"
+        );
+        assert!(!out.exists(), "{v}: the refused run made its folder");
+    }
+}

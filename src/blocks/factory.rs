@@ -21,6 +21,11 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Duration;
 
+/// Shortest watchdog limit on one `fmi2DoStep` [s] (`--step-timeout`).
+pub const MIN_STEP_TIMEOUT: f64 = 0.01;
+/// Longest watchdog limit on one `fmi2DoStep` [s].
+pub const MAX_STEP_TIMEOUT: f64 = 1e6;
+
 /// Where FMUs come from, and the FMUs opened so far.
 pub struct Factory {
     dir: PathBuf,
@@ -37,11 +42,16 @@ impl Factory {
     /// FMUs in `dir`, or in a temporary folder removed with the factory; an FMU found in
     /// `dir` (not exported by us) gets `step_timeout` [s] per step.
     pub fn new(dir: Option<&Path>, step_timeout: f64) -> Result<Self, Error> {
-        if !(step_timeout > 0.0 && step_timeout.is_finite()) {
-            return Err(Error::Invalid(format!(
-                "step timeout {step_timeout} s must be a positive number of seconds"
-            )));
-        }
+        // below 10 ms a normal step looks like a hang; above 1e6 s (11.6 days) it is no
+        // bound (and 1e308 s overflows the timer)
+        plant_ode::check_range(
+            "--step-timeout",
+            step_timeout,
+            MIN_STEP_TIMEOUT,
+            MAX_STEP_TIMEOUT,
+            "s",
+        )
+        .map_err(Error::Invalid)?;
         let (dir, tmp) = match dir {
             Some(d) => {
                 std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
