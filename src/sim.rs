@@ -136,14 +136,23 @@ impl Diagram {
         }
     }
 
-    /// One step `[t, t + h]`; `Some(reason)` if a block stopped the run.
+    /// One step `[t, t + h]`; `Some(reason)` if a block stopped the run. A block whose
+    /// outputs are not all finite after its step (an FMU answering NaN or infinity) stops it
+    /// at once, naming the block and the variable, before any other block reads the value.
     pub fn step(&mut self, t: f64, h: f64, exchange: Exchange) -> Result<Option<String>, Error> {
         let mut stop = None;
         for b in 0..self.blocks.len() {
             if self.blocks[b].feedthrough() {
                 self.gather(b, true);
-                if let Status::Stop(r) = self.blocks[b].step(t, h)? {
-                    stop.get_or_insert(r);
+                match self.blocks[b].step(t, h)? {
+                    Status::Stop(r) => {
+                        stop.get_or_insert(r);
+                    }
+                    Status::Continue => {
+                        if let Some(r) = non_finite(self.blocks[b].ports(), t) {
+                            return Ok(Some(r));
+                        }
+                    }
                 }
             }
         }
@@ -156,13 +165,31 @@ impl Diagram {
         for b in 0..self.blocks.len() {
             if !self.blocks[b].feedthrough() {
                 self.gather(b, fresh);
-                if let Status::Stop(r) = self.blocks[b].step(t, h)? {
-                    stop.get_or_insert(r);
+                match self.blocks[b].step(t, h)? {
+                    Status::Stop(r) => {
+                        stop.get_or_insert(r);
+                    }
+                    Status::Continue => {
+                        if let Some(r) = non_finite(self.blocks[b].ports(), t + h) {
+                            return Ok(Some(r));
+                        }
+                    }
                 }
             }
         }
         Ok(stop)
     }
+}
+
+/// `Some(fault)` naming the first output of `p` that is NaN or infinite at `t`.
+fn non_finite(p: &crate::blocks::Ports, t: f64) -> Option<String> {
+    let k = p.outputs.iter().position(|v| !v.is_finite())?;
+    Some(format!(
+        "non_finite_output: {}: output `{}` = {} at t = {t:.3} s (a block must give finite values; the run stops before any other block reads it)",
+        p.name,
+        p.output_names.get(k).map_or("?", String::as_str),
+        p.outputs[k]
+    ))
 }
 
 /// The desired orientation [rad] of a leveler: constant inputs, not connected to any block.

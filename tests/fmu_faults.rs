@@ -114,8 +114,8 @@ fn failing_third_party_fmus_stop_the_run_with_their_name_and_status() {
     }
 }
 
-/// `levelsim run` of a 7 s tilt-5-0 (start-up done at 6.25 s) with the faulty FMU from `fmus` in `mode` (failing from
-/// 0.5 s), its temporary files under `tmp`; extra arguments after.
+/// `levelsim run` of a 7 s tilt-5-0 (start-up done at 6.25 s) with the faulty FMU from `fmus`
+/// in `mode` (failing from 0.5 s), its temporary files under `tmp`; extra arguments after.
 fn run_faulty(
     fmus: &Path,
     tmp: &Path,
@@ -160,4 +160,26 @@ fn step_timeouts_out_of_range_are_refused_with_the_range() {
         );
         assert!(!out.exists(), "{v}: the refused run made its folder");
     }
+}
+
+#[test]
+fn a_nan_output_is_a_fault_naming_the_instance_and_the_variable() {
+    let d = tempfile::tempdir().unwrap();
+    let fmus = d.path().join("fmus");
+    std::fs::create_dir_all(&fmus).unwrap();
+    faulty_fmu(&fmus);
+    let tmp = d.path().join("tmp-nan");
+    let out = d.path().join("nan");
+    let r = run_faulty(&fmus, &tmp, &out, "nan", &[]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let fault = m["fault"].as_str().unwrap_or_default();
+    assert!(
+        fault.contains("robot1") && fault.contains("`piston_force` = NaN"),
+        "{fault}"
+    );
+    let last = complete_csv(&out);
+    assert!((0.49..=0.51).contains(&last), "last row at t = {last}");
 }

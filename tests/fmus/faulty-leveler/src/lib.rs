@@ -1,7 +1,8 @@
 //! A test FMU that behaves like PayloadLeveler (same variables, same law) until it fails the
 //! way a misbehaving third-party FMU does. The failure is read from the environment at
 //! instantiation (the test sets it for the `levelsim` process it starts):
-//! `LEVELSIM_FAULTY_MODE` = `error` | `fatal` | `discard` | `hang` | `panic` (default: none),
+//! `LEVELSIM_FAULTY_MODE` = `error` | `fatal` | `discard` | `hang` | `panic` | `nan` | `exit`
+//! (default: none),
 //! `LEVELSIM_FAULTY_AT` = the time [s] from which `fmi2DoStep` fails (default 0.5).
 #![forbid(unsafe_code)]
 
@@ -25,6 +26,10 @@ pub enum Mode {
     Hang,
     /// The model code panics (the layer turns that into `fmi2Error`).
     Panic,
+    /// `fmi2DoStep` returns `fmi2OK` with `piston_force` = NaN.
+    Nan,
+    /// `fmi2DoStep` ends the process with `exit(0)` (as some FMUs do on an error).
+    Exit,
 }
 
 /// PayloadLeveler with a failure.
@@ -32,6 +37,7 @@ pub struct FaultyLeveler {
     inner: PayloadLeveler,
     mode: Mode,
     at: f64,
+    piston_force: fmu::RealVar,
 }
 
 impl Model for FaultyLeveler {
@@ -59,16 +65,23 @@ impl Model for FaultyLeveler {
             Ok("discard") => Mode::Discard,
             Ok("hang") => Mode::Hang,
             Ok("panic") => Mode::Panic,
+            Ok("nan") => Mode::Nan,
+            Ok("exit") => Mode::Exit,
             _ => Mode::None,
         };
         let at = std::env::var("LEVELSIM_FAULTY_AT")
             .ok()
             .and_then(|s| s.parse().ok())
             .unwrap_or(0.5);
+        let piston_force = t
+            .by_name(payload_leveler::names::PISTON_FORCE)
+            .map(|d| fmu::RealVar(d.vr))
+            .ok_or_else(|| ModelError::Error("no piston_force".into()))?;
         Ok(Self {
             inner: PayloadLeveler::new(c, t)?,
             mode,
             at,
+            piston_force,
         })
     }
     fn initialize(&mut self, s: &mut Store, t: f64, log: &mut dyn Log) -> Result<(), ModelError> {
@@ -92,6 +105,12 @@ impl Model for FaultyLeveler {
                     std::thread::sleep(std::time::Duration::from_secs(3600));
                 },
                 Mode::Panic => panic!("{why}"),
+                Mode::Nan => {
+                    let r = self.inner.do_step(s, t, h, log)?;
+                    s.set_real(self.piston_force, f64::NAN);
+                    return Ok(r);
+                }
+                Mode::Exit => std::process::exit(0),
             }
         }
         self.inner.do_step(s, t, h, log)
