@@ -220,7 +220,11 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match run(cli) {
+    // an FMU that calls exit() mid-run must not end levelsim with success
+    let guard = fmi2_import::ExitGuard::arm();
+    let result = run(cli);
+    drop(guard);
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("levelsim: error: {e}");

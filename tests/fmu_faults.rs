@@ -183,3 +183,16 @@ fn a_nan_output_is_a_fault_naming_the_instance_and_the_variable() {
     let last = complete_csv(&out);
     assert!((0.49..=0.51).contains(&last), "last row at t = {last}");
 }
+
+#[test]
+fn exit_inside_an_fmu_call_is_not_a_success() {
+    let d = tempfile::tempdir().unwrap();
+    let fmus = d.path().join("fmus");
+    std::fs::create_dir_all(&fmus).unwrap();
+    faulty_fmu(&fmus);
+    // exit(0) inside fmi2DoStep
+    let r = run_faulty(&fmus, &d.path().join("tmp"), &d.path().join("exit"), "exit", &[]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(err.contains("ended by exit() from loaded code"), "{err}");
+}

@@ -7,15 +7,18 @@
 
 //!
 //! Files: [`archive`] (unzip with checks), [`api`] (the 34-function table), [`logger`] (the C
-//! shim and per-instance log), [`instance`] (one component). unsafe code lives in `api`,
-//! `logger`, `instance` and the `dlopen` in this file; each block has a `// SAFETY:` line.
+//! shim and per-instance log), [`instance`] (one component), [`exit_guard`] (an `exit()` from an
+//! FMU is a failure). unsafe code lives in `api`, `logger`, `instance`, `exit_guard` and the
+//! `dlopen` in this file; each block has a `// SAFETY:` line.
 
 pub mod api;
 pub mod archive;
+pub mod exit_guard;
 pub mod instance;
 pub mod logger;
 
 pub use api::Api;
+pub use exit_guard::ExitGuard;
 pub use archive::{MAX_UNPACKED_BYTES, read_entry, unpack, unpack_with_limit};
 pub use instance::Instance;
 pub use logger::{LogEnv, LogRecord};
