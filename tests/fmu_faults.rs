@@ -196,3 +196,34 @@ fn exit_inside_an_fmu_call_is_not_a_success() {
     assert_eq!(r.status.code(), Some(1), "{err}");
     assert!(err.contains("ended by exit() from loaded code"), "{err}");
 }
+
+/// The FMU unpack folders left in `tmp`.
+fn leftovers(tmp: &Path) -> Vec<String> {
+    std::fs::read_dir(tmp)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("levelsim-fmu"))
+        .collect()
+}
+
+#[test]
+fn no_unpack_folder_is_left_in_the_temporary_folder() {
+    let d = tempfile::tempdir().unwrap();
+    let fmus = d.path().join("fmus");
+    std::fs::create_dir_all(&fmus).unwrap();
+    faulty_fmu(&fmus);
+    // a run that ends well and one whose FMU hangs (its thread is abandoned)
+    for (mode, code) in [("none", 0), ("hang", 1)] {
+        let tmp = d.path().join(format!("tmp-{mode}"));
+        let r = run_faulty(
+            &fmus,
+            &tmp,
+            &d.path().join(mode),
+            mode,
+            &["--step-timeout", "1"],
+        );
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(code), "{mode}: {err}");
+        assert!(leftovers(&tmp).is_empty(), "{mode}: {:?}", leftovers(&tmp));
+    }
+}

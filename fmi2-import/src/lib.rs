@@ -283,6 +283,11 @@ impl Fmu {
         }))
     }
 
+    /// The folder the FMU was unpacked to (removed when the last reference to it is dropped).
+    pub fn unpacked_dir(&self) -> &Path {
+        self._dir.path()
+    }
+
     /// Value reference of the variable `name` of type `t` (Enumeration counts as Integer).
     pub fn vr(&self, name: &str, t: VarType) -> Result<u32, ImportError> {
         self.description

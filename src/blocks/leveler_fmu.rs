@@ -55,11 +55,39 @@ enum Backend {
     /// On a thread of its own, each step under a watchdog (an FMU from elsewhere): a step
     /// that does not return within `timeout` stops the run; the hung thread is abandoned.
     Watched {
-        to: mpsc::Sender<(f64, f64, [f64; N_IN])>,
+        /// `None` once dropped (which ends the thread's loop).
+        to: Option<mpsc::Sender<(f64, f64, [f64; N_IN])>>,
         from: mpsc::Receiver<Result<[f64; 4], String>>,
         timeout: Duration,
         hung: bool,
+        /// Joined on drop, so that the instance is freed and the FMU's unpack folder removed
+        /// before the process ends (not left behind in the temporary folder).
+        thread: Option<std::thread::JoinHandle<()>>,
+        /// The FMU's unpack folder: removed on drop if the thread hangs (and so never drops
+        /// its FMU); the mapped library stays valid while its file is unlinked.
+        unpacked: std::path::PathBuf,
     },
+}
+
+impl Drop for FmuLeveler {
+    fn drop(&mut self) {
+        if let Backend::Watched {
+            to,
+            hung,
+            thread,
+            unpacked,
+            ..
+        } = &mut self.backend
+        {
+            drop(to.take());
+            if *hung {
+                let _ = std::fs::remove_dir_all(&*unpacked);
+            } else if let Some(t) = thread.take() {
+                // not in a step (the last one returned), so it ends at once
+                let _ = t.join();
+            }
+        }
+    }
 }
 
 /// The instance and what one step does with it.
@@ -127,7 +155,8 @@ impl FmuLeveler {
             Some(timeout) => {
                 let (to, rx) = mpsc::channel::<(f64, f64, [f64; N_IN])>();
                 let (tx, from) = mpsc::channel();
-                std::thread::Builder::new()
+                let unpacked = fmu.unpacked_dir().to_path_buf();
+                let thread = std::thread::Builder::new()
                     .name(format!("fmu-{name}"))
                     .spawn(move || {
                         while let Ok((t, h, inputs)) = rx.recv() {
@@ -142,10 +171,12 @@ impl FmuLeveler {
                     })
                     .map_err(|e| Error::Invalid(format!("{name}: cannot start its thread: {e}")))?;
                 Backend::Watched {
-                    to,
+                    to: Some(to),
                     from,
                     timeout,
                     hung: false,
+                    thread: Some(thread),
+                    unpacked,
                 }
             }
         };
@@ -174,12 +205,13 @@ impl Block for FmuLeveler {
                 from,
                 timeout,
                 hung,
+                ..
             } => {
                 let name = &self.ports.name;
                 if *hung {
                     return Err(Error::Invalid(format!("{name}: the FMU hung earlier")));
                 }
-                if to.send((t, h, inputs)).is_err() {
+                if to.as_ref().is_none_or(|to| to.send((t, h, inputs)).is_err()) {
                     return Err(Error::Invalid(format!("{name}: the FMU's thread ended")));
                 }
                 match from.recv_timeout(*timeout) {
