@@ -268,6 +268,9 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                 overrides.push(Scenario::fidelity_override(&f));
             }
             let sc = Scenario::load_with(&scenario, &overrides)?;
+            if let Some(w) = sc.limits_warning() {
+                eprintln!("levelsim: warning: {}: {w}", sc.name);
+            }
             if let Some(w) = sc.envelope_warning() {
                 eprintln!("levelsim: warning: {}: {w}", sc.name);
             }

@@ -76,7 +76,7 @@ fn flatten(prefix: &str, t: &toml::Table, out: &mut Vec<(String, String)>) {
 impl SweepFile {
     /// Read a sweep file.
     pub fn load(path: &Path) -> Result<Self, Error> {
-        let t = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let t = crate::scenario::read_file(path, "a sweep file")?;
         toml::from_str(&t).map_err(|e| Error::Scenario {
             source_name: path.display().to_string(),
             message: e.to_string(),

@@ -277,3 +277,89 @@ fn a_set_error_names_the_override_that_was_applied() {
     assert!(e.contains("(from --set duration=-5)"), "{e}");
     assert!(!e.contains("duration=3"), "{e}");
 }
+
+/// `f()` on a thread, or `Err` if it takes more than 10 s (a read that blocks for ever).
+fn within_10s<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> Result<T, String> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    rx.recv_timeout(std::time::Duration::from_secs(10))
+        .map_err(|_| "still blocked after 10 s".to_string())
+}
+
+#[test]
+fn scenario_files_must_be_regular_files_of_bounded_size() {
+    let d = tempfile::tempdir().unwrap();
+    let fifo = d.path().join("fifo.toml");
+    let ok = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    // a FIFO (nobody writes to it) would block the read for ever
+    let p = fifo.clone();
+    let e = within_10s(move || Scenario::load(p.to_str().unwrap()).map(|_| ()))
+        .unwrap()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("must be a regular file, not a FIFO"), "{e}");
+    // so would an `extends` target, or a sweep file
+    let ext = d.path().join("ext.toml");
+    std::fs::write(&ext, "extends = \"fifo.toml\"\nname = \"x\"\n").unwrap();
+    let e = within_10s(move || Scenario::load(ext.to_str().unwrap()).map(|_| ()))
+        .unwrap()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("extends") && e.contains("not a FIFO"), "{e}");
+    let p = fifo.clone();
+    let e = within_10s(move || levelsim::sweep::SweepFile::load(&p).map(|_| ()))
+        .unwrap()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not a FIFO"), "{e}");
+    // a folder
+    let dir = d.path().join("dir.toml");
+    std::fs::create_dir(&dir).unwrap();
+    let e = Scenario::load(dir.to_str().unwrap()).unwrap_err().to_string();
+    assert!(e.contains("not a folder"), "{e}");
+    // more than 16 MiB (a sparse file: nothing is written)
+    let big = d.path().join("big.toml");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len((16 << 20) + 1)
+        .unwrap();
+    let e = Scenario::load(big.to_str().unwrap()).unwrap_err().to_string();
+    assert!(e.contains("must be at most 16777216 bytes"), "{e}");
+    // a modelDescription.xml of more than 64 MiB, or a FIFO, given to `levelsim info`
+    let xml = d.path().join("modelDescription.xml");
+    std::fs::File::create(&xml)
+        .unwrap()
+        .set_len((64 << 20) + 1)
+        .unwrap();
+    let e = modeldescription::ModelDescription::from_file(&xml)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("must be at most 67108864 bytes"), "{e}");
+    let e = within_10s(move || modeldescription::ModelDescription::from_file(&fifo).map(|_| ()))
+        .unwrap()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("must be a regular file"), "{e}");
+}
+
+#[test]
+fn raised_limits_are_said_on_stderr() {
+    let d = tempfile::tempdir().unwrap();
+    let r = std::process::Command::new(common::exe())
+        .args(["run", "tilt-0-0", "--controller", "library", "--no-plots"])
+        .args(["--set", "limits.robots=300", "--set", "duration=0.05", "--out"])
+        .arg(d.path().join("o"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("warning") && err.contains("limits.robots = 300 (default 256)"),
+        "{err}"
+    );
+}

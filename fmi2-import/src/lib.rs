@@ -188,7 +188,11 @@ impl Fmu {
     /// Parse and check only (no binary loaded, nothing unpacked but the XML): for
     /// `levelsim info`.
     pub fn read_description(path: &Path) -> Result<ModelDescription, ImportError> {
-        let text = read_entry(path, "modelDescription.xml", MAX_UNPACKED_BYTES)?;
+        let text = read_entry(
+            path,
+            "modelDescription.xml",
+            modeldescription::MAX_DESCRIPTION_BYTES,
+        )?;
         Self::parse(path, text)
     }
 
@@ -233,6 +237,14 @@ impl Fmu {
 
     fn from_unpacked(path: &Path, dir: tempfile::TempDir) -> Result<Arc<Self>, ImportError> {
         let xml = dir.path().join("modelDescription.xml");
+        let limit = modeldescription::MAX_DESCRIPTION_BYTES;
+        if xml.metadata().is_ok_and(|m| m.len() > limit) {
+            return Err(ImportError::UnsafeEntry {
+                path: path.to_path_buf(),
+                entry: "modelDescription.xml".into(),
+                reason: format!("unpacked size exceeds {limit} bytes"),
+            });
+        }
         let text = if xml.is_file() {
             Some(
                 std::fs::read_to_string(&xml)

@@ -31,10 +31,34 @@ impl ModelDescription {
 
     /// Read and parse a file.
     pub fn from_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        use std::io::Read;
+        let io = |source| Error::Io {
             path: path.display().to_string(),
             source,
-        })?;
+        };
+        let meta = std::fs::metadata(path).map_err(io)?;
+        let invalid = |message: String| Error::Invalid {
+            source_name: path.display().to_string(),
+            element: "file".into(),
+            message,
+        };
+        if !meta.is_file() {
+            return Err(invalid(
+                "must be a regular file (not a folder, a FIFO or a device)".into(),
+            ));
+        }
+        let mut text = String::new();
+        std::fs::File::open(path)
+            .map_err(io)?
+            .take(MAX_DESCRIPTION_BYTES + 1)
+            .read_to_string(&mut text)
+            .map_err(io)?;
+        if meta.len() > MAX_DESCRIPTION_BYTES || text.len() as u64 > MAX_DESCRIPTION_BYTES {
+            return Err(invalid(format!(
+                "{} bytes or more must be at most {MAX_DESCRIPTION_BYTES} bytes (64 MiB)",
+                meta.len().max(text.len() as u64)
+            )));
+        }
         Self::from_xml_named(&text, &path.display().to_string())
     }
 

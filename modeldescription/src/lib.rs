@@ -37,6 +37,9 @@ pub use variables::*;
 
 use serde::{Deserialize, Serialize};
 
+/// Largest `modelDescription.xml` read [bytes]: 64 MiB (ours, with 256 robots, is a few MB).
+pub const MAX_DESCRIPTION_BYTES: u64 = 64 << 20;
+
 /// Everything that can go wrong reading or writing a model description.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {

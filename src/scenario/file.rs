@@ -311,8 +311,8 @@ fn resolve_extends(
                 Some(d) if Path::new(name).is_relative() => d.join(name),
                 _ => PathBuf::from(name),
             };
-            let t =
-                std::fs::read_to_string(&p).map_err(|e| err(format!("extends: `{name}`: {e}")))?;
+            let t = super::read_file(&p, "the `extends` target")
+                .map_err(|e| err(format!("extends: `{name}`: {e}")))?;
             (
                 t,
                 p.display().to_string(),

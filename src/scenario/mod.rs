@@ -13,6 +13,53 @@ use plant_ode::PlantConfig;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+/// Largest scenario (or sweep) file read [bytes]: 16 MiB, far above any real one.
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
+
+/// The text of a scenario (or sweep) file: a regular file (after symlinks; not a folder, a
+/// FIFO or a device, which could block or never end) of at most [`MAX_FILE_BYTES`]; `what`
+/// names it in errors.
+pub fn read_file(path: &Path, what: &str) -> Result<String, Error> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    let kind = if meta.is_dir() {
+        "a folder"
+    } else {
+        "a FIFO, socket or device"
+    };
+    if !meta.is_file() {
+        return Err(Error::Invalid(format!(
+            "{}: {what} must be a regular file, not {kind}",
+            path.display()
+        )));
+    }
+    let too_big = |n: u64| {
+        Error::Invalid(format!(
+            "{}: {what} of {n} bytes or more must be at most {MAX_FILE_BYTES} bytes (16 MiB)",
+            path.display()
+        ))
+    };
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(too_big(meta.len()));
+    }
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut bytes = Vec::new();
+    // at most one byte more than the cap, in case it grows while being read
+    f.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(too_big(bytes.len() as u64));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        Error::Invalid(format!(
+            "{}: {what} is not UTF-8 text (at byte {})",
+            path.display(),
+            e.utf8_error().valid_up_to()
+        ))
+    })
+}
+
 /// Built-in scenario files (each also as `<name>-uncontrolled`, which `extends` it).
 pub const BUILTIN: &[(&str, &str)] = &[
     ("plank", include_str!("../../scenarios/plank.toml")),
@@ -331,11 +378,34 @@ impl Scenario {
                 Self::builtin_names().join(", ")
             )));
         }
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = read_file(path, "a scenario file")?;
         let mut s =
             Self::from_toml_with(&text, &path.display().to_string(), path.parent(), overrides)?;
         s.base_dir = path.parent().map(Path::to_path_buf);
         Ok(s)
+    }
+
+    /// `Some(message)` if the scenario raises a `[limits]` bound above its default (it may then
+    /// allocate or run far more than the defaults allow): the CLI says so on stderr.
+    pub fn limits_warning(&self) -> Option<String> {
+        let (l, d) = (&self.plant.limits, plant_ode::Limits::default());
+        let mut raised = Vec::new();
+        for (name, v, def) in [
+            ("terrain_cells", l.terrain_cells, d.terrain_cells),
+            ("robots", l.robots as u64, d.robots as u64),
+            ("physics_steps", l.physics_steps, d.physics_steps),
+            ("output_rows", l.output_rows, d.output_rows),
+        ] {
+            if v > def {
+                raised.push(format!("limits.{name} = {v} (default {def})"));
+            }
+        }
+        (!raised.is_empty()).then(|| {
+            format!(
+                "the scenario raises {}: it may take that much more memory and time",
+                raised.join(", ")
+            )
+        })
     }
 
     /// Names of all built-ins, with the uncontrolled variants.
