@@ -151,6 +151,26 @@ fn data_url(js: &str) -> String {
 
 #[cfg(test)]
 #[test]
+fn placeholders_are_filled_in_one_pass_and_the_data_cannot_end_its_script() {
+    let t = "<title>@@TITLE@@</title><script>@@DATA@@</script>@@OTHER@@ @@";
+    let html = fill(t, &[("TITLE", "@@DATA@@"), ("DATA", "{\"a\":\"@@TITLE@@\"}")]);
+    assert_eq!(
+        html,
+        "<title>@@DATA@@</title><script>{\"a\":\"@@TITLE@@\"}</script>@@OTHER@@ @@"
+    );
+    let nasty = "</script><!--<script>alert(1)</script>& -->";
+    let json = format!("{{\"fault\":{}}}", json_str(nasty));
+    let safe = script_json(&json);
+    assert!(!safe.contains('<') && !safe.contains('>') && !safe.contains('&'), "{safe}");
+    let back: serde_json::Value = serde_json::from_str(&safe).unwrap();
+    assert_eq!(back["fault"], nasty);
+    for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        assert_eq!(num(x), "null");
+    }
+}
+
+#[cfg(test)]
+#[test]
 fn numbers_are_valid_json() {
     for x in [
         0.0,
@@ -263,17 +283,72 @@ pub fn write_html(
     );
     data.push_str(&terrain_json(ground, frames));
     data.push('}');
-    let html = TEMPLATE
-        .replace("@@TITLE@@", &html_escape(&scenario.name))
-        .replace("@@THREE_CORE@@", &data_url(&core))
-        .replace("@@THREE@@", &data_url(&module))
-        .replace("@@ORBIT@@", &data_url(&orbit))
-        .replace("@@DATA@@", &data.replace("</", "<\\/"));
+    let html = fill(
+        TEMPLATE,
+        &[
+            ("TITLE", &html_escape(&scenario.name)),
+            ("THREE_CORE", &data_url(&core)),
+            ("THREE", &data_url(&module)),
+            ("ORBIT", &data_url(&orbit)),
+            ("DATA", &script_json(&data)),
+        ],
+    );
     std::fs::write(path, &html).map_err(|e| Error::io(path, e))?;
     Ok(html.len() as u64)
 }
 
+/// `template` with every `@@KEY@@` of `values` replaced, in one pass: a value that holds a
+/// placeholder (a scenario name, a fault text) is not substituted again. Unknown `@@...@@`
+/// text is kept as it is.
+fn fill(template: &str, values: &[(&str, &str)]) -> String {
+    let mut out = String::with_capacity(template.len() + values.iter().map(|v| v.1.len()).sum::<usize>());
+    let mut rest = template;
+    while let Some(i) = rest.find("@@") {
+        out.push_str(&rest[..i]);
+        let after = &rest[i + 2..];
+        let hit = after.find("@@").and_then(|j| {
+            let key = &after[..j];
+            values
+                .iter()
+                .find(|(k, _)| *k == key)
+                .map(|(_, v)| (v, j + 2))
+        });
+        match hit {
+            Some((v, used)) => {
+                out.push_str(v);
+                rest = &after[used..];
+            }
+            None => {
+                out.push_str("@@");
+                rest = after;
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// JSON text made safe inside `<script type="application/json">`: `<`, `>` and `&` (which
+/// our JSON has only inside strings) as `\u003c`, `\u003e`, `\u0026`, so no `</script>`,
+/// `<!--` or `<script` can end or change the element; the parsed value is the same.
+fn script_json(json: &str) -> String {
+    let mut s = String::with_capacity(json.len());
+    for c in json.chars() {
+        match c {
+            '<' => s.push_str("\\u003c"),
+            '>' => s.push_str("\\u003e"),
+            '&' => s.push_str("\\u0026"),
+            c => s.push(c),
+        }
+    }
+    s
+}
+
+/// A number as JSON: NaN and infinities (which JSON has not) are `null`.
 fn num(x: f64) -> String {
+    if !x.is_finite() {
+        return "null".into();
+    }
     if x == x.trunc() && x.abs() < 1e9 {
         format!("{x}")
     } else {
