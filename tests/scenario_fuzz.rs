@@ -86,9 +86,11 @@ fn run_case(fields: &[(usize, f64)], duration: f64) -> Result<(), TestCaseError>
         .unwrap()
         .read_to_string(&mut err)
         .unwrap();
-    // a run that ends before its route does exits 1 (`route_not_completed`) with complete,
-    // clean metrics: the fuzzed runs are short, so that is their usual clean ending
-    let unfinished = status.code() == Some(1) && err.contains("route_not_completed");
+    // a run that ends before its start-up or its route does exits 1 (`startup_not_done`,
+    // `route_not_completed`) with complete, clean metrics: the fuzzed runs are short, so that is
+    // their usual clean ending
+    let unfinished = status.code() == Some(1)
+        && (err.contains("route_not_completed") || err.contains("startup_not_done"));
     let code = if unfinished { Some(0) } else { status.code() };
     OUTCOMES[code.unwrap_or(3).clamp(0, 3) as usize]
         .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -152,4 +154,187 @@ proptest! {
 fn the_fuzzed_base_scenario_itself_runs_clean() {
     run_case(&[], 0.1).unwrap();
     assert!(OUTCOMES[0].load(std::sync::atomic::Ordering::Relaxed) >= 1);
+}
+
+/// A scenario name built from the pieces a path attack uses.
+fn hostile_name() -> impl Strategy<Value = String> {
+    let piece = prop_oneof![
+        Just(".."),
+        Just("."),
+        Just("/"),
+        Just("\\"),
+        Just("a"),
+        Just("x1"),
+        Just("-"),
+        Just("_"),
+        Just(" "),
+        Just("~"),
+        Just("%2e"),
+        Just("\0"),
+        Just("é"),
+        Just("@@DATA@@"),
+    ];
+    let prefix = prop_oneof![
+        Just(""),
+        Just("/"),
+        Just("../"),
+        Just("../../"),
+        Just("../../../")
+    ];
+    (prefix, proptest::collection::vec(piece, 0..6)).prop_map(|(p, v)| format!("{p}{}", v.concat()))
+}
+
+/// Every path under `root`, recursively.
+fn listing(root: &std::path::Path) -> std::collections::BTreeSet<std::path::PathBuf> {
+    let mut out = std::collections::BTreeSet::new();
+    let mut todo = vec![root.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        let Ok(rd) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in rd.flatten() {
+            let p = e.path();
+            if e.file_type().is_ok_and(|t| t.is_dir()) {
+                todo.push(p.clone());
+            }
+            out.insert(p);
+        }
+    }
+    out
+}
+
+/// `p` with `.` and `..` resolved by text.
+fn lexical(p: &std::path::Path) -> std::path::PathBuf {
+    use std::path::Component;
+    let mut out = std::path::PathBuf::new();
+    for c in p.components() {
+        match c {
+            Component::ParentDir => {
+                out.pop();
+            }
+            Component::CurDir => {}
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// `levelsim run` (default output folder, FMU plant and motion exported to `--fmu-dir`) and
+/// `levelsim ssp` of a scenario called `name`, in `root/a/b`: nothing may appear outside
+/// `root/a/b/{out,fmus,ssp}` and the temporary folder (`root/tmp`), inside `root` or beyond it.
+fn name_case(name: &str) -> Result<(), TestCaseError> {
+    let root = tempfile::tempdir().unwrap();
+    let work = root.path().join("a/b");
+    let tmp = root.path().join("tmp");
+    std::fs::create_dir_all(&work).unwrap();
+    std::fs::create_dir_all(&tmp).unwrap();
+    let mut t = toml::Table::new();
+    t.insert("extends".into(), toml::Value::String("tilt-0-0".into()));
+    t.insert("name".into(), toml::Value::String(name.into()));
+    t.insert("duration".into(), toml::Value::Float(0.05));
+    std::fs::write(work.join("s.toml"), toml::to_string(&t).unwrap()).unwrap();
+    // where an escaping name would write, beyond `root`
+    let targets: Vec<std::path::PathBuf> = ["out", "fmus", "ssp"]
+        .iter()
+        .map(|d| lexical(&work.join(d).join(name)))
+        .chain([lexical(&work.join("ssp").join(format!("{name}.ssp")))])
+        .collect();
+    let existed: Vec<bool> = targets.iter().map(|p| p.exists()).collect();
+    let before = listing(root.path());
+    for args in [
+        &[
+            "run",
+            "s.toml",
+            "--no-plots",
+            "--plant",
+            "fmu",
+            "--motion",
+            "fmu",
+            "--fmu-dir",
+            "fmus",
+        ][..],
+        &["ssp", "s.toml", "--out", "ssp"][..],
+    ] {
+        let r = Command::new(exe())
+            .args(args)
+            .current_dir(&work)
+            .env("TMPDIR", &tmp)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        prop_assert!(
+            matches!(r.status.code(), Some(0 | 1)) && !err.contains("panicked"),
+            "{:?}: {:?}: {}",
+            name,
+            args,
+            err
+        );
+    }
+    let allowed = ["a/b/out", "a/b/fmus", "a/b/ssp", "tmp"].map(|d| root.path().join(d));
+    for p in listing(root.path()).difference(&before) {
+        prop_assert!(
+            allowed.iter().any(|a| p.starts_with(a)),
+            "{:?} wrote {}",
+            name,
+            p.display()
+        );
+    }
+    // a name that is allowed (1 to 100 of [A-Za-z0-9._-], not starting with `.` or `-`) made
+    // a real run and a real .ssp, where they belong
+    let plain = (1..=100).contains(&name.len())
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c))
+        && !name.starts_with(['.', '-']);
+    if plain {
+        prop_assert!(
+            work.join("out").join(name).join("metrics.json").is_file(),
+            "{:?}",
+            name
+        );
+        prop_assert!(
+            work.join("ssp").join(format!("{name}.ssp")).is_file(),
+            "{:?}",
+            name
+        );
+    }
+    for (p, e) in targets.iter().zip(existed) {
+        let inside = allowed.iter().any(|a| p.starts_with(a));
+        prop_assert!(
+            inside || e || !p.exists(),
+            "{:?} wrote {}",
+            name,
+            p.display()
+        );
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn no_scenario_name_writes_outside_the_output_folder(name in hostile_name()) {
+        name_case(&name)?;
+    }
+}
+
+#[test]
+fn the_name_fuzz_sees_real_escapes_and_real_runs() {
+    let t0 = Instant::now();
+    // the cases a path attack tries first, and plain names that run
+    for name in [
+        "../../escaped",
+        "/tmp/levelsim-escaped-name",
+        "../../../x",
+        "ok-name",
+        "a.b_c",
+    ] {
+        name_case(name).unwrap();
+    }
+    assert!(
+        t0.elapsed() < Duration::from_secs(300),
+        "{:?}",
+        t0.elapsed()
+    );
 }
