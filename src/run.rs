@@ -2,9 +2,9 @@
 //! (the writers are in [`crate::output`]).
 
 use crate::Error;
+use crate::output::Staged;
 pub use crate::output::csv::{CsvWriter, csv_header, csv_row};
 pub use crate::output::metrics::{Metrics, MetricsAccumulator, summary};
-use crate::output::Staged;
 use crate::output::series::Series;
 use crate::scenario::Scenario;
 use crate::sim::{Options, Simulation};

@@ -446,7 +446,12 @@ pub fn tables(axes: &[String], cases: &[Case], results: &[Option<Outcome>]) -> (
     // no axes: no empty column between `run` and `status`
     let mut header = vec!["run".to_string()];
     header.extend(axes.iter().map(|a| field(a)));
-    header.extend(["status", "error"].into_iter().chain(METRIC_COLUMNS).map(String::from));
+    header.extend(
+        ["status", "error"]
+            .into_iter()
+            .chain(METRIC_COLUMNS)
+            .map(String::from),
+    );
     let mut csv = header.join(",");
     csv.push('\n');
     let mut timing = String::from("run,wall_s,real_time_factor\n");

@@ -131,7 +131,13 @@ fn run_faulty(
     .unwrap();
     std::fs::create_dir_all(tmp).unwrap();
     Command::new(exe())
-        .args(["run", scen.to_str().unwrap(), "--controller", "fmu", "--no-plots"])
+        .args([
+            "run",
+            scen.to_str().unwrap(),
+            "--controller",
+            "fmu",
+            "--no-plots",
+        ])
         .args(["--fmu-dir", fmus.to_str().unwrap(), "--out"])
         .arg(out)
         .args(extra)
@@ -191,7 +197,13 @@ fn exit_inside_an_fmu_call_is_not_a_success() {
     std::fs::create_dir_all(&fmus).unwrap();
     faulty_fmu(&fmus);
     // exit(0) inside fmi2DoStep
-    let r = run_faulty(&fmus, &d.path().join("tmp"), &d.path().join("exit"), "exit", &[]);
+    let r = run_faulty(
+        &fmus,
+        &d.path().join("tmp"),
+        &d.path().join("exit"),
+        "exit",
+        &[],
+    );
     let err = String::from_utf8_lossy(&r.stderr);
     assert_eq!(r.status.code(), Some(1), "{err}");
     assert!(err.contains("ended by exit() from loaded code"), "{err}");

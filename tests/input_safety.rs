@@ -227,6 +227,9 @@ fn the_name_is_one_plain_file_name_so_outputs_stay_in_the_users_folder() {
         "nul\0byte",
         "tab\tname",
         "back\\slash",
+        "a+b",
+        "sp ace",
+        "é",
     ] {
         let mut t = base();
         t.insert("name".into(), toml::Value::String(bad.into()));
@@ -244,8 +247,11 @@ fn the_name_is_one_plain_file_name_so_outputs_stay_in_the_users_folder() {
     let mut t = base();
     t.insert("name".into(), toml::Value::String(long.clone()));
     let e = load(&t).unwrap_err();
-    assert!(e.contains("must be a single file name") && e.len() < 600, "{e}");
-    for good in ["heightmap", "tilt-5-0", "run_2.v3", "A+B"] {
+    assert!(
+        e.contains("must be a single file name") && e.len() < 600,
+        "{e}"
+    );
+    for good in ["heightmap", "tilt-5-0", "run_2.v3", "_x"] {
         let mut t = base();
         t.insert("name".into(), toml::Value::String(good.into()));
         load(&t).unwrap_or_else(|e| panic!("{good}: {e}"));
@@ -263,7 +269,9 @@ fn the_name_is_one_plain_file_name_so_outputs_stay_in_the_users_folder() {
     };
     let e = levelsim::sim::Simulation::new(s, &opts).err().unwrap();
     assert!(e.to_string().contains("scenario name"), "{e}");
-    assert!(!d.path().join("outside").exists() && !d.path().parent().unwrap().join("outside").exists());
+    assert!(
+        !d.path().join("outside").exists() && !d.path().parent().unwrap().join("outside").exists()
+    );
 }
 
 #[test]
@@ -321,7 +329,9 @@ fn scenario_files_must_be_regular_files_of_bounded_size() {
     // a folder
     let dir = d.path().join("dir.toml");
     std::fs::create_dir(&dir).unwrap();
-    let e = Scenario::load(dir.to_str().unwrap()).unwrap_err().to_string();
+    let e = Scenario::load(dir.to_str().unwrap())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("not a folder"), "{e}");
     // more than 16 MiB (a sparse file: nothing is written)
     let big = d.path().join("big.toml");
@@ -329,7 +339,9 @@ fn scenario_files_must_be_regular_files_of_bounded_size() {
         .unwrap()
         .set_len((16 << 20) + 1)
         .unwrap();
-    let e = Scenario::load(big.to_str().unwrap()).unwrap_err().to_string();
+    let e = Scenario::load(big.to_str().unwrap())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("must be at most 16777216 bytes"), "{e}");
     // a modelDescription.xml of more than 64 MiB, or a FIFO, given to `levelsim info`
     let xml = d.path().join("modelDescription.xml");
@@ -353,7 +365,13 @@ fn raised_limits_are_said_on_stderr() {
     let d = tempfile::tempdir().unwrap();
     let r = std::process::Command::new(common::exe())
         .args(["run", "tilt-0-0", "--controller", "library", "--no-plots"])
-        .args(["--set", "limits.robots=300", "--set", "duration=0.05", "--out"])
+        .args([
+            "--set",
+            "limits.robots=300",
+            "--set",
+            "duration=0.05",
+            "--out",
+        ])
         .arg(d.path().join("o"))
         .output()
         .unwrap();

@@ -207,16 +207,21 @@ fn a_run_that_cannot_start_touches_no_file_and_results_appear_whole() {
     assert!(!fresh.exists());
     // a run that starts replaces the files whole, and leaves no temporary file behind
     run(s, &opts(&out, None)).unwrap();
-    assert!(std::fs::read_to_string(out.join("run.csv")).unwrap().starts_with("time,"));
-    assert!(std::fs::read_to_string(out.join("metrics.json")).unwrap().contains("tilt_rms_deg"));
+    assert!(
+        std::fs::read_to_string(out.join("run.csv"))
+            .unwrap()
+            .starts_with("time,")
+    );
+    assert!(
+        std::fs::read_to_string(out.join("metrics.json"))
+            .unwrap()
+            .contains("tilt_rms_deg")
+    );
     let names: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
-    assert!(
-        names.iter().all(|n| !n.ends_with(".partial")),
-        "{names:?}"
-    );
+    assert!(names.iter().all(|n| !n.ends_with(".partial")), "{names:?}");
 }
 
 #[test]

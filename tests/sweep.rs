@@ -124,7 +124,10 @@ fn no_axes_means_no_empty_column_and_no_phantom_run() {
     // the header has no empty column where the axes would be
     let (csv, _) = tables(&[], &[vec![]], &[None]);
     let header = csv.lines().next().unwrap();
-    assert!(header.starts_with("run,status,error,tilt_rms_deg"), "{header}");
+    assert!(
+        header.starts_with("run,status,error,tilt_rms_deg"),
+        "{header}"
+    );
     assert!(!header.contains(",,"), "{header}");
 }
 
@@ -140,7 +143,10 @@ fn a_base_named_like_a_flag_is_a_clear_error_and_jobs_are_capped() {
         .unwrap();
     let err = String::from_utf8_lossy(&r.stderr);
     assert_eq!(r.status.code(), Some(1), "{err}");
-    assert!(err.contains("`--help` is neither a built-in scenario"), "{err}");
+    assert!(
+        err.contains("`--help` is neither a built-in scenario"),
+        "{err}"
+    );
     // a worker is never started with the base as a flag: it answers (the base is no scenario)
     // instead of printing its help and ending without an answer
     let stop = std::sync::atomic::AtomicBool::new(false);

@@ -18,8 +18,8 @@ pub mod instance;
 pub mod logger;
 
 pub use api::Api;
-pub use exit_guard::ExitGuard;
 pub use archive::{MAX_UNPACKED_BYTES, read_entry, unpack, unpack_with_limit};
+pub use exit_guard::ExitGuard;
 pub use instance::Instance;
 pub use logger::{LogEnv, LogRecord};
 

@@ -211,7 +211,10 @@ impl Block for FmuLeveler {
                 if *hung {
                     return Err(Error::Invalid(format!("{name}: the FMU hung earlier")));
                 }
-                if to.as_ref().is_none_or(|to| to.send((t, h, inputs)).is_err()) {
+                if to
+                    .as_ref()
+                    .is_none_or(|to| to.send((t, h, inputs)).is_err())
+                {
                     return Err(Error::Invalid(format!("{name}: the FMU's thread ended")));
                 }
                 match from.recv_timeout(*timeout) {

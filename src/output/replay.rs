@@ -153,7 +153,10 @@ fn data_url(js: &str) -> String {
 #[test]
 fn placeholders_are_filled_in_one_pass_and_the_data_cannot_end_its_script() {
     let t = "<title>@@TITLE@@</title><script>@@DATA@@</script>@@OTHER@@ @@";
-    let html = fill(t, &[("TITLE", "@@DATA@@"), ("DATA", "{\"a\":\"@@TITLE@@\"}")]);
+    let html = fill(
+        t,
+        &[("TITLE", "@@DATA@@"), ("DATA", "{\"a\":\"@@TITLE@@\"}")],
+    );
     assert_eq!(
         html,
         "<title>@@DATA@@</title><script>{\"a\":\"@@TITLE@@\"}</script>@@OTHER@@ @@"
@@ -161,7 +164,10 @@ fn placeholders_are_filled_in_one_pass_and_the_data_cannot_end_its_script() {
     let nasty = "</script><!--<script>alert(1)</script>& -->";
     let json = format!("{{\"fault\":{}}}", json_str(nasty));
     let safe = script_json(&json);
-    assert!(!safe.contains('<') && !safe.contains('>') && !safe.contains('&'), "{safe}");
+    assert!(
+        !safe.contains('<') && !safe.contains('>') && !safe.contains('&'),
+        "{safe}"
+    );
     let back: serde_json::Value = serde_json::from_str(&safe).unwrap();
     assert_eq!(back["fault"], nasty);
     for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
@@ -301,7 +307,8 @@ pub fn write_html(
 /// placeholder (a scenario name, a fault text) is not substituted again. Unknown `@@...@@`
 /// text is kept as it is.
 fn fill(template: &str, values: &[(&str, &str)]) -> String {
-    let mut out = String::with_capacity(template.len() + values.iter().map(|v| v.1.len()).sum::<usize>());
+    let mut out =
+        String::with_capacity(template.len() + values.iter().map(|v| v.1.len()).sum::<usize>());
     let mut rest = template;
     while let Some(i) = rest.find("@@") {
         out.push_str(&rest[..i]);

@@ -9,11 +9,11 @@ pub const MAX_NAME_LEN: usize = 100;
 
 /// Whether `name` can name a scenario: it becomes one folder or file name under the user's
 /// output folder (`out/<name>`, `<fmu-dir>/<name>/`, `<name>.ssp`), so it must be a single,
-/// plain path component: 1 to [`MAX_NAME_LEN`] ASCII letters, digits, `-`, `_`, `.` or `+`,
+/// plain path component: 1 to [`MAX_NAME_LEN`] ASCII letters, digits, `-`, `_` or `.`,
 /// starting with a letter, a digit or `_` (no `/`, no `..`, no hidden or flag-like name).
 /// `Err` says what is wrong, with the name quoted.
 pub fn check_name(name: &str) -> Result<(), String> {
-    let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.' | '+');
+    let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.');
     let first_ok = name
         .chars()
         .next()
@@ -22,7 +22,7 @@ pub fn check_name(name: &str) -> Result<(), String> {
         let shown: String = name.chars().take(MAX_NAME_LEN).collect();
         let more = if shown.len() < name.len() { "..." } else { "" };
         return Err(format!(
-            "{shown:?}{more} must be a single file name: 1 to {MAX_NAME_LEN} ASCII letters, digits, '-', '_', '.' or '+', starting with a letter, a digit or '_' (it names the output folder out/<name>)"
+            "{shown:?}{more} must be a single file name: 1 to {MAX_NAME_LEN} ASCII letters, digits, '-', '_' or '.', starting with a letter, a digit or '_' (it names the output folder out/<name>)"
         ));
     }
     Ok(())
