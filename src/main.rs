@@ -226,7 +226,11 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match run(cli) {
+    // an FMU that calls exit() mid-run must not end levelsim with success
+    let guard = fmi2_import::ExitGuard::arm();
+    let result = run(cli);
+    drop(guard);
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("levelsim: error: {e}");
@@ -270,6 +274,9 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                 overrides.push(Scenario::fidelity_override(&f));
             }
             let sc = Scenario::load_with(&scenario, &overrides)?;
+            if let Some(w) = sc.limits_warning() {
+                eprintln!("levelsim: warning: {}: {w}", sc.name);
+            }
             if let Some(w) = sc.envelope_warning() {
                 eprintln!("levelsim: warning: {}: {w}", sc.name);
             }
@@ -306,6 +313,10 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             ));
             match (&m.fault, m.route_completed) {
                 (Some(f), _) => Err(levelsim::Error::Invalid(format!("run stopped: {f}"))),
+                (None, _) if m.startup_s.is_none() => Err(levelsim::Error::Invalid(format!(
+                    "startup_not_done: the run ended at {:.1} s before start-up did (the metrics after start-up are empty; raise `duration`)",
+                    m.sim_s
+                ))),
                 (None, Some(false)) => Err(levelsim::Error::Invalid(format!(
                     "route_not_completed: the run ended at {:.1} s before the team reached the end of its route (raise `duration`)",
                     m.sim_s
@@ -415,7 +426,17 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             Ok(())
         }
         Command::Compare { a, b, out } => {
-            let name = |d: &PathBuf| levelsim::compare::RunData::read(d).map(|r| r.name);
+            // the names come from the runs' metrics.json: one plain folder name each, or no
+            // default folder
+            let name = |d: &PathBuf| {
+                let n = levelsim::compare::RunData::read(d)?.name;
+                levelsim::scenario::check_name(&n).map(|()| n).map_err(|e| {
+                    levelsim::Error::Invalid(format!(
+                        "{}: metrics.json: scenario: {e}; give --out",
+                        d.display()
+                    ))
+                })
+            };
             let out = match out {
                 Some(o) => o,
                 None => {
@@ -509,9 +530,20 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             let jobs = jobs.unwrap_or_else(|| {
                 std::thread::available_parallelism().map_or(1, std::num::NonZero::get)
             });
+            let max = levelsim::sweep::max_jobs();
             if jobs == 0 {
-                return Err(levelsim::Error::Invalid("--jobs must be at least 1".into()));
+                return Err(levelsim::Error::Invalid(format!(
+                    "--jobs 0 must be in [1, {max}] (4 per core)"
+                )));
             }
+            let jobs = if jobs > max {
+                eprintln!(
+                    "levelsim: warning: --jobs {jobs} capped at {max} (4 per core: more workers only queue for the cores)"
+                );
+                max
+            } else {
+                jobs
+            };
             let exe = std::env::current_exe().map_err(|e| levelsim::Error::io(&file, e))?;
             let runner = levelsim::sweep::Runner::cli(exe);
             let (done, total) = levelsim::sweep::sweep(&file, &runner, jobs, &out, true)?;

@@ -76,7 +76,7 @@ fn flatten(prefix: &str, t: &toml::Table, out: &mut Vec<(String, String)>) {
 impl SweepFile {
     /// Read a sweep file.
     pub fn load(path: &Path) -> Result<Self, Error> {
-        let t = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let t = crate::scenario::read_file(path, "a sweep file")?;
         toml::from_str(&t).map_err(|e| Error::Scenario {
             source_name: path.display().to_string(),
             message: e.to_string(),
@@ -114,7 +114,12 @@ impl SweepFile {
             }
             axes.push((k.clone(), list.iter().map(text).collect()));
         }
-        let product: f64 = axes.iter().map(|(_, l)| l.len() as f64).product();
+        // no axes: no product (an empty product is 1, a run that is not there)
+        let product: f64 = if axes.is_empty() {
+            0.0
+        } else {
+            axes.iter().map(|(_, l)| l.len() as f64).product()
+        };
         if product + self.cases.len() as f64 > MAX_RUNS as f64 {
             return Err(Error::Invalid(format!(
                 "sweep: {product} + {} runs exceed the limit of {MAX_RUNS}",
@@ -182,9 +187,16 @@ impl Runner {
     pub fn cli(exe: PathBuf) -> Self {
         Runner::Processes {
             program: exe,
-            args: vec!["sweep-worker".into()],
+            // `--`: a base named like a flag (`--help`) is the base, not an option
+            args: vec!["sweep-worker".into(), "--".into()],
         }
     }
+}
+
+/// The most worker processes a sweep starts: 4 per core (more only queue for the cores and
+/// cost a process each).
+pub fn max_jobs() -> usize {
+    4 * std::thread::available_parallelism().map_or(1, std::num::NonZero::get)
 }
 
 /// One run of `base` with the overrides `case`, in this process (what a sweep's worker does
@@ -210,6 +222,7 @@ pub fn run_cases(
     stop: &AtomicBool,
     progress: &(dyn Fn(usize) + Sync),
 ) -> (Vec<Option<Outcome>>, Option<Error>) {
+    let jobs = jobs.min(max_jobs());
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Outcome>>> = Mutex::new(vec![None; cases.len()]);
@@ -430,14 +443,16 @@ pub const METRIC_COLUMNS: [&str; 21] = [
 
 /// `sweep.csv` (and `timing.csv`) text for the finished runs.
 pub fn tables(axes: &[String], cases: &[Case], results: &[Option<Outcome>]) -> (String, String) {
-    let mut csv = format!(
-        "run,{},status,error",
-        axes.iter().map(|a| field(a)).collect::<Vec<_>>().join(",")
+    // no axes: no empty column between `run` and `status`
+    let mut header = vec!["run".to_string()];
+    header.extend(axes.iter().map(|a| field(a)));
+    header.extend(
+        ["status", "error"]
+            .into_iter()
+            .chain(METRIC_COLUMNS)
+            .map(String::from),
     );
-    for c in METRIC_COLUMNS {
-        csv.push(',');
-        csv.push_str(c);
-    }
+    let mut csv = header.join(",");
     csv.push('\n');
     let mut timing = String::from("run,wall_s,real_time_factor\n");
     let num = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
@@ -514,6 +529,14 @@ pub fn sweep(
         }
         _ => file.scenario.clone(),
     };
+    if !Scenario::builtin_names().contains(&base) && !Path::new(&base).is_file() {
+        return Err(Error::Invalid(format!(
+            "{}: scenario: `{}` is neither a built-in scenario ({}) nor a file",
+            path.display(),
+            file.scenario,
+            Scenario::builtin_names().join(", ")
+        )));
+    }
     let cases = file.cases()?;
     let axes = file.axis_names();
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;

@@ -40,8 +40,9 @@ fn failing_third_party_fmus_stop_the_run_with_their_name_and_status() {
     let fmus = d.path().join("fmus");
     std::fs::create_dir_all(&fmus).unwrap();
     faulty_fmu(&fmus);
+    // 7 s: start-up (6.25 s) is done, so the run without a failure is a success
     let src =
-        include_str!("../scenarios/tilt-5-0.toml").replace("duration = 20.0", "duration = 2.0");
+        include_str!("../scenarios/tilt-5-0.toml").replace("duration = 20.0", "duration = 7.0");
     let scen = d.path().join("short.toml");
     std::fs::write(&scen, src).unwrap();
     for (mode, needle) in [
@@ -83,7 +84,7 @@ fn failing_third_party_fmus_stop_the_run_with_their_name_and_status() {
         if mode == "none" {
             assert!(r.status.success(), "{mode}: {err}");
             assert!(m["fault"].is_null());
-            assert!((last - 2.0).abs() < 1e-9);
+            assert!((last - 7.0).abs() < 1e-9);
             continue;
         }
         assert_eq!(r.status.code(), Some(1), "{mode}: {err}");
@@ -110,5 +111,131 @@ fn failing_third_party_fmus_stop_the_run_with_their_name_and_status() {
                 "hang: the run took {wall:?}"
             );
         }
+    }
+}
+
+/// `levelsim run` of a 7 s tilt-5-0 (start-up done at 6.25 s) with the faulty FMU from `fmus`
+/// in `mode` (failing from 0.5 s), its temporary files under `tmp`; extra arguments after.
+fn run_faulty(
+    fmus: &Path,
+    tmp: &Path,
+    out: &Path,
+    mode: &str,
+    extra: &[&str],
+) -> std::process::Output {
+    let scen = out.with_extension("toml");
+    std::fs::write(
+        &scen,
+        include_str!("../scenarios/tilt-5-0.toml").replace("duration = 20.0", "duration = 7.0"),
+    )
+    .unwrap();
+    std::fs::create_dir_all(tmp).unwrap();
+    Command::new(exe())
+        .args([
+            "run",
+            scen.to_str().unwrap(),
+            "--controller",
+            "fmu",
+            "--no-plots",
+        ])
+        .args(["--fmu-dir", fmus.to_str().unwrap(), "--out"])
+        .arg(out)
+        .args(extra)
+        .env("LEVELSIM_FAULTY_MODE", mode)
+        .env("LEVELSIM_FAULTY_AT", "0.5")
+        .env("TMPDIR", tmp)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn step_timeouts_out_of_range_are_refused_with_the_range() {
+    let d = tempfile::tempdir().unwrap();
+    let fmus = d.path().join("fmus");
+    std::fs::create_dir_all(&fmus).unwrap();
+    faulty_fmu(&fmus);
+    for v in ["1e308", "1e-9", "0", "nan", "-1"] {
+        let out = d.path().join(format!("t{v}"));
+        let arg = format!("--step-timeout={v}");
+        let r = run_faulty(&fmus, &d.path().join("tmp"), &out, "none", &[&arg]);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(1), "{v}: {err}");
+        assert!(
+            err.contains("--step-timeout: ") && err.contains("must be in [0.01, 1000000]"),
+            "{v}: {err}"
+        );
+        assert!(!out.exists(), "{v}: the refused run made its folder");
+    }
+}
+
+#[test]
+fn a_nan_output_is_a_fault_naming_the_instance_and_the_variable() {
+    let d = tempfile::tempdir().unwrap();
+    let fmus = d.path().join("fmus");
+    std::fs::create_dir_all(&fmus).unwrap();
+    faulty_fmu(&fmus);
+    let tmp = d.path().join("tmp-nan");
+    let out = d.path().join("nan");
+    let r = run_faulty(&fmus, &tmp, &out, "nan", &[]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let fault = m["fault"].as_str().unwrap_or_default();
+    assert!(
+        fault.contains("robot1") && fault.contains("`piston_force` = NaN"),
+        "{fault}"
+    );
+    let last = complete_csv(&out);
+    assert!((0.49..=0.51).contains(&last), "last row at t = {last}");
+}
+
+#[test]
+fn exit_inside_an_fmu_call_is_not_a_success() {
+    let d = tempfile::tempdir().unwrap();
+    let fmus = d.path().join("fmus");
+    std::fs::create_dir_all(&fmus).unwrap();
+    faulty_fmu(&fmus);
+    // exit(0) inside fmi2DoStep
+    let r = run_faulty(
+        &fmus,
+        &d.path().join("tmp"),
+        &d.path().join("exit"),
+        "exit",
+        &[],
+    );
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(err.contains("ended by exit() from loaded code"), "{err}");
+}
+
+/// The FMU unpack folders left in `tmp`.
+fn leftovers(tmp: &Path) -> Vec<String> {
+    std::fs::read_dir(tmp)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("levelsim-fmu"))
+        .collect()
+}
+
+#[test]
+fn no_unpack_folder_is_left_in_the_temporary_folder() {
+    let d = tempfile::tempdir().unwrap();
+    let fmus = d.path().join("fmus");
+    std::fs::create_dir_all(&fmus).unwrap();
+    faulty_fmu(&fmus);
+    // a run that ends well and one whose FMU hangs (its thread is abandoned)
+    for (mode, code) in [("none", 0), ("hang", 1)] {
+        let tmp = d.path().join(format!("tmp-{mode}"));
+        let r = run_faulty(
+            &fmus,
+            &tmp,
+            &d.path().join(mode),
+            mode,
+            &["--step-timeout", "1"],
+        );
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(code), "{mode}: {err}");
+        assert!(leftovers(&tmp).is_empty(), "{mode}: {:?}", leftovers(&tmp));
     }
 }

@@ -212,3 +212,172 @@ fn set_overrides_go_through_the_same_checks_and_are_named() {
     let e = set(&[("duration.x", "1")]).unwrap_err().to_string();
     assert!(e.contains("not a table"), "{e}");
 }
+
+#[test]
+fn the_name_is_one_plain_file_name_so_outputs_stay_in_the_users_folder() {
+    for bad in [
+        "../escape",
+        "/tmp/abs",
+        "a/b",
+        "..",
+        ".",
+        ".hidden",
+        "--help",
+        "",
+        "nul\0byte",
+        "tab\tname",
+        "back\\slash",
+        "a+b",
+        "sp ace",
+        "é",
+    ] {
+        let mut t = base();
+        t.insert("name".into(), toml::Value::String(bad.into()));
+        let e = load(&t).unwrap_err();
+        assert!(
+            e.contains("name: ") && e.contains("must be a single file name") && e.contains("line "),
+            "name = {bad:?}: {e}"
+        );
+        // and through --set, named as the override
+        let o = vec![("name".to_string(), format!("{bad:?}"))];
+        let e = Scenario::load_with("tilt-5-0", &o).unwrap_err().to_string();
+        assert!(e.contains("(from --set name="), "--set name={bad:?}: {e}");
+    }
+    let long = "x".repeat(101); // one more than the longest name
+    let mut t = base();
+    t.insert("name".into(), toml::Value::String(long.clone()));
+    let e = load(&t).unwrap_err();
+    assert!(
+        e.contains("must be a single file name") && e.len() < 600,
+        "{e}"
+    );
+    for good in ["heightmap", "tilt-5-0", "run_2.v3", "_x"] {
+        let mut t = base();
+        t.insert("name".into(), toml::Value::String(good.into()));
+        load(&t).unwrap_or_else(|e| panic!("{good}: {e}"));
+    }
+    // a scenario built in code is checked again where its name becomes a path
+    let mut s = Scenario::load("tilt-5-0").unwrap();
+    s.name = "../../outside".into();
+    let d = tempfile::tempdir().unwrap();
+    let e = levelsim::ssp::export(&s, &d.path().join("ssp")).unwrap_err();
+    assert!(e.to_string().contains("scenario name"), "{e}");
+    let opts = levelsim::sim::Options {
+        fmu_dir: Some(d.path().join("fmus")),
+        plant: Some(levelsim::scenario::PlantImpl::Fmu),
+        ..Default::default()
+    };
+    let e = levelsim::sim::Simulation::new(s, &opts).err().unwrap();
+    assert!(e.to_string().contains("scenario name"), "{e}");
+    assert!(
+        !d.path().join("outside").exists() && !d.path().parent().unwrap().join("outside").exists()
+    );
+}
+
+#[test]
+fn a_set_error_names_the_override_that_was_applied() {
+    // the same key twice: the last one wins, and it is the one the error names
+    let o: Vec<(String, String)> = [("duration", "3"), ("duration", "-5")]
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    let e = Scenario::load_with("tilt-5-0", &o).unwrap_err().to_string();
+    assert!(e.contains("(from --set duration=-5)"), "{e}");
+    assert!(!e.contains("duration=3"), "{e}");
+}
+
+/// `f()` on a thread, or `Err` if it takes more than 10 s (a read that blocks for ever).
+fn within_10s<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> Result<T, String> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    rx.recv_timeout(std::time::Duration::from_secs(10))
+        .map_err(|_| "still blocked after 10 s".to_string())
+}
+
+#[test]
+fn scenario_files_must_be_regular_files_of_bounded_size() {
+    let d = tempfile::tempdir().unwrap();
+    let fifo = d.path().join("fifo.toml");
+    let ok = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    // a FIFO (nobody writes to it) would block the read for ever
+    let p = fifo.clone();
+    let e = within_10s(move || Scenario::load(p.to_str().unwrap()).map(|_| ()))
+        .unwrap()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("must be a regular file, not a FIFO"), "{e}");
+    // so would an `extends` target, or a sweep file
+    let ext = d.path().join("ext.toml");
+    std::fs::write(&ext, "extends = \"fifo.toml\"\nname = \"x\"\n").unwrap();
+    let e = within_10s(move || Scenario::load(ext.to_str().unwrap()).map(|_| ()))
+        .unwrap()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("extends") && e.contains("not a FIFO"), "{e}");
+    let p = fifo.clone();
+    let e = within_10s(move || levelsim::sweep::SweepFile::load(&p).map(|_| ()))
+        .unwrap()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not a FIFO"), "{e}");
+    // a folder
+    let dir = d.path().join("dir.toml");
+    std::fs::create_dir(&dir).unwrap();
+    let e = Scenario::load(dir.to_str().unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not a folder"), "{e}");
+    // more than 16 MiB (a sparse file: nothing is written)
+    let big = d.path().join("big.toml");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len((16 << 20) + 1)
+        .unwrap();
+    let e = Scenario::load(big.to_str().unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("must be at most 16777216 bytes"), "{e}");
+    // a modelDescription.xml of more than 64 MiB, or a FIFO, given to `levelsim info`
+    let xml = d.path().join("modelDescription.xml");
+    std::fs::File::create(&xml)
+        .unwrap()
+        .set_len((64 << 20) + 1)
+        .unwrap();
+    let e = modeldescription::ModelDescription::from_file(&xml)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("must be at most 67108864 bytes"), "{e}");
+    let e = within_10s(move || modeldescription::ModelDescription::from_file(&fifo).map(|_| ()))
+        .unwrap()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("must be a regular file"), "{e}");
+}
+
+#[test]
+fn raised_limits_are_said_on_stderr() {
+    let d = tempfile::tempdir().unwrap();
+    let r = std::process::Command::new(common::exe())
+        .args(["run", "tilt-0-0", "--controller", "library", "--no-plots"])
+        .args([
+            "--set",
+            "limits.robots=300",
+            "--set",
+            "duration=0.05",
+            "--out",
+        ])
+        .arg(d.path().join("o"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("warning") && err.contains("limits.robots = 300 (default 256)"),
+        "{err}"
+    );
+}

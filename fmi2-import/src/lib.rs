@@ -7,16 +7,19 @@
 
 //!
 //! Files: [`archive`] (unzip with checks), [`api`] (the 34-function table), [`logger`] (the C
-//! shim and per-instance log), [`instance`] (one component). unsafe code lives in `api`,
-//! `logger`, `instance` and the `dlopen` in this file; each block has a `// SAFETY:` line.
+//! shim and per-instance log), [`instance`] (one component), [`exit_guard`] (an `exit()` from an
+//! FMU is a failure). unsafe code lives in `api`, `logger`, `instance`, `exit_guard` and the
+//! `dlopen` in this file; each block has a `// SAFETY:` line.
 
 pub mod api;
 pub mod archive;
+pub mod exit_guard;
 pub mod instance;
 pub mod logger;
 
 pub use api::Api;
 pub use archive::{MAX_UNPACKED_BYTES, read_entry, unpack, unpack_with_limit};
+pub use exit_guard::ExitGuard;
 pub use instance::Instance;
 pub use logger::{LogEnv, LogRecord};
 
@@ -185,7 +188,11 @@ impl Fmu {
     /// Parse and check only (no binary loaded, nothing unpacked but the XML): for
     /// `levelsim info`.
     pub fn read_description(path: &Path) -> Result<ModelDescription, ImportError> {
-        let text = read_entry(path, "modelDescription.xml", MAX_UNPACKED_BYTES)?;
+        let text = read_entry(
+            path,
+            "modelDescription.xml",
+            modeldescription::MAX_DESCRIPTION_BYTES,
+        )?;
         Self::parse(path, text)
     }
 
@@ -230,6 +237,14 @@ impl Fmu {
 
     fn from_unpacked(path: &Path, dir: tempfile::TempDir) -> Result<Arc<Self>, ImportError> {
         let xml = dir.path().join("modelDescription.xml");
+        let limit = modeldescription::MAX_DESCRIPTION_BYTES;
+        if xml.metadata().is_ok_and(|m| m.len() > limit) {
+            return Err(ImportError::UnsafeEntry {
+                path: path.to_path_buf(),
+                entry: "modelDescription.xml".into(),
+                reason: format!("unpacked size exceeds {limit} bytes"),
+            });
+        }
         let text = if xml.is_file() {
             Some(
                 std::fs::read_to_string(&xml)
@@ -278,6 +293,11 @@ impl Fmu {
             _lib: lib,
             _dir: dir,
         }))
+    }
+
+    /// The folder the FMU was unpacked to (removed when the last reference to it is dropped).
+    pub fn unpacked_dir(&self) -> &Path {
+        self._dir.path()
     }
 
     /// Value reference of the variable `name` of type `t` (Enumeration counts as Integer).
