@@ -2,6 +2,7 @@
 //! PayloadLeveler.so, and run again under valgrind memcheck (zero errors, nothing definitely
 //! lost) when valgrind is installed (it is on the CI machines).
 
+mod common;
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -66,9 +67,10 @@ fn c_harness_calls_every_function_badly_and_survives() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("all checks held"));
 
     if Command::new("valgrind").arg("--version").output().is_err() {
-        // scripts/setup installs valgrind; under CI a missing one is a failure, not a skip
+        // scripts/setup installs valgrind; in strict mode (CI, tests/run) a missing one is a
+        // failure, not a skip
         assert!(
-            std::env::var_os("CI").is_none(),
+            !common::strict(),
             "valgrind is not installed (scripts/setup installs it): the memcheck pass cannot run"
         );
         eprintln!("valgrind not installed: memcheck pass skipped (run scripts/setup)");

@@ -83,8 +83,8 @@ fn run_on_mount(mount_opts: &str, scenario: &str) -> Option<(i32, String, String
             .unwrap_or(false);
     if !root || Command::new("unshare").arg("--version").output().is_err() {
         assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must run this as root with unshare"
+            !common::strict(),
+            "strict mode (CI, tests/run) must run this as root with unshare"
         );
         eprintln!("needs root and unshare: skipped");
         return None;

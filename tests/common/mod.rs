@@ -126,6 +126,14 @@ pub fn set(t: &mut toml::Table, path: &str, v: toml::Value) {
     *slot = v;
 }
 
+/// Strict mode: every test must run, a missing tool is a failure and not a skip. Under CI
+/// (`CI` set) and in `bash tests/run` (which sets `LEVELSIM_STRICT=1` unless
+/// `LEVELSIM_ALLOW_SKIP=1`).
+pub fn strict() -> bool {
+    std::env::var_os("CI").is_some_and(|v| !v.is_empty())
+        || std::env::var_os("LEVELSIM_STRICT").is_some_and(|v| !v.is_empty())
+}
+
 /// The `levelsim` binary next to this test binary.
 pub fn exe() -> std::path::PathBuf {
     std::env::current_exe()

@@ -74,8 +74,8 @@ def test_the_fmu_loads_with_the_system_libode_hidden(plant_fmu):
     real = [os.path.realpath(p) for p in libs]
     if not shutil.which("unshare") or os.geteuid() != 0:
         why = "needs root and unshare (util-linux) to hide the system libraries in a mount namespace"
-        if os.environ.get("CI"):
-            pytest.fail(why + "; CI runs as root with util-linux installed by scripts/setup")
+        if os.environ.get("CI") or os.environ.get("LEVELSIM_STRICT"):
+            pytest.fail(why + "; strict mode (CI, tests/run) runs as root with util-linux from scripts/setup")
         pytest.skip(why)
     assert real, "the system libode/libccd are installed (libode-dev): there is something to hide"
     hide = " && ".join(f"mount --bind /dev/null {p}" for p in real)
