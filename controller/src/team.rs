@@ -545,11 +545,24 @@ mod tests {
         .unwrap()
     }
 
+    /// A drive of [`drive`]: the largest slip-free violation (the largest distance of a robot
+    /// from its slot on the fitted body) [m], the largest heading error against its attachment
+    /// point's velocity while that moves faster than 1 cm/s [rad], the time to the goal [s],
+    /// done, the team, the fitted pose at the end, and per step the fitted pose and the
+    /// centre's speed [m/s].
+    struct Drive {
+        formation: f64,
+        slip: f64,
+        t: f64,
+        done: bool,
+        team: Team,
+        end: Pose,
+        path: Vec<(Pose, f64)>,
+    }
+
     /// Ideal unicycles carrying a rigid body: each robot integrates its own command; the
-    /// "payload" is the rigid fit. Returns (max slip-free violation: the largest distance of a
-    /// robot from its slot on the fitted body, max heading error against its attachment point's
-    /// velocity while that moves faster than 1 cm/s [rad], time to the goal [s], done).
-    fn drive(r: Route, t_max: f64) -> (f64, f64, f64, bool, Team) {
+    /// "payload" is the rigid fit.
+    fn drive(r: Route, t_max: f64) -> Drive {
         let mut team = Team::new(r, &SLOTS, TeamConfig::default());
         let mut poses: Vec<Pose> = SLOTS
             .iter()
@@ -560,10 +573,13 @@ mod tests {
         let (mut formation, mut slip) = (0.0f64, 0.0f64);
         let mut t = 0.0;
         let mut prev_est = team.estimate(&poses);
+        let mut path = Vec::new();
+        let mut done = false;
         while t < t_max {
             let st = team.update(&poses, &[], true, t, dt, &mut out);
             if st.done {
-                return (formation, slip, t, true, team);
+                done = true;
+                break;
             }
             formation = formation.max(st.formation_error_m);
             for (p, &(v, w)) in poses.iter_mut().zip(&out) {
@@ -584,20 +600,60 @@ mod tests {
                     slip = slip.max(a);
                 }
             }
+            path.push((est, dx.hypot(dy) / dt));
             prev_est = est;
         }
-        (formation, slip, t, false, team)
+        Drive {
+            formation,
+            slip,
+            t,
+            done,
+            end: team.estimate(&poses),
+            team,
+            path,
+        }
     }
 
     #[test]
     fn straight_line_runs_at_speed_and_stops_at_the_end() {
-        let (form, slip, t, done, team) =
-            drive(route(&[(0.0, 0.0), (4.0, 0.0)], 1.0, vec![]), 200.0);
+        let Drive {
+            formation: form,
+            slip,
+            t,
+            done,
+            team,
+            end,
+            path,
+        } = drive(route(&[(0.0, 0.0), (4.0, 0.0)], 1.0, vec![]), 200.0);
         assert!(done, "reached the goal");
-        // 4 m at 0.08 m/s plus about 2 x speed / accel for the ramps
-        assert!(t < 4.0 / 0.08 + 3.0, "{t}");
+        // 4 m at 0.08 m/s plus about speed / accel (1.6 s) for the two ramps: never faster
+        // than the route's speed (the last goal_tolerance = 5 cm may be left out), and not
+        // more than 3 s slower
+        assert!(t > (4.0 - 0.05) / 0.08 && t < 4.0 / 0.08 + 3.0, "{t}");
         assert!(form < 0.01 && slip < 1f64.to_radians(), "{form} {slip}");
         assert!(team.plan().iter().all(|&v| v <= 0.08 + 1e-12));
+        // at the planned speed: from 1 m to 3 m (the ramps of 0.064 m each are done) the
+        // centre moves at 0.08 m/s, straight along x
+        let cruise: Vec<f64> = path
+            .iter()
+            .filter(|(p, _)| p.x > 1.0 && p.x < 3.0)
+            .map(|&(_, v)| v)
+            .collect();
+        assert!(cruise.len() > 2000, "{} samples", cruise.len());
+        assert!(
+            cruise.iter().all(|v| (v - 0.08).abs() < 0.08 * 0.02),
+            "cruise speeds {:?}",
+            (
+                cruise.iter().cloned().fold(f64::MAX, f64::min),
+                cruise.iter().cloned().fold(0.0, f64::max)
+            )
+        );
+        assert!(
+            path.iter()
+                .all(|(p, _)| p.y.abs() < 0.01 && p.yaw.abs() < 0.01)
+        );
+        // and it stops at the end: within the goal tolerance of (4, 0)
+        assert!((end.x - 4.0).hypot(end.y) <= 0.05 + 1e-9, "{end:?}");
     }
 
     #[test]
@@ -655,7 +711,13 @@ mod tests {
         ];
         for (name, r) in cases {
             let len = r.length();
-            let (form, slip, t, done, _) = drive(r, 600.0);
+            let Drive {
+                formation: form,
+                slip,
+                t,
+                done,
+                ..
+            } = drive(r, 600.0);
             assert!(done, "{name}: not done after {t} s");
             assert!(form < 0.02, "{name}: formation error {form}");
             assert!(
@@ -670,12 +732,28 @@ mod tests {
     #[test]
     fn turn_in_place_pivots_then_rotates_about_the_centre() {
         let r = route(&[], 0.0, vec![Leg::Turn(PI / 2.0)]);
-        let (form, slip, t, done, team) = drive(r, 300.0);
+        let Drive {
+            formation: form,
+            slip,
+            t,
+            done,
+            end,
+            path,
+            ..
+        } = drive(r, 300.0);
         assert!(done, "{t}");
         assert!(form < 0.02, "{form}");
         assert!(slip < 10f64.to_radians(), "{}", slip.to_degrees());
-        let e = team.estimate(&[]);
-        assert_eq!(e, Pose::default());
+        // the payload turned by the leg's 90 deg about its centre: the centre (the origin of
+        // the slots, at (0, 0) at the start) stays put all the way, the heading ends at 90 deg
+        let wander = path.iter().map(|(p, _)| p.x.hypot(p.y)).fold(0.0, f64::max);
+        assert!(wander < 0.05, "the centre wandered {wander} m");
+        assert!(end.x.hypot(end.y) < 0.05, "{end:?}");
+        assert!((end.yaw - PI / 2.0).abs() < 2f64.to_radians(), "{end:?}");
+        // and it rotated on the way (not a jump at the end): a quarter and three quarters
+        // of the turn are passed in order
+        let when = |a: f64| path.iter().position(|(p, _)| p.yaw >= a).unwrap();
+        assert!(when(PI / 8.0) < when(3.0 * PI / 8.0));
     }
 
     #[test]
