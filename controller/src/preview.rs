@@ -278,7 +278,7 @@ impl Preview {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::frame::point_height;
+    use crate::frame::{point_height, point_height_linear};
 
     const SLOTS: [(f64, f64); 3] = [(-0.5, 1.0), (-0.5, -1.0), (0.5, 0.5)];
     const D: [f64; 4] = [0.0, 0.15, 0.3, 0.45];
@@ -382,8 +382,32 @@ mod tests {
             })
             .collect();
         assert_eq!(preview(0.0).tilt_rate(&h, &[0.08; 3]), (0.0, 0.0));
+        // a lead that reads 8 cm ahead (1 s at 8 cm/s) is still on the flat
+        assert_eq!(preview(1.0).tilt_rate(&h, &[0.08; 3]), (0.0, 0.0));
+        // 2.5 s reads 20 cm ahead: robot 3's ground rises at 0.08 m/s x 0.3 = 24 mm/s there,
+        // the others' not at all. The three points fix the plane: tilting the payload by the
+        // rate raises each robot's point (about the centroid) by its ground's rise less the
+        // mean rise (the pistons' mean does not move)
         let (r, p) = preview(2.5).tilt_rate(&h, &[0.08; 3]);
-        assert!(r.abs() + p.abs() > 1e-3);
+        let rise = [0.0, 0.0, 0.08 * 0.3];
+        let mean = rise.iter().sum::<f64>() / 3.0;
+        let c = SLOTS
+            .iter()
+            .fold((0.0, 0.0), |a, s| (a.0 + s.0 / 3.0, a.1 + s.1 / 3.0));
+        for (i, s) in SLOTS.iter().enumerate() {
+            let z = point_height_linear(s.0 - c.0, s.1 - c.1, r, p);
+            assert!(
+                (z - (rise[i] - mean)).abs() < 1e-12,
+                "robot {i}: {z} against {}",
+                rise[i] - mean
+            );
+        }
+        // further ahead on the same ramp: the same rate (the slope is what is read)
+        let far = preview(5.0).tilt_rate(&h, &[0.08; 3]);
+        assert!(
+            (far.0 - r).abs() < 1e-12 && (far.1 - p).abs() < 1e-12,
+            "{far:?}"
+        );
     }
 
     #[test]
