@@ -39,6 +39,34 @@ mod tests {
             mean.abs() < 0.03 && (var - 1.0).abs() < 0.05,
             "{mean} {var}"
         );
+        // determinism: the same seed gives the same deviates bit for bit, a copy taken
+        // mid-stream continues the same way, another seed does not
+        let bits = |mut r: Rng, n: usize| -> Vec<u64> {
+            (0..n)
+                .map(|k| match k % 3 {
+                    0 => r.next_u64(),
+                    1 => r.uniform().to_bits(),
+                    _ => r.normal().to_bits(),
+                })
+                .collect()
+        };
+        let a = bits(Rng(42), 3000);
+        assert!(a == bits(Rng(42), 3000), "the same seed gave other deviates");
+        let mut r = Rng(42);
+        for _ in 0..1000 {
+            r.normal();
+        }
+        let copy = r;
+        assert!(bits(r, 100) == bits(copy, 100), "a copy continued otherwise");
+        assert!(a != bits(Rng(43), 3000), "another seed gave the same deviates");
+        // the same values everywhere: the deviates from state 0 follow from SplitMix64's
+        // reference outputs (below) by the documented formulas alone, bit for bit
+        let unit = |x: u64| (x >> 11) as f64 / (1u64 << 53) as f64;
+        let (x0, x1) = (0xe220_a839_7b1d_cdafu64, 0x6e78_9e6a_a1b9_65f4u64);
+        assert_eq!(Rng(0).uniform().to_bits(), unit(x0).to_bits());
+        let u1 = 1.0 - unit(x0);
+        let want = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * unit(x1)).cos();
+        assert_eq!(Rng(0).normal().to_bits(), want.to_bits());
     }
 
     #[test]
