@@ -226,7 +226,8 @@ fn arbitrary_bytes_never_panic() {
     let mut seed: u64 = 0x9E3779B97F4A7C15;
     let base = BALL.as_bytes();
     assert!(BALL.is_ascii());
-    let (mut accepted, mut refused) = (0, 0);
+    let (mut accepted, mut refused, mut cut_refused) = (0, 0, 0);
+    let mut mutants = std::collections::HashSet::new();
     for _ in 0..2000 {
         let mut bytes = base.to_vec();
         for _ in 0..1 + seed % 8 {
@@ -240,17 +241,36 @@ fn arbitrary_bytes_never_panic() {
             bytes[pos] = ALPHABET[((seed >> 32) as usize) % ALPHABET.len()];
         }
         let text = std::str::from_utf8(&bytes).expect("mutants are text");
+        mutants.insert(text.to_string());
         match ModelDescription::from_xml(text) {
-            Ok(_) => accepted += 1,
-            Err(_) => refused += 1,
+            // what the reader accepts, the writer writes and the reader reads back the same
+            Ok(md) => {
+                let again = ModelDescription::from_xml(&md.to_xml().unwrap()).unwrap();
+                assert_eq!(again, md, "an accepted mutant does not round-trip:\n{text}");
+                accepted += 1;
+            }
+            Err(e) => {
+                assert!(!e.to_string().is_empty(), "a refusal without a message");
+                refused += 1;
+            }
         }
         let cut = (seed as usize) % base.len();
-        let _ = ModelDescription::from_xml(&BALL[..BALL.floor_char_boundary(cut)]);
+        let refused_cut =
+            ModelDescription::from_xml(&BALL[..BALL.floor_char_boundary(cut)]).is_err();
+        // a document cut before its closing tag is incomplete: it must be refused
+        if cut < BALL.rfind("</fmiModelDescription>").unwrap() {
+            assert!(refused_cut, "a document cut at {cut} was accepted");
+            cut_refused += 1;
+        }
     }
-    // all 2000 reached the parser, and the mutations were not all harmless or all fatal
-    assert_eq!(accepted + refused, 2000);
+    // the mutants were many different texts, not all harmless nor all fatal
+    assert!(mutants.len() > 1900, "{} distinct mutants", mutants.len());
     assert!(
         refused > 100 && accepted > 10,
         "{accepted} accepted, {refused} refused"
+    );
+    assert!(
+        cut_refused > 1900,
+        "{cut_refused} cuts before the closing tag"
     );
 }
