@@ -99,25 +99,92 @@ pub fn closed_loop(n: usize, motion: bool) -> Vec<Connection> {
 mod tests {
     use super::*;
 
+    use std::collections::HashSet;
+
+    fn ep(block: &str, port: &str) -> Endpoint {
+        Endpoint {
+            block: block.into(),
+            port: port.into(),
+        }
+    }
+
+    /// The inputs the blocks declare (the model crates' port lists), but the leveler's
+    /// set-points (`target_roll`, `target_pitch`: constants from the scenario, not wired);
+    /// without `motion` the plant's drive commands and the levelers' preview stay unwired.
+    fn declared_inputs(n: usize, motion: bool) -> HashSet<Endpoint> {
+        let mut v = HashSet::new();
+        for i in 1..=n {
+            for k in transport_plant::ROBOT_INPUT_NAMES {
+                if motion || k == lev::PISTON_FORCE {
+                    v.insert(ep("plant", &robot_var(i, k)));
+                }
+            }
+            for k in payload_leveler::INPUTS {
+                let set_point = [lev::TARGET_ROLL, lev::TARGET_PITCH].contains(&k);
+                let preview = [lev::PREVIEW_ROLL_RATE, lev::PREVIEW_PITCH_RATE].contains(&k);
+                if !set_point && (motion || !preview) {
+                    v.insert(ep(&leveler_block(i), k));
+                }
+            }
+            if motion {
+                for k in team_motion::INPUTS {
+                    v.insert(ep("motion", &robot_var(i, k)));
+                }
+            }
+        }
+        v
+    }
+
+    /// The outputs the blocks declare.
+    fn declared_outputs(n: usize) -> HashSet<Endpoint> {
+        let mut v: HashSet<Endpoint> = transport_plant::output_names(n)
+            .iter()
+            .map(|k| ep("plant", k))
+            .collect();
+        for i in 1..=n {
+            for k in payload_leveler::REAL_OUTPUTS
+                .iter()
+                .chain(&payload_leveler::BOOLEAN_OUTPUTS)
+            {
+                v.insert(ep(&leveler_block(i), k));
+            }
+            for k in team_motion::OUTPUTS {
+                v.insert(ep("motion", &robot_var(i, k)));
+            }
+        }
+        for (k, _, _) in team_motion::TEAM_OUTPUTS {
+            v.insert(ep("motion", k));
+        }
+        v
+    }
+
     #[test]
     fn every_input_of_the_loop_has_exactly_one_source() {
-        let n = 3;
-        let t = closed_loop(n, true);
-        let mut seen = std::collections::HashSet::new();
-        for conn in &t {
-            assert!(
-                seen.insert(conn.to.clone()),
-                "two sources for {:?}",
-                conn.to
-            );
+        for n in [3, 5] {
+            for motion in [true, false] {
+                let t = closed_loop(n, motion);
+                let mut seen = HashSet::new();
+                for conn in &t {
+                    assert!(
+                        seen.insert(conn.to.clone()),
+                        "two sources for {:?}",
+                        conn.to
+                    );
+                }
+                // the inputs fed are exactly the declared ones: none left out, none invented
+                let want = declared_inputs(n, motion);
+                let missing: Vec<_> = want.difference(&seen).collect();
+                let extra: Vec<_> = seen.difference(&want).collect();
+                assert!(
+                    missing.is_empty() && extra.is_empty(),
+                    "n = {n}, motion = {motion}: unfed {missing:?}, not inputs {extra:?}"
+                );
+                // and every source is an output its block declares
+                let outputs = declared_outputs(n);
+                for conn in &t {
+                    assert!(outputs.contains(&conn.from), "{conn:?}: no such output");
+                }
+            }
         }
-        // 5 per robot into/out of the levelers; for motion 15 from the plant, the start-up
-        // flag, 2 commands and the 2 preview rates into the leveler
-        assert_eq!(t.len(), (5 + 20) * n);
-        assert!(seen.contains(&Endpoint {
-            block: "plant".into(),
-            port: "robot[3].omega".into()
-        }));
-        assert_eq!(closed_loop(n, false).len(), 5 * n);
     }
 }
