@@ -18,20 +18,26 @@ const VALUES: [f64; 8] = [
 ];
 
 mod common;
-use common::{FIELDS, base, set};
+use common::{FIELDS, VARIANT_FIELDS, base, base_with, set};
 
 fn load(t: &toml::Table) -> Result<Scenario, String> {
     let text = toml::to_string(t).unwrap();
     Scenario::from_toml(&text, "fuzz.toml").map_err(|e| e.to_string())
 }
 
-/// The name a message uses for a TOML path (`robots[1][0]` -> `robots[1]`, the fault tables).
+/// The name a message uses for a TOML path: an (x, y) pair or a (from, to) window is named as
+/// a whole (`robots[1][0]` -> `robots[1]`).
 fn message_name(path: &str) -> String {
-    match path {
-        "robots[1][0]" => "robots[1]".into(),
-        "path.waypoints[1][0]" => "path.waypoints[1]".into(),
-        "faults.imu_dropout[0][1]" => "faults.imu_dropout[0]".into(),
-        p => p.to_string(),
+    let pairs = [
+        "robots[",
+        "path.waypoints[",
+        "faults.imu_dropout[",
+        "lookahead.dropout[",
+    ];
+    if pairs.iter().any(|p| path.starts_with(p)) && path.matches('[').count() == 2 {
+        path[..path.rfind('[').unwrap()].to_string()
+    } else {
+        path.to_string()
     }
 }
 
@@ -40,18 +46,36 @@ fn every_bad_number_is_refused_naming_field_value_range_and_line() {
     assert!(base().contains_key("terrain"));
     load(&base()).expect("the base scenario is valid");
     let mut checked = 0;
-    for &(path, lo, hi) in FIELDS {
+    let fields = FIELDS
+        .iter()
+        .map(|&(p, lo, hi)| ("", p, lo, hi))
+        .chain(VARIANT_FIELDS.iter().copied());
+    for (overlay, path, lo, hi) in fields {
+        let table = || {
+            if overlay.is_empty() {
+                base()
+            } else {
+                base_with(overlay)
+            }
+        };
+        load(&table()).unwrap_or_else(|e| panic!("the base for {path} is valid: {e}"));
         for v in VALUES {
-            let mut t = base();
+            let mut t = table();
             set(&mut t, path, toml::Value::Float(v));
             let valid = v >= lo && v <= hi && !(v != 0.0 && v.is_subnormal());
             let r = load(&t);
+            // in the range but refused by a later check of the same field, which names it
+            // (an arc of no angle is no arc)
+            if let (Err(e), "path.legs[1].angle_deg", 0.0) = (&r, path, v) {
+                assert!(e.contains("path.legs[1]: arc angle 0 rad must be non-zero") && e.contains("line "), "{e}");
+                continue;
+            }
             match (&r, valid) {
                 (Ok(_), true) => {}
                 (Err(e), false) => {
                     let name = message_name(path);
                     assert!(
-                        e.contains(&name),
+                        e.contains(&format!("{name}: ")),
                         "{path} = {v}: error does not name the field: {e}"
                     );
                     assert!(
@@ -69,7 +93,107 @@ fn every_bad_number_is_refused_naming_field_value_range_and_line() {
             }
         }
     }
-    assert!(checked > 250, "{checked} refusals");
+    assert!(checked > 500, "{checked} refusals");
+}
+
+/// The field names the checks pass to `check_range` (their local `r`), read from the source:
+/// `r("name", ..`, `r(&format!("name[{k}]"), ..` and `r(&f, ..` / `r(&f("x"), ..` with `f`
+/// the nearest `let f = format!(..)` or `let f = |n| format!(..{n})` before the call. Indices
+/// become `[]`; `prefix` is put before each name (`terrain.` for the terrain's checks).
+fn checked_fields(source: &str, prefix: &str) -> Vec<String> {
+    let template = |s: &str| -> String {
+        let i = s.find("format!(\"").unwrap() + 9;
+        s[i..i + s[i..].find('"').unwrap()].to_string()
+    };
+    let mut names = Vec::new();
+    for (at, _) in source.match_indices("r(") {
+        if source[..at].ends_with(|c: char| c.is_alphanumeric() || c == '_') {
+            continue; // `for(`, `err(`, ...
+        }
+        let arg = source[at + 2..].trim_start();
+        let arg = &arg[..arg.find(',').unwrap()];
+        let name = if let Some(lit) = arg.strip_prefix('"') {
+            lit.trim_end_matches('"').to_string()
+        } else if arg.starts_with("&format!(") {
+            template(arg)
+        } else if let Some(rest) = arg.strip_prefix("&f") {
+            let def = &source[source[..at].rfind("let f = ").unwrap()..at];
+            let t = template(def);
+            match rest.strip_prefix("(\"") {
+                // `|n: &str| format!("planks[{k}].{n}")`: the closure's argument in its place
+                Some(x) => {
+                    let x = x.trim_end_matches(&['"', ')'][..]);
+                    let param = def["let f = |".len()..def.find(':').unwrap()].to_string();
+                    t.replace(&format!("{{{param}}}"), x)
+                }
+                None => t,
+            }
+        } else {
+            panic!("a check_range call this reader does not know: r({arg}, ..)");
+        };
+        names.push(format!("{prefix}{}", normalise(&name)));
+    }
+    names
+}
+
+/// `robots[{i}]`, `robots[1][0]` -> `robots[]`: the field, whatever the index.
+fn normalise(path: &str) -> String {
+    let mut out = String::new();
+    let mut depth = 0;
+    for c in path.chars() {
+        match c {
+            '[' => {
+                depth += 1;
+                if depth == 1 {
+                    out.push_str("[]");
+                }
+            }
+            ']' => depth -= 1,
+            _ if depth == 0 => out.push(c),
+            _ => {}
+        }
+    }
+    out.replace("[][]", "[]")
+}
+
+#[test]
+fn the_bad_number_list_has_every_field_the_checks_range_check() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let read = |p: &str| std::fs::read_to_string(format!("{root}/{p}")).unwrap();
+    let mut checked = checked_fields(&read("plant-ode/src/config.rs"), "");
+    let terrain = read("plant-ode/src/terrain.rs");
+    // the terrain's checks (`Terrain::check`), whose messages get `terrain.` put before them
+    let body = &terrain[terrain.find("pub fn check(").unwrap()..];
+    checked.extend(checked_fields(
+        &body[..body.find("\n    }\n").unwrap()],
+        "terrain.",
+    ));
+    checked.extend(checked_fields(&read("src/scenario/check.rs"), ""));
+    // the reader saw them all: every `check_range(` is one of the three aliases above
+    assert!(checked.len() > 100, "{} calls read", checked.len());
+    for want in [
+        "duration",
+        "terrain.planks[].x",
+        "path.legs[].line",
+        "robots[]",
+    ] {
+        assert!(
+            checked.iter().any(|c| c == want),
+            "{want} not read: {checked:?}"
+        );
+    }
+    let listed: std::collections::HashSet<String> = FIELDS
+        .iter()
+        .map(|f| f.0)
+        .chain(VARIANT_FIELDS.iter().map(|f| f.1))
+        .map(normalise)
+        .collect();
+    let missing: std::collections::BTreeSet<&String> =
+        checked.iter().filter(|c| !listed.contains(*c)).collect();
+    assert!(
+        missing.is_empty(),
+        "range-checked fields not in tests/common FIELDS or VARIANT_FIELDS: {missing:?}"
+    );
 }
 
 #[test]

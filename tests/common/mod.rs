@@ -1,10 +1,44 @@
-//! Shared by the scenario-input tests: the numeric fields with their valid ranges, a base
-//! scenario that has every one of them, and a setter for dotted paths.
+//! Shared by the integration tests: the numeric scenario fields with their valid ranges, a base
+//! scenario that has every one of them (and variants for the fields of other terrain kinds and
+//! of route legs), a setter for dotted paths, strict mode, the `levelsim` binary, run options
+//! and the check that a run's files are complete.
 #![allow(dead_code)]
 
-/// (TOML path, the valid range [lo, hi]); paths index arrays with `[k]`.
+/// (TOML path, the valid range [lo, hi] in [`base`]); paths index arrays with `[k]`. Every
+/// field the scenario checks with `check_range` is here or in [`VARIANT_FIELDS`]
+/// (`input_safety.rs` reads the checks' source to prove it).
 pub const FIELDS: &[(&str, f64, f64)] = &[
     ("duration", 1e-3, 1e9),
+    // a multiple of physics.step (1 ms) besides: no value of the bad-number list is one
+    ("step", 1e-5, 0.1),
+    ("physics.step", 1e-5, 0.01),
+    ("physics.sor", 0.1, 2.0),
+    // at least the mean length (0.125 m) and initial length
+    ("robot.stroke", 0.125, 10.0),
+    ("payload.mass", 1e-3, 1e5),
+    // two cells fit in size_y (5 m) and in the wavelength (3 m)
+    ("terrain.cell", 1e-3, 1.5),
+    ("terrain.size_x", 0.1, 1e5),
+    ("terrain.size_y", 0.1, 1e5),
+    ("terrain.center_y", -1e6, 1e6),
+    ("terrain.flat_center[0]", -1e6, 1e6),
+    ("path.corner_radius", 0.0, 1e3),
+    ("path.transition", 0.0, 100.0),
+    ("path.accel", 1e-4, 10.0),
+    ("path.omega_max", 1e-3, 10.0),
+    ("path.wheel_max", 1e-3, 10.0),
+    ("path.compliance", 0.0, 1.0),
+    ("path.heading_gain", 0.0, 100.0),
+    ("path.goal_tolerance", 1e-3, 10.0),
+    ("path.stall_s", 0.1, 1e6),
+    ("path.waypoints[1][1]", -1e6, 1e6),
+    ("start[1]", -1e6, 1e6),
+    ("robots[1][1]", -1.3, 1.3),
+    ("imu.bias[1]", -1.0, 1.0),
+    ("lookahead.distances[0]", 0.0, 0.15),
+    ("lookahead.dropout[0][0]", 0.0, 2.0),
+    ("lookahead.dropout[0][1]", 1.0, 1e9),
+    ("faults.imu_dropout[0][0]", 0.0, 2.0),
     ("settle", 0.0, 1e6),
     ("settle_tolerance_deg", 1e-6, 90.0),
     ("initial_length", 0.0, 0.25),
@@ -69,7 +103,55 @@ pub const FIELDS: &[(&str, f64, f64)] = &[
     ("faults.imu_dropout[0][1]", 1.0, 1e9),
 ];
 
-/// The heightmap scenario with a stuck and a slow piston and an IMU dropout, as a table.
+/// The tables that replace or extend [`base`]'s for the fields of [`VARIANT_FIELDS`].
+pub const TILTED: &str = "[terrain]\nkind = \"tilted\"\nroll_deg = 1.0\npitch_deg = 1.0\n";
+pub const PLANKS: &str = "[terrain]\nkind = \"planks\"\nplanks = [{ x = 2.6, y = 0.0, z = 0.05, length = 0.4, width = 4.0, pitch_deg = 0.0, roll_deg = 0.0 }]\n";
+pub const PNG: &str = "[terrain]\nkind = \"png\"\npath = \"ground.png\"\nsize_x = 12.0\nsize_y = 5.0\nheight = 0.1\ncenter_x = 0.0\ncenter_y = 0.0\n";
+pub const LEGS: &str = "[path]\nlegs = [{ line = 1.0 }, { arc = 2.5, angle_deg = 90.0 }, { turn_deg = 90.0 }, { turn_to_deg = 0.0 }]\n";
+
+/// The fields [`base`] does not have: (the tables for [`base_with`], TOML path, valid range).
+pub const VARIANT_FIELDS: &[(&str, &str, f64, f64)] = &[
+    (TILTED, "terrain.roll_deg", -80.0, 80.0),
+    (TILTED, "terrain.pitch_deg", -80.0, 80.0),
+    (PLANKS, "terrain.planks[0].x", -1e6, 1e6),
+    (PLANKS, "terrain.planks[0].y", -1e6, 1e6),
+    (PLANKS, "terrain.planks[0].z", -100.0, 100.0),
+    (PLANKS, "terrain.planks[0].length", 0.01, 1e4),
+    (PLANKS, "terrain.planks[0].width", 0.01, 1e4),
+    (PLANKS, "terrain.planks[0].pitch_deg", -80.0, 80.0),
+    (PLANKS, "terrain.planks[0].roll_deg", -80.0, 80.0),
+    (PNG, "terrain.size_x", 0.01, 1e5),
+    (PNG, "terrain.size_y", 0.01, 1e5),
+    (PNG, "terrain.height", 0.0, 1000.0),
+    (PNG, "terrain.center_x", -1e6, 1e6),
+    (PNG, "terrain.center_y", -1e6, 1e6),
+    (LEGS, "path.legs[0].line", 1e-3, 1e5),
+    (LEGS, "path.legs[1].arc", 1e-2, 1e5),
+    (LEGS, "path.legs[1].angle_deg", -3600.0, 3600.0),
+    (LEGS, "path.legs[2].turn_deg", -3600.0, 3600.0),
+    (LEGS, "path.legs[3].turn_to_deg", -360.0, 360.0),
+];
+
+/// [`base`] with the tables of `overlay`: a table with a `kind` (terrain) replaces the base's,
+/// any other extends it.
+pub fn base_with(overlay: &str) -> toml::Table {
+    let mut t = base();
+    let o: toml::Table = toml::from_str(overlay).unwrap();
+    for (k, v) in o {
+        match (t.get_mut(&k), v) {
+            (Some(toml::Value::Table(a)), toml::Value::Table(b)) if !b.contains_key("kind") => {
+                a.extend(b)
+            }
+            (_, v) => {
+                t.insert(k, v);
+            }
+        }
+    }
+    t
+}
+
+/// The heightmap scenario with a stuck and a slow piston, an IMU dropout and a look-ahead
+/// dropout, on a route of 30 cm (a run of it can end at its goal), as a table.
 pub fn base() -> toml::Table {
     let text = levelsim::scenario::BUILTIN
         .iter()
@@ -84,7 +166,7 @@ pub fn base() -> toml::Table {
     t.insert("faults".into(), toml::Value::Table(faults));
     // the arrays the field list indexes, at their defaults
     let extra: toml::Table = toml::from_str(
-        "start = [0.0, 0.0, 0.0]\n[terrain]\nflat_center = [0.0, 0.0]\n[robot]\nchassis = [0.3, 0.2, 0.1]\nplate = [0.16, 0.01]\n[payload]\nsize = [1.6, 2.6, 0.02]\n[imu]\nbias = [0.0, 0.0]\n[lookahead]\ndistances = [0.0, 0.15, 0.3, 0.45]\n",
+        "start = [0.0, 0.0, 0.0]\n[terrain]\nflat_center = [0.0, 0.0]\n[robot]\nchassis = [0.3, 0.2, 0.1]\nplate = [0.16, 0.01]\n[payload]\nsize = [1.6, 2.6, 0.02]\n[imu]\nbias = [0.0, 0.0]\n[lookahead]\ndistances = [0.0, 0.15, 0.3, 0.45]\ndropout = [[1.0, 2.0]]\n[path]\nwaypoints = [[0.0, 0.0], [0.3, 0.0]]\n",
     )
     .unwrap();
     for (k, v) in extra {
@@ -98,32 +180,39 @@ pub fn base() -> toml::Table {
     t
 }
 
-/// Set `path` (dotted, with `[k]` indices) in `t` to `v`, creating tables on the way.
+/// Set `path` (dotted, each part with optional `[k]` indices) in `t` to `v`, creating tables
+/// on the way.
 pub fn set(t: &mut toml::Table, path: &str, v: toml::Value) {
+    fn split(part: &str) -> (&str, Vec<usize>) {
+        let mut it = part.split('[');
+        let key = it.next().unwrap();
+        let idx = it
+            .map(|s| s.trim_end_matches(']').parse().unwrap())
+            .collect();
+        (key, idx)
+    }
+    fn index<'a>(mut slot: &'a mut toml::Value, idx: &[usize]) -> &'a mut toml::Value {
+        for &i in idx {
+            slot = &mut slot.as_array_mut().unwrap()[i];
+        }
+        slot
+    }
     let parts: Vec<&str> = path.split('.').collect();
     let mut cur = t;
     for p in &parts[..parts.len() - 1] {
-        cur = cur
-            .entry(p.to_string())
-            .or_insert_with(|| toml::Value::Table(Default::default()))
-            .as_table_mut()
-            .unwrap();
+        let (key, idx) = split(p);
+        let slot = cur
+            .entry(key.to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()));
+        cur = index(slot, &idx).as_table_mut().unwrap();
     }
-    let last = parts[parts.len() - 1];
-    let mut it = last.split('[');
-    let key = it.next().unwrap();
-    let idx: Vec<usize> = it
-        .map(|s| s.trim_end_matches(']').parse().unwrap())
-        .collect();
+    let (key, idx) = split(parts[parts.len() - 1]);
     if idx.is_empty() {
         cur.insert(key.into(), v);
         return;
     }
-    let mut slot = cur.get_mut(key).unwrap_or_else(|| panic!("no {key}"));
-    for i in idx {
-        slot = &mut slot.as_array_mut().unwrap()[i];
-    }
-    *slot = v;
+    let slot = cur.get_mut(key).unwrap_or_else(|| panic!("no {key}"));
+    *index(slot, &idx) = v;
 }
 
 /// Strict mode: every test must run, a missing tool is a failure and not a skip. Under CI
@@ -143,4 +232,58 @@ pub fn exe() -> std::path::PathBuf {
         .parent()
         .unwrap()
         .join("levelsim")
+}
+
+/// Run options for a test: files into `out`, no progress line, no plots, the library
+/// controllers (the scenario's plant, the defaults of everything else).
+pub fn run_options(out: &std::path::Path) -> levelsim::run::RunOptions {
+    levelsim::run::RunOptions {
+        out: out.to_path_buf(),
+        progress: false,
+        plots: false,
+        output_interval: None,
+        format: Default::default(),
+        mcap: false,
+        replay: false,
+        sim: levelsim::sim::Options {
+            controller: Some(levelsim::scenario::ControllerImpl::Library),
+            ..Default::default()
+        },
+    }
+}
+
+/// [`run_options`] with this controller and plant.
+pub fn run_options_with(
+    out: &std::path::Path,
+    controller: levelsim::scenario::ControllerImpl,
+    plant: levelsim::scenario::PlantImpl,
+) -> levelsim::run::RunOptions {
+    let mut o = run_options(out);
+    o.sim.controller = Some(controller);
+    o.sim.plant = Some(plant);
+    o
+}
+
+/// A run.csv's text is complete: it ends with a newline (no torn last line), every row has
+/// the header's field count and parses as numbers, and the times increase. Returns the number
+/// of rows and the last time [s].
+pub fn complete_csv(text: &str) -> (usize, f64) {
+    assert!(text.ends_with('\n'), "torn last line");
+    let mut lines = text.lines();
+    let n = lines.next().expect("the header").split(',').count();
+    let (mut rows, mut last) = (0, f64::NEG_INFINITY);
+    for l in lines {
+        let f: Vec<f64> = l
+            .split(',')
+            .map(|x| {
+                x.parse()
+                    .unwrap_or_else(|_| panic!("not a number: {x} in {l}"))
+            })
+            .collect();
+        assert_eq!(f.len(), n, "a torn row: {l}");
+        assert!(f[0] > last, "time {} after {last}", f[0]);
+        last = f[0];
+        rows += 1;
+    }
+    (rows, last)
 }
