@@ -3,7 +3,10 @@
 //! (exit 1, "levelsim: error: ..."), or completes (exit 0) with metrics free of NaN; never a
 //! panic, an abort, a signal, an allocation failure or a hang (each case is killed after 60 s
 //! and fails). Expensive but valid knobs (QuickStep iterations, a 10 us physics step) are kept
-//! to cheap values so that a slow-but-valid run is not mistaken for a hang.
+//! to cheap values so that a slow-but-valid run is not mistaken for a hang. A stated share of
+//! the cases must run (a reader that refused every file would fail); files with one field
+//! changed inside its range run long enough to get past start-up, where the tilt metrics must
+//! be numbers; and the base scenario itself runs to its goal with exit 0.
 
 mod common;
 use common::{FIELDS, base, exe, set};
@@ -26,6 +29,10 @@ fn value(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
     ]
 }
 
+/// Long enough for the base scenario's start-up (its slow piston included) and its 30 cm
+/// route.
+const LONG_S: f64 = 20.0;
+
 fn case() -> impl Strategy<Value = (Vec<(usize, f64)>, f64)> {
     let field = (0..FIELDS.len()).prop_flat_map(|k| {
         let (_, lo, hi) = FIELDS[k];
@@ -34,7 +41,25 @@ fn case() -> impl Strategy<Value = (Vec<(usize, f64)>, f64)> {
     (proptest::collection::vec(field, 1..4), 0.02f64..0.25)
 }
 
-fn run_case(fields: &[(usize, f64)], duration: f64) -> Result<(), TestCaseError> {
+/// One field set to a value inside its range, for a run of [`LONG_S`].
+fn valid_case() -> impl Strategy<Value = (usize, f64)> {
+    (0..FIELDS.len()).prop_flat_map(|k| {
+        let (_, lo, hi) = FIELDS[k];
+        (Just(k), (0.0f64..=1.0).prop_map(move |u| lo + u * (hi.min(lo + 1e3) - lo)))
+    })
+}
+
+/// How a case ended: `levelsim` exited 0 or 1 (raw, before a short run's
+/// `route_not_completed` counts as clean), it ran (clean metrics, the run did not stop at the
+/// scenario's checks), and it got past start-up (its metrics have a start-up time).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct End {
+    code: i32,
+    ran: bool,
+    past_startup: bool,
+}
+
+fn run_case(fields: &[(usize, f64)], duration: f64) -> Result<End, TestCaseError> {
     let mut t = base();
     set(&mut t, "duration", toml::Value::Float(duration));
     for &(k, v) in fields {
@@ -86,41 +111,54 @@ fn run_case(fields: &[(usize, f64)], duration: f64) -> Result<(), TestCaseError>
         .unwrap()
         .read_to_string(&mut err)
         .unwrap();
+    prop_assert!(
+        status.code().is_some(),
+        "{:?}: killed by a signal: {}",
+        fields,
+        err
+    );
+    let raw = status.code().unwrap();
     // a run that ends before its route does exits 1 (`route_not_completed`) with complete,
-    // clean metrics: the fuzzed runs are short, so that is their usual clean ending
-    let unfinished = status.code() == Some(1) && err.contains("route_not_completed");
-    let code = if unfinished { Some(0) } else { status.code() };
-    OUTCOMES[code.unwrap_or(3).clamp(0, 3) as usize]
-        .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    prop_assert!(code.is_some(), "{:?}: killed by a signal: {}", fields, err);
-    match code.unwrap() {
+    // clean metrics: the short fuzzed runs end so
+    let unfinished = raw == 1 && err.contains("route_not_completed");
+    let mut end = End {
+        code: raw,
+        ran: false,
+        past_startup: false,
+    };
+    match if unfinished { 0 } else { raw } {
         0 => {
             let m: serde_json::Value = serde_json::from_str(
                 &std::fs::read_to_string(d.path().join("out/metrics.json")).unwrap(),
             )
             .unwrap();
+            end.ran = true;
+            end.past_startup = !m["startup_s"].is_null();
             for (k, v) in m.as_object().unwrap() {
-                let nullable = matches!(
-                    k.as_str(),
-                    "settling_s"
-                        | "startup_s"
-                        | "fault"
-                        | "tilt_rms_deg"
-                        | "tilt_max_deg"
-                        // null until the team has driven / moved / reached the goal
-                        | "time_to_goal_s"
-                        | "mean_speed_ratio"
-                        | "slip_angle_p95_deg"
-                        | "slip_angle_max_deg"
-                        | "coupling_force_p95_n"
-                        | "coupling_force_max_n"
-                        | "formation_error_max_m"
-                );
+                let nullable = match k.as_str() {
+                    "settling_s" | "startup_s" | "fault" => true,
+                    // null only before start-up has ended: after it they are numbers
+                    "tilt_rms_deg" | "tilt_max_deg" => !end.past_startup,
+                    // null until the team has driven / moved / reached the goal
+                    "time_to_goal_s"
+                    | "mean_speed_ratio"
+                    | "slip_angle_p95_deg"
+                    | "slip_angle_max_deg"
+                    | "coupling_force_p95_n"
+                    | "coupling_force_max_n"
+                    | "formation_error_max_m" => true,
+                    _ => false,
+                };
                 prop_assert!(
                     !v.is_null() || nullable,
-                    "{:?}: metrics.json {} is null (NaN)",
+                    "{:?}: metrics.json {} is null (NaN){}",
                     fields,
-                    k
+                    k,
+                    if end.past_startup {
+                        " after start-up"
+                    } else {
+                        ""
+                    }
                 );
             }
         }
@@ -132,24 +170,81 @@ fn run_case(fields: &[(usize, f64)], duration: f64) -> Result<(), TestCaseError>
         ),
         c => prop_assert!(false, "{:?}: exit {}: {}", fields, c, err),
     }
-    Ok(())
+    Ok(end)
 }
 
-/// Exit 0, exit 1, other, signal: counted so that the test can show it ran real runs.
-static OUTCOMES: [std::sync::atomic::AtomicUsize; 4] =
-    [const { std::sync::atomic::AtomicUsize::new(0) }; 4];
+#[test]
+fn random_scenarios_end_in_an_error_a_named_fault_or_clean_metrics() {
+    use std::cell::RefCell;
+    const CASES: u32 = 200;
+    let config = ProptestConfig {
+        cases: CASES,
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    };
+    // this test's own tally (no counter shared with another test of the binary)
+    let ends: RefCell<Vec<End>> = RefCell::new(Vec::new());
+    proptest::test_runner::TestRunner::new(config)
+        .run(&case(), |(fields, duration)| {
+            let end = run_case(&fields, duration)?;
+            ends.borrow_mut().push(end);
+            Ok(())
+        })
+        .unwrap();
+    let ran = ends.borrow().iter().filter(|e| e.ran).count();
+    // one to three fields changed, a third of the values drawn inside the valid range: about
+    // one case in five is a valid file, and a valid file runs. Far fewer means the files
+    // were refused wholesale
+    assert!(
+        ran >= CASES as usize / 10,
+        "{ran} of {CASES} cases ran (the rest refused)"
+    );
+}
 
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, failure_persistence: None, ..ProptestConfig::default() })]
-
-    #[test]
-    fn random_scenarios_end_in_an_error_a_named_fault_or_clean_metrics((fields, duration) in case()) {
-        run_case(&fields, duration)?;
-    }
+/// Files with one field changed to a value inside its range, run for [`LONG_S`]: past
+/// start-up, so the tilt metrics are checked as numbers. A fixed seed: the same 8 files each
+/// time, of which at least 6 must run past start-up (a value inside its own range can still be
+/// refused with another field: a step that is no multiple of the physics step, a grid of too
+/// many cells).
+#[test]
+fn valid_random_scenarios_run_past_startup_with_numbers_for_every_metric() {
+    use proptest::test_runner::{RngAlgorithm, TestRng, TestRunner};
+    use std::cell::RefCell;
+    const CASES: u32 = 8;
+    let config = ProptestConfig {
+        cases: CASES,
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    };
+    let ends: RefCell<Vec<((usize, f64), End)>> = RefCell::new(Vec::new());
+    TestRunner::new_with_rng(config, TestRng::deterministic_rng(RngAlgorithm::ChaCha))
+        .run(&valid_case(), |field| {
+            let end = run_case(&[field], LONG_S)?;
+            ends.borrow_mut().push((field, end));
+            Ok(())
+        })
+        .unwrap();
+    let ends = ends.into_inner();
+    let past = ends.iter().filter(|e| e.1.ran && e.1.past_startup).count();
+    assert!(
+        past >= 6,
+        "{past} of {CASES} valid files ran past start-up: {:?}",
+        ends.iter()
+            .map(|((k, v), e)| (FIELDS[*k].0, *v, e.code, e.past_startup))
+            .collect::<Vec<_>>()
+    );
 }
 
 #[test]
 fn the_fuzzed_base_scenario_itself_runs_clean() {
-    run_case(&[], 0.1).unwrap();
-    assert!(OUTCOMES[0].load(std::sync::atomic::Ordering::Relaxed) >= 1);
+    let end = run_case(&[], LONG_S).unwrap();
+    assert_eq!(
+        end,
+        End {
+            code: 0,
+            ran: true,
+            past_startup: true
+        },
+        "the base scenario, {LONG_S} s: exit 0, clean metrics, past start-up"
+    );
 }
