@@ -201,13 +201,40 @@ fn description_of_the_toy_is_valid() {
     let xml = md.to_xml().unwrap();
     // the written text says what the model declares (a round trip alone cannot see an
     // attribute the writer drops): root, CoSimulation, default experiment, each variable
-    let element = |start: &str| -> String {
+    // the start tag that begins with `start`: up to its first `>` outside a quoted value
+    let start_tag = |start: &str| -> &str {
         let i = xml
             .find(start)
             .unwrap_or_else(|| panic!("no {start} in\n{xml}"));
-        let j = xml[i..]
-            .find("</ScalarVariable>")
-            .unwrap_or_else(|| xml[i..].find("/>").unwrap() + 2);
+        let mut quote = None;
+        let end = xml[i..]
+            .char_indices()
+            .find(|&(_, ch)| match (quote, ch) {
+                (None, '"' | '\'') => {
+                    quote = Some(ch);
+                    false
+                }
+                (Some(q), _) if ch == q => {
+                    quote = None;
+                    false
+                }
+                (None, '>') => true,
+                _ => false,
+            })
+            .unwrap()
+            .0;
+        &xml[i..=i + end]
+    };
+    // the whole element: its start tag, and its content and end tag unless it is empty
+    let element = |start: &str| -> String {
+        let tag = start_tag(start);
+        if tag.ends_with("/>") {
+            return tag.to_string();
+        }
+        let name = tag[1..].split([' ', '>', '\n']).next().unwrap();
+        let i = xml.find(tag).unwrap();
+        let close = format!("</{name}>");
+        let j = xml[i..].find(&close).unwrap() + close.len();
         xml[i..i + j].to_string()
     };
     for want in [
@@ -215,13 +242,13 @@ fn description_of_the_toy_is_valid() {
         r#"modelName="Toy""#,
         r#"variableNamingConvention="structured""#,
     ] {
+        let root = start_tag("<fmiModelDescription");
         assert!(
-            element("<fmiModelDescription").contains(want),
-            "root lacks {want}"
+            root.contains(want),
+            "the root's start tag lacks {want}: {root}"
         );
     }
-    let cs = &xml[xml.find("<CoSimulation").unwrap()..];
-    let cs = &cs[..cs.find('>').unwrap()];
+    let cs = start_tag("<CoSimulation");
     for want in [
         r#"modelIdentifier="Toy""#,
         r#"canGetAndSetFMUstate="true""#,
@@ -236,6 +263,7 @@ fn description_of_the_toy_is_valid() {
         "{de}"
     );
     let u = element(r#"<ScalarVariable name="u""#);
+    assert_eq!(u.matches("<ScalarVariable").count(), 1, "one element: {u}");
     for want in [
         r#"valueReference="0""#,
         r#"causality="input""#,
