@@ -6,7 +6,8 @@ use levelsim::scenario::Scenario;
 /// TransportPlant.fmu's FMU state: saved mid-run (robots driving, pistons pushed), the run
 /// continued, restored and continued again gives the same outputs bit for bit; the same state
 /// serialised and loaded into a second, fresh instance continues the same way; a corrupted
-/// state is refused.
+/// state (a flipped byte anywhere, garbage, a cut or a longer state) is refused, and the
+/// instance that refused it is unchanged.
 #[test]
 fn transport_plant_fmu_state_round_trip_is_bit_identical() {
     use fmi2_import::{Fmu, Instance};
@@ -69,11 +70,57 @@ fn transport_plant_fmu_state_round_trip_is_bit_identical() {
         first,
         "a fresh instance restored from the state"
     );
-    let mut bad = saved.clone();
-    let k = bad.len() / 2;
-    bad[k] ^= 0x01;
-    assert!(
-        b.restore_state(&bad).is_err(),
-        "a corrupted state is refused"
+    // garbage and truncated states are refused and leave the instance as it was: an instance
+    // restored from the good state, offered every bad one, still continues as `first` did
+    let mut c = ready("c");
+    c.restore_state(&saved).unwrap();
+    let mut o0 = vec![0.0; outs.len()];
+    c.get_real(&outs, &mut o0).unwrap();
+    let mut bad: Vec<(String, Vec<u8>)> = Vec::new();
+    for k in [
+        0,
+        1,
+        7,
+        8,
+        saved.len() / 3,
+        saved.len() / 2,
+        saved.len() - 1,
+    ] {
+        let mut b = saved.clone();
+        b[k] ^= 0x01;
+        bad.push((format!("byte {k} flipped"), b));
+    }
+    for n in [0, 1, 8, saved.len() / 2, saved.len() - 1] {
+        bad.push((format!("cut to {n} bytes"), saved[..n].to_vec()));
+    }
+    let mut longer = saved.clone();
+    longer.push(0);
+    bad.push(("one byte more".into(), longer));
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let garbage: Vec<u8> = (0..saved.len())
+        .map(|_| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed as u8
+        })
+        .collect();
+    bad.push(("garbage of the same length".into(), garbage));
+    for (what, b) in &bad {
+        assert!(
+            c.restore_state(b).is_err(),
+            "a state with {what} is refused"
+        );
+        let mut o = vec![0.0; outs.len()];
+        c.get_real(&outs, &mut o).unwrap();
+        assert!(
+            o.iter().zip(&o0).all(|(x, y)| x.to_bits() == y.to_bits()),
+            "refusing a state with {what} changed the outputs"
+        );
+    }
+    assert_eq!(
+        drive(&mut c, 1.5, 100),
+        first,
+        "the instance continues as before after the refusals"
     );
 }
