@@ -120,7 +120,6 @@ fn run_sequence(f: &Arc<Fmu>, ops: &[Op]) -> Result<(), TestCaseError> {
     let mut stroke = 0.25f64;
     for o in ops {
         inst.take_log();
-        let before = s;
         let seen = observe(f, c, n_real);
         inst.take_log();
         // SAFETY: live component; every pointer passed is valid for the count given.
@@ -220,10 +219,28 @@ fn run_sequence(f: &Arc<Fmu>, ops: &[Op]) -> Result<(), TestCaseError> {
                 "{:?} refused without a logged reason",
                 o
             );
-            prop_assert_eq!(s, before);
             let now = observe(f, c, n_real);
             prop_assert!(now == seen, "{:?} was refused but changed the instance", o);
         }
+        // after every call the instance is in the state the model says: fmi2GetReal and
+        // fmi2GetRealStatus, allowed in some states only, answer as they may there
+        let (_, reals, last) = observe(f, c, n_real);
+        prop_assert_eq!(
+            !reals.is_empty(),
+            s != S::Instantiated,
+            "after {:?} (model state {:?}): fmi2GetReal answered {}",
+            o,
+            s,
+            !reals.is_empty()
+        );
+        prop_assert_eq!(
+            last.is_some(),
+            matches!(s, S::Step | S::Terminated),
+            "after {:?} (model state {:?}): fmi2GetRealStatus answered {}",
+            o,
+            s,
+            last.is_some()
+        );
         let _ = t;
     }
     Ok(())
