@@ -2,43 +2,15 @@
 //! a non-zero exit, leaving complete files; injected faults degrade leveling gracefully.
 
 mod common;
-use common::exe;
-use levelsim::run::{RunOptions, run};
-use levelsim::scenario::{ControllerImpl, Scenario};
-use levelsim::sim::Options;
+use common::{complete_csv, exe, run_options as opts};
+use levelsim::run::run;
+use levelsim::scenario::Scenario;
 use std::path::Path;
 
-fn opts(out: &Path) -> RunOptions {
-    RunOptions {
-        out: out.to_path_buf(),
-        progress: false,
-        plots: false,
-        output_interval: None,
-        format: Default::default(),
-        mcap: false,
-        replay: false,
-        sim: Options {
-            controller: Some(ControllerImpl::Library),
-            ..Default::default()
-        },
-    }
-}
-
-/// Every CSV row has the header's field count and parses; times increase.
+/// The run's files are complete: run.csv (`common::complete_csv`) and a metrics.json with the
+/// simulated time. Returns the rows.
 fn assert_complete(dir: &Path) -> usize {
-    let text = std::fs::read_to_string(dir.join("run.csv")).unwrap();
-    assert!(text.ends_with('\n'), "torn last line");
-    let mut lines = text.lines();
-    let n = lines.next().unwrap().split(',').count();
-    let mut last = -1.0;
-    let mut rows = 0;
-    for l in lines {
-        let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
-        assert_eq!(f.len(), n);
-        assert!(f[0] > last);
-        last = f[0];
-        rows += 1;
-    }
+    let (rows, _) = complete_csv(&std::fs::read_to_string(dir.join("run.csv")).unwrap());
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
     assert!(m["sim_s"].as_f64().unwrap() > 0.0);
@@ -266,6 +238,15 @@ fn injected_faults_degrade_leveling_gracefully() {
                     (mean_err - 0.003f64.to_degrees()).abs() < 0.03,
                     "IMU roll bias {mean_err} deg"
                 );
+                // and -0.002 rad = -0.115 deg on pitch: each bias on its own axis
+                let imu = column(&dir, "imu_pitch_deg");
+                let truth = column(&dir, "payload_pitch_deg");
+                let mean_err =
+                    imu.iter().zip(&truth).map(|(a, b)| a.1 - b.1).sum::<f64>() / imu.len() as f64;
+                assert!(
+                    (mean_err - (-0.002f64).to_degrees()).abs() < 0.03,
+                    "IMU pitch bias {mean_err} deg"
+                );
             }
             _ => unreachable!(),
         }
@@ -280,13 +261,19 @@ fn a_payload_the_pistons_cannot_lift_ends_startup_failed() {
     let mut s = Scenario::load("tilt-5-0").unwrap();
     s.plant.payload.mass = 500.0;
     s.duration = 30.0;
-    let bound = s.startup_bound();
+    // the documented bound from the scenario's own values (not `Scenario::startup_bound`, the
+    // code under test): ramp to the mean length at the start-up rate, a full stroke at the
+    // slowest piston's speed (no slow-piston fault here), and 5 s
+    let (c, rb) = (&s.controller, &s.plant.robot);
+    assert!(s.plant.faults.slow_piston.is_none());
+    let bound = c.mean_length / c.startup_rate + rb.stroke / rb.piston_max_speed + 5.0;
     let m = run(s, &opts(&d.path().join("heavy"))).unwrap();
     let f = m.fault.expect("a fault");
     assert!(
         f.starts_with("startup_failed") && f.contains("1640 N") && f.contains("force_max is 200 N"),
         "{f}"
     );
+    assert!(f.contains(&format!("(bound {bound:.1} s")), "{f}");
     assert!(
         (m.sim_s - bound).abs() < 0.01,
         "stopped at {} s, bound {bound} s",
