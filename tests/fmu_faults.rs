@@ -19,19 +19,9 @@ fn faulty_fmu(dir: &Path) {
     std::fs::rename(p, dir.join("PayloadLeveler.fmu")).unwrap();
 }
 
-/// Every CSV row has the header's field count and parses; returns the last time.
+/// run.csv in `dir` is complete (`common::complete_csv`); returns the last time.
 fn complete_csv(dir: &Path) -> f64 {
-    let text = std::fs::read_to_string(dir.join("run.csv")).unwrap();
-    assert!(text.ends_with('\n'), "torn last line");
-    let mut lines = text.lines();
-    let n = lines.next().unwrap().split(',').count();
-    let mut last = 0.0;
-    for l in lines {
-        let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
-        assert_eq!(f.len(), n);
-        last = f[0];
-    }
-    last
+    common::complete_csv(&std::fs::read_to_string(dir.join("run.csv")).unwrap()).1
 }
 
 #[test]

@@ -5,23 +5,13 @@
 mod common;
 use common::exe;
 use levelsim::run::{RunOptions, run};
-use levelsim::scenario::{ControllerImpl, Scenario};
-use levelsim::sim::Options;
+use levelsim::scenario::Scenario;
 use std::process::Command;
 
 fn opts(out: &std::path::Path, interval: Option<f64>) -> RunOptions {
     RunOptions {
-        out: out.to_path_buf(),
-        progress: false,
-        plots: false,
         output_interval: interval,
-        format: Default::default(),
-        mcap: false,
-        replay: false,
-        sim: Options {
-            controller: Some(ControllerImpl::Library),
-            ..Default::default()
-        },
+        ..common::run_options(out)
     }
 }
 
@@ -132,15 +122,8 @@ fn a_full_disk_is_a_clear_error_and_the_rows_so_far_stay_intact() {
         err.contains("No space left on device") && err.contains("complete rows, up to t = "),
         "{err}"
     );
-    let mut lines = csv.lines();
-    let n = lines.next().expect("the header").split(',').count();
-    let mut rows = 0;
-    for l in lines {
-        let f: Vec<f64> = l.split(',').map(|x| x.parse().expect("a number")).collect();
-        assert_eq!(f.len(), n, "a torn row");
-        rows += 1;
-    }
-    assert!(csv.ends_with('\n') && rows > 100, "{rows} rows kept");
+    let (rows, _) = common::complete_csv(&csv);
+    assert!(rows > 100, "{rows} rows kept");
     assert!(
         err.contains(&format!("up to t = {} s", rows as f64 * 0.001)),
         "{err}"

@@ -2,32 +2,16 @@
 //! random seed is per process, and the FMU carries its own copy of plant-ode, so no other world
 //! may step concurrently for the comparison to be bit-exact.
 
+mod common;
 use levelsim::run::{RunOptions, run};
 use levelsim::scenario::{ControllerImpl, PlantImpl, Scenario};
-use levelsim::sim::Options;
 
 /// The tests here compare worlds bit for bit: one at a time (ODE's reordering seed is per
 /// process).
 static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn opts(out: &std::path::Path, plant: PlantImpl) -> RunOptions {
-    RunOptions {
-        out: out.to_path_buf(),
-        progress: false,
-        plots: false,
-        output_interval: None,
-        format: Default::default(),
-        mcap: false,
-        replay: false,
-        sim: Options {
-            fmu_dir: None,
-            plant: Some(plant),
-            controller: Some(ControllerImpl::Fmu),
-            exchange: None,
-            motion: None,
-            step_timeout: None,
-        },
-    }
+    common::run_options_with(out, ControllerImpl::Fmu, plant)
 }
 
 fn numbers(path: &std::path::Path) -> Vec<Vec<f64>> {

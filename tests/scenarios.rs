@@ -1,6 +1,7 @@
 //! Whole runs of the built-in scenarios (release profile; needs the FMU libraries built:
 //! `tests/run` builds the workspace first).
 
+mod common;
 use levelsim::run::{RunOptions, run};
 use levelsim::scenario::{ControllerImpl, Exchange, PlantImpl, Scenario};
 use levelsim::sim::{Options, Simulation};
@@ -14,23 +15,7 @@ fn library() -> Options {
 }
 
 fn opts(out: &std::path::Path, controller: ControllerImpl, plant: PlantImpl) -> RunOptions {
-    RunOptions {
-        out: out.to_path_buf(),
-        progress: false,
-        plots: false,
-        output_interval: None,
-        format: Default::default(),
-        mcap: false,
-        replay: false,
-        sim: Options {
-            fmu_dir: None,
-            plant: Some(plant),
-            controller: Some(controller),
-            exchange: None,
-            motion: None,
-            step_timeout: None,
-        },
-    }
+    common::run_options_with(out, controller, plant)
 }
 
 /// Steady-state lengths on a plane with unit normal n (pistons along the chassis normal, payload
