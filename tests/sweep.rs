@@ -89,8 +89,28 @@ fn ctrl_c_keeps_the_finished_rows() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_secs(2));
+    // Ctrl-C once a run has finished, however busy the machine: a worker has written its
+    // first answer (a worker writes nothing else; sweep.csv is written at the end)
     let pgid = child.id();
+    let answered = || {
+        let kids = std::fs::read_to_string(format!("/proc/{pgid}/task/{pgid}/children"))
+            .unwrap_or_default();
+        kids.split_whitespace().any(|w| {
+            std::fs::read_to_string(format!("/proc/{w}/io")).is_ok_and(|io| {
+                io.lines()
+                    .find_map(|l| l.strip_prefix("wchar: "))
+                    .is_some_and(|n| n.trim() != "0")
+            })
+        })
+    };
+    let t0 = std::time::Instant::now();
+    while !answered() {
+        assert!(
+            t0.elapsed() < std::time::Duration::from_secs(300),
+            "no worker answered within 300 s"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
     let k = Command::new("kill")
         .args(["-s", "INT", "--", &format!("-{pgid}")])
         .status()

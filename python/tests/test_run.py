@@ -143,31 +143,43 @@ def test_simulation_raises_the_fault_from_the_step_that_hit_it():
 
 
 def test_the_gil_is_released_while_stepping():
-    ticks = 0
+    ticks = []
     done = threading.Event()
 
     def count():
-        nonlocal ticks
         while not done.is_set():
-            ticks += 1
+            ticks.append(time.perf_counter())
             time.sleep(0.001)
 
     t = threading.Thread(target=count)
     t.start()
     t0 = time.perf_counter()
     levelsim.run("tilt-5-0", {"duration": 3.0})
-    wall = time.perf_counter() - t0
+    t1 = time.perf_counter()
     done.set()
     t.join()
-    # a thread that needs the GIL kept ticking through the run (about one tick per ms)
-    assert ticks > 0.3 * wall * 1000, (ticks, wall)
+    # a thread that needs the GIL ran while the run was inside the extension: it ticked in
+    # each quarter of the run (with the GIL held through the run it could tick in none; no
+    # rate is asked of it, so a busy machine does not fail this)
+    quarters = {int(4 * (x - t0) / (t1 - t0)) for x in ticks if t0 < x < t1}
+    assert quarters >= {0, 1, 2, 3}, (sorted(quarters), len(ticks), t1 - t0)
 
 
 def test_ctrl_c_stops_a_run(tmp_path):
     script = textwrap.dedent(
         """
-        import sys, time, levelsim
+        import sys, threading, time, levelsim
         print("start", flush=True)
+        main = threading.main_thread().ident
+
+        def stepping():
+            # the main thread is in levelsim.run and has released the GIL (this thread runs)
+            while sys._current_frames()[main].f_code.co_name != "run":
+                time.sleep(0.001)
+            time.sleep(0.1)  # well into the run; the condition above is what is waited for
+            print("stepping", flush=True)
+
+        threading.Thread(target=stepping, daemon=True).start()
         t0 = time.perf_counter()
         try:
             levelsim.run("heightmap")
@@ -179,7 +191,7 @@ def test_ctrl_c_stops_a_run(tmp_path):
     )
     p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
     assert p.stdout.readline().strip() == "start"
-    time.sleep(1.5)
+    assert p.stdout.readline().strip() == "stepping"
     t_sent = time.perf_counter()
     p.send_signal(signal.SIGINT)
     out, _ = p.communicate(timeout=30)

@@ -97,18 +97,31 @@ def test_local_sweep_equals_levelsim_sweep(cli, tmp_path, local):
 
 def start_killer(client, pids, killed, ready=lambda: True) -> threading.Thread:
     """A thread that, once `ready()`, SIGKILLs the process of a worker in the middle of a task
-    (0.3 s into it) and records it in `killed` (address -> pid); gives up after 60 s."""
+    (once the worker has spent 0.2 s of CPU time in it, however busy the machine) and records
+    it in `killed` (address -> pid); gives up after 120 s."""
+    import psutil
+
+    def cpu(pid) -> float:
+        t = psutil.Process(pid).cpu_times()
+        return t.user + t.system
 
     def kill():
-        deadline = time.time() + 60
+        deadline = time.time() + 120
+        start = {}  # worker -> (its task, its CPU time when the task was first seen)
         while time.time() < deadline and not killed:
-            busy = [w for w, tasks in client.processing().items() if tasks]
+            busy = {w: tuple(tasks) for w, tasks in client.processing().items() if tasks}
+            for w in list(start):
+                if busy.get(w) != start[w][0]:
+                    del start[w]  # that task ended: wait for the next one
             if busy and ready():
-                w = sorted(busy)[0]
-                time.sleep(0.3)  # into its run
-                os.kill(pids[w], signal.SIGKILL)
-                killed[w] = pids[w]
-            time.sleep(0.05)
+                for w, tasks in sorted(busy.items()):
+                    if w not in start:
+                        start[w] = (tasks, cpu(pids[w]))
+                    elif cpu(pids[w]) - start[w][1] > 0.2:  # into its run
+                        os.kill(pids[w], signal.SIGKILL)
+                        killed[w] = pids[w]
+                        break
+            time.sleep(0.01)
 
     t = threading.Thread(target=kill)
     t.start()
