@@ -67,7 +67,11 @@ fn every_bad_number_is_refused_naming_field_value_range_and_line() {
             // in the range but refused by a later check of the same field, which names it
             // (an arc of no angle is no arc)
             if let (Err(e), "path.legs[1].angle_deg", 0.0) = (&r, path, v) {
-                assert!(e.contains("path.legs[1]: arc angle 0 rad must be non-zero") && e.contains("line "), "{e}");
+                assert!(
+                    e.contains("path.legs[1]: arc angle 0 rad must be non-zero")
+                        && e.contains("line "),
+                    "{e}"
+                );
                 continue;
             }
             match (&r, valid) {

@@ -45,7 +45,10 @@ fn case() -> impl Strategy<Value = (Vec<(usize, f64)>, f64)> {
 fn valid_case() -> impl Strategy<Value = (usize, f64)> {
     (0..FIELDS.len()).prop_flat_map(|k| {
         let (_, lo, hi) = FIELDS[k];
-        (Just(k), (0.0f64..=1.0).prop_map(move |u| lo + u * (hi.min(lo + 1e3) - lo)))
+        (
+            Just(k),
+            (0.0f64..=1.0).prop_map(move |u| lo + u * (hi.min(lo + 1e3) - lo)),
+        )
     })
 }
 

@@ -51,14 +51,23 @@ mod tests {
                 .collect()
         };
         let a = bits(Rng(42), 3000);
-        assert!(a == bits(Rng(42), 3000), "the same seed gave other deviates");
+        assert!(
+            a == bits(Rng(42), 3000),
+            "the same seed gave other deviates"
+        );
         let mut r = Rng(42);
         for _ in 0..1000 {
             r.normal();
         }
         let copy = r;
-        assert!(bits(r, 100) == bits(copy, 100), "a copy continued otherwise");
-        assert!(a != bits(Rng(43), 3000), "another seed gave the same deviates");
+        assert!(
+            bits(r, 100) == bits(copy, 100),
+            "a copy continued otherwise"
+        );
+        assert!(
+            a != bits(Rng(43), 3000),
+            "another seed gave the same deviates"
+        );
         // the same values everywhere: the deviates from state 0 follow from SplitMix64's
         // reference outputs (below) by the documented formulas alone, bit for bit
         let unit = |x: u64| (x >> 11) as f64 / (1u64 << 53) as f64;
