@@ -78,16 +78,20 @@ fn ctrl_c_stops_cleanly() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    // wait until the run is under way (rows being written), then interrupt
-    for _ in 0..200 {
-        std::thread::sleep(std::time::Duration::from_millis(50));
-        if std::fs::metadata(d.path().join("run.csv"))
+    // wait until the run is under way (rows being written to run.csv's temporary name, see
+    // output::Staged), then interrupt
+    let mut started = false;
+    for _ in 0..400 {
+        std::thread::sleep(std::time::Duration::from_millis(25));
+        if std::fs::metadata(d.path().join(".run.csv.partial"))
             .map(|m| m.len() > 100_000)
             .unwrap_or(false)
         {
+            started = true;
             break;
         }
     }
+    assert!(started, "the run never started writing its rows");
     let pid = child.id().to_string();
     assert!(
         std::process::Command::new("kill")

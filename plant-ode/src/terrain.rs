@@ -485,24 +485,31 @@ impl Terrain {
                 start,
                 ..
             } => {
-                for (name, v) in [("x_range", x_range), ("y_range", y_range)] {
-                    if let Some([a, b]) = v {
-                        r(&format!("{name}[0]"), *a, -1e8, 1e8, "m")?;
-                        r(&format!("{name}[1]"), *b, -1e8, 1e8, "m")?;
-                        if b <= a {
-                            return Err(format!("{name}: [{a}, {b}] must be increasing"));
-                        }
+                if let Some([a, b]) = x_range {
+                    r("x_range[0]", *a, -1e8, 1e8, "m")?;
+                    r("x_range[1]", *b, -1e8, 1e8, "m")?;
+                    if b <= a {
+                        return Err(format!("x_range: [{a}, {b}] must be increasing"));
+                    }
+                }
+                if let Some([a, b]) = y_range {
+                    r("y_range[0]", *a, -1e8, 1e8, "m")?;
+                    r("y_range[1]", *b, -1e8, 1e8, "m")?;
+                    if b <= a {
+                        return Err(format!("y_range: [{a}, {b}] must be increasing"));
                     }
                 }
                 if let Some(p) = pixel_size {
                     r("pixel_size[0]", p[0], 1e-4, 1e5, "m")?;
                     r("pixel_size[1]", p[1], 1e-4, 1e5, "m")?;
                 }
-                for (name, v) in [("origin", origin), ("start", start)] {
-                    if let Some(p) = v {
-                        r(&format!("{name}[0]"), p[0], -1e8, 1e8, "m")?;
-                        r(&format!("{name}[1]"), p[1], -1e8, 1e8, "m")?;
-                    }
+                if let Some(p) = origin {
+                    r("origin[0]", p[0], -1e8, 1e8, "m")?;
+                    r("origin[1]", p[1], -1e8, 1e8, "m")?;
+                }
+                if let Some(p) = start {
+                    r("start[0]", p[0], -1e8, 1e8, "m")?;
+                    r("start[1]", p[1], -1e8, 1e8, "m")?;
                 }
                 r("vertical_scale", *vertical_scale, 0.0, 1e3, "")
             }

@@ -91,7 +91,7 @@ impl Scenario {
         check_name(&self.name).map_err(|e| format!("name: {e}"))?;
         let r = plant_ode::check_range;
         r("duration", self.duration, 1e-3, 1e9, "s")?;
-        r("step", self.step, 1e-5, 0.1, "s")?;
+        r("step", self.step, STEP_RANGE.0, STEP_RANGE.1, "s")?;
         // the plant's checks ran first: physics.step is in range here
         let ph = self.plant.physics.step;
         let n = (self.step / ph).round();
@@ -217,3 +217,6 @@ impl Scenario {
         Ok(())
     }
 }
+
+/// The communication step's valid range [s].
+pub(super) const STEP_RANGE: (f64, f64) = (1e-5, 0.1);

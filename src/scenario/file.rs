@@ -257,9 +257,14 @@ impl PhysicsGiven {
         if !self.sor {
             ph.sor = sor;
         }
+        // (only a valid communication step is raised: a bad one is left for the range check)
         let h = ph.step;
         let k = (s.step / h).round().max(1.0);
-        if (!self.comm_step || !self.step) && (k * h - s.step).abs() > 1e-9 * s.step.max(1.0) {
+        if (!self.comm_step || !self.step)
+            && s.step >= super::check::STEP_RANGE.0
+            && s.step <= super::check::STEP_RANGE.1
+            && (k * h - s.step).abs() > 1e-9 * s.step.max(1.0)
+        {
             s.step = k * h;
         }
         s

@@ -54,6 +54,8 @@ pub const FIELDS: &[(&str, f64, f64)] = &[
     ("robot.wheel_torque", 0.0, 1e5),
     ("robot.wheel_mu", 0.0, 100.0),
     ("robot.track_factor", 0.1, 10.0),
+    ("robot.wheel_slip_longitudinal", 0.0, 10.0),
+    ("robot.wheel_slip_lateral", 0.0, 10.0),
     ("robot.rod_mass", 0.001, 1e3),
     ("robot.piston_max_speed", 1e-6, 10.0),
     ("robot.plate[0]", 0.005, 10.0),
@@ -107,6 +109,8 @@ pub const FIELDS: &[(&str, f64, f64)] = &[
 pub const TILTED: &str = "[terrain]\nkind = \"tilted\"\nroll_deg = 1.0\npitch_deg = 1.0\n";
 pub const PLANKS: &str = "[terrain]\nkind = \"planks\"\nplanks = [{ x = 2.6, y = 0.0, z = 0.05, length = 0.4, width = 4.0, pitch_deg = 0.0, roll_deg = 0.0 }]\n";
 pub const PNG: &str = "[terrain]\nkind = \"png\"\npath = \"ground.png\"\nsize_x = 12.0\nsize_y = 5.0\nheight = 0.1\ncenter_x = 0.0\ncenter_y = 0.0\n";
+pub const GEOTIFF: &str = "[terrain]\nkind = \"geotiff\"\npath = \"ground.tif\"\nx_range = [-10.0, 10.0]\ny_range = [-10.0, 10.0]\npixel_size = [0.5, 0.5]\norigin = [0.0, 0.0]\nstart = [0.0, 0.0]\nvertical_scale = 1.0\n";
+pub const FRACTAL: &str = "[terrain]\nkind = \"fractal\"\nsize_x = 12.0\nsize_y = 5.0\ncell = 0.05\nrms = 0.02\ncorrelation_length = 1.0\nhurst = 0.8\n";
 pub const LEGS: &str = "[path]\nlegs = [{ line = 1.0 }, { arc = 2.5, angle_deg = 90.0 }, { turn_deg = 90.0 }, { turn_to_deg = 0.0 }]\n";
 
 /// The fields [`base`] does not have: (the tables for [`base_with`], TOML path, valid range).
@@ -125,6 +129,20 @@ pub const VARIANT_FIELDS: &[(&str, &str, f64, f64)] = &[
     (PNG, "terrain.height", 0.0, 1000.0),
     (PNG, "terrain.center_x", -1e6, 1e6),
     (PNG, "terrain.center_y", -1e6, 1e6),
+    (GEOTIFF, "terrain.x_range[0]", -1e8, 1e8),
+    (GEOTIFF, "terrain.x_range[1]", -1e8, 1e8),
+    (GEOTIFF, "terrain.y_range[0]", -1e8, 1e8),
+    (GEOTIFF, "terrain.y_range[1]", -1e8, 1e8),
+    (GEOTIFF, "terrain.pixel_size[0]", 1e-4, 1e5),
+    (GEOTIFF, "terrain.pixel_size[1]", 1e-4, 1e5),
+    (GEOTIFF, "terrain.origin[0]", -1e8, 1e8),
+    (GEOTIFF, "terrain.origin[1]", -1e8, 1e8),
+    (GEOTIFF, "terrain.start[0]", -1e8, 1e8),
+    (GEOTIFF, "terrain.start[1]", -1e8, 1e8),
+    (GEOTIFF, "terrain.vertical_scale", 0.0, 1e3),
+    (FRACTAL, "terrain.rms", 0.0, 100.0),
+    (FRACTAL, "terrain.correlation_length", 0.1, 1e5),
+    (FRACTAL, "terrain.hurst", 0.0, 1.0),
     (LEGS, "path.legs[0].line", 1e-3, 1e5),
     (LEGS, "path.legs[1].arc", 1e-2, 1e5),
     (LEGS, "path.legs[1].angle_deg", -3600.0, 3600.0),
