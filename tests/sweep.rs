@@ -92,8 +92,16 @@ fn ctrl_c_keeps_the_finished_rows() {
     // Ctrl-C once a run has finished, however busy the machine: a worker has written its
     // first answer (a worker writes nothing else; sweep.csv is written at the end)
     let pgid = child.id();
+    // (the workers are children of the threads that started them: every task's list)
     let answered = || {
-        let kids = std::fs::read_to_string(format!("/proc/{pgid}/task/{pgid}/children"))
+        let kids: String = std::fs::read_dir(format!("/proc/{pgid}/task"))
+            .map(|tasks| {
+                tasks
+                    .flatten()
+                    .map(|t| std::fs::read_to_string(t.path().join("children")).unwrap_or_default())
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            })
             .unwrap_or_default();
         kids.split_whitespace().any(|w| {
             std::fs::read_to_string(format!("/proc/{w}/io")).is_ok_and(|io| {
