@@ -96,7 +96,8 @@ def test_a_fault_is_reported_and_raised_on_request(cli, tmp_path):
 def test_simulation_steps_like_run():
     r = levelsim.run("tilt-5-0", {"duration": 2.0})
     sim = levelsim.Simulation("tilt-5-0", {"duration": 2.0})
-    assert sim.time == 0.0 and sim.step_size == 0.001
+    # the default preset's 2 ms (tilt-5-0 asks for 1 ms, raised to the physics step)
+    assert sim.time == 0.0 and sim.step_size == 0.002
     for _ in range(10):
         sim.step()
     row = sim.row()
@@ -130,9 +131,9 @@ def test_set_target_tilts_the_payload_where_it_is_asked():
 
 
 def test_simulation_raises_the_fault_from_the_step_that_hit_it():
-    # a load the pistons cannot lift: `run` ends it `startup_failed` (a check of the run), the
-    # bare step API goes on until the plant itself reports it
-    sim = levelsim.Simulation("tilt-5-0", {"payload.mass": 500.0, "duration": 30.0})
+    # plates too slippery for the 5 deg tilt: the plant itself reports the payload sliding
+    # (a load the pistons cannot lift is a check of `run`, startup_failed, not a plant fault)
+    sim = levelsim.Simulation("tilt-5-0", {"payload.mu": 0.05, "duration": 30.0})
     with pytest.raises(levelsim.FaultError, match="payload_sliding") as e:
         sim.run_until(30.0)
     t = sim.time

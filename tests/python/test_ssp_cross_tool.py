@@ -9,7 +9,7 @@ import pytest
 from conftest import ROOT, levelsim_exe
 from ssp_util import fmpy_parameter_set, ssp_and_jacobi_run
 
-DURATION, STEP = 10.0, 0.001
+DURATION, STEP = 10.0, 0.002  # the default preset's step
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ from fmpy.validation import validate_fmu
 
 from conftest import levelsim_exe
 
-FORCE, DURATION, STEP = 25.0, 1.5, 0.001
+FORCE, DURATION, STEP = 25.0, 1.5, 0.002  # the default preset's physics step
 
 
 def test_fmpy_validate(plant_fmu):
@@ -44,7 +44,7 @@ def test_simulate_fmu_standalone_equals_the_native_plant(plant_fmu, tmp_path):
 LOADER = textwrap.dedent('''
     import sys
     from fmpy import simulate_fmu
-    r = simulate_fmu(sys.argv[1], stop_time=0.05, step_size=0.001,
+    r = simulate_fmu(sys.argv[1], stop_time=0.05, step_size=0.002,
                      start_values={"robot[1].piston_force": 25.0}, output=["robot[1].piston_length"])
     print("LOADED", r["robot[1].piston_length"][-1])
 ''')
