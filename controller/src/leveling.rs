@@ -32,6 +32,44 @@
 //!
 //! Limits: targets are clamped to `[0, stroke]`. A clamped target sets `saturated`; because the
 //! stored target is the clamped one, nothing winds up.
+//!
+//! # Load sharing (more than three robots)
+//!
+//! With `n > 3` supports under a rigid payload the loads are statically indeterminate
+//! ([`crate::sharing`]): the plane law fixes the payload's plane (height and two tilts, three
+//! of the `n` piston lengths' degrees of freedom), and the other `n - 3` length combinations,
+//! which a rigid payload cannot follow, decide who carries what. Held at their length
+//! targets, the pistons leave that to millimetre errors: a leg unloads and the payload rocks
+//! between support triangles. The load term closes those `n - 3` directions on force
+//! (hybrid position/force control, an admittance law): with `load_gain = k` > 0, every step
+//! `dt` of the leveling phase moves an offset `o` of this robot's target by
+//!
+//! `do/dt = k (load_share - piston_load)`, `|o| <= load_offset_max`,
+//!
+//! and the piston tracks `clamp(L_plane + o, 0, stroke)` (`L_plane` the plane law's target
+//! above). Why the two laws do not fight: write the loads' static equilibrium as `A F = b`
+//! with `A = [1; x; y]` ([`crate::sharing`]). The shares satisfy the same equations, so at rest
+//! the load errors `e = share - F` obey `A e = 0`: the load term moves the pistons only in the
+//! null space of `A`, the directions that change no height and no tilt of a rigid payload (to
+//! first order), only the loads. The plane law's corrections `(x_i - x_c, y_i - y_c)` lie in
+//! the row space of `A`: a rigid motion of the payload's plane, which (statically) changes no
+//! load. The two are orthogonal: position control in the 3 directions the payload's pose
+//! lives in, force control in the `n - 3` it does not. With three robots the null space is
+//! empty: the lever rule gives the loads whatever the lengths, so the term has nothing to do
+//! (and is off by default; off, the leveler is the one above bit for bit).
+//!
+//! Dynamics of the term: over the internal directions the piston length is pinned by the
+//! payload, so the PID's force is `kp (T - L) + I`, with `dI/dt = ki (T - L)`. With
+//! `dT/dt = k (share - F)` the error `T - L` obeys `s^2 + k kp s + k ki = 0`: stable for every
+//! `k > 0`, natural frequency `sqrt(k ki)`, damping `kp sqrt(k) / (2 sqrt(ki))`. The
+//! equilibrium is `T = L` and `F = share`: the piston carries its share and no length error
+//! is left. Under way the ground's height under each robot has internal components too (the
+//! terrain is not one plane); the term follows them at that bandwidth, which is what the
+//! position law alone cannot do. Anti-windup: the offset stops integrating in the direction
+//! that pushes the target past a stroke limit, and is bounded by `load_offset_max`.
+//! Start-up is unchanged (the offset starts at 0 when leveling starts). Dynamic loads (the
+//! payload's vertical acceleration) add a common error `W - sum F` to every robot: it moves
+//! the mean height by `k` times the payload's momentum change, small and bounded.
 
 /// How the correction is applied.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -94,6 +132,14 @@ pub struct LevelerConfig {
     pub max_error: f64,
     /// Gain on the preview feed-forward [1]: 1 applies it as derived, 0 turns it off.
     pub preview_gain: f64,
+    /// This robot's static share of the payload's weight [N] ([`crate::sharing`]): the load
+    /// term drives `piston_load` to it.
+    pub load_share: f64,
+    /// Admittance gain of the load term [m/(N s)]: the target's offset moves at
+    /// `load_gain * (load_share - piston_load)`; 0 turns the term off.
+    pub load_gain: f64,
+    /// Largest offset the load term may give the target [m].
+    pub load_offset_max: f64,
 }
 
 impl Default for LevelerConfig {
@@ -112,6 +158,9 @@ impl Default for LevelerConfig {
             startup_tolerance: 0.002,
             max_error: 0.0,
             preview_gain: 1.0,
+            load_share: 0.0,
+            load_gain: 0.0,
+            load_offset_max: 0.05,
         }
     }
 }
@@ -131,8 +180,10 @@ pub enum Phase {
 /// One robot's leveling state. Plain data: copy it to save it.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Leveler {
-    /// Current piston length target [m].
+    /// The plane law's piston length target [m] (the load term's offset not included).
     pub target: f64,
+    /// The load term's offset of the target [m] (0 with the term off).
+    pub offset: f64,
     /// Phase.
     pub phase: Phase,
     /// True if the last target had to be clamped to the stroke.
@@ -162,6 +213,8 @@ pub struct LevelerInput {
     pub preview_roll_rate: f64,
     /// Preview: the pitch rate the ground ahead is about to cause [rad/s].
     pub preview_pitch_rate: f64,
+    /// Measured load of the payload on this robot's piston [N] (the load term's input).
+    pub piston_load: f64,
 }
 
 impl LevelerConfig {
@@ -196,8 +249,28 @@ impl Leveler {
     }
 
     /// Advance the leveler over `[t, t + dt]` with inputs sampled at `t`; returns the target [m]
-    /// to track during that interval.
+    /// to track during that interval: the plane law's target plus the load term's offset,
+    /// clamped to the stroke.
     pub fn step(&mut self, cfg: &LevelerConfig, t: f64, dt: f64, input: &LevelerInput) -> f64 {
+        let plane = self.step_plane(cfg, t, dt, input);
+        if cfg.load_gain == 0.0 || self.phase != Phase::Leveling {
+            return plane;
+        }
+        let rate = cfg.load_gain * (cfg.load_share - input.piston_load);
+        let next = (self.offset + rate * dt).clamp(-cfg.load_offset_max, cfg.load_offset_max);
+        // anti-windup: no integrating further past a stroke limit
+        let out = plane + next;
+        if !((out > cfg.stroke && next > self.offset) || (out < 0.0 && next < self.offset)) {
+            self.offset = next;
+        }
+        let out = plane + self.offset;
+        let clamped = out.clamp(0.0, cfg.stroke);
+        self.saturated |= clamped != out;
+        clamped
+    }
+
+    /// The plane law alone (and start-up): the target without the load term's offset.
+    fn step_plane(&mut self, cfg: &LevelerConfig, t: f64, dt: f64, input: &LevelerInput) -> f64 {
         // Tolerance on sample times, so that t = k * period hits its sample despite rounding.
         let eps = 1e-9 * cfg.update_period.max(1e-9);
         match self.phase {
@@ -538,6 +611,67 @@ mod tests {
         let mut l = leveling(&off);
         l.step(&off, 0.02, 0.02, &inp);
         assert_eq!(l.target, 0.125);
+    }
+
+    #[test]
+    fn load_term_drives_the_load_to_its_share_without_winding_up() {
+        // a piston pinned by the payload: its load grows 5 N per mm of target above 0.125 m
+        let cfg = LevelerConfig {
+            robot_x: 0.5,
+            load_share: 20.0,
+            load_gain: 2e-3,
+            ..Default::default()
+        };
+        let mut l = leveling(&cfg);
+        let load = |target: f64| 10.0 + 5000.0 * (target - 0.125);
+        let (mut t, dt) = (0.02, 0.001);
+        let mut out = l.target;
+        for _ in 0..5000 {
+            let inp = LevelerInput {
+                piston_length: 0.125,
+                piston_load: load(out),
+                ..Default::default()
+            };
+            out = l.step(&cfg, t, dt, &inp);
+            t += dt;
+        }
+        assert!((load(out) - 20.0).abs() < 1e-6, "load {}", load(out));
+        assert!((l.offset - 0.002).abs() < 1e-9, "offset {}", l.offset);
+        // the plane law's own target is untouched (no tilt)
+        assert_eq!(l.target, 0.125);
+        // a share the piston cannot reach: the offset stops at the stroke, not beyond
+        let cfg = LevelerConfig {
+            load_share: 1e6,
+            load_offset_max: 1.0,
+            ..cfg
+        };
+        let mut l = leveling(&cfg);
+        for _ in 0..5000 {
+            let inp = LevelerInput {
+                piston_length: 0.125,
+                piston_load: 0.0,
+                ..Default::default()
+            };
+            out = l.step(&cfg, t, dt, &inp);
+            t += dt;
+        }
+        assert_eq!(out, cfg.stroke);
+        assert!(l.offset <= cfg.stroke - 0.125 + 1e-12, "{}", l.offset);
+        // and the first step of a reversed error leaves the limit
+        let inp = LevelerInput {
+            piston_length: 0.125,
+            piston_load: 2e6,
+            ..Default::default()
+        };
+        assert!(l.step(&cfg, t, dt, &inp) < cfg.stroke);
+        // gain 0: the plane law alone, the offset never moves
+        let off = LevelerConfig {
+            load_gain: 0.0,
+            ..cfg
+        };
+        let mut l = leveling(&off);
+        assert_eq!(l.step(&off, 0.02, dt, &inp), 0.125);
+        assert_eq!(l.offset, 0.0);
     }
 
     #[test]

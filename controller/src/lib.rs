@@ -29,6 +29,7 @@ pub mod path;
 pub mod pid;
 pub mod preview;
 pub mod route;
+pub mod sharing;
 pub mod team;
 
 pub use envelope::Envelope;
@@ -39,4 +40,5 @@ pub use path::{Leg, Route, RouteSpec};
 pub use pid::Pid;
 pub use preview::{GovernorConfig, Limit, PlaneFit, Preview};
 pub use route::{LeaderFollower, PurePursuit};
+pub use sharing::{ShareError, shares};
 pub use team::{Team, TeamConfig, TeamStatus};
