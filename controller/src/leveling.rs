@@ -257,12 +257,14 @@ impl Leveler {
             return plane;
         }
         let rate = cfg.load_gain * (cfg.load_share - input.piston_load);
-        let next = (self.offset + rate * dt).clamp(-cfg.load_offset_max, cfg.load_offset_max);
-        // anti-windup: no integrating further past a stroke limit
-        let out = plane + next;
-        if !((out > cfg.stroke && next > self.offset) || (out < 0.0 && next < self.offset)) {
-            self.offset = next;
+        let mut next = (self.offset + rate * dt).clamp(-cfg.load_offset_max, cfg.load_offset_max);
+        // anti-windup: the offset does not carry the target further past a stroke limit
+        if next > self.offset {
+            next = next.min((cfg.stroke - plane).max(self.offset));
+        } else {
+            next = next.max((-plane).min(self.offset));
         }
+        self.offset = next;
         let out = plane + self.offset;
         let clamped = out.clamp(0.0, cfg.stroke);
         self.saturated |= clamped != out;
@@ -655,7 +657,7 @@ mod tests {
             out = l.step(&cfg, t, dt, &inp);
             t += dt;
         }
-        assert_eq!(out, cfg.stroke);
+        assert!((out - cfg.stroke).abs() < 1e-12, "{out}");
         assert!(l.offset <= cfg.stroke - 0.125 + 1e-12, "{}", l.offset);
         // and the first step of a reversed error leaves the limit
         let inp = LevelerInput {

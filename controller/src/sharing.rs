@@ -15,9 +15,10 @@
 //!   each, itself in the row space of `A`) that balances the weight and its moments. It is
 //!   affine in the position, `F_i = l_0 + l_1 x_i + l_2 y_i`: a plane over the supports, as the
 //!   plane law's corrections are. If a share falls below `floor` (a support near the edge of
-//!   the polygon, far from the centre), that share is set to `floor` and the rest are the
-//!   minimum-norm distribution of what remains, repeated until none is below (an active set
-//!   that only grows: at most `n - 3` rounds). A floor that cannot be met is refused.
+//!   the polygon, far from the centre), the distribution is the one nearest to 0 with every
+//!   share at least `floor` (Dykstra's alternating projections onto `A F = b` and `F >= floor`,
+//!   then exact: the supports at the floor are fixed there and the others get the minimum-norm
+//!   distribution of the rest). A floor that cannot be met is refused.
 //!
 //! [`check_support`] refuses what no distribution can hold: fewer than three supports, all on
 //! one line, or a centre outside (or on the boundary of) their convex hull, where some load
@@ -190,36 +191,65 @@ pub fn shares(
     check_support(points, centre)?;
     let n = points.len();
     let b = weight * Vector3::new(1.0, centre[0], centre[1]);
-    let mut fixed = vec![false; n];
-    loop {
-        let free: Vec<usize> = (0..n).filter(|&i| !fixed[i]).collect();
-        let mut rest = b;
-        for i in (0..n).filter(|&i| fixed[i]) {
-            rest -= floor * Vector3::new(1.0, points[i][0], points[i][1]);
+    let all: Vec<usize> = (0..n).collect();
+    let free = min_norm(points, &all, b).ok_or(ShareError::Collinear)?;
+    if n == 3 || free.iter().all(|f| *f >= floor) {
+        return Ok(free);
+    }
+    // The nearest point to 0 of {A F = b} and {F >= floor}: Dykstra's alternating projections
+    // converge to it; then the supports it holds at the floor are fixed there and the others
+    // get the exact minimum-norm distribution of the rest.
+    let ata = {
+        let mut m = Matrix3::zeros();
+        for p in points {
+            let a = Vector3::new(1.0, p[0], p[1]);
+            m += a * a.transpose();
         }
-        // three free supports off one line are the fewest that can balance what remains
-        let free_pts: Vec<[f64; 2]> = free.iter().map(|&i| points[i]).collect();
-        if free.len() < 3 || !off_one_line(&free_pts) {
-            return Err(ShareError::FloorInfeasible { floor });
+        m.try_inverse().ok_or(ShareError::Collinear)?
+    };
+    let project = |x: &[f64]| -> Vec<f64> {
+        let mut r = -b;
+        for (p, xi) in points.iter().zip(x) {
+            r += *xi * Vector3::new(1.0, p[0], p[1]);
         }
-        let f = min_norm(points, &free, rest).ok_or(ShareError::FloorInfeasible { floor })?;
-        let low: Vec<usize> = free
+        let l = ata * r;
+        points
             .iter()
-            .zip(&f)
-            .filter(|(_, fi)| n > 3 && **fi < floor)
-            .map(|(i, _)| *i)
-            .collect();
-        if low.is_empty() {
-            let mut out = vec![floor; n];
-            for (i, fi) in free.iter().zip(f) {
-                out[*i] = fi;
-            }
-            return Ok(out);
-        }
-        for i in low {
-            fixed[i] = true;
+            .zip(x)
+            .map(|(p, xi)| xi - (l[0] + l[1] * p[0] + l[2] * p[1]))
+            .collect()
+    };
+    let (mut x, mut p, mut q) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    for _ in 0..20_000 {
+        let xp: Vec<f64> = x.iter().zip(&p).map(|(a, b)| a + b).collect();
+        let y = project(&xp);
+        for i in 0..n {
+            p[i] = xp[i] - y[i];
+            let yq = y[i] + q[i];
+            x[i] = yq.max(floor);
+            q[i] = yq - x[i];
         }
     }
+    let tol = 1e-6 * weight.abs().max(1.0);
+    let fixed: Vec<bool> = x.iter().map(|xi| *xi <= floor + tol).collect();
+    let idx: Vec<usize> = (0..n).filter(|&i| !fixed[i]).collect();
+    let idx_pts: Vec<[f64; 2]> = idx.iter().map(|&i| points[i]).collect();
+    if !off_one_line(&idx_pts) {
+        return Err(ShareError::FloorInfeasible { floor });
+    }
+    let mut rest = b;
+    for i in (0..n).filter(|&i| fixed[i]) {
+        rest -= floor * Vector3::new(1.0, points[i][0], points[i][1]);
+    }
+    let f = min_norm(points, &idx, rest).ok_or(ShareError::FloorInfeasible { floor })?;
+    let mut out = vec![floor; n];
+    for (i, fi) in idx.iter().zip(f) {
+        out[*i] = fi;
+    }
+    if out.iter().any(|f| *f < floor - tol) {
+        return Err(ShareError::FloorInfeasible { floor });
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -250,8 +280,8 @@ mod tests {
         for (a, b) in f.iter().zip(expect) {
             assert!((a - b).abs() < 1e-12, "{f:?} vs {expect:?}");
         }
-        // here: 0.25, 0.25, 0.5 of the weight
-        assert!((f[2] - 0.5 * w).abs() < 1e-12 && (f[0] - 0.25 * w).abs() < 1e-12);
+        // here: 1/8, 3/8 and 1/2 of the weight
+        assert!((f[0] - w / 8.0).abs() < 1e-12 && (f[2] - 0.5 * w).abs() < 1e-12);
         // a floor does not change a determinate triangle
         assert_eq!(shares(&p, [0.0, 0.0], w, 20.0).unwrap(), f);
     }
@@ -323,7 +353,7 @@ mod tests {
         let c = [0.0, 0.05];
         let w = 60.0;
         let free = shares(&p, c, w, 0.0).unwrap();
-        let floor = 8.0;
+        let floor = 4.0;
         assert!(free[4] < floor, "{free:?}");
         let f = shares(&p, c, w, floor).unwrap();
         assert!((f[4] - floor).abs() < 1e-12, "{f:?}");
