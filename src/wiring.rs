@@ -46,7 +46,7 @@ pub fn leveler_block(i: usize) -> String {
 }
 
 /// The closed loop of `n` robots: per robot i, the IMU's held roll and pitch and the piston's
-/// length and velocity into its leveler, its force into the plant; with `motion`, the chassis
+/// length, velocity and load into its leveler, its force into the plant; with `motion`, the chassis
 /// poses, look-ahead and start-up flags into the motion block, its speed commands into the
 /// plant and its preview (tilt rates the ground ahead will cause) into every leveler.
 pub fn closed_loop(n: usize, motion: bool) -> Vec<Connection> {
@@ -56,7 +56,7 @@ pub fn closed_loop(n: usize, motion: bool) -> Vec<Connection> {
         for k in [lev::PAYLOAD_ROLL, lev::PAYLOAD_PITCH] {
             v.push(c("plant", k, &r, k));
         }
-        for k in [lev::PISTON_LENGTH, lev::PISTON_VELOCITY] {
+        for k in [lev::PISTON_LENGTH, lev::PISTON_VELOCITY, lev::PISTON_LOAD] {
             v.push(c("plant", &robot_var(i, k), &r, k));
         }
         v.push(c(
@@ -111,13 +111,17 @@ mod tests {
                 conn.to
             );
         }
-        // 5 per robot into/out of the levelers; for motion 15 from the plant, the start-up
+        // 6 per robot into/out of the levelers; for motion 15 from the plant, the start-up
         // flag, 2 commands and the 2 preview rates into the leveler
-        assert_eq!(t.len(), (5 + 20) * n);
+        assert_eq!(t.len(), (6 + 20) * n);
         assert!(seen.contains(&Endpoint {
             block: "plant".into(),
             port: "robot[3].omega".into()
         }));
-        assert_eq!(closed_loop(n, false).len(), 5 * n);
+        assert_eq!(closed_loop(n, false).len(), 6 * n);
+        assert!(seen.contains(&Endpoint {
+            block: "robot2".into(),
+            port: "piston_load".into()
+        }));
     }
 }

@@ -54,6 +54,10 @@ pub struct RobotSensors {
     pub lookahead: [f64; LOOKAHEAD_POINTS],
     /// The last look-ahead sample was good (false: no sensor, a dropout, or a ray missed).
     pub lookahead_ok: bool,
+    /// The payload's load on this robot's piston [N], along the piston's axis (the chassis'
+    /// z): the ball joint's force on the plate over the last physics step, less the plate's
+    /// own weight. Positive pushes the piston in; 0 when the payload has lifted off the plate.
+    pub piston_load: f64,
 }
 
 /// What stopped a run.
@@ -718,6 +722,11 @@ impl Plant {
             plate_slide: self.plate_slide(i),
             lookahead: rb.lookahead.0,
             lookahead_ok: rb.lookahead.1,
+            piston_load: {
+                let up = r * Vector3::z();
+                let plate = self.cfg.robot.plate_mass * self.cfg.physics.gravity;
+                f.dot(&up) - plate * up.z
+            },
         }
     }
 

@@ -124,6 +124,7 @@ impl PlantOutputs {
                 plate_slide: b[robot_out::PLATE_SLIDE],
                 lookahead: std::array::from_fn(|k| b[robot_out::LOOKAHEAD + k]),
                 lookahead_ok: b[robot_out::LOOKAHEAD_OK] != 0.0,
+                piston_load: b[robot_out::PISTON_LOAD],
             };
         }
     }

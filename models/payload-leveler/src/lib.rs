@@ -39,6 +39,8 @@ pub mod names {
     pub const PREVIEW_ROLL_RATE: &str = "preview_roll_rate";
     /// Input: the pitch rate the ground ahead is about to cause [rad/s].
     pub const PREVIEW_PITCH_RATE: &str = "preview_pitch_rate";
+    /// Input: the payload's measured load on this robot's piston [N] (the load term's input).
+    pub const PISTON_LOAD: &str = "piston_load";
     /// Output: piston force [N].
     pub const PISTON_FORCE: &str = "piston_force";
     /// Output: piston length target [m].
@@ -50,7 +52,7 @@ pub mod names {
 }
 
 /// The exchanged inputs, in the order the master's blocks hold them (all Real).
-pub const INPUTS: [&str; 8] = [
+pub const INPUTS: [&str; 9] = [
     names::PAYLOAD_ROLL,
     names::PAYLOAD_PITCH,
     names::PISTON_LENGTH,
@@ -59,6 +61,7 @@ pub const INPUTS: [&str; 8] = [
     names::TARGET_PITCH,
     names::PREVIEW_ROLL_RATE,
     names::PREVIEW_PITCH_RATE,
+    names::PISTON_LOAD,
 ];
 /// The exchanged Real outputs, in order.
 pub const REAL_OUTPUTS: [&str; 2] = [names::PISTON_FORCE, names::PISTON_TARGET];
@@ -85,6 +88,9 @@ struct Vars {
     startup_tolerance: RealVar,
     max_tilt_error: RealVar,
     preview_gain: RealVar,
+    load_share: RealVar,
+    load_gain: RealVar,
+    load_offset_max: RealVar,
     mode: IntegerVar,
     payload_roll: RealVar,
     payload_pitch: RealVar,
@@ -94,6 +100,7 @@ struct Vars {
     target_pitch: RealVar,
     preview_roll_rate: RealVar,
     preview_pitch_rate: RealVar,
+    piston_load: RealVar,
     piston_force: RealVar,
     piston_target: RealVar,
     saturated: BooleanVar,
@@ -125,6 +132,9 @@ fn build(t: &mut VarTable) -> Result<Vars, Error> {
         startup_tolerance: t.real("startup_tolerance", p, d.startup_tolerance, Some("m"), (Some(0.0), None), "Leveling starts when |length - mean_length| is below this")?,
         max_tilt_error: t.real("max_tilt_error", p, 0.0, Some("rad"), (Some(0.0), None), "Largest tilt error fed to the law per update (the error vector is scaled; 0 = no limit); piston speed * update_period / (gain * largest lever arm) keeps targets within the pistons' reach")?,
         preview_gain: t.real("preview_gain", p, d.preview_gain, None, pos, "Gain on the preview feed-forward [1]: every update adds preview_gain * update_period * (preview_pitch_rate (robot_x - centroid_x) - preview_roll_rate (robot_y - centroid_y)); 0 turns it off")?,
+        load_share: t.real("load_share", p, d.load_share, Some("N"), free, "This robot's static share of the payload's weight (lever rule for 3 robots, minimum-norm distribution with a floor for more; computed by the master from the team geometry and the payload's mass and centre); the load term drives piston_load to it")?,
+        load_gain: t.real("load_gain", p, d.load_gain, Some("m/(s.N)"), pos, "Admittance gain of the load term: the length target's offset moves at load_gain * (load_share - piston_load), bounded by load_offset_max and held at the stroke limits; 0 turns load sharing off (the plane law alone)")?,
+        load_offset_max: t.real("load_offset_max", p, d.load_offset_max, Some("m"), pos, "Largest offset of the length target the load term may give")?,
         mode: t.integer("mode", p, 0, (Some(0), Some(1)), "0: paper (L = L_prev + dL), 1: measured (L = L_measured + dL)")?,
         payload_roll: t.real(names::PAYLOAD_ROLL, Spec::INPUT, 0.0, Some("rad"), free, "Payload roll from the IMU (REP-103, about x, ZYX)")?,
         payload_pitch: t.real(names::PAYLOAD_PITCH, Spec::INPUT, 0.0, Some("rad"), free, "Payload pitch from the IMU (REP-103, about y, ZYX)")?,
@@ -134,6 +144,7 @@ fn build(t: &mut VarTable) -> Result<Vars, Error> {
         target_pitch: t.real(names::TARGET_PITCH, Spec::INPUT, 0.0, Some("rad"), free, "Desired payload pitch")?,
         preview_roll_rate: t.real(names::PREVIEW_ROLL_RATE, Spec::INPUT, 0.0, Some("rad/s"), free, "Preview: the payload roll rate the ground ahead is about to cause (from a look-ahead sensor; 0 = none, the feedback law alone)")?,
         preview_pitch_rate: t.real(names::PREVIEW_PITCH_RATE, Spec::INPUT, 0.0, Some("rad/s"), free, "Preview: the payload pitch rate the ground ahead is about to cause")?,
+        piston_load: t.real(names::PISTON_LOAD, Spec::INPUT, 0.0, Some("N"), free, "Measured load of the payload on this robot's piston, along its axis (from the plant's ball-joint force feedback); used only when load_gain > 0")?,
         piston_force: t.real(names::PISTON_FORCE, Spec::OUTPUT, 0.0, Some("N"), free, "Force to apply to the piston, positive extends it")?,
         piston_target: t.real(names::PISTON_TARGET, Spec::OUTPUT, 0.0, Some("m"), free, "Current piston length target")?,
         saturated: t.boolean(names::SATURATED, Spec::OUTPUT_DISCRETE, false, "The last target had to be clamped to [0, stroke]: the tilt is outside this robot's reach")?,
@@ -175,6 +186,9 @@ impl PayloadLeveler {
             startup_tolerance: s.real(v.startup_tolerance),
             max_error: s.real(v.max_tilt_error),
             preview_gain: s.real(v.preview_gain),
+            load_share: s.real(v.load_share),
+            load_gain: s.real(v.load_gain),
+            load_offset_max: s.real(v.load_offset_max),
         };
         if !(0.0..=self.cfg.stroke).contains(&self.cfg.mean_length) {
             return Err(ModelError::Error(format!(
@@ -268,6 +282,7 @@ impl Model for PayloadLeveler {
             piston_length: s.real(v.piston_length),
             preview_roll_rate: s.real(v.preview_roll_rate),
             preview_pitch_rate: s.real(v.preview_pitch_rate),
+            piston_load: s.real(v.piston_load),
         };
         let was = self.leveler.phase;
         let target = self.leveler.step(&self.cfg, t, h, &input);
@@ -303,12 +318,16 @@ impl Model for PayloadLeveler {
             c.startup_tolerance,
             c.max_error,
             c.preview_gain,
+            c.load_share,
+            c.load_gain,
+            c.load_offset_max,
         ] {
             w.f64(x);
         }
         w.i32(c.mode.code());
         let l = &self.leveler;
         w.f64(l.target);
+        w.f64(l.offset);
         w.u64(match l.phase {
             Phase::Idle => 0,
             Phase::Startup => 1,
@@ -326,7 +345,7 @@ impl Model for PayloadLeveler {
     }
 
     fn restore(&mut self, r: &mut Reader<'_>) -> Result<(), Error> {
-        let mut f = [0.0; 12];
+        let mut f = [0.0; 15];
         for x in &mut f {
             *x = r.f64()?;
         }
@@ -346,8 +365,12 @@ impl Model for PayloadLeveler {
             startup_tolerance: f[9],
             max_error: f[10],
             preview_gain: f[11],
+            load_share: f[12],
+            load_gain: f[13],
+            load_offset_max: f[14],
         };
         self.leveler.target = r.f64()?;
+        self.leveler.offset = r.f64()?;
         self.leveler.phase = match r.u64()? {
             0 => Phase::Idle,
             1 => Phase::Startup,
@@ -403,6 +426,10 @@ mod tests {
             "piston_force",
             "piston_target",
             "saturated",
+            "piston_load",
+            "load_share",
+            "load_gain",
+            "load_offset_max",
         ] {
             assert!(t.by_name(name).is_some(), "missing {name}");
         }
@@ -435,9 +462,13 @@ mod tests {
             startup_tolerance: 0.003,
             max_error: 0.004,
             preview_gain: 0.5,
+            load_share: 12.5,
+            load_gain: 1e-3,
+            load_offset_max: 0.02,
         };
         a.leveler = Leveler {
             target: 0.11,
+            offset: -0.003,
             phase: Phase::Leveling,
             saturated: true,
             next_update: 1.23,
@@ -458,6 +489,7 @@ mod tests {
         let fl = |l: &Leveler| {
             [
                 l.target.to_bits(),
+                l.offset.to_bits(),
                 l.phase as u64,
                 l.saturated as u64,
                 l.next_update.to_bits(),
@@ -491,6 +523,9 @@ mod tests {
                 c.startup_tolerance,
                 c.max_error,
                 c.preview_gain,
+                c.load_share,
+                c.load_gain,
+                c.load_offset_max,
             ]
             .map(f64::to_bits)
         };

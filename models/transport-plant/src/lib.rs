@@ -40,7 +40,7 @@ const ROBOT_INPUTS: [(&str, &str, &str); 3] = [
 ];
 
 /// Per-robot outputs: `robot[i].<name>`, unit, description (order of [`output_values`]).
-pub const ROBOT_OUTPUTS: [(&str, &str, &str); 21] = [
+pub const ROBOT_OUTPUTS: [(&str, &str, &str); 22] = [
     ("piston_length", "m", "Piston length"),
     (
         "piston_velocity",
@@ -109,6 +109,11 @@ pub const ROBOT_OUTPUTS: [(&str, &str, &str); 21] = [
         "lookahead_ok",
         "1",
         "1 when the last look-ahead sample was good; 0: no sensor, a dropout, or a ray missed",
+    ),
+    (
+        "piston_load",
+        "N",
+        "The payload's load on the piston along its axis (ball-joint force feedback on the plate, less the plate's weight); the leveler's load-sharing input",
     ),
 ];
 
@@ -217,6 +222,8 @@ pub mod robot_out {
     pub const LOOKAHEAD: usize = 16;
     /// Look-ahead sample good (0/1).
     pub const LOOKAHEAD_OK: usize = 20;
+    /// The payload's load on the piston [N].
+    pub const PISTON_LOAD: usize = 21;
 }
 
 /// Per-robot input names, `robot[i].<name>` (order of the FMU's inputs).
@@ -267,6 +274,7 @@ pub fn output_values(p: &Plant, out: &mut Vec<f64>) {
         ]);
         out.extend(s.lookahead);
         out.push(if s.lookahead_ok { 1.0 } else { 0.0 });
+        out.push(s.piston_load);
     }
 }
 
