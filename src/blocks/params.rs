@@ -16,7 +16,13 @@ pub fn leveler_parameters(s: &Scenario, i: usize) -> (Vec<(&'static str, f64)>, 
     } else {
         (0.0, 0.0)
     };
-    let bias = if c.force_bias < 0.0 {
+    // the scenario's checks refused a team without shares before anything is built
+    let share = s.load_shares().map_or(0.0, |f| f[i]);
+    let load_gain = c.load_gain_for(robots.len());
+    let bias = if c.force_bias < 0.0 && load_gain > 0.0 {
+        // the piston's own share (the load term's goal) plus its plate and rod
+        share + (s.plant.robot.plate_mass + s.plant.robot.rod_mass) * s.plant.physics.gravity
+    } else if c.force_bias < 0.0 {
         (s.plant.payload.mass / n + s.plant.robot.plate_mass + s.plant.robot.rod_mass)
             * s.plant.physics.gravity
     } else {
@@ -61,6 +67,9 @@ pub fn leveler_parameters(s: &Scenario, i: usize) -> (Vec<(&'static str, f64)>, 
                     0.0
                 },
             ),
+            ("load_share", share),
+            ("load_gain", load_gain),
+            ("load_offset_max", c.load_offset_max),
         ],
         mode,
     )

@@ -19,6 +19,16 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "plank-uncontrolled",
         include_str!("../../scenarios/plank-uncontrolled.toml"),
     ),
+    ("square", include_str!("../../scenarios/square.toml")),
+    (
+        "square-uncontrolled",
+        include_str!("../../scenarios/square-uncontrolled.toml"),
+    ),
+    ("hexagon", include_str!("../../scenarios/hexagon.toml")),
+    (
+        "hexagon-uncontrolled",
+        include_str!("../../scenarios/hexagon-uncontrolled.toml"),
+    ),
     ("planks", include_str!("../../scenarios/planks.toml")),
     (
         "planks-uncontrolled",
@@ -185,6 +195,33 @@ pub struct ControllerSpec {
     pub target_roll_deg: f64,
     /// Desired payload pitch [deg].
     pub target_pitch_deg: f64,
+    /// Load sharing: admittance gain of the leveler's load term [m/(N s)]
+    /// ([`controller::leveling`]); negative: automatic, [`DEFAULT_LOAD_GAIN`] for more than
+    /// three robots and 0 (off) for three, whose loads the lever rule fixes; 0: off.
+    pub load_gain: f64,
+    /// Largest offset the load term may give a piston's length target [m].
+    pub load_offset_max: f64,
+    /// Least share of the payload's weight any robot is given, as a fraction of the equal
+    /// share `W / n` [1] (teams of more than three; [`controller::sharing`]).
+    pub load_floor: f64,
+}
+
+/// The load term's admittance gain [m/(N s)] for teams of more than three robots when the
+/// scenario does not set one (`controller.load_gain < 0`).
+pub const DEFAULT_LOAD_GAIN: f64 = 2e-3;
+
+impl ControllerSpec {
+    /// The load term's gain for a team of `n` robots (see [`ControllerSpec::load_gain`]); 0
+    /// with leveling off.
+    pub fn load_gain_for(&self, n: usize) -> f64 {
+        if !self.leveling {
+            0.0
+        } else if self.load_gain < 0.0 {
+            if n > 3 { DEFAULT_LOAD_GAIN } else { 0.0 }
+        } else {
+            self.load_gain
+        }
+    }
 }
 
 impl Default for ControllerSpec {
@@ -207,6 +244,9 @@ impl Default for ControllerSpec {
             preview_lead: 0.5,
             target_roll_deg: 0.0,
             target_pitch_deg: 0.0,
+            load_gain: -1.0,
+            load_offset_max: 0.05,
+            load_floor: 0.25,
         }
     }
 }
@@ -381,6 +421,22 @@ impl Scenario {
     /// Robot positions in the payload frame [m] (`plant.robots`).
     pub fn robots(&self) -> &[[f64; 2]] {
         &self.plant.robots
+    }
+
+    /// Each robot's static share of the payload's weight [N] ([`controller::sharing`]): the
+    /// lever rule for three robots, the minimum-norm distribution with a floor of
+    /// `controller.load_floor * W / n` for more. The payload's centre is the payload frame's
+    /// origin. An error for a team that cannot hold the payload (collinear, or the centre
+    /// outside its polygon).
+    pub fn load_shares(&self) -> Result<Vec<f64>, controller::ShareError> {
+        let n = self.robots().len();
+        let w = self.plant.payload.mass * self.plant.physics.gravity;
+        let floor = if n > 3 {
+            self.controller.load_floor * w / n as f64
+        } else {
+            0.0
+        };
+        controller::shares(self.robots(), [0.0, 0.0], w, floor)
     }
 
     /// Whether the terrain asks more of the pistons than the formation can give: with a level
