@@ -188,6 +188,7 @@ fn accumulator(sim: &Simulation) -> MetricsAccumulator {
         sim.plant_outputs().payload_pos,
         sc.path.drives(),
     )
+    .with_shares(sc.load_shares().unwrap_or_default())
 }
 
 /// Rows every this many communication steps for `--output-interval` `interval` [s] (metrics

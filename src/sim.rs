@@ -189,6 +189,8 @@ pub struct Row<'a> {
     pub ctrl: &'a [LevelerOutputs],
     /// Motion outputs (commands and the team's progress).
     pub motion: &'a MotionOutputs,
+    /// Each robot's static share of the payload's weight [N] (the levelers' `load_share`).
+    pub shares: &'a [f64],
 }
 
 /// A running co-simulation.
@@ -207,6 +209,7 @@ pub struct Simulation {
     last_motion: MotionOutputs,
     /// Time at which all controllers finished start-up [s].
     pub startup_done: Option<f64>,
+    shares: Vec<f64>,
     _factory: Factory,
 }
 
@@ -237,6 +240,7 @@ impl Simulation {
             .collect();
         let mut sim = Self {
             last_ctrl: vec![LevelerOutputs::default(); n],
+            shares: scenario.load_shares().unwrap_or_else(|_| vec![0.0; n]),
             scenario,
             diagram,
             plant,
@@ -354,6 +358,7 @@ impl Simulation {
             plant: &self.last_out,
             ctrl: &self.last_ctrl,
             motion: &self.last_motion,
+            shares: &self.shares,
         }
     }
 }

@@ -404,7 +404,7 @@ fn field(s: &str) -> String {
 }
 
 /// The metrics columns of sweep.csv (the metrics.json keys without the wall clock).
-pub const METRIC_COLUMNS: [&str; 21] = [
+pub const METRIC_COLUMNS: [&str; 25] = [
     "tilt_rms_deg",
     "tilt_max_deg",
     "saturated_s",
@@ -426,6 +426,10 @@ pub const METRIC_COLUMNS: [&str; 21] = [
     "formation_error_max_m",
     "preview_fallback_s",
     "governor_limited_s",
+    "tilt_driving_p95_deg",
+    "tilt_driving_max_deg",
+    "load_share_error_p95",
+    "min_load_fraction",
 ];
 
 /// `sweep.csv` (and `timing.csv`) text for the finished runs.
@@ -484,6 +488,10 @@ pub fn tables(axes: &[String], cases: &[Case], results: &[Option<Outcome>]) -> (
                     num(m.formation_error_max_m),
                     num(m.preview_fallback_s),
                     num(m.governor_limited_s),
+                    num(m.tilt_driving_p95_deg),
+                    num(m.tilt_driving_max_deg),
+                    num(m.load_share_error_p95),
+                    num(m.min_load_fraction),
                 ]);
                 timing.push_str(&format!("{k},{},{}\n", m.wall_s, m.real_time_factor));
             }

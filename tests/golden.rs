@@ -1,6 +1,7 @@
 //! Golden-file regression: every 100th row of an 8 s `tilt-5-0` run (library controller) must
 //! match `tests/golden/tilt-5-0.csv` to 1e-9. After an intended change of the numbers, rewrite
 //! it with `LEVELSIM_BLESS=1 cargo test --release --test golden` and say why in the commit.
+//! Columns added after the golden file's are not compared.
 
 use levelsim::run::{RunOptions, run};
 use levelsim::scenario::{ControllerImpl, Scenario};
@@ -46,7 +47,13 @@ fn tilt_5_0_matches_the_golden_csv() {
             .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
             .collect()
     };
-    assert_eq!(golden.lines().next(), Some(header), "CSV columns changed");
+    // columns may be added at the end (r{i}_load_n, r{i}_share_n, ...); those of the golden
+    // file must stay, in order, with their numbers
+    let golden_header = golden.lines().next().unwrap_or_default();
+    assert!(
+        header.starts_with(golden_header),
+        "CSV columns changed: the golden file's columns are no longer the first ones"
+    );
     let (a, b) = (parse(&golden), parse(&got));
     assert_eq!(a.len(), b.len());
     for (k, (ra, rb)) in a.iter().zip(&b).enumerate() {

@@ -60,6 +60,11 @@ pub fn columns(n: usize) -> Vec<String> {
     ] {
         h.push(k.into());
     }
+    for i in 1..=n {
+        for k in ["load_n", "share_n"] {
+            h.push(format!("r{i}_{k}"));
+        }
+    }
     h
 }
 
@@ -111,6 +116,9 @@ pub fn row_values(r: &Row<'_>, v: &mut Vec<f64>) {
         m.governor_speed,
         f64::from(m.governor_limit),
     ]);
+    for (k, rb) in r.plant.robots.iter().enumerate() {
+        v.extend([rb.piston_load, r.shares.get(k).copied().unwrap_or(0.0)]);
+    }
 }
 
 /// One CSV line (shortest round-trip formatting: same numbers, same bytes; a flag's 0/1 prints

@@ -63,6 +63,22 @@ pub struct Metrics {
     /// (a piston's rate, or the stroke ahead) [s]; null for a scenario without a route.
     #[serde(default)]
     pub governor_limited_s: Option<f64>,
+    /// 95th percentile of the payload tilt while the team drives [deg], to 0.0001 deg; null if
+    /// it never drove.
+    #[serde(default)]
+    pub tilt_driving_p95_deg: Option<f64>,
+    /// Largest payload tilt while the team drives [deg]; null if it never drove.
+    #[serde(default)]
+    pub tilt_driving_max_deg: Option<f64>,
+    /// Largest over robots of the 95th percentile, while the team drives, of
+    /// `|piston_load - share| / share` (the load's error relative to the robot's static share
+    /// of the payload's weight) [1], to 0.001; null if it never drove.
+    #[serde(default)]
+    pub load_share_error_p95: Option<f64>,
+    /// Least `piston_load / share` of any robot while the team drives [1] (0: a leg lifted
+    /// off); null if it never drove.
+    #[serde(default)]
+    pub min_load_fraction: Option<f64>,
     /// Why the run stopped early, if it did.
     pub fault: Option<String>,
 }
@@ -146,6 +162,12 @@ pub struct MetricsAccumulator {
     planned_integral: f64,
     preview_fallback_s: f64,
     governor_limited_s: f64,
+    tilt_driving: Histogram,
+    /// Each robot's static share of the payload's weight [N] (none: no load metrics).
+    shares: Vec<f64>,
+    /// Per robot, `|load - share| / share` while driving.
+    load_error: Vec<Histogram>,
+    min_load_fraction: Option<f64>,
 }
 
 impl MetricsAccumulator {
@@ -181,7 +203,19 @@ impl MetricsAccumulator {
             planned_integral: 0.0,
             preview_fallback_s: 0.0,
             governor_limited_s: 0.0,
+            tilt_driving: Histogram::new(1e-4, 180.0),
+            shares: Vec::new(),
+            load_error: Vec::new(),
+            min_load_fraction: None,
         }
+    }
+
+    /// Judge each robot's piston load against its static share [N] while the team drives
+    /// (`load_share_error_p95`, `min_load_fraction`).
+    pub fn with_shares(mut self, shares: Vec<f64>) -> Self {
+        self.load_error = shares.iter().map(|_| Histogram::new(1e-3, 100.0)).collect();
+        self.shares = shares;
+        self
     }
 
     /// Add the row after a step; `startup_done` is the end of start-up, if reached.
@@ -238,6 +272,15 @@ impl MetricsAccumulator {
             if m.governor_limit != 0 {
                 self.governor_limited_s += self.h;
             }
+            self.tilt_driving.push(tilt);
+            for ((rb, share), hist) in row.plant.robots.iter().zip(&self.shares).zip(&mut self.load_error) {
+                if *share > 0.0 {
+                    let frac = rb.piston_load / share;
+                    hist.push((frac - 1.0).abs());
+                    self.min_load_fraction =
+                        Some(self.min_load_fraction.map_or(frac, |m: f64| m.min(frac)));
+                }
+            }
         }
         if m.done && self.goal_time.is_none() {
             self.goal_time = Some(row.time - self.h);
@@ -286,6 +329,14 @@ impl MetricsAccumulator {
             formation_error_max_m: self.formation_max,
             preview_fallback_s: self.drives.then_some(self.preview_fallback_s),
             governor_limited_s: self.drives.then_some(self.governor_limited_s),
+            tilt_driving_p95_deg: self.tilt_driving.quantile(0.95),
+            tilt_driving_max_deg: self.tilt_driving.max(),
+            load_share_error_p95: self
+                .load_error
+                .iter()
+                .filter_map(|h| h.quantile(0.95))
+                .reduce(f64::max),
+            min_load_fraction: self.min_load_fraction,
             fault,
         }
     }
@@ -335,6 +386,16 @@ pub fn summary(m: &Metrics) -> String {
         }
         if let Some(x) = m.preview_fallback_s.filter(|x| *x > 0.0) {
             s.push_str(&format!("; preview missing (feedback only) {x:.1} s"));
+        }
+        if let (Some(p), Some(x)) = (m.tilt_driving_p95_deg, m.tilt_driving_max_deg) {
+            s.push_str(&format!("; tilt driving p95 {p:.4} max {x:.4} deg"));
+        }
+        if let (Some(e), Some(f)) = (m.load_share_error_p95, m.min_load_fraction) {
+            s.push_str(&format!(
+                "; load vs share: error p95 {:.1} %, min {:.0} %",
+                100.0 * e,
+                100.0 * f
+            ));
         }
     }
     if let Some(f) = &m.fault {
