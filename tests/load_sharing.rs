@@ -66,9 +66,11 @@ fn four_robots_standing_on_a_plank_carry_their_shares_within_10_percent() {
 #[test]
 fn a_square_rocks_without_its_load_term_and_not_with_it() {
     let run = |gain: &str| {
-        let s =
-            Scenario::load_with("square", &set(&[("duration", "60.0"), ("controller.load_gain", gain)]))
-                .unwrap();
+        let s = Scenario::load_with(
+            "square",
+            &set(&[("duration", "60.0"), ("controller.load_gain", gain)]),
+        )
+        .unwrap();
         let d = tempfile::tempdir().unwrap();
         let opts = levelsim::run::RunOptions {
             out: d.path().to_path_buf(),
@@ -84,7 +86,10 @@ fn a_square_rocks_without_its_load_term_and_not_with_it() {
     };
     let off = run("0.0");
     let on = run("-1.0");
-    let (f_off, f_on) = (off.min_load_fraction.unwrap(), on.min_load_fraction.unwrap());
+    let (f_off, f_on) = (
+        off.min_load_fraction.unwrap(),
+        on.min_load_fraction.unwrap(),
+    );
     let (e_off, e_on) = (
         off.load_share_error_p95.unwrap(),
         on.load_share_error_p95.unwrap(),
@@ -93,10 +98,18 @@ fn a_square_rocks_without_its_load_term_and_not_with_it() {
         off.tilt_driving_max_deg.unwrap(),
         on.tilt_driving_max_deg.unwrap(),
     );
-    eprintln!("off: min {f_off:.3} err p95 {e_off:.3} tilt max {t_off:.4}; on: min {f_on:.3} err p95 {e_on:.3} tilt max {t_on:.4}");
-    assert!(f_off < 0.3, "without the load term a leg should unload: {f_off}");
+    eprintln!(
+        "off: min {f_off:.3} err p95 {e_off:.3} tilt max {t_off:.4}; on: min {f_on:.3} err p95 {e_on:.3} tilt max {t_on:.4}"
+    );
+    assert!(
+        f_off < 0.3,
+        "without the load term a leg should unload: {f_off}"
+    );
     assert!(e_off > 0.3, "{e_off}");
-    assert!(f_on > 0.3, "with it every leg keeps 30 % of its share: {f_on}");
+    assert!(
+        f_on > 0.3,
+        "with it every leg keeps 30 % of its share: {f_on}"
+    );
     assert!(e_on < 0.3, "{e_on}");
     assert!(t_on < t_off, "tilt max {t_on} (on) vs {t_off} (off)");
 }
@@ -127,7 +140,12 @@ fn teams_that_cannot_hold_the_payload_are_refused_before_the_run() {
 /// sharing; the controller's unit tests check that gain 0 ignores the load input).
 #[test]
 fn a_triangle_gets_no_load_term_and_a_square_does() {
-    for (name, n, on) in [("heightmap", 3, false), ("tilt-5-0", 3, false), ("square", 4, true), ("hexagon", 6, true)] {
+    for (name, n, on) in [
+        ("heightmap", 3, false),
+        ("tilt-5-0", 3, false),
+        ("square", 4, true),
+        ("hexagon", 6, true),
+    ] {
         let s = Scenario::load(name).unwrap();
         assert_eq!(s.robots().len(), n);
         for i in 0..n {

@@ -64,7 +64,11 @@ impl std::fmt::Display for ShareError {
                 "the payload's centre ({}, {}) m lies {} the robots' polygon (convex hull; {:.3} m from its nearest edge): some support would have to pull; move the robots so that their polygon contains the centre",
                 centre[0],
                 centre[1],
-                if *margin < 0.0 { "outside" } else { "on the edge of" },
+                if *margin < 0.0 {
+                    "outside"
+                } else {
+                    "on the edge of"
+                },
                 margin.abs()
             ),
             Self::FloorInfeasible { floor } => write!(
@@ -85,8 +89,9 @@ fn hull(pts: &[[f64; 2]]) -> Vec<[f64; 2]> {
     if p.len() < 3 {
         return p;
     }
-    let cross =
-        |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
     let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
     for pass in 0..2 {
         let start = h.len();
@@ -273,9 +278,12 @@ mod tests {
         let w = 49.05;
         let f = shares(&p, [0.0, 0.0], w, 0.0).unwrap();
         // barycentric coordinates of (0, 0): solve by Cramer's rule
-        let det = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
-        let l1 = ((0.0 - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (0.0 - p[0][1])) / det;
-        let l2 = ((p[1][0] - p[0][0]) * (0.0 - p[0][1]) - (0.0 - p[0][0]) * (p[1][1] - p[0][1])) / det;
+        let det =
+            (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
+        let l1 =
+            ((0.0 - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (0.0 - p[0][1])) / det;
+        let l2 =
+            ((p[1][0] - p[0][0]) * (0.0 - p[0][1]) - (0.0 - p[0][0]) * (p[1][1] - p[0][1])) / det;
         let expect = [w * (1.0 - l1 - l2), w * l1, w * l2];
         for (a, b) in f.iter().zip(expect) {
             assert!((a - b).abs() < 1e-12, "{f:?} vs {expect:?}");
@@ -349,7 +357,13 @@ mod tests {
     fn a_floor_lifts_the_lightest_share_and_keeps_the_balance() {
         // a long rectangle with one extra robot far out on the right: its minimum-norm share
         // is small
-        let p = [[0.5, 0.5], [0.5, -0.5], [-0.5, 0.5], [-0.5, -0.5], [0.0, -1.6]];
+        let p = [
+            [0.5, 0.5],
+            [0.5, -0.5],
+            [-0.5, 0.5],
+            [-0.5, -0.5],
+            [0.0, -1.6],
+        ];
         let c = [0.0, 0.05];
         let w = 60.0;
         let free = shares(&p, c, w, 0.0).unwrap();

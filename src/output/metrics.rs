@@ -273,7 +273,13 @@ impl MetricsAccumulator {
                 self.governor_limited_s += self.h;
             }
             self.tilt_driving.push(tilt);
-            for ((rb, share), hist) in row.plant.robots.iter().zip(&self.shares).zip(&mut self.load_error) {
+            for ((rb, share), hist) in row
+                .plant
+                .robots
+                .iter()
+                .zip(&self.shares)
+                .zip(&mut self.load_error)
+            {
                 if *share > 0.0 {
                     let frac = rb.piston_load / share;
                     hist.push((frac - 1.0).abs());

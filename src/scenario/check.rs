@@ -142,12 +142,29 @@ impl Scenario {
             45.0,
             "deg",
         )?;
-        r("controller.load_gain", c.load_gain, -1.0, 1.0, "m/(N s) (negative: automatic)")?;
-        r("controller.load_offset_max", c.load_offset_max, 0.0, self.plant.robot.stroke, "m (robot.stroke)")?;
-        r("controller.load_floor", c.load_floor, 0.0, 1.0, "of the equal share")?;
+        r(
+            "controller.load_gain",
+            c.load_gain,
+            -1.0,
+            1.0,
+            "m/(N s) (negative: automatic)",
+        )?;
+        r(
+            "controller.load_offset_max",
+            c.load_offset_max,
+            0.0,
+            self.plant.robot.stroke,
+            "m (robot.stroke)",
+        )?;
+        r(
+            "controller.load_floor",
+            c.load_floor,
+            0.0,
+            1.0,
+            "of the equal share",
+        )?;
         // the team must be able to hold the payload at all, before anything runs
-        self.load_shares()
-            .map_err(|e| format!("robots: {e}"))?;
+        self.load_shares().map_err(|e| format!("robots: {e}"))?;
         let p = &self.path;
         r("path.speed", p.speed, 0.0, 1.0, "m/s")?;
         r("path.lookahead", p.lookahead, 0.01, 100.0, "m")?;
