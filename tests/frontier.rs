@@ -39,7 +39,10 @@ fn frontier_writes_the_reference_ladder_and_the_grid() {
         .map(|r| r[6].parse().unwrap())
         .collect();
     assert!(tilt_devs.windows(2).all(|w| w[1] < w[0]), "{tilt_devs:?}");
-    assert!(tilt_devs[2] <= levelsim::frontier::CONVERGED_DEG, "{tilt_devs:?}");
+    assert!(
+        tilt_devs[2] <= levelsim::frontier::CONVERGED_DEG,
+        "{tilt_devs:?}"
+    );
     assert!(out_text(&o).contains("converged"), "{}", out_text(&o));
     let reference = rows
         .iter()
@@ -47,7 +50,11 @@ fn frontier_writes_the_reference_ladder_and_the_grid() {
         .expect("a reference row");
     let (ref_step, ref_it): (f64, i32) =
         (reference[1].parse().unwrap(), reference[2].parse().unwrap());
-    assert_eq!((ref_step, ref_it), (0.00025, 200), "the finest level is the reference");
+    assert_eq!(
+        (ref_step, ref_it),
+        (0.00025, 200),
+        "the finest level is the reference"
+    );
     let grid: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == "grid").collect();
     assert_eq!(grid.len(), levelsim::frontier::grid(true).len());
     for r in &grid {

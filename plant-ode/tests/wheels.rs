@@ -101,7 +101,11 @@ fn positions(plant: &Plant) -> Vec<[f64; 2]> {
 /// `wheel_mu` is the wheels' own coefficient (the contact's is its geometric mean with the
 /// terrain's 1).
 fn creep(physics: &str, slope_deg: f64, yaw_deg: f64, wheel_mu: f64, seconds: f64) -> f64 {
-    let (d, t) = ramp(&format!("{physics}-{slope_deg}-{yaw_deg}-{wheel_mu}"), slope_deg, 6.0);
+    let (d, t) = ramp(
+        &format!("{physics}-{slope_deg}-{yaw_deg}-{wheel_mu}"),
+        slope_deg,
+        6.0,
+    );
     let mut cfg = config(t, yaw_deg);
     cfg.robot.wheel_mu = wheel_mu;
     cfg.physics = preset(physics);
@@ -109,7 +113,10 @@ fn creep(physics: &str, slope_deg: f64, yaw_deg: f64, wheel_mu: f64, seconds: f6
     // a payload 0.6 m along the slope, so that its level edges stay clear of the ground
     let t = cfg.payload.size[2];
     (cfg.robots, cfg.payload.size) = if yaw_deg == 0.0 {
-        (vec![[-0.15, 0.4], [-0.15, -0.4], [0.15, 0.0]], [0.6, 1.1, t])
+        (
+            vec![[-0.15, 0.4], [-0.15, -0.4], [0.15, 0.0]],
+            [0.6, 1.1, t],
+        )
     } else {
         (vec![[0.4, 0.15], [-0.4, 0.15], [0.0, -0.15]], [1.1, 0.6, t])
     };
@@ -208,7 +215,10 @@ fn past_atan_mu_a_parked_robot_slides() {
             .zip(positions(&plant))
             .map(|(a, b)| a[0] - b[0])
             .fold(f64::NEG_INFINITY, f64::max);
-        eprintln!("contact mu {:.2} on 15 deg: slid {moved:.4} m downhill in 1.5 s", wheel_mu.sqrt());
+        eprintln!(
+            "contact mu {:.2} on 15 deg: slid {moved:.4} m downhill in 1.5 s",
+            wheel_mu.sqrt()
+        );
         if slides {
             // (sin 15 - 0.2 cos 15) g = 0.64 m/s2: 0.7 m in 1.5 s if nothing held it
             assert!(moved > 0.3, "mu {wheel_mu}: moved only {moved} m");
