@@ -162,7 +162,8 @@ pub fn check_support(points: &[[f64; 2]], centre: [f64; 2]) -> Result<(), ShareE
         let d = (ex * (centre[1] - a[1]) - ey * (centre[0] - a[0])) / ex.hypot(ey);
         margin = margin.min(d);
     }
-    if !(margin > 1e-6 * tr.sqrt()) {
+    // (a NaN centre is refused too)
+    if margin.is_nan() || centre.iter().any(|c| c.is_nan()) || margin <= 1e-6 * tr.sqrt() {
         return Err(ShareError::CentreOutside { centre, margin });
     }
     Ok(())
