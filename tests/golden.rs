@@ -3,6 +3,7 @@
 //! it with `LEVELSIM_BLESS=1 cargo test --release --test golden` and say why in the commit.
 //! Blessing is refused under CI (a CI run must compare, never write), and a blessed file is
 //! still checked: the rows an 8 s run at the scenario's step makes, each complete and finite.
+//! Columns added after the golden file's are not compared.
 
 mod common;
 use levelsim::run::run;
@@ -54,7 +55,13 @@ fn tilt_5_0_matches_the_golden_csv() {
         return;
     }
     let golden = std::fs::read_to_string(golden_path).expect("golden file (bless it first)");
-    assert_eq!(golden.lines().next(), Some(header), "CSV columns changed");
+    // columns may be added at the end (r{i}_load_n, r{i}_share_n, ...); those of the golden
+    // file must stay, in order, with their numbers
+    let golden_header = golden.lines().next().unwrap_or_default();
+    assert!(
+        header.starts_with(golden_header),
+        "CSV columns changed: the golden file's columns are no longer the first ones"
+    );
     let (a, b) = (parse(&golden), parse(&got));
     assert_eq!(a.len(), b.len());
     for (k, (ra, rb)) in a.iter().zip(&b).enumerate() {
