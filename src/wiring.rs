@@ -46,7 +46,7 @@ pub fn leveler_block(i: usize) -> String {
 }
 
 /// The closed loop of `n` robots: per robot i, the IMU's held roll and pitch and the piston's
-/// length and velocity into its leveler, its force into the plant; with `motion`, the chassis
+/// length, velocity and load into its leveler, its force into the plant; with `motion`, the chassis
 /// poses, look-ahead and start-up flags into the motion block, its speed commands into the
 /// plant and its preview (tilt rates the ground ahead will cause) into every leveler.
 pub fn closed_loop(n: usize, motion: bool) -> Vec<Connection> {
@@ -56,7 +56,7 @@ pub fn closed_loop(n: usize, motion: bool) -> Vec<Connection> {
         for k in [lev::PAYLOAD_ROLL, lev::PAYLOAD_PITCH] {
             v.push(c("plant", k, &r, k));
         }
-        for k in [lev::PISTON_LENGTH, lev::PISTON_VELOCITY] {
+        for k in [lev::PISTON_LENGTH, lev::PISTON_VELOCITY, lev::PISTON_LOAD] {
             v.push(c("plant", &robot_var(i, k), &r, k));
         }
         v.push(c(
