@@ -74,6 +74,16 @@ fn every_bad_number_is_refused_naming_field_value_range_and_line() {
                 );
                 continue;
             }
+            // (a robot moved inside its range can leave the payload's centre outside the
+            // team's polygon, which the load-sharing check refuses, naming the robots)
+            if let Err(e) = &r
+                && valid
+                && path.starts_with("robots[")
+                && e.contains("robots: the payload's centre")
+            {
+                assert!(e.contains("line "), "{e}");
+                continue;
+            }
             match (&r, valid) {
                 (Ok(_), true) => {}
                 (Err(e), false) => {
