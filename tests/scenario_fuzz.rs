@@ -150,7 +150,11 @@ fn run_case(fields: &[(usize, f64)], duration: f64) -> Result<End, TestCaseError
                     | "slip_angle_max_deg"
                     | "coupling_force_p95_n"
                     | "coupling_force_max_n"
-                    | "formation_error_max_m" => true,
+                    | "formation_error_max_m"
+                    | "tilt_driving_p95_deg"
+                    | "tilt_driving_max_deg"
+                    | "load_share_error_p95"
+                    | "min_load_fraction" => true,
                     _ => false,
                 };
                 prop_assert!(
