@@ -325,7 +325,7 @@ def main():
             raise RuntimeError(r.stderr)
         sys.path.insert(0, str(pathlib.Path(__file__).parent))
         import campaign
-        res["campaign"] = campaign.summary(list(__import__("csv").DictReader(open(cdir / "sweep.csv"))))
+        res["campaign"] = campaign.summary(list(_csv.DictReader(open(cdir / "sweep.csv"))))
 
     (out / "bench.json").write_text(json.dumps(res, indent=2) + "\n")
     md = ["| case | median | spread (min-max) |", "|---|---|---|"]

@@ -277,13 +277,19 @@ impl Grid {
         }
     }
 
-    /// Bilinear height at `(x, y)` (clamped to the grid).
-    pub fn height(&self, x: f64, y: f64) -> f64 {
+    /// The cell holding `(x, y)` (clamped to the grid): its lower corner's indices and the
+    /// position inside it, each in [0, 1].
+    fn locate(&self, x: f64, y: f64) -> (usize, usize, f64, f64) {
         let fx = ((x - self.x0) / self.dx).clamp(0.0, (self.nx - 1) as f64);
         let fy = ((y - self.y0) / self.dy).clamp(0.0, (self.ny - 1) as f64);
         let ix = (fx.floor() as usize).min(self.nx - 2);
         let iy = (fy.floor() as usize).min(self.ny - 2);
-        let (tx, ty) = (fx - ix as f64, fy - iy as f64);
+        (ix, iy, fx - ix as f64, fy - iy as f64)
+    }
+
+    /// Bilinear height at `(x, y)` (clamped to the grid).
+    pub fn height(&self, x: f64, y: f64) -> f64 {
+        let (ix, iy, tx, ty) = self.locate(x, y);
         let at = |i: usize, j: usize| self.h[j * self.nx + i];
         let a = at(ix, iy) * (1.0 - tx) + at(ix + 1, iy) * tx;
         let b = at(ix, iy + 1) * (1.0 - tx) + at(ix + 1, iy + 1) * tx;
@@ -295,11 +301,7 @@ impl Grid {
     /// height is the bilinear one ([`Grid::height`]); the gradient is smooth across cell edges,
     /// where the bilinear surface's own gradient jumps.
     pub fn height_and_slope(&self, x: f64, y: f64) -> (f64, [f64; 2]) {
-        let fx = ((x - self.x0) / self.dx).clamp(0.0, (self.nx - 1) as f64);
-        let fy = ((y - self.y0) / self.dy).clamp(0.0, (self.ny - 1) as f64);
-        let ix = (fx.floor() as usize).min(self.nx - 2);
-        let iy = (fy.floor() as usize).min(self.ny - 2);
-        let (tx, ty) = (fx - ix as f64, fy - iy as f64);
+        let (ix, iy, tx, ty) = self.locate(x, y);
         let at = |i: usize, j: usize| self.h[j * self.nx + i];
         let grad = |i: usize, j: usize| {
             let (i0, i1) = (i.saturating_sub(1), (i + 1).min(self.nx - 1));
