@@ -47,8 +47,8 @@ pub fn leveler_block(i: usize) -> String {
 
 /// The closed loop of `n` robots: per robot i, the IMU's held roll and pitch and the piston's
 /// length, velocity and load into its leveler, its force into the plant; with `motion`, the chassis
-/// poses, look-ahead and start-up flags into the motion block, its speed commands into the
-/// plant and its preview (tilt rates the ground ahead will cause) into every leveler.
+/// poses, look-ahead and start-up flags and the payload's tilt into the motion block, its speed
+/// commands into the plant and its preview (tilt rates the ground ahead will cause) into every leveler.
 pub fn closed_loop(n: usize, motion: bool) -> Vec<Connection> {
     let mut v = Vec::new();
     for i in 1..=n {
@@ -91,6 +91,10 @@ pub fn closed_loop(n: usize, motion: bool) -> Vec<Connection> {
                 v.push(c("motion", k, &leveler_block(i), k));
             }
         }
+        // the payload's tilt: the team drives off only once it is level
+        for k in team_motion::TEAM_INPUTS {
+            v.push(c("plant", k, "motion", k));
+        }
     }
     v
 }
@@ -130,6 +134,11 @@ mod tests {
                 for k in team_motion::INPUTS {
                     v.insert(ep("motion", &robot_var(i, k)));
                 }
+            }
+        }
+        if motion {
+            for k in team_motion::TEAM_INPUTS {
+                v.insert(ep("motion", k));
             }
         }
         v

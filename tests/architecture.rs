@@ -95,3 +95,117 @@ fn the_ssp_connections_are_the_wiring_table() {
         }
     }
 }
+
+/// Each crate's top-level modules (a file or a folder under `src/`) and the others they name
+/// as `crate::m` in code (comments and doc links are not imports).
+fn module_imports(
+    src: &Path,
+) -> std::collections::BTreeMap<String, std::collections::BTreeSet<String>> {
+    fn walk(dir: &Path, files: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, files);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                files.push(p);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(src, &mut files);
+    let mut map: std::collections::BTreeMap<_, std::collections::BTreeSet<String>> =
+        Default::default();
+    for f in files {
+        let rel = f.strip_prefix(src).unwrap();
+        let top = rel
+            .components()
+            .next()
+            .unwrap()
+            .as_os_str()
+            .to_string_lossy()
+            .trim_end_matches(".rs")
+            .to_string();
+        if ["lib", "main", "bin"].contains(&top.as_str()) {
+            continue;
+        }
+        let text = std::fs::read_to_string(&f).unwrap();
+        let entry = map.entry(top.clone()).or_default();
+        for line in text.lines() {
+            let code = line.split("//").next().unwrap_or("");
+            // `crate::m` and `use crate::{m::.., n}`
+            let mut rest = code;
+            while let Some(k) = rest.find("crate::") {
+                rest = &rest[k + "crate::".len()..];
+                let names: Vec<&str> = if let Some(group) = rest.strip_prefix('{') {
+                    let end = group.find('}').unwrap_or(group.len());
+                    group[..end]
+                        .split(',')
+                        .map(|p| p.trim().split("::").next().unwrap_or("").trim())
+                        .collect()
+                } else {
+                    vec![
+                        rest.split(|c: char| !(c.is_alphanumeric() || c == '_'))
+                            .next()
+                            .unwrap_or(""),
+                    ]
+                };
+                for m in names {
+                    if !m.is_empty() && m != top && m.chars().next().is_some_and(char::is_lowercase)
+                    {
+                        entry.insert(m.to_string());
+                    }
+                }
+            }
+        }
+    }
+    map
+}
+
+/// No two modules of a crate import each other (directly or through others): each crate's
+/// modules form a layering a reader can follow from the bottom up.
+#[test]
+fn no_module_imports_itself_through_others() {
+    for src in [
+        "src",
+        "plant-ode/src",
+        "controller/src",
+        "fmi2-import/src",
+        "modeldescription/src",
+        "models/team-motion/src",
+        "models/payload-leveler/src",
+        "models/transport-plant/src",
+    ] {
+        let map = module_imports(&Path::new(env!("CARGO_MANIFEST_DIR")).join(src));
+        // depth-first search for a cycle, reporting its path
+        fn visit(
+            m: &str,
+            map: &std::collections::BTreeMap<String, std::collections::BTreeSet<String>>,
+            path: &mut Vec<String>,
+            done: &mut std::collections::BTreeSet<String>,
+        ) -> Option<Vec<String>> {
+            if let Some(k) = path.iter().position(|p| p == m) {
+                let mut c = path[k..].to_vec();
+                c.push(m.to_string());
+                return Some(c);
+            }
+            if done.contains(m) {
+                return None;
+            }
+            path.push(m.to_string());
+            for n in map.get(m).into_iter().flatten() {
+                if let Some(c) = visit(n, map, path, done) {
+                    return Some(c);
+                }
+            }
+            path.pop();
+            done.insert(m.to_string());
+            None
+        }
+        let mut done = Default::default();
+        for m in map.keys() {
+            if let Some(c) = visit(m, &map, &mut Vec::new(), &mut done) {
+                panic!("{src}: an import circle: {}", c.join(" -> "));
+            }
+        }
+    }
+}

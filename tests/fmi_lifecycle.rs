@@ -593,7 +593,7 @@ fn fmu_state_round_trip_is_bit_identical_and_reset_restores_start() {
     assert_eq!(x[0], 0.0);
     // parameters are back at their start values too
     i.get_real(&[vr(&f, "robot_x")], &mut x).unwrap();
-    assert_eq!(x[0], 0.0);
+    assert_eq!(x[0], payload_leveler::names::DEFAULT_ROBOT[0]);
     i.set_real(&[vr(&f, "robot_x"), vr(&f, "robot_y")], &[0.4, -0.7])
         .unwrap();
     i.exit_initialization_mode().unwrap();

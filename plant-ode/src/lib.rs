@@ -6,6 +6,7 @@
 
 pub mod config;
 pub mod geotiff;
+pub mod limits;
 pub mod ode;
 pub mod rng;
 pub mod state;

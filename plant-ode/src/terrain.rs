@@ -383,8 +383,8 @@ impl Plank {
 impl Terrain {
     /// Check the terrain's values and the grid it makes against `limits`; errors start with
     /// the field (`amplitude: ...`, without the `terrain.` prefix).
-    pub fn check(&self, limits: &crate::config::Limits) -> Result<(), String> {
-        let r = crate::config::check_range;
+    pub fn check(&self, limits: &crate::limits::Limits) -> Result<(), String> {
+        let r = crate::limits::check_range;
         let cells = |nx: f64, ny: f64| -> Result<(), String> {
             let n = nx * ny;
             if n.is_nan() || n > limits.terrain_cells as f64 {
@@ -567,7 +567,7 @@ impl Terrain {
     /// Sample or set up the terrain. `base` resolves relative PNG paths. A PNG larger than
     /// the default `limits.terrain_cells` is refused (see [`Terrain::ground_limited`]).
     pub fn ground(&self, base: Option<&std::path::Path>) -> Result<Ground, PlantError> {
-        self.ground_limited(base, &crate::config::Limits::default())
+        self.ground_limited(base, &crate::limits::Limits::default())
     }
 
     /// As [`Terrain::ground`], with a PNG's pixel count bounded by `limits.terrain_cells`
@@ -575,7 +575,7 @@ impl Terrain {
     pub fn ground_limited(
         &self,
         base: Option<&std::path::Path>,
-        limits: &crate::config::Limits,
+        limits: &crate::limits::Limits,
     ) -> Result<Ground, PlantError> {
         Ok(match self {
             Terrain::Flat => Ground::Plane { n: Vector3::z() },

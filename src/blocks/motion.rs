@@ -1,13 +1,13 @@
 //! The team's motion as a block: [`team_motion::TeamMotion`] (the route and the team's driving
 //! law, rigid formation or the paper's leader-follower). Inputs per robot `i`: `robot[i].x`,
 //! `robot[i].y`, `robot[i].yaw` (from the plant) and `robot[i].leveling_active` (from its
-//! leveler); outputs `robot[i].v`, `robot[i].omega` (to the plant), then the team's outputs
+//! leveler), then the payload's roll and pitch (the start-up gate); outputs `robot[i].v`, `robot[i].omega` (to the plant), then the team's outputs
 //! ([`team_motion::TEAM_OUTPUTS`]: route progress, reference, speeds, formation error, done).
 
 use super::{Block, Ports, Status};
 use crate::Error;
 use crate::scenario::Scenario;
-use team_motion::{INPUTS, OUTPUTS, TEAM_OUTPUTS, TeamMotion};
+use team_motion::{INPUTS, OUTPUTS, TEAM_INPUTS, TEAM_OUTPUTS, TeamMotion};
 
 /// Route following and the team law for the whole team.
 pub struct Motion {
@@ -29,6 +29,7 @@ impl Motion {
             input_names.extend(INPUTS.iter().map(|k| transport_plant::robot_var(i, k)));
             output_names.extend(OUTPUTS.iter().map(|k| transport_plant::robot_var(i, k)));
         }
+        input_names.extend(TEAM_INPUTS.iter().map(|k| k.to_string()));
         output_names.extend(TEAM_OUTPUTS.iter().map(|o| o.0.to_string()));
         Ok(Self {
             model,

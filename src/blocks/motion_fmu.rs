@@ -9,12 +9,13 @@ use crate::Error;
 use fmi2_import::{Fmu, Instance};
 use modeldescription::VarType;
 use std::sync::Arc;
-use team_motion::{INPUTS, OUTPUTS, TEAM_OUTPUTS, team_out};
+use team_motion::{INPUTS, OUTPUTS, TEAM_INPUTS, TEAM_OUTPUTS, team_out};
 
 /// TeamMotion.fmu.
 pub struct FmuMotion {
     inst: Instance,
-    /// Real inputs (all of [`INPUTS`] but `leveling_active`), robot by robot.
+    /// Real inputs (all of [`INPUTS`] but `leveling_active`), robot by robot, then the
+    /// [`TEAM_INPUTS`].
     vr_real_in: Vec<u32>,
     /// `robot[i].leveling_active`.
     vr_bool_in: Vec<u32>,
@@ -54,6 +55,10 @@ impl FmuMotion {
                 vr_real_out.push(vr(&name, VarType::Real)?);
                 output_names.push(name);
             }
+        }
+        for name in TEAM_INPUTS {
+            vr_real_in.push(vr(name, VarType::Real)?);
+            input_names.push(name.to_string());
         }
         for (name, _, _) in &TEAM_OUTPUTS[..team_out::REALS] {
             vr_real_out.push(vr(name, VarType::Real)?);
@@ -100,10 +105,13 @@ impl Block for FmuMotion {
     }
     fn step(&mut self, t: f64, h: f64) -> Result<Status, Error> {
         let k = INPUTS.len();
-        for (i, u) in self.ports.inputs.chunks_exact(k).enumerate() {
+        let n = self.bool_in.len();
+        let (robots, team) = self.ports.inputs.split_at(n * k);
+        for (i, u) in robots.chunks_exact(k).enumerate() {
             self.real_in[(k - 1) * i..(k - 1) * (i + 1)].copy_from_slice(&u[..k - 1]);
             self.bool_in[i] = u[k - 1] != 0.0;
         }
+        self.real_in[(k - 1) * n..].copy_from_slice(team);
         self.inst.set_real(&self.vr_real_in, &self.real_in)?;
         self.inst.set_boolean(&self.vr_bool_in, &self.bool_in)?;
         let ok = self.inst.do_step(t, h)?;

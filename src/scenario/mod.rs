@@ -487,6 +487,12 @@ impl Scenario {
             lookahead: self.plant.lookahead.distances,
             preview_lead: self.controller.preview_lead,
             piston: [rb.piston_max_speed, rb.stroke],
+            settle_tolerance_deg: self.settle_tolerance_deg,
+            wait_level: self.controller.leveling,
+            target_deg: [
+                self.controller.target_roll_deg,
+                self.controller.target_pitch_deg,
+            ],
         }
     }
 

@@ -60,6 +60,24 @@ def test_two_instances_give_the_corrections_the_law_predicts(leveler_fmu):
     assert paper["saturated"][-1]
 
 
+def test_loaded_alone_with_its_defaults_it_answers_a_2_deg_roll(leveler_fmu):
+    # nothing set but the inputs: the defaults put the robot at the paper's robot 1
+    # (-0.5, 1.0), off the default centroid, so the plane law has a lever arm
+    t = np.array([0.0, 1.0])
+    roll = math.radians(2.0)
+    sig = np.array(
+        list(zip(t, [roll] * 2, [0.0] * 2, [MEAN] * 2)),
+        dtype=[("time", np.float64), ("payload_roll", np.float64),
+               ("payload_pitch", np.float64), ("piston_length", np.float64)])
+    r = simulate_fmu(leveler_fmu, stop_time=1.0, step_size=0.001, output_interval=0.001,
+                     input=sig, output=["piston_target", "leveling_active"])
+    assert r["leveling_active"][-1]
+    change = r["piston_target"][-1] - MEAN
+    # +roll raises the left: the left robot (y = 1.0) retracts; the default is the paper's
+    # mode (integrating), so the target has moved well beyond a millimetre after 1 s
+    assert change < -1e-3, change
+
+
 def run_steps(lev, n, h=0.001):
     out = []
     for k in range(n):

@@ -1,6 +1,7 @@
 """`levelsim run --replay`: replay.html opened in headless Chromium (Debian's `chromium`,
-installed by scripts/setup): screenshots at two slider positions show the terrain and the
-payload, and the scene moved between them; the file needs nothing but itself."""
+installed by scripts/setup): screenshots at two slider positions show the terrain, the
+payload and the robots under it (the payload is translucent: the robots, pistons and plates
+stay in view), and the scene moved between them; the file needs nothing but itself."""
 import pathlib
 import re
 import shutil
@@ -43,8 +44,13 @@ def test_replay_draws_terrain_and_payload_and_moves(tmp_path):
         r, g, bl = view[..., 0], view[..., 1], view[..., 2]
         colours = len({tuple(p) for p in view[::4, ::4].reshape(-1, 3)})
         assert colours > 200, f"a blank or flat page: {colours} colours"
-        payload = ((r > 150) & (g > 60) & (g < 170) & (bl < 80) & (r - g > 50)).sum()
-        assert payload > 3000, f"payload (orange) pixels: {payload}"
+        # the translucent payload tints what is behind it orange
+        payload = ((r - bl > 80) & (r > g + 20)).sum()
+        assert payload > 3000, f"payload (orange-tinted) pixels: {payload}"
+        # the robots' blue chassis are seen (under an opaque payload, seen from above, about
+        # 90 of these pixels were left at t = 2 s; through the translucent one, 500 and more)
+        robots = ((bl > 120) & (bl - r > 60) & (bl > g + 30)).sum()
+        assert robots > 300, f"robot (blue) pixels: {robots}: the robots are hidden"
         terrain = ((g > r) & (g > bl) & (g > 80)).sum()
         assert terrain > 20000, f"terrain (green) pixels: {terrain}"
     moved = (np.abs(a[:scene_rows] - b[:scene_rows]).sum(axis=2) > 30).mean()

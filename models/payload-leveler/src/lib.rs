@@ -49,6 +49,10 @@ pub mod names {
     pub const SATURATED: &str = "saturated";
     /// Output (Boolean): start-up done.
     pub const LEVELING_ACTIVE: &str = "leveling_active";
+    /// The default of `robot_x`, `robot_y` [m]: the paper's robot 1 (the heightmap team's
+    /// first robot), off the default centroid (0, 0), so that the FMU loaded alone in a tool
+    /// answers a tilt with a visible correction (at (0, 0) the lever arm would be zero).
+    pub const DEFAULT_ROBOT: [f64; 2] = [-0.5, 1.0];
 }
 
 /// The exchanged inputs, in the order the master's blocks hold them (all Real).
@@ -115,8 +119,8 @@ fn build(t: &mut VarTable) -> Result<Vars, Error> {
     let d = LevelerConfig::default();
     let pid = Pid::default();
     Ok(Vars {
-        robot_x: t.real("robot_x", p, 0.0, Some("m"), free, "This robot's piston in the payload frame, forward (REP-103 x)")?,
-        robot_y: t.real("robot_y", p, 0.0, Some("m"), free, "This robot's piston in the payload frame, left (REP-103 y)")?,
+        robot_x: t.real("robot_x", p, names::DEFAULT_ROBOT[0], Some("m"), free, "This robot's piston in the payload frame, forward (REP-103 x); the default is the paper's robot 1, so the FMU loaded alone corrects a tilt")?,
+        robot_y: t.real("robot_y", p, names::DEFAULT_ROBOT[1], Some("m"), free, "This robot's piston in the payload frame, left (REP-103 y); default: the paper's robot 1")?,
         centroid_x: t.real("centroid_x", p, 0.0, Some("m"), free, "Centroid of the formation's pistons, x; 0 gives the paper's law, the true centroid keeps the mean length")?,
         centroid_y: t.real("centroid_y", p, 0.0, Some("m"), free, "Centroid of the formation's pistons, y")?,
         stroke: t.real("stroke", p, d.stroke, Some("m"), (Some(1e-6), None), "Piston stroke; targets are clamped to [0, stroke]")?,

@@ -7,7 +7,10 @@
 //! the outputs from then on (a sampled controller): a master that exchanges after every step
 //! (Jacobi, as fmpy and libcosim do) hands them to the plant for `[t + h, t + 2h]`.
 
-use crate::{INPUTS, MotionConfig, MotionLaw, OUTPUTS, TEAM_OUTPUTS, TeamMotion, input, team_out};
+use crate::{
+    INPUTS, MotionConfig, MotionLaw, OUTPUTS, TEAM_INPUTS, TEAM_OUTPUTS, TeamMotion, input,
+    team_out,
+};
 use fmu::bytes::{Reader, Writer};
 use fmu::{
     BooleanVar, Error, IntegerVar, Log, Model, ModelError, ModelMeta, RealVar, Spec, StepOutcome,
@@ -23,6 +26,8 @@ struct Vars {
     compliance: RealVar,
     heading_gain: RealVar,
     settle: RealVar,
+    settle_tolerance: RealVar,
+    wait_level: BooleanVar,
     law: IntegerVar,
     /// Per robot: the Real inputs of [`INPUTS`] (all but the last, `leveling_active`).
     inputs: Vec<[RealVar; input::ACTIVE]>,
@@ -30,6 +35,8 @@ struct Vars {
     active: Vec<BooleanVar>,
     /// Per robot: `v`, `omega`.
     outputs: Vec<[RealVar; 2]>,
+    /// `payload_roll`, `payload_pitch` ([`TEAM_INPUTS`]).
+    team_inputs: [RealVar; 2],
     /// The Real team outputs (the first [`team_out::REALS`] of [`TEAM_OUTPUTS`]).
     team: [RealVar; team_out::REALS],
     /// `route_done`, `route_driving`.
@@ -114,7 +121,21 @@ fn build(t: &mut VarTable, c: &MotionConfig) -> Result<Vars, Error> {
         c.settle,
         Some("s"),
         pos,
-        "Seconds after every leveler finished start-up before the team moves",
+        "Seconds after every leveler finished start-up before the team moves (and then only once the payload is level)",
+    )?;
+    let settle_tolerance = t.real(
+        "settle_tolerance",
+        p,
+        c.settle_tolerance_deg.to_radians(),
+        Some("rad"),
+        (Some(0.0), Some(std::f64::consts::FRAC_PI_2)),
+        "The team moves only once the payload's tilt (low-passed over 0.5 s) is within this of the levelers' set-points; a payload that is not within it path.stall_s after start-up stops the run (startup_not_level)",
+    )?;
+    let wait_level = t.boolean(
+        "wait_level",
+        p,
+        c.wait_level,
+        "Drive off only once the payload is level (false: after settle whatever the tilt, the baseline without leveling)",
     )?;
     let law = t.integer("law", p, if path.law == MotionLaw::LeaderFollower { 1 } else { 0 }, (Some(0), Some(1)), "0: rigid formation (every chassis follows its ball joint), 1: the paper's leader-follower law")?;
     let n = c.robots.len();
@@ -159,6 +180,21 @@ fn build(t: &mut VarTable, c: &MotionConfig) -> Result<Vars, Error> {
             )?,
         ]);
     }
+    let mut team_inputs = [RealVar(0); 2];
+    for (v, name) in team_inputs.iter_mut().zip(TEAM_INPUTS) {
+        *v = t.real(
+            name,
+            Spec::INPUT,
+            0.0,
+            Some("rad"),
+            (None, None),
+            if name == "payload_roll" {
+                "Payload roll (the plant's IMU): the start-up gate"
+            } else {
+                "Payload pitch (the plant's IMU): the start-up gate"
+            },
+        )?;
+    }
     let mut team = [RealVar(0); team_out::REALS];
     for (k, (name, unit, doc)) in TEAM_OUTPUTS[..team_out::REALS].iter().enumerate() {
         team[k] = t.real(name, Spec::OUTPUT, 0.0, Some(unit), (None, None), doc)?;
@@ -178,10 +214,13 @@ fn build(t: &mut VarTable, c: &MotionConfig) -> Result<Vars, Error> {
         compliance,
         heading_gain,
         settle,
+        settle_tolerance,
+        wait_level,
         law,
         inputs,
         active,
         outputs,
+        team_inputs,
         team,
         flags,
     })
@@ -234,6 +273,8 @@ impl TeamMotionFmu {
         c.path.compliance = s.real(v.compliance);
         c.path.heading_gain = s.real(v.heading_gain);
         c.settle = s.real(v.settle);
+        c.settle_tolerance_deg = s.real(v.settle_tolerance).to_degrees();
+        c.wait_level = s.boolean(v.wait_level);
         c.path.law = match s.integer(v.law) {
             0 => MotionLaw::Rigid,
             1 => MotionLaw::LeaderFollower,
@@ -284,7 +325,7 @@ impl Model for TeamMotionFmu {
             cfg: c.clone(),
             v,
             model: None,
-            inputs: vec![0.0; INPUTS.len() * n],
+            inputs: vec![0.0; INPUTS.len() * n + TEAM_INPUTS.len()],
             outputs: vec![0.0; 2 * n + TEAM_OUTPUTS.len()],
         })
     }
@@ -315,6 +356,10 @@ impl Model for TeamMotionFmu {
                 *slot = s.real(*var);
             }
             u[input::ACTIVE] = if s.boolean(*act) { 1.0 } else { 0.0 };
+        }
+        let team_in = self.inputs.len() - TEAM_INPUTS.len();
+        for (slot, var) in self.inputs[team_in..].iter_mut().zip(&self.v.team_inputs) {
+            *slot = s.real(*var);
         }
         let stop = model.step(t, h, &self.inputs, &mut self.outputs);
         self.write_outputs(s);

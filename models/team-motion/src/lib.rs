@@ -6,8 +6,12 @@
 //! `robot[i].coupling_fy` (the horizontal force it pushes the payload with) and `robot[i].leveling_active` (its
 //! leveler finished start-up). The rigid law places the team by the ball joints and steers by
 //! the chassis headings; the paper's law uses the chassis poses. Outputs per robot:
-//! `robot[i].v`, `robot[i].omega` (to the plant); then the team's [`TEAM_OUTPUTS`]. The team
-//! waits until every leveler has finished start-up, then `settle` seconds more.
+//! `robot[i].v`, `robot[i].omega` (to the plant); then the team's [`TEAM_OUTPUTS`]. After the
+//! robots' inputs come the team's [`TEAM_INPUTS`]: the payload's roll and pitch (the plant's
+//! IMU). The team waits until every leveler has finished start-up, then `settle` seconds more,
+//! and then until the payload is level: its tilt (low-passed over [`LEVEL_FILTER_S`]) within
+//! `settle_tolerance_deg` of the levelers' set-points. A payload that does not get there within
+//! `path.stall_s` is a start-up fault (`startup_not_level`): the team never drives off tilted.
 //!
 //! One model for the whole team, not one per robot: the rigid-formation law estimates the
 //! payload's pose from every robot's position, and its reference waits for the worst-aligned
@@ -64,6 +68,14 @@ pub mod input {
     /// Look-ahead heights per robot.
     pub const LOOKAHEAD: usize = 4;
 }
+/// Team input ports after every robot's [`INPUTS`]: the payload's roll and pitch [rad] (the
+/// plant's held IMU outputs of the same names), for the start-up gate.
+pub const TEAM_INPUTS: [&str; 2] = ["payload_roll", "payload_pitch"];
+
+/// Time constant of the low-pass filter on the payload's tilt that the start-up gate reads [s]
+/// (IMU noise does not hold the team; a payload swinging through level does not release it).
+pub const LEVEL_FILTER_S: f64 = 0.5;
+
 /// Per-robot output ports `robot[i].<name>`, in order.
 pub const OUTPUTS: [&str; 2] = ["v", "omega"];
 
@@ -294,6 +306,25 @@ pub struct MotionConfig {
     /// Piston top speed [m/s] and stroke [m] (what the governor protects).
     #[serde(default = "default_piston")]
     pub piston: [f64; 2],
+    /// The payload's tilt from `target_deg` must be within this before the team moves [deg]
+    /// (the scenario's `settle_tolerance_deg`).
+    #[serde(default = "default_settle_tolerance")]
+    pub settle_tolerance_deg: f64,
+    /// Wait for a level payload before driving (false: the baseline without leveling, which
+    /// drives off after `settle` whatever the tilt).
+    #[serde(default = "default_wait_level")]
+    pub wait_level: bool,
+    /// The levelers' set-points: roll, pitch [deg] (`controller.target_roll_deg`,
+    /// `target_pitch_deg`).
+    #[serde(default)]
+    pub target_deg: [f64; 2],
+}
+
+fn default_settle_tolerance() -> f64 {
+    0.25
+}
+fn default_wait_level() -> bool {
+    true
 }
 
 fn default_lookahead() -> [f64; input::LOOKAHEAD] {
@@ -390,6 +421,8 @@ pub struct TeamMotion {
     paper: Option<LeaderFollower>,
     startup_done: Option<f64>,
     go_since: Option<f64>,
+    /// The payload's roll and pitch, low-passed over [`LEVEL_FILTER_S`] [rad] (NaN: no sample yet).
+    level: [f64; 2],
     poses: Vec<Pose>,
     forces: Vec<Vector2<f64>>,
     cmds: Vec<(f64, f64)>,
@@ -456,6 +489,7 @@ impl TeamMotion {
             paper,
             startup_done: None,
             go_since: None,
+            level: [f64::NAN; 2],
             poses: vec![Pose::default(); n],
             forces: Vec::with_capacity(n),
             cmds: Vec::with_capacity(n),
@@ -474,7 +508,8 @@ impl TeamMotion {
     }
 
     /// The dynamic state as plain numbers (start-up and go times, NaN = not yet; the paper
-    /// law's done flag; then the rigid law's [`Team::state`]), for FMU state save/restore.
+    /// law's done flag; the governor's cap; the filtered roll and pitch; then the rigid law's
+    /// [`Team::state`]), for FMU state save/restore.
     pub fn state(&self) -> Vec<f64> {
         let mut v = vec![
             self.startup_done.unwrap_or(f64::NAN),
@@ -483,6 +518,8 @@ impl TeamMotion {
                 .as_ref()
                 .map_or(0.0, |p| if p.route.done() { 1.0 } else { 0.0 }),
             self.governed.cap,
+            self.level[0],
+            self.level[1],
         ];
         v.extend(self.team.state());
         v
@@ -490,7 +527,7 @@ impl TeamMotion {
 
     /// Restore what [`TeamMotion::state`] returned (for the same configuration).
     pub fn set_state(&mut self, x: &[f64]) -> Result<(), String> {
-        if x.len() < 4 {
+        if x.len() < 6 {
             return Err(format!("motion state: {} numbers is too short", x.len()));
         }
         let t = |v: f64| (!v.is_nan()).then_some(v);
@@ -501,14 +538,38 @@ impl TeamMotion {
         }
         // the limit is only told in messages; a restored run re-derives it at its next sample
         self.governed.cap = x[3];
-        self.team.set_state(&x[4..])
+        self.level = [x[4], x[5]];
+        self.team.set_state(&x[6..])
+    }
+
+    /// The payload's filtered tilt from the set-points [rad] (NaN before the first step).
+    pub fn level_tilt(&self) -> f64 {
+        let [tr, tp] = self.cfg.target_deg;
+        (self.level[0] - tr.to_radians()).hypot(self.level[1] - tp.to_radians())
     }
 
     /// One update at time `t` over `dt` [s]: `inputs` are the [`INPUTS`] of every robot in
-    /// order, `outputs` receive every robot's [`OUTPUTS`], then the [`TEAM_OUTPUTS`].
-    /// `Some(reason)` when the team is `stalled` (the run should stop).
+    /// order, then the [`TEAM_INPUTS`]; `outputs` receive every robot's [`OUTPUTS`], then the
+    /// [`TEAM_OUTPUTS`]. `Some(reason)` when the team is `stalled` or its start-up never ended
+    /// level (the run should stop).
     pub fn step(&mut self, t: f64, dt: f64, inputs: &[f64], outputs: &mut [f64]) -> Option<String> {
         let k = INPUTS.len();
+        let n = self.poses.len();
+        assert_eq!(
+            inputs.len(),
+            n * k + TEAM_INPUTS.len(),
+            "TeamMotion::step: the inputs of {n} robots and the team"
+        );
+        let (inputs, team_in) = inputs.split_at(n * k);
+        // the payload's tilt, low-passed (the first sample starts the filter)
+        let a = if self.level[0].is_nan() {
+            1.0
+        } else {
+            (dt / LEVEL_FILTER_S).min(1.0)
+        };
+        for (l, x) in self.level.iter_mut().zip(team_in) {
+            *l = if l.is_nan() { *x } else { *l + a * (x - *l) };
+        }
         let mut all_active = true;
         let mut all_seen = true;
         let rigid = self.paper.is_none();
@@ -572,15 +633,27 @@ impl TeamMotion {
         if self.startup_done.is_none() && all_active {
             self.startup_done = Some(t);
         }
-        let go = self.cfg.path.drives()
-            && self
-                .startup_done
-                .is_some_and(|ts| t >= ts + self.cfg.settle - 1e-9);
-        if go && self.go_since.is_none() {
-            self.go_since = Some(t);
-            self.team.start_clock(t);
-        }
         let mut stop = None;
+        // start-up, `settle` seconds, then a level payload: only then does the team drive
+        let settled = self
+            .startup_done
+            .filter(|ts| t >= ts + self.cfg.settle - 1e-9);
+        if let (Some(ts), true, None) = (settled, self.cfg.path.drives(), self.go_since) {
+            let tilt = self.level_tilt();
+            let tol = self.cfg.settle_tolerance_deg.to_radians();
+            if tilt <= tol || !self.cfg.wait_level {
+                self.go_since = Some(t);
+                self.team.start_clock(t);
+            } else if t - (ts + self.cfg.settle) > self.cfg.path.stall_s {
+                stop = Some(format!(
+                    "startup_not_level: the levelers finished start-up at {ts:.2} s but {:.1} s later the payload was still tilted {:.2} deg from its set-point (settle_tolerance_deg = {:.2}); the team did not drive off, at t = {t:.2} s (does the ground under the team need more stroke than the pistons have? see the envelope check)",
+                    t - ts,
+                    tilt.to_degrees(),
+                    self.cfg.settle_tolerance_deg
+                ));
+            }
+        }
+        let go = self.cfg.path.drives() && self.go_since.is_some();
         let status = match &mut self.paper {
             None => self
                 .team

@@ -22,6 +22,8 @@ use crate::sim::{Options, Simulation};
 use std::path::Path;
 use std::time::Instant;
 
+mod plot;
+
 /// The last pair of the ladder converged when its payload-tilt traces differ by less than this
 /// after start-up [deg] (half the `default` preset's 0.02 deg budget).
 pub const CONVERGED_DEG: f64 = 0.01;
@@ -397,12 +399,7 @@ pub fn frontier(
     }
     write_csv(out, &points)?;
     if !settings.is_empty() {
-        crate::output::plots::frontier_plot(
-            &out.join("frontier.png"),
-            &base.name,
-            base.step,
-            &points,
-        )?;
+        plot::frontier_plot(&out.join("frontier.png"), &base.name, base.step, &points)?;
     }
     if !ladder.converged {
         return Err(Error::Invalid(format!(

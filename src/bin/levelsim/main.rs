@@ -1,0 +1,91 @@
+//! The `levelsim` command line: parses the arguments and dispatches; every command is one file
+//! in `commands/` (its arguments and its body), over the `levelsim` library.
+
+mod commands;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// levelsim: keep a payload level while a team of robots carries it over rough ground
+/// (FMI 2.0 co-simulation; controller after Yadav, Agrawal & Karlapalem, ICRA 2020 workshop).
+#[derive(Parser)]
+#[command(version)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario (built-in name or .toml file): writes DIR/run.csv, DIR/metrics.json and
+    /// PNG plots, prints a one-line summary. Exits non-zero if the run stopped on a fault or ended before the route did.
+    Run(commands::run::Args),
+    /// List the built-in scenarios.
+    Scenarios,
+    /// A sweep's worker process: one JSON case per stdin line, one JSON outcome per stdout line.
+    #[command(hide = true)]
+    SweepWorker(commands::sweep_worker::Args),
+    /// Run a sweep (a base scenario and axes of overrides) in parallel: DIR/sweep.csv has one
+    /// row per run (its overrides and every metric, the same bytes whatever --jobs), and
+    /// DIR/timing.csv the wall times. A run that fails is a row with its error; Ctrl-C keeps
+    /// the finished rows.
+    Sweep(commands::sweep::Args),
+    /// Write DIR/replay.html for a finished run (its run.csv and metrics.json).
+    Replay(commands::replay::Args),
+    /// Two finished runs side by side (e.g. a run against its -uncontrolled baseline): their
+    /// payload tilt and piston lengths overlaid (DIR/compare_tilt.png, compare_pistons.png; A
+    /// solid, B dashed) and their metrics in one table (printed and DIR/compare.md).
+    Compare(commands::compare::Args),
+    /// Accuracy against speed: a converged reference (physics step halved and iterations
+    /// doubled until the payload-tilt trace moves by less than 0.005 deg), then a grid of
+    /// physics settings (step, iterations, over-relaxation, communication step), each compared
+    /// with it; writes DIR/frontier.csv and DIR/frontier.png.
+    Frontier(commands::frontier::Args),
+    /// Measurement cases for bench/run (prints one JSON object).
+    #[command(hide = true)]
+    Bench(commands::bench::Args),
+    /// Write the closed loop of a scenario as an SSP package (SystemStructure.ssd +
+    /// TransportPlant.fmu + PayloadLeveler.fmu, + TeamMotion.fmu when it drives) to
+    /// DIR/<scenario>.ssp.
+    Ssp(commands::ssp::Args),
+    /// Step the bare plant of a scenario open-loop (every piston pushed by one constant force,
+    /// robots still) and write its outputs under the TransportPlant.fmu variable names: the
+    /// reference the plant FMU is compared with.
+    Plant(commands::plant::Args),
+    /// Write PayloadLeveler.fmu and TransportPlant.fmu (FMI 2.0 CS, linux64) into DIR.
+    Export(commands::export::Args),
+    /// Print an FMU's summary (like `fmpy info`); FILE is an .fmu or a modelDescription.xml.
+    Info(commands::info::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    // an FMU that calls exit() mid-run must not end levelsim with success
+    let guard = fmi2_import::ExitGuard::arm();
+    let result = run(cli);
+    drop(guard);
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("levelsim: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), levelsim::Error> {
+    match cli.command {
+        Command::Run(a) => commands::run::exec(a),
+        Command::Scenarios => commands::scenarios::exec(),
+        Command::SweepWorker(a) => commands::sweep_worker::exec(a),
+        Command::Sweep(a) => commands::sweep::exec(a),
+        Command::Replay(a) => commands::replay::exec(a),
+        Command::Compare(a) => commands::compare::exec(a),
+        Command::Frontier(a) => commands::frontier::exec(a),
+        Command::Bench(a) => commands::bench::exec(a),
+        Command::Ssp(a) => commands::ssp::exec(a),
+        Command::Plant(a) => commands::plant::exec(a),
+        Command::Export(a) => commands::export::exec(a),
+        Command::Info(a) => commands::info::exec(a),
+    }
+}
