@@ -78,6 +78,17 @@ pub type SmoothGround = std::sync::Arc<SurfaceFn>;
 /// `(x, y) -> (height, gradient)` of a [`SmoothGround`].
 pub type SurfaceFn = dyn Fn(f64, f64) -> (f64, [f64; 2]) + Send + Sync;
 
+/// An upper bound of a static ground's height over a rectangle, world frame:
+/// `(x0, x1, y0, y1) -> Some(highest [m])`, or `None` where it cannot tell (ODE is asked).
+pub type GroundBound = std::sync::Arc<BoundFn>;
+
+/// `(x0, x1, y0, y1) -> Option<highest>` of a [`GroundBound`].
+pub type BoundFn = dyn Fn(f64, f64, f64, f64) -> Option<f64> + Send + Sync;
+
+/// How far above a [`GroundBound`] a geom's box must lie for its collision with that ground to
+/// be skipped [m] (ODE makes contacts only for penetration; this is a margin on top).
+pub const BOUND_MARGIN: f64 = 1e-3;
+
 struct Joint(sys::dJointID);
 impl Drop for Joint {
     fn drop(&mut self) {
@@ -157,6 +168,9 @@ pub struct Ode {
     /// A static geom whose contacts with sphere geoms are computed from a smooth surface
     /// instead of ODE's collider (see [`Ode::set_smooth_ground`]).
     smooth: Option<(usize, SmoothGround)>,
+    /// An upper bound of a static ground's height: geoms whose box lies above it skip ODE's
+    /// collider for it (see [`Ode::set_ground_bound`]).
+    bound: Option<(usize, GroundBound)>,
     seed: std::os::raw::c_ulong,
     /// Internal step [s] (soft contact ERP/CFM depend on it).
     pub step_size: f64,
@@ -302,6 +316,7 @@ impl Ode {
                 world: ManuallyDrop::new(WorldHandle(world, threading)),
                 surfaces: Vec::new(),
                 smooth: None,
+                bound: None,
                 seed: (seed % (u32::MAX as u64)) as std::os::raw::c_ulong,
                 step_size,
                 max_contacts: MAX_CONTACTS,
@@ -450,6 +465,14 @@ impl Ode {
     /// triangles at once. Other geoms still collide with `ground` through ODE.
     pub fn set_smooth_ground(&mut self, ground: GeomId, surface: SmoothGround) {
         self.smooth = Some((ground.0, surface));
+    }
+
+    /// Collisions of geoms with the static geom `ground` are skipped where the geom's bounding
+    /// box lies more than [`BOUND_MARGIN`] above `bound` over its footprint: ODE's collider
+    /// would find no contact there (exact, only faster: a heightfield collision walks every
+    /// cell under the box, and the payload's box covers a thousand and more).
+    pub fn set_ground_bound(&mut self, ground: GeomId, bound: GroundBound) {
+        self.bound = Some((ground.0, bound));
     }
 
     /// A static plane `n . p = d` (n normalised by ODE).
@@ -872,6 +895,7 @@ impl Ode {
             surfaces: &self.surfaces,
             geom_surface: &self.geom_surface,
             smooth: self.smooth.as_ref().map(|(g, f)| (*g, &**f)),
+            bound: self.bound.as_ref().map(|(g, f)| (*g, &**f)),
             h: self.step_size,
             max_contacts: self.max_contacts,
             count: 0,
@@ -919,6 +943,7 @@ struct CollideCtx<'a> {
     surfaces: &'a [Surface],
     geom_surface: &'a [usize],
     smooth: Option<(usize, &'a SurfaceFn)>,
+    bound: Option<(usize, &'a BoundFn)>,
     h: f64,
     max_contacts: usize,
     count: usize,
@@ -955,6 +980,16 @@ unsafe fn collide_pair(ctx: &mut CollideCtx, o1: sys::dGeomID, o2: sys::dGeomID)
         }
         let i1 = sys::dGeomGetData(o1) as usize;
         let i2 = sys::dGeomGetData(o2) as usize;
+        if let Some((g, bound)) = ctx.bound.filter(|(g, _)| *g == i1 || *g == i2) {
+            let other = if g == i1 { o2 } else { o1 };
+            let mut aabb = [0.0f64; 6];
+            sys::dGeomGetAABB(other, aabb.as_mut_ptr());
+            if bound(aabb[0], aabb[1], aabb[2], aabb[3])
+                .is_some_and(|top| aabb[4] > top + BOUND_MARGIN)
+            {
+                return;
+            }
+        }
         let s1 = ctx.geom_surface[i1];
         let s2 = ctx.geom_surface[i2];
         let (a, b) = (ctx.surfaces[s1], ctx.surfaces[s2]);

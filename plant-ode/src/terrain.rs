@@ -248,6 +248,78 @@ pub struct Grid {
     pub h: Vec<f64>,
 }
 
+/// An upper bound of a [`Grid`]'s surface over any rectangle, from the maxima of blocks of
+/// `BLOCK` x `BLOCK` cells: the collision callback skips ODE's heightfield collider for a geom
+/// whose box lies above it (the triangulated surface inside a cell never rises above the
+/// cell's highest sample, so the skipped call would have found nothing).
+#[derive(Debug, Clone)]
+pub struct HeightBound {
+    grid: Grid,
+    /// Blocks along x, y.
+    bnx: usize,
+    bny: usize,
+    /// Highest sample of each block (its edges included) [m].
+    bmax: Vec<f64>,
+}
+
+impl HeightBound {
+    /// Cells per block side.
+    pub const BLOCK: usize = 8;
+
+    /// The bound for `grid`.
+    pub fn new(grid: &Grid) -> Self {
+        let b = Self::BLOCK;
+        let cx = (grid.nx - 1).div_ceil(b).max(1);
+        let cy = (grid.ny - 1).div_ceil(b).max(1);
+        let mut bmax = vec![f64::NEG_INFINITY; cx * cy];
+        for j in 0..grid.ny {
+            for i in 0..grid.nx {
+                let h = grid.h[j * grid.nx + i];
+                // a sample on a block's edge belongs to both blocks
+                for bj in [j.saturating_sub(1) / b, j / b] {
+                    for bi in [i.saturating_sub(1) / b, i / b] {
+                        if bi < cx && bj < cy {
+                            let m = &mut bmax[bj * cx + bi];
+                            *m = m.max(h);
+                        }
+                    }
+                }
+            }
+        }
+        Self {
+            grid: grid.clone(),
+            bnx: cx,
+            bny: cy,
+            bmax,
+        }
+    }
+
+    /// The highest the surface gets over `[x0, x1] x [y0, y1]` [m] (an upper bound), or `None`
+    /// when the rectangle is not inside the grid (there the caller asks ODE).
+    pub fn max_over(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> Option<f64> {
+        let g = &self.grid;
+        let fx0 = (x0 - g.x0) / g.dx;
+        let fx1 = (x1 - g.x0) / g.dx;
+        let fy0 = (y0 - g.y0) / g.dy;
+        let fy1 = (y1 - g.y0) / g.dy;
+        let (nx, ny) = ((g.nx - 1) as f64, (g.ny - 1) as f64);
+        // NaN fails these too
+        if !(fx0 >= 0.0 && fx1 <= nx && fy0 >= 0.0 && fy1 <= ny && fx0 <= fx1 && fy0 <= fy1) {
+            return None;
+        }
+        let b = Self::BLOCK as f64;
+        let (bi0, bi1) = ((fx0 / b) as usize, ((fx1 / b) as usize).min(self.bnx - 1));
+        let (bj0, bj1) = ((fy0 / b) as usize, ((fy1 / b) as usize).min(self.bny - 1));
+        let mut m = f64::NEG_INFINITY;
+        for bj in bj0..=bj1 {
+            for bi in bi0..=bi1 {
+                m = m.max(self.bmax[bj * self.bnx + bi]);
+            }
+        }
+        Some(m)
+    }
+}
+
 impl Grid {
     /// A grid of `nx` x `ny` samples spanning `size` [m] around `center`, sample (ix, iy) at
     /// (x, y) given by `f(ix, iy, x, y)`.
@@ -949,7 +1021,7 @@ fn read_gray_png(
 
 #[cfg(test)]
 mod tests {
-    use super::{Grid, Ground, Terrain};
+    use super::{Grid, Ground, HeightBound, Terrain};
 
     fn fractal(rms: f64, hurst: f64, seed: u64) -> Grid {
         let t = Terrain::Fractal {
@@ -1027,6 +1099,52 @@ mod tests {
         let (_, s) = g.height_and_slope(5.0, 0.1);
         assert_eq!(s[0], 0.0);
         assert!((s[1] + 0.2).abs() < 1e-12);
+    }
+
+    /// The collision skip's bound is an upper bound of the surface over every rectangle inside
+    /// the grid, tight to the block, and refuses to answer outside it.
+    #[test]
+    fn height_bound_is_never_below_the_surface() {
+        let g = fractal(0.04, 0.8, 3);
+        let b = HeightBound::new(&g);
+        let (sx, sy) = (g.dx * (g.nx - 1) as f64, g.dy * (g.ny - 1) as f64);
+        let mut rng = crate::rng::Rng(7);
+        let mut tight = 0;
+        for _ in 0..4000 {
+            let w = 0.02 + 2.5 * rng.uniform();
+            let h = 0.02 + 2.5 * rng.uniform();
+            let x0 = g.x0 + (sx - w) * rng.uniform();
+            let y0 = g.y0 + (sy - h) * rng.uniform();
+            let top = b.max_over(x0, x0 + w, y0, y0 + h).expect("inside the grid");
+            // the surface's highest point in the rectangle: its corners and every sample inside
+            let mut m = [(x0, y0), (x0 + w, y0), (x0, y0 + h), (x0 + w, y0 + h)]
+                .iter()
+                .map(|&(x, y)| g.height(x, y))
+                .fold(f64::NEG_INFINITY, f64::max);
+            let i0 = ((x0 - g.x0) / g.dx).ceil() as usize;
+            let i1 = ((x0 + w - g.x0) / g.dx).floor() as usize;
+            let j0 = ((y0 - g.y0) / g.dy).ceil() as usize;
+            let j1 = ((y0 + h - g.y0) / g.dy).floor() as usize;
+            for j in j0..=j1.min(g.ny - 1) {
+                for i in i0..=i1.min(g.nx - 1) {
+                    m = m.max(g.h[j * g.nx + i]);
+                }
+            }
+            assert!(
+                top >= m,
+                "bound {top} below the surface's {m} over {x0} {y0} {w} {h}"
+            );
+            if top - m < 0.02 {
+                tight += 1;
+            }
+        }
+        assert!(
+            tight > 1000,
+            "the bound is loose: {tight} of 4000 within 2 cm"
+        );
+        // outside (or NaN) it does not answer: ODE is asked
+        assert_eq!(b.max_over(g.x0 - 0.1, g.x0 + 0.5, g.y0, g.y0 + 0.5), None);
+        assert_eq!(b.max_over(f64::NAN, g.x0 + 0.5, g.y0, g.y0 + 0.5), None);
     }
 
     /// The bilinear surface's own gradient jumps at a cell edge; the smooth slope does not (its

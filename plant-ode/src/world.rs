@@ -224,6 +224,11 @@ impl Plant {
                     TERRAIN,
                     WHEEL | CHASSIS | PAYLOAD | PLATE,
                 );
+                let bound = crate::terrain::HeightBound::new(g);
+                ode.set_ground_bound(
+                    field,
+                    std::sync::Arc::new(move |x0, x1, y0, y1| bound.max_over(x0, x1, y0, y1)),
+                );
                 if ph.wheel_contact == WheelContact::Smooth {
                     let grid = std::sync::Arc::new(g.clone());
                     ode.set_smooth_ground(
