@@ -128,7 +128,7 @@ fn build(t: &mut VarTable, c: &MotionConfig) -> Result<Vars, Error> {
         p,
         c.settle_tolerance_deg.to_radians(),
         Some("rad"),
-        (Some(0.0), Some(std::f64::consts::FRAC_PI_2)),
+        (Some(0.0), Some(std::f64::consts::PI)),
         "The team moves only once the payload's tilt (low-passed over 0.5 s) is within this of the levelers' set-points; a payload that is not within it path.stall_s after start-up stops the run (startup_not_level)",
     )?;
     let wait_level = t.boolean(
