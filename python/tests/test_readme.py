@@ -1,4 +1,4 @@
-"""The README's Python example runs as written: a run, a matplotlib plot, a sweep on a
+"""The book's Python example (docs/python.md, "An example") runs as written: a run, a matplotlib plot, a sweep on a
 LocalCluster."""
 
 import os
@@ -11,12 +11,12 @@ import pytest
 
 pytest.importorskip("matplotlib")
 pytest.importorskip("distributed")
-README = Path(__file__).resolve().parents[2] / "README.md"
+BOOK_PAGE = Path(__file__).resolve().parents[2] / "docs" / "python.md"
 
 
 def example() -> str:
-    text = README.read_text()
-    section = text[text.index("## Python: `pip install ./python`"):]
+    text = BOOK_PAGE.read_text()
+    section = text[text.index("## An example"):]
     return re.search(r"```python\n(.*?)```", section, re.S).group(1)
 
 
