@@ -43,7 +43,7 @@ def test_the_notebook_runs(tmp_path):
     assert code and all(c.get("execution_count") for c in code)
     errors = [o for c in code for o in c.get("outputs", []) if o.get("output_type") == "error"]
     assert not errors, errors
-    # the run: ok, no fault, a small residual tilt after start-up
+    # the run: ok, no fault
     first = "".join(o["text"] for o in outputs(code[0], "stdout"))
     assert first.strip() == "True None", first
     metrics = code[0].outputs[-1]["data"]["text/plain"]
@@ -56,5 +56,8 @@ def test_the_notebook_runs(tmp_path):
     # the comparison: one row per gain
     summary = "".join(o["text"] for o in outputs(code[3], "stdout"))
     rows = summary.strip().splitlines()
-    assert rows[0].split()[:3] == ["tilt_rms_deg", "tilt_max_deg", "settling_s"], summary
-    assert [r.split()[0] for r in rows[-2:]] == ["0.15", "0.30"], summary
+    assert rows[0].split() == ["tilt_rms_deg", "tilt_max_deg", "tilt_driving_p95_deg"], summary
+    gains = {float(r.split()[0]): float(r.split()[1]) for r in rows[-2:]}
+    assert sorted(gains) == [0.1, 0.3], summary
+    # what the notebook says: the higher gain holds the payload closer to level
+    assert 0.0 < gains[0.3] < 0.5 * gains[0.1], summary

@@ -1,5 +1,5 @@
-"""The book's Python example (docs/python.md, "An example") runs as written: a run, a matplotlib plot, a sweep on a
-LocalCluster."""
+"""The book's Python example (docs/python.md, "An example"; it was the README's) runs as
+written: a run, a matplotlib plot, a sweep on a LocalCluster."""
 
 import os
 import re
