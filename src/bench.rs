@@ -8,7 +8,7 @@ use fmi2_import::Fmu;
 use modeldescription::VarType;
 use std::time::Instant;
 
-/// Peak resident set size of this process [MB] (VmHWM).
+/// Peak resident set size of this process \[MB\] (VmHWM).
 pub fn max_rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()

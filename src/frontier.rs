@@ -4,15 +4,15 @@
 //! 1. Reference ladder: the scenario at [`LADDER`] (2 ms / 25 iterations, then the physics step
 //!    halved and the iterations doubled, to 0.25 ms / 200). Each successive pair is compared
 //!    after start-up (from the later of the two runs' start-up ends): largest payload-tilt trace
-//!    difference [deg], piston-length difference [mm], payload-position difference [mm]. The
+//!    difference \[deg\], piston-length difference \[mm\], payload-position difference \[mm\]. The
 //!    ladder has converged when the tilt differences shrink from pair to pair and the last pair
 //!    is within [`CONVERGED_DEG`], [`CONVERGED_LENGTH_MM`] and [`CONVERGED_POSITION_MM`]; the
 //!    finest run is then the reference. `reference-N` rows of the CSV show each pair's
 //!    differences (row N: level N against level N + 1).
 //! 2. Grid: every [`Setting`] is run once (library controllers, no files) and compared with the
 //!    reference on its own output times after start-up (the reference interpolated linearly;
-//!    from the later of the two start-up ends, as on the ladder): largest payload tilt deviation `|(roll, pitch) - (roll, pitch)_ref|` [deg], largest piston-length
-//!    deviation over all robots [mm], final payload position deviation [m], real-time factor.
+//!    from the later of the two start-up ends, as on the ladder): largest payload tilt deviation `|(roll, pitch) - (roll, pitch)_ref|` \[deg\], largest piston-length
+//!    deviation over all robots \[mm\], final payload position deviation \[m\], real-time factor.
 //! 3. `frontier.csv` (one row per setting and per reference level) and `frontier.png` (real-time
 //!    factor against the tilt deviation).
 
@@ -23,29 +23,29 @@ use std::path::Path;
 use std::time::Instant;
 
 /// The last pair of the ladder converged when its payload-tilt traces differ by less than this
-/// after start-up [deg] (half the `default` preset's 0.02 deg budget).
+/// after start-up \[deg\] (half the `default` preset's 0.02 deg budget).
 pub const CONVERGED_DEG: f64 = 0.01;
-/// ... and its piston lengths by less than this [mm].
+/// ... and its piston lengths by less than this \[mm\].
 pub const CONVERGED_LENGTH_MM: f64 = 0.5;
-/// ... and its payload positions by less than this [mm].
+/// ... and its payload positions by less than this \[mm\].
 pub const CONVERGED_POSITION_MM: f64 = 5.0;
-/// The reference ladder: physics step [s] and QuickStep iterations, coarsest first.
+/// The reference ladder: physics step \[s\] and QuickStep iterations, coarsest first.
 pub const LADDER: [(f64, i32); 4] = [(0.002, 25), (0.001, 50), (0.0005, 100), (0.00025, 200)];
 
 /// One physics setting.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Setting {
-    /// Physics step [s].
+    /// Physics step \[s\].
     pub physics_step: f64,
     /// QuickStep iterations.
     pub iterations: i32,
     /// Over-relaxation factor.
     pub sor: f64,
-    /// Communication step [s] (raised to a multiple of the physics step).
+    /// Communication step \[s\] (raised to a multiple of the physics step).
     pub step: f64,
-    /// ODE's global ERP [1].
+    /// ODE's global ERP \[1\].
     pub erp: f64,
-    /// ODE's global CFM [1].
+    /// ODE's global CFM \[1\].
     pub cfm: f64,
     /// Most contact points per colliding pair (a wheel on the ground).
     pub contacts: usize,
@@ -132,13 +132,13 @@ pub fn grid(quick: bool) -> Vec<Setting> {
 /// A run's traces.
 struct Trace {
     t: Vec<f64>,
-    /// Per row: roll, pitch [rad].
+    /// Per row: roll, pitch \[rad\].
     rp: Vec<(f64, f64)>,
-    /// Per row: every piston length [m].
+    /// Per row: every piston length \[m\].
     len: Vec<Vec<f64>>,
-    /// Per row: payload position [m].
+    /// Per row: payload position \[m\].
     pos: Vec<[f64; 3]>,
-    /// End of start-up [s], if reached.
+    /// End of start-up \[s\], if reached.
     startup: Option<f64>,
     end: [f64; 3],
     rtf: f64,
@@ -181,16 +181,16 @@ fn record(s: &Scenario) -> Result<Trace, Error> {
     Ok(tr)
 }
 
-/// Deviations of `c` from `r` at `c`'s output times from `from` [s] on.
+/// Deviations of `c` from `r` at `c`'s output times from `from` \[s\] on.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 struct Deviation {
-    /// Largest payload-tilt difference [deg].
+    /// Largest payload-tilt difference \[deg\].
     tilt_deg: f64,
-    /// Largest piston-length difference [mm].
+    /// Largest piston-length difference \[mm\].
     length_mm: f64,
-    /// Largest payload-position difference [mm].
+    /// Largest payload-position difference \[mm\].
     position_mm: f64,
-    /// Final payload position difference [m].
+    /// Final payload position difference \[m\].
     end_m: f64,
 }
 
@@ -247,13 +247,13 @@ pub struct Point {
     pub setting: Setting,
     /// Simulated seconds per wall second.
     pub real_time_factor: f64,
-    /// Largest payload-tilt deviation from the reference [deg].
+    /// Largest payload-tilt deviation from the reference \[deg\].
     pub max_tilt_dev_deg: f64,
-    /// Largest piston-length deviation [mm].
+    /// Largest piston-length deviation \[mm\].
     pub max_length_dev_mm: f64,
-    /// Final payload position deviation [m].
+    /// Final payload position deviation \[m\].
     pub final_pos_dev_m: f64,
-    /// Largest payload-position deviation over the trace [mm] (after start-up on the ladder).
+    /// Largest payload-position deviation over the trace \[mm\] (after start-up on the ladder).
     pub max_pos_dev_mm: f64,
 }
 

@@ -42,7 +42,7 @@ pub struct Options {
     pub exchange: Option<Exchange>,
     /// The motion block (default: the library).
     pub motion: Option<MotionImpl>,
-    /// Longest an `fmi2DoStep` of an FMU taken from `fmu_dir` may take [s] (default 60).
+    /// Longest an `fmi2DoStep` of an FMU taken from `fmu_dir` may take \[s\] (default 60).
     pub step_timeout: Option<f64>,
 }
 
@@ -192,7 +192,7 @@ fn non_finite(p: &crate::blocks::Ports, t: f64) -> Option<String> {
     ))
 }
 
-/// The desired orientation [rad] of a leveler: constant inputs, not connected to any block.
+/// The desired orientation \[rad\] of a leveler: constant inputs, not connected to any block.
 fn set_leveler_target(b: &mut dyn Block, roll_rad: f64, pitch_rad: f64) {
     let p = b.ports_mut();
     for (name, v) in [
@@ -208,7 +208,7 @@ fn set_leveler_target(b: &mut dyn Block, roll_rad: f64, pitch_rad: f64) {
 /// The signals at the current time (borrowed from the simulation).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Row<'a> {
-    /// Time [s].
+    /// Time \[s\].
     pub time: f64,
     /// Plant outputs.
     pub plant: &'a PlantOutputs,
@@ -216,7 +216,7 @@ pub struct Row<'a> {
     pub ctrl: &'a [LevelerOutputs],
     /// Motion outputs (commands and the team's progress).
     pub motion: &'a MotionOutputs,
-    /// Each robot's static share of the payload's weight [N] (the levelers' `load_share`).
+    /// Each robot's static share of the payload's weight \[N\] (the levelers' `load_share`).
     pub shares: &'a [f64],
 }
 
@@ -234,7 +234,7 @@ pub struct Simulation {
     last_out: PlantOutputs,
     last_ctrl: Vec<LevelerOutputs>,
     last_motion: MotionOutputs,
-    /// Time at which all controllers finished start-up [s].
+    /// Time at which all controllers finished start-up \[s\].
     pub startup_done: Option<f64>,
     shares: Vec<f64>,
     _factory: Factory,
@@ -305,7 +305,7 @@ impl Simulation {
         self.steps
     }
 
-    /// Current time [s].
+    /// Current time \[s\].
     pub fn time(&self) -> f64 {
         self.time
     }
@@ -348,7 +348,7 @@ impl Simulation {
         Ok(None)
     }
 
-    /// Set every leveler's desired payload orientation [rad] (the constant inputs
+    /// Set every leveler's desired payload orientation \[rad\] (the constant inputs
     /// `target_roll`, `target_pitch`, from the scenario's `controller.target_*_deg` until then);
     /// it takes effect from the next step.
     pub fn set_target(&mut self, roll_rad: f64, pitch_rad: f64) -> Result<(), Error> {

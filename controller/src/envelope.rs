@@ -6,17 +6,17 @@
 //! For pure roll or pure pitch this gives the paper's bounds
 //! `|pitch| <= stroke / (max x - min x)` and `|roll| <= stroke / (max y - min y)` (small angle).
 
-/// The pure-roll and pure-pitch limits of a formation [rad].
+/// The pure-roll and pure-pitch limits of a formation \[rad\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Envelope {
-    /// Largest cancellable pure roll [rad] (`atan(stroke / (max y - min y))`).
+    /// Largest cancellable pure roll \[rad\] (`atan(stroke / (max y - min y))`).
     pub roll_max: f64,
-    /// Largest cancellable pure pitch [rad] (`atan(stroke / (max x - min x))`).
+    /// Largest cancellable pure pitch \[rad\] (`atan(stroke / (max x - min x))`).
     pub pitch_max: f64,
 }
 
 impl Envelope {
-    /// Envelope of pistons at `points` (x, y) [m] in the payload frame with a stroke [m].
+    /// Envelope of pistons at `points` (x, y) \[m\] in the payload frame with a stroke \[m\].
     /// A formation with no spread along an axis has an infinite limit about the other axis (it
     /// also cannot *sense-correct* that axis; see [`Envelope::controllable`]).
     pub fn of(points: &[(f64, f64)], stroke: f64) -> Self {
@@ -33,7 +33,7 @@ impl Envelope {
         }
     }
 
-    /// Stroke left over [m] after cancelling `(roll, pitch)` [rad] with the best heave: negative
+    /// Stroke left over \[m\] after cancelling `(roll, pitch)` \[rad\] with the best heave: negative
     /// means out of reach by that much.
     pub fn margin(points: &[(f64, f64)], stroke: f64, roll: f64, pitch: f64) -> f64 {
         let dl = points
@@ -45,7 +45,7 @@ impl Envelope {
         stroke - (hi - lo)
     }
 
-    /// True if the tilt `(roll, pitch)` [rad] can be cancelled.
+    /// True if the tilt `(roll, pitch)` \[rad\] can be cancelled.
     pub fn reachable(points: &[(f64, f64)], stroke: f64, roll: f64, pitch: f64) -> bool {
         Self::margin(points, stroke, roll, pitch) >= 0.0
     }

@@ -26,14 +26,14 @@
 
 use crate::kinematics::unicycle_step;
 
-/// A planar pose: position [m] and heading [rad].
+/// A planar pose: position \[m\] and heading \[rad\].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Pose {
-    /// x [m].
+    /// x \[m\].
     pub x: f64,
-    /// y [m].
+    /// y \[m\].
     pub y: f64,
-    /// Heading [rad].
+    /// Heading \[rad\].
     pub yaw: f64,
 }
 
@@ -53,7 +53,7 @@ impl Pose {
 /// Gains of the leader-follower law.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FormationLaw {
-    /// Control point offset ahead of the axle [m] (> 0).
+    /// Control point offset ahead of the axle \[m\] (> 0).
     pub d: f64,
     /// Error gain [1/s].
     pub k: f64,
@@ -76,7 +76,7 @@ impl Default for FormationLaw {
 
 impl FormationLaw {
     /// Command `(v, omega)` [m/s, rad/s] for a follower at `follower` to keep slot `slot` (x
-    /// forward, y left, in the leader's frame [m]) behind a leader at `leader` moving with
+    /// forward, y left, in the leader's frame \[m\]) behind a leader at `leader` moving with
     /// `(v_leader, omega_leader)`.
     pub fn follower_command(
         &self,
@@ -111,7 +111,7 @@ impl FormationLaw {
         )
     }
 
-    /// Error [m] of the follower's control point from its slot.
+    /// Error \[m\] of the follower's control point from its slot.
     pub fn slot_error(&self, leader: &Pose, slot: (f64, f64), follower: &Pose) -> f64 {
         let (pix, piy) = leader.control_point(self.d);
         let (c, s) = (leader.yaw.cos(), leader.yaw.sin());

@@ -3,7 +3,7 @@
 
 use nalgebra::Rotation3;
 
-/// Height [m] of the point `(x, y)` [m] of a rigid plane after tilting it by `roll`, `pitch` [rad]
+/// Height \[m\] of the point `(x, y)` \[m\] of a rigid plane after tilting it by `roll`, `pitch` \[rad\]
 /// (ZYX Euler, REP-103), relative to the plane's origin. Exact, not small-angle.
 ///
 /// ```
@@ -22,12 +22,12 @@ pub fn point_height_linear(x: f64, y: f64, roll: f64, pitch: f64) -> f64 {
     -pitch * x + roll * y
 }
 
-/// The rotation of ZYX Euler angles [rad]: `R = Rz(yaw) Ry(pitch) Rx(roll)` (REP-103).
+/// The rotation of ZYX Euler angles \[rad\]: `R = Rz(yaw) Ry(pitch) Rx(roll)` (REP-103).
 pub fn euler_rotation(roll: f64, pitch: f64, yaw: f64) -> Rotation3<f64> {
     Rotation3::from_euler_angles(roll, pitch, yaw)
 }
 
-/// Roll and pitch [rad] (ZYX, REP-103) of a body with rotation `r` (body to world):
+/// Roll and pitch \[rad\] (ZYX, REP-103) of a body with rotation `r` (body to world):
 /// roll = atan2(r21, r22), pitch = -asin(r20).
 pub fn roll_pitch(r: &Rotation3<f64>) -> (f64, f64) {
     let m = r.matrix();
@@ -36,7 +36,7 @@ pub fn roll_pitch(r: &Rotation3<f64>) -> (f64, f64) {
     (roll, pitch)
 }
 
-/// Yaw [rad] (ZYX, REP-103) of a body with rotation `r`: atan2(r10, r00).
+/// Yaw \[rad\] (ZYX, REP-103) of a body with rotation `r`: atan2(r10, r00).
 pub fn yaw(r: &Rotation3<f64>) -> f64 {
     let m = r.matrix();
     m[(1, 0)].atan2(m[(0, 0)])

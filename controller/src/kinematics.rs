@@ -7,11 +7,11 @@
 /// Geometry of a skid-steer robot.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SkidSteer {
-    /// Distance between left and right wheel centres [m].
+    /// Distance between left and right wheel centres \[m\].
     pub track_width: f64,
-    /// Wheel radius [m].
+    /// Wheel radius \[m\].
     pub wheel_radius: f64,
-    /// Effective/geometric track width [1] (>= 1 for skidding).
+    /// Effective/geometric track width \[1\] (>= 1 for skidding).
     pub track_factor: f64,
 }
 

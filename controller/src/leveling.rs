@@ -102,43 +102,43 @@ impl LevelingMode {
 /// Parameters of one robot's leveling law.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LevelerConfig {
-    /// This robot's piston in the payload frame, forward [m].
+    /// This robot's piston in the payload frame, forward \[m\].
     pub robot_x: f64,
-    /// This robot's piston in the payload frame, left [m].
+    /// This robot's piston in the payload frame, left \[m\].
     pub robot_y: f64,
-    /// Centroid of the formation's pistons, forward [m] (0 = the paper's law).
+    /// Centroid of the formation's pistons, forward \[m\] (0 = the paper's law).
     pub centroid_x: f64,
-    /// Centroid of the formation's pistons, left [m].
+    /// Centroid of the formation's pistons, left \[m\].
     pub centroid_y: f64,
-    /// Piston stroke [m]; targets are clamped to `[0, stroke]`.
+    /// Piston stroke \[m\]; targets are clamped to `[0, stroke]`.
     pub stroke: f64,
-    /// Length at which leveling starts and around which it works [m].
+    /// Length at which leveling starts and around which it works \[m\].
     pub mean_length: f64,
-    /// Gain on the correction [1].
+    /// Gain on the correction \[1\].
     pub gain: f64,
-    /// Time between two leveling updates (the IMU period) [s].
+    /// Time between two leveling updates (the IMU period) \[s\].
     pub update_period: f64,
     /// How the correction is applied.
     pub mode: LevelingMode,
     /// Speed of the start-up ramp of the target [m/s].
     pub startup_rate: f64,
-    /// Leveling starts when |length - mean| is below this [m].
+    /// Leveling starts when |length - mean| is below this \[m\].
     pub startup_tolerance: f64,
-    /// Largest tilt error fed to the law per update [rad]; 0 = no limit. The error vector is
+    /// Largest tilt error fed to the law per update \[rad\]; 0 = no limit. The error vector is
     /// scaled, not clipped per axis, and every robot sees the same IMU, so the team's
     /// corrections shrink by one common factor and still sum to zero (the mean length holds).
     /// Set it to `piston speed * update_period / (gain * largest lever arm)` and the targets
     /// never run ahead of what the pistons can follow (the paper mode's pile-up).
     pub max_error: f64,
-    /// Gain on the preview feed-forward [1]: 1 applies it as derived, 0 turns it off.
+    /// Gain on the preview feed-forward \[1\]: 1 applies it as derived, 0 turns it off.
     pub preview_gain: f64,
-    /// This robot's static share of the payload's weight [N] ([`crate::sharing`]): the load
+    /// This robot's static share of the payload's weight \[N\] ([`crate::sharing`]): the load
     /// term drives `piston_load` to it.
     pub load_share: f64,
     /// Admittance gain of the load term [m/(N s)]: the target's offset moves at
     /// `load_gain * (load_share - piston_load)`; 0 turns the term off.
     pub load_gain: f64,
-    /// Largest offset the load term may give the target [m].
+    /// Largest offset the load term may give the target \[m\].
     pub load_offset_max: f64,
 }
 
@@ -180,17 +180,17 @@ pub enum Phase {
 /// One robot's leveling state. Plain data: copy it to save it.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Leveler {
-    /// The plane law's piston length target [m] (the load term's offset not included).
+    /// The plane law's piston length target \[m\] (the load term's offset not included).
     pub target: f64,
-    /// The load term's offset of the target [m] (0 with the term off).
+    /// The load term's offset of the target \[m\] (0 with the term off).
     pub offset: f64,
     /// Phase.
     pub phase: Phase,
     /// True if the last target had to be clamped to the stroke.
     pub saturated: bool,
-    /// Time of the next plane-law update [s].
+    /// Time of the next plane-law update \[s\].
     pub next_update: f64,
-    /// Time at which leveling started [s], or NaN before.
+    /// Time at which leveling started \[s\], or NaN before.
     pub leveling_since: f64,
     /// Number of plane-law updates done.
     pub updates: u64,
@@ -199,21 +199,21 @@ pub struct Leveler {
 /// Inputs of one leveler update.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LevelerInput {
-    /// Payload roll from the IMU [rad].
+    /// Payload roll from the IMU \[rad\].
     pub payload_roll: f64,
-    /// Payload pitch from the IMU [rad].
+    /// Payload pitch from the IMU \[rad\].
     pub payload_pitch: f64,
-    /// Desired payload roll [rad].
+    /// Desired payload roll \[rad\].
     pub target_roll: f64,
-    /// Desired payload pitch [rad].
+    /// Desired payload pitch \[rad\].
     pub target_pitch: f64,
-    /// Measured piston length [m].
+    /// Measured piston length \[m\].
     pub piston_length: f64,
     /// Preview: the roll rate the ground ahead is about to cause [rad/s] (0: none).
     pub preview_roll_rate: f64,
     /// Preview: the pitch rate the ground ahead is about to cause [rad/s].
     pub preview_pitch_rate: f64,
-    /// Measured load of the payload on this robot's piston [N] (the load term's input).
+    /// Measured load of the payload on this robot's piston \[N\] (the load term's input).
     pub piston_load: f64,
 }
 
@@ -224,7 +224,7 @@ impl LevelerConfig {
         pitch_rate * (self.robot_x - self.centroid_x) - roll_rate * (self.robot_y - self.centroid_y)
     }
 
-    /// The plane-law correction `dL` [m] for a tilt error (see the module docs).
+    /// The plane-law correction `dL` \[m\] for a tilt error (see the module docs).
     pub fn correction(&self, roll_error: f64, pitch_error: f64) -> f64 {
         let norm = roll_error.hypot(pitch_error);
         let scale = if self.max_error > 0.0 && norm > self.max_error {
@@ -248,7 +248,7 @@ impl Leveler {
         }
     }
 
-    /// Advance the leveler over `[t, t + dt]` with inputs sampled at `t`; returns the target [m]
+    /// Advance the leveler over `[t, t + dt]` with inputs sampled at `t`; returns the target \[m\]
     /// to track during that interval: the plane law's target plus the load term's offset,
     /// clamped to the stroke.
     pub fn step(&mut self, cfg: &LevelerConfig, t: f64, dt: f64, input: &LevelerInput) -> f64 {

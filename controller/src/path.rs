@@ -1,8 +1,8 @@
 //! Routes for the payload: polylines with rounded corners, arcs and turns in place, as one
-//! curvature-continuous reference `P(u)` (planar pose of the payload centre: x, y [m], yaw [rad]).
+//! curvature-continuous reference `P(u)` (planar pose of the payload centre: x, y \[m\], yaw \[rad\]).
 //!
 //! # Parameter
-//! `u` [m] runs along the route. On a driving leg it is the arc length of the payload centre's
+//! `u` \[m\] runs along the route. On a driving leg it is the arc length of the payload centre's
 //! path (`|dc/du| = 1`, `dpsi/du = kappa`). On a turn in place the centre stands still
 //! (`dc/du = 0`) and `dpsi/du = +-1/rho`, `rho` = the distance of the farthest robot from the
 //! payload centre: `u` is then the arc length of that robot's circle, so "metres along the route
@@ -30,7 +30,7 @@
 use nalgebra::Vector2;
 use std::f64::consts::PI;
 
-/// Sample spacing along the route [m].
+/// Sample spacing along the route \[m\].
 pub const DU: f64 = 0.01;
 /// Most samples a route may have (20 km at [`DU`]).
 pub const MAX_SAMPLES: usize = 2_000_000;
@@ -40,43 +40,43 @@ pub const MAX_SAMPLES: usize = 2_000_000;
 pub enum Leg {
     /// Straight ahead for this many metres (> 0).
     Line(f64),
-    /// An arc of `radius` [m] (> 0) through `angle` [rad] (positive: to the left).
+    /// An arc of `radius` \[m\] (> 0) through `angle` \[rad\] (positive: to the left).
     Arc {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
-        /// Signed angle [rad], positive = left (counter-clockwise).
+        /// Signed angle \[rad\], positive = left (counter-clockwise).
         angle: f64,
     },
-    /// Turn in place by this signed angle [rad].
+    /// Turn in place by this signed angle \[rad\].
     Turn(f64),
-    /// Turn in place to this world heading [rad] (the shorter way).
+    /// Turn in place to this world heading \[rad\] (the shorter way).
     TurnTo(f64),
 }
 
 /// How to build a route.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RouteSpec {
-    /// Start pose of the payload centre: x, y [m], yaw [rad].
+    /// Start pose of the payload centre: x, y \[m\], yaw \[rad\].
     pub start: (f64, f64, f64),
-    /// Polyline waypoints [m], world frame; the start position is prepended when the first
+    /// Polyline waypoints \[m\], world frame; the start position is prepended when the first
     /// waypoint is more than 5 cm from it.
     pub waypoints: Vec<Vector2<f64>>,
-    /// Radius of the arcs at the polyline's corners [m]; 0 = turn in place at every corner.
+    /// Radius of the arcs at the polyline's corners \[m\]; 0 = turn in place at every corner.
     pub corner_radius: f64,
     /// Legs after the polyline (or from the start pose).
     pub legs: Vec<Leg>,
-    /// Curvature blending window [m]; 0 = none.
+    /// Curvature blending window \[m\]; 0 = none.
     pub transition: f64,
-    /// Radius that converts turns in place into `u` [m] (the farthest robot's distance).
+    /// Radius that converts turns in place into `u` \[m\] (the farthest robot's distance).
     pub rho: f64,
 }
 
 /// One sample of the reference.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
-    /// Payload centre [m], world frame.
+    /// Payload centre \[m\], world frame.
     pub c: Vector2<f64>,
-    /// Payload yaw [rad] (continuous, not wrapped).
+    /// Payload yaw \[rad\] (continuous, not wrapped).
     pub yaw: f64,
     /// `|dc/du|`: 1 on driving legs, 0 on turns in place.
     pub translate: f64,
@@ -271,7 +271,7 @@ impl Route {
         Ok(Self { samples, rho })
     }
 
-    /// Length [m] in `u`.
+    /// Length \[m\] in `u`.
     pub fn length(&self) -> f64 {
         (self.samples.len() - 1) as f64 * DU
     }
@@ -291,7 +291,7 @@ impl Route {
         ((u / DU).floor().max(0.0) as usize).min(self.samples.len() - 1)
     }
 
-    /// Pose at `u` (clamped to the route): centre [m] and yaw [rad], linear between samples.
+    /// Pose at `u` (clamped to the route): centre \[m\] and yaw \[rad\], linear between samples.
     pub fn pose(&self, u: f64) -> (Vector2<f64>, f64) {
         let k = self.index(u);
         let s = &self.samples[k];

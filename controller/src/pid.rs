@@ -1,11 +1,11 @@
-//! PID on the piston length: error = target - measured [m], output = force [N], positive extends.
+//! PID on the piston length: error = target - measured \[m\], output = force \[N\], positive extends.
 //!
 //! - Derivative on measurement: the D term is `-kd * measured_velocity`, so a step in the target
 //!   gives no derivative kick (and no numerical differentiation: the piston's velocity is measured).
 //! - Output clamped to `±force_max`.
 //! - Anti-windup by conditional integration: the integral does not grow while the output is
 //!   saturated in the direction the error pushes, and it is bounded by `±force_max`.
-//! - `force_bias` is a constant feed-forward [N] (e.g. the static load the piston carries).
+//! - `force_bias` is a constant feed-forward \[N\] (e.g. the static load the piston carries).
 
 /// Gains, limits and state of one piston PID. Plain data, like rapier's `PidController`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -16,11 +16,11 @@ pub struct Pid {
     pub ki: f64,
     /// Derivative gain [N s/m].
     pub kd: f64,
-    /// Output limit [N].
+    /// Output limit \[N\].
     pub force_max: f64,
-    /// Feed-forward force [N].
+    /// Feed-forward force \[N\].
     pub force_bias: f64,
-    /// Integral term (already multiplied by `ki`) [N].
+    /// Integral term (already multiplied by `ki`) \[N\].
     pub integral: f64,
     /// True if the last output was clamped.
     pub saturated: bool,
@@ -41,7 +41,7 @@ impl Default for Pid {
 }
 
 impl Pid {
-    /// One update over `dt` [s]; returns the force [N].
+    /// One update over `dt` \[s\]; returns the force \[N\].
     pub fn update(&mut self, target: f64, measured: f64, measured_velocity: f64, dt: f64) -> f64 {
         let error = target - measured;
         let unclamped_without_i = self.kp * error - self.kd * measured_velocity + self.force_bias;
@@ -71,7 +71,7 @@ impl Pid {
 mod tests {
     use super::*;
 
-    /// A piston: mass m [kg] with viscous friction c [N s/m] and a constant load [N].
+    /// A piston: mass m \[kg\] with viscous friction c [N s/m] and a constant load \[N\].
     fn simulate(pid: &mut Pid, target: f64, load: f64, seconds: f64) -> (Vec<f64>, f64) {
         let (m, c, dt) = (2.0, 20.0, 0.001);
         let (mut x, mut v) = (0.0, 0.0);

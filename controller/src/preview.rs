@@ -38,14 +38,14 @@ use nalgebra::{Matrix2, Vector2};
 /// Least-squares plane fit over fixed slots.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlaneFit {
-    /// Slots relative to their centroid [m], payload frame.
+    /// Slots relative to their centroid \[m\], payload frame.
     rel: Vec<Vector2<f64>>,
     /// `(sum r r^T)^-1` over the relative slots [1/m^2].
     inv: Matrix2<f64>,
 }
 
 impl PlaneFit {
-    /// The fit for robots at `slots` (payload frame) [m]; `None` if they lie on one line.
+    /// The fit for robots at `slots` (payload frame) \[m\]; `None` if they lie on one line.
     pub fn new(slots: &[(f64, f64)]) -> Option<Self> {
         let n = slots.len() as f64;
         if slots.len() < 3 {
@@ -97,7 +97,7 @@ impl PlaneFit {
     }
 }
 
-/// Slope `dh/ds` of a profile sampled at increasing `distances` (piecewise linear) at `s` [m]:
+/// Slope `dh/ds` of a profile sampled at increasing `distances` (piecewise linear) at `s` \[m\]:
 /// the segment that holds `s` (the first before the first point, the last beyond the last).
 pub fn slope_at(distances: &[f64], heights: &[f64], s: f64) -> f64 {
     let k = distances.len().min(heights.len());
@@ -127,13 +127,13 @@ pub enum Limit {
         /// Start of the look-ahead segment [m ahead].
         at_m: f64,
     },
-    /// A piston would leave its stroke there (robot, where, the length it would need [m]).
+    /// A piston would leave its stroke there (robot, where, the length it would need \[m\]).
     Stroke {
         /// Robot (0-based).
         robot: usize,
-        /// Distance ahead [m].
+        /// Distance ahead \[m\].
         at_m: f64,
-        /// The length it would need [m].
+        /// The length it would need \[m\].
         length_m: f64,
     },
 }
@@ -154,11 +154,11 @@ impl Limit {
 pub struct GovernorConfig {
     /// Piston top speed [m/s].
     pub piston_max_speed: f64,
-    /// Fraction of the top speed the ground may ask for [1] (the rest is left to feedback).
+    /// Fraction of the top speed the ground may ask for \[1\] (the rest is left to feedback).
     pub margin: f64,
-    /// Piston stroke [m].
+    /// Piston stroke \[m\].
     pub stroke: f64,
-    /// Lengths within this of either end count as out of the stroke [m].
+    /// Lengths within this of either end count as out of the stroke \[m\].
     pub stroke_margin: f64,
 }
 
@@ -178,9 +178,9 @@ impl Default for GovernorConfig {
 pub struct Preview {
     /// The fit over the robots' slots.
     pub fit: PlaneFit,
-    /// Look-ahead distances [m], increasing (the sensor's).
+    /// Look-ahead distances \[m\], increasing (the sensor's).
     pub distances: Vec<f64>,
-    /// How far ahead in time the slope is read [s] (the piston's lag).
+    /// How far ahead in time the slope is read \[s\] (the piston's lag).
     pub lead: f64,
 }
 
@@ -213,7 +213,7 @@ impl Preview {
     }
 
     /// The speed cap [m/s] for a team whose route speed is `speed`: `heights` as in
-    /// [`Preview::tilt_rate`], `lengths[i]` robot `i`'s piston length [m] now.
+    /// [`Preview::tilt_rate`], `lengths[i]` robot `i`'s piston length \[m\] now.
     pub fn govern(
         &self,
         heights: &[f64],

@@ -11,18 +11,18 @@
 use crate::formation::{FormationLaw, Pose};
 use nalgebra::Vector2;
 
-/// A polyline route (x, y) [m] in the world frame, followed by pure pursuit.
+/// A polyline route (x, y) \[m\] in the world frame, followed by pure pursuit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PurePursuit {
-    /// Route points [m], world frame.
+    /// Route points \[m\], world frame.
     pub path: Vec<Vector2<f64>>,
     /// Commanded speed [m/s].
     pub speed: f64,
-    /// Look-ahead distance along the route [m].
+    /// Look-ahead distance along the route \[m\].
     pub lookahead: f64,
     /// Yaw-rate limit [rad/s].
     pub omega_max: f64,
-    /// Distance to the last point at which the route counts as done [m].
+    /// Distance to the last point at which the route counts as done \[m\].
     pub goal_tolerance: f64,
     done: bool,
     /// The segment the leader was last nearest to (searches run forward from it).
@@ -141,14 +141,14 @@ impl PurePursuit {
 }
 
 /// The paper's team law: robot 0 leads along a [`PurePursuit`] route, every other robot keeps
-/// its slot (offset from the leader in the leader's frame [m]) with a [`FormationLaw`].
+/// its slot (offset from the leader in the leader's frame \[m\]) with a [`FormationLaw`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct LeaderFollower {
     /// The leader's route.
     pub route: PurePursuit,
     /// The followers' law.
     pub law: FormationLaw,
-    /// Slot of every robot (the leader's is (0, 0)) [m].
+    /// Slot of every robot (the leader's is (0, 0)) \[m\].
     pub slots: Vec<(f64, f64)>,
 }
 

@@ -33,17 +33,17 @@ pub enum ShareError {
     TooFew(usize),
     /// The supports lie on one line (no plane through them).
     Collinear,
-    /// The payload's centre is not strictly inside the supports' convex hull; `margin` [m] is
+    /// The payload's centre is not strictly inside the supports' convex hull; `margin` \[m\] is
     /// its signed distance from the hull's nearest edge (negative: outside).
     CentreOutside {
-        /// Centre x, y [m].
+        /// Centre x, y \[m\].
         centre: [f64; 2],
-        /// Signed distance from the nearest hull edge [m], <= 0.
+        /// Signed distance from the nearest hull edge \[m\], <= 0.
         margin: f64,
     },
-    /// No distribution with every share at least `floor` [N] balances the payload.
+    /// No distribution with every share at least `floor` \[N\] balances the payload.
     FloorInfeasible {
-        /// The floor [N].
+        /// The floor \[N\].
         floor: f64,
     },
 }
@@ -184,9 +184,9 @@ fn min_norm(points: &[[f64; 2]], idx: &[usize], b: Vector3<f64>) -> Option<Vec<f
     )
 }
 
-/// Each support's static share [N] of a weight `weight` [N] at `centre` (payload frame, [m]):
+/// Each support's static share \[N\] of a weight `weight` \[N\] at `centre` (payload frame, \[m\]):
 /// the lever rule for three supports, the minimum-norm distribution with every share at least
-/// `floor` [N] for more (see the module docs). The shares sum to `weight` and balance its
+/// `floor` \[N\] for more (see the module docs). The shares sum to `weight` and balance its
 /// moments about x and y.
 pub fn shares(
     points: &[[f64; 2]],

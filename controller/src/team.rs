@@ -2,7 +2,7 @@
 //! attachment point on the one rigid payload.
 //!
 //! # Derivation
-//! The payload is a rigid body; robot `i` holds it at `r_i` (payload frame, [m]) through a ball
+//! The payload is a rigid body; robot `i` holds it at `r_i` (payload frame, \[m\]) through a ball
 //! joint on a piston fixed to its chassis centre, so (horizontally) the chassis centre *is* the
 //! attachment point and the chassis yaw is free. A planar twist of the payload, centre velocity
 //! `v_c` and yaw rate `omega_c`, moves attachment point `i` at
@@ -64,23 +64,23 @@ pub enum Hold {
     Heading {
         /// Robot index (0-based).
         robot: usize,
-        /// Heading error [rad].
+        /// Heading error \[rad\].
         error_rad: f64,
-        /// The gate's value [1] (0 = the reference waits).
+        /// The gate's value \[1\] (0 = the reference waits).
         gate: f64,
     },
     /// The lag gate: the team was `lag_m` behind the reference.
     Lag {
-        /// Lag [m].
+        /// Lag \[m\].
         lag_m: f64,
-        /// The gate's value [1].
+        /// The gate's value \[1\].
         gate: f64,
     },
     /// The formation gate: a robot was `error_m` from its slot on the estimated payload.
     Formation {
-        /// Largest slot error [m].
+        /// Largest slot error \[m\].
         error_m: f64,
-        /// The gate's value [1].
+        /// The gate's value \[1\].
         gate: f64,
     },
     /// The speed cap (a governor's) below the planned speed.
@@ -131,7 +131,7 @@ pub struct TeamConfig {
     pub omega_max: f64,
     /// Rim-speed limit of a skid-steer side [m/s].
     pub wheel_max: f64,
-    /// Effective track width (geometric x track factor) [m].
+    /// Effective track width (geometric x track factor) \[m\].
     pub track: f64,
     /// Team pose gain [1/s].
     pub k_pose: f64,
@@ -141,15 +141,15 @@ pub struct TeamConfig {
     pub k_formation: f64,
     /// Heading gain [1/s].
     pub k_heading: f64,
-    /// Heading error below which the reference runs at full speed [rad].
+    /// Heading error below which the reference runs at full speed \[rad\].
     pub align_go: f64,
-    /// Heading error at which the reference waits [rad].
+    /// Heading error at which the reference waits \[rad\].
     pub align_stop: f64,
-    /// Lag behind the reference below which it runs at full speed [m].
+    /// Lag behind the reference below which it runs at full speed \[m\].
     pub lag_go: f64,
-    /// Lag at which the reference waits [m].
+    /// Lag at which the reference waits \[m\].
     pub lag_stop: f64,
-    /// Distance of the centre to the route's end at which it counts as reached [m].
+    /// Distance of the centre to the route's end at which it counts as reached \[m\].
     pub goal_tolerance: f64,
     /// Admittance: velocity a robot yields per newton it pushes the payload with [m/(s N)].
     pub compliance: f64,
@@ -177,23 +177,23 @@ impl Default for TeamConfig {
     }
 }
 
-/// A robot's pose: position [m] and heading [rad], world frame.
+/// A robot's pose: position \[m\] and heading \[rad\], world frame.
 pub use crate::formation::Pose;
 
 /// Commands and status of one update.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TeamStatus {
-    /// Reference progress `u` [m].
+    /// Reference progress `u` \[m\].
     pub reference_m: f64,
-    /// The team's progress (its estimated pose projected on the route) [m].
+    /// The team's progress (its estimated pose projected on the route) \[m\].
     pub progress_m: f64,
     /// Reference speed `s` [m/s].
     pub speed: f64,
     /// Planned speed at the team's progress [m/s] (the route's own limits, no gates).
     pub planned_speed: f64,
-    /// Largest distance of a robot from its slot on the estimated payload [m].
+    /// Largest distance of a robot from its slot on the estimated payload \[m\].
     pub formation_error_m: f64,
-    /// Estimated payload centre [m] and yaw [rad].
+    /// Estimated payload centre \[m\] and yaw \[rad\].
     pub estimate: Pose,
     /// True once the team reached the end of the route (final).
     pub done: bool,
@@ -222,7 +222,7 @@ pub struct Team {
 }
 
 impl Team {
-    /// The law for robots at `slots` (payload frame [m]) along `route`.
+    /// The law for robots at `slots` (payload frame \[m\]) along `route`.
     pub fn new(route: Route, slots: &[(f64, f64)], cfg: TeamConfig) -> Self {
         let slots: Vec<Vector2<f64>> = slots.iter().map(|&(x, y)| Vector2::new(x, y)).collect();
         let plan = plan_speed(&route, &slots, &cfg);
@@ -308,7 +308,7 @@ impl Team {
         Ok(())
     }
 
-    /// Seconds since the team's progress last grew by 2 cm, at time `t` [s].
+    /// Seconds since the team's progress last grew by 2 cm, at time `t` \[s\].
     pub fn stalled_for(&self, t: f64) -> f64 {
         t - self.best.1
     }
@@ -351,7 +351,7 @@ impl Team {
         }
     }
 
-    /// Measure the team at `robots` at time `t` [s] without commanding it: its estimated pose,
+    /// Measure the team at `robots` at time `t` \[s\] without commanding it: its estimated pose,
     /// progress along the route and formation error (the stall clock runs). For laws of
     /// their own (the leader-follower law), whose progress is measured the same way.
     pub fn observe(&mut self, robots: &[Pose], t: f64) -> TeamStatus {
@@ -395,7 +395,7 @@ impl Team {
     }
 
     /// Commands `(v, omega)` [m/s, rad/s] for every robot at `robots` into `out`, advancing the
-    /// reference by `dt` [s] at time `t` [s]; `forces` are the horizontal forces [N] (world
+    /// reference by `dt` \[s\] at time `t` \[s\]; `forces` are the horizontal forces \[N\] (world
     /// frame) each robot pushes the payload with (empty: none measured); `go` = false holds the
     /// team (the reference waits).
     pub fn update(
@@ -649,8 +649,8 @@ mod tests {
     }
 
     /// A drive of [`drive`]: the largest slip-free violation (the largest distance of a robot
-    /// from its slot on the fitted body) [m], the largest heading error against its attachment
-    /// point's velocity while that moves faster than 1 cm/s [rad], the time to the goal [s],
+    /// from its slot on the fitted body) \[m\], the largest heading error against its attachment
+    /// point's velocity while that moves faster than 1 cm/s \[rad\], the time to the goal \[s\],
     /// done, the team, the fitted pose at the end, and per step the fitted pose and the
     /// centre's speed [m/s].
     struct Drive {

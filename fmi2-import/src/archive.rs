@@ -4,7 +4,7 @@ use crate::ImportError;
 use std::io::Read;
 use std::path::Path;
 
-/// Largest total unpacked size accepted [bytes].
+/// Largest total unpacked size accepted \[bytes\].
 pub const MAX_UNPACKED_BYTES: u64 = 2 << 30;
 
 /// Open the archive at `path`.
@@ -24,7 +24,7 @@ pub fn unpack(path: &Path, dir: &Path) -> Result<(), ImportError> {
     unpack_with_limit(path, dir, MAX_UNPACKED_BYTES)
 }
 
-/// [`unpack`] with a limit on the total unpacked size [bytes].
+/// [`unpack`] with a limit on the total unpacked size \[bytes\].
 pub fn unpack_with_limit(path: &Path, dir: &Path, limit: u64) -> Result<(), ImportError> {
     let bad = |reason: String| ImportError::BadZip {
         path: path.to_path_buf(),

@@ -8,10 +8,12 @@ macro_rules! __export_fmi2_impl {
         use ::std::os::raw::c_char;
         use $crate::types::*;
 
+        /// `"default"`: the FMI 2.0 platform types this binary was built with.
         #[unsafe(no_mangle)]
         pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
             $crate::ffi::get_types_platform()
         }
+        /// `"2.0"`: the FMI version this binary implements.
         #[unsafe(no_mangle)]
         pub extern "C" fn fmi2GetVersion() -> *const c_char {
             $crate::ffi::get_version()

@@ -119,7 +119,7 @@ impl<M: Model> Instance<M> {
         &self.name
     }
 
-    /// Current simulation time [s].
+    /// Current simulation time \[s\].
     pub fn time(&self) -> f64 {
         self.time
     }

@@ -2,7 +2,7 @@
 //!
 //! A model implements the small, safe [`Model`] trait and declares its variables in one
 //! [`VarTable`]. [`export_fmi2!`] then generates all 34 `fmi2*` C functions for it, and
-//! [`describe`] writes the matching `modelDescription.xml` from the same table.
+//! [`describe`](fn@describe) writes the matching `modelDescription.xml` from the same table.
 //!
 //! What the layer does for every model (in the style of the Reference FMUs):
 //! - a state machine with, per function, the set of states it may be called in
@@ -81,9 +81,9 @@ pub struct ModelMeta {
     pub model_name: String,
     /// `description`.
     pub description: String,
-    /// `DefaultExperiment@stepSize` [s].
+    /// `DefaultExperiment@stepSize` \[s\].
     pub default_step: f64,
-    /// `DefaultExperiment@stopTime` [s].
+    /// `DefaultExperiment@stopTime` \[s\].
     pub default_stop: f64,
 }
 
@@ -117,7 +117,7 @@ pub trait Model: Send + Sized + 'static {
         time: f64,
         log: &mut dyn Log,
     ) -> Result<(), ModelError>;
-    /// `fmi2DoStep` from `time` to `time + h` [s] with the inputs in `store`; write outputs.
+    /// `fmi2DoStep` from `time` to `time + h` \[s\] with the inputs in `store`; write outputs.
     fn do_step(
         &mut self,
         store: &mut Store,

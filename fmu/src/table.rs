@@ -1,6 +1,6 @@
 //! The variable table: the one source of truth for an FMU's variables. The same table serves
 //! `fmi2Get*`/`fmi2Set*` (through [`Store`]) and writes `modelDescription.xml`
-//! (through [`crate::describe`]).
+//! (through [`crate::describe`](fn@crate::describe)).
 
 use crate::Error;
 use modeldescription::{Causality, Initial, VarType, Variability};

@@ -25,6 +25,7 @@
 //! let again = ModelDescription::from_xml(&md.to_xml().unwrap()).unwrap();
 //! assert_eq!(md, again);
 //! ```
+#![warn(missing_docs)]
 
 mod io;
 mod structure;
@@ -37,7 +38,7 @@ pub use variables::*;
 
 use serde::{Deserialize, Serialize};
 
-/// Largest `modelDescription.xml` read [bytes]: 64 MiB (ours, with 256 robots, is a few MB).
+/// Largest `modelDescription.xml` read \[bytes\]: 64 MiB (ours, with 256 robots, is a few MB).
 pub const MAX_DESCRIPTION_BYTES: u64 = 64 << 20;
 
 /// Everything that can go wrong reading or writing a model description.

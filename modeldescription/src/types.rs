@@ -208,7 +208,7 @@ pub struct Category {
     pub description: Option<String>,
 }
 
-/// `<DefaultExperiment>` [s].
+/// `<DefaultExperiment>` \[s\].
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[allow(missing_docs)]
 pub struct DefaultExperiment {

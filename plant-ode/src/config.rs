@@ -9,53 +9,53 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RobotSpec {
-    /// Chassis length x width x height [m].
+    /// Chassis length x width x height \[m\].
     pub chassis: [f64; 3],
-    /// Chassis mass [kg].
+    /// Chassis mass \[kg\].
     pub mass: f64,
-    /// Wheel radius [m] (spheres).
+    /// Wheel radius \[m\] (spheres).
     pub wheel_radius: f64,
-    /// Wheel mass [kg].
+    /// Wheel mass \[kg\].
     pub wheel_mass: f64,
-    /// Wheel centres at (±wheelbase/2, ±track/2) [m].
+    /// Wheel centres at (±wheelbase/2, ±track/2) \[m\].
     pub wheelbase: f64,
-    /// Track width [m].
+    /// Track width \[m\].
     pub track: f64,
     /// Wheel motor torque limit [N m].
     pub wheel_torque: f64,
     /// Wheel-ground friction coefficient.
     pub wheel_mu: f64,
-    /// Longitudinal slip compliance of a wheel [1]: the slip ratio (sliding speed over rolling
+    /// Longitudinal slip compliance of a wheel \[1\]: the slip ratio (sliding speed over rolling
     /// speed along the wheel) per unit of friction used (longitudinal force over the wheel's
     /// static load). Gazebo's `slip_compliance_longitudinal`; 0 is Coulomb stick.
     pub wheel_slip_longitudinal: f64,
-    /// Lateral slip compliance of a wheel [1]: tan(slip angle) per unit of friction used
+    /// Lateral slip compliance of a wheel \[1\]: tan(slip angle) per unit of friction used
     /// (lateral force over the wheel's static load); 1 / this is the cornering stiffness per
     /// unit load [1/rad] of a linear tyre. Gazebo's `slip_compliance_lateral`.
     pub wheel_slip_lateral: f64,
     /// Skid-steer effective/geometric track ratio.
     pub track_factor: f64,
-    /// Piston stroke [m].
+    /// Piston stroke \[m\].
     pub stroke: f64,
-    /// Piston rod mass [kg].
+    /// Piston rod mass \[kg\].
     pub rod_mass: f64,
     /// Piston top speed [m/s] (a real linear actuator's limit).
     pub piston_max_speed: f64,
-    /// Plate side [m] (square) and thickness.
+    /// Plate side \[m\] (square) and thickness.
     pub plate: [f64; 2],
-    /// Plate mass [kg].
+    /// Plate mass \[kg\].
     pub plate_mass: f64,
 }
 
 impl RobotSpec {
-    /// Height of the chassis centre above flat ground under it [m] (the wheel centres' height
+    /// Height of the chassis centre above flat ground under it \[m\] (the wheel centres' height
     /// plus half the chassis: the chassis' bottom is at the wheel centres, as `Plant` builds it).
     pub fn chassis_centre_height(&self) -> f64 {
         self.wheel_radius + self.chassis[2] / 2.0
     }
 
     /// Height of the plate's centre above the chassis centre along the chassis' z axis at
-    /// piston `length` [m]: half the chassis, the rod's 3 cm above the chassis top at length 0,
+    /// piston `length` \[m\]: half the chassis, the rod's 3 cm above the chassis top at length 0,
     /// half the plate.
     pub fn plate_centre_above_chassis(&self, length: f64) -> f64 {
         self.chassis[2] / 2.0 + 0.03 + length + self.plate[1] / 2.0
@@ -89,9 +89,9 @@ impl Default for RobotSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PayloadSpec {
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: f64,
-    /// Size x, y, thickness [m].
+    /// Size x, y, thickness \[m\].
     pub size: [f64; 3],
     /// Plate-payload friction.
     pub mu: f64,
@@ -111,11 +111,11 @@ impl Default for PayloadSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ImuSpec {
-    /// Sample rate [Hz]; outputs are held between samples.
+    /// Sample rate \[Hz\]; outputs are held between samples.
     pub rate: f64,
-    /// Standard deviation of white noise on roll and pitch [rad].
+    /// Standard deviation of white noise on roll and pitch \[rad\].
     pub noise: f64,
-    /// Constant bias on roll and pitch [rad].
+    /// Constant bias on roll and pitch \[rad\].
     pub bias: [f64; 2],
     /// Noise seed.
     pub seed: u64,
@@ -143,15 +143,15 @@ pub const LOOKAHEAD_POINTS: usize = 4;
 pub struct LookaheadSpec {
     /// Carry the sensor; false removes it (no rays; heights 0, `lookahead_ok` 0).
     pub enabled: bool,
-    /// Distances ahead of the chassis centre along its heading [m], one ray each, increasing.
+    /// Distances ahead of the chassis centre along its heading \[m\], one ray each, increasing.
     pub distances: [f64; LOOKAHEAD_POINTS],
-    /// Sample rate [Hz]; readings are held between samples.
+    /// Sample rate \[Hz\]; readings are held between samples.
     pub rate: f64,
-    /// Standard deviation of white noise on each height [m].
+    /// Standard deviation of white noise on each height \[m\].
     pub noise: f64,
-    /// Probability that one robot's sample is lost [1] (its readings hold, `lookahead_ok` 0).
+    /// Probability that one robot's sample is lost \[1\] (its readings hold, `lookahead_ok` 0).
     pub dropout_probability: f64,
-    /// Windows [from, to] [s] in which no robot gets a reading.
+    /// Windows [from, to] \[s\] in which no robot gets a reading.
     pub dropout: Vec<[f64; 2]>,
     /// Seed of the noise and the dropouts.
     pub seed: u64,
@@ -175,18 +175,18 @@ impl Default for LookaheadSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PhysicsSpec {
-    /// Internal step [s].
+    /// Internal step \[s\].
     pub step: f64,
     /// QuickStep iterations (Gazebo's heightmap world: 50).
     pub iterations: i32,
     /// QuickStep's successive over-relaxation factor (ODE's default 1.3).
     #[serde(default = "default_sor")]
     pub sor: f64,
-    /// ODE's global error reduction parameter (joints: ball, sliders, hinges) [1].
+    /// ODE's global error reduction parameter (joints: ball, sliders, hinges) \[1\].
     pub erp: f64,
-    /// ODE's global constraint force mixing (joint softness) [1].
+    /// ODE's global constraint force mixing (joint softness) \[1\].
     pub cfm: f64,
-    /// Most contact points per colliding pair of geoms ODE's collider makes [1] (a wheel on a
+    /// Most contact points per colliding pair of geoms ODE's collider makes \[1\] (a wheel on a
     /// heightfield only with `wheel_contact = "mesh"`).
     pub contacts: usize,
     /// How a wheel touches a sampled terrain: `smooth` (one contact per wheel from the
@@ -222,7 +222,7 @@ impl Default for PhysicsSpec {
 }
 
 /// The physics presets (`[physics] fidelity`, `levelsim run --fidelity`): name, physics step
-/// [s], QuickStep iterations, over-relaxation. `default` is what every scenario gets unless it
+/// \[s\], QuickStep iterations, over-relaxation. `default` is what every scenario gets unless it
 /// says otherwise; `reference` is for publication numbers; chosen on `levelsim frontier`
 /// (README, "Speed and accuracy").
 pub const PRESETS: [(&str, f64, i32, f64); 3] = [
@@ -253,7 +253,7 @@ fn default_sor() -> f64 {
 pub struct StuckPiston {
     /// Robot number (1-based).
     pub robot: usize,
-    /// From this time [s].
+    /// From this time \[s\].
     pub at: f64,
 }
 
@@ -275,7 +275,7 @@ pub struct FaultSpec {
     pub stuck_piston: Option<StuckPiston>,
     /// A slow piston.
     pub slow_piston: Option<SlowPiston>,
-    /// IMU dropouts [from, to] [s]: the IMU holds its last sample.
+    /// IMU dropouts [from, to] \[s\]: the IMU holds its last sample.
     pub imu_dropout: Vec<[f64; 2]>,
 }
 
@@ -285,7 +285,7 @@ pub struct FaultSpec {
 pub struct PlantConfig {
     /// Ground.
     pub terrain: Terrain,
-    /// Robot positions (x, y) [m] in the payload frame: where each piston meets the payload.
+    /// Robot positions (x, y) \[m\] in the payload frame: where each piston meets the payload.
     pub robots: Vec<[f64; 2]>,
     /// Robot geometry.
     #[serde(default)]
@@ -302,10 +302,10 @@ pub struct PlantConfig {
     /// Solver.
     #[serde(default)]
     pub physics: PhysicsSpec,
-    /// Start pose of the payload centre: x, y [m], yaw [deg].
+    /// Start pose of the payload centre: x, y \[m\], yaw \[deg\].
     #[serde(default)]
     pub start: [f64; 3],
-    /// Initial piston length [m].
+    /// Initial piston length \[m\].
     #[serde(default)]
     pub initial_length: f64,
     /// Injected faults.
@@ -381,7 +381,7 @@ pub fn check_range(field: &str, value: f64, min: f64, max: f64, unit: &str) -> R
 }
 
 impl PlantConfig {
-    /// The static load of one wheel on level ground [N]: a quarter of one robot's weight
+    /// The static load of one wheel on level ground \[N\]: a quarter of one robot's weight
     /// (chassis, wheels, rod, plate) plus a quarter of its even share of the payload.
     pub fn static_wheel_load(&self) -> f64 {
         let rb = &self.robot;

@@ -33,13 +33,13 @@ pub struct Raster {
     pub height: usize,
     /// Samples row-major from the northern row, as read (nodata as NaN).
     pub samples: Vec<f64>,
-    /// Map x of column 0's samples [m].
+    /// Map x of column 0's samples \[m\].
     pub x0: f64,
-    /// Map y of row 0's samples [m] (the northern edge).
+    /// Map y of row 0's samples \[m\] (the northern edge).
     pub y0: f64,
-    /// Column spacing [m].
+    /// Column spacing \[m\].
     pub dx: f64,
-    /// Row spacing [m] (positive; y decreases down the rows).
+    /// Row spacing \[m\] (positive; y decreases down the rows).
     pub dy: f64,
     /// Samples that were nodata (or not finite).
     pub nodata_count: usize,

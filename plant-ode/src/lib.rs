@@ -3,6 +3,7 @@
 //! ball-jointed plates, a rigid payload on frictional contacts, and an IMU on the payload.
 //!
 //! unsafe code lives only in [`sys`] (generated bindings) and [`ode`] (the safe wrapper).
+#![warn(missing_docs)]
 
 pub mod config;
 pub mod geotiff;

@@ -60,18 +60,18 @@ pub struct Surface {
 /// tangent of the slip angle (lateral) per unit of friction coefficient used.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WheelSurface {
-    /// Wheel radius [m] (rolling speed = |spin rate about the axle| x radius).
+    /// Wheel radius \[m\] (rolling speed = |spin rate about the axle| x radius).
     pub radius: f64,
-    /// Longitudinal slip compliance [1]: slip ratio per unit of (friction force / normal load).
+    /// Longitudinal slip compliance \[1\]: slip ratio per unit of (friction force / normal load).
     pub longitudinal: f64,
-    /// Lateral slip compliance [1]: tan(slip angle) per unit of (friction force / normal load).
+    /// Lateral slip compliance \[1\]: tan(slip angle) per unit of (friction force / normal load).
     pub lateral: f64,
-    /// Nominal normal load of one wheel [N] (the static share it carries).
+    /// Nominal normal load of one wheel \[N\] (the static share it carries).
     pub normal_force: f64,
 }
 
 /// A ground surface given as a function, for smooth wheel contact: `(x, y) -> (height [m],
-/// [dh/dx, dh/dy] [1])`, world frame. The gradient must be continuous for the contact normal
+/// [dh/dx, dh/dy] \[1\])`, world frame. The gradient must be continuous for the contact normal
 /// to be.
 pub type SmoothGround = std::sync::Arc<SurfaceFn>;
 
@@ -158,7 +158,7 @@ pub struct Ode {
     /// instead of ODE's collider (see [`Ode::set_smooth_ground`]).
     smooth: Option<(usize, SmoothGround)>,
     seed: std::os::raw::c_ulong,
-    /// Internal step [s] (soft contact ERP/CFM depend on it).
+    /// Internal step \[s\] (soft contact ERP/CFM depend on it).
     pub step_size: f64,
     /// Most contact points per colliding pair.
     max_contacts: usize,
@@ -466,7 +466,7 @@ impl Ode {
         self.push_geom(g, surface, category, collide)
     }
 
-    /// A ray geom of `length` [m] outside the space: it takes no part in a step's collisions
+    /// A ray geom of `length` \[m\] outside the space: it takes no part in a step's collisions
     /// (no contact joints, no effect on the dynamics); [`Ode::cast_ray`] casts it.
     pub fn add_ray(&mut self, length: f64) -> GeomId {
         // SAFETY: a geom in no space (NULL is allowed); owned by us, destroyed with the others.
@@ -481,7 +481,7 @@ impl Ode {
     }
 
     /// Cast `ray` (from [`Ode::add_ray`]) from `origin` along the unit vector `dir` over
-    /// `length` [m] against the geoms `targets`: the nearest hit point (world frame), or `None`.
+    /// `length` \[m\] against the geoms `targets`: the nearest hit point (world frame), or `None`.
     pub fn cast_ray(
         &self,
         ray: GeomId,
@@ -520,7 +520,7 @@ impl Ode {
     }
 
     /// A static heightfield over `[-size_x/2, size_x/2] x [-size_y/2, size_y/2]` centred at
-    /// `(cx, cy)`, heights [m] row-major by world `(ix, iy)`: `h[iy * nx + ix]`, y increasing.
+    /// `(cx, cy)`, heights \[m\] row-major by world `(ix, iy)`: `h[iy * nx + ix]`, y increasing.
     #[allow(clippy::too_many_arguments)]
     pub fn add_heightfield(
         &mut self,
@@ -600,7 +600,7 @@ impl Ode {
     }
 
     /// A slider of `a` relative to `b` along `axis` (world): positive position = `a` moved along
-    /// `+axis` from where it is now. Limits `[lo, hi]` [m].
+    /// `+axis` from where it is now. Limits `[lo, hi]` \[m\].
     pub fn add_slider(
         &mut self,
         a: BodyId,
@@ -645,7 +645,7 @@ impl Ode {
         self.feedback.push((j, fb));
     }
 
-    /// Force [N] (world frame) joint `j` applied to its first body in the last step; zero if
+    /// Force \[N\] (world frame) joint `j` applied to its first body in the last step; zero if
     /// its feedback is not enabled or no step was taken.
     pub fn joint_force(&self, j: JointId) -> Vector3<f64> {
         self.feedback
@@ -663,7 +663,7 @@ impl Ode {
         }
     }
 
-    /// A ball joint's anchor [m], world frame (on its first body).
+    /// A ball joint's anchor \[m\], world frame (on its first body).
     pub fn ball_anchor(&self, j: JointId) -> Vector3<f64> {
         let mut a = [0.0; 4];
         // SAFETY: joint alive and a ball joint (our own construction); ODE writes a dVector3.
@@ -686,7 +686,7 @@ impl Ode {
         }
     }
 
-    /// Slider joint stops `[lo, hi]` [m] (`lo = hi` locks the joint there).
+    /// Slider joint stops `[lo, hi]` \[m\] (`lo = hi` locks the joint there).
     pub fn set_slider_stops(&mut self, j: JointId, lo: f64, hi: f64) {
         // SAFETY: joint alive and a slider (our own construction).
         unsafe {
@@ -698,7 +698,7 @@ impl Ode {
         }
     }
 
-    /// Slider velocity motor: target speed [m/s], max force [N].
+    /// Slider velocity motor: target speed [m/s], max force \[N\].
     pub fn set_slider_motor(&mut self, j: JointId, vel: f64, fmax: f64) {
         // SAFETY: joint alive and a slider.
         unsafe {
@@ -707,7 +707,7 @@ impl Ode {
         }
     }
 
-    /// Slider position [m] and rate [m/s].
+    /// Slider position \[m\] and rate [m/s].
     pub fn slider(&self, j: JointId) -> (f64, f64) {
         // SAFETY: joint alive and a slider.
         unsafe {
@@ -718,7 +718,7 @@ impl Ode {
         }
     }
 
-    /// Position of the body's centre [m], world frame.
+    /// Position of the body's centre \[m\], world frame.
     pub fn position(&self, b: BodyId) -> Vector3<f64> {
         // SAFETY: body alive; ODE returns a pointer to 3 (4) dReals owned by the body.
         Vector3::from(unsafe { read3(sys::dBodyGetPosition(self.bodies[b.0].0)) })

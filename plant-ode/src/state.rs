@@ -1,14 +1,14 @@
 //! The dynamic state of a world as plain data (for FMU state save/restore).
 
-/// The dynamic state of a [`Plant`]: what, with the configuration it was built from, makes the
+/// The dynamic state of a [`Plant`](crate::world::Plant): what, with the configuration it was built from, makes the
 /// world continue bit-identically. Plain data; the FMU model serialises it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlantState {
     /// Physics steps taken.
     pub steps: u64,
-    /// Held IMU roll, pitch [rad].
+    /// Held IMU roll, pitch \[rad\].
     pub imu_held: [f64; 2],
-    /// Held IMU yaw [rad] and body rates [rad/s].
+    /// Held IMU yaw \[rad\] and body rates [rad/s].
     pub imu_extra: [f64; 4],
     /// IMU noise generator state.
     pub imu_rng: u64,
@@ -17,13 +17,13 @@ pub struct PlantState {
     /// Per body: position (3), quaternion w x y z (4), linear (3) and angular (3) velocity, in
     /// the world frame.
     pub bodies: Vec<[f64; 13]>,
-    /// Per robot: piston force [N], v [m/s], omega [rad/s].
+    /// Per robot: piston force \[N\], v [m/s], omega [rad/s].
     pub inputs: Vec<[f64; 3]>,
-    /// Per robot: the length a stuck piston is locked at [m], if it is.
+    /// Per robot: the length a stuck piston is locked at \[m\], if it is.
     pub locked: Vec<Option<f64>>,
-    /// Per robot: the ball joint's last force on the plate [N], world frame.
+    /// Per robot: the ball joint's last force on the plate \[N\], world frame.
     pub coupling: Vec<[f64; 3]>,
-    /// Per robot: the look-ahead sensor's held heights [m] and whether the last sample was good.
+    /// Per robot: the look-ahead sensor's held heights \[m\] and whether the last sample was good.
     pub lookahead: Vec<([f64; crate::config::LOOKAHEAD_POINTS], bool)>,
     /// Look-ahead noise and dropout generator state.
     pub lookahead_rng: u64,

@@ -10,23 +10,23 @@ use std::path::PathBuf;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Plank {
-    /// Centre of the top face, x [m] (world).
+    /// Centre of the top face, x \[m\] (world).
     pub x: f64,
-    /// Centre of the top face, y [m].
+    /// Centre of the top face, y \[m\].
     pub y: f64,
-    /// Height of the top face's centre [m].
+    /// Height of the top face's centre \[m\].
     #[serde(default)]
     pub z: f64,
-    /// Length along x [m].
+    /// Length along x \[m\].
     #[serde(default = "default_plank_length")]
     pub length: f64,
-    /// Width along y [m].
+    /// Width along y \[m\].
     #[serde(default = "default_plank_width")]
     pub width: f64,
-    /// Slope about y [deg] (REP-103 pitch: positive lowers the +x end).
+    /// Slope about y \[deg\] (REP-103 pitch: positive lowers the +x end).
     #[serde(default)]
     pub pitch_deg: f64,
-    /// Slope about x [deg].
+    /// Slope about x \[deg\].
     #[serde(default)]
     pub roll_deg: f64,
 }
@@ -44,11 +44,11 @@ fn default_plank_width() -> f64 {
 pub enum Terrain {
     /// The plane z = 0.
     Flat,
-    /// A plane through the origin tilted by roll and pitch [deg] (ZYX, REP-103).
+    /// A plane through the origin tilted by roll and pitch \[deg\] (ZYX, REP-103).
     Tilted {
-        /// Roll [deg].
+        /// Roll \[deg\].
         roll_deg: f64,
-        /// Pitch [deg].
+        /// Pitch \[deg\].
         pitch_deg: f64,
     },
     /// Flat ground plus inclined planks.
@@ -59,22 +59,22 @@ pub enum Terrain {
     /// A heightfield of seeded smooth noise (a sum of `waves` plane waves with random
     /// directions and phases).
     Procedural {
-        /// Size along x [m].
+        /// Size along x \[m\].
         size_x: f64,
-        /// Size along y [m].
+        /// Size along y \[m\].
         size_y: f64,
-        /// Centre x [m].
+        /// Centre x \[m\].
         #[serde(default)]
         center_x: f64,
-        /// Centre y [m].
+        /// Centre y \[m\].
         #[serde(default)]
         center_y: f64,
-        /// Grid spacing [m].
+        /// Grid spacing \[m\].
         #[serde(default = "default_cell")]
         cell: f64,
-        /// Peak amplitude of each wave [m].
+        /// Peak amplitude of each wave \[m\].
         amplitude: f64,
-        /// Shortest wavelength [m] (waves span 1x to 2x of it).
+        /// Shortest wavelength \[m\] (waves span 1x to 2x of it).
         wavelength: f64,
         /// Number of waves.
         #[serde(default = "default_waves")]
@@ -82,40 +82,40 @@ pub enum Terrain {
         /// Seed.
         #[serde(default)]
         seed: u64,
-        /// A flat pad (height 0) of this radius [m] around `flat_center` where the team
-        /// starts, blended into the noise over `flat_blend` [m]; 0 = none.
+        /// A flat pad (height 0) of this radius \[m\] around `flat_center` where the team
+        /// starts, blended into the noise over `flat_blend` \[m\]; 0 = none.
         #[serde(default)]
         flat_radius: f64,
-        /// Blend width [m].
+        /// Blend width \[m\].
         #[serde(default = "default_blend")]
         flat_blend: f64,
-        /// Centre of the pad (x, y) [m].
+        /// Centre of the pad (x, y) \[m\].
         #[serde(default)]
         flat_center: [f64; 2],
-        /// Wave directions lie within `direction_spread_deg` of this heading [deg] (with the
+        /// Wave directions lie within `direction_spread_deg` of this heading \[deg\] (with the
         /// default spread of 180 every direction is equally likely).
         #[serde(default)]
         direction_deg: f64,
-        /// Half-width of the wave directions' range [deg]: small values give ridges across
+        /// Half-width of the wave directions' range \[deg\]: small values give ridges across
         /// `direction_deg`.
         #[serde(default = "default_spread")]
         direction_spread_deg: f64,
     },
     /// A heightfield from a grayscale PNG (like Gazebo's heightmap worlds): black = 0,
-    /// white = `height` [m]; the image spans `size_x` by `size_y`, row 0 at +y.
+    /// white = `height` \[m\]; the image spans `size_x` by `size_y`, row 0 at +y.
     Png {
         /// The image (relative to the scenario file).
         path: PathBuf,
-        /// Size along x [m].
+        /// Size along x \[m\].
         size_x: f64,
-        /// Size along y [m].
+        /// Size along y \[m\].
         size_y: f64,
-        /// Height of white [m].
+        /// Height of white \[m\].
         height: f64,
-        /// Centre x [m].
+        /// Centre x \[m\].
         #[serde(default)]
         center_x: f64,
-        /// Centre y [m].
+        /// Centre y \[m\].
         #[serde(default)]
         center_y: f64,
     },
@@ -127,23 +127,23 @@ pub enum Terrain {
     Geotiff {
         /// The file (relative to the scenario file).
         path: PathBuf,
-        /// Window along the map x [m] (default: the whole file); samples whose centres lie in it.
+        /// Window along the map x \[m\] (default: the whole file); samples whose centres lie in it.
         #[serde(default)]
         x_range: Option<[f64; 2]>,
-        /// Window along the map y [m].
+        /// Window along the map y \[m\].
         #[serde(default)]
         y_range: Option<[f64; 2]>,
-        /// Sample spacing x, y [m], overriding the file's ModelPixelScale.
+        /// Sample spacing x, y \[m\], overriding the file's ModelPixelScale.
         #[serde(default)]
         pixel_size: Option<[f64; 2]>,
-        /// Map coordinates [m] of the tiepoint pixel's corner (pixel-is-area) or of sample
+        /// Map coordinates \[m\] of the tiepoint pixel's corner (pixel-is-area) or of sample
         /// (0, 0) (pixel-is-point), overriding the file's ModelTiepoint.
         #[serde(default)]
         origin: Option<[f64; 2]>,
-        /// Heights are multiplied by this [1] (1: the file's units are metres).
+        /// Heights are multiplied by this \[1\] (1: the file's units are metres).
         #[serde(default = "default_vertical_scale")]
         vertical_scale: f64,
-        /// Map point [m] where the team starts (the world origin).
+        /// Map point \[m\] where the team starts (the world origin).
         #[serde(default)]
         start: Option<[f64; 2]>,
         /// What to do with nodata samples: `refuse` the file (the default) or `fill` them from
@@ -157,24 +157,24 @@ pub enum Terrain {
     /// terrain's size to the grid's Nyquist limit, seeded directions and phases), scaled so the
     /// amplitudes' RMS is exactly `rms`; optional flat start pad as for `procedural`.
     Fractal {
-        /// Size along x [m].
+        /// Size along x \[m\].
         size_x: f64,
-        /// Size along y [m].
+        /// Size along y \[m\].
         size_y: f64,
-        /// Centre x [m].
+        /// Centre x \[m\].
         #[serde(default)]
         center_x: f64,
-        /// Centre y [m].
+        /// Centre y \[m\].
         #[serde(default)]
         center_y: f64,
-        /// Grid spacing [m].
+        /// Grid spacing \[m\].
         #[serde(default = "default_cell")]
         cell: f64,
-        /// RMS height [m].
+        /// RMS height \[m\].
         rms: f64,
-        /// Correlation length [m]: wavelengths much longer than it carry no more energy.
+        /// Correlation length \[m\]: wavelengths much longer than it carry no more energy.
         correlation_length: f64,
-        /// Hurst exponent [1] in [0, 1]: 1 smooth, 0.5 Brownian, near 0 rough at every scale.
+        /// Hurst exponent \[1\] in [0, 1]: 1 smooth, 0.5 Brownian, near 0 rough at every scale.
         #[serde(default = "default_hurst")]
         hurst: f64,
         /// Number of cosines.
@@ -183,13 +183,13 @@ pub enum Terrain {
         /// Seed.
         #[serde(default)]
         seed: u64,
-        /// Flat start pad radius [m] (0 = none).
+        /// Flat start pad radius \[m\] (0 = none).
         #[serde(default)]
         flat_radius: f64,
-        /// Blend width [m].
+        /// Blend width \[m\].
         #[serde(default = "default_blend")]
         flat_blend: f64,
-        /// Centre of the pad (x, y) [m].
+        /// Centre of the pad (x, y) \[m\].
         #[serde(default)]
         flat_center: [f64; 2],
     },
@@ -236,20 +236,20 @@ pub struct Grid {
     pub nx: usize,
     /// Samples along y.
     pub ny: usize,
-    /// Lowest x [m].
+    /// Lowest x \[m\].
     pub x0: f64,
-    /// Lowest y [m].
+    /// Lowest y \[m\].
     pub y0: f64,
-    /// Spacing x [m].
+    /// Spacing x \[m\].
     pub dx: f64,
-    /// Spacing y [m].
+    /// Spacing y \[m\].
     pub dy: f64,
-    /// Heights [m].
+    /// Heights \[m\].
     pub h: Vec<f64>,
 }
 
 impl Grid {
-    /// A grid of `nx` x `ny` samples spanning `size` [m] around `center`, sample (ix, iy) at
+    /// A grid of `nx` x `ny` samples spanning `size` \[m\] around `center`, sample (ix, iy) at
     /// (x, y) given by `f(ix, iy, x, y)`.
     pub fn sample(
         nx: usize,
@@ -296,7 +296,7 @@ impl Grid {
         a * (1.0 - ty) + b * ty
     }
 
-    /// Height [m] and a continuous gradient [dh/dx, dh/dy] at `(x, y)`: the samples' central
+    /// Height \[m\] and a continuous gradient [dh/dx, dh/dy] at `(x, y)`: the samples' central
     /// differences (one-sided at the border), interpolated bilinearly like the height. The
     /// height is the bilinear one ([`Grid::height`]); the gradient is smooth across cell edges,
     /// where the bilinear surface's own gradient jumps.
@@ -341,7 +341,7 @@ impl Grid {
         (h, [gx, gy])
     }
 
-    /// Largest slope [rad] between neighbouring samples.
+    /// Largest slope \[rad\] between neighbouring samples.
     pub fn max_slope(&self) -> f64 {
         let mut m: f64 = 0.0;
         for j in 0..self.ny {
@@ -871,7 +871,7 @@ fn geotiff_grid(
 }
 
 impl Ground {
-    /// Ground height [m] at `(x, y)` (top of the highest surface there).
+    /// Ground height \[m\] at `(x, y)` (top of the highest surface there).
     pub fn height(&self, x: f64, y: f64) -> f64 {
         match self {
             Ground::Plane { n } => -(n.x * x + n.y * y) / n.z,

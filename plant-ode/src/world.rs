@@ -14,19 +14,19 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 /// Per-robot sensor readings.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RobotSensors {
-    /// Piston length [m].
+    /// Piston length \[m\].
     pub piston_length: f64,
     /// Piston velocity [m/s], + extending.
     pub piston_velocity: f64,
-    /// Chassis x, y [m].
+    /// Chassis x, y \[m\].
     pub x: f64,
-    /// Chassis y [m].
+    /// Chassis y \[m\].
     pub y: f64,
-    /// Chassis yaw, roll, pitch [rad].
+    /// Chassis yaw, roll, pitch \[rad\].
     pub yaw: f64,
-    /// Roll [rad].
+    /// Roll \[rad\].
     pub roll: f64,
-    /// Pitch [rad].
+    /// Pitch \[rad\].
     pub pitch: f64,
     /// Chassis velocity x, y [m/s], world frame.
     pub vx: f64,
@@ -36,16 +36,16 @@ pub struct RobotSensors {
     pub wheel_left: f64,
     /// Mean rate of the two right wheels [rad/s].
     pub wheel_right: f64,
-    /// Horizontal force the robot's plate pushes the payload with, x [N], world frame (the
+    /// Horizontal force the robot's plate pushes the payload with, x \[N\], world frame (the
     /// ball joint's force on the plate over the last physics step).
     pub coupling_fx: f64,
-    /// The same, y [N], world frame.
+    /// The same, y \[N\], world frame.
     pub coupling_fy: f64,
-    /// Ball joint (where the plate holds the payload) x [m], world frame.
+    /// Ball joint (where the plate holds the payload) x \[m\], world frame.
     pub ball_x: f64,
-    /// Ball joint y [m], world frame.
+    /// Ball joint y \[m\], world frame.
     pub ball_y: f64,
-    /// How far the plate has slid from where it started under the payload [m] (payload frame,
+    /// How far the plate has slid from where it started under the payload \[m\] (payload frame,
     /// horizontal).
     pub plate_slide: f64,
     /// Look-ahead sensor: ground height [m, world z] at `lookahead.distances[k]` ahead of the
@@ -54,7 +54,7 @@ pub struct RobotSensors {
     pub lookahead: [f64; LOOKAHEAD_POINTS],
     /// The last look-ahead sample was good (false: no sensor, a dropout, or a ray missed).
     pub lookahead_ok: bool,
-    /// The payload's load on this robot's piston [N], along the piston's axis (the chassis'
+    /// The payload's load on this robot's piston \[N\], along the piston's axis (the chassis'
     /// z): the ball joint's force on the plate over the last physics step, less the plate's
     /// own weight. Positive pushes the piston in; 0 when the payload has lifted off the plate.
     pub piston_load: f64,
@@ -103,17 +103,17 @@ struct Robot {
     force: f64,
     v: f64,
     omega: f64,
-    /// Length [m] at which a stuck piston is locked (`faults.stuck_piston`), once it is.
+    /// Length \[m\] at which a stuck piston is locked (`faults.stuck_piston`), once it is.
     locked: Option<f64>,
     /// The ball joint (plate, rod); its force feedback is the coupling force.
     ball: JointId,
-    /// Where the plate sits under the payload: payload frame x, y [m].
+    /// Where the plate sits under the payload: payload frame x, y \[m\].
     home: [f64; 2],
-    /// Held look-ahead heights [m] and whether the last sample was good.
+    /// Held look-ahead heights \[m\] and whether the last sample was good.
     lookahead: ([f64; LOOKAHEAD_POINTS], bool),
 }
 
-/// Look-ahead rays start this far above the chassis centre [m] and reach this far down.
+/// Look-ahead rays start this far above the chassis centre \[m\] and reach this far down.
 const RAY_RISE: f64 = 1.0;
 const RAY_LENGTH: f64 = 3.0;
 
@@ -135,7 +135,7 @@ pub struct Plant {
     steps: u64,
     imu_every: u64,
     imu_held: (f64, f64),
-    /// Held IMU yaw [rad] and body rates about the payload's x, y, z [rad/s].
+    /// Held IMU yaw \[rad\] and body rates about the payload's x, y, z [rad/s].
     imu_extra: [f64; 4],
     imu_rng: Rng,
     surf_terrain: usize,
@@ -402,7 +402,7 @@ impl Plant {
         self.robots.len()
     }
 
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub fn time(&self) -> f64 {
         self.time
     }
@@ -547,7 +547,7 @@ impl Plant {
         }
     }
 
-    /// Advance by `dt` [s] (a whole number of internal steps); stops early on a fault.
+    /// Advance by `dt` \[s\] (a whole number of internal steps); stops early on a fault.
     pub fn step(&mut self, dt: f64) -> Result<(), Fault> {
         let h = self.cfg.physics.step;
         let n = (dt / h).round();
@@ -651,25 +651,25 @@ impl Plant {
         Ok(())
     }
 
-    /// The IMU's held roll and pitch [rad].
+    /// The IMU's held roll and pitch \[rad\].
     pub fn imu(&self) -> (f64, f64) {
         self.imu_held
     }
 
-    /// The IMU's held yaw [rad] and body rates about the payload's x, y, z axes [rad/s]
+    /// The IMU's held yaw \[rad\] and body rates about the payload's x, y, z axes [rad/s]
     /// (noise and bias apply to roll and pitch only).
     pub fn imu_yaw_and_rates(&self) -> [f64; 4] {
         self.imu_extra
     }
 
-    /// The payload's true roll, pitch, yaw [rad].
+    /// The payload's true roll, pitch, yaw \[rad\].
     pub fn payload_orientation(&self) -> (f64, f64, f64) {
         let r = self.ode.rotation(self.payload);
         let (roll, pitch) = roll_pitch(&r);
         (roll, pitch, yaw(&r))
     }
 
-    /// Payload centre [m], world frame.
+    /// Payload centre \[m\], world frame.
     pub fn payload_position(&self) -> [f64; 3] {
         self.ode.position(self.payload).into()
     }
@@ -730,7 +730,7 @@ impl Plant {
         }
     }
 
-    /// How far robot `i`'s plate has slid from where it started under the payload [m].
+    /// How far robot `i`'s plate has slid from where it started under the payload \[m\].
     pub fn plate_slide(&self, i: usize) -> f64 {
         self.plate_slide_under(&self.payload_pose(), i)
     }
@@ -742,17 +742,17 @@ impl Plant {
         (q.x - rb.home[0]).hypot(q.y - rb.home[1])
     }
 
-    /// Plate top centre of robot `i` [m] (where it meets the payload).
+    /// Plate top centre of robot `i` \[m\] (where it meets the payload).
     pub fn plate_position(&self, i: usize) -> [f64; 3] {
         self.ode.position(self.robots[i].plate).into()
     }
 
-    /// Rod position of robot `i` [m].
+    /// Rod position of robot `i` \[m\].
     pub fn rod_position(&self, i: usize) -> [f64; 3] {
         self.ode.position(self.robots[i].rod).into()
     }
 
-    /// Wheel positions of robot `i` [m].
+    /// Wheel positions of robot `i` \[m\].
     pub fn wheel_positions(&self, i: usize) -> [[f64; 3]; 4] {
         self.robots[i].wheels.map(|w| self.ode.position(w).into())
     }

@@ -21,9 +21,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Duration;
 
-/// Shortest watchdog limit on one `fmi2DoStep` [s] (`--step-timeout`).
+/// Shortest watchdog limit on one `fmi2DoStep` \[s\] (`--step-timeout`).
 pub const MIN_STEP_TIMEOUT: f64 = 0.01;
-/// Longest watchdog limit on one `fmi2DoStep` [s].
+/// Longest watchdog limit on one `fmi2DoStep` \[s\].
 pub const MAX_STEP_TIMEOUT: f64 = 1e6;
 
 /// Where FMUs come from, and the FMUs opened so far.
@@ -40,7 +40,7 @@ pub struct Factory {
 
 impl Factory {
     /// FMUs in `dir`, or in a temporary folder removed with the factory; an FMU found in
-    /// `dir` (not exported by us) gets `step_timeout` [s] per step.
+    /// `dir` (not exported by us) gets `step_timeout` \[s\] per step.
     pub fn new(dir: Option<&Path>, step_timeout: f64) -> Result<Self, Error> {
         // below 10 ms a normal step looks like a hang; above 1e6 s (11.6 days) it is no
         // bound (and 1e308 s overflows the timer)

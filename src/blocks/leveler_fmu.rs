@@ -123,7 +123,7 @@ impl Stepper {
 
 impl FmuLeveler {
     /// Instantiate and initialise robot `i`'s controller (0-based; named `robot{i+1}`).
-    /// `timeout`: run its calls on a watched thread (see [`Backend`]).
+    /// `timeout`: run its calls on a watched thread (see `Backend`).
     pub fn new(
         fmu: &Arc<Fmu>,
         s: &Scenario,

@@ -85,11 +85,11 @@ pub fn ports<S: AsRef<str>>(names: impl IntoIterator<Item = S>) -> Vec<String> {
 /// Plant outputs at the current time (decoded from the plant block's outputs).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PlantOutputs {
-    /// IMU roll, pitch [rad] (held samples).
+    /// IMU roll, pitch \[rad\] (held samples).
     pub imu: (f64, f64),
-    /// True payload roll, pitch, yaw [rad] (world frame, ZYX).
+    /// True payload roll, pitch, yaw \[rad\] (world frame, ZYX).
     pub payload_rpy: (f64, f64, f64),
-    /// Payload centre [m], world frame.
+    /// Payload centre \[m\], world frame.
     pub payload_pos: [f64; 3],
     /// Per robot.
     pub robots: Vec<RobotSensors>,
@@ -135,15 +135,15 @@ impl PlantOutputs {
 pub struct MotionOutputs {
     /// Per robot: commanded speed [m/s] and yaw rate [rad/s].
     pub cmd: Vec<(f64, f64)>,
-    /// The team's progress along the route [m].
+    /// The team's progress along the route \[m\].
     pub progress_m: f64,
-    /// The reference's progress [m].
+    /// The reference's progress \[m\].
     pub reference_m: f64,
     /// The reference's speed [m/s].
     pub speed: f64,
     /// The route's planned speed at the team's progress [m/s].
     pub planned_speed: f64,
-    /// Largest distance of a robot from its slot on the estimated payload [m].
+    /// Largest distance of a robot from its slot on the estimated payload \[m\].
     pub formation_error_m: f64,
     /// Preview: roll and pitch rate the ground ahead is about to cause [rad/s].
     pub preview_rate: (f64, f64),
@@ -186,9 +186,9 @@ impl MotionOutputs {
 /// One controller's outputs.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct LevelerOutputs {
-    /// Force [N].
+    /// Force \[N\].
     pub force: f64,
-    /// Target [m].
+    /// Target \[m\].
     pub target: f64,
     /// Target clamped.
     pub saturated: bool,

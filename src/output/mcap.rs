@@ -23,7 +23,7 @@ use std::collections::BTreeMap;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
-/// Time between two samples written [s] (20 Hz; the last row is always written).
+/// Time between two samples written \[s\] (20 Hz; the last row is always written).
 pub const INTERVAL_S: f64 = 0.05;
 /// Terrain cells per side at most in the scene (the heightfield is resampled).
 const TERRAIN_CELLS: usize = 120;

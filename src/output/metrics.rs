@@ -10,32 +10,32 @@ use serde::Serialize;
 pub struct Metrics {
     /// Scenario name.
     pub scenario: String,
-    /// RMS payload tilt after start-up [deg]; null if start-up did not end within the run.
+    /// RMS payload tilt after start-up \[deg\]; null if start-up did not end within the run.
     pub tilt_rms_deg: Option<f64>,
-    /// Max payload tilt after start-up [deg]; null if start-up did not end within the run.
+    /// Max payload tilt after start-up \[deg\]; null if start-up did not end within the run.
     pub tilt_max_deg: Option<f64>,
-    /// Time with at least one piston target clamped [s].
+    /// Time with at least one piston target clamped \[s\].
     pub saturated_s: f64,
-    /// Time from the end of start-up until the tilt stays below the tolerance [s]; null if it
+    /// Time from the end of start-up until the tilt stays below the tolerance \[s\]; null if it
     /// never does.
     pub settling_s: Option<f64>,
-    /// Time at which every controller had finished start-up [s]; null if never.
+    /// Time at which every controller had finished start-up \[s\]; null if never.
     pub startup_s: Option<f64>,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub sim_s: f64,
-    /// Wall time [s] (not part of the determinism guarantee).
+    /// Wall time \[s\] (not part of the determinism guarantee).
     pub wall_s: f64,
     /// Simulated seconds per wall second.
     pub real_time_factor: f64,
     /// Communication steps.
     pub steps: u64,
-    /// Tilt tolerance used for settling [deg].
+    /// Tilt tolerance used for settling \[deg\].
     pub settle_tolerance_deg: f64,
-    /// Distance the payload travelled [m].
+    /// Distance the payload travelled \[m\].
     pub distance_m: f64,
     /// The team reached the end of its route; null for a scenario without a route.
     pub route_completed: Option<bool>,
-    /// From the team's start (start-up and settle over) to the end of the route [s]; null if
+    /// From the team's start (start-up and settle over) to the end of the route \[s\]; null if
     /// not reached.
     pub time_to_goal_s: Option<f64>,
     /// Route progress achieved over the route's planned speed (its curvature, wheel-speed and
@@ -43,39 +43,39 @@ pub struct Metrics {
     pub mean_speed_ratio: Option<f64>,
     /// 95th percentile over robots and steps of the angle between a robot's heading and its own
     /// velocity (its displacement over the last 0.1 s) while it moves faster than 1 cm/s
-    /// (driving backwards is not slip) [deg], to 0.01 deg; null if no robot moved.
+    /// (driving backwards is not slip) \[deg\], to 0.01 deg; null if no robot moved.
     pub slip_angle_p95_deg: Option<f64>,
-    /// Largest such angle [deg]; null if no robot moved.
+    /// Largest such angle \[deg\]; null if no robot moved.
     pub slip_angle_max_deg: Option<f64>,
     /// 95th percentile over robots and steps after start-up of the horizontal force a plate
-    /// transmits to the payload (ball-joint feedback) [N], to 0.05 N.
+    /// transmits to the payload (ball-joint feedback) \[N\], to 0.05 N.
     pub coupling_force_p95_n: Option<f64>,
-    /// Largest such force [N].
+    /// Largest such force \[N\].
     pub coupling_force_max_n: Option<f64>,
-    /// Largest distance of a robot from its slot on the estimated payload after start-up [m].
+    /// Largest distance of a robot from its slot on the estimated payload after start-up \[m\].
     pub formation_error_max_m: Option<f64>,
     /// Time after start-up while the team drove with the look-ahead's preview missing (a
     /// dropout, a ray that hit nothing, the sensor removed): the levelers ran on feedback
-    /// alone [s]; null for a scenario without a route.
+    /// alone \[s\]; null for a scenario without a route.
     #[serde(default)]
     pub preview_fallback_s: Option<f64>,
     /// Time while the team drove with the speed governor holding it below the route's speed
-    /// (a piston's rate, or the stroke ahead) [s]; null for a scenario without a route.
+    /// (a piston's rate, or the stroke ahead) \[s\]; null for a scenario without a route.
     #[serde(default)]
     pub governor_limited_s: Option<f64>,
-    /// 95th percentile of the payload tilt while the team drives [deg], to 0.0001 deg; null if
+    /// 95th percentile of the payload tilt while the team drives \[deg\], to 0.0001 deg; null if
     /// it never drove.
     #[serde(default)]
     pub tilt_driving_p95_deg: Option<f64>,
-    /// Largest payload tilt while the team drives [deg]; null if it never drove.
+    /// Largest payload tilt while the team drives \[deg\]; null if it never drove.
     #[serde(default)]
     pub tilt_driving_max_deg: Option<f64>,
     /// Largest over robots of the 95th percentile, while the team drives, of
     /// `|piston_load - share| / share` (the load's error relative to the robot's static share
-    /// of the payload's weight) [1], to 0.001; null if it never drove.
+    /// of the payload's weight) \[1\], to 0.001; null if it never drove.
     #[serde(default)]
     pub load_share_error_p95: Option<f64>,
-    /// Least `piston_load / share` of any robot while the team drives [1] (0: a leg lifted
+    /// Least `piston_load / share` of any robot while the team drives \[1\] (0: a leg lifted
     /// off); null if it never drove.
     #[serde(default)]
     pub min_load_fraction: Option<f64>,
@@ -83,7 +83,7 @@ pub struct Metrics {
     pub fault: Option<String>,
 }
 
-/// Slip angles use the chassis' displacement over this long [s].
+/// Slip angles use the chassis' displacement over this long \[s\].
 pub const SLIP_WINDOW_S: f64 = 0.1;
 
 /// A histogram of non-negative values with fixed bins (bounded memory, exact max): quantiles to
@@ -163,7 +163,7 @@ pub struct MetricsAccumulator {
     preview_fallback_s: f64,
     governor_limited_s: f64,
     tilt_driving: Histogram,
-    /// Each robot's static share of the payload's weight [N] (none: no load metrics).
+    /// Each robot's static share of the payload's weight \[N\] (none: no load metrics).
     shares: Vec<f64>,
     /// Per robot, `|load - share| / share` while driving.
     load_error: Vec<Histogram>,
@@ -171,8 +171,8 @@ pub struct MetricsAccumulator {
 }
 
 impl MetricsAccumulator {
-    /// For a run with communication step `h` [s], desired roll and pitch [deg], settling
-    /// tolerance [deg], starting with the payload at `start_pos` [m]; `drives`: the scenario
+    /// For a run with communication step `h` \[s\], desired roll and pitch \[deg\], settling
+    /// tolerance \[deg\], starting with the payload at `start_pos` \[m\]; `drives`: the scenario
     /// has a route.
     pub fn new(
         h: f64,
@@ -210,7 +210,7 @@ impl MetricsAccumulator {
         }
     }
 
-    /// Judge each robot's piston load against its static share [N] while the team drives
+    /// Judge each robot's piston load against its static share \[N\] while the team drives
     /// (`load_share_error_p95`, `min_load_fraction`).
     pub fn with_shares(mut self, shares: Vec<f64>) -> Self {
         self.load_error = shares.iter().map(|_| Histogram::new(1e-3, 100.0)).collect();

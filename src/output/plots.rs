@@ -345,7 +345,7 @@ pub fn path_plot(
 /// `frontier.png`: each setting's real-time factor against its largest payload-tilt deviation
 /// from the converged reference (log-log), labelled `step/iterations[ wSOR][ @comm step]`; the
 /// communication step is shown where it is neither the physics step nor the scenario's own
-/// (`base_step` [s]).
+/// (`base_step` \[s\]).
 pub fn frontier_plot(
     path: &Path,
     scenario: &str,

@@ -14,7 +14,7 @@ use plant_ode::Ground;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Time between two frames [s].
+/// Time between two frames \[s\].
 pub const FRAME_S: f64 = 0.1;
 /// Terrain vertices per side at most.
 const TERRAIN_CELLS: usize = 160;
@@ -231,7 +231,7 @@ mod base64_lite {
 }
 
 /// Write `path` (replay.html) for `frames` of `scenario` on `ground`; `fault` is the run's, if
-/// it stopped on one. Returns the file's size [bytes].
+/// it stopped on one. Returns the file's size \[bytes\].
 pub fn write_html(
     path: &Path,
     scenario: &Scenario,

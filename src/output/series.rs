@@ -11,15 +11,15 @@ pub const MAX_POINTS: usize = 20_000;
 pub struct Series {
     /// Spacing of the kept points in units of 10 ms (1, 2, 4, ...; 0 = not started).
     every: u64,
-    /// Time [s].
+    /// Time \[s\].
     pub t: Vec<f64>,
-    /// Payload roll, pitch [deg].
+    /// Payload roll, pitch \[deg\].
     pub payload: Vec<(f64, f64)>,
-    /// Piston lengths [m] per robot.
+    /// Piston lengths \[m\] per robot.
     pub lengths: Vec<Vec<f64>>,
-    /// Robot roll, pitch [deg].
+    /// Robot roll, pitch \[deg\].
     pub robot_tilt: Vec<Vec<(f64, f64)>>,
-    /// Robot x, y [m].
+    /// Robot x, y \[m\].
     pub xy: Vec<Vec<(f64, f64)>>,
     /// Per robot: its target was clamped at some step since the previous kept point.
     pub saturated: Vec<Vec<bool>>,

@@ -4,7 +4,7 @@
 use super::Scenario;
 use crate::Error;
 
-/// Longest scenario name [bytes].
+/// Longest scenario name \[bytes\].
 pub const MAX_NAME_LEN: usize = 100;
 
 /// Whether `name` can name a scenario: it becomes one folder or file name under the user's
@@ -37,7 +37,7 @@ impl Scenario {
             .map_err(|e| Error::Invalid(format!("scenario name: {e}")))
     }
 
-    /// How long start-up may take [s]: the ramp to the mean length at `startup_rate`, a full
+    /// How long start-up may take \[s\]: the ramp to the mean length at `startup_rate`, a full
     /// stroke at the slowest piston's speed, and 5 s.
     pub fn startup_bound(&self) -> f64 {
         let rb = &self.plant.robot;
@@ -241,5 +241,5 @@ impl Scenario {
     }
 }
 
-/// The communication step's valid range [s].
+/// The communication step's valid range \[s\].
 pub(super) const STEP_RANGE: (f64, f64) = (1e-5, 0.1);

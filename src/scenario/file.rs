@@ -4,7 +4,7 @@
 //!
 //! [`File`] mirrors the file one to one so that serde reports unknown keys and wrong types with
 //! their line and column (serde's `flatten` would lose both, and cannot be combined with
-//! `deny_unknown_fields`); [`File::into_scenario`] destructures it exhaustively, so a key added
+//! `deny_unknown_fields`); `File::into_scenario` destructures it exhaustively, so a key added
 //! here and forgotten there does not compile.
 
 use super::{BUILTIN, ControllerImpl, ControllerSpec, Exchange, PathSpec, PlantImpl, Scenario};
@@ -204,7 +204,7 @@ pub(super) fn parse_with(
 }
 
 /// The physics presets of `[physics] fidelity` (and `levelsim run --fidelity`): name, physics
-/// step [s], QuickStep iterations, over-relaxation. Chosen on `levelsim frontier heightmap`
+/// step \[s\], QuickStep iterations, over-relaxation. Chosen on `levelsim frontier heightmap`
 /// (README, "Speed and accuracy").
 pub const FIDELITY: [(&str, f64, i64, f64); 3] = {
     let p = plant_ode::config::PRESETS;

@@ -13,7 +13,7 @@ use plant_ode::PlantConfig;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// Largest scenario (or sweep) file read [bytes]: 16 MiB, far above any real one.
+/// Largest scenario (or sweep) file read \[bytes\]: 16 MiB, far above any real one.
 pub const MAX_FILE_BYTES: u64 = 16 << 20;
 
 /// The text of a scenario (or sweep) file: a regular file (after symlinks; not a folder, a
@@ -213,7 +213,7 @@ pub struct ControllerSpec {
     pub leveling: bool,
     /// Leveling mode.
     pub mode: Mode,
-    /// Gain on dL [1].
+    /// Gain on dL \[1\].
     pub gain: f64,
     /// PID gains.
     pub kp: f64,
@@ -221,36 +221,36 @@ pub struct ControllerSpec {
     pub ki: f64,
     /// [N s/m].
     pub kd: f64,
-    /// Force limit [N].
+    /// Force limit \[N\].
     pub force_max: f64,
-    /// Feed-forward force [N]; negative: the static load share, computed.
+    /// Feed-forward force \[N\]; negative: the static load share, computed.
     pub force_bias: f64,
     /// Start-up ramp [m/s].
     pub startup_rate: f64,
-    /// Mean length [m].
+    /// Mean length \[m\].
     pub mean_length: f64,
     /// Correct about the formation centroid (keeps the mean length).
     pub centroid: bool,
-    /// Largest tilt error per update [rad]; negative: piston speed * IMU period / (gain *
+    /// Largest tilt error per update \[rad\]; negative: piston speed * IMU period / (gain *
     /// largest lever arm), so targets never outrun the pistons; 0: no limit.
     pub max_tilt_error: f64,
     /// Preview feed-forward from the look-ahead sensor ([`controller::preview`]); with it off
     /// (or the sensor removed) the levelers run on feedback alone.
     pub preview: bool,
-    /// How far ahead in time the preview reads the ground [s] (the piston's tracking lag).
+    /// How far ahead in time the preview reads the ground \[s\] (the piston's tracking lag).
     pub preview_lead: f64,
-    /// Desired payload roll [deg].
+    /// Desired payload roll \[deg\].
     pub target_roll_deg: f64,
-    /// Desired payload pitch [deg].
+    /// Desired payload pitch \[deg\].
     pub target_pitch_deg: f64,
     /// Load sharing: admittance gain of the leveler's load term [m/(N s)]
     /// ([`controller::leveling`]); negative: automatic, [`DEFAULT_LOAD_GAIN`] for more than
     /// three robots and 0 (off) for three, whose loads the lever rule fixes; 0: off.
     pub load_gain: f64,
-    /// Largest offset the load term may give a piston's length target [m].
+    /// Largest offset the load term may give a piston's length target \[m\].
     pub load_offset_max: f64,
     /// Least share of the payload's weight any robot is given, as a fraction of the equal
-    /// share `W / n` [1] (teams of more than three; [`controller::sharing`]).
+    /// share `W / n` \[1\] (teams of more than three; [`controller::sharing`]).
     pub load_floor: f64,
 }
 
@@ -303,7 +303,7 @@ pub use team_motion::{LegSpec, MotionLaw, PathSpec};
 
 /// A whole scenario: the plant it builds ([`PlantConfig`]) and how the master runs it.
 ///
-/// Read from the flat file format (see [`file`]); every plant key of the file lands in
+/// Read from the flat file format (see [`file`](mod@file)); every plant key of the file lands in
 /// [`Scenario::plant`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
@@ -311,9 +311,9 @@ pub struct Scenario {
     pub name: String,
     /// What it shows.
     pub description: String,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration: f64,
-    /// Communication step [s].
+    /// Communication step \[s\].
     pub step: f64,
     /// Exchange order.
     pub exchange: Exchange,
@@ -324,7 +324,7 @@ pub struct Scenario {
     /// Seed of everything random; `[imu] seed` and `[physics] seed`, where a file sets them,
     /// win over the seeds derived from this one.
     pub seed: u64,
-    /// The world: terrain, robots (payload-frame positions [m]; the first is the leader), robot
+    /// The world: terrain, robots (payload-frame positions \[m\]; the first is the leader), robot
     /// geometry, payload, IMU, solver, start pose, initial piston length, injected faults.
     pub plant: PlantConfig,
     /// Controller.
@@ -333,7 +333,7 @@ pub struct Scenario {
     pub path: PathSpec,
     /// Seconds after start-up before the team moves.
     pub settle: f64,
-    /// Tilt below which the payload counts as settled [deg].
+    /// Tilt below which the payload counts as settled \[deg\].
     pub settle_tolerance_deg: f64,
     /// Folder of the file (for relative paths); not part of the file.
     pub base_dir: Option<PathBuf>,
@@ -490,12 +490,12 @@ impl Scenario {
         }
     }
 
-    /// Robot positions in the payload frame [m] (`plant.robots`).
+    /// Robot positions in the payload frame \[m\] (`plant.robots`).
     pub fn robots(&self) -> &[[f64; 2]] {
         &self.plant.robots
     }
 
-    /// Each robot's static share of the payload's weight [N] ([`controller::sharing`]): the
+    /// Each robot's static share of the payload's weight \[N\] ([`controller::sharing`]): the
     /// lever rule for three robots, the minimum-norm distribution with a floor of
     /// `controller.load_floor * W / n` for more. The payload's centre is the payload frame's
     /// origin. An error for a team that cannot hold the payload (collinear, or the centre

@@ -8,6 +8,7 @@
 //! the plant (Gauss-Seidel) gives zero extra delay, Jacobi one communication step.
 //!
 //! Variable names are a public interface; see the README's table.
+#![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
 use controller::leveling::{Leveler, LevelerConfig, LevelerInput, LevelingMode, Phase};
@@ -23,27 +24,27 @@ use std::path::Path;
 /// table). The variable table below is built from these, and the master, the SSP writer and
 /// the bench use them.
 pub mod names {
-    /// Input: payload roll from the IMU [rad].
+    /// Input: payload roll from the IMU \[rad\].
     pub const PAYLOAD_ROLL: &str = "payload_roll";
-    /// Input: payload pitch from the IMU [rad].
+    /// Input: payload pitch from the IMU \[rad\].
     pub const PAYLOAD_PITCH: &str = "payload_pitch";
-    /// Input: measured piston length [m].
+    /// Input: measured piston length \[m\].
     pub const PISTON_LENGTH: &str = "piston_length";
     /// Input: measured piston velocity [m/s].
     pub const PISTON_VELOCITY: &str = "piston_velocity";
-    /// Input: desired payload roll [rad].
+    /// Input: desired payload roll \[rad\].
     pub const TARGET_ROLL: &str = "target_roll";
-    /// Input: desired payload pitch [rad].
+    /// Input: desired payload pitch \[rad\].
     pub const TARGET_PITCH: &str = "target_pitch";
     /// Input: the roll rate the ground ahead is about to cause [rad/s] (the preview; 0 = none).
     pub const PREVIEW_ROLL_RATE: &str = "preview_roll_rate";
     /// Input: the pitch rate the ground ahead is about to cause [rad/s].
     pub const PREVIEW_PITCH_RATE: &str = "preview_pitch_rate";
-    /// Input: the payload's measured load on this robot's piston [N] (the load term's input).
+    /// Input: the payload's measured load on this robot's piston \[N\] (the load term's input).
     pub const PISTON_LOAD: &str = "piston_load";
-    /// Output: piston force [N].
+    /// Output: piston force \[N\].
     pub const PISTON_FORCE: &str = "piston_force";
-    /// Output: piston length target [m].
+    /// Output: piston length target \[m\].
     pub const PISTON_TARGET: &str = "piston_target";
     /// Output (Boolean): the target was clamped.
     pub const SATURATED: &str = "saturated";

@@ -1,4 +1,4 @@
-//! TeamMotion.fmu: [`TeamMotion`](crate::TeamMotion) behind an FMI variable table (the same
+//! TeamMotion.fmu: [`TeamMotion`] behind an FMI variable table (the same
 //! export layer as the other models). The route and the team come from
 //! `resources/motion.toml` (a [`MotionConfig`], written by `levelsim export`/`ssp` from a
 //! scenario); the robot count fixes the table.

@@ -13,6 +13,7 @@
 //! payload's pose from every robot's position, and its reference waits for the worst-aligned
 //! robot; one instance per robot would need all poses anyway and would have to agree on one
 //! reference.
+#![warn(missing_docs)]
 
 use controller::formation::{FormationLaw, Pose};
 use controller::{LeaderFollower, PurePursuit, Route, Team};
@@ -45,17 +46,17 @@ pub const INPUTS: [&str; 16] = [
 
 /// Positions in one robot's block of [`INPUTS`].
 pub mod input {
-    /// Chassis yaw [rad].
+    /// Chassis yaw \[rad\].
     pub const YAW: usize = 2;
     /// Chassis velocity x [m/s], world frame (y follows).
     pub const VX: usize = 3;
-    /// Ball joint x [m], world frame (y follows).
+    /// Ball joint x \[m\], world frame (y follows).
     pub const BALL_X: usize = 5;
-    /// Coupling force x [N], world frame (y follows).
+    /// Coupling force x \[N\], world frame (y follows).
     pub const COUPLING_FX: usize = 7;
-    /// Piston length [m].
+    /// Piston length \[m\].
     pub const PISTON_LENGTH: usize = 9;
-    /// First look-ahead height [m] ([`LOOKAHEAD`] of them).
+    /// First look-ahead height \[m\] ([`LOOKAHEAD`] of them).
     pub const LOOKAHEAD_H: usize = 10;
     /// Look-ahead sample good (0/1).
     pub const LOOKAHEAD_OK: usize = 14;
@@ -130,15 +131,15 @@ pub const TEAM_OUTPUTS: [(&str, &str, &str); 12] = [
 
 /// Offsets of [`TEAM_OUTPUTS`] after the `2 n` robot outputs.
 pub mod team_out {
-    /// Route progress [m].
+    /// Route progress \[m\].
     pub const PROGRESS: usize = 0;
-    /// Reference progress [m].
+    /// Reference progress \[m\].
     pub const REFERENCE: usize = 1;
     /// Reference speed [m/s].
     pub const SPEED: usize = 2;
     /// Planned speed [m/s].
     pub const PLANNED_SPEED: usize = 3;
-    /// Formation error [m].
+    /// Formation error \[m\].
     pub const FORMATION_ERROR: usize = 4;
     /// Preview roll rate [rad/s].
     pub const PREVIEW_ROLL_RATE: usize = 5;
@@ -176,19 +177,19 @@ pub enum MotionLaw {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct LegSpec {
-    /// Straight ahead [m].
+    /// Straight ahead \[m\].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub line: Option<f64>,
-    /// Arc radius [m] (with `angle_deg`).
+    /// Arc radius \[m\] (with `angle_deg`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub arc: Option<f64>,
-    /// Arc angle [deg], positive to the left.
+    /// Arc angle \[deg\], positive to the left.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub angle_deg: Option<f64>,
-    /// Turn in place by this angle [deg], positive to the left.
+    /// Turn in place by this angle \[deg\], positive to the left.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub turn_deg: Option<f64>,
-    /// Turn in place to this world heading [deg] (the shorter way).
+    /// Turn in place to this world heading \[deg\] (the shorter way).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub turn_to_deg: Option<f64>,
 }
@@ -197,15 +198,15 @@ pub struct LegSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PathSpec {
-    /// Waypoints (x, y) [m] of the payload centre, in order (the start position is prepended
+    /// Waypoints (x, y) \[m\] of the payload centre, in order (the start position is prepended
     /// when the first is more than 5 cm from it); empty and no legs: stand still.
     pub waypoints: Vec<[f64; 2]>,
     /// Legs after the waypoints (or from the start pose).
     pub legs: Vec<LegSpec>,
-    /// Arc radius at the polyline's corners [m]: the curvature limit; 0 = turn in place at
+    /// Arc radius at the polyline's corners \[m\]: the curvature limit; 0 = turn in place at
     /// every corner (so does a corner whose arc does not fit).
     pub corner_radius: f64,
-    /// Curvature blending window [m] (line-arc joins get a curvature ramp this long).
+    /// Curvature blending window \[m\] (line-arc joins get a curvature ramp this long).
     pub transition: f64,
     /// Speed [m/s] (of the payload centre; on turns in place, of the farthest robot).
     pub speed: f64,
@@ -217,7 +218,7 @@ pub struct PathSpec {
     pub wheel_max: f64,
     /// Team law.
     pub law: MotionLaw,
-    /// Pure-pursuit look-ahead [m] (leader-follower law).
+    /// Pure-pursuit look-ahead \[m\] (leader-follower law).
     pub lookahead: f64,
     /// Formation gain [1/s] (both laws: the followers' slot gain, or each robot's slot gain on
     /// the estimated payload).
@@ -227,15 +228,15 @@ pub struct PathSpec {
     /// Admittance [m/(s N)]: the speed a robot yields per newton it pushes the payload with
     /// (rigid law; 0 = pure velocity control).
     pub compliance: f64,
-    /// Distance of the payload centre from the route's end at which it counts as reached [m].
+    /// Distance of the payload centre from the route's end at which it counts as reached \[m\].
     pub goal_tolerance: f64,
-    /// The run stops `stalled` after this long without 2 cm of progress while driving [s].
+    /// The run stops `stalled` after this long without 2 cm of progress while driving \[s\].
     pub stall_s: f64,
     /// Speed governor ([`controller::preview`]): from the look-ahead, cap the speed where a
     /// piston would need more than `governor_margin` of its top speed, and slow down and stop
     /// before ground that needs more stroke than the pistons have.
     pub governor: bool,
-    /// Fraction of the piston's top speed the ground may ask for [1].
+    /// Fraction of the piston's top speed the ground may ask for \[1\].
     pub governor_margin: f64,
 }
 
@@ -277,21 +278,21 @@ impl PathSpec {
 pub struct MotionConfig {
     /// `[path]`.
     pub path: PathSpec,
-    /// Robot positions in the payload frame [m]; the first is the leader-follower law's leader.
+    /// Robot positions in the payload frame \[m\]; the first is the leader-follower law's leader.
     pub robots: Vec<[f64; 2]>,
-    /// Start pose of the payload centre: x, y [m], yaw [deg].
+    /// Start pose of the payload centre: x, y \[m\], yaw \[deg\].
     pub start: [f64; 3],
-    /// Effective track width of a robot (geometric x track factor) [m].
+    /// Effective track width of a robot (geometric x track factor) \[m\].
     pub track: f64,
     /// Seconds after start-up before the team moves.
     pub settle: f64,
-    /// The plant's look-ahead: ray distances ahead of each chassis [m] (`lookahead.distances`).
+    /// The plant's look-ahead: ray distances ahead of each chassis \[m\] (`lookahead.distances`).
     #[serde(default = "default_lookahead")]
     pub lookahead: [f64; input::LOOKAHEAD],
-    /// How far ahead in time the preview reads the ground [s] (the piston's lag).
+    /// How far ahead in time the preview reads the ground \[s\] (the piston's lag).
     #[serde(default = "default_lead")]
     pub preview_lead: f64,
-    /// Piston top speed [m/s] and stroke [m] (what the governor protects).
+    /// Piston top speed [m/s] and stroke \[m\] (what the governor protects).
     #[serde(default = "default_piston")]
     pub piston: [f64; 2],
 }
@@ -398,7 +399,7 @@ pub struct TeamMotion {
     governor: controller::GovernorConfig,
     /// The last cap, held while a look-ahead sample is missing.
     governed: Governed,
-    /// The last time [s] the governor held the team for the stroke ahead, and why.
+    /// The last time \[s\] the governor held the team for the stroke ahead, and why.
     stroke_held: Option<(f64, controller::Limit)>,
     heights: Vec<f64>,
     lengths: Vec<f64>,
@@ -504,7 +505,7 @@ impl TeamMotion {
         self.team.set_state(&x[4..])
     }
 
-    /// One update at time `t` over `dt` [s]: `inputs` are the [`INPUTS`] of every robot in
+    /// One update at time `t` over `dt` \[s\]: `inputs` are the [`INPUTS`] of every robot in
     /// order, `outputs` receive every robot's [`OUTPUTS`], then the [`TEAM_OUTPUTS`].
     /// `Some(reason)` when the team is `stalled` (the run should stop).
     pub fn step(&mut self, t: f64, dt: f64, inputs: &[f64], outputs: &mut [f64]) -> Option<String> {

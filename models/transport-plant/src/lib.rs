@@ -7,12 +7,12 @@
 //!
 //! Variables (i = 1..N, structured naming): inputs `robot[i].piston_force` [N, + extends],
 //! `robot[i].v` [m/s], `robot[i].omega` [rad/s]; outputs `payload_roll`, `payload_pitch` [rad,
-//! the IMU's held samples], `payload_imu_yaw` [rad], `payload_roll_rate`, `payload_pitch_rate`,
-//! `payload_yaw_rate` [rad/s, body rates, held], `payload_true_roll`, `payload_true_pitch`, `payload_yaw` [rad],
-//! `payload_x`, `payload_y`, `payload_z` [m], `robot[i].piston_length` [m],
-//! `robot[i].piston_velocity` [m/s], `robot[i].x`, `robot[i].y` [m], `robot[i].yaw`,
-//! `robot[i].roll`, `robot[i].pitch` [rad].
-
+//! the IMU's held samples], `payload_imu_yaw` \[rad\], `payload_roll_rate`, `payload_pitch_rate`,
+//! `payload_yaw_rate` [rad/s, body rates, held], `payload_true_roll`, `payload_true_pitch`, `payload_yaw` \[rad\],
+//! `payload_x`, `payload_y`, `payload_z` \[m\], `robot[i].piston_length` \[m\],
+//! `robot[i].piston_velocity` [m/s], `robot[i].x`, `robot[i].y` \[m\], `robot[i].yaw`,
+//! `robot[i].roll`, `robot[i].pitch` \[rad\].
+#![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
 use fmu::bytes::{Reader, Writer};
@@ -170,35 +170,35 @@ pub const fn output_count(n: usize) -> usize {
 /// Positions in the output vector of [`output_values`] (payload part; per-robot offsets are in
 /// [`robot_out`]).
 pub mod out {
-    /// IMU roll, pitch (held) [rad].
+    /// IMU roll, pitch (held) \[rad\].
     pub const IMU_ROLL: usize = 0;
-    /// IMU pitch [rad].
+    /// IMU pitch \[rad\].
     pub const IMU_PITCH: usize = 1;
-    /// True payload roll [rad].
+    /// True payload roll \[rad\].
     pub const TRUE_ROLL: usize = 6;
-    /// True payload pitch [rad].
+    /// True payload pitch \[rad\].
     pub const TRUE_PITCH: usize = 7;
-    /// True payload yaw [rad].
+    /// True payload yaw \[rad\].
     pub const YAW: usize = 8;
-    /// Payload centre x [m] (y, z follow).
+    /// Payload centre x \[m\] (y, z follow).
     pub const X: usize = 9;
 }
 
 /// Offsets inside one robot's block of outputs (order of [`ROBOT_OUTPUTS`]).
 pub mod robot_out {
-    /// Piston length [m].
+    /// Piston length \[m\].
     pub const PISTON_LENGTH: usize = 0;
     /// Piston velocity [m/s].
     pub const PISTON_VELOCITY: usize = 1;
-    /// Chassis x [m].
+    /// Chassis x \[m\].
     pub const X: usize = 2;
-    /// Chassis y [m].
+    /// Chassis y \[m\].
     pub const Y: usize = 3;
-    /// Chassis yaw [rad].
+    /// Chassis yaw \[rad\].
     pub const YAW: usize = 4;
-    /// Chassis roll [rad].
+    /// Chassis roll \[rad\].
     pub const ROLL: usize = 5;
-    /// Chassis pitch [rad].
+    /// Chassis pitch \[rad\].
     pub const PITCH: usize = 6;
     /// Chassis velocity x [m/s], world frame (y follows).
     pub const VX: usize = 7;
@@ -208,21 +208,21 @@ pub mod robot_out {
     pub const WHEEL_LEFT: usize = 9;
     /// Right wheels' rate [rad/s].
     pub const WHEEL_RIGHT: usize = 10;
-    /// Coupling force x [N], world frame.
+    /// Coupling force x \[N\], world frame.
     pub const COUPLING_FX: usize = 11;
-    /// Coupling force y [N], world frame.
+    /// Coupling force y \[N\], world frame.
     pub const COUPLING_FY: usize = 12;
-    /// Ball joint x [m], world frame.
+    /// Ball joint x \[m\], world frame.
     pub const BALL_X: usize = 13;
-    /// Ball joint y [m], world frame.
+    /// Ball joint y \[m\], world frame.
     pub const BALL_Y: usize = 14;
-    /// Plate slide [m].
+    /// Plate slide \[m\].
     pub const PLATE_SLIDE: usize = 15;
-    /// First look-ahead height [m] (`plant_ode::LOOKAHEAD_POINTS` of them follow in order).
+    /// First look-ahead height \[m\] (`plant_ode::LOOKAHEAD_POINTS` of them follow in order).
     pub const LOOKAHEAD: usize = 16;
     /// Look-ahead sample good (0/1).
     pub const LOOKAHEAD_OK: usize = 20;
-    /// The payload's load on the piston [N].
+    /// The payload's load on the piston \[N\].
     pub const PISTON_LOAD: usize = 21;
 }
 

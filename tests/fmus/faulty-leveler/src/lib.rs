@@ -3,7 +3,7 @@
 //! instantiation (the test sets it for the `levelsim` process it starts):
 //! `LEVELSIM_FAULTY_MODE` = `error` | `fatal` | `discard` | `hang` | `panic` | `nan` | `exit`
 //! (default: none),
-//! `LEVELSIM_FAULTY_AT` = the time [s] from which `fmi2DoStep` fails (default 0.5).
+//! `LEVELSIM_FAULTY_AT` = the time \[s\] from which `fmi2DoStep` fails (default 0.5).
 #![forbid(unsafe_code)]
 
 use fmu::bytes::{Reader, Writer};
