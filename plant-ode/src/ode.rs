@@ -86,7 +86,7 @@ pub type GroundBound = std::sync::Arc<BoundFn>;
 pub type BoundFn = dyn Fn(f64, f64, f64, f64) -> Option<f64> + Send + Sync;
 
 /// How far above a [`GroundBound`] a geom's box must lie for its collision with that ground to
-/// be skipped [m] (ODE makes contacts only for penetration; this is a margin on top).
+/// be skipped \[m\] (ODE makes contacts only for penetration; this is a margin on top).
 pub const BOUND_MARGIN: f64 = 1e-3;
 
 struct Joint(sys::dJointID);

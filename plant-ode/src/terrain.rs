@@ -294,7 +294,7 @@ impl HeightBound {
         }
     }
 
-    /// The highest the surface gets over `[x0, x1] x [y0, y1]` [m] (an upper bound), or `None`
+    /// The highest the surface gets over `[x0, x1] x [y0, y1]` \[m\] (an upper bound), or `None`
     /// when the rectangle is not inside the grid (there the caller asks ODE).
     pub fn max_over(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> Option<f64> {
         let g = &self.grid;

@@ -50,7 +50,7 @@ pub mod names {
     pub const SATURATED: &str = "saturated";
     /// Output (Boolean): start-up done.
     pub const LEVELING_ACTIVE: &str = "leveling_active";
-    /// The default of `robot_x`, `robot_y` [m]: the paper's robot 1 (the heightmap team's
+    /// The default of `robot_x`, `robot_y` \[m\]: the paper's robot 1 (the heightmap team's
     /// first robot), off the default centroid (0, 0), so that the FMU loaded alone in a tool
     /// answers a tilt with a visible correction (at (0, 0) the lever arm would be zero).
     pub const DEFAULT_ROBOT: [f64; 2] = [-0.5, 1.0];

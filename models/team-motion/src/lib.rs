@@ -69,11 +69,11 @@ pub mod input {
     /// Look-ahead heights per robot.
     pub const LOOKAHEAD: usize = 4;
 }
-/// Team input ports after every robot's [`INPUTS`]: the payload's roll and pitch [rad] (the
+/// Team input ports after every robot's [`INPUTS`]: the payload's roll and pitch \[rad\] (the
 /// plant's held IMU outputs of the same names), for the start-up gate.
 pub const TEAM_INPUTS: [&str; 2] = ["payload_roll", "payload_pitch"];
 
-/// Time constant of the low-pass filter on the payload's tilt that the start-up gate reads [s]
+/// Time constant of the low-pass filter on the payload's tilt that the start-up gate reads \[s\]
 /// (IMU noise does not hold the team; a payload swinging through level does not release it).
 pub const LEVEL_FILTER_S: f64 = 0.5;
 
@@ -307,7 +307,7 @@ pub struct MotionConfig {
     /// Piston top speed [m/s] and stroke \[m\] (what the governor protects).
     #[serde(default = "default_piston")]
     pub piston: [f64; 2],
-    /// The payload's tilt from `target_deg` must be within this before the team moves [deg]
+    /// The payload's tilt from `target_deg` must be within this before the team moves \[deg\]
     /// (the scenario's `settle_tolerance_deg`).
     #[serde(default = "default_settle_tolerance")]
     pub settle_tolerance_deg: f64,
@@ -315,7 +315,7 @@ pub struct MotionConfig {
     /// drives off after `settle` whatever the tilt).
     #[serde(default = "default_wait_level")]
     pub wait_level: bool,
-    /// The levelers' set-points: roll, pitch [deg] (`controller.target_roll_deg`,
+    /// The levelers' set-points: roll, pitch \[deg\] (`controller.target_roll_deg`,
     /// `target_pitch_deg`).
     #[serde(default)]
     pub target_deg: [f64; 2],
@@ -543,7 +543,7 @@ impl TeamMotion {
         self.team.set_state(&x[6..])
     }
 
-    /// The payload's filtered tilt from the set-points [rad] (NaN before the first step).
+    /// The payload's filtered tilt from the set-points \[rad\] (NaN before the first step).
     pub fn level_tilt(&self) -> f64 {
         let [tr, tp] = self.cfg.target_deg;
         (self.level[0] - tr.to_radians()).hypot(self.level[1] - tp.to_radians())
