@@ -158,3 +158,67 @@ pub fn scaled(n: usize) -> Result<Scenario, Error> {
     }
     Ok(s)
 }
+
+/// What isolation (`--isolate`) costs: `scenario`'s closed loop (native plant, one
+/// PayloadLeveler.fmu instance per robot) for `seconds`, with `fmu` taken from a `--fmu-dir`
+/// (so treated as foreign) in levelsim's process (`--no-isolate`: each instance on a watched
+/// thread) and isolated (each instance in a host process), 3 runs each, alternating; also the
+/// same FMU exported by levelsim and called directly. Reports the medians, the isolated
+/// run's extra wall time per communication step [us] and the wall ratio, and whether both
+/// ways end in the bit-identical payload pose.
+pub fn isolate_overhead(
+    fmu: &std::path::Path,
+    scenario: Scenario,
+    seconds: f64,
+) -> Result<serde_json::Value, Error> {
+    let dir = tempfile::tempdir().map_err(|e| Error::io(&std::env::temp_dir(), e))?;
+    let foreign = dir.path().join("PayloadLeveler.fmu");
+    std::fs::copy(fmu, &foreign).map_err(|e| Error::io(&foreign, e))?;
+    let run = |fmu_dir: Option<&std::path::Path>, isolate: Option<bool>| {
+        let opts = Options {
+            fmu_dir: fmu_dir.map(std::path::Path::to_path_buf),
+            controller: Some(ControllerImpl::Fmu),
+            plant: Some(PlantImpl::Native),
+            isolate,
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(scenario.clone(), &opts)?;
+        let t0 = Instant::now();
+        let fault = sim.run_until(seconds)?;
+        let wall = t0.elapsed().as_secs_f64();
+        if let Some(f) = fault {
+            return Err(Error::Invalid(format!(
+                "isolate bench: the run stopped: {f}"
+            )));
+        }
+        let p = sim.plant_outputs().payload_rpy;
+        Ok::<_, Error>((wall, sim.steps(), [p.0, p.1, p.2]))
+    };
+    let (mut direct, mut inproc, mut iso) = (Vec::new(), Vec::new(), Vec::new());
+    let mut same = true;
+    let mut steps = 0;
+    for _ in 0..3 {
+        let a = run(None, None)?;
+        let b = run(Some(dir.path()), Some(false))?;
+        let c = run(Some(dir.path()), Some(true))?;
+        same &= a.2 == b.2 && b.2 == c.2;
+        steps = c.1;
+        direct.push(a.0);
+        inproc.push(b.0);
+        iso.push(c.0);
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (d, b, c) = (median(&mut direct), median(&mut inproc), median(&mut iso));
+    Ok(serde_json::json!({
+        "case": "isolate_overhead", "scenario": scenario.name, "robots": scenario.robots().len(),
+        "sim_s": seconds, "steps": steps,
+        "direct_wall_s": d, "no_isolate_wall_s": b, "isolate_wall_s": c,
+        "isolate_overhead_us_per_step": (c - b) / steps as f64 * 1e6,
+        "isolate_overhead_vs_direct_us_per_step": (c - d) / steps as f64 * 1e6,
+        "isolate_vs_no_isolate": c / b,
+        "same_outputs": same,
+    }))
+}

@@ -12,6 +12,7 @@ pub mod compare;
 pub mod export;
 pub mod frontier;
 pub mod info;
+pub mod isolate;
 pub mod output;
 pub mod run;
 pub mod scenario;

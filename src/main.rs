@@ -52,6 +52,20 @@ enum Command {
         /// stops the run with its instance name (default 60).
         #[arg(long)]
         step_timeout: Option<f64>,
+        /// Run every PayloadLeveler.fmu instance in a host process of its own, also the one
+        /// levelsim exports itself (the default for a PayloadLeveler.fmu found in --fmu-dir): an
+        /// exit(), crash or hang inside the FMU stops the run with a named fault.
+        #[arg(long, conflicts_with = "no_isolate")]
+        isolate: bool,
+        /// Run a PayloadLeveler.fmu found in --fmu-dir in levelsim's own process (faster; an
+        /// exit() inside it still exits 1, a crash takes levelsim with it).
+        #[arg(long)]
+        no_isolate: bool,
+        /// A TOML file with a `[limits]` table (terrain_cells, robots, physics_steps,
+        /// output_rows): the bounds for this run. A scenario file cannot raise its own
+        /// `[limits]` above the defaults; this file (or `--set limits.KEY=...`) can.
+        #[arg(long, value_name = "FILE")]
+        limits: Option<PathBuf>,
         /// Write a CSV row every S seconds (a multiple of the step) instead of every step; the
         /// metrics still see every step.
         #[arg(long, value_name = "S")]
@@ -76,6 +90,14 @@ enum Command {
     },
     /// List the built-in scenarios.
     Scenarios,
+    /// An FMU host process (`--isolate`): serves one FMU's calls on stdin/stdout.
+    #[command(hide = true)]
+    FmuHost {
+        /// The .fmu (for messages).
+        fmu: PathBuf,
+        /// The folder its parent unpacked it to.
+        dir: PathBuf,
+    },
     /// A sweep's worker process: one JSON case per stdin line, one JSON outcome per stdout line.
     #[command(hide = true)]
     SweepWorker {
@@ -143,7 +165,7 @@ enum Command {
     /// Measurement cases for bench/run (prints one JSON object).
     #[command(hide = true)]
     Bench {
-        /// bare | closed | controllers | scaling
+        /// bare | closed | controllers | scaling | isolate (the --isolate cost; --fmu)
         case: String,
         /// Scenario (bare, closed).
         #[arg(long, default_value = "heightmap")]
@@ -252,6 +274,9 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             no_plots,
             fmu_dir,
             step_timeout,
+            isolate,
+            no_isolate,
+            limits,
             output_interval,
             format,
             mcap,
@@ -273,8 +298,9 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             if let Some(f) = fidelity {
                 overrides.push(Scenario::fidelity_override(&f));
             }
+            overrides.extend(levelsim::scenario::limits_file(limits.as_deref())?);
             let sc = Scenario::load_with(&scenario, &overrides)?;
-            if let Some(w) = sc.limits_warning() {
+            if let Some(w) = sc.check_raised_limits(&overrides)? {
                 eprintln!("levelsim: warning: {}: {w}", sc.name);
             }
             if let Some(w) = sc.envelope_warning() {
@@ -303,6 +329,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                     exchange,
                     motion,
                     step_timeout,
+                    isolate: (isolate || no_isolate).then_some(isolate),
                 },
             };
             let m = levelsim::run::run(sc, &opts)?;
@@ -382,6 +409,11 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                         fmu.ok_or_else(|| levelsim::Error::Invalid("--fmu is required".into()))?;
                     levelsim::bench::controllers_only(&f, n, steps)?
                 }
+                "isolate" => levelsim::bench::isolate_overhead(
+                    &fmu.ok_or_else(|| levelsim::Error::Invalid("--fmu is required".into()))?,
+                    Scenario::load(&scenario)?,
+                    seconds,
+                )?,
                 "scaling" => levelsim::bench::closed_loop(
                     levelsim::bench::scaled(n)?,
                     seconds,
@@ -407,6 +439,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             Ok(())
         }
         Command::SweepWorker { base } => levelsim::sweep::worker(&base),
+        Command::FmuHost { fmu, dir } => levelsim::isolate::host(&fmu, &dir),
         Command::Replay { dir, scenario } => {
             let data = levelsim::compare::RunData::read(&dir)?;
             let name = scenario.unwrap_or_else(|| data.name.clone());

@@ -44,6 +44,10 @@ pub struct Options {
     pub motion: Option<MotionImpl>,
     /// Longest an `fmi2DoStep` of an FMU taken from `fmu_dir` may take [s] (default 60).
     pub step_timeout: Option<f64>,
+    /// Run PayloadLeveler.fmu instances in host processes ([`crate::isolate`]): `None` (the
+    /// default) those taken from `fmu_dir` (not exported by levelsim), `Some(true)` all,
+    /// `Some(false)` none (in this process).
+    pub isolate: Option<bool>,
 }
 
 /// A connection resolved to indices: `blocks[from.0].outputs()[from.1]` feeds
@@ -246,7 +250,8 @@ impl Simulation {
         let plant_impl = opts.plant.unwrap_or(scenario.plant_impl);
         let ctrl_impl = opts.controller.unwrap_or(scenario.controller_impl);
         let exchange = opts.exchange.unwrap_or(scenario.exchange);
-        let mut factory = Factory::new(opts.fmu_dir.as_deref(), opts.step_timeout.unwrap_or(60.0))?;
+        let mut factory = Factory::new(opts.fmu_dir.as_deref(), opts.step_timeout.unwrap_or(60.0))?
+            .with_isolation(opts.isolate);
         let n = scenario.robots().len();
         let mut blocks = vec![factory.motion(&scenario, opts.motion.unwrap_or_default())?];
         for i in 0..n {

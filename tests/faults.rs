@@ -364,4 +364,8 @@ fn a_run_shorter_than_its_route_exits_non_zero() {
     assert!(err.contains("route_not_completed"), "{err}");
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("ROUTE NOT COMPLETED"), "{out}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.path().join("metrics.json")).unwrap())
+            .unwrap();
+    assert_eq!(m["status"], "route_not_completed", "{m}");
 }

@@ -1,6 +1,8 @@
 //! A third-party FMU that fails mid-run: `fmi2Error`, `fmi2Fatal`, `fmi2Discard`, a panic in
-//! its code, or an `fmi2DoStep` that never returns. The run stops with the FMU's instance name
-//! and status (a timeout for the hang), exits non-zero, and leaves complete files. The FMU is
+//! its code, an `fmi2DoStep` that never returns, or one that ends its process (`exit(0)`,
+//! SIGSEGV, SIGABRT). The run stops with the FMU's instance name and status (a timeout for the
+//! hang, the exit or the signal for the others: the FMU runs in a host process, `--isolate`,
+//! the default for `--fmu-dir`), exits non-zero, and leaves complete files. The FMU is
 //! `tests/fmus/faulty-leveler` (PayloadLeveler's variables and law, failing on demand), taken
 //! by `levelsim run --fmu-dir` as a PayloadLeveler.fmu built elsewhere.
 
@@ -35,15 +37,18 @@ fn failing_third_party_fmus_stop_the_run_with_their_name_and_status() {
         include_str!("../scenarios/tilt-5-0.toml").replace("duration = 20.0", "duration = 7.0");
     let scen = d.path().join("short.toml");
     std::fs::write(&scen, src).unwrap();
-    for (mode, needle) in [
-        ("none", ""),
-        ("error", "fmi2Error"),
-        ("fatal", "fmi2Fatal"),
-        ("discard", "fmi2Discard"),
-        ("panic", "panic"),
-        ("hang", "did not return within 2 s"),
+    // isolated (the default for --fmu-dir), and the in-process path for two of them
+    for (mode, needle, isolation) in [
+        ("none", "", "--isolate"),
+        ("error", "fmi2Error", "--isolate"),
+        ("fatal", "fmi2Fatal", "--isolate"),
+        ("discard", "fmi2Discard", "--isolate"),
+        ("panic", "panic", "--isolate"),
+        ("hang", "did not return within 2 s", "--isolate"),
+        ("error", "fmi2Error", "--no-isolate"),
+        ("hang", "did not return within 2 s", "--no-isolate"),
     ] {
-        let out = d.path().join(mode);
+        let out = d.path().join(format!("{mode}{isolation}"));
         let t0 = Instant::now();
         let r = Command::new(exe())
             .args([
@@ -58,6 +63,7 @@ fn failing_third_party_fmus_stop_the_run_with_their_name_and_status() {
                 "2",
                 "--fmu-dir",
                 fmus.to_str().unwrap(),
+                isolation,
                 "--out",
             ])
             .arg(&out)
@@ -74,10 +80,12 @@ fn failing_third_party_fmus_stop_the_run_with_their_name_and_status() {
         if mode == "none" {
             assert!(r.status.success(), "{mode}: {err}");
             assert!(m["fault"].is_null());
+            assert_eq!(m["status"], "ok");
             assert!((last - 7.0).abs() < 1e-9);
             continue;
         }
         assert_eq!(r.status.code(), Some(1), "{mode}: {err}");
+        assert_eq!(m["status"], "failed", "{mode}");
         let fault = m["fault"]
             .as_str()
             .unwrap_or_else(|| panic!("{mode}: no fault in {m}"));
@@ -181,22 +189,119 @@ fn a_nan_output_is_a_fault_naming_the_instance_and_the_variable() {
 }
 
 #[test]
-fn exit_inside_an_fmu_call_is_not_a_success() {
+fn exit_inside_an_fmu_call_in_process_is_not_a_success() {
     let d = tempfile::tempdir().unwrap();
     let fmus = d.path().join("fmus");
     std::fs::create_dir_all(&fmus).unwrap();
     faulty_fmu(&fmus);
-    // exit(0) inside fmi2DoStep
+    // exit(0) inside fmi2DoStep, the FMU in levelsim's process: the exit guard
+    let out = d.path().join("exit");
     let r = run_faulty(
         &fmus,
         &d.path().join("tmp"),
-        &d.path().join("exit"),
+        &out,
         "exit",
-        &[],
+        &["--no-isolate"],
     );
     let err = String::from_utf8_lossy(&r.stderr);
     assert_eq!(r.status.code(), Some(1), "{err}");
     assert!(err.contains("ended by exit() from loaded code"), "{err}");
+    // no result files: the table stayed under its temporary name
+    assert!(!out.join("run.csv").exists() && !out.join("metrics.json").exists());
+}
+
+/// The files in `out` (names).
+fn listing(out: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(out)
+        .map(|r| {
+            r.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+#[test]
+fn an_isolated_fmu_that_exits_crashes_aborts_or_hangs_is_a_named_fault() {
+    let d = tempfile::tempdir().unwrap();
+    let fmus = d.path().join("fmus");
+    std::fs::create_dir_all(&fmus).unwrap();
+    faulty_fmu(&fmus);
+    for (mode, needle) in [
+        ("exit", "the FMU called exit()"),
+        ("segv", "killed by signal 11 (SIGSEGV"),
+        ("abort", "killed by signal 6 (SIGABRT"),
+        (
+            "hang",
+            "did not return within 1 s (the FMU hangs; its host process was killed)",
+        ),
+    ] {
+        let tmp = d.path().join(format!("tmp-{mode}"));
+        let out = d.path().join(mode);
+        // isolated: the default for an FMU from --fmu-dir
+        let t0 = Instant::now();
+        let r = run_faulty(&fmus, &tmp, &out, mode, &["--step-timeout", "1"]);
+        let wall = t0.elapsed();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(1), "{mode}: {err}");
+        assert!(
+            err.contains("run stopped") && err.contains("robot1") && err.contains(needle),
+            "{mode}: {err}"
+        );
+        assert!(
+            err.contains("fmi2DoStep at t = 0.5"),
+            "{mode}: the call: {err}"
+        );
+        // complete files: the table up to the fault, metrics.json saying it failed
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap())
+                .unwrap();
+        assert_eq!(m["status"], "failed", "{mode}: {m}");
+        let fault = m["fault"].as_str().unwrap_or_default();
+        assert!(
+            fault.contains("robot1") && fault.contains(needle),
+            "{mode}: {fault}"
+        );
+        let last = complete_csv(&out);
+        assert!(
+            (0.49..=0.51).contains(&last),
+            "{mode}: last row at t = {last}"
+        );
+        assert_eq!(listing(&out), ["metrics.json", "run.csv"], "{mode}");
+        // the unpack folder is the master's: removed although the host was killed
+        assert!(leftovers(&tmp).is_empty(), "{mode}: {:?}", leftovers(&tmp));
+        assert!(wall < Duration::from_secs(30), "{mode}: {wall:?}");
+        eprintln!("{mode}: exit 1 in {wall:?}: {fault}");
+    }
+}
+
+#[test]
+fn an_isolated_fmu_gives_the_same_bytes_as_in_process() {
+    // our own PayloadLeveler.fmu, in process (the default) and with --isolate
+    let d = tempfile::tempdir().unwrap();
+    let mut csv = Vec::new();
+    for (name, extra) in [("in", None), ("iso", Some("--isolate"))] {
+        let out = d.path().join(name);
+        let r = Command::new(exe())
+            .args(["run", "tilt-5-0", "--controller", "fmu", "--no-plots"])
+            .args(["--set", "duration=7", "--out"])
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            r.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+        csv.push(std::fs::read(out.join("run.csv")).unwrap());
+    }
+    assert!(csv[0].len() > 1000);
+    assert!(
+        csv[0] == csv[1],
+        "run.csv differs between in-process and isolated"
+    );
 }
 
 /// The FMU unpack folders left in `tmp`.

@@ -519,3 +519,52 @@ fn raised_limits_are_said_on_stderr() {
         "{err}"
     );
 }
+
+#[test]
+fn a_scenario_cannot_raise_its_own_limits_only_the_command_line_can() {
+    let d = tempfile::tempdir().unwrap();
+    let scen = d.path().join("raises.toml");
+    std::fs::write(
+        &scen,
+        "extends = \"tilt-0-0\"\nname = \"raises\"\nduration = 0.05\n[limits]\nrobots = 300\n",
+    )
+    .unwrap();
+    let run = |extra: &[&str], out: &str| {
+        std::process::Command::new(common::exe())
+            .args(["run", scen.to_str().unwrap(), "--controller", "library"])
+            .args(["--no-plots", "--out"])
+            .arg(d.path().join(out))
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    // the file's own [limits] raise: refused before anything is written
+    let r = run(&[], "refused");
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("limits.robots = 300 above its default 256") && err.contains("--limits FILE"),
+        "{err}"
+    );
+    assert!(!d.path().join("refused").exists());
+    // the same bound from --limits FILE: run, said on stderr
+    let lim = d.path().join("limits.toml");
+    std::fs::write(&lim, "[limits]\nrobots = 300\n").unwrap();
+    let r = run(&["--limits", lim.to_str().unwrap()], "allowed");
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("warning") && err.contains("limits.robots = 300 (default 256)"),
+        "{err}"
+    );
+    assert!(d.path().join("allowed/metrics.json").is_file(), "{err}");
+    // a limits file with anything but [limits] bounds is refused, naming the key
+    std::fs::write(&lim, "[limits]\nrobot = 300\n").unwrap();
+    let r = run(&["--limits", lim.to_str().unwrap()], "bad");
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(err.contains("limits.robot: unknown"), "{err}");
+    std::fs::write(&lim, "duration = 1e9\n").unwrap();
+    let r = run(&["--limits", lim.to_str().unwrap()], "bad");
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("expected only a [limits] table"), "{err}");
+}

@@ -231,4 +231,6 @@ fn a_standing_run_that_ends_before_start_up_is_not_a_success() {
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
     assert!(m["startup_s"].is_null(), "{m}");
+    // and metrics.json says the run did not do its job
+    assert_eq!(m["status"], "startup_not_done", "{m}");
 }

@@ -8,12 +8,14 @@
 //!
 //! Files: [`archive`] (unzip with checks), [`api`] (the 34-function table), [`logger`] (the C
 //! shim and per-instance log), [`instance`] (one component), [`exit_guard`] (an `exit()` from an
-//! FMU is a failure). unsafe code lives in `api`, `logger`, `instance`, `exit_guard` and the
-//! `dlopen` in this file; each block has a `// SAFETY:` line.
+//! FMU is a failure), [`host`] (process set-up of an FMU host: stdout kept for the protocol,
+//! death with the parent). unsafe code lives in `api`, `logger`, `instance`, `exit_guard`,
+//! `host` and the `dlopen` in this file; each block has a `// SAFETY:` line.
 
 pub mod api;
 pub mod archive;
 pub mod exit_guard;
+pub mod host;
 pub mod instance;
 pub mod logger;
 
@@ -168,7 +170,9 @@ pub struct Fmu {
     pub resources: PathBuf,
     // Order matters: the library must be unloaded before the folder is removed.
     _lib: libloading::Library,
-    _dir: tempfile::TempDir,
+    /// The unpack folder; `None` when it belongs to someone else ([`Fmu::open_unpacked`]).
+    _dir: Option<tempfile::TempDir>,
+    dir_path: PathBuf,
 }
 
 impl Fmu {
@@ -182,7 +186,16 @@ impl Fmu {
                 source,
             })?;
         unpack(path, dir.path())?;
-        Self::from_unpacked(path, dir)
+        let p = dir.path().to_path_buf();
+        Self::from_unpacked(path, &p, Some(dir))
+    }
+
+    /// Load an FMU already unpacked (by [`unpack`]) in `dir`, which stays where it is when the
+    /// FMU is dropped (its owner removes it): an FMU host process loads the folder its parent
+    /// unpacked, so the folder goes even when the host is killed. `path` names the `.fmu` in
+    /// errors.
+    pub fn open_unpacked(path: &Path, dir: &Path) -> Result<Arc<Self>, ImportError> {
+        Self::from_unpacked(path, dir, None)
     }
 
     /// Parse and check only (no binary loaded, nothing unpacked but the XML): for
@@ -235,8 +248,12 @@ impl Fmu {
         Ok(md)
     }
 
-    fn from_unpacked(path: &Path, dir: tempfile::TempDir) -> Result<Arc<Self>, ImportError> {
-        let xml = dir.path().join("modelDescription.xml");
+    fn from_unpacked(
+        path: &Path,
+        dir_path: &Path,
+        dir: Option<tempfile::TempDir>,
+    ) -> Result<Arc<Self>, ImportError> {
+        let xml = dir_path.join("modelDescription.xml");
         let limit = modeldescription::MAX_DESCRIPTION_BYTES;
         if xml.metadata().is_ok_and(|m| m.len() > limit) {
             return Err(ImportError::UnsafeEntry {
@@ -260,7 +277,7 @@ impl Fmu {
             .map(|c| c.model_identifier.clone())
             .unwrap_or_default();
         let rel = format!("binaries/linux64/{identifier}.so");
-        let binary = dir.path().join(&rel);
+        let binary = dir_path.join(&rel);
         if !binary.is_file() {
             return Err(ImportError::MissingBinary {
                 path: path.to_path_buf(),
@@ -289,31 +306,21 @@ impl Fmu {
             description: md,
             identifier,
             api,
-            resources: dir.path().join("resources"),
+            resources: dir_path.join("resources"),
             _lib: lib,
             _dir: dir,
+            dir_path: dir_path.to_path_buf(),
         }))
     }
 
     /// The folder the FMU was unpacked to (removed when the last reference to it is dropped).
     pub fn unpacked_dir(&self) -> &Path {
-        self._dir.path()
+        &self.dir_path
     }
 
     /// Value reference of the variable `name` of type `t` (Enumeration counts as Integer).
     pub fn vr(&self, name: &str, t: VarType) -> Result<u32, ImportError> {
-        self.description
-            .variable(name)
-            .filter(|v| {
-                v.var_type() == Some(t)
-                    || (t == VarType::Integer && v.var_type() == Some(VarType::Enumeration))
-            })
-            .map(|v| v.value_reference)
-            .ok_or_else(|| ImportError::UnknownVariable {
-                model: self.identifier.clone(),
-                name: name.to_string(),
-                expected: Some(t),
-            })
+        vr(&self.description, name, t)
     }
 
     /// Create an instance (Co-Simulation). `echo` prints the FMU's messages to stderr.
@@ -350,6 +357,26 @@ impl Fmu {
         }
         Ok(Instance::new(Arc::clone(self), c, env, name))
     }
+}
+
+/// Value reference of the variable `name` of type `t` in `md` (Enumeration counts as Integer):
+/// [`Fmu::vr`] without a loaded binary.
+pub fn vr(md: &ModelDescription, name: &str, t: VarType) -> Result<u32, ImportError> {
+    md.variable(name)
+        .filter(|v| {
+            v.var_type() == Some(t)
+                || (t == VarType::Integer && v.var_type() == Some(VarType::Enumeration))
+        })
+        .map(|v| v.value_reference)
+        .ok_or_else(|| ImportError::UnknownVariable {
+            model: md
+                .co_simulation
+                .as_ref()
+                .map(|c| c.model_identifier.clone())
+                .unwrap_or_default(),
+            name: name.to_string(),
+            expected: Some(t),
+        })
 }
 
 fn sniff_version(xml: &str) -> Option<String> {

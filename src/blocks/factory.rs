@@ -2,9 +2,11 @@
 //! robot (PayloadLeveler.fmu or the library) and the motion block (the library or
 //! TeamMotion.fmu, exported per scenario like the plant). FMUs come from one folder:
 //! [`Factory::fmu_dir`] (default: a private temporary folder). `PayloadLeveler.fmu` found there
-//! is used as it is (so a third-party build can be dropped in), each instance on a thread of its
-//! own under a watchdog (`step_timeout`: a hung `fmi2DoStep` stops the run); otherwise it is
-//! exported there from the library next to this executable and called directly. `TransportPlant.fmu` carries the scenario's plant,
+//! is used as it is (so a third-party build can be dropped in), each instance in a host
+//! process of its own ([`crate::isolate`]: an exit, crash or hang of the FMU, `step_timeout`,
+//! stops the run) or, with isolation off, on a thread of its own under a watchdog (a hung
+//! `fmi2DoStep` stops the run); otherwise it is exported there from the library next to this
+//! executable and called directly (isolated only if asked). `TransportPlant.fmu` carries the scenario's plant,
 //! so it is exported for every scenario, to `<fmu_dir>/<scenario>/TransportPlant.fmu`.
 
 use super::Block;
@@ -15,6 +17,7 @@ use super::motion_fmu::FmuMotion;
 use super::plant_fmu::FmuPlant;
 use super::plant_native::NativePlant;
 use crate::Error;
+use crate::isolate::HostedFmu;
 use crate::scenario::{ControllerImpl, MotionImpl, PlantImpl, Scenario};
 use fmi2_import::Fmu;
 use std::path::{Path, PathBuf};
@@ -36,6 +39,11 @@ pub struct Factory {
     external: bool,
     /// The watchdog's limit on one fmi2DoStep of an external FMU.
     step_timeout: Duration,
+    /// Host processes for PayloadLeveler.fmu: `None` for external FMUs only (the default),
+    /// `Some(true)` for every one, `Some(false)` for none.
+    isolate: Option<bool>,
+    /// PayloadLeveler.fmu, to run isolated (set up once).
+    hosted: Option<Arc<HostedFmu>>,
 }
 
 impl Factory {
@@ -71,7 +79,39 @@ impl Factory {
             leveler: None,
             external: false,
             step_timeout: Duration::from_secs_f64(step_timeout),
+            isolate: None,
+            hosted: None,
         })
+    }
+
+    /// Which PayloadLeveler.fmu instances run in host processes: `None` the ones found in the
+    /// folder (not exported by us; the default), `Some(true)` all, `Some(false)` none.
+    pub fn with_isolation(mut self, isolate: Option<bool>) -> Self {
+        self.isolate = isolate;
+        self
+    }
+
+    /// PayloadLeveler.fmu set up for host processes, if its instances are to run isolated
+    /// (exported first if it is not in the folder).
+    fn hosted_leveler(&mut self) -> Result<Option<Arc<HostedFmu>>, Error> {
+        if let Some(h) = &self.hosted {
+            return Ok(Some(Arc::clone(h)));
+        }
+        if self.isolate == Some(false) || self.leveler.is_some() {
+            return Ok(None);
+        }
+        let path = self.dir.join("PayloadLeveler.fmu");
+        let external = path.exists();
+        if !(external || self.isolate == Some(true)) {
+            return Ok(None);
+        }
+        if !external {
+            crate::export::export_payload_leveler(&self.dir, None)?;
+        }
+        self.external = external;
+        let h = Arc::new(HostedFmu::new(&path, None, self.step_timeout)?);
+        self.hosted = Some(Arc::clone(&h));
+        Ok(Some(h))
     }
 
     /// The FMU folder.
@@ -125,6 +165,9 @@ impl Factory {
     ) -> Result<Box<dyn Block>, Error> {
         Ok(match which {
             ControllerImpl::Fmu => {
+                if let Some(h) = self.hosted_leveler()? {
+                    return Ok(Box::new(FmuLeveler::isolated(&h, s, i)?));
+                }
                 let fmu = self.payload_leveler()?;
                 let watch = self.external.then_some(self.step_timeout);
                 Box::new(FmuLeveler::new(&fmu, s, i, watch)?)

@@ -1,10 +1,14 @@
-//! PayloadLeveler.fmu (one instance per robot) through the importer, as a block.
+//! PayloadLeveler.fmu (one instance per robot) through the importer, as a block: in this
+//! process, or in a host process of its own ([`FmuLeveler::isolated`]); the block talks to
+//! either through [`Fmi2Calls`].
 
+use super::calls::{Fmi2Calls, StepIo};
 use super::{Block, Ports, Status, leveler_ports};
 use crate::Error;
+use crate::isolate::{HostedFmu, Remote};
 use crate::scenario::Scenario;
-use fmi2_import::{Fmu, Instance};
-use modeldescription::VarType;
+use fmi2_import::Fmu;
+use modeldescription::{ModelDescription, VarType};
 use std::sync::{Arc, mpsc};
 use std::time::Duration;
 
@@ -50,7 +54,8 @@ pub struct FmuLeveler {
 
 /// Where the instance's calls run.
 enum Backend {
-    /// In the master's thread (FMUs levelsim exported itself).
+    /// In the master's thread (FMUs levelsim exported itself), or in a host process of its own
+    /// (an FMU from elsewhere, isolated: [`Remote`] has its own watchdog).
     Direct(Box<Stepper>),
     /// On a thread of its own, each step under a watchdog (an FMU from elsewhere): a step
     /// that does not return within `timeout` stops the run; the hung thread is abandoned.
@@ -92,8 +97,9 @@ impl Drop for FmuLeveler {
 
 /// The instance and what one step does with it.
 struct Stepper {
-    inst: Instance,
+    inst: Box<dyn Fmi2Calls>,
     vr: LevelerVrs,
+    io: StepIo,
     name: String,
     t: f64,
     h: f64,
@@ -102,14 +108,14 @@ struct Stepper {
 impl Stepper {
     fn step(&mut self, inputs: &[f64; N_IN]) -> Result<[f64; 4], Error> {
         let (t, h) = (self.t, self.h);
-        self.inst.set_real(&self.vr.inputs, inputs)?;
-        if !self.inst.do_step(t, h)? {
+        let (mut o, mut f) = ([0.0; 2], [false; 2]);
+        if !self.inst.exchange(&self.io, t, h, inputs, &mut o, &mut f)? {
             return Err(Error::Invalid(format!(
                 "{}: fmi2DoStep returned fmi2Discard at t = {t}",
                 self.name
             )));
         }
-        self.read()
+        Ok([o[0], o[1], f[0] as u8 as f64, f[1] as u8 as f64])
     }
 
     fn read(&mut self) -> Result<[f64; 4], Error> {
@@ -131,31 +137,60 @@ impl FmuLeveler {
         timeout: Option<Duration>,
     ) -> Result<Self, Error> {
         let name = format!("robot{}", i + 1);
-        let mut inst = fmu.instantiate(&name, false, false)?;
+        let inst = fmu.instantiate(&name, false, false)?;
+        let watch = timeout.map(|t| (t, fmu.unpacked_dir().to_path_buf()));
+        Self::init(Box::new(inst), &fmu.description, name, s, i, watch)
+    }
+
+    /// Robot `i`'s controller in a host process of its own (see [`crate::isolate`]): an exit,
+    /// crash or hang of the FMU is a fault of the run, not the end of levelsim.
+    pub fn isolated(fmu: &HostedFmu, s: &Scenario, i: usize) -> Result<Self, Error> {
+        let name = format!("robot{}", i + 1);
+        let inst = Remote::start(fmu, &name)?;
+        Self::init(Box::new(inst), &fmu.description, name, s, i, None)
+    }
+
+    /// Initialise `inst` (described by `md`) as robot `i`'s controller `name`; `watch` (the
+    /// limit and the FMU's unpack folder): step it on a watched thread.
+    fn init(
+        mut inst: Box<dyn Fmi2Calls>,
+        md: &ModelDescription,
+        name: String,
+        s: &Scenario,
+        i: usize,
+        watch: Option<(Duration, std::path::PathBuf)>,
+    ) -> Result<Self, Error> {
+        let vr_of = |n: &str, t| fmi2_import::vr(md, n, t);
         inst.setup_experiment(0.0, None)?;
         inst.enter_initialization_mode()?;
         let (params, mode) = super::params::leveler_parameters(s, i);
         for (p, value) in params {
-            inst.set_real(&[fmu.vr(p, VarType::Real)?], &[value])?;
+            inst.set_real(&[vr_of(p, VarType::Real)?], &[value])?;
         }
-        inst.set_integer(&[fmu.vr("mode", VarType::Integer)?], &[mode])?;
+        inst.set_integer(&[vr_of("mode", VarType::Integer)?], &[mode])?;
         inst.exit_initialization_mode()?;
-        let vr = LevelerVrs::resolve(|n, t| Ok(fmu.vr(n, t)?))?;
+        let vr = LevelerVrs::resolve(|n, t| Ok(vr_of(n, t)?))?;
+        let io = StepIo {
+            inputs: vr.inputs.to_vec(),
+            reals: vr.reals.to_vec(),
+            flags: vr.flags.to_vec(),
+        };
+        inst.prepare(&io)?;
         let mut ports = leveler_ports(&name);
         let mut stepper = Stepper {
             inst,
             vr,
+            io,
             name: name.clone(),
             t: 0.0,
             h: 0.0,
         };
         ports.outputs.copy_from_slice(&stepper.read()?);
-        let backend = match timeout {
+        let backend = match watch {
             None => Backend::Direct(Box::new(stepper)),
-            Some(timeout) => {
+            Some((timeout, unpacked)) => {
                 let (to, rx) = mpsc::channel::<(f64, f64, [f64; N_IN])>();
                 let (tx, from) = mpsc::channel();
-                let unpacked = fmu.unpacked_dir().to_path_buf();
                 let thread = std::thread::Builder::new()
                     .name(format!("fmu-{name}"))
                     .spawn(move || {

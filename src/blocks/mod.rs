@@ -8,8 +8,10 @@
 //! (TransportPlant.fmu), [`leveler_fmu`] (PayloadLeveler.fmu), [`leveler_lib`] (the same model
 //! as a library), [`motion`] (route following and formation, from `controller`). [`factory`]
 //! makes them for a scenario, opening or exporting the FMUs; [`params`] maps a scenario to the
-//! PayloadLeveler parameters.
+//! PayloadLeveler parameters; [`calls`] is the FMI 2 interface an FMU block steps its instance
+//! through (in this process or in a host process, [`crate::isolate`]).
 
+pub mod calls;
 pub mod factory;
 pub mod leveler_fmu;
 pub mod leveler_lib;

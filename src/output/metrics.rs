@@ -79,6 +79,11 @@ pub struct Metrics {
     /// off); null if it never drove.
     #[serde(default)]
     pub min_load_fraction: Option<f64>,
+    /// How the run ended: `ok`, `failed` (it stopped on a fault, `fault` says which),
+    /// `startup_not_done` (it ended before start-up did) or `route_not_completed` (before the
+    /// team reached the end of its route); anything but `ok` exits `levelsim run` with 1.
+    #[serde(default)]
+    pub status: String,
     /// Why the run stopped early, if it did.
     pub fault: Option<String>,
 }
@@ -343,6 +348,16 @@ impl MetricsAccumulator {
                 .filter_map(|h| h.quantile(0.95))
                 .reduce(f64::max),
             min_load_fraction: self.min_load_fraction,
+            status: if fault.is_some() {
+                "failed"
+            } else if startup_done.is_none() {
+                "startup_not_done"
+            } else if self.drives && self.goal_time.is_none() {
+                "route_not_completed"
+            } else {
+                "ok"
+            }
+            .to_string(),
             fault,
         }
     }

@@ -60,6 +60,40 @@ pub fn read_file(path: &Path, what: &str) -> Result<String, Error> {
     })
 }
 
+/// The `[limits]` keys a `--limits FILE` may hold.
+pub const LIMIT_KEYS: [&str; 4] = ["terrain_cells", "robots", "physics_steps", "output_rows"];
+
+/// `--limits FILE`: its `[limits]` table as `limits.KEY` overrides (applied over the scenario,
+/// checked like the scenario's own); none without a file. Only a `[limits]` table with
+/// [`LIMIT_KEYS`] is accepted.
+pub fn limits_file(path: Option<&Path>) -> Result<Vec<(String, String)>, Error> {
+    let Some(path) = path else {
+        return Ok(Vec::new());
+    };
+    let text = read_file(path, "a limits file")?;
+    let bad = |m: String| Error::Invalid(format!("{}: {m}", path.display()));
+    let table: toml::Table = toml::from_str(&text).map_err(|e| bad(format!("{e}")))?;
+    let mut out = Vec::new();
+    for (k, v) in &table {
+        let toml::Value::Table(t) = v else {
+            return Err(bad(format!("`{k}`: expected only a [limits] table")));
+        };
+        if k != "limits" {
+            return Err(bad(format!("[{k}]: expected only a [limits] table")));
+        }
+        for (key, value) in t {
+            if !LIMIT_KEYS.contains(&key.as_str()) {
+                return Err(bad(format!(
+                    "limits.{key}: unknown (expected one of {})",
+                    LIMIT_KEYS.join(", ")
+                )));
+            }
+            out.push((format!("limits.{key}"), value.to_string()));
+        }
+    }
+    Ok(out)
+}
+
 /// Built-in scenario files (each also as `<name>-uncontrolled`, which `extends` it).
 pub const BUILTIN: &[(&str, &str)] = &[
     ("plank", include_str!("../../scenarios/plank.toml")),
@@ -428,24 +462,57 @@ impl Scenario {
     /// `Some(message)` if the scenario raises a `[limits]` bound above its default (it may then
     /// allocate or run far more than the defaults allow): the CLI says so on stderr.
     pub fn limits_warning(&self) -> Option<String> {
+        let raised = self.raised_limits();
+        (!raised.is_empty()).then(|| {
+            let list: Vec<_> = raised
+                .iter()
+                .map(|(name, v, def)| format!("limits.{name} = {v} (default {def})"))
+                .collect();
+            format!(
+                "the scenario raises {}: it may take that much more memory and time",
+                list.join(", ")
+            )
+        })
+    }
+
+    /// The `[limits]` bounds above their defaults: name, value, default.
+    fn raised_limits(&self) -> Vec<(&'static str, u64, u64)> {
         let (l, d) = (&self.plant.limits, plant_ode::Limits::default());
-        let mut raised = Vec::new();
-        for (name, v, def) in [
+        [
             ("terrain_cells", l.terrain_cells, d.terrain_cells),
             ("robots", l.robots as u64, d.robots as u64),
             ("physics_steps", l.physics_steps, d.physics_steps),
             ("output_rows", l.output_rows, d.output_rows),
-        ] {
-            if v > def {
-                raised.push(format!("limits.{name} = {v} (default {def})"));
-            }
+        ]
+        .into_iter()
+        .filter(|(_, v, def)| v > def)
+        .collect()
+    }
+
+    /// For `levelsim run`: a `[limits]` bound above its default is refused unless the command
+    /// line raised it (`overrides` holds a `limits.KEY` override: `--set` or `--limits FILE`);
+    /// a scenario file cannot raise its own bounds (one from elsewhere could make the run take
+    /// any memory and time). `Ok(Some(warning))` names the bounds the command line raised.
+    pub fn check_raised_limits(
+        &self,
+        overrides: &[(String, String)],
+    ) -> Result<Option<String>, Error> {
+        let given = |name: &str| {
+            overrides
+                .iter()
+                .any(|(k, _)| k == &format!("limits.{name}"))
+        };
+        if let Some((name, v, def)) = self
+            .raised_limits()
+            .into_iter()
+            .find(|(name, _, _)| !given(name))
+        {
+            return Err(Error::Invalid(format!(
+                "{}: the scenario raises limits.{name} = {v} above its default {def} itself; a scenario may not raise its own [limits] (it could make the run take any memory and time): give the bound on the command line, `--limits FILE` (a [limits] table) or `--set limits.{name}={v}`",
+                self.name
+            )));
         }
-        (!raised.is_empty()).then(|| {
-            format!(
-                "the scenario raises {}: it may take that much more memory and time",
-                raised.join(", ")
-            )
-        })
+        Ok(self.limits_warning())
     }
 
     /// Names of all built-ins, with the uncontrolled variants.

@@ -1,10 +1,12 @@
 //! A test FMU that behaves like PayloadLeveler (same variables, same law) until it fails the
 //! way a misbehaving third-party FMU does. The failure is read from the environment at
 //! instantiation (the test sets it for the `levelsim` process it starts):
-//! `LEVELSIM_FAULTY_MODE` = `error` | `fatal` | `discard` | `hang` | `panic` | `nan` | `exit`
-//! (default: none),
+//! `LEVELSIM_FAULTY_MODE` = `error` | `fatal` | `discard` | `hang` | `panic` | `nan` | `exit` |
+//! `segv` | `abort` (default: none),
 //! `LEVELSIM_FAULTY_AT` = the time [s] from which `fmi2DoStep` fails (default 0.5).
-#![forbid(unsafe_code)]
+//! One unsafe block (the `segv` mode's invalid write, allowed there alone): the crash a buggy
+//! C FMU makes.
+#![deny(unsafe_code)]
 
 use fmu::bytes::{Reader, Writer};
 use fmu::{Error, Log, Model, ModelError, ModelMeta, StepOutcome, Store, VarTable};
@@ -30,6 +32,24 @@ pub enum Mode {
     Nan,
     /// `fmi2DoStep` ends the process with `exit(0)` (as some FMUs do on an error).
     Exit,
+    /// `fmi2DoStep` writes through an invalid pointer: the process gets SIGSEGV.
+    Segv,
+    /// `fmi2DoStep` calls `abort()`: the process gets SIGABRT.
+    Abort,
+}
+
+/// Crash the process the way a buggy C FMU does: a write into the never-mapped first page.
+#[allow(unsafe_code)]
+fn segfault() -> ! {
+    // a non-null address in page 0 (null itself would trip the debug precondition check of
+    // `write_volatile` and abort instead)
+    let p = std::ptr::null_mut::<u8>().wrapping_add(16);
+    // SAFETY: it is not: this is the test FMU's deliberate crash. The address lies in the
+    // first page, which Linux never maps (vm.mmap_min_addr), so the write faults at once
+    // (SIGSEGV) and nothing after it runs; volatile, so it is not optimised away.
+    unsafe { p.write_volatile(1) };
+    // not reached; should the write ever land, still end the process
+    std::process::abort()
 }
 
 /// PayloadLeveler with a failure.
@@ -67,6 +87,8 @@ impl Model for FaultyLeveler {
             Ok("panic") => Mode::Panic,
             Ok("nan") => Mode::Nan,
             Ok("exit") => Mode::Exit,
+            Ok("segv") => Mode::Segv,
+            Ok("abort") => Mode::Abort,
             _ => Mode::None,
         };
         let at = std::env::var("LEVELSIM_FAULTY_AT")
@@ -111,6 +133,8 @@ impl Model for FaultyLeveler {
                     return Ok(r);
                 }
                 Mode::Exit => std::process::exit(0),
+                Mode::Segv => segfault(),
+                Mode::Abort => std::process::abort(),
             }
         }
         self.inner.do_step(s, t, h, log)

@@ -1,0 +1,44 @@
+//! Process set-up for an FMU host (a child process that loads one foreign FMU and serves its
+//! calls to its parent over stdin and stdout, so that a crash, an `exit()` or a hang of the FMU
+//! ends the child only): [`protect_stdout`] keeps the protocol's stdout away from what the FMU
+//! prints, [`die_with_parent`] ends the host when its parent does.
+
+use std::fs::File;
+use std::os::fd::AsFd;
+use std::os::raw::{c_int, c_ulong};
+
+unsafe extern "C" {
+    fn dup2(old: c_int, new: c_int) -> c_int;
+    fn prctl(option: c_int, arg2: c_ulong, arg3: c_ulong, arg4: c_ulong, arg5: c_ulong) -> c_int;
+}
+
+/// Linux `PR_SET_PDEATHSIG`.
+const PR_SET_PDEATHSIG: c_int = 1;
+/// `SIGKILL`.
+const SIGKILL: c_ulong = 9;
+
+/// A copy of stdout for the protocol, and file descriptor 1 pointed at stderr: whatever the
+/// FMU prints (with `printf`, `puts`, Rust's `println!`) goes to stderr and cannot break the
+/// frames its host writes.
+pub fn protect_stdout() -> std::io::Result<File> {
+    let proto = std::io::stdout().as_fd().try_clone_to_owned()?;
+    // SAFETY: dup2 on two descriptors this process holds open (1 and 2) only replaces
+    // descriptor 1; Rust's `Stdout` keeps writing to descriptor 1 (now stderr), which is still a
+    // valid descriptor, and nothing else in this process owns descriptor 1.
+    if unsafe { dup2(2, 1) } < 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    Ok(File::from(proto))
+}
+
+/// Have the kernel kill this process (SIGKILL) when the thread that started it ends (Linux), so
+/// that a host whose FMU hangs does not outlive a parent that was killed; a no-op error
+/// elsewhere.
+pub fn die_with_parent() -> std::io::Result<()> {
+    // SAFETY: prctl(PR_SET_PDEATHSIG, signal) takes plain integers and only sets this
+    // process's parent-death signal.
+    if unsafe { prctl(PR_SET_PDEATHSIG, SIGKILL, 0, 0, 0) } != 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    Ok(())
+}
