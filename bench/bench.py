@@ -229,14 +229,15 @@ def main():
     res["fmpy_vs_levelsim"] = statistics.median([x[0] for x in fm]) / statistics.median(wall(ours))
     res["libcosim_vs_levelsim"] = statistics.median([x[0] for x in lc]) / statistics.median(wall(ours))
 
-    # isolation (--isolate): heightmap's closed loop with our PayloadLeveler.fmu taken from a
-    # --fmu-dir, in process (--no-isolate) and in host processes (pinned to one core with the
-    # master); isolate_overhead = the isolated run's extra wall time per communication step [us]
+    # isolation (--isolate): heightmap's closed loop with our PayloadLeveler.fmu called directly,
+    # taken from a --fmu-dir in process (--no-isolate: watched threads) and in host processes
+    # (pinned to one core with the master); isolate_overhead = the isolated run's extra wall
+    # time per communication step (3 robots) against the direct call [us]
     iso = levelsim("isolate", "--fmu", fmu, "--seconds", str(5.0 if q else 20.0))
     if not iso["same_outputs"]:
         raise RuntimeError(f"isolated and in-process runs differ: {iso}")
     res["isolate"] = iso
-    res["isolate_overhead"] = iso["isolate_overhead_us_per_step"]
+    res["isolate_overhead"] = (iso["isolate_wall_s"] - iso["direct_wall_s"]) / iso["steps"] * 1e6
 
     res["ssp_closed_loop"] = ssp_cases(out, 3.0 if q else 10.0)
 
@@ -356,8 +357,10 @@ def main():
               "rtf_fast", "fast_max_tilt_dev_deg", "python_overhead", "python_process_overhead",
               "rtf_main", "ladder_last_change_deg", "isolate_overhead"]:
         md.append(f"| `{k}` | {res[k]:.3f} |")
-    md.append(f"| `isolate_overhead`: us per communication step ({res['isolate']['robots']} host processes) "
-              f"| isolated / in process wall {res['isolate']['isolate_vs_no_isolate']:.3f} |")
+    i = res["isolate"]
+    md.append(f"| `isolate_overhead`: us per communication step, {i['robots']} host processes against direct calls "
+              f"| {res['isolate_overhead']:.1f} us; wall isolated / direct / --no-isolate "
+              f"{i['isolate_wall_s']:.2f} / {i['direct_wall_s']:.2f} / {i['no_isolate_wall_s']:.2f} s |")
     s = res["ssp_closed_loop"]
     md.append(f"| SSP closed loop ({s['sim_s']:g} s): levelsim / fmpy / libcosim wall | {s['levelsim_wall_s']:.2f} / {s['fmpy_wall_s']:.2f} / {s['libcosim_wall_s']:.2f} s |")
     md.append("| scaling: wall s per simulated s | " + ", ".join(f"{c}: {scal[c]:.3f}" for c in counts) + " |")

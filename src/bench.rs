@@ -160,12 +160,13 @@ pub fn scaled(n: usize) -> Result<Scenario, Error> {
 }
 
 /// What isolation (`--isolate`) costs: `scenario`'s closed loop (native plant, one
-/// PayloadLeveler.fmu instance per robot) for `seconds`, with `fmu` taken from a `--fmu-dir`
-/// (so treated as foreign) in levelsim's process (`--no-isolate`: each instance on a watched
-/// thread) and isolated (each instance in a host process), 3 runs each, alternating; also the
-/// same FMU exported by levelsim and called directly. Reports the medians, the isolated
-/// run's extra wall time per communication step [us] and the wall ratio, and whether both
-/// ways end in the bit-identical payload pose.
+/// PayloadLeveler.fmu instance per robot) for `seconds`, with `fmu` called directly in
+/// levelsim's thread (as levelsim's own export is), taken from a `--fmu-dir` (so treated as
+/// foreign) in levelsim's process (`--no-isolate`: each instance on a watched thread) and
+/// isolated (each instance in a host process), 3 runs each, alternating. Reports the medians,
+/// the isolated run's extra wall time per communication step [us] against the direct call
+/// (`isolate_overhead_us_per_step`) and against `--no-isolate`, the wall ratios, and whether
+/// all three end in the bit-identical payload pose.
 pub fn isolate_overhead(
     fmu: &std::path::Path,
     scenario: Scenario,
@@ -216,8 +217,9 @@ pub fn isolate_overhead(
         "case": "isolate_overhead", "scenario": scenario.name, "robots": scenario.robots().len(),
         "sim_s": seconds, "steps": steps,
         "direct_wall_s": d, "no_isolate_wall_s": b, "isolate_wall_s": c,
-        "isolate_overhead_us_per_step": (c - b) / steps as f64 * 1e6,
-        "isolate_overhead_vs_direct_us_per_step": (c - d) / steps as f64 * 1e6,
+        "isolate_overhead_us_per_step": (c - d) / steps as f64 * 1e6,
+        "isolate_minus_no_isolate_us_per_step": (c - b) / steps as f64 * 1e6,
+        "isolate_vs_direct": c / d,
         "isolate_vs_no_isolate": c / b,
         "same_outputs": same,
     }))
