@@ -302,6 +302,10 @@ def _frame(
             row["status"] = "fault" if m.get("fault") is not None else "ok"
             row["error"] = None
             for key, v in m.items():
+                if key == "status":
+                    # metrics.json's own status (ok, failed, startup_not_done, ...): the
+                    # frame's `status` says whether the run ran, as sweep.csv's does
+                    continue
                 row[key] = v
                 if key not in METRIC_COLUMNS and key not in extra:
                     extra.append(key)
