@@ -790,3 +790,60 @@ impl Fmi2Calls for Remote {
         r.map_err(|e| self.bad(&call, e))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frames_round_trip_and_malformed_ones_are_refused() {
+        let mut e = Enc::default();
+        e.start(op::SET_REAL)
+            .u32s(&[3, 7])
+            .f64s(&[1.5, f64::NAN])
+            .bools(&[true, false])
+            .str("robot1");
+        let mut r = std::io::Cursor::new(e.frame().to_vec());
+        let mut buf = Vec::new();
+        assert!(read_frame(&mut r, &mut buf).unwrap());
+        let mut d = Dec(&buf);
+        assert_eq!(d.u8().unwrap(), op::SET_REAL);
+        assert_eq!(d.u32s().unwrap(), [3, 7]);
+        let v = d.f64s().unwrap();
+        assert!(v[0] == 1.5 && v[1].is_nan());
+        let mut f = [false; 2];
+        d.bools_into(&mut f).unwrap();
+        assert_eq!(f, [true, false]);
+        assert_eq!(d.str().unwrap(), "robot1");
+        // the stream's clean end
+        assert!(!read_frame(&mut r, &mut buf).unwrap());
+        // a frame longer than MAX_FRAME is refused before anything is allocated
+        let mut big = std::io::Cursor::new(((MAX_FRAME + 1) as u32).to_le_bytes().to_vec());
+        let err = read_frame(&mut big, &mut buf).unwrap_err();
+        assert_eq!(err.kind(), std::io::ErrorKind::InvalidData);
+        // a list longer than its frame, a frame cut short, the wrong number of outputs
+        let huge = u32::MAX.to_le_bytes();
+        assert!(
+            Dec(&huge)
+                .u32s()
+                .unwrap_err()
+                .contains("longer than its frame")
+        );
+        assert!(Dec(&[1, 0]).u32().unwrap_err().contains("ends early"));
+        let mut e = Enc::default();
+        e.start(0).f64s(&[1.0, 2.0, 3.0]);
+        let mut out = [0.0; 2];
+        let msg = Dec(&e.frame()[5..]).f64s_into(&mut out).unwrap_err();
+        assert!(msg.contains("3 values where 2 were asked for"), "{msg}");
+    }
+
+    #[test]
+    fn a_host_that_ends_is_described_by_its_signal_or_status() {
+        use std::os::unix::process::ExitStatusExt;
+        let s = |raw| describe_exit(std::process::ExitStatus::from_raw(raw));
+        assert!(s(11).contains("signal 11 (SIGSEGV"), "{}", s(11));
+        assert!(s(6).contains("signal 6 (SIGABRT"));
+        assert!(s(EXIT_CALLED_STATUS << 8).contains("called exit()"));
+        assert!(s(3 << 8).contains("exited with status 3"));
+    }
+}
