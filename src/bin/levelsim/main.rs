@@ -22,6 +22,9 @@ enum Command {
     Run(commands::run::Args),
     /// List the built-in scenarios.
     Scenarios,
+    /// An FMU host process (`--isolate`): serves one FMU's calls on stdin/stdout.
+    #[command(hide = true)]
+    FmuHost(commands::fmu_host::Args),
     /// A sweep's worker process: one JSON case per stdin line, one JSON outcome per stdout line.
     #[command(hide = true)]
     SweepWorker(commands::sweep_worker::Args),
@@ -77,6 +80,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
     match cli.command {
         Command::Run(a) => commands::run::exec(a),
         Command::Scenarios => commands::scenarios::exec(),
+        Command::FmuHost(a) => commands::fmu_host::exec(a),
         Command::SweepWorker(a) => commands::sweep_worker::exec(a),
         Command::Sweep(a) => commands::sweep::exec(a),
         Command::Replay(a) => commands::replay::exec(a),

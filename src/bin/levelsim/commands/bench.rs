@@ -7,7 +7,7 @@ use std::path::PathBuf;
 /// `levelsim bench`'s arguments.
 #[derive(clap::Args)]
 pub struct Args {
-    /// bare | closed | controllers | scaling
+    /// bare | closed | controllers | scaling | isolate (the --isolate cost; --fmu)
     pub case: String,
     /// Scenario (bare, closed).
     #[arg(long, default_value = "heightmap")]
@@ -53,6 +53,11 @@ pub fn exec(args: Args) -> Result<(), Error> {
             let f = fmu.ok_or_else(|| Error::Invalid("--fmu is required".into()))?;
             levelsim::bench::controllers_only(&f, n, steps)?
         }
+        "isolate" => levelsim::bench::isolate_overhead(
+            &fmu.ok_or_else(|| Error::Invalid("--fmu is required".into()))?,
+            Scenario::load(&scenario)?,
+            seconds,
+        )?,
         "scaling" => levelsim::bench::closed_loop(
             levelsim::bench::scaled(n)?,
             seconds,

@@ -41,6 +41,20 @@ pub struct Args {
     /// stops the run with its instance name (default 60).
     #[arg(long)]
     pub step_timeout: Option<f64>,
+    /// Run every PayloadLeveler.fmu instance in a host process of its own, also the one
+    /// levelsim exports itself (the default for a PayloadLeveler.fmu found in --fmu-dir): an
+    /// exit(), crash or hang inside the FMU stops the run with a named fault.
+    #[arg(long, conflicts_with = "no_isolate")]
+    pub isolate: bool,
+    /// Run a PayloadLeveler.fmu found in --fmu-dir in levelsim's own process (faster; an
+    /// exit() inside it still exits 1, a crash takes levelsim with it).
+    #[arg(long)]
+    pub no_isolate: bool,
+    /// A TOML file with a `[limits]` table (terrain_cells, robots, physics_steps,
+    /// output_rows): the bounds for this run. A scenario file cannot raise its own
+    /// `[limits]` above the defaults; this file (or `--set limits.KEY=...`) can.
+    #[arg(long, value_name = "FILE")]
+    pub limits: Option<PathBuf>,
     /// Write a CSV row every S seconds (a multiple of the step) instead of every step; the
     /// metrics still see every step.
     #[arg(long, value_name = "S")]
@@ -77,6 +91,9 @@ pub fn exec(args: Args) -> Result<(), Error> {
         no_plots,
         fmu_dir,
         step_timeout,
+        isolate,
+        no_isolate,
+        limits,
         output_interval,
         format,
         mcap,
@@ -96,8 +113,9 @@ pub fn exec(args: Args) -> Result<(), Error> {
     if let Some(f) = fidelity {
         overrides.push(Scenario::fidelity_override(&f));
     }
+    overrides.extend(levelsim::scenario::limits_file(limits.as_deref())?);
     let sc = Scenario::load_with(&scenario, &overrides)?;
-    if let Some(w) = sc.limits_warning() {
+    if let Some(w) = sc.check_raised_limits(&overrides)? {
         eprintln!("levelsim: warning: {}: {w}", sc.name);
     }
     if let Some(w) = sc.envelope_warning() {
@@ -126,6 +144,7 @@ pub fn exec(args: Args) -> Result<(), Error> {
             exchange,
             motion,
             step_timeout,
+            isolate: (isolate || no_isolate).then_some(isolate),
         },
     };
     let m = levelsim::run::run(sc, &opts)?;
