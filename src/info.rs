@@ -3,40 +3,38 @@
 use modeldescription::{ModelDescription, VarType};
 use std::fmt::Write;
 
-/// The summary text.
-pub fn summary(md: &ModelDescription) -> String {
-    let mut s = String::new();
-    let opt = |o: &Option<String>| o.clone().unwrap_or_default();
+/// The facts at the top of a summary, whatever the FMI version.
+struct Head<'a> {
+    version: &'a str,
+    kinds: String,
+    name: &'a str,
+    description: Option<&'a str>,
+    /// (label padded to the column, value): the GUID (FMI 2) or instantiation token (FMI 3).
+    token: (&'a str, &'a str),
+    tool: Option<&'a str>,
+    date: Option<&'a str>,
+    /// Co-Simulation: identifier, get/set state, serialise state.
+    cs: Option<(&'a str, bool, bool)>,
+    experiment: Option<&'a modeldescription::DefaultExperiment>,
+}
+
+fn head(s: &mut String, h: &Head<'_>) {
     let _ = writeln!(s, "\nModel Info\n");
-    let _ = writeln!(s, "  FMI Version        {}", md.fmi_version);
-    let _ = writeln!(
-        s,
-        "  FMI Type           {}",
-        match (&md.model_exchange, &md.co_simulation) {
-            (Some(_), Some(_)) => "Model Exchange, Co-Simulation",
-            (None, Some(_)) => "Co-Simulation",
-            (Some(_), None) => "Model Exchange",
-            _ => "-",
-        }
-    );
-    let _ = writeln!(s, "  Model Name         {}", md.model_name);
-    let _ = writeln!(s, "  Description        {}", opt(&md.description));
-    let _ = writeln!(s, "  GUID               {}", md.guid);
-    let _ = writeln!(s, "  Generation Tool    {}", opt(&md.generation_tool));
-    let _ = writeln!(
-        s,
-        "  Generation Date    {}",
-        opt(&md.generation_date_and_time)
-    );
-    if let Some(cs) = &md.co_simulation {
-        let _ = writeln!(s, "  Model Identifier   {}", cs.model_identifier);
+    let _ = writeln!(s, "  FMI Version        {}", h.version);
+    let _ = writeln!(s, "  FMI Type           {}", h.kinds);
+    let _ = writeln!(s, "  Model Name         {}", h.name);
+    let _ = writeln!(s, "  Description        {}", h.description.unwrap_or(""));
+    let _ = writeln!(s, "  {} {}", h.token.0, h.token.1);
+    let _ = writeln!(s, "  Generation Tool    {}", h.tool.unwrap_or(""));
+    let _ = writeln!(s, "  Generation Date    {}", h.date.unwrap_or(""));
+    if let Some((id, get_set, serialize)) = h.cs {
+        let _ = writeln!(s, "  Model Identifier   {id}");
         let _ = writeln!(
             s,
-            "  FMU State          get/set {}, serialize {}",
-            cs.can_get_and_set_fmu_state, cs.can_serialize_fmu_state
+            "  FMU State          get/set {get_set}, serialize {serialize}"
         );
     }
-    if let Some(de) = &md.default_experiment {
+    if let Some(de) = h.experiment {
         let mut e = format!("start {} s", de.start_time.unwrap_or(0.0));
         if let Some(x) = de.stop_time {
             let _ = write!(e, ", stop {x} s");
@@ -46,6 +44,36 @@ pub fn summary(md: &ModelDescription) -> String {
         }
         let _ = writeln!(s, "  Default Experiment {e}");
     }
+}
+
+/// The summary text.
+pub fn summary(md: &ModelDescription) -> String {
+    let mut s = String::new();
+    head(
+        &mut s,
+        &Head {
+            version: &md.fmi_version,
+            kinds: match (&md.model_exchange, &md.co_simulation) {
+                (Some(_), Some(_)) => "Model Exchange, Co-Simulation".into(),
+                (None, Some(_)) => "Co-Simulation".into(),
+                (Some(_), None) => "Model Exchange".into(),
+                _ => "-".into(),
+            },
+            name: &md.model_name,
+            description: md.description.as_deref(),
+            token: ("GUID              ", &md.guid),
+            tool: md.generation_tool.as_deref(),
+            date: md.generation_date_and_time.as_deref(),
+            cs: md.co_simulation.as_ref().map(|c| {
+                (
+                    c.model_identifier.as_str(),
+                    c.can_get_and_set_fmu_state,
+                    c.can_serialize_fmu_state,
+                )
+            }),
+            experiment: md.default_experiment.as_ref(),
+        },
+    );
     // one table per causality, columns as wide as their widest entry
     let rows: Vec<[String; 6]> = md
         .variables()
@@ -61,6 +89,13 @@ pub fn summary(md: &ModelDescription) -> String {
             ]
         })
         .collect();
+    tables(&mut s, &rows);
+    s
+}
+
+/// The variables, one table per causality, columns as wide as their widest entry (rows: name,
+/// causality, type, start, unit, description).
+fn tables(s: &mut String, rows: &[[String; 6]]) {
     let header = ["Name", "Causality", "Type", "Start", "Unit", "Description"];
     let width = |k: usize| {
         rows.iter()
@@ -112,7 +147,99 @@ pub fn summary(md: &ModelDescription) -> String {
             );
         }
     }
+}
+
+/// The text of `file`'s description (a modelDescription.xml, or the entry of an `.fmu`) if it
+/// is FMI 3.x; `None` for any other version (read by the FMI 2 path, which names it).
+pub fn fmi3_text(file: &std::path::Path, is_xml: bool) -> Result<Option<String>, crate::Error> {
+    let limit = modeldescription::MAX_DESCRIPTION_BYTES;
+    let text = if is_xml {
+        use std::io::Read;
+        let mut t = String::new();
+        let f = std::fs::File::open(file).map_err(|e| crate::Error::io(file, e))?;
+        f.take(limit + 1)
+            .read_to_string(&mut t)
+            .map_err(|e| crate::Error::io(file, e))?;
+        Some(t)
+    } else {
+        fmi2_import::read_entry(file, "modelDescription.xml", limit)?
+    };
+    Ok(text.filter(|t| fmi2_import::sniff_version(t).is_some_and(|v| v.starts_with("3."))))
+}
+
+/// The summary of an FMI 3.0 description (the layout of [`summary`]).
+pub fn summary3(md: &fmi3_import::Fmi3ModelDescription) -> String {
+    let mut s = String::new();
+    let kinds: Vec<&str> = [
+        (md.model_exchange.is_some(), "Model Exchange"),
+        (md.co_simulation.is_some(), "Co-Simulation"),
+        (md.scheduled_execution.is_some(), "Scheduled Execution"),
+    ]
+    .iter()
+    .filter(|(has, _)| *has)
+    .map(|(_, n)| *n)
+    .collect();
+    head(
+        &mut s,
+        &Head {
+            version: &md.fmi_version,
+            kinds: kinds.join(", "),
+            name: &md.model_name,
+            description: md.description.as_deref(),
+            token: ("Instantiation Token", &md.instantiation_token),
+            tool: md.generation_tool.as_deref(),
+            date: md.generation_date_and_time.as_deref(),
+            cs: md.co_simulation.as_ref().map(|c| {
+                (
+                    c.model_identifier.as_str(),
+                    c.can_get_and_set_fmu_state,
+                    c.can_serialize_fmu_state,
+                )
+            }),
+            experiment: md.default_experiment.as_ref(),
+        },
+    );
+    let rows: Vec<[String; 6]> = md
+        .variables()
+        .iter()
+        .map(|v| {
+            [
+                v.name.clone(),
+                format!("{:?}", v.causality).to_lowercase(),
+                format!("{:?}", v.var_type),
+                v.start.clone().unwrap_or_default(),
+                v.unit.clone().unwrap_or_default(),
+                v.description.clone().unwrap_or_default(),
+            ]
+        })
+        .collect();
+    tables(&mut s, &rows);
     s
+}
+
+/// `levelsim info` of an FMI 3 `.fmu` or modelDescription.xml: the summary, and with `load` the
+/// binary loaded, one instance made and freed.
+pub fn fmi3_info(
+    file: &std::path::Path,
+    xml: Option<&str>,
+    load: bool,
+) -> Result<String, crate::Error> {
+    let md = match xml {
+        Some(text) => fmi3_import::Fmu::parse(file, text)?,
+        None => fmi3_import::Fmu::read_description(file)?,
+    };
+    let mut s = summary3(&md);
+    if load {
+        let fmu = fmi3_import::Fmu::open(file)?;
+        let inst = fmu.instantiate("levelsim-info", false, false)?;
+        drop(inst);
+        let _ = writeln!(
+            s,
+            "\nLoaded {}, instantiated and freed one instance: OK",
+            fmu.identifier
+        );
+    }
+    Ok(s)
 }
 
 /// A variable's start value as text, if it has one.

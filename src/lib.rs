@@ -16,6 +16,7 @@ pub mod output;
 pub mod run;
 pub mod scenario;
 pub mod sim;
+pub mod simulate;
 pub mod ssp;
 pub mod sweep;
 pub mod wiring;
@@ -44,6 +45,9 @@ pub enum Error {
     /// Import failure.
     #[error(transparent)]
     Import(#[from] fmi2_import::ImportError),
+    /// Import failure of an FMI 3 FMU.
+    #[error(transparent)]
+    Import3(#[from] fmi3_import::Error),
     /// A scenario file is wrong (the message has the line and column, or the field).
     #[error("{source_name}: {message}")]
     Scenario {

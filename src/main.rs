@@ -210,6 +210,14 @@ enum Command {
         #[arg(long, default_value = "heightmap")]
         scenario: String,
     },
+    /// Simulate any FMI 2.0 or 3.0 Co-Simulation FMU on its own, as fmpy's simulate_fmu and
+    /// fmusim do: writes a CSV `time,<outputs...>` with a row at the start time (after
+    /// initialisation) and one per output interval. Inputs from --input: continuous
+    /// Float64/Float32 inputs are interpolated linearly between rows, every other input
+    /// (discrete or tunable Reals, integers, Booleans, enumerations, strings) holds the last
+    /// row's value at or before t. Refused, by name: Model Exchange only FMUs, FMI 1.0,
+    /// clocks, event mode, array variables, SSP files (not yet).
+    Simulate(levelsim::simulate::Args),
     /// Print an FMU's summary (like `fmpy info`); FILE is an .fmu or a modelDescription.xml.
     Info {
         /// The .fmu file, or a modelDescription.xml.
@@ -582,6 +590,10 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             println!("{}", p.display());
             Ok(())
         }
+        Command::Simulate(args) => {
+            print_out(&format!("{}\n", levelsim::simulate::run_args(&args)?));
+            Ok(())
+        }
         Command::Info {
             file,
             load,
@@ -595,6 +607,11 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
                     "{}: --load needs an .fmu (a modelDescription.xml has no binary)",
                     file.display()
                 )));
+            }
+            if let Some(text) = levelsim::info::fmi3_text(&file, is_xml)? {
+                let xml = is_xml.then_some(text.as_str());
+                print_out(&levelsim::info::fmi3_info(&file, xml, load)?);
+                return Ok(());
             }
             let md = if is_xml {
                 modeldescription::ModelDescription::from_file(&file)

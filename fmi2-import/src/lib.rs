@@ -260,29 +260,7 @@ impl Fmu {
             .map(|c| c.model_identifier.clone())
             .unwrap_or_default();
         let rel = format!("binaries/linux64/{identifier}.so");
-        let binary = dir.path().join(&rel);
-        if !binary.is_file() {
-            return Err(ImportError::MissingBinary {
-                path: path.to_path_buf(),
-                binary: rel,
-            });
-        }
-        // SAFETY: loading a shared library runs its initialisers; an FMU binary is trusted
-        // code by the nature of FMI (the user chose to simulate it).
-        let lib = unsafe { libloading::Library::new(&binary) }.map_err(|e| {
-            // libloading puts dlerror()'s text in the error's source
-            let mut reason = e.to_string();
-            let mut src = std::error::Error::source(&e);
-            while let Some(s) = src {
-                reason.push_str(&format!(": {s}"));
-                src = s.source();
-            }
-            ImportError::Load {
-                path: path.to_path_buf(),
-                binary: rel.clone(),
-                reason,
-            }
-        })?;
+        let (lib, binary) = load_binary(path, dir.path(), &rel)?;
         let api = Api::load(&lib, &binary)?;
         Ok(Arc::new(Self {
             path: path.to_path_buf(),
@@ -352,7 +330,41 @@ impl Fmu {
     }
 }
 
-fn sniff_version(xml: &str) -> Option<String> {
+/// `dlopen` the FMU binary `rel` (e.g. `binaries/linux64/M.so`) of the FMU `path` unpacked in
+/// `dir`; returns the library and its full path. (Shared with the FMI 3 importer.)
+pub fn load_binary(
+    path: &Path,
+    dir: &Path,
+    rel: &str,
+) -> Result<(libloading::Library, PathBuf), ImportError> {
+    let binary = dir.join(rel);
+    if !binary.is_file() {
+        return Err(ImportError::MissingBinary {
+            path: path.to_path_buf(),
+            binary: rel.to_string(),
+        });
+    }
+    // SAFETY: loading a shared library runs its initialisers; an FMU binary is trusted
+    // code by the nature of FMI (the user chose to simulate it).
+    let lib = unsafe { libloading::Library::new(&binary) }.map_err(|e| {
+        // libloading puts dlerror()'s text in the error's source
+        let mut reason = e.to_string();
+        let mut src = std::error::Error::source(&e);
+        while let Some(s) = src {
+            reason.push_str(&format!(": {s}"));
+            src = s.source();
+        }
+        ImportError::Load {
+            path: path.to_path_buf(),
+            binary: rel.to_string(),
+            reason,
+        }
+    })?;
+    Ok((lib, binary))
+}
+
+/// The `fmiVersion` attribute of a modelDescription.xml, read without parsing the rest.
+pub fn sniff_version(xml: &str) -> Option<String> {
     let i = xml.find("fmiVersion")?;
     let rest = &xml[i + "fmiVersion".len()..];
     let rest = rest.trim_start().strip_prefix('=')?.trim_start();

@@ -1,0 +1,341 @@
+//! `levelsim simulate FILE.fmu`: any FMI 2.0 or 3.0 Co-Simulation FMU on its own, the way
+//! fmpy's `simulate_fmu` and fmusim run one: instantiate, start values, initialise with the
+//! inputs at the start time, then fixed communication steps with the inputs of [`input`]
+//! applied before each; a CSV row `time,<outputs...>` after initialisation and then one per
+//! output interval.
+//!
+//! Files: [`slave`] (the variables, values and calls of one FMU, and the FMI 2 side), [`fmi3`]
+//! (the FMI 3 side), [`input`] (the input CSV and its interpolation rule).
+
+pub mod fmi3;
+pub mod input;
+pub mod slave;
+
+use crate::Error;
+use input::{Input, isclose};
+use modeldescription::{Causality, Initial, Variability};
+use slave::{Slave, StepEnd, Value};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// What to run.
+#[derive(Debug, Clone, Default)]
+pub struct Options {
+    /// Input CSV.
+    pub input: Option<PathBuf>,
+    /// `NAME=VALUE` start values.
+    pub start_values: Vec<String>,
+    /// Stop time [s] (default: DefaultExperiment's stopTime, else start + 1 s).
+    pub stop_time: Option<f64>,
+    /// Communication step [s] (default: DefaultExperiment's stepSize, else as fmpy's
+    /// `auto_interval`).
+    pub step: Option<f64>,
+    /// Output interval [s], a multiple of the step (default: the step).
+    pub output_interval: Option<f64>,
+}
+
+/// The result: the CSV text, and whether the FMU ended the run early (with its reason).
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// `time,<outputs...>` and the rows.
+    pub csv: String,
+    /// Rows written.
+    pub rows: usize,
+    /// The FMU asked to stop at this time, saying why.
+    pub terminated: Option<(f64, String)>,
+}
+
+/// Open `file` (an `.fmu`) as the slave of its FMI version.
+pub fn open(file: &Path) -> Result<Box<dyn Slave>, Error> {
+    let text = fmi2_import::read_entry(
+        file,
+        "modelDescription.xml",
+        modeldescription::MAX_DESCRIPTION_BYTES,
+    )?
+    .ok_or_else(|| {
+        Error::Import(fmi2_import::ImportError::MissingDescription {
+            path: file.to_path_buf(),
+        })
+    })?;
+    match fmi2_import::sniff_version(&text).as_deref() {
+        Some(v) if v.starts_with("3.") => Ok(Box::new(fmi3::Fmi3Slave::open(file)?)),
+        Some("1.0") => Err(Error::Invalid(format!(
+            "{}: fmiVersion is \"1.0\": FMI 1.0 FMUs are not supported (FMI 2.0 and 3.0 Co-Simulation are)",
+            file.display()
+        ))),
+        _ => Ok(Box::new(slave::Fmi2Slave::open(file)?)),
+    }
+}
+
+/// fmpy's `auto_interval(t)`: a round interval giving 500 to 1000 steps over `t`.
+pub fn auto_interval(t: f64) -> f64 {
+    let mut h = 10f64.powf(t.log10().round_ties_even() - 3.0);
+    let n = t / h;
+    if n >= 2500.0 {
+        h *= 5.0;
+    } else if n >= 2000.0 {
+        h *= 4.0;
+    } else if n >= 1000.0 {
+        h *= 2.0;
+    } else if n <= 200.0 {
+        h /= 5.0;
+    } else if n <= 250.0 {
+        h /= 4.0;
+    } else if n <= 500.0 {
+        h /= 2.0;
+    }
+    h
+}
+
+/// Parse `--start-value NAME=VALUE`s against the slave's variables: (index, value).
+fn start_values(s: &dyn Slave, given: &[String]) -> Result<Vec<(usize, Value)>, Error> {
+    let mut out = Vec::new();
+    for kv in given {
+        let (name, text) = kv
+            .split_once('=')
+            .ok_or_else(|| Error::Invalid(format!("--start-value {kv}: expected NAME=VALUE")))?;
+        let name = name.trim();
+        let i = s
+            .vars()
+            .iter()
+            .position(|v| v.name == name)
+            .ok_or_else(|| {
+                Error::Invalid(format!(
+                    "--start-value {kv}: {} has no variable `{name}`",
+                    s.identifier()
+                ))
+            })?;
+        let v = &s.vars()[i];
+        if v.variability == Variability::Constant {
+            return Err(Error::Invalid(format!(
+                "--start-value {kv}: `{name}` is a constant; it cannot be set"
+            )));
+        }
+        if !v.has_start && v.causality != Causality::Input {
+            return Err(Error::Invalid(format!(
+                "--start-value {kv}: `{name}` ({:?} {:?}) has no start value: it is calculated by the FMU and cannot be set",
+                v.causality, v.variability
+            )));
+        }
+        let value = Value::parse(v.kind, text).ok_or_else(|| {
+            Error::Invalid(format!(
+                "--start-value {kv}: `{text}` is not a {} value (the type of `{name}`)",
+                v.kind
+            ))
+        })?;
+        if v.kind.is_float() && !value.as_f64().is_finite() {
+            return Err(Error::Invalid(format!(
+                "--start-value {kv}: `{name}` must be finite"
+            )));
+        }
+        out.push((i, value));
+    }
+    Ok(out)
+}
+
+fn positive(name: &str, x: f64) -> Result<f64, Error> {
+    if !(x > 0.0 && x.is_finite()) {
+        return Err(Error::Invalid(format!(
+            "{name} {x} must be a positive finite number of seconds"
+        )));
+    }
+    Ok(x)
+}
+
+/// Run `slave` as `opts` says.
+pub fn simulate(s: &mut dyn Slave, opts: &Options) -> Result<Outcome, Error> {
+    let ex = s.experiment();
+    let start = ex.start.unwrap_or(0.0);
+    let stop = opts.stop_time.or(ex.stop).unwrap_or(start + 1.0);
+    if !(stop > start && stop.is_finite()) {
+        return Err(Error::Invalid(format!(
+            "--stop-time {stop} must be finite and after the start time {start} s"
+        )));
+    }
+    let step = positive(
+        "--step",
+        opts.step
+            .or(ex.step)
+            .unwrap_or_else(|| auto_interval(stop - start)),
+    )?;
+    let every = match opts.output_interval {
+        None => 1,
+        Some(o) => {
+            let o = positive("--output-interval", o)?;
+            let k = (o / step).round();
+            if !(k >= 1.0 && isclose(k * step, o)) {
+                return Err(Error::Invalid(format!(
+                    "--output-interval {o} must be a multiple of the step {step} s"
+                )));
+            }
+            k as u64
+        }
+    };
+    let input = match &opts.input {
+        Some(p) => Input::read(p, s.vars())?,
+        None => Input::default(),
+    };
+    let starts = start_values(s, &opts.start_values)?;
+    let outputs: Vec<usize> = (0..s.vars().len())
+        .filter(|&i| s.vars()[i].causality == Causality::Output && s.vars()[i].name != "time")
+        .collect();
+    // initialisation as fmpy: start values settable when instantiated, then the rest in
+    // initialisation mode, then the inputs at the start time
+    s.setup(start, stop)?;
+    let (early, late): (Vec<_>, Vec<_>) = starts.into_iter().partition(|(i, _)| {
+        let v = &s.vars()[*i];
+        v.causality == Causality::Input || (v.initial != Some(Initial::Calculated) && v.has_start)
+    });
+    for (i, v) in &early {
+        s.set(*i, v)?;
+    }
+    s.enter_initialization()?;
+    for (i, v) in &late {
+        s.set(*i, v)?;
+    }
+    for (i, v) in input.values_at(start) {
+        s.set(i, &v)?;
+    }
+    s.exit_initialization()?;
+
+    let mut csv = String::from("time");
+    for &i in &outputs {
+        csv.push(',');
+        csv.push_str(&s.vars()[i].name);
+    }
+    csv.push('\n');
+    let mut values = Vec::new();
+    let mut rows = 0;
+    let mut row = |s: &mut dyn Slave, t: f64, csv: &mut String| -> Result<(), Error> {
+        s.get(&outputs, &mut values)?;
+        let _ = write!(csv, "{t}");
+        for v in &values {
+            let _ = write!(csv, ",{v}");
+        }
+        csv.push('\n');
+        rows += 1;
+        Ok(())
+    };
+    row(s, start, &mut csv)?;
+    let variable = s.variable_step();
+    let mut time = start;
+    let mut n: u64 = 0;
+    let mut terminated = None;
+    // the loop of fmpy's simulateCS: communication points start + n * step (shortened to an
+    // input event when the FMU can vary its step), the last one at the stop time
+    loop {
+        if time > stop || isclose(time, stop) {
+            break;
+        }
+        let regular = start + (n + 1) as f64 * step;
+        let mut next = regular;
+        let event = input.next_event(time);
+        if variable && next > event && !isclose(next, event) {
+            next = event;
+        }
+        if next > stop && !isclose(next, stop) {
+            if variable {
+                next = stop;
+            } else {
+                break;
+            }
+        }
+        for (i, v) in input.values_at(time) {
+            s.set(i, &v)?;
+        }
+        match s.do_step(time, next - time)? {
+            StepEnd::Done => time = next,
+            StepEnd::Terminated(at, why) => {
+                row(s, at, &mut csv)?;
+                terminated = Some((at, why));
+                break;
+            }
+        }
+        if isclose(time, regular) {
+            n += 1;
+            if n % every == 0 {
+                row(s, time, &mut csv)?;
+            }
+        } else {
+            row(s, time, &mut csv)?;
+        }
+    }
+    s.terminate()?;
+    Ok(Outcome {
+        csv,
+        rows,
+        terminated,
+    })
+}
+
+/// The CLI: run `file` and write the CSV to `output` (default: `<file stem>_out.csv` beside
+/// it); returns the summary line.
+pub fn run_file(file: &Path, opts: &Options, output: Option<&Path>) -> Result<String, Error> {
+    let is = |ext: &str| {
+        file.extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case(ext))
+    };
+    if is("ssp") {
+        return Err(Error::Invalid(format!(
+            "{}: simulating an SSP is not supported yet (only .fmu); run the scenario it was written from with `levelsim run`",
+            file.display()
+        )));
+    }
+    let mut s = open(file)?;
+    let out = simulate(s.as_mut(), opts)?;
+    let path = output.map(Path::to_path_buf).unwrap_or_else(|| {
+        let stem = file.file_stem().unwrap_or_default().to_string_lossy();
+        file.with_file_name(format!("{stem}_out.csv"))
+    });
+    std::fs::write(&path, &out.csv).map_err(|e| Error::io(&path, e))?;
+    let mut line = format!(
+        "{}: {} rows; wrote {}",
+        s.identifier(),
+        out.rows,
+        path.display()
+    );
+    if let Some((t, why)) = &out.terminated {
+        let _ = write!(line, " (the FMU ended the run at {t} s: {why})");
+    }
+    Ok(line)
+}
+
+/// The flags of `levelsim simulate`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// The .fmu (FMI 2.0 or 3.0 Co-Simulation).
+    pub file: PathBuf,
+    /// Input CSV: first column the time [s], then one column per input (or tunable
+    /// parameter) by name; a repeated time is a step change.
+    #[arg(long)]
+    pub input: Option<PathBuf>,
+    /// Set a variable before initialisation, parsed by its type (Booleans true/false/1/0);
+    /// repeatable. An unknown name, a constant or a calculated variable is refused.
+    #[arg(long = "start-value", value_name = "NAME=VALUE")]
+    pub start_value: Vec<String>,
+    /// Stop time [s] (default: the DefaultExperiment's stopTime, else start + 1 s).
+    #[arg(long, value_name = "T")]
+    pub stop_time: Option<f64>,
+    /// Communication step [s] (default: the DefaultExperiment's stepSize, else fmpy's
+    /// automatic interval: 500 to 1000 steps).
+    #[arg(long, value_name = "S")]
+    pub step: Option<f64>,
+    /// Output interval [s], a multiple of the step (default: the step).
+    #[arg(long, value_name = "S")]
+    pub output_interval: Option<f64>,
+    /// Output CSV (default: FILE's stem + `_out.csv`, beside it).
+    #[arg(long)]
+    pub output: Option<PathBuf>,
+}
+
+/// `levelsim simulate` with its flags; returns the summary line.
+pub fn run_args(a: &Args) -> Result<String, Error> {
+    let opts = Options {
+        input: a.input.clone(),
+        start_values: a.start_value.clone(),
+        stop_time: a.stop_time,
+        step: a.step,
+        output_interval: a.output_interval,
+    };
+    run_file(&a.file, &opts, a.output.as_deref())
+}

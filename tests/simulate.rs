@@ -1,0 +1,360 @@
+//! `levelsim simulate` on the test FMUs (tests/fmus/simple: Lag, Counter, Feedthrough over the
+//! FMI 2 export layer; tests/fmus/lag3-c: Lag3, FMI 3 in C) against their closed forms, and its
+//! named refusals. The FMUs are packaged into `<target>/tmp/test-fmus/`, where the Python test
+//! (tests/python/test_simulate.py) takes them for fmpy. Needs the cdylibs built
+//! (`cargo build --release --workspace`).
+
+mod common;
+use common::exe;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+/// The folder with Lag.fmu, Counter.fmu, Feedthrough.fmu (FMI 2) and Lag3.fmu (FMI 3).
+fn fmus() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("test-fmus");
+        std::fs::create_dir_all(&dir).unwrap();
+        for (id, md) in [
+            ("Lag", fmu::describe::<simple_fmus::Lag>(&()).unwrap()),
+            (
+                "Counter",
+                fmu::describe::<simple_fmus::Counter>(&()).unwrap(),
+            ),
+            (
+                "Feedthrough",
+                fmu::describe::<simple_fmus::Feedthrough>(&()).unwrap(),
+            ),
+        ] {
+            let lib = levelsim::export::find_library(id, None)
+                .expect("build the workspace first (cargo build --release --workspace)");
+            levelsim::export::write_fmu(&dir, &md, &lib, &[], &[]).unwrap();
+        }
+        let so = std::fs::read(lag3_c::LIBRARY).unwrap();
+        write_zip(
+            &dir.join("Lag3.fmu"),
+            &[
+                ("modelDescription.xml", lag3_c::MODEL_DESCRIPTION.as_bytes()),
+                ("binaries/x86_64-linux/Lag3.so", &so),
+            ],
+        );
+        dir
+    })
+}
+
+fn write_zip(path: &Path, entries: &[(&str, &[u8])]) {
+    let mut z = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .unix_permissions(0o755);
+    for (name, data) in entries {
+        z.start_file(*name, opts).unwrap();
+        z.write_all(data).unwrap();
+    }
+    z.finish().unwrap();
+}
+
+/// A copy of `fmu` with its modelDescription.xml passed through `edit`.
+fn edited(fmu: &str, name: &str, edit: impl Fn(String) -> String) -> PathBuf {
+    let src = fmus().join(fmu);
+    let mut a = zip::ZipArchive::new(std::fs::File::open(&src).unwrap()).unwrap();
+    let mut entries = Vec::new();
+    for i in 0..a.len() {
+        let mut f = a.by_index(i).unwrap();
+        let name = f.name().unwrap().to_string();
+        let mut data = Vec::new();
+        std::io::Read::read_to_end(&mut f, &mut data).unwrap();
+        if name == "modelDescription.xml" {
+            data = edit(String::from_utf8(data).unwrap()).into_bytes();
+        }
+        entries.push((name, data));
+    }
+    let dir = tempfile::tempdir().unwrap().keep();
+    let out = dir.join(name);
+    let refs: Vec<(&str, &[u8])> = entries
+        .iter()
+        .map(|(n, d)| (n.as_str(), d.as_slice()))
+        .collect();
+    write_zip(&out, &refs);
+    out
+}
+
+fn simulate(fmu: &Path, args: &[&str]) -> (Output, Vec<String>, Vec<Vec<String>>) {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("out.csv");
+    let o = Command::new(exe())
+        .arg("simulate")
+        .arg(fmu)
+        .arg("--output")
+        .arg(&out)
+        .args(args)
+        .output()
+        .unwrap();
+    let text = std::fs::read_to_string(&out).unwrap_or_default();
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .map(|h| h.split(',').map(str::to_string).collect())
+        .unwrap_or_default();
+    let rows = lines
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    (o, header, rows)
+}
+
+fn ok(o: &Output) {
+    assert!(
+        o.status.success(),
+        "levelsim simulate failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+fn col(header: &[String], name: &str) -> usize {
+    header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
+}
+
+fn f(s: &str) -> f64 {
+    s.parse().unwrap()
+}
+
+fn input_file(text: &str) -> PathBuf {
+    let p = tempfile::tempdir().unwrap().keep().join("in.csv");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn lag_with_a_constant_input_is_one_minus_exp() {
+    for fmu in ["Lag.fmu", "Lag3.fmu"] {
+        let (o, h, rows) = simulate(
+            &fmus().join(fmu),
+            &["--start-value", "u=1", "--start-value", "tau=0.25"],
+        );
+        ok(&o);
+        // the DefaultExperiment: 2 s in steps of 0.01 s, a row at t = 0
+        assert_eq!(rows.len(), 201, "{fmu}");
+        assert_eq!(h[0], "time");
+        let x = col(&h, "x");
+        for (k, r) in rows.iter().enumerate() {
+            let t = k as f64 * 0.01;
+            assert!((f(&r[0]) - t).abs() < 1e-12, "{fmu}: time {}", r[0]);
+            let want = 1.0 - (-t / 0.25).exp();
+            assert!(
+                (f(&r[x]) - want).abs() < 1e-12,
+                "{fmu} t = {t}: x {} vs {want}",
+                r[x]
+            );
+        }
+    }
+}
+
+#[test]
+fn lag3_reports_every_type_it_has() {
+    let (o, h, rows) = simulate(
+        &fmus().join("Lag3.fmu"),
+        &[
+            "--start-value",
+            "x0=2",
+            "--stop-time",
+            "0.5",
+            "--step",
+            "0.1",
+        ],
+    );
+    ok(&o);
+    assert_eq!(h, ["time", "x", "n", "x32"]);
+    assert_eq!(rows.len(), 6);
+    for (k, r) in rows.iter().enumerate() {
+        let want = 2.0 * (-(k as f64) * 0.1 / 0.5).exp();
+        assert!((f(&r[1]) - want).abs() < 1e-12, "row {k}: {r:?}");
+        assert_eq!(r[2], k.to_string());
+        assert_eq!(f(&r[3]), f64::from(f(&r[1]) as f32), "row {k}: {r:?}");
+    }
+}
+
+#[test]
+fn lag_follows_an_interpolated_ramp_step_by_step() {
+    // u rises from 0 to 2 over 1 s, then holds; rows every 0.1 s over steps of 0.05 s
+    let inp = input_file("time,u\n0,0\n1,2\n");
+    for fmu in ["Lag.fmu", "Lag3.fmu"] {
+        let (o, h, rows) = simulate(
+            &fmus().join(fmu),
+            &[
+                "--input",
+                inp.to_str().unwrap(),
+                "--stop-time",
+                "1.5",
+                "--step",
+                "0.05",
+                "--output-interval",
+                "0.1",
+            ],
+        );
+        ok(&o);
+        assert_eq!(rows.len(), 16, "{fmu}");
+        let x = col(&h, "x");
+        let mut want = 0.0f64;
+        for k in 0..30 {
+            let t = k as f64 * 0.05;
+            if k % 2 == 0 {
+                let r = &rows[k / 2];
+                assert!((f(&r[0]) - t).abs() < 1e-12);
+                assert!(
+                    (f(&r[x]) - want).abs() < 1e-12,
+                    "{fmu} t = {t}: {} vs {want}",
+                    r[x]
+                );
+            }
+            let u = (2.0 * t).min(2.0);
+            want = u + (want - u) * (-0.05f64 / 0.5).exp();
+        }
+    }
+}
+
+#[test]
+fn counter_counts_while_enabled_and_holds_the_boolean() {
+    // disabled from t = 0.3 (a repeated time: the step change) until 0.6
+    let inp = input_file("time,enabled\n0,1\n0.3,1\n0.3,0\n0.6,0\n0.6,true\n");
+    let (o, h, rows) = simulate(
+        &fmus().join("Counter.fmu"),
+        &[
+            "--input",
+            inp.to_str().unwrap(),
+            "--start-value",
+            "start=5",
+            "--start-value",
+            "increment=2",
+            "--stop-time",
+            "1",
+            "--step",
+            "0.1",
+        ],
+    );
+    ok(&o);
+    assert_eq!(h, ["time", "n"]);
+    let n: Vec<i64> = rows.iter().map(|r| r[1].parse().unwrap()).collect();
+    // steps from t = 0, 0.1, 0.2 count; 0.3, 0.4, 0.5 do not; 0.6 .. 0.9 count
+    assert_eq!(n, [5, 7, 9, 11, 11, 11, 11, 13, 15, 17, 19]);
+}
+
+#[test]
+fn feedthrough_passes_every_type_interpolating_only_the_continuous_real() {
+    let inp = input_file(
+        "time,real_in,real_discrete_in,int_in,bool_in,string_in\n\
+         0,0,0,0,false,a\n\
+         1,10,10,10,true,\"b,c\"\n",
+    );
+    let (o, h, rows) = simulate(
+        &fmus().join("Feedthrough.fmu"),
+        &[
+            "--input",
+            inp.to_str().unwrap(),
+            "--stop-time",
+            "1.5",
+            "--step",
+            "0.25",
+        ],
+    );
+    ok(&o);
+    assert_eq!(
+        h,
+        [
+            "time",
+            "real_out",
+            "real_discrete_out",
+            "int_out",
+            "bool_out",
+            "string_out"
+        ]
+    );
+    // the row at t holds what the inputs were at t - 0.25 (at t = 0: the initial inputs)
+    let text: Vec<String> = rows.iter().map(|r| r.join(",")).collect();
+    assert_eq!(
+        text,
+        [
+            "0,0,0,0,0,a",
+            "0.25,0,0,0,0,a",
+            "0.5,2.5,0,0,0,a",
+            "0.75,5,0,0,0,a",
+            // the string has a comma: quoted, so the naive split here sees two fields
+            "1,7.5,0,0,0,a",
+            "1.25,10,10,10,1,\"b,c\"",
+            "1.5,10,10,10,1,\"b,c\"",
+        ]
+    );
+}
+
+#[test]
+fn refusals_name_what_is_not_supported() {
+    let err = |fmu: &Path, args: &[&str]| {
+        let (o, _, _) = simulate(fmu, args);
+        assert!(!o.status.success(), "{} {args:?} succeeded", fmu.display());
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let lag = fmus().join("Lag.fmu");
+    let e = err(&lag, &["--start-value", "speed=1"]);
+    assert!(e.contains("no variable `speed`"), "{e}");
+    let e = err(&lag, &["--start-value", "tau=fast"]);
+    assert!(e.contains("`fast` is not a Float64 value"), "{e}");
+    let e = err(&lag, &["--start-value", "x=1"]);
+    assert!(e.contains("`x`") && e.contains("cannot be set"), "{e}");
+    let e = err(
+        &lag,
+        &["--input", input_file("time,x\n0,1\n").to_str().unwrap()],
+    );
+    assert!(e.contains("column `x`") && e.contains("only inputs"), "{e}");
+    let e = err(&lag, &["--step", "0.01", "--output-interval", "0.015"]);
+    assert!(e.contains("multiple of the step"), "{e}");
+    let e = err(&fmus().join("Counter.fmu"), &["--start-value", "start=1.5"]);
+    assert!(e.contains("not a Int32 value"), "{e}");
+
+    let me = edited("Lag.fmu", "LagME.fmu", |x| {
+        x.replace("<CoSimulation", "<ModelExchange")
+            .replace("</CoSimulation>", "</ModelExchange>")
+    });
+    let e = err(&me, &[]);
+    assert!(e.contains("Model Exchange only"), "{e}");
+    let v1 = edited("Lag.fmu", "Lag1.fmu", |x| {
+        x.replace("fmiVersion=\"2.0\"", "fmiVersion=\"1.0\"")
+    });
+    let e = err(&v1, &[]);
+    assert!(e.contains("FMI 1.0"), "{e}");
+    let me3 = edited("Lag3.fmu", "Lag3ME.fmu", |x| {
+        x.replace("<CoSimulation", "<ModelExchange")
+            .replace("</CoSimulation>", "</ModelExchange>")
+    });
+    let e = err(&me3, &[]);
+    assert!(e.contains("Model Exchange only"), "{e}");
+    let clock = edited("Lag3.fmu", "Lag3Clock.fmu", |x| {
+        x.replace(
+            "</ModelVariables>",
+            "<Clock name=\"tick\" valueReference=\"9\" causality=\"input\" intervalVariability=\"constant\"/></ModelVariables>",
+        )
+    });
+    let e = err(&clock, &[]);
+    assert!(e.contains("`tick` is a Clock"), "{e}");
+    let ssp = tempfile::tempdir().unwrap().keep().join("x.ssp");
+    std::fs::write(&ssp, b"").unwrap();
+    let e = err(&ssp, &[]);
+    assert!(e.contains("SSP"), "{e}");
+}
+
+#[test]
+fn info_reads_fmi3() {
+    let o = Command::new(exe())
+        .args(["info", "--load"])
+        .arg(fmus().join("Lag3.fmu"))
+        .output()
+        .unwrap();
+    ok(&o);
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(s.contains("FMI Version        3.0"), "{s}");
+    assert!(s.contains("x32") && s.contains("Float32"), "{s}");
+    assert!(s.contains("instantiated and freed one instance: OK"), "{s}");
+}
