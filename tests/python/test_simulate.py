@@ -74,9 +74,12 @@ def levelsim_simulate(fmu, tmp, sig, stop, step, start_values):
     return rows[0], rows[1:]
 
 
-def compare(fmu, tmp, stop, step, start_values=None, shape=gentle):
+def compare(fmu, tmp, stop, step=None, start_values=None, shape=gentle):
+    """fmpy and levelsim on `fmu` (step: default the DefaultExperiment's); the largest
+    difference per output column."""
     start_values = start_values or {}
     md = read_model_description(str(fmu))
+    step = step or float(md.defaultExperiment.stepSize)
     sig = signals(md, stop, shape)
     ref = simulate_fmu(str(fmu), stop_time=stop, output_interval=step, input=sig,
                        start_values=start_values)
@@ -118,5 +121,5 @@ def test_simulate_equals_fmpy_on_the_test_fmus(name, start_values, tmp_path):
     ("TeamMotion.fmu", 1.0),
 ])
 def test_simulate_equals_fmpy_on_the_exports(name, stop, fmu_dir, tmp_path):
-    worst = compare(fmu_dir / name, tmp_path, stop=stop, step=0.001)
+    worst = compare(fmu_dir / name, tmp_path, stop=stop)
     assert all(d == 0.0 for d in worst.values()), worst
