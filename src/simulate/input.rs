@@ -121,7 +121,7 @@ impl Input {
                     cells[0]
                 ))
             })?;
-            if !time.is_finite() || t.last().is_some_and(|&p| !(time >= p)) {
+            if !time.is_finite() || t.last().is_some_and(|&p| time < p) {
                 return Err(bad(format!(
                     "line {}: time {time} must be finite and not less than the row before",
                     ln + 1
@@ -259,6 +259,10 @@ mod tests {
         let at = |t| inp.values_at(t);
         assert_eq!(at(-1.0)[0].1, Value::F64(0.0));
         assert_eq!(at(0.5)[0].1, Value::F64(1.0));
+        // weights by distance: a quarter of the way from (0, 0) to (1, 2), three quarters of the
+        // way from (3, 0) back to (1, 4)
+        assert_eq!(at(0.25)[0].1, Value::F64(0.5));
+        assert_eq!(at(1.5)[0].1, Value::F64(3.0));
         assert_eq!(at(0.5)[1].1, Value::I64(0));
         // at the repeated time: the value after it
         assert_eq!(at(1.0)[0].1, Value::F64(4.0));

@@ -253,7 +253,7 @@ pub fn simulate(s: &mut dyn Slave, opts: &Options) -> Result<Outcome, Error> {
         }
         if isclose(time, regular) {
             n += 1;
-            if n % every == 0 {
+            if n.is_multiple_of(every) {
                 row(s, time, &mut csv)?;
             }
         } else {
