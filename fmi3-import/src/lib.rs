@@ -37,8 +37,10 @@ pub enum Error {
         /// The file.
         path: PathBuf,
     },
-    /// The description is broken.
-    #[error("{path}: {source}")]
+    /// The description says FMI 3 (`fmiVersion` 3.x) but does not read as one.
+    #[error(
+        "{path}: fmiVersion is 3.x but the modelDescription.xml is not a valid FMI 3 one: {source}"
+    )]
     Description {
         /// The file.
         path: PathBuf,
