@@ -57,6 +57,14 @@ enum Command {
     Plant(commands::plant::Args),
     /// Write PayloadLeveler.fmu and TransportPlant.fmu (FMI 2.0 CS, linux64) into DIR.
     Export(commands::export::Args),
+    /// Simulate any FMI 2.0 or 3.0 Co-Simulation FMU on its own, as fmpy's simulate_fmu and
+    /// fmusim do: writes a CSV `time,<outputs...>` with a row at the start time (after
+    /// initialisation) and one per output interval. Inputs from --input: continuous
+    /// Float64/Float32 inputs are interpolated linearly between rows, every other input
+    /// (discrete or tunable Reals, integers, Booleans, enumerations, strings) holds the last
+    /// row's value at or before t. Refused, by name: Model Exchange only FMUs, FMI 1.0,
+    /// clocks, event mode, array variables, SSP files (not yet).
+    Simulate(commands::simulate::Args),
     /// Print an FMU's summary (like `fmpy info`); FILE is an .fmu or a modelDescription.xml.
     Info(commands::info::Args),
 }
@@ -90,6 +98,7 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
         Command::Ssp(a) => commands::ssp::exec(a),
         Command::Plant(a) => commands::plant::exec(a),
         Command::Export(a) => commands::export::exec(a),
+        Command::Simulate(a) => commands::simulate::exec(a),
         Command::Info(a) => commands::info::exec(a),
     }
 }

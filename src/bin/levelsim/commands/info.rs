@@ -33,6 +33,11 @@ pub fn exec(args: Args) -> Result<(), Error> {
             file.display()
         )));
     }
+    if let Some(text) = levelsim::info::fmi3_text(&file, is_xml)? {
+        let xml = is_xml.then_some(text.as_str());
+        super::print_out(&levelsim::info::fmi3_info(&file, xml, load)?);
+        return Ok(());
+    }
     let md = if is_xml {
         modeldescription::ModelDescription::from_file(&file)
             .map_err(|e| Error::Invalid(e.to_string()))?

@@ -11,6 +11,7 @@ pub mod plant;
 pub mod replay;
 pub mod run;
 pub mod scenarios;
+pub mod simulate;
 pub mod ssp;
 pub mod sweep;
 pub mod sweep_worker;
