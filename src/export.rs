@@ -1,8 +1,11 @@
 //! Packaging: `levelsim export` zips a model's `modelDescription.xml` (written from its variable
-//! table) with its shared library into an `.fmu`.
+//! table) with its shared library into an `.fmu`: FMI 2.0 (`binaries/linux64/`, the default) or
+//! FMI 3.0 (`--fmi-version 3`: `binaries/x86_64-linux/`). One library serves both: it exports the
+//! fmi2 and the fmi3 functions.
 
 use crate::Error;
 use modeldescription::ModelDescription;
+use modeldescription::fmi3::Fmi3ModelDescription;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -81,6 +84,88 @@ fn xs_date_time(secs: i64) -> String {
     )
 }
 
+/// The FMI version of an export.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FmiVersion {
+    /// FMI 2.0 Co-Simulation (the default; what the SSP export references).
+    #[default]
+    Fmi2,
+    /// FMI 3.0 Co-Simulation.
+    Fmi3,
+}
+
+impl FmiVersion {
+    /// From the `--fmi-version` number (2 or 3).
+    pub fn from_number(n: u8) -> Result<Self, Error> {
+        match n {
+            2 => Ok(FmiVersion::Fmi2),
+            3 => Ok(FmiVersion::Fmi3),
+            _ => Err(Error::Invalid(format!(
+                "--fmi-version {n}: levelsim exports FMI 2 (2.0) or FMI 3 (3.0)"
+            ))),
+        }
+    }
+}
+
+/// A model description of either version, as `write_fmu` packs it.
+#[derive(Debug, Clone)]
+pub enum Description {
+    /// FMI 2.0.
+    Fmi2(ModelDescription),
+    /// FMI 3.0.
+    Fmi3(Fmi3ModelDescription),
+}
+
+impl Description {
+    /// The model description of `M` for `config` in `version`.
+    pub fn of<M: fmu::Model>(config: &M::Config, version: FmiVersion) -> Result<Self, Error> {
+        let e = |e: fmu::Error| Error::Invalid(e.to_string());
+        Ok(match version {
+            FmiVersion::Fmi2 => Description::Fmi2(fmu::describe::<M>(config).map_err(e)?),
+            FmiVersion::Fmi3 => {
+                Description::Fmi3(fmu::fmi3::describe::describe::<M>(config).map_err(e)?)
+            }
+        })
+    }
+
+    fn identifier(&self) -> Result<&str, Error> {
+        match self {
+            Description::Fmi2(md) => md
+                .co_simulation
+                .as_ref()
+                .map(|c| c.model_identifier.as_str())
+                .ok_or_else(|| Error::Invalid("model description without CoSimulation".into())),
+            Description::Fmi3(md) => Ok(&md.co_simulation.model_identifier),
+        }
+    }
+
+    /// `binaries/<platform>/`: `linux64` (FMI 2.0), `x86_64-linux` (FMI 3.0).
+    fn platform(&self) -> &'static str {
+        match self {
+            Description::Fmi2(_) => "linux64",
+            Description::Fmi3(_) => fmu::fmi3::types::PLATFORM_TUPLE,
+        }
+    }
+
+    /// The XML, with `generationDateAndTime` filled in if unset.
+    fn xml(&self) -> Result<String, Error> {
+        let date = generation_date_and_time();
+        match self {
+            Description::Fmi2(md) => {
+                let mut md = md.clone();
+                md.generation_date_and_time.get_or_insert(date);
+                md.to_xml()
+            }
+            Description::Fmi3(md) => {
+                let mut md = md.clone();
+                md.generation_date_and_time.get_or_insert(date);
+                md.to_xml()
+            }
+        }
+        .map_err(|e| Error::Invalid(e.to_string()))
+    }
+}
+
 /// Write `<out_dir>/<identifier>.fmu` (mode 0644, as the SSP's). Entries have fixed timestamps,
 /// so the same inputs give the same bytes (with `SOURCE_DATE_EPOCH` set: the model
 /// description's `generationDateAndTime` is otherwise the time of export).
@@ -91,11 +176,25 @@ pub fn write_fmu(
     extra_binaries: &[(String, Vec<u8>)],
     resources: &[(String, Vec<u8>)],
 ) -> Result<PathBuf, Error> {
-    let identifier = &md
-        .co_simulation
-        .as_ref()
-        .ok_or_else(|| Error::Invalid("model description without CoSimulation".into()))?
-        .model_identifier;
+    write_fmu_of(
+        out_dir,
+        &Description::Fmi2(md.clone()),
+        library,
+        extra_binaries,
+        resources,
+    )
+}
+
+/// [`write_fmu`] for a description of either version (FMI 3.0: `binaries/x86_64-linux/`).
+pub fn write_fmu_of(
+    out_dir: &Path,
+    md: &Description,
+    library: &Path,
+    extra_binaries: &[(String, Vec<u8>)],
+    resources: &[(String, Vec<u8>)],
+) -> Result<PathBuf, Error> {
+    let identifier = md.identifier()?;
+    let platform = md.platform();
     std::fs::create_dir_all(out_dir).map_err(|e| Error::io(out_dir, e))?;
     let path = out_dir.join(format!("{identifier}.fmu"));
     // Written to a unique temporary file in the same folder and renamed at the end: readers
@@ -113,23 +212,19 @@ pub fn write_fmu(
         .unix_permissions(0o644);
     let zerr = |e: zip::result::ZipError| Error::Invalid(format!("writing {}: {e}", tmp.display()));
     zip.start_file("modelDescription.xml", opts).map_err(zerr)?;
-    let mut md = md.clone();
-    if md.generation_date_and_time.is_none() {
-        md.generation_date_and_time = Some(generation_date_and_time());
-    }
-    let xml = md.to_xml().map_err(|e| Error::Invalid(e.to_string()))?;
+    let xml = md.xml()?;
     zip.write_all(xml.as_bytes())
         .map_err(|e| Error::io(&tmp, e))?;
     let so = std::fs::read(library).map_err(|e| Error::io(library, e))?;
     zip.start_file(
-        format!("binaries/linux64/{identifier}.so"),
+        format!("binaries/{platform}/{identifier}.so"),
         opts.unix_permissions(0o755),
     )
     .map_err(zerr)?;
     zip.write_all(&so).map_err(|e| Error::io(&tmp, e))?;
     for (name, bytes) in extra_binaries {
         zip.start_file(
-            format!("binaries/linux64/{name}"),
+            format!("binaries/{platform}/{name}"),
             opts.unix_permissions(0o755),
         )
         .map_err(zerr)?;
@@ -152,12 +247,20 @@ pub fn write_fmu(
     Ok(path)
 }
 
-/// Export `PayloadLeveler.fmu` into `out_dir`.
+/// Export `PayloadLeveler.fmu` (FMI 2.0) into `out_dir`.
 pub fn export_payload_leveler(out_dir: &Path, lib_dir: Option<&Path>) -> Result<PathBuf, Error> {
-    let md = fmu::describe::<payload_leveler::PayloadLeveler>(&())
-        .map_err(|e| Error::Invalid(e.to_string()))?;
+    export_payload_leveler_as(out_dir, lib_dir, FmiVersion::Fmi2)
+}
+
+/// Export `PayloadLeveler.fmu` in `version` into `out_dir`.
+pub fn export_payload_leveler_as(
+    out_dir: &Path,
+    lib_dir: Option<&Path>,
+    version: FmiVersion,
+) -> Result<PathBuf, Error> {
+    let md = Description::of::<payload_leveler::PayloadLeveler>(&(), version)?;
     let lib = find_library("PayloadLeveler", lib_dir)?;
-    write_fmu(out_dir, &md, &lib, &[], &[])
+    write_fmu_of(out_dir, &md, &lib, &[], &[])
 }
 
 /// The shared libraries `library` loads from outside the system's base (here: ODE and libccd),
@@ -196,6 +299,16 @@ pub fn export_transport_plant(
     scenario: &crate::scenario::Scenario,
     lib_dir: Option<&Path>,
 ) -> Result<PathBuf, Error> {
+    export_transport_plant_as(out_dir, scenario, lib_dir, FmiVersion::Fmi2)
+}
+
+/// [`export_transport_plant`] in `version`.
+pub fn export_transport_plant_as(
+    out_dir: &Path,
+    scenario: &crate::scenario::Scenario,
+    lib_dir: Option<&Path>,
+    version: FmiVersion,
+) -> Result<PathBuf, Error> {
     use transport_plant::{Config, TransportPlant};
     let mut plant = scenario.plant.clone();
     let mut resources = Vec::new();
@@ -218,7 +331,7 @@ pub fn export_transport_plant(
         plant: plant.clone(),
         resources: None,
     };
-    let md = fmu::describe::<TransportPlant>(&cfg).map_err(|e| Error::Invalid(e.to_string()))?;
+    let md = Description::of::<TransportPlant>(&cfg, version)?;
     let toml_of = |p: &plant_ode::PlantConfig| {
         toml::to_string(p).map_err(|e| Error::Invalid(format!("plant configuration to TOML: {e}")))
     };
@@ -234,7 +347,7 @@ pub fn export_transport_plant(
     }
     let lib = find_library("TransportPlant", lib_dir)?;
     let deps = bundled_dependencies(&lib, &["libode.so.8", "libccd.so.2"])?;
-    write_fmu(out_dir, &md, &lib, &deps, &resources)
+    write_fmu_of(out_dir, &md, &lib, &deps, &resources)
 }
 
 /// Export `TeamMotion.fmu` for `scenario` (its `[path]`, robots, start pose, track and settle
@@ -244,13 +357,22 @@ pub fn export_team_motion(
     scenario: &crate::scenario::Scenario,
     lib_dir: Option<&Path>,
 ) -> Result<PathBuf, Error> {
+    export_team_motion_as(out_dir, scenario, lib_dir, FmiVersion::Fmi2)
+}
+
+/// [`export_team_motion`] in `version`.
+pub fn export_team_motion_as(
+    out_dir: &Path,
+    scenario: &crate::scenario::Scenario,
+    lib_dir: Option<&Path>,
+    version: FmiVersion,
+) -> Result<PathBuf, Error> {
     let cfg = scenario.motion_config();
-    let md = fmu::describe::<team_motion::TeamMotionFmu>(&cfg)
-        .map_err(|e| Error::Invalid(e.to_string()))?;
+    let md = Description::of::<team_motion::TeamMotionFmu>(&cfg, version)?;
     let text = toml::to_string(&cfg)
         .map_err(|e| Error::Invalid(format!("motion configuration to TOML: {e}")))?;
     let lib = find_library("TeamMotion", lib_dir)?;
-    write_fmu(
+    write_fmu_of(
         out_dir,
         &md,
         &lib,

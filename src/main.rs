@@ -196,7 +196,8 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Write PayloadLeveler.fmu and TransportPlant.fmu (FMI 2.0 CS, linux64) into DIR.
+    /// Write PayloadLeveler.fmu, TransportPlant.fmu and TeamMotion.fmu (FMI 2.0 CS, linux64; with
+    /// `--fmi-version 3`: FMI 3.0 CS, x86_64-linux) into DIR.
     Export {
         /// Output folder.
         #[arg(long, default_value = "target/fmu")]
@@ -209,6 +210,9 @@ enum Command {
         /// drives (it fixes the robot count).
         #[arg(long, default_value = "heightmap")]
         scenario: String,
+        /// FMI version of the FMUs: 2 (FMI 2.0, the default) or 3 (FMI 3.0 Co-Simulation).
+        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3))]
+        fmi_version: u8,
     },
     /// Print an FMU's summary (like `fmpy info`); FILE is an .fmu or a modelDescription.xml.
     Info {
@@ -572,13 +576,16 @@ fn run(cli: Cli) -> Result<(), levelsim::Error> {
             out,
             lib_dir,
             scenario,
+            fmi_version,
         } => {
-            let p = levelsim::export::export_payload_leveler(&out, lib_dir.as_deref())?;
+            use levelsim::export::{self as ex, FmiVersion};
+            let v = FmiVersion::from_number(fmi_version)?;
+            let p = ex::export_payload_leveler_as(&out, lib_dir.as_deref(), v)?;
             println!("{}", p.display());
             let sc = levelsim::scenario::Scenario::load(&scenario)?;
-            let p = levelsim::export::export_transport_plant(&out, &sc, lib_dir.as_deref())?;
+            let p = ex::export_transport_plant_as(&out, &sc, lib_dir.as_deref(), v)?;
             println!("{}", p.display());
-            let p = levelsim::export::export_team_motion(&out, &sc, lib_dir.as_deref())?;
+            let p = ex::export_team_motion_as(&out, &sc, lib_dir.as_deref(), v)?;
             println!("{}", p.display());
             Ok(())
         }

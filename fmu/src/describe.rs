@@ -25,7 +25,7 @@ const UNITS: &[(&str, i32, i32, i32, i32)] = &[
     ("rad/s", 0, 0, -1, 1),
 ];
 
-fn unit_definition(name: &str) -> Result<md::Unit, Error> {
+pub(crate) fn unit_definition(name: &str) -> Result<md::Unit, Error> {
     let &(_, kg, m, s, rad) = UNITS
         .iter()
         .find(|u| u.0 == name)
@@ -68,6 +68,53 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ("logCalls", "Every fmi2 call (debug logging)"),
 ];
 
+/// The `displayUnit` of a unit (degrees for radians), in both versions' XML.
+pub(crate) fn display_unit(unit: Option<&str>) -> Option<String> {
+    match unit {
+        Some("rad") => Some("deg".into()),
+        Some("rad/s") => Some("deg/s".into()),
+        _ => None,
+    }
+}
+
+/// The `initial` attribute written for `v` (implied ones left out), in both versions' XML.
+pub(crate) fn written_initial(v: &crate::VarDef) -> Option<Initial> {
+    match (v.causality, v.initial()) {
+        // `initial` is implied for these; writing it is allowed but we keep the default.
+        (Causality::Parameter, _) | (Causality::Input, _) => None,
+        (_, i) => i,
+    }
+}
+
+/// Whether `v` is an initial unknown (`ModelStructure/InitialUnknowns`).
+pub(crate) fn is_initial_unknown(v: &crate::VarDef) -> bool {
+    (v.causality == Causality::Output && v.initial() != Some(Initial::Exact))
+        || v.causality == Causality::CalculatedParameter
+}
+
+/// `<LogCategories>` (descriptions naming the calls as `fmi` + `version`, e.g. "fmi3").
+pub(crate) fn log_categories(version: &str) -> md::LogCategories {
+    md::LogCategories {
+        categories: LOG_CATEGORIES
+            .iter()
+            .map(|(n, d)| md::Category {
+                name: (*n).into(),
+                description: Some(d.replace("fmi2", version)),
+            })
+            .collect(),
+    }
+}
+
+/// `<DefaultExperiment>` from the model's meta.
+pub(crate) fn default_experiment(meta: &crate::ModelMeta) -> md::DefaultExperiment {
+    md::DefaultExperiment {
+        start_time: Some(0.0),
+        stop_time: Some(meta.default_stop),
+        tolerance: None,
+        step_size: Some(meta.default_step),
+    }
+}
+
 /// The model description of `M` with configuration `config`.
 pub fn describe<M: Model>(config: &M::Config) -> Result<md::ModelDescription, Error> {
     let table = M::table(config)?;
@@ -96,22 +143,14 @@ pub(crate) fn description_from_table<M: Model>(
             description: Some(v.description.clone()).filter(|d| !d.is_empty()),
             causality: v.causality,
             variability: v.variability,
-            initial: match (v.causality, v.initial()) {
-                // `initial` is implied for these; writing it is allowed but we keep the default.
-                (Causality::Parameter, _) | (Causality::Input, _) => None,
-                (_, i) => i,
-            },
+            initial: written_initial(v),
             ..Default::default()
         };
         match &v.start {
             crate::Value::Real(x) => {
                 sv.real = Some(md::RealVar {
                     unit: v.unit.map(str::to_string),
-                    display_unit: match v.unit {
-                        Some("rad") => Some("deg".into()),
-                        Some("rad/s") => Some("deg/s".into()),
-                        _ => None,
-                    },
+                    display_unit: display_unit(v.unit),
                     min: v.min,
                     max: v.max,
                     start: start.then_some(*x),
@@ -158,9 +197,7 @@ pub(crate) fn description_from_table<M: Model>(
                 dependencies_kind: None,
             });
         }
-        if (v.causality == Causality::Output && v.initial() != Some(Initial::Exact))
-            || v.causality == Causality::CalculatedParameter
-        {
+        if is_initial_unknown(v) {
             initial_unknowns.push(md::Unknown {
                 index: i as u32 + 1,
                 dependencies: None,
@@ -190,21 +227,8 @@ pub(crate) fn description_from_table<M: Model>(
         unit_definitions: (!unit_definitions.is_empty()).then_some(md::UnitDefinitions {
             units: unit_definitions,
         }),
-        log_categories: Some(md::LogCategories {
-            categories: LOG_CATEGORIES
-                .iter()
-                .map(|(n, d)| md::Category {
-                    name: (*n).into(),
-                    description: Some((*d).into()),
-                })
-                .collect(),
-        }),
-        default_experiment: Some(md::DefaultExperiment {
-            start_time: Some(0.0),
-            stop_time: Some(meta.default_stop),
-            tolerance: None,
-            step_size: Some(meta.default_step),
-        }),
+        log_categories: Some(log_categories("fmi2")),
+        default_experiment: Some(default_experiment(meta)),
         model_variables: md::ModelVariables { variables },
         model_structure: md::ModelStructure {
             outputs: (!outputs.is_empty()).then_some(md::Unknowns { unknowns: outputs }),

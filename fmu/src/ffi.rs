@@ -13,7 +13,7 @@
 #![allow(clippy::missing_safety_doc, non_snake_case)]
 
 use crate::Model;
-use crate::instance::{INSTANCE_MAGIC, Instance, Logger, STATE_MAGIC, SavedState};
+use crate::instance::{INSTANCE_MAGIC, Instance, Logger, STATE_MAGIC, SavedState, api_text};
 use crate::types::*;
 use std::ffi::CStr;
 use std::os::raw::c_char;
@@ -33,7 +33,7 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
 }
 
 /// The live instance behind `c`, or None for NULL, misaligned or foreign pointers.
-unsafe fn instance<M: Model>(c: fmi2Component) -> Option<*mut Instance<M>> {
+pub(crate) unsafe fn instance<M: Model>(c: fmi2Component) -> Option<*mut Instance<M>> {
     if c.is_null() || !(c as usize).is_multiple_of(std::mem::align_of::<Instance<M>>()) {
         return None;
     }
@@ -45,8 +45,9 @@ unsafe fn instance<M: Model>(c: fmi2Component) -> Option<*mut Instance<M>> {
     (magic == INSTANCE_MAGIC).then_some(c as *mut Instance<M>)
 }
 
-/// Run `f` on the instance behind `c`; log failures; never unwind.
-unsafe fn with<M: Model>(
+/// Run `f` on the instance behind `c`; log failures (in the words of the instance's interface,
+/// [`crate::instance::api_text`]); never unwind.
+pub(crate) unsafe fn with<M: Model>(
     c: fmi2Component,
     f: impl FnOnce(&mut Instance<M>) -> Result<fmi2Status, (fmi2Status, String)>,
 ) -> fmi2Status {
@@ -68,7 +69,8 @@ unsafe fn with<M: Model>(
                 "logStatusError"
             };
             let _ = catch_unwind(AssertUnwindSafe(|| {
-                inst.logger.log(status, category, &message)
+                inst.logger
+                    .log(status, category, &api_text(inst.api, &message))
             }));
             status
         }
@@ -81,12 +83,12 @@ unsafe fn with<M: Model>(
     }
 }
 
-fn refused(m: String) -> (fmi2Status, String) {
+pub(crate) fn refused(m: String) -> (fmi2Status, String) {
     (fmi2Error, m)
 }
 
 /// `&[T]` from a C array; NULL is allowed only for `n == 0`.
-unsafe fn slice_in<'a, T>(
+pub(crate) unsafe fn slice_in<'a, T>(
     p: *const T,
     n: usize,
     function: &str,
@@ -109,7 +111,7 @@ unsafe fn slice_in<'a, T>(
 }
 
 /// `&mut [T]` from a C array; NULL is allowed only for `n == 0`.
-unsafe fn slice_out<'a, T>(
+pub(crate) unsafe fn slice_out<'a, T>(
     p: *mut T,
     n: usize,
     function: &str,
@@ -133,7 +135,7 @@ unsafe fn slice_out<'a, T>(
 }
 
 /// A Rust string from a C string (None for NULL or invalid UTF-8).
-unsafe fn c_str<'a>(p: *const c_char) -> Option<&'a str> {
+pub(crate) unsafe fn c_str<'a>(p: *const c_char) -> Option<&'a str> {
     if p.is_null() {
         return None;
     }
@@ -580,7 +582,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
 
 /// An optional capability this layer does not provide: refused (with the reason) in the states
 /// the function is allowed in, and as a wrong-state call elsewhere.
-unsafe fn unsupported<M: Model>(
+pub(crate) unsafe fn unsupported<M: Model>(
     c: fmi2Component,
     function: &str,
     mask: u32,

@@ -27,6 +27,16 @@ pub struct SavedState {
     pub bytes: Vec<u8>,
 }
 
+/// Which C interface an instance was created through: the calls and their refusals are named
+/// in that interface's words (`fmi2GetReal` or `fmi3GetFloat64`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Api {
+    /// FMI 2.0 Co-Simulation (`fmi2Instantiate`).
+    Fmi2,
+    /// FMI 3.0 Co-Simulation (`fmi3InstantiateCoSimulation`, [`crate::fmi3`]).
+    Fmi3,
+}
+
 /// One instance.
 #[repr(C)]
 pub struct Instance<M: Model> {
@@ -36,6 +46,8 @@ pub struct Instance<M: Model> {
     pub state: u32,
     /// The logger.
     pub logger: Logger,
+    /// The interface this instance was created through.
+    pub api: Api,
     name: String,
     guid: String,
     config: M::Config,
@@ -53,6 +65,42 @@ pub struct Instance<M: Model> {
     pub resources: Option<PathBuf>,
 }
 
+/// `text` (a call's name or a refusal naming FMI 2.0 calls) in the words of `api`: for FMI 3.0
+/// `fmi2GetReal` becomes `fmi3GetFloat64`, `fmi2SetupExperiment` the
+/// `fmi3EnterInitializationMode` that takes its arguments, `StepComplete` `StepMode`, and so on.
+/// The state machine and its checks are one, so the refusals are written once.
+pub fn api_text(api: Api, text: &str) -> String {
+    match api {
+        Api::Fmi2 => text.to_string(),
+        Api::Fmi3 => {
+            const WORDS: &[(&str, &str)] = &[
+                ("fmi2Instantiate", "fmi3InstantiateCoSimulation"),
+                ("fmi2SetupExperiment", "fmi3EnterInitializationMode"),
+                ("fmi2GetReal", "fmi3GetFloat64"),
+                ("fmi2SetReal", "fmi3SetFloat64"),
+                ("fmi2GetInteger", "fmi3GetInt32"),
+                ("fmi2SetInteger", "fmi3SetInt32"),
+                ("FMUstate", "FMUState"),
+                ("fmi2DeSerialize", "fmi3Deserialize"),
+                ("fmi2", "fmi3"),
+                ("StepComplete", "StepMode"),
+                (
+                    "StepFailed",
+                    "StepMode after a discarded or terminating step",
+                ),
+                ("StepCanceled", "StepCanceled (never in FMI 3.0)"),
+            ];
+            let mut out = text.to_string();
+            for (from, to) in WORDS {
+                if out.contains(from) {
+                    out = out.replace(from, to);
+                }
+            }
+            out
+        }
+    }
+}
+
 /// What `fmi2Instantiate` failed on (already logged through the importer's logger).
 #[derive(Debug)]
 pub struct InstantiateError(pub String);
@@ -67,7 +115,20 @@ impl<M: Model> Instance<M> {
         resources: Option<PathBuf>,
         logger: Logger,
     ) -> Result<Self, InstantiateError> {
+        Self::new_with_api(Api::Fmi2, name, guid, resources, logger)
+    }
+
+    /// `fmi2Instantiate` or `fmi3InstantiateCoSimulation` (as `api` says) after the FFI checks:
+    /// `guid` (FMI 3.0: the `instantiationToken`) must match the table's.
+    pub fn new_with_api(
+        api: Api,
+        name: &str,
+        guid: &str,
+        resources: Option<PathBuf>,
+        logger: Logger,
+    ) -> Result<Self, InstantiateError> {
         let fail = |logger: &Logger, m: String| {
+            let m = api_text(api, &m);
             logger.error(&m);
             InstantiateError(m)
         };
@@ -97,6 +158,7 @@ impl<M: Model> Instance<M> {
             magic: INSTANCE_MAGIC,
             state: state::INSTANTIATED,
             logger,
+            api,
             name: name.to_string(),
             guid: expected,
             config,
@@ -129,10 +191,18 @@ impl<M: Model> Instance<M> {
         &self.table
     }
 
+    /// Why the model asked to stop, if it did (`fmi2Terminated`, FMI 3.0's `terminateSimulation`).
+    pub fn terminated_by_model(&self) -> Option<&str> {
+        self.terminated_by_model.as_deref()
+    }
+
     /// Check that `function` may be called now; log and refuse otherwise.
     pub fn allowed(&self, function: &str, mask: u32) -> R {
         if self.state & mask != 0 {
-            self.logger.log(fmi2OK, "logCalls", function);
+            if self.logger.debug {
+                self.logger
+                    .log(fmi2OK, "logCalls", &api_text(self.api, function));
+            }
             Ok(())
         } else {
             Err(format!(

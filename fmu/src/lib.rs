@@ -1,8 +1,10 @@
-//! A generic FMI 2.0 Co-Simulation export layer.
+//! A generic FMI 2.0 and FMI 3.0 Co-Simulation export layer.
 //!
 //! A model implements the small, safe [`Model`] trait and declares its variables in one
 //! [`VarTable`]. [`export_fmi2!`] then generates all 34 `fmi2*` C functions for it, and
-//! [`describe`] writes the matching `modelDescription.xml` from the same table.
+//! [`describe`] writes the matching `modelDescription.xml` from the same table;
+//! [`export_fmi3!`] and [`fmi3::describe::describe`] do the same for FMI 3.0 ([`fmi3`]). Both
+//! macros go into one library: the symbol sets do not overlap, and one binary serves both FMUs.
 //!
 //! What the layer does for every model (in the style of the Reference FMUs):
 //! - a state machine with, per function, the set of states it may be called in
@@ -18,6 +20,7 @@
 pub mod bytes;
 pub mod describe;
 pub mod ffi;
+pub mod fmi3;
 pub mod instance;
 pub mod logger;
 pub mod states;
@@ -143,6 +146,15 @@ pub trait Model: Send + Sized + 'static {
 macro_rules! export_fmi2 {
     ($model:ty) => {
         $crate::__export_fmi2_impl!($model);
+    };
+}
+
+/// Generate every `fmi3*` function of an FMI 3.0 CS binary for the model type `$model` (in a
+/// private module, so it can stand beside [`export_fmi2!`] in the same `cdylib`).
+#[macro_export]
+macro_rules! export_fmi3 {
+    ($model:ty) => {
+        $crate::__export_fmi3_impl!($model);
     };
 }
 

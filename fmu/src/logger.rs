@@ -6,9 +6,16 @@ use crate::types::*;
 use fmi2_sys::cstring_lossy;
 use std::ffi::CString;
 
+/// The importer's log callback: FMI 2.0's variadic logger or FMI 3.0's `fmi3LogMessageCallback`.
+#[derive(Clone, Copy)]
+enum Callback {
+    Fmi2(fmi2CallbackLogger),
+    Fmi3(fmi3_sys::fmi3LogMessageCallback),
+}
+
 /// The importer's logger, plus the instance name and the debug switches.
 pub struct Logger {
-    callback: fmi2CallbackLogger,
+    callback: Callback,
     env: fmi2ComponentEnvironment,
     name: CString,
     /// Debug logging (`loggingOn`) enabled.
@@ -31,11 +38,35 @@ impl Logger {
         debug: bool,
     ) -> Self {
         Self {
-            callback,
+            callback: Callback::Fmi2(callback),
             env,
             name: cstring_lossy(name),
             debug,
             categories: Vec::new(),
+        }
+    }
+
+    /// A logger for an FMI 3.0 instance `name` calling `callback` with `env`.
+    pub fn new_fmi3(
+        callback: fmi3_sys::fmi3LogMessageCallback,
+        env: fmi3_sys::fmi3InstanceEnvironment,
+        name: &str,
+        debug: bool,
+    ) -> Self {
+        Self {
+            callback: Callback::Fmi3(callback),
+            env,
+            name: cstring_lossy(name),
+            debug,
+            categories: Vec::new(),
+        }
+    }
+
+    /// Whether the importer gave a callback at all.
+    pub fn has_callback(&self) -> bool {
+        match self.callback {
+            Callback::Fmi2(c) => c.is_some(),
+            Callback::Fmi3(c) => c.is_some(),
         }
     }
 
@@ -54,8 +85,20 @@ impl Logger {
         if !self.category_on(category) {
             return;
         }
-        let Some(cb) = self.callback else { return };
         let cat = cstring_lossy(category);
+        let cb = match self.callback {
+            Callback::Fmi2(Some(cb)) => cb,
+            Callback::Fmi3(Some(cb)) => {
+                // FMI 3.0 passes no instance name: it leads the message instead.
+                let msg = cstring_lossy(&format!("{}: {message}", self.name.to_string_lossy()));
+                // SAFETY: `cb` is the importer's fmi3LogMessageCallback, given to
+                // fmi3InstantiateCoSimulation; both strings are valid NUL-terminated C strings
+                // that outlive the call, and the callback takes no format arguments.
+                unsafe { cb(self.env, status, cat.as_ptr(), msg.as_ptr()) };
+                return;
+            }
+            Callback::Fmi2(None) | Callback::Fmi3(None) => return,
+        };
         let msg = cstring_lossy(message);
         // SAFETY: `cb` is the importer's logger, given to fmi2Instantiate; all strings are valid
         // NUL-terminated C strings that outlive the call; the format "%s" consumes exactly the

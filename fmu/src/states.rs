@@ -53,7 +53,8 @@ pub mod state {
 /// Per-function masks of the states a function may be called in (FMI 2.0.4, section 4.2.4).
 pub mod mask {
     use super::state::*;
-    const ANY_BUT_FATAL: u32 = INSTANTIATED
+    /// Every state but `Fatal`.
+    pub const ANY_BUT_FATAL: u32 = INSTANTIATED
         | INITIALIZATION
         | STEP_COMPLETE
         | STEP_FAILED

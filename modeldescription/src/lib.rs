@@ -26,6 +26,7 @@
 //! assert_eq!(md, again);
 //! ```
 
+pub mod fmi3;
 mod io;
 mod structure;
 mod types;

@@ -37,3 +37,15 @@ def plant_fmu(fmu_dir) -> str:
     p = fmu_dir / "TransportPlant.fmu"
     assert p.exists(), p
     return str(p)
+
+
+@pytest.fixture(scope="session")
+def fmu3_dir(tmp_path_factory) -> pathlib.Path:
+    """The FMI 3.0 exports (`levelsim export --fmi-version 3`, built by `tests/run` into
+    $LEVELSIM_FMU3_DIR, or exported here on demand)."""
+    d = os.environ.get("LEVELSIM_FMU3_DIR")
+    if d:
+        return pathlib.Path(d)
+    out = tmp_path_factory.mktemp("fmus3")
+    subprocess.run([str(levelsim_exe()), "export", "--fmi-version", "3", "--out", str(out)], check=True)
+    return out

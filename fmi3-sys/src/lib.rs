@@ -1,0 +1,161 @@
+//! The FMI 3.0 C types of `fmi3PlatformTypes.h` and `fmi3FunctionTypes.h`, written by hand from
+//! the standard (FMI 3.0.2), for exporters and importers alike (as `fmi2-sys` is for FMI 2.0).
+//! Only types and constants: no functions, no dependencies.
+#![allow(non_camel_case_types, non_upper_case_globals, non_snake_case)]
+#![warn(missing_docs)]
+
+use std::os::raw::{c_char, c_int, c_uint, c_void};
+
+/// `fmi3Instance`: the FMU's opaque instance pointer.
+pub type fmi3Instance = *mut c_void;
+/// `fmi3InstanceEnvironment`: the importer's opaque token, handed back to its callbacks.
+pub type fmi3InstanceEnvironment = *mut c_void;
+/// `fmi3FMUState`: an opaque saved state.
+pub type fmi3FMUState = *mut c_void;
+/// `fmi3ValueReference`: unique over all variables of an FMU (unlike FMI 2.0: per type).
+pub type fmi3ValueReference = c_uint;
+/// `fmi3Float32`.
+pub type fmi3Float32 = f32;
+/// `fmi3Float64`.
+pub type fmi3Float64 = f64;
+/// `fmi3Int8`.
+pub type fmi3Int8 = i8;
+/// `fmi3UInt8`.
+pub type fmi3UInt8 = u8;
+/// `fmi3Int16`.
+pub type fmi3Int16 = i16;
+/// `fmi3UInt16`.
+pub type fmi3UInt16 = u16;
+/// `fmi3Int32`.
+pub type fmi3Int32 = i32;
+/// `fmi3UInt32`.
+pub type fmi3UInt32 = u32;
+/// `fmi3Int64`.
+pub type fmi3Int64 = i64;
+/// `fmi3UInt64`.
+pub type fmi3UInt64 = u64;
+/// `fmi3Boolean`: C's `bool` (one byte). An exporter reads incoming arrays as bytes and checks
+/// them: a byte other than 0 or 1 is not a valid Rust `bool`.
+pub type fmi3Boolean = bool;
+/// `fmi3Char`.
+pub type fmi3Char = c_char;
+/// `fmi3String`.
+pub type fmi3String = *const fmi3Char;
+/// `fmi3Byte`.
+pub type fmi3Byte = u8;
+/// `fmi3Binary`: a pointer to bytes (its length travels in `valueSizes`).
+pub type fmi3Binary = *const fmi3Byte;
+/// `fmi3Clock`: C's `bool`.
+pub type fmi3Clock = bool;
+
+/// `fmi3True`.
+pub const fmi3True: fmi3Boolean = true;
+/// `fmi3False`.
+pub const fmi3False: fmi3Boolean = false;
+/// `fmi3ClockActive`.
+pub const fmi3ClockActive: fmi3Clock = true;
+/// `fmi3ClockInactive`.
+pub const fmi3ClockInactive: fmi3Clock = false;
+
+/// `fmi3Status` (the same numbers as FMI 2.0's, without `fmi2Pending`).
+pub type fmi3Status = c_int;
+/// `fmi3OK`.
+pub const fmi3OK: fmi3Status = 0;
+/// `fmi3Warning`.
+pub const fmi3Warning: fmi3Status = 1;
+/// `fmi3Discard`.
+pub const fmi3Discard: fmi3Status = 2;
+/// `fmi3Error`.
+pub const fmi3Error: fmi3Status = 3;
+/// `fmi3Fatal`.
+pub const fmi3Fatal: fmi3Status = 4;
+
+/// `fmi3DependencyKind`.
+pub type fmi3DependencyKind = c_int;
+/// `fmi3Independent`.
+pub const fmi3Independent: fmi3DependencyKind = 0;
+/// `fmi3Constant`.
+pub const fmi3Constant: fmi3DependencyKind = 1;
+/// `fmi3Fixed`.
+pub const fmi3Fixed: fmi3DependencyKind = 2;
+/// `fmi3Tunable`.
+pub const fmi3Tunable: fmi3DependencyKind = 3;
+/// `fmi3Discrete`.
+pub const fmi3Discrete: fmi3DependencyKind = 4;
+/// `fmi3Dependent`.
+pub const fmi3Dependent: fmi3DependencyKind = 5;
+
+/// `fmi3IntervalQualifier`.
+pub type fmi3IntervalQualifier = c_int;
+/// `fmi3IntervalNotYetKnown`.
+pub const fmi3IntervalNotYetKnown: fmi3IntervalQualifier = 0;
+/// `fmi3IntervalUnchanged`.
+pub const fmi3IntervalUnchanged: fmi3IntervalQualifier = 1;
+/// `fmi3IntervalChanged`.
+pub const fmi3IntervalChanged: fmi3IntervalQualifier = 2;
+
+/// `fmi3LogMessageCallback`: not variadic (FMI 2.0's logger was), and without the instance name.
+pub type fmi3LogMessageCallback =
+    Option<unsafe extern "C" fn(fmi3InstanceEnvironment, fmi3Status, fmi3String, fmi3String)>;
+/// `fmi3IntermediateUpdateCallback`: (env, intermediateUpdateTime, intermediateVariableSetRequested,
+/// intermediateVariableGetAllowed, intermediateStepFinished, canReturnEarly,
+/// earlyReturnRequested*, earlyReturnTime*).
+pub type fmi3IntermediateUpdateCallback = Option<
+    unsafe extern "C" fn(
+        fmi3InstanceEnvironment,
+        fmi3Float64,
+        fmi3Boolean,
+        fmi3Boolean,
+        fmi3Boolean,
+        fmi3Boolean,
+        *mut fmi3Boolean,
+        *mut fmi3Float64,
+    ),
+>;
+/// `fmi3ClockUpdateCallback` (Scheduled Execution).
+pub type fmi3ClockUpdateCallback = Option<unsafe extern "C" fn(fmi3InstanceEnvironment)>;
+/// `fmi3LockPreemptionCallback` (Scheduled Execution).
+pub type fmi3LockPreemptionCallback = Option<unsafe extern "C" fn()>;
+/// `fmi3UnlockPreemptionCallback` (Scheduled Execution).
+pub type fmi3UnlockPreemptionCallback = Option<unsafe extern "C" fn()>;
+
+/// `fmi3Version`, the string `fmi3GetVersion` returns.
+pub const fmi3Version: &str = "3.0";
+
+/// The platform tuple of the binaries folder for the target this crate is built for
+/// (`binaries/<tuple>/`; levelsim builds for x86_64 Linux).
+pub const PLATFORM_TUPLE: &str = if cfg!(all(target_arch = "x86_64", target_os = "linux")) {
+    "x86_64-linux"
+} else if cfg!(all(target_arch = "aarch64", target_os = "linux")) {
+    "aarch64-linux"
+} else {
+    "unsupported-platform"
+};
+
+/// Human name of a status.
+pub fn status_name(s: fmi3Status) -> &'static str {
+    match s {
+        fmi3OK => "fmi3OK",
+        fmi3Warning => "fmi3Warning",
+        fmi3Discard => "fmi3Discard",
+        fmi3Error => "fmi3Error",
+        fmi3Fatal => "fmi3Fatal",
+        _ => "fmi3Status(?)",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn booleans_are_one_byte_and_statuses_match_fmi2_numbers() {
+        assert_eq!(std::mem::size_of::<fmi3Boolean>(), 1);
+        assert_eq!(std::mem::size_of::<fmi3ValueReference>(), 4);
+        assert_eq!(
+            (fmi3OK, fmi3Warning, fmi3Discard, fmi3Error, fmi3Fatal),
+            (0, 1, 2, 3, 4)
+        );
+        assert_eq!(status_name(fmi3Discard), "fmi3Discard");
+    }
+}
