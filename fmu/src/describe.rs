@@ -68,6 +68,15 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ("logCalls", "Every fmi2 call (debug logging)"),
 ];
 
+/// The definitions of the units of `table`'s variables and of `extra`, sorted by name.
+pub(crate) fn unit_definitions(table: &VarTable, extra: &[&str]) -> Result<Vec<md::Unit>, Error> {
+    let mut units: Vec<&str> = table.vars().iter().filter_map(|v| v.unit).collect();
+    units.extend_from_slice(extra);
+    units.sort_unstable();
+    units.dedup();
+    units.iter().map(|u| unit_definition(u)).collect()
+}
+
 /// The `displayUnit` of a unit (degrees for radians), in both versions' XML.
 pub(crate) fn display_unit(unit: Option<&str>) -> Option<String> {
     match unit {
@@ -126,13 +135,7 @@ pub(crate) fn description_from_table<M: Model>(
     table: &VarTable,
     meta: &crate::ModelMeta,
 ) -> Result<md::ModelDescription, Error> {
-    let mut units: Vec<&str> = table.vars().iter().filter_map(|v| v.unit).collect();
-    units.sort_unstable();
-    units.dedup();
-    let unit_definitions = units
-        .iter()
-        .map(|u| unit_definition(u))
-        .collect::<Result<Vec<_>, _>>()?;
+    let unit_definitions = unit_definitions(table, &[])?;
 
     let mut variables = Vec::new();
     for v in table.vars() {

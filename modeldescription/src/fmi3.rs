@@ -448,13 +448,13 @@ impl Fmi3ModelDescription {
             bound(&mut x, "max", v.max);
             match &v.start {
                 Some(Fmi3Start::Float64(s)) => {
-                    let _ = write!(x, " start=\"{}\"/>\n", xs_double(*s));
+                    let _ = writeln!(x, " start=\"{}\"/>", xs_double(*s));
                 }
                 Some(Fmi3Start::Int32(s)) => {
-                    let _ = write!(x, " start=\"{s}\"/>\n");
+                    let _ = writeln!(x, " start=\"{s}\"/>");
                 }
                 Some(Fmi3Start::Boolean(s)) => {
-                    let _ = write!(x, " start=\"{s}\"/>\n");
+                    let _ = writeln!(x, " start=\"{s}\"/>");
                 }
                 Some(Fmi3Start::String(s)) => {
                     let _ = write!(x, ">\n      <Start value=\"{}\"/>\n    </{el}>\n", esc(s));

@@ -1,8 +1,10 @@
 """The FMI 3.0 exports (`levelsim export --fmi-version 3`) under fmpy: valid, read by fmpy as
 FMI 3.0 with the same variables as the FMI 2.0 exports, simulated by fmpy's `simulate_fmu` to
 the same numbers, bit for bit, for the same inputs and start values, and FMU states through
-fmpy's FMU3Slave. (fmutool 1.7.4.1 reads FMI 2.0 only: see the fmutool test.)"""
+fmpy's FMU3Slave; fmutool 2.0 (fmu-manipulation-toolbox, its own venv) finds them compliant
+(fmutool 1.7.4.1 reads FMI 2.0 only)."""
 import math
+import os
 import pathlib
 import shutil
 import struct
@@ -15,6 +17,8 @@ import pytest
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
+
+from conftest import ROOT
 
 MODELS = ["PayloadLeveler", "TransportPlant", "TeamMotion"]
 
@@ -84,6 +88,26 @@ def same_value(fmi2_type, x, y):
     if fmi2_type == "Boolean":
         return (x in ("true", "1")) == (y in ("true", "1"))
     return x == y
+
+
+def fmutool3():
+    """fmu-manipulation-toolbox 2.0's fmutool (`.venv-fmutool3`, made by scripts/setup from
+    tests/python/requirements-fmutool3.txt), or $LEVELSIM_FMUTOOL3."""
+    exe = os.environ.get("LEVELSIM_FMUTOOL3") or str(ROOT / ".venv-fmutool3" / "bin" / "fmutool")
+    assert pathlib.Path(exe).exists(), f"{exe} is missing: run scripts/setup"
+    return exe
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_fmutool_2_finds_the_fmi3_exports_compliant(fmu3_dir, model):
+    r = subprocess.run([fmutool3(), "-input", str(fmu3_dir / f"{model}.fmu"), "-check"],
+                       capture_output=True, text=True)
+    out = r.stdout + r.stderr
+    assert r.returncode == 0, out
+    assert "FMU Manipulation Toolbox version 2.0" in out, out
+    assert "This FMU seems to be compliant with FMI-3.0." in out, out
+    assert "No semantic error against the FMI-3 standard." in out, out
+    assert "ERROR" not in out and "WARNING" not in out, out
 
 
 def test_fmutool_reads_only_fmi2_and_says_so_for_the_fmi3_exports(fmu3_dir):

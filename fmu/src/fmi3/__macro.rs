@@ -357,7 +357,7 @@ macro_rules! __export_fmi3_impl {
             /// # Safety
             /// FMI 3.0 contract.
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: fmi3Instance, _a: *mut fmi3Boolean, _b: *mut fmi3Boolean, _c: *mut fmi3Boolean, _d: *mut fmi3Boolean, _e: *mut fmi3Boolean, _f: *mut fmi3Float64) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: fmi3Instance, _a: *mut fmi3Boolean, _b: *mut fmi3Boolean, _counters: *mut fmi3Boolean, _d: *mut fmi3Boolean, _e: *mut fmi3Boolean, _f: *mut fmi3Float64) -> fmi3Status {
                 // SAFETY: only the instance pointer is used, and checked.
                 unsafe { $crate::fmi3::ffi::unsupported::<$m>(c, "fmi3UpdateDiscreteStates", $crate::instance::mask::FMU_STATE, "has no event mode (hasEventMode=\"false\")") }
             }
@@ -406,7 +406,7 @@ macro_rules! __export_fmi3_impl {
             /// # Safety
             /// FMI 3.0 contract.
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetIntervalFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _c: *mut fmi3UInt64, _r: *mut fmi3UInt64, _q: *mut fmi3IntervalQualifier) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetIntervalFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _counters: *mut fmi3UInt64, _r: *mut fmi3UInt64, _q: *mut fmi3IntervalQualifier) -> fmi3Status {
                 // SAFETY: only the instance pointer is used, and checked.
                 unsafe { $crate::fmi3::ffi::unsupported::<$m>(c, "fmi3GetIntervalFraction", $crate::instance::mask::FMU_STATE, "has no clocks") }
             }
@@ -420,7 +420,7 @@ macro_rules! __export_fmi3_impl {
             /// # Safety
             /// FMI 3.0 contract.
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetShiftFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _c: *mut fmi3UInt64, _r: *mut fmi3UInt64) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetShiftFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _counters: *mut fmi3UInt64, _r: *mut fmi3UInt64) -> fmi3Status {
                 // SAFETY: only the instance pointer is used, and checked.
                 unsafe { $crate::fmi3::ffi::unsupported::<$m>(c, "fmi3GetShiftFraction", $crate::instance::mask::FMU_STATE, "has no clocks") }
             }
@@ -434,7 +434,7 @@ macro_rules! __export_fmi3_impl {
             /// # Safety
             /// FMI 3.0 contract.
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetIntervalFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _c: *const fmi3UInt64, _r: *const fmi3UInt64) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetIntervalFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _counters: *const fmi3UInt64, _r: *const fmi3UInt64) -> fmi3Status {
                 // SAFETY: only the instance pointer is used, and checked.
                 unsafe { $crate::fmi3::ffi::unsupported::<$m>(c, "fmi3SetIntervalFraction", $crate::instance::mask::FMU_STATE, "has no clocks") }
             }
@@ -448,7 +448,7 @@ macro_rules! __export_fmi3_impl {
             /// # Safety
             /// FMI 3.0 contract.
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetShiftFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _c: *const fmi3UInt64, _r: *const fmi3UInt64) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetShiftFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _counters: *const fmi3UInt64, _r: *const fmi3UInt64) -> fmi3Status {
                 // SAFETY: only the instance pointer is used, and checked.
                 unsafe { $crate::fmi3::ffi::unsupported::<$m>(c, "fmi3SetShiftFraction", $crate::instance::mask::FMU_STATE, "has no clocks") }
             }

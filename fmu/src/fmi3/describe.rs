@@ -3,7 +3,7 @@
 
 use super::{TIME_VR, value_reference};
 use crate::describe::{
-    default_experiment, display_unit, is_initial_unknown, log_categories, unit_definition,
+    default_experiment, display_unit, is_initial_unknown, log_categories, unit_definitions,
     written_initial,
 };
 use crate::{Error, Model, ModelMeta, Value, VarTable};
@@ -24,15 +24,7 @@ pub(crate) fn description_from_table<M: Model>(
     table: &VarTable,
     meta: &ModelMeta,
 ) -> Result<Fmi3ModelDescription, Error> {
-    let mut units: Vec<&str> = table.vars().iter().filter_map(|v| v.unit).collect();
-    units.push("s"); // time's
-    units.sort_unstable();
-    units.dedup();
-    let unit_definitions = units
-        .iter()
-        .map(|u| unit_definition(u))
-        .collect::<Result<Vec<_>, _>>()?;
-
+    let unit_definitions = unit_definitions(table, &["s"])?; // "s": time's
     let mut variables = vec![Fmi3Variable {
         var_type: Fmi3Type::Float64,
         name: "time".into(),
