@@ -19,7 +19,13 @@ fn dependencies(manifest: &str) -> Vec<String> {
 fn the_physics_and_the_laws_know_nothing_of_fmi() {
     for manifest in ["plant-ode/Cargo.toml", "controller/Cargo.toml"] {
         let deps = dependencies(manifest);
-        for fmi in ["fmu", "fmi2-sys", "fmi2-import", "modeldescription"] {
+        for fmi in [
+            "fmu",
+            "fmi2-sys",
+            "fmi3-sys",
+            "fmi2-import",
+            "modeldescription",
+        ] {
             assert!(
                 !deps.iter().any(|d| d == fmi),
                 "{manifest} depends on {fmi}: {deps:?}"

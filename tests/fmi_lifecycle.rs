@@ -690,8 +690,9 @@ fn debug_logging_reports_events_through_the_environment() {
 }
 
 #[test]
-fn binaries_export_exactly_the_34_fmi2_functions() {
-    for id in ["PayloadLeveler", "TransportPlant"] {
+fn binaries_export_exactly_the_34_fmi2_and_75_fmi3_functions() {
+    // one library serves the FMI 2.0 and the FMI 3.0 FMU (`export_fmi2!` + `export_fmi3!`)
+    for id in ["PayloadLeveler", "TransportPlant", "TeamMotion"] {
         let lib = levelsim::export::find_library(id, None).expect("build the workspace first");
         let out = std::process::Command::new("nm")
             .args(["-D", "--defined-only"])
@@ -704,7 +705,11 @@ fn binaries_export_exactly_the_34_fmi2_functions() {
             .filter_map(|l| l.split_whitespace().nth(2).map(str::to_string))
             .collect();
         syms.sort();
-        let mut want: Vec<String> = FMI2_CS_FUNCTIONS.iter().map(|s| s.to_string()).collect();
+        let mut want: Vec<String> = FMI2_CS_FUNCTIONS
+            .iter()
+            .chain(fmu::fmi3::types::FMI3_FUNCTIONS.iter())
+            .map(|s| s.to_string())
+            .collect();
         want.sort();
         assert_eq!(syms, want, "{id}: exported symbols");
     }
