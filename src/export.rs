@@ -110,10 +110,10 @@ impl FmiVersion {
 /// A model description of either version, as `write_fmu` packs it.
 #[derive(Debug, Clone)]
 pub enum Description {
-    /// FMI 2.0.
-    Fmi2(ModelDescription),
+    /// FMI 2.0 (both boxed: they are large).
+    Fmi2(Box<ModelDescription>),
     /// FMI 3.0.
-    Fmi3(Fmi3ModelDescription),
+    Fmi3(Box<Fmi3ModelDescription>),
 }
 
 impl Description {
@@ -121,10 +121,10 @@ impl Description {
     pub fn of<M: fmu::Model>(config: &M::Config, version: FmiVersion) -> Result<Self, Error> {
         let e = |e: fmu::Error| Error::Invalid(e.to_string());
         Ok(match version {
-            FmiVersion::Fmi2 => Description::Fmi2(fmu::describe::<M>(config).map_err(e)?),
-            FmiVersion::Fmi3 => {
-                Description::Fmi3(fmu::fmi3::describe::describe::<M>(config).map_err(e)?)
-            }
+            FmiVersion::Fmi2 => Description::Fmi2(Box::new(fmu::describe::<M>(config).map_err(e)?)),
+            FmiVersion::Fmi3 => Description::Fmi3(Box::new(
+                fmu::fmi3::describe::describe::<M>(config).map_err(e)?,
+            )),
         })
     }
 
@@ -178,7 +178,7 @@ pub fn write_fmu(
 ) -> Result<PathBuf, Error> {
     write_fmu_of(
         out_dir,
-        &Description::Fmi2(md.clone()),
+        &Description::Fmi2(Box::new(md.clone())),
         library,
         extra_binaries,
         resources,
