@@ -111,7 +111,7 @@ pub struct StepResult {
     pub terminate: bool,
     /// `earlyReturn`.
     pub early_return: bool,
-    /// `lastSuccessfulTime` [s].
+    /// `lastSuccessfulTime` \[s\].
     pub last_successful_time: f64,
 }
 

@@ -91,7 +91,7 @@ pub struct Fmi3CoSimulation {
     /// Can return early from `fmi3DoStep`.
     #[serde(rename = "@canReturnEarlyAfterIntermediateUpdate", default)]
     pub can_return_early_after_intermediate_update: bool,
-    /// Fixed internal step [s], if any.
+    /// Fixed internal step \[s\], if any.
     #[serde(rename = "@fixedInternalStepSize", default)]
     pub fixed_internal_step_size: Option<f64>,
 }

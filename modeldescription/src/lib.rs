@@ -27,6 +27,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod fmi3;
 pub mod fmi3_reader;
 mod io;
 mod structure;

@@ -1,6 +1,6 @@
 //! The input CSV of `levelsim simulate`, applied as fmpy's `Input` class applies its signals
 //! (fmpy 0.3, `fmpy/simulation.py`), so that both give the same inputs at every step:
-//! - first column the time [s] (non-decreasing; a repeated time is a step change, an event),
+//! - first column the time \[s\] (non-decreasing; a repeated time is a step change, an event),
 //!   then one column per variable, by name: inputs, or tunable parameters;
 //! - continuous Float64/Float32 variables are interpolated linearly between rows (at a repeated
 //!   time, the value after it); every other variable (discrete or tunable Reals, integers,

@@ -25,12 +25,12 @@ pub struct Options {
     pub input: Option<PathBuf>,
     /// `NAME=VALUE` start values.
     pub start_values: Vec<String>,
-    /// Stop time [s] (default: DefaultExperiment's stopTime, else start + 1 s).
+    /// Stop time \[s\] (default: DefaultExperiment's stopTime, else start + 1 s).
     pub stop_time: Option<f64>,
-    /// Communication step [s] (default: DefaultExperiment's stepSize, else as fmpy's
+    /// Communication step \[s\] (default: DefaultExperiment's stepSize, else as fmpy's
     /// `auto_interval`).
     pub step: Option<f64>,
-    /// Output interval [s], a multiple of the step (default: the step).
+    /// Output interval \[s\], a multiple of the step (default: the step).
     pub output_interval: Option<f64>,
 }
 
@@ -301,6 +301,8 @@ pub fn run_file(file: &Path, opts: &Options, output: Option<&Path>) -> Result<St
 }
 
 /// The flags of `levelsim simulate`.
+// (the field docs are clap's --help text, printed as written: `[s]` stays unescaped there)
+#[allow(rustdoc::broken_intra_doc_links)]
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
     /// The .fmu (FMI 2.0 or 3.0 Co-Simulation).

@@ -141,7 +141,7 @@ pub enum StepEnd {
     Terminated(f64, String),
 }
 
-/// Default experiment: start, stop, step [s].
+/// Default experiment: start, stop, step \[s\].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Experiment {
     /// `startTime`.

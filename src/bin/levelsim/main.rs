@@ -55,7 +55,8 @@ enum Command {
     /// robots still) and write its outputs under the TransportPlant.fmu variable names: the
     /// reference the plant FMU is compared with.
     Plant(commands::plant::Args),
-    /// Write PayloadLeveler.fmu and TransportPlant.fmu (FMI 2.0 CS, linux64) into DIR.
+    /// Write PayloadLeveler.fmu, TransportPlant.fmu and TeamMotion.fmu (FMI 2.0 CS, linux64; with
+    /// `--fmi-version 3`: FMI 3.0 CS, x86_64-linux) into DIR.
     Export(commands::export::Args),
     /// Simulate any FMI 2.0 or 3.0 Co-Simulation FMU on its own, as fmpy's simulate_fmu and
     /// fmusim do: writes a CSV `time,<outputs...>` with a row at the start time (after
