@@ -223,8 +223,10 @@ def test_a_task_dask_gives_up_on_is_named_in_the_frame():
             victim = {}
 
             t = start_killer(client, pids, victim)
+            # (runs long enough to be caught in the middle: 4 s of tilt-5-0 take less CPU
+            # than the killer's 0.2 s threshold on a quiet machine, and the test then saw no kill)
             d = levelsim.sweep(BASE, {"controller.gain": [0.2, 0.3, 0.4, 0.5]}, client=client,
-                               set={"duration": 4.0}, retries=0)
+                               set={"duration": 30.0}, retries=0)
             t.join()
     assert victim
     failed = d[d["status"] == "error"]
