@@ -2,26 +2,18 @@
 //! (`fmi3PlatformTypes.h`, `fmi3FunctionTypes.h` of modelica/fmi-standard).
 #![allow(non_camel_case_types, non_upper_case_globals, missing_docs)]
 
-use std::os::raw::{c_char, c_void};
+use std::os::raw::c_char;
 
-pub type fmi3Instance = *mut c_void;
-pub type fmi3InstanceEnvironment = *mut c_void;
-pub type fmi3ValueReference = u32;
-pub type fmi3Float32 = f32;
-pub type fmi3Float64 = f64;
-/// C `bool` (one byte); a `u8` here, so that a byte other than 0 or 1 from an FMU is no UB.
+// the types the export edge uses too: one source (`fmi3-sys`)
+pub use fmi3_sys::{
+    fmi3Discard, fmi3Error, fmi3Fatal, fmi3Float32, fmi3Float64, fmi3Instance,
+    fmi3InstanceEnvironment, fmi3OK, fmi3Status, fmi3String, fmi3ValueReference, fmi3Warning,
+};
+/// C `bool` (one byte); a `u8` here (not `fmi3_sys::fmi3Boolean`, a Rust `bool`), so that a
+/// byte other than 0 or 1 from a foreign FMU is no UB.
 pub type fmi3Boolean = u8;
 pub const fmi3True: fmi3Boolean = 1;
 pub const fmi3False: fmi3Boolean = 0;
-pub type fmi3String = *const c_char;
-
-/// `fmi3Status` (a C enum: an `int`).
-pub type fmi3Status = i32;
-pub const fmi3OK: fmi3Status = 0;
-pub const fmi3Warning: fmi3Status = 1;
-pub const fmi3Discard: fmi3Status = 2;
-pub const fmi3Error: fmi3Status = 3;
-pub const fmi3Fatal: fmi3Status = 4;
 
 /// The name of a status.
 pub fn status_name(s: fmi3Status) -> &'static str {

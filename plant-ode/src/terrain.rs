@@ -254,7 +254,11 @@ pub struct Grid {
 /// cell's highest sample, so the skipped call would have found nothing).
 #[derive(Debug, Clone)]
 pub struct HeightBound {
-    grid: Grid,
+    /// The grid's lowest corner (x, y) and spacing (dx, dy) \[m\], and its samples along x, y
+    /// (the heights themselves are only needed for the block maxima).
+    origin: [f64; 2],
+    spacing: [f64; 2],
+    samples: [usize; 2],
     /// Blocks along x, y.
     bnx: usize,
     bny: usize,
@@ -287,7 +291,9 @@ impl HeightBound {
             }
         }
         Self {
-            grid: grid.clone(),
+            origin: [grid.x0, grid.y0],
+            spacing: [grid.dx, grid.dy],
+            samples: [grid.nx, grid.ny],
             bnx: cx,
             bny: cy,
             bmax,
@@ -297,12 +303,12 @@ impl HeightBound {
     /// The highest the surface gets over `[x0, x1] x [y0, y1]` \[m\] (an upper bound), or `None`
     /// when the rectangle is not inside the grid (there the caller asks ODE).
     pub fn max_over(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> Option<f64> {
-        let g = &self.grid;
-        let fx0 = (x0 - g.x0) / g.dx;
-        let fx1 = (x1 - g.x0) / g.dx;
-        let fy0 = (y0 - g.y0) / g.dy;
-        let fy1 = (y1 - g.y0) / g.dy;
-        let (nx, ny) = ((g.nx - 1) as f64, (g.ny - 1) as f64);
+        let ([ox, oy], [dx, dy]) = (self.origin, self.spacing);
+        let fx0 = (x0 - ox) / dx;
+        let fx1 = (x1 - ox) / dx;
+        let fy0 = (y0 - oy) / dy;
+        let fy1 = (y1 - oy) / dy;
+        let (nx, ny) = ((self.samples[0] - 1) as f64, (self.samples[1] - 1) as f64);
         // NaN fails these too
         if !(fx0 >= 0.0 && fx1 <= nx && fy0 >= 0.0 && fy1 <= ny && fx0 <= fx1 && fy0 <= fy1) {
             return None;
