@@ -189,9 +189,12 @@ pub struct PhysicsSpec {
     /// Most contact points per colliding pair of geoms ODE's collider makes \[1\] (a wheel on a
     /// heightfield only with `wheel_contact = "mesh"`).
     pub contacts: usize,
-    /// How a wheel touches a sampled terrain: `smooth` (one contact per wheel from the
-    /// bilinear surface, continuous normal) or `mesh` (ODE's triangulated heightfield, up to
-    /// `contacts` points whose normals jump at triangle edges; the model before 2026-12).
+    /// How a wheel touches the ground: `smooth` (one contact per wheel from the bilinear
+    /// surface, continuous normal) or `mesh` (ODE's triangulated heightfield, up to `contacts`
+    /// points whose normals jump at triangle edges; the model before 2026-12) on sampled
+    /// terrain, wheels as bodies on hinge motors either way; or `ray` (no wheel bodies: one
+    /// contact per wheel between the chassis and the ground, the smooth one on sampled terrain,
+    /// the wheel's rolling as the contact's surface motion; see [`WheelContact::Ray`]).
     pub wheel_contact: WheelContact,
     /// Contact stiffness [N/m].
     pub contact_kp: f64,
@@ -241,6 +244,16 @@ pub enum WheelContact {
     Smooth,
     /// ODE's sphere-heightfield collider on the triangulated samples.
     Mesh,
+    /// "Raycast" wheels, as vehicle simulators make them: no wheel bodies and no hinges. Each
+    /// wheel is a sphere geom on the chassis at the wheel centre; its one contact with the
+    /// ground (the smooth contact on sampled terrain, ODE's sphere collider on planes and
+    /// planks) joins the chassis to the ground. The wheel's rolling is the contact's surface
+    /// motion along the rolling direction (`dContactMotion1` = commanded wheel rate x radius),
+    /// with the same force-dependent slip and mu as `smooth`; the rolling-direction friction
+    /// is capped at the motor's `wheel_torque / wheel_radius` (through its friction
+    /// coefficient, against the contact spring's force); the wheels' mass and inertia are the
+    /// chassis'. The wheel-rate sensors read the commanded rates.
+    Ray,
 }
 
 fn default_sor() -> f64 {

@@ -70,6 +70,41 @@ pub struct WheelSurface {
     pub normal_force: f64,
 }
 
+/// A wheel without a body (`physics.wheel_contact = "ray"`): a sphere geom on the chassis at
+/// the wheel's centre, registered with [`Ode::add_ray_wheel`]. Its contact with the ground joins
+/// the chassis to the ground; the wheel's rolling is the contact's surface motion along the
+/// rolling direction (chassis y axis x ground normal), so the chassis' point over the contact
+/// moves at `rolling_speed` along it where the friction holds (less the force-dependent slip
+/// of its class's [`WheelSurface`]), and the rolling-direction friction is capped at
+/// `force_cap`, what the wheel's motor can hold.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RayWheel {
+    /// Commanded rolling speed [m/s]: wheel rate x radius, positive forward (chassis +x on
+    /// level ground).
+    pub rolling_speed: f64,
+    /// The most friction the wheel's motor can hold along the rolling direction \[N\]: its
+    /// torque cap over the wheel radius.
+    pub force_cap: f64,
+}
+
+/// The friction coefficient of a ray wheel's rolling direction: the contact's `mu`, or less
+/// where the motor's `force_cap` \[N\] is below `mu` times the contact's normal force. ODE's
+/// pyramid friction bounds the direction at this coefficient times the normal force it solves
+/// for; `normal_force` \[N\] is the estimate it is divided by (the contact spring's force,
+/// kp x (depth - surface layer): what the soft contact pushes with at rest). A contact that
+/// carries nothing (estimate 0 or not finite) keeps `mu`.
+pub fn ray_wheel_mu(mu: f64, force_cap: f64, normal_force: f64) -> f64 {
+    if normal_force > 0.0 && normal_force.is_finite() {
+        mu.min((force_cap / normal_force).max(0.0))
+    } else {
+        mu
+    }
+}
+
+/// ODE's contact surface layer \[m\]: contacts are corrected only beyond this depth (so a
+/// resting contact's spring force is kp x (depth - layer)).
+pub const SURFACE_LAYER: f64 = 0.0005;
+
 /// A ground surface given as a function, for smooth wheel contact: `(x, y) -> (height [m],
 /// [dh/dx, dh/dy] \[1\])`, world frame. The gradient must be continuous for the contact normal
 /// to be.
@@ -159,6 +194,10 @@ pub struct Ode {
     feedback: Vec<(JointId, Box<sys::dJointFeedback>)>,
     geoms: Vec<Geom>,
     geom_surface: Vec<usize>,
+    /// Per geom: its index in `ray_wheels`, if it is a wheel without a body.
+    geom_ray: Vec<Option<usize>>,
+    /// The ray wheels' commands (see [`Ode::add_ray_wheel`]).
+    ray_wheels: Vec<RayWheel>,
     heightfields: Vec<HeightfieldData>,
     bodies: Vec<Body>,
     contacts: ManuallyDrop<JointGroup>,
@@ -194,6 +233,14 @@ unsafe extern "C" {
     fn levelsim_ode_quickstep(
         w: sys::dWorldID,
         h: sys::dReal,
+        msg: *mut std::os::raw::c_char,
+        n: usize,
+    ) -> c_int;
+    /// dMassSetParameters (centre at the body origin) + dBodySetMass under the guard.
+    fn levelsim_ode_set_mass_parameters(
+        b: sys::dBodyID,
+        mass: sys::dReal,
+        inertia: *const sys::dReal,
         msg: *mut std::os::raw::c_char,
         n: usize,
     ) -> c_int;
@@ -296,7 +343,7 @@ impl Ode {
             sys::dWorldSetQuickStepW(world, 1.3);
             sys::dWorldSetERP(world, 0.2);
             sys::dWorldSetCFM(world, 1e-7);
-            sys::dWorldSetContactSurfaceLayer(world, 0.0005);
+            sys::dWorldSetContactSurfaceLayer(world, SURFACE_LAYER);
             sys::dWorldSetContactMaxCorrectingVel(world, 0.5);
             sys::dWorldSetAutoDisableFlag(world, 0);
             // Sweep-and-prune (axes x, y, z). Debian ODE 0.16.2's hash space missed the contacts of a
@@ -309,6 +356,8 @@ impl Ode {
                 feedback: Vec::new(),
                 geoms: Vec::new(),
                 geom_surface: Vec::new(),
+                geom_ray: Vec::new(),
+                ray_wheels: Vec::new(),
                 heightfields: Vec::new(),
                 bodies: Vec::new(),
                 contacts: ManuallyDrop::new(JointGroup(contacts)),
@@ -353,6 +402,39 @@ impl Ode {
         rot: &Rotation3<f64>,
     ) -> Result<BodyId, String> {
         self.add_body(1, mass, [radius, 0.0, 0.0], pos, rot)
+    }
+
+    /// A rigid body of `mass` \[kg\] with the inertia tensor `inertia` [kg m2] about its centre
+    /// (body frame: I11, I22, I33, I12, I13, I23); ODE's refusal (not positive definite) is an
+    /// error with its message.
+    pub fn add_body_inertia(
+        &mut self,
+        mass: f64,
+        inertia: [f64; 6],
+        pos: Vector3<f64>,
+        rot: &Rotation3<f64>,
+    ) -> Result<BodyId, String> {
+        let mut msg = [0 as std::os::raw::c_char; 512];
+        // SAFETY: world alive; the guarded C call reads 6 dReals and only sets the new body's
+        // mass; the message buffer is 512 bytes.
+        unsafe {
+            let b = sys::dBodyCreate(self.world.0);
+            self.bodies.push(Body(b));
+            if levelsim_ode_set_mass_parameters(
+                b,
+                mass,
+                inertia.as_ptr(),
+                msg.as_mut_ptr(),
+                msg.len(),
+            ) != 0
+            {
+                self.poisoned = Some(message(&msg));
+                return Err(message(&msg));
+            }
+            sys::dBodySetPosition(b, pos.x, pos.y, pos.z);
+            sys::dBodySetRotation(b, to_ode(rot).as_ptr());
+        }
+        Ok(BodyId(self.bodies.len() - 1))
     }
 
     /// A body with a box (`shape` 0, sides `d`) or sphere (1, radius `d[0]`) mass; ODE's refusal
@@ -411,6 +493,7 @@ impl Ode {
         }
         self.geoms.push(Geom(g));
         self.geom_surface.push(surface);
+        self.geom_ray.push(None);
         GeomId(self.geoms.len() - 1)
     }
 
@@ -457,6 +540,41 @@ impl Ode {
             g
         };
         self.push_geom(g, surface, category, collide)
+    }
+
+    /// A sphere geom on `body` with its centre at `offset` \[m\] in the body's frame.
+    pub fn add_sphere_at(
+        &mut self,
+        body: BodyId,
+        radius: f64,
+        offset: Vector3<f64>,
+        surface: usize,
+        category: u64,
+        collide: u64,
+    ) -> GeomId {
+        // SAFETY: space and body alive; the offset is set after the body (ODE's order).
+        let g = unsafe {
+            let g = sys::dCreateSphere(self.space.0, radius);
+            sys::dGeomSetBody(g, self.bodies[body.0].0);
+            sys::dGeomSetOffsetPosition(g, offset.x, offset.y, offset.z);
+            g
+        };
+        self.push_geom(g, surface, category, collide)
+    }
+
+    /// Make the sphere geom `geom` (on a body, e.g. from [`Ode::add_sphere_at`]) a wheel
+    /// without a body ([`RayWheel`]); the body's y axis is its axle. Returns its index for
+    /// [`Ode::set_ray_wheel`]; it starts at rest with no torque.
+    pub fn add_ray_wheel(&mut self, geom: GeomId) -> usize {
+        self.ray_wheels.push(RayWheel::default());
+        let k = self.ray_wheels.len() - 1;
+        self.geom_ray[geom.0] = Some(k);
+        k
+    }
+
+    /// Command ray wheel `k` (from [`Ode::add_ray_wheel`]) for the next steps.
+    pub fn set_ray_wheel(&mut self, k: usize, w: RayWheel) {
+        self.ray_wheels[k] = w;
     }
 
     /// Contacts of sphere geoms with the static geom `ground` are taken from `surface` (one
@@ -894,6 +1012,8 @@ impl Ode {
             group: self.contacts.0,
             surfaces: &self.surfaces,
             geom_surface: &self.geom_surface,
+            geom_ray: &self.geom_ray,
+            ray_wheels: &self.ray_wheels,
             smooth: self.smooth.as_ref().map(|(g, f)| (*g, &**f)),
             bound: self.bound.as_ref().map(|(g, f)| (*g, &**f)),
             h: self.step_size,
@@ -942,6 +1062,8 @@ struct CollideCtx<'a> {
     group: sys::dJointGroupID,
     surfaces: &'a [Surface],
     geom_surface: &'a [usize],
+    geom_ray: &'a [Option<usize>],
+    ray_wheels: &'a [RayWheel],
     smooth: Option<(usize, &'a SurfaceFn)>,
     bound: Option<(usize, &'a BoundFn)>,
     h: f64,
@@ -1049,18 +1171,46 @@ unsafe fn collide_pair(ctx: &mut CollideCtx, o1: sys::dGeomID, o2: sys::dGeomID)
         let erp = h * kp / (h * kp + kd);
         let cfm = 1.0 / (h * kp + kd);
         let mu = (a.mu * b.mu).sqrt();
+        // a wheel without a body: its command, its chassis, and +1 where the chassis is the
+        // contact's first body (ODE's normal points into it), -1 where it is the second
+        let ray = match (ctx.geom_ray[i1], ctx.geom_ray[i2]) {
+            (Some(k), _) if !b1.is_null() => Some((ctx.ray_wheels[k], b1, 1.0)),
+            (_, Some(k)) if !b2.is_null() => Some((ctx.ray_wheels[k], b2, -1.0)),
+            _ => None,
+        };
         // a wheel's rolling direction and rolling speed, from its body
         let wheel = match (a.wheel, b.wheel) {
+            _ if ray.is_some() => None,
             (Some(w), _) if !b1.is_null() => Some((w, b1)),
             (_, Some(w)) if !b2.is_null() => Some((w, b2)),
             _ => None,
         };
         for c in contacts.iter_mut().take(n as usize) {
             let mut mode = sys::dContactApprox1 | sys::dContactSoftERP | sys::dContactSoftCFM;
-            if let Some((w, body)) = wheel {
-                let rot = sys::dBodyGetRotation(body);
-                // the body's y axis in the world frame: column 1 of ODE's row-major 3 x 4
-                let axle = Vector3::new(*rot.add(1), *rot.add(5), *rot.add(9));
+            let mut mu1 = mu;
+            if let Some((rw, body, side)) = ray {
+                let axle = body_y_axis(body);
+                let n = Vector3::new(c.geom.normal[0], c.geom.normal[1], c.geom.normal[2]);
+                if let Some(forward) = axle.cross(&(side * n)).try_normalize(1e-9) {
+                    // ODE's first friction row holds (v1 - v2) . fdir1 = motion1, body 1 first
+                    mode |= sys::dContactFDir1 | sys::dContactMotion1 | sys::dContactMu2;
+                    c.fdir1 = [forward.x, forward.y, forward.z, 0.0];
+                    // ODE attaches a contact with a static first body the other way round (the
+                    // chassis first), and then negates the normal but neither fdir1 nor motion1
+                    let first = side > 0.0 || b1.is_null();
+                    c.surface.motion1 = if first { 1.0 } else { -1.0 } * rw.rolling_speed;
+                    c.surface.mu2 = mu;
+                    let spring = kp * (c.geom.depth - SURFACE_LAYER).max(0.0);
+                    mu1 = ray_wheel_mu(mu, rw.force_cap, spring);
+                    if let Some(w) = a.wheel.or(b.wheel) {
+                        let per_newton = rw.rolling_speed.abs() / w.normal_force;
+                        mode |= sys::dContactSlip1 | sys::dContactSlip2;
+                        c.surface.slip1 = w.longitudinal * per_newton;
+                        c.surface.slip2 = w.lateral * per_newton;
+                    }
+                }
+            } else if let Some((w, body)) = wheel {
+                let axle = body_y_axis(body);
                 let spin = Vector3::from(read3(sys::dBodyGetAngularVel(body))).dot(&axle);
                 let n = Vector3::new(c.geom.normal[0], c.geom.normal[1], c.geom.normal[2]);
                 let roll = axle.cross(&n);
@@ -1073,7 +1223,7 @@ unsafe fn collide_pair(ctx: &mut CollideCtx, o1: sys::dGeomID, o2: sys::dGeomID)
                 }
             }
             c.surface.mode = mode as c_int;
-            c.surface.mu = mu;
+            c.surface.mu = mu1;
             c.surface.soft_erp = erp;
             c.surface.soft_cfm = cfm;
             let j = sys::dJointCreateContact(ctx.world, ctx.group, c);
@@ -1103,6 +1253,16 @@ fn smooth_contact(
     let n = normal(g);
     let depth = r - n.dot(&(c - Vector3::new(x, y, h)));
     (depth > 0.0 && depth.is_finite()).then(|| (c - r * n, n, depth))
+}
+
+/// A live body's y axis in the world frame (a wheel's axle).
+unsafe fn body_y_axis(body: sys::dBodyID) -> Vector3<f64> {
+    // SAFETY: the caller passes a live body; ODE's rotation is a row-major 3 x 4 dMatrix3, and
+    // the y axis is its column 1
+    unsafe {
+        let rot = sys::dBodyGetRotation(body);
+        Vector3::new(*rot.add(1), *rot.add(5), *rot.add(9))
+    }
 }
 
 unsafe fn read3(p: *const f64) -> [f64; 3] {
@@ -1142,4 +1302,94 @@ pub fn has_configuration(token: &str) -> bool {
     let c = std::ffi::CString::new(token).expect("no NUL");
     // SAFETY: valid C string; ODE only reads it.
     unsafe { sys::dCheckConfiguration(c.as_ptr()) != 0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_ray_wheels_rolling_friction_is_capped_at_its_motors_force() {
+        // motor holds 100 N: below mu N = 20 N it is not the limit
+        assert_eq!(ray_wheel_mu(1.0, 100.0, 20.0), 1.0);
+        // holds 5 N on a 20 N load: mu 0.25, so the pyramid bound is 5 N at that load
+        assert!((ray_wheel_mu(1.0, 5.0, 20.0) - 0.25).abs() < 1e-15);
+        // an unloaded or unknown contact keeps mu; no torque holds nothing
+        assert_eq!(ray_wheel_mu(0.8, 5.0, 0.0), 0.8);
+        assert_eq!(ray_wheel_mu(0.8, 5.0, f64::NAN), 0.8);
+        assert_eq!(ray_wheel_mu(0.8, 0.0, 10.0), 0.0);
+    }
+
+    /// A 4 kg box on four ray wheels (r = 5 cm) on a level plane, or a plane tilted `slope`
+    /// about y (rising along +x), rolling at `speed` [m/s] with its motors capped at `cap` [N]
+    /// per wheel: its velocity [m/s] after `seconds`.
+    fn ray_cart(speed: f64, cap: f64, slope_deg: f64, yaw_deg: f64, seconds: f64) -> Vector3<f64> {
+        let h = 0.002;
+        let mut ode = Ode::new(9.81, 50, h, 1);
+        let soft = |mu| Surface {
+            mu,
+            kp: 2e5,
+            kd: 2e3,
+            wheel: None,
+        };
+        let ground = ode.add_surface(soft(1.0));
+        let wheel = ode.add_surface(Surface {
+            wheel: Some(WheelSurface {
+                radius: 0.05,
+                longitudinal: 0.1,
+                lateral: 0.1,
+                normal_force: 9.81,
+            }),
+            ..soft(1.0)
+        });
+        let s = slope_deg.to_radians();
+        ode.add_plane(Vector3::new(-s.sin(), 0.0, s.cos()), 0.0, ground, 1, 2);
+        let rot = Rotation3::from_euler_angles(0.0, -s, yaw_deg.to_radians());
+        let c = Vector3::new(0.0, 0.0, 0.1 / s.cos());
+        let body = ode
+            .add_body_inertia(4.0, [0.02, 0.03, 0.04, 0.0, 0.0, 0.0], c, &rot)
+            .unwrap();
+        for (x, y) in [(0.1, 0.1), (0.1, -0.1), (-0.1, 0.1), (-0.1, -0.1)] {
+            let g = ode.add_sphere_at(body, 0.05, Vector3::new(x, y, -0.05), wheel, 2, 1);
+            let k = ode.add_ray_wheel(g);
+            ode.set_ray_wheel(
+                k,
+                RayWheel {
+                    rolling_speed: speed,
+                    force_cap: cap,
+                },
+            );
+        }
+        for _ in 0..(seconds / h).round() as usize {
+            ode.step().unwrap();
+        }
+        ode.linear_velocity(body)
+    }
+
+    #[test]
+    fn a_ray_wheeled_body_drives_at_its_rolling_speed_along_its_heading() {
+        for yaw in [0.0, 30.0, 180.0] {
+            let v = ray_cart(0.3, 100.0, 0.0, yaw, 1.0);
+            let heading = Vector3::new(yaw.to_radians().cos(), yaw.to_radians().sin(), 0.0);
+            let along = v.dot(&heading);
+            let across = (v - along * heading).norm();
+            assert!(
+                (along - 0.3).abs() < 1e-3 && across < 1e-3,
+                "yaw {yaw}: {along} m/s along, {across} across"
+            );
+        }
+        let back = ray_cart(-0.2, 100.0, 0.0, 0.0, 1.0);
+        assert!((back.x + 0.2).abs() < 1e-3, "reversing: {back}");
+    }
+
+    #[test]
+    fn a_ray_wheeled_body_rolls_back_down_a_slope_its_motors_cannot_hold() {
+        // 4 kg on 15 deg: 10.2 N downhill, 2.5 N per wheel. Capped at 5 N a wheel the motors
+        // hold it (it stands); at 1 N they cannot and it accelerates downhill (-x) at about
+        // (10.2 - 4) / 4 = 1.5 m/s2
+        let held = ray_cart(0.0, 5.0, 15.0, 0.0, 1.0);
+        assert!(held.norm() < 1e-3, "held: {held}");
+        let slid = ray_cart(0.0, 1.0, 15.0, 0.0, 1.0);
+        assert!(slid.x < -1.0, "slid: {slid}");
+    }
 }

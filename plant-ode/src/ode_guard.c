@@ -91,3 +91,25 @@ int levelsim_ode_set_mass(dBodyID b, int shape, dReal mass, dReal a, dReal bb, d
     levelsim_guard_env = prev;
     return 0;
 }
+
+/* dBodySetMass of a general mass (centre at the body origin; inertia I11, I22, I33, I12, I13,
+ * I23) under the guard (ODE asserts on an inertia that is not positive definite). */
+int levelsim_ode_set_mass_parameters(dBodyID b, dReal mass, const dReal *inertia, char *msg,
+                                     size_t n)
+{
+    jmp_buf env;
+    jmp_buf *volatile prev = levelsim_guard_env;
+    if (setjmp(env)) {
+        levelsim_guard_env = prev;
+        snprintf(msg, n, "%s", levelsim_guard_msg);
+        return -1;
+    }
+    levelsim_guard_env = &env;
+    dMass m;
+    dMassSetZero(&m);
+    dMassSetParameters(&m, mass, 0, 0, 0, inertia[0], inertia[1], inertia[2], inertia[3],
+                       inertia[4], inertia[5]);
+    dBodySetMass(b, &m);
+    levelsim_guard_env = prev;
+    return 0;
+}

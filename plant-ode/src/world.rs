@@ -3,7 +3,7 @@
 
 use crate::PlantError;
 use crate::config::{LOOKAHEAD_POINTS, PlantConfig, WheelContact};
-use crate::ode::{BodyId, JointId, Ode, Surface, WheelSurface};
+use crate::ode::{BodyId, JointId, Ode, RayWheel, Surface, WheelSurface};
 use crate::rng::Rng;
 use crate::state::PlantState;
 use crate::terrain::Ground;
@@ -93,12 +93,69 @@ impl std::fmt::Display for Fault {
     }
 }
 
+/// A robot's four wheels (0, 2 left, 1, 3 right; 0, 1 at the front).
+enum Wheels {
+    /// Sphere bodies on hinge velocity motors (`wheel_contact` `smooth` or `mesh`).
+    Bodies {
+        bodies: [BodyId; 4],
+        joints: [JointId; 4],
+    },
+    /// Sphere geoms on the chassis, each its `Ode` ray wheel index (`wheel_contact = "ray"`).
+    Ray([usize; 4]),
+}
+
+/// Wheel centres in the chassis frame \[m\]: (+-wheelbase/2, +-track/2) at the chassis' bottom.
+fn wheel_offsets(spec: &crate::config::RobotSpec) -> [Vector3<f64>; 4] {
+    let (a, b, z) = (
+        spec.wheelbase / 2.0,
+        spec.track / 2.0,
+        -spec.chassis[2] / 2.0,
+    );
+    [
+        Vector3::new(a, b, z),
+        Vector3::new(a, -b, z),
+        Vector3::new(-a, b, z),
+        Vector3::new(-a, -b, z),
+    ]
+}
+
+/// The chassis of a robot with ray wheels: the chassis box and the four wheel spheres as one
+/// rigid body: its mass \[kg\] and inertia about its centre of mass [kg m2] (I11, I22, I33,
+/// I12, I13, I23, chassis frame). ODE puts a body's centre of mass at its origin, the chassis
+/// centre: the true one lies `4 m_w / (m + 4 m_w)` of half the chassis height lower (6.9 mm
+/// with the defaults), which this leaves out.
+fn chassis_with_wheels(spec: &crate::config::RobotSpec) -> (f64, [f64; 6]) {
+    let [x, y, z] = spec.chassis;
+    let (m, mw) = (spec.mass, spec.wheel_mass);
+    let total = m + 4.0 * mw;
+    let offsets = wheel_offsets(spec);
+    let zc = 4.0 * mw * offsets[0].z / total;
+    let own = 0.4 * mw * spec.wheel_radius * spec.wheel_radius;
+    let mut i = [
+        m / 12.0 * (y * y + z * z) + m * zc * zc,
+        m / 12.0 * (x * x + z * z) + m * zc * zc,
+        m / 12.0 * (x * x + y * y),
+        0.0,
+        0.0,
+        0.0,
+    ];
+    for o in offsets {
+        let d = o - Vector3::new(0.0, 0.0, zc);
+        i[0] += own + mw * (d.y * d.y + d.z * d.z);
+        i[1] += own + mw * (d.x * d.x + d.z * d.z);
+        i[2] += own + mw * (d.x * d.x + d.y * d.y);
+        i[3] -= mw * d.x * d.y;
+        i[4] -= mw * d.x * d.z;
+        i[5] -= mw * d.y * d.z;
+    }
+    (total, i)
+}
+
 struct Robot {
     chassis: BodyId,
     rod: BodyId,
     plate: BodyId,
-    wheels: [BodyId; 4],
-    wheel_joints: [JointId; 4],
+    wheels: Wheels,
     slider: JointId,
     force: f64,
     v: f64,
@@ -229,7 +286,7 @@ impl Plant {
                     field,
                     std::sync::Arc::new(move |x0, x1, y0, y1| bound.max_over(x0, x1, y0, y1)),
                 );
-                if ph.wheel_contact == WheelContact::Smooth {
+                if ph.wheel_contact != WheelContact::Mesh {
                     let grid = std::sync::Arc::new(g.clone());
                     ode.set_smooth_ground(
                         field,
@@ -250,25 +307,25 @@ impl Plant {
         for p in &cfg.robots {
             let c_xy =
                 Vector3::new(cfg.start[0], cfg.start[1], 0.0) + r0 * Vector3::new(p[0], p[1], 0.0);
-            let wheel_off = [
-                [spec.wheelbase / 2.0, spec.track / 2.0],
-                [spec.wheelbase / 2.0, -spec.track / 2.0],
-                [-spec.wheelbase / 2.0, spec.track / 2.0],
-                [-spec.wheelbase / 2.0, -spec.track / 2.0],
-            ];
+            let wheel_off = wheel_offsets(&spec);
             let ground_max = wheel_off
                 .iter()
                 .map(|w| {
-                    let q = c_xy + r0 * Vector3::new(w[0], w[1], 0.0);
+                    let q = c_xy + r0 * Vector3::new(w.x, w.y, 0.0);
                     ground.height(q.x, q.y)
                 })
                 .fold(f64::NEG_INFINITY, f64::max);
             // chassis bottom at the wheel centres, wheels 5 mm above the highest ground under them
             let cz = ground_max + spec.wheel_radius + 0.005 + chh / 2.0;
             let cpos = Vector3::new(c_xy.x, c_xy.y, cz);
-            let chassis = ode
-                .add_body_box(spec.mass, spec.chassis, cpos, &r0)
-                .map_err(PlantError::Ode)?;
+            let ray = ph.wheel_contact == WheelContact::Ray;
+            let chassis = if ray {
+                let (mass, inertia) = chassis_with_wheels(&spec);
+                ode.add_body_inertia(mass, inertia, cpos, &r0)
+            } else {
+                ode.add_body_box(spec.mass, spec.chassis, cpos, &r0)
+            }
+            .map_err(PlantError::Ode)?;
             ode.add_box(
                 Some(chassis),
                 spec.chassis,
@@ -278,19 +335,34 @@ impl Plant {
                 CHASSIS,
                 TERRAIN | PAYLOAD | CHASSIS,
             );
-            let mut wheels = [BodyId(0); 4];
-            let mut wheel_joints = [JointId(0); 4];
-            let axis = r0 * Vector3::y();
-            for (k, w) in wheel_off.iter().enumerate() {
-                let wp = cpos + r0 * Vector3::new(w[0], w[1], -chh / 2.0);
-                let wb = ode
-                    .add_body_sphere(spec.wheel_mass, spec.wheel_radius, wp, &r0)
-                    .map_err(PlantError::Ode)?;
-                ode.add_sphere(wb, spec.wheel_radius, surf_wheel, WHEEL, TERRAIN);
-                wheel_joints[k] = ode.add_hinge(wb, chassis, wp, axis);
-                ode.set_hinge_motor(wheel_joints[k], 0.0, spec.wheel_torque);
-                wheels[k] = wb;
-            }
+            let wheels = if ray {
+                Wheels::Ray(wheel_off.map(|w| {
+                    let g = ode.add_sphere_at(
+                        chassis,
+                        spec.wheel_radius,
+                        w,
+                        surf_wheel,
+                        WHEEL,
+                        TERRAIN,
+                    );
+                    ode.add_ray_wheel(g)
+                }))
+            } else {
+                let mut bodies = [BodyId(0); 4];
+                let mut joints = [JointId(0); 4];
+                let axis = r0 * Vector3::y();
+                for (k, w) in wheel_off.iter().enumerate() {
+                    let wp = cpos + r0 * w;
+                    let wb = ode
+                        .add_body_sphere(spec.wheel_mass, spec.wheel_radius, wp, &r0)
+                        .map_err(PlantError::Ode)?;
+                    ode.add_sphere(wb, spec.wheel_radius, surf_wheel, WHEEL, TERRAIN);
+                    joints[k] = ode.add_hinge(wb, chassis, wp, axis);
+                    ode.set_hinge_motor(joints[k], 0.0, spec.wheel_torque);
+                    bodies[k] = wb;
+                }
+                Wheels::Bodies { bodies, joints }
+            };
             // rod: a 4 x 4 cm column whose top is the ball joint; slider position 0 = retracted
             let up = r0 * Vector3::z();
             let top0 = cz + chh / 2.0;
@@ -333,7 +405,6 @@ impl Plant {
                 rod,
                 plate,
                 wheels,
-                wheel_joints,
                 slider,
                 force: 0.0,
                 v: 0.0,
@@ -402,6 +473,11 @@ impl Plant {
         &self.ground
     }
 
+    /// Number of ODE bodies (what [`Plant::save`]'s `bodies` holds).
+    pub fn body_count(&self) -> usize {
+        self.ode.body_count()
+    }
+
     /// Number of robots.
     pub fn robot_count(&self) -> usize {
         self.robots.len()
@@ -428,10 +504,11 @@ impl Plant {
         let stroke = self.cfg.robot.stroke;
         let faults = &self.cfg.faults;
         let torque = self.cfg.robot.wheel_torque;
+        let radius = self.cfg.robot.wheel_radius;
         for i in 0..self.robots.len() {
-            let (force, v, omega, slider, wj) = {
+            let (force, v, omega, slider) = {
                 let r = &self.robots[i];
-                (r.force, r.v, r.omega, r.slider, r.wheel_joints)
+                (r.force, r.v, r.omega, r.slider)
             };
             // A speed-limited linear actuator: it pushes with |force| until it moves at
             // piston_max_speed in the force's direction (ODE's slider motor does exactly that).
@@ -461,10 +538,23 @@ impl Plant {
             }
             let (wl, wr) = self.kin.wheel_speeds(v, omega);
             // wheels 0, 2 are on the left (+y), 1, 3 on the right
-            self.ode.set_hinge_motor(wj[0], wl, torque);
-            self.ode.set_hinge_motor(wj[2], wl, torque);
-            self.ode.set_hinge_motor(wj[1], wr, torque);
-            self.ode.set_hinge_motor(wj[3], wr, torque);
+            let rates = [wl, wr, wl, wr];
+            match self.robots[i].wheels {
+                Wheels::Bodies { joints, .. } => {
+                    for (j, w) in joints.into_iter().zip(rates) {
+                        self.ode.set_hinge_motor(j, w, torque);
+                    }
+                }
+                Wheels::Ray(ids) => {
+                    for (k, w) in ids.into_iter().zip(rates) {
+                        let cmd = RayWheel {
+                            rolling_speed: w * radius,
+                            force_cap: torque / radius,
+                        };
+                        self.ode.set_ray_wheel(k, cmd);
+                    }
+                }
+            }
         }
     }
 
@@ -704,7 +794,15 @@ impl Plant {
         let r = self.ode.rotation(rb.chassis);
         let (roll, pitch) = roll_pitch(&r);
         let v = self.ode.linear_velocity(rb.chassis);
-        let wr = |k: usize| self.ode.hinge_rate(rb.wheel_joints[k]);
+        // hinges are (wheel, chassis) about the chassis' +y: positive rolls forward; a ray
+        // wheel spins at its commanded rate (its motor holds it below the torque cap)
+        let (wheel_left, wheel_right) = match rb.wheels {
+            Wheels::Bodies { joints, .. } => {
+                let wr = |k: usize| self.ode.hinge_rate(joints[k]);
+                (0.5 * (wr(0) + wr(2)), 0.5 * (wr(1) + wr(3)))
+            }
+            Wheels::Ray(_) => self.kin.wheel_speeds(rb.v, rb.omega),
+        };
         let f = self.ode.joint_force(rb.ball);
         let ball = self.ode.ball_anchor(rb.ball);
         RobotSensors {
@@ -717,9 +815,8 @@ impl Plant {
             pitch,
             vx: v.x,
             vy: v.y,
-            // hinges are (wheel, chassis) about the chassis' +y: positive rolls forward
-            wheel_left: 0.5 * (wr(0) + wr(2)),
-            wheel_right: 0.5 * (wr(1) + wr(3)),
+            wheel_left,
+            wheel_right,
             coupling_fx: f.x,
             coupling_fy: f.y,
             ball_x: ball.x,
@@ -759,7 +856,13 @@ impl Plant {
 
     /// Wheel positions of robot `i` \[m\].
     pub fn wheel_positions(&self, i: usize) -> [[f64; 3]; 4] {
-        self.robots[i].wheels.map(|w| self.ode.position(w).into())
+        match self.robots[i].wheels {
+            Wheels::Bodies { bodies, .. } => bodies.map(|w| self.ode.position(w).into()),
+            Wheels::Ray(_) => {
+                let pose = self.robot_pose(i);
+                wheel_offsets(&self.cfg.robot).map(|o| (pose * nalgebra::Point3::from(o)).into())
+            }
+        }
     }
 
     /// The dynamic state (bodies, time, IMU, seeds, inputs), as plain data.

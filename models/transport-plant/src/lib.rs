@@ -489,7 +489,8 @@ impl Model for TransportPlant {
                 );
                 self.scenario = name;
             }
-            let st = read_state(r, self.v.inputs.len())?;
+            let bodies = self.plant.as_ref().expect("set").body_count();
+            let st = read_state(r, self.v.inputs.len(), bodies)?;
             self.plant
                 .as_mut()
                 .expect("set")
@@ -543,19 +544,19 @@ fn write_state(st: &PlantState, w: &mut Writer) {
     }
 }
 
-/// Read what [`write_state`] wrote for a plant of `robots` robots.
-fn read_state(r: &mut Reader<'_>, robots: usize) -> Result<PlantState, Error> {
+/// Read what [`write_state`] wrote for a plant of `robots` robots and `bodies` bodies.
+fn read_state(r: &mut Reader<'_>, robots: usize, bodies: usize) -> Result<PlantState, Error> {
     let steps = r.u64()?;
     let imu_held = [r.f64()?, r.f64()?];
     let imu_extra = [r.f64()?, r.f64()?, r.f64()?, r.f64()?];
     let imu_rng = r.u64()?;
     let ode_seed = r.u64()?;
     let n = r.u64()? as usize;
-    // 7 bodies per robot (chassis, 4 wheels, rod, plate) + the payload
-    if n != 1 + 7 * robots {
+    // the plant's own count (7 bodies per robot with wheel bodies, 3 with ray wheels, + the
+    // payload)
+    if n != bodies {
         return Err(Error::State(format!(
-            "{n} bodies; a plant of {robots} robots has {}",
-            1 + 7 * robots
+            "{n} bodies; this plant of {robots} robots has {bodies}"
         )));
     }
     let mut bodies = Vec::with_capacity(n);
