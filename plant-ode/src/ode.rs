@@ -87,18 +87,14 @@ pub struct RayWheel {
     pub force_cap: f64,
 }
 
-/// The friction coefficient of a ray wheel's rolling direction: the contact's `mu`, or less
-/// where the motor's `force_cap` \[N\] is below `mu` times the contact's normal force. ODE's
-/// pyramid friction bounds the direction at this coefficient times the normal force it solves
-/// for; `normal_force` \[N\] is the estimate it is divided by (the contact spring's force,
-/// kp x (depth - surface layer): what the soft contact pushes with at rest). A contact that
-/// carries nothing (estimate 0 or not finite) keeps `mu`.
-pub fn ray_wheel_mu(mu: f64, force_cap: f64, normal_force: f64) -> f64 {
-    if normal_force > 0.0 && normal_force.is_finite() {
-        mu.min((force_cap / normal_force).max(0.0))
-    } else {
-        mu
-    }
+/// What limits a ray wheel's rolling-direction friction: `None` for Coulomb (ODE's pyramid,
+/// `mu` times the normal force it solves for), or `Some(force_cap)` \[N\], a constant force
+/// limit, where the wheel's motor holds less than `mu` times `normal_force` \[N\] (the contact
+/// spring's force, kp x (depth - surface layer): what the soft contact pushes with at rest).
+/// A contact that carries nothing (estimate 0 or not finite) is Coulomb's.
+pub fn ray_wheel_limit(mu: f64, force_cap: f64, normal_force: f64) -> Option<f64> {
+    (normal_force > 0.0 && normal_force.is_finite() && force_cap < mu * normal_force)
+        .then_some(force_cap.max(0.0))
 }
 
 /// ODE's contact surface layer \[m\]: contacts are corrected only beyond this depth (so a
@@ -1186,8 +1182,9 @@ unsafe fn collide_pair(ctx: &mut CollideCtx, o1: sys::dGeomID, o2: sys::dGeomID)
             _ => None,
         };
         for c in contacts.iter_mut().take(n as usize) {
-            let mut mode = sys::dContactApprox1 | sys::dContactSoftERP | sys::dContactSoftCFM;
+            let mut mode = sys::dContactSoftERP | sys::dContactSoftCFM;
             let mut mu1 = mu;
+            let mut approx = sys::dContactApprox1;
             if let Some((rw, body, side)) = ray {
                 let axle = body_y_axis(body);
                 let n = Vector3::new(c.geom.normal[0], c.geom.normal[1], c.geom.normal[2]);
@@ -1201,9 +1198,26 @@ unsafe fn collide_pair(ctx: &mut CollideCtx, o1: sys::dGeomID, o2: sys::dGeomID)
                     c.surface.motion1 = if first { 1.0 } else { -1.0 } * rw.rolling_speed;
                     c.surface.mu2 = mu;
                     let spring = kp * (c.geom.depth - SURFACE_LAYER).max(0.0);
-                    mu1 = ray_wheel_mu(mu, rw.force_cap, spring);
+                    let limit = ray_wheel_limit(mu, rw.force_cap, spring);
+                    // the slip scales with the wheel's rim speed: a motor that can hold more
+                    // than the Coulomb limit turns the wheel at the commanded speed (it may
+                    // slide); one that cannot never spins the wheel out, which then rolls with
+                    // the ground (and slows to it at the cap: a stalled wheel sticks sideways)
+                    let rim = if let Some(cap) = limit {
+                        // the motor's cap is a force, whatever the load: ODE's constant force
+                        // limit for the first direction (mu is then in newtons)
+                        approx = sys::dContactApprox1_2 | sys::dContactApprox1_N;
+                        mu1 = cap;
+                        let p = Vector3::new(c.geom.pos[0], c.geom.pos[1], c.geom.pos[2]);
+                        let x = Vector3::from(read3(sys::dBodyGetPosition(body)));
+                        let v = Vector3::from(read3(sys::dBodyGetLinearVel(body)));
+                        let omega = Vector3::from(read3(sys::dBodyGetAngularVel(body)));
+                        (v + omega.cross(&(p - x))).dot(&forward)
+                    } else {
+                        rw.rolling_speed
+                    };
                     if let Some(w) = a.wheel.or(b.wheel) {
-                        let per_newton = rw.rolling_speed.abs() / w.normal_force;
+                        let per_newton = rim.abs() / w.normal_force;
                         mode |= sys::dContactSlip1 | sys::dContactSlip2;
                         c.surface.slip1 = w.longitudinal * per_newton;
                         c.surface.slip2 = w.lateral * per_newton;
@@ -1222,7 +1236,7 @@ unsafe fn collide_pair(ctx: &mut CollideCtx, o1: sys::dGeomID, o2: sys::dGeomID)
                     c.surface.slip2 = w.lateral * per_newton;
                 }
             }
-            c.surface.mode = mode as c_int;
+            c.surface.mode = (mode | approx) as c_int;
             c.surface.mu = mu1;
             c.surface.soft_erp = erp;
             c.surface.soft_cfm = cfm;
@@ -1310,14 +1324,14 @@ mod tests {
 
     #[test]
     fn a_ray_wheels_rolling_friction_is_capped_at_its_motors_force() {
-        // motor holds 100 N: below mu N = 20 N it is not the limit
-        assert_eq!(ray_wheel_mu(1.0, 100.0, 20.0), 1.0);
-        // holds 5 N on a 20 N load: mu 0.25, so the pyramid bound is 5 N at that load
-        assert!((ray_wheel_mu(1.0, 5.0, 20.0) - 0.25).abs() < 1e-15);
-        // an unloaded or unknown contact keeps mu; no torque holds nothing
-        assert_eq!(ray_wheel_mu(0.8, 5.0, 0.0), 0.8);
-        assert_eq!(ray_wheel_mu(0.8, 5.0, f64::NAN), 0.8);
-        assert_eq!(ray_wheel_mu(0.8, 0.0, 10.0), 0.0);
+        // a motor that holds 100 N: Coulomb's mu N = 20 N is the limit
+        assert_eq!(ray_wheel_limit(1.0, 100.0, 20.0), None);
+        // one that holds 5 N on a 20 N load: its 5 N
+        assert_eq!(ray_wheel_limit(1.0, 5.0, 20.0), Some(5.0));
+        // an unloaded or unknown contact is Coulomb's; no torque holds nothing
+        assert_eq!(ray_wheel_limit(0.8, 5.0, 0.0), None);
+        assert_eq!(ray_wheel_limit(0.8, 5.0, f64::NAN), None);
+        assert_eq!(ray_wheel_limit(0.8, 0.0, 10.0), Some(0.0));
     }
 
     /// A 4 kg box on four ray wheels (r = 5 cm) on a level plane, or a plane tilted `slope`

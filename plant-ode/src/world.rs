@@ -967,3 +967,42 @@ impl Plant {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_ray_wheeled_chassis_carries_its_wheels_mass_and_inertia() {
+        let spec = crate::config::RobotSpec::default();
+        let (m, i) = chassis_with_wheels(&spec);
+        assert!((m - (spec.mass + 4.0 * spec.wheel_mass)).abs() < 1e-12);
+        // by hand about the chassis centre (box + four spheres at (+-0.1, +-0.13, -0.05)),
+        // then moved to the common centre of mass, m_w 4 x 0.05 / 5.8 below it
+        let [x, y, z] = spec.chassis;
+        let (mc, mw, r) = (spec.mass, spec.wheel_mass, spec.wheel_radius);
+        let own = 4.0 * 0.4 * mw * r * r;
+        let (a, b, c) = (spec.wheelbase / 2.0, spec.track / 2.0, z / 2.0);
+        let about_centre = [
+            mc * (y * y + z * z) / 12.0 + own + 4.0 * mw * (b * b + c * c),
+            mc * (x * x + z * z) / 12.0 + own + 4.0 * mw * (a * a + c * c),
+            mc * (x * x + y * y) / 12.0 + own + 4.0 * mw * (a * a + b * b),
+        ];
+        let zc = 4.0 * mw * c / m;
+        let expected = [
+            about_centre[0] - m * zc * zc,
+            about_centre[1] - m * zc * zc,
+            about_centre[2],
+        ];
+        for k in 0..3 {
+            assert!(
+                (i[k] - expected[k]).abs() < 1e-12,
+                "I{k}{k} = {}, by hand {}",
+                i[k],
+                expected[k]
+            );
+        }
+        // symmetric in x and y: no products of inertia
+        assert!(i[3..].iter().all(|p| p.abs() < 1e-15), "{i:?}");
+    }
+}

@@ -2,10 +2,15 @@
 //! physics"): a parked robot holds on a slope below atan(mu) and slides above it, turning in
 //! place takes the skid-steer's scrub torque, and a piston loaded past its force cap
 //! back-drives to its stop. The slopes are sampled terrain (a 16-bit PNG ramp), so the wheels
-//! touch it through the smooth contact; the turn is on a flat sampled terrain.
+//! touch it through the smooth contact; the turn is on a flat sampled terrain. Every law is
+//! checked for both wheel models: wheel bodies on hinge motors (`smooth`) and wheels without
+//! bodies (`ray`), and a ray-wheeled team drives its commanded speed and turns.
 
 use controller::Pid;
-use plant_ode::{Plant, PlantConfig, Terrain};
+use plant_ode::{Plant, PlantConfig, Terrain, WheelContact};
+
+/// The wheel models every law is checked for.
+const WHEELS: [WheelContact; 2] = [WheelContact::Smooth, WheelContact::Ray];
 
 const PAPER: [[f64; 2]; 3] = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]];
 const DT: f64 = 0.002;
@@ -44,8 +49,8 @@ fn ramp(name: &str, slope_deg: f64, size: f64) -> (std::path::PathBuf, Terrain) 
     (d, t)
 }
 
-fn config(terrain: Terrain, yaw_deg: f64) -> PlantConfig {
-    PlantConfig {
+fn config(terrain: Terrain, yaw_deg: f64, wheels: WheelContact) -> PlantConfig {
+    let mut cfg = PlantConfig {
         terrain,
         robots: PAPER.to_vec(),
         robot: Default::default(),
@@ -57,7 +62,9 @@ fn config(terrain: Terrain, yaw_deg: f64) -> PlantConfig {
         initial_length: 0.125,
         faults: Default::default(),
         limits: Default::default(),
-    }
+    };
+    cfg.physics.wheel_contact = wheels;
+    cfg
 }
 
 /// Step `seconds` with every piston held at its initial length by a PID (`force_max` [N]) and
@@ -100,15 +107,25 @@ fn positions(plant: &Plant) -> Vec<[f64; 2]> {
 /// slope (0.3 m, so 8 cm of height at 15 deg, inside the stroke) whatever its heading.
 /// `wheel_mu` is the wheels' own coefficient (the contact's is its geometric mean with the
 /// terrain's 1).
-fn creep(physics: &str, slope_deg: f64, yaw_deg: f64, wheel_mu: f64, seconds: f64) -> f64 {
+fn creep(
+    physics: &str,
+    wheels: WheelContact,
+    slope_deg: f64,
+    yaw_deg: f64,
+    wheel_mu: f64,
+    seconds: f64,
+) -> f64 {
     let (d, t) = ramp(
-        &format!("{physics}-{slope_deg}-{yaw_deg}-{wheel_mu}"),
+        &format!("{physics}-{wheels:?}-{slope_deg}-{yaw_deg}-{wheel_mu}"),
         slope_deg,
         6.0,
     );
-    let mut cfg = config(t, yaw_deg);
+    let mut cfg = config(t, yaw_deg, wheels);
     cfg.robot.wheel_mu = wheel_mu;
-    cfg.physics = preset(physics);
+    cfg.physics = plant_ode::PhysicsSpec {
+        wheel_contact: wheels,
+        ..preset(physics)
+    };
     // payload frame: x along the heading; up the slope is payload +x at yaw 0, -y at yaw 90;
     // a payload 0.6 m along the slope, so that its level edges stay clear of the ground
     let t = cfg.payload.size[2];
@@ -168,10 +185,18 @@ fn preset(name: &str) -> plant_ode::PhysicsSpec {
 /// coarser settings (README, "The plant's physics": 6.9 mm in 10 s at `default`).
 #[test]
 fn parked_on_a_15_deg_slope_a_robot_creeps_less_than_1_mm_in_10_s() {
-    for yaw in [0.0, 90.0] {
-        let c = creep("reference", 15.0, yaw, 1.0, 10.0);
-        eprintln!("heading {yaw} deg: creep {:.4} mm in 10 s", c * 1e3);
-        assert!(c < 1e-3, "heading {yaw} deg: crept {c} m in 10 s");
+    for wheels in WHEELS {
+        for yaw in [0.0, 90.0] {
+            let c = creep("reference", wheels, 15.0, yaw, 1.0, 10.0);
+            eprintln!(
+                "{wheels:?} heading {yaw} deg: creep {:.4} mm in 10 s",
+                c * 1e3
+            );
+            assert!(
+                c < 1e-3,
+                "{wheels:?} heading {yaw} deg: crept {c} m in 10 s"
+            );
+        }
     }
 }
 
@@ -181,9 +206,12 @@ fn parked_on_a_15_deg_slope_a_robot_creeps_less_than_1_mm_in_10_s() {
 /// the first 1.5 s.
 #[test]
 fn past_atan_mu_a_parked_robot_slides() {
-    for (wheel_mu, slides) in [(0.04, true), (1.0, false)] {
-        let (d, t) = ramp(&format!("slide-{wheel_mu}"), 15.0, 6.0);
-        let mut cfg = config(t, 90.0);
+    for (wheels, wheel_mu, slides) in WHEELS
+        .into_iter()
+        .flat_map(|w| [(w, 0.04, true), (w, 1.0, false)])
+    {
+        let (d, t) = ramp(&format!("slide-{wheels:?}-{wheel_mu}"), 15.0, 6.0);
+        let mut cfg = config(t, 90.0, wheels);
         cfg.robot.wheel_mu = wheel_mu;
         let size_z = cfg.payload.size[2];
         (cfg.robots, cfg.payload.size) = (
@@ -216,16 +244,19 @@ fn past_atan_mu_a_parked_robot_slides() {
             .map(|(a, b)| a[0] - b[0])
             .fold(f64::NEG_INFINITY, f64::max);
         eprintln!(
-            "contact mu {:.2} on 15 deg: slid {moved:.4} m downhill in 1.5 s",
+            "{wheels:?}: contact mu {:.2} on 15 deg: slid {moved:.4} m downhill in 1.5 s",
             wheel_mu.sqrt()
         );
         if slides {
             // (sin 15 - 0.2 cos 15) g = 0.64 m/s2: 0.7 m in 1.5 s if nothing held it
-            assert!(moved > 0.3, "mu {wheel_mu}: moved only {moved} m");
+            assert!(
+                moved > 0.3,
+                "{wheels:?} mu {wheel_mu}: moved only {moved} m"
+            );
         } else {
             // settling onto the slope from the start pose only (the creep test measures the
             // standing still)
-            assert!(moved < 0.05, "mu {wheel_mu}: moved {moved} m");
+            assert!(moved < 0.05, "{wheels:?} mu {wheel_mu}: moved {moved} m");
         }
     }
 }
@@ -234,9 +265,9 @@ fn past_atan_mu_a_parked_robot_slides() {
 /// sampled ground with the wheel motors' torque limited to `torque` [N m], over 0.7 s after
 /// 0.5 s (turning robots also shift a little, and the payload couples them: a longer turn
 /// slides the payload off a plate).
-fn turn_rates(torque: f64) -> Vec<f64> {
-    let (d, t) = ramp(&format!("flat-{torque}"), 0.0, 6.0);
-    let mut cfg = config(t, 0.0);
+fn turn_rates(torque: f64, wheels: WheelContact) -> Vec<f64> {
+    let (d, t) = ramp(&format!("flat-{wheels:?}-{torque}"), 0.0, 6.0);
+    let mut cfg = config(t, 0.0, wheels);
     cfg.robot.wheel_torque = torque;
     let mut plant = Plant::new(cfg, Some(&d)).unwrap();
     run(&mut plant, 0.5, 60.0, 0.0, 0.5);
@@ -260,7 +291,7 @@ fn turn_rates(torque: f64) -> Vec<f64> {
 /// 20 % above it, it must.
 #[test]
 fn turning_in_place_takes_the_scrub_friction_torque() {
-    let cfg = config(Terrain::Flat, 0.0);
+    let cfg = config(Terrain::Flat, 0.0, WheelContact::Smooth);
     let rb = &cfg.robot;
     let g = cfg.physics.gravity;
     let own = rb.mass + 4.0 * rb.wheel_mass + rb.rod_mass + rb.plate_mass;
@@ -282,20 +313,22 @@ fn turning_in_place_takes_the_scrub_friction_torque() {
         estimate.iter().cloned().fold(f64::INFINITY, f64::min),
         estimate.iter().cloned().fold(0.0, f64::max),
     );
-    let stalled = turn_rates(0.8 * lo);
-    let turning = turn_rates(1.2 * hi);
-    eprintln!("yaw rates at 0.8 x: {stalled:.3?}, at 1.2 x: {turning:.3?} rad/s");
-    for (i, w) in stalled.iter().enumerate() {
-        assert!(
-            w.abs() < 0.05,
-            "robot {i} turned at {w} rad/s below the estimate"
-        );
-    }
-    for (i, w) in turning.iter().enumerate() {
-        assert!(
-            *w > 0.1,
-            "robot {i} turned only at {w} rad/s above the estimate"
-        );
+    for wheels in WHEELS {
+        let stalled = turn_rates(0.8 * lo, wheels);
+        let turning = turn_rates(1.2 * hi, wheels);
+        eprintln!("{wheels:?}: yaw rates at 0.8 x: {stalled:.3?}, at 1.2 x: {turning:.3?} rad/s");
+        for (i, w) in stalled.iter().enumerate() {
+            assert!(
+                w.abs() < 0.05,
+                "{wheels:?}: robot {i} turned at {w} rad/s below the estimate"
+            );
+        }
+        for (i, w) in turning.iter().enumerate() {
+            assert!(
+                *w > 0.1,
+                "{wheels:?}: robot {i} turned only at {w} rad/s above the estimate"
+            );
+        }
     }
 }
 
@@ -304,20 +337,89 @@ fn turning_in_place_takes_the_scrub_friction_torque() {
 #[test]
 fn a_piston_loaded_past_its_force_cap_back_drives_to_its_stop() {
     let (d, t) = ramp("cap", 0.0, 6.0);
-    let mut plant = Plant::new(config(t.clone(), 0.0), Some(&d)).unwrap();
-    // each piston carries its share of the 5 kg payload plus its plate: about 15-25 N
-    run(&mut plant, 3.0, 8.0, 0.0, 0.0);
-    for i in 0..3 {
-        let l = plant.robot(i).piston_length;
-        assert!(l < 0.01, "robot {i}: length {l} m with an 8 N cap");
+    for wheels in WHEELS {
+        let mut plant = Plant::new(config(t.clone(), 0.0, wheels), Some(&d)).unwrap();
+        // each piston carries its share of the 5 kg payload plus its plate: about 15-25 N
+        run(&mut plant, 3.0, 8.0, 0.0, 0.0);
+        for i in 0..3 {
+            let l = plant.robot(i).piston_length;
+            assert!(
+                l < 0.01,
+                "{wheels:?}: robot {i}: length {l} m with an 8 N cap"
+            );
+        }
+        let mut plant = Plant::new(config(t.clone(), 0.0, wheels), Some(&d)).unwrap();
+        run(&mut plant, 3.0, 60.0, 0.0, 0.0);
+        for i in 0..3 {
+            let l = plant.robot(i).piston_length;
+            assert!(
+                (l - 0.125).abs() < 1e-3,
+                "{wheels:?}: robot {i}: length {l} m with a 60 N cap"
+            );
+        }
     }
-    let mut plant = Plant::new(config(t, 0.0), Some(&d)).unwrap();
-    run(&mut plant, 3.0, 60.0, 0.0, 0.0);
-    for i in 0..3 {
-        let l = plant.robot(i).piston_length;
-        assert!(
-            (l - 0.125).abs() < 1e-3,
-            "robot {i}: length {l} m with a 60 N cap"
+}
+
+/// The team's chassis speeds along their headings and yaw rates, averaged over `seconds` after
+/// 1 s of driving at (v, omega) from rest, pistons held.
+fn drive(
+    cfg: PlantConfig,
+    dir: Option<&std::path::Path>,
+    v: f64,
+    omega: f64,
+    seconds: f64,
+) -> Vec<[f64; 2]> {
+    let mut plant = Plant::new(cfg, dir).unwrap();
+    run(&mut plant, 1.0, 60.0, v, omega);
+    let a: Vec<_> = (0..3).map(|i| plant.robot(i)).collect();
+    run(&mut plant, seconds, 60.0, v, omega);
+    (0..3)
+        .map(|i| {
+            let b = plant.robot(i);
+            let yaw = 0.5 * (a[i].yaw + b.yaw);
+            let dist = (b.x - a[i].x) * yaw.cos() + (b.y - a[i].y) * yaw.sin();
+            let mut dy = b.yaw - a[i].yaw;
+            dy = (dy + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                - std::f64::consts::PI;
+            [dist / seconds, dy / seconds]
+        })
+        .collect()
+}
+
+/// A team on ray wheels drives at its commanded speed (0.1 m/s, within 1 %) on a flat plane
+/// (ODE's sphere-plane collider) and on flat sampled ground (the smooth contact), and turns
+/// (0.1 m/s and 0.2 rad/s: the same yaw rate as on wheel bodies within 20 %).
+#[test]
+fn a_ray_wheeled_team_drives_its_commanded_speed_and_turns() {
+    let (d, flat) = ramp("drive", 0.0, 6.0);
+    for terrain in [Terrain::Flat, flat] {
+        let cfg = config(terrain.clone(), 0.0, WheelContact::Ray);
+        let straight = drive(cfg.clone(), Some(&d), 0.1, 0.0, 3.0);
+        eprintln!("{terrain:?}: straight {straight:.5?}");
+        for (i, [v, w]) in straight.iter().enumerate() {
+            assert!(
+                (v - 0.1).abs() < 1e-3 && w.abs() < 0.01,
+                "robot {i}: {v} m/s, {w} rad/s for 0.1 m/s straight on"
+            );
+        }
+        let turning = drive(cfg, Some(&d), 0.1, 0.2, 1.0);
+        let bodies = drive(
+            config(terrain.clone(), 0.0, WheelContact::Smooth),
+            Some(&d),
+            0.1,
+            0.2,
+            1.0,
         );
+        eprintln!(
+            "{terrain:?}: turning (v, yaw rate) ray {turning:.4?}, wheel bodies {bodies:.4?}"
+        );
+        for (i, (r, b)) in turning.iter().zip(&bodies).enumerate() {
+            assert!(
+                r[1] > 0.05 && (r[1] - b[1]).abs() < 0.2 * b[1].abs(),
+                "robot {i}: yaw rate {} rad/s on ray wheels, {} on wheel bodies",
+                r[1],
+                b[1]
+            );
+        }
     }
 }
