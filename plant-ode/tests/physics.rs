@@ -1,7 +1,7 @@
 //! Physics checks of the ODE world (release profile: `tests/run`).
 
 use controller::Pid;
-use plant_ode::{Ground, LOOKAHEAD_POINTS, Plank, Plant, PlantConfig, Terrain};
+use plant_ode::{Ground, LOOKAHEAD_POINTS, Plank, Plant, PlantConfig, Terrain, WheelContact};
 
 const PAPER: [[f64; 2]; 3] = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]];
 
@@ -315,10 +315,19 @@ fn imu_is_sampled_at_its_rate_and_held_between_samples() {
 
 /// A saved `PlantState` restores bit for bit: read back at once it is the same state, and
 /// the world continues from it exactly as it did the first time (ODE's quaternion
-/// renormalisation on `dBodySetQuaternion` is made idempotent by the plant).
+/// renormalisation on `dBodySetQuaternion` is made idempotent by the plant); with wheel bodies
+/// and with ray wheels (whose state is the chassis' alone).
 #[test]
 fn plant_state_restores_bit_for_bit() {
-    let mut plant = Plant::new(config(procedural()), None).unwrap();
+    for wheels in [WheelContact::Smooth, WheelContact::Ray] {
+        let mut cfg = config(procedural());
+        cfg.physics.wheel_contact = wheels;
+        restores_bit_for_bit(cfg);
+    }
+}
+
+fn restores_bit_for_bit(cfg: PlantConfig) {
+    let mut plant = Plant::new(cfg.clone(), None).unwrap();
     let drive = |p: &mut Plant, steps: usize| -> Vec<u64> {
         let mut bits = Vec::new();
         for _ in 0..steps {
@@ -343,7 +352,7 @@ fn plant_state_restores_bit_for_bit() {
         "the continuation from a restored state differs"
     );
     // and into a second world built from the same configuration
-    let mut other = Plant::new(config(procedural()), None).unwrap();
+    let mut other = Plant::new(cfg, None).unwrap();
     other.restore(&saved).unwrap();
     assert!(
         drive(&mut other, 300) == first,
