@@ -181,20 +181,27 @@ fn preset(name: &str) -> plant_ode::PhysicsSpec {
 
 /// Parked on a 15 deg slope with mu 1 (atan(mu) = 45 deg), facing up the slope and across it:
 /// wheels at rest stick (their slip compliance scales with their rolling speed, zero here).
-/// At the `reference` preset: QuickStep's unconverged friction rows let a parked robot creep at
-/// coarser settings (README, "The plant's physics": 6.9 mm in 10 s at `default`).
+/// At the `reference` preset: QuickStep's unconverged rows let a robot on wheel bodies creep at
+/// coarser settings (README, "The plant's physics": 7.1 mm in 10 s at `default`); on ray wheels
+/// (no hinge rows) it holds at `default` too.
 #[test]
 fn parked_on_a_15_deg_slope_a_robot_creeps_less_than_1_mm_in_10_s() {
-    for wheels in WHEELS {
+    // ray wheels also at `default` (0.3 mm measured; wheel bodies creep 7.1 mm there)
+    let cases = [
+        (WheelContact::Smooth, "reference"),
+        (WheelContact::Ray, "reference"),
+        (WheelContact::Ray, "default"),
+    ];
+    for (wheels, physics) in cases {
         for yaw in [0.0, 90.0] {
-            let c = creep("reference", wheels, 15.0, yaw, 1.0, 10.0);
+            let c = creep(physics, wheels, 15.0, yaw, 1.0, 10.0);
             eprintln!(
-                "{wheels:?} heading {yaw} deg: creep {:.4} mm in 10 s",
+                "{wheels:?} at {physics}, heading {yaw} deg: creep {:.4} mm in 10 s",
                 c * 1e3
             );
             assert!(
                 c < 1e-3,
-                "{wheels:?} heading {yaw} deg: crept {c} m in 10 s"
+                "{wheels:?} at {physics}, heading {yaw} deg: crept {c} m in 10 s"
             );
         }
     }
