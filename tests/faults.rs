@@ -294,7 +294,10 @@ fn a_payload_the_pistons_cannot_lift_ends_startup_failed() {
 /// without progress the run stops `stalled` with where and how long. With the governor on (the
 /// default) the look-ahead sees that the step needs more stroke than the pistons have: the team
 /// slows and stops in front of it, nothing saturates, and the run stops `governor_stopped`.
-/// Both: complete files and (CLI) a non-zero exit.
+/// Both: complete files and (CLI) a non-zero exit. Without the governor the front robot's
+/// push against the step makes the light robot 1's plate slide (5 cm with wheel bodies, then
+/// the stall; with ray wheels, the default, its admittance keeps backing it off and the slide
+/// reaches half the plate at 36.5 s first): either named fault is the team stopped by the step.
 #[test]
 fn a_step_the_wheels_cannot_climb_ends_stalled_or_governor_stopped() {
     let d = tempfile::tempdir().unwrap();
@@ -313,8 +316,17 @@ stall_s = 8.0
     )
     .unwrap();
     for (governor, expect) in [
-        (false, "stalled: the team made no progress for 8.0"),
-        (true, "governor_stopped: the ground ahead needs more stroke"),
+        (
+            false,
+            &[
+                "stalled: the team made no progress for 8.0",
+                "payload_sliding: the payload slid on robot 1's plate",
+            ][..],
+        ),
+        (
+            true,
+            &["governor_stopped: the ground ahead needs more stroke"][..],
+        ),
     ] {
         let out = d.path().join(format!("out-{governor}"));
         let o = std::process::Command::new(env!("CARGO_BIN_EXE_levelsim"))
@@ -326,12 +338,25 @@ stall_s = 8.0
             .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "exit 0: {err}");
-        assert!(err.contains(expect), "governor {governor}: {err}");
+        assert!(
+            expect.iter().any(|e| err.contains(e)),
+            "governor {governor}: {err}"
+        );
         let m: levelsim::run::Metrics =
             serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap())
                 .unwrap();
         assert_eq!(m.route_completed, Some(false));
-        assert!(m.fault.unwrap().contains("along the route"));
+        let fault = m.fault.unwrap();
+        assert!(
+            fault.contains("along the route") || fault.starts_with("payload_sliding"),
+            "{fault}"
+        );
+        // stopped at the step (the front robot's nose at its near edge, 2.4 m), not before
+        assert!(
+            governor || m.distance_m > 1.5,
+            "stopped at {} m",
+            m.distance_m
+        );
         assert!(m.sim_s < 80.0, "stopped early: {}", m.sim_s);
         if governor {
             assert_eq!(m.saturated_s, 0.0, "the governor let a piston saturate");

@@ -215,7 +215,7 @@ impl Default for PhysicsSpec {
             erp: 0.2,
             cfm: 1e-7,
             contacts: 8,
-            wheel_contact: WheelContact::Smooth,
+            wheel_contact: WheelContact::Ray,
             contact_kp: 2e5,
             contact_kd: 2e3,
             gravity: 9.81,
@@ -239,8 +239,8 @@ pub const PRESETS: [(&str, f64, i32, f64); 3] = [
 #[serde(rename_all = "lowercase")]
 pub enum WheelContact {
     /// One contact per wheel on the smooth surface: bilinear height, gradient interpolated
-    /// bilinearly between the samples' central differences (continuous normal).
-    #[default]
+    /// bilinearly between the samples' central differences (continuous normal); wheels are
+    /// bodies on hinge motors (the default before 2026-12-19).
     Smooth,
     /// ODE's sphere-heightfield collider on the triangulated samples.
     Mesh,
@@ -252,7 +252,10 @@ pub enum WheelContact {
     /// with the same force-dependent slip and mu as `smooth`; the rolling-direction friction
     /// is capped at the motor's `wheel_torque / wheel_radius` (through its friction
     /// coefficient, against the contact spring's force); the wheels' mass and inertia are the
-    /// chassis'. The wheel-rate sensors read the commanded rates.
+    /// chassis'. The wheel-rate sensors read the commanded rates. The default: 1.5 times as
+    /// fast as `smooth` at every preset, and the only one whose parked creep at `default`
+    /// stays under 1 mm in 10 s on a 15 deg slope (docs/plant.md).
+    #[default]
     Ray,
 }
 
