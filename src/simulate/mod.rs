@@ -10,6 +10,8 @@
 pub mod fmi3;
 pub mod input;
 pub mod slave;
+pub mod ssd;
+pub mod system;
 
 use crate::Error;
 use input::{Input, isclose};
@@ -32,6 +34,8 @@ pub struct Options {
     pub step: Option<f64>,
     /// Output interval \[s\], a multiple of the step (default: the step).
     pub output_interval: Option<f64>,
+    /// An SSP's exchange order (default: Jacobi); refused for an FMU.
+    pub exchange: Option<crate::scenario::Exchange>,
 }
 
 /// The result: the CSV text, and whether the FMU ended the run early (with its reason).
@@ -46,7 +50,7 @@ pub struct Outcome {
 }
 
 /// Open `file` (an `.fmu`) as the slave of its FMI version.
-pub fn open(file: &Path) -> Result<Box<dyn Slave>, Error> {
+pub fn open(file: &Path) -> Result<Box<dyn Slave + Send>, Error> {
     let text = fmi2_import::read_entry(
         file,
         "modelDescription.xml",
@@ -94,43 +98,79 @@ fn start_values(s: &dyn Slave, given: &[String]) -> Result<Vec<(usize, Value)>, 
         let (name, text) = kv
             .split_once('=')
             .ok_or_else(|| Error::Invalid(format!("--start-value {kv}: expected NAME=VALUE")))?;
-        let name = name.trim();
-        let i = s
-            .vars()
-            .iter()
-            .position(|v| v.name == name)
-            .ok_or_else(|| {
-                Error::Invalid(format!(
-                    "--start-value {kv}: {} has no variable `{name}`",
-                    s.identifier()
-                ))
-            })?;
-        let v = &s.vars()[i];
-        if v.variability == Variability::Constant {
-            return Err(Error::Invalid(format!(
-                "--start-value {kv}: `{name}` is a constant; it cannot be set"
-            )));
-        }
-        if !v.has_start && v.causality != Causality::Input {
-            return Err(Error::Invalid(format!(
-                "--start-value {kv}: `{name}` ({:?} {:?}) has no start value: it is calculated by the FMU and cannot be set",
-                v.causality, v.variability
-            )));
-        }
-        let value = Value::parse(v.kind, text).ok_or_else(|| {
-            Error::Invalid(format!(
-                "--start-value {kv}: `{text}` is not a {} value (the type of `{name}`)",
-                v.kind
-            ))
-        })?;
-        if v.kind.is_float() && !value.as_f64().is_finite() {
-            return Err(Error::Invalid(format!(
-                "--start-value {kv}: `{name}` must be finite"
-            )));
-        }
-        out.push((i, value));
+        out.push(start_value(
+            s,
+            name.trim(),
+            text,
+            &format!("--start-value {kv}"),
+        )?);
     }
     Ok(out)
+}
+
+/// The start value `text` for the variable `name` of `s` (`what` says where it was given, for
+/// errors): (index, value). Unknown names, constants, calculated variables and values not of
+/// the variable's type are refused.
+fn start_value(s: &dyn Slave, name: &str, text: &str, what: &str) -> Result<(usize, Value), Error> {
+    let i = s
+        .vars()
+        .iter()
+        .position(|v| v.name == name)
+        .ok_or_else(|| {
+            Error::Invalid(format!(
+                "{what}: {} has no variable `{name}`",
+                s.identifier()
+            ))
+        })?;
+    let v = &s.vars()[i];
+    if v.variability == Variability::Constant {
+        return Err(Error::Invalid(format!(
+            "{what}: `{name}` is a constant; it cannot be set"
+        )));
+    }
+    if !v.has_start && v.causality != Causality::Input {
+        return Err(Error::Invalid(format!(
+            "{what}: `{name}` ({:?} {:?}) has no start value: it is calculated by the FMU and cannot be set",
+            v.causality, v.variability
+        )));
+    }
+    let value = Value::parse(v.kind, text).ok_or_else(|| {
+        Error::Invalid(format!(
+            "{what}: `{text}` is not a {} value (the type of `{name}`)",
+            v.kind
+        ))
+    })?;
+    if v.kind.is_float() && !value.as_f64().is_finite() {
+        return Err(Error::Invalid(format!("{what}: `{name}` must be finite")));
+    }
+    Ok((i, value))
+}
+
+/// Initialise `s` as fmpy does: start values settable when instantiated, then the rest in
+/// initialisation mode, then `inputs` (the inputs at the start time).
+fn initialise(
+    s: &mut dyn Slave,
+    start: f64,
+    stop: f64,
+    starts: Vec<(usize, Value)>,
+    inputs: Vec<(usize, Value)>,
+) -> Result<(), Error> {
+    s.setup(start, stop)?;
+    let (early, late): (Vec<_>, Vec<_>) = starts.into_iter().partition(|(i, _)| {
+        let v = &s.vars()[*i];
+        v.causality == Causality::Input || (v.initial != Some(Initial::Calculated) && v.has_start)
+    });
+    for (i, v) in &early {
+        s.set(*i, v)?;
+    }
+    s.enter_initialization()?;
+    for (i, v) in &late {
+        s.set(*i, v)?;
+    }
+    for (i, v) in &inputs {
+        s.set(*i, v)?;
+    }
+    s.exit_initialization()
 }
 
 fn positive(name: &str, x: f64) -> Result<f64, Error> {
@@ -142,22 +182,9 @@ fn positive(name: &str, x: f64) -> Result<f64, Error> {
     Ok(x)
 }
 
-/// Run `slave` as `opts` says.
-pub fn simulate(s: &mut dyn Slave, opts: &Options) -> Result<Outcome, Error> {
-    let ex = s.experiment();
-    let start = ex.start.unwrap_or(0.0);
-    let stop = opts.stop_time.or(ex.stop).unwrap_or(start + 1.0);
-    if !(stop > start && stop.is_finite()) {
-        return Err(Error::Invalid(format!(
-            "--stop-time {stop} must be finite and after the start time {start} s"
-        )));
-    }
-    let step = positive(
-        "--step",
-        opts.step
-            .or(ex.step)
-            .unwrap_or_else(|| auto_interval(stop - start)),
-    )?;
+/// The step checked, and the steps per output row (`--output-interval` / step).
+fn output_every(opts: &Options, step: f64) -> Result<(f64, u64), Error> {
+    let step = positive("--step", step)?;
     let every = match opts.output_interval {
         None => 1,
         Some(o) => {
@@ -171,6 +198,25 @@ pub fn simulate(s: &mut dyn Slave, opts: &Options) -> Result<Outcome, Error> {
             k as u64
         }
     };
+    Ok((step, every))
+}
+
+/// Run `slave` as `opts` says.
+pub fn simulate(s: &mut dyn Slave, opts: &Options) -> Result<Outcome, Error> {
+    let ex = s.experiment();
+    let start = ex.start.unwrap_or(0.0);
+    let stop = opts.stop_time.or(ex.stop).unwrap_or(start + 1.0);
+    if !(stop > start && stop.is_finite()) {
+        return Err(Error::Invalid(format!(
+            "--stop-time {stop} must be finite and after the start time {start} s"
+        )));
+    }
+    let (step, every) = output_every(
+        opts,
+        opts.step
+            .or(ex.step)
+            .unwrap_or_else(|| auto_interval(stop - start)),
+    )?;
     let input = match &opts.input {
         Some(p) => Input::read(p, s.vars())?,
         None => Input::default(),
@@ -179,24 +225,7 @@ pub fn simulate(s: &mut dyn Slave, opts: &Options) -> Result<Outcome, Error> {
     let outputs: Vec<usize> = (0..s.vars().len())
         .filter(|&i| s.vars()[i].causality == Causality::Output && s.vars()[i].name != "time")
         .collect();
-    // initialisation as fmpy: start values settable when instantiated, then the rest in
-    // initialisation mode, then the inputs at the start time
-    s.setup(start, stop)?;
-    let (early, late): (Vec<_>, Vec<_>) = starts.into_iter().partition(|(i, _)| {
-        let v = &s.vars()[*i];
-        v.causality == Causality::Input || (v.initial != Some(Initial::Calculated) && v.has_start)
-    });
-    for (i, v) in &early {
-        s.set(*i, v)?;
-    }
-    s.enter_initialization()?;
-    for (i, v) in &late {
-        s.set(*i, v)?;
-    }
-    for (i, v) in input.values_at(start) {
-        s.set(i, &v)?;
-    }
-    s.exit_initialization()?;
+    initialise(s, start, stop, starts, input.values_at(start))?;
 
     let mut csv = String::from("time");
     for &i in &outputs {
@@ -275,27 +304,28 @@ pub fn run_file(file: &Path, opts: &Options, output: Option<&Path>) -> Result<St
         file.extension()
             .is_some_and(|e| e.eq_ignore_ascii_case(ext))
     };
-    if is("ssp") {
-        return Err(Error::Invalid(format!(
-            "{}: simulating an SSP is not supported yet (only .fmu); run the scenario it was written from with `levelsim run`",
-            file.display()
-        )));
-    }
-    let mut s = open(file)?;
-    let out = simulate(s.as_mut(), opts)?;
-    let path = output.map(Path::to_path_buf).unwrap_or_else(|| {
+    let default_output = || {
         let stem = file.file_stem().unwrap_or_default().to_string_lossy();
         file.with_file_name(format!("{stem}_out.csv"))
-    });
+    };
+    let path = output.map(Path::to_path_buf).unwrap_or_else(default_output);
+    let (out, what) = if is("ssp") {
+        system::simulate_ssp(file, opts)?
+    } else {
+        if opts.exchange.is_some() {
+            return Err(Error::Invalid(format!(
+                "{}: --exchange applies to an SSP (the order its components exchange values in); one FMU has no exchange",
+                file.display()
+            )));
+        }
+        let mut s = open(file)?;
+        let out = simulate(s.as_mut(), opts)?;
+        (out, s.identifier().to_string())
+    };
     std::fs::write(&path, &out.csv).map_err(|e| Error::io(&path, e))?;
-    let mut line = format!(
-        "{}: {} rows; wrote {}",
-        s.identifier(),
-        out.rows,
-        path.display()
-    );
+    let mut line = format!("{what}: {} rows; wrote {}", out.rows, path.display());
     if let Some((t, why)) = &out.terminated {
-        let _ = write!(line, " (the FMU ended the run at {t} s: {why})");
+        let _ = write!(line, " (the run ended at {t} s: {why})");
     }
     Ok(line)
 }
@@ -305,14 +335,15 @@ pub fn run_file(file: &Path, opts: &Options, output: Option<&Path>) -> Result<St
 #[allow(rustdoc::broken_intra_doc_links)]
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// The .fmu (FMI 2.0 or 3.0 Co-Simulation).
+    /// The .fmu (FMI 2.0 or 3.0 Co-Simulation) or .ssp (a system of such FMUs).
     pub file: PathBuf,
     /// Input CSV: first column the time [s], then one column per input (or tunable
     /// parameter) by name; a repeated time is a step change.
     #[arg(long)]
     pub input: Option<PathBuf>,
     /// Set a variable before initialisation, parsed by its type (Booleans true/false/1/0);
-    /// repeatable. An unknown name, a constant or a calculated variable is refused.
+    /// repeatable; in an SSP, COMPONENT.NAME=VALUE (after the SSP's parameter bindings). An
+    /// unknown name, a constant or a calculated variable is refused.
     #[arg(long = "start-value", value_name = "NAME=VALUE")]
     pub start_value: Vec<String>,
     /// Stop time [s] (default: the DefaultExperiment's stopTime, else start + 1 s).
@@ -328,6 +359,11 @@ pub struct Args {
     /// Output CSV (default: FILE's stem + `_out.csv`, beside it).
     #[arg(long)]
     pub output: Option<PathBuf>,
+    /// An SSP's exchange order: jacobi (default: every component steps on the outputs at t,
+    /// as fmpy's simulate_ssp and libcosim do) or gauss-seidel (the components in the SSD's
+    /// order, each on the newest outputs).
+    #[arg(long, value_enum)]
+    pub exchange: Option<crate::scenario::Exchange>,
 }
 
 /// `levelsim simulate` with its flags; returns the summary line.
@@ -338,6 +374,7 @@ pub fn run_args(a: &Args) -> Result<String, Error> {
         stop_time: a.stop_time,
         step: a.step,
         output_interval: a.output_interval,
+        exchange: a.exchange,
     };
     run_file(&a.file, &opts, a.output.as_deref())
 }

@@ -1,0 +1,492 @@
+//! `levelsim simulate FILE.ssp`: the system of an SSP through the master of `levelsim run`
+//! ([`crate::sim::Diagram`]): each component an FMU [`Slave`] (FMI 2.0 or 3.0) behind a block
+//! ([`Component`]) whose ports are its connectors, the SSD's connections the connection table,
+//! Jacobi (the default, as fmpy's `simulate_ssp` and libcosim step) or Gauss-Seidel (the
+//! components in the SSD's order) exchange. The CSV has a row at the start time after
+//! initialisation and then one per output interval, its columns named as fmpy's
+//! `simulate_ssp` names them: the system's own output connectors by name, then
+//! `component.connector` for every connector, components in the SSD's order.
+
+use super::slave::{Kind, Slave, Value};
+use super::ssd::{Connector, Ssd};
+use super::{Options, Outcome, auto_interval, initialise, output_every, start_value};
+use crate::Error;
+use crate::blocks::{Block, Ports, Status};
+use crate::scenario::Exchange;
+use crate::sim::Diagram;
+use crate::wiring::{Connection, Endpoint};
+use modeldescription::Causality;
+use std::fmt::Write as _;
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+
+/// Largest SSD or SSV read from a package \[bytes\].
+const MAX_XML_BYTES: u64 = 64 << 20;
+
+type Shared = Arc<Mutex<Box<dyn Slave + Send>>>;
+
+/// One SSP component as a block of the master: input ports are its connected input
+/// connectors, output ports all its other connectors (read from the FMU after every step).
+struct Component {
+    slave: Shared,
+    ports: Ports,
+    /// Per input port, the variable's index in the slave.
+    inputs: Vec<usize>,
+    /// Per output port, the variable's index in the slave.
+    outputs: Vec<usize>,
+    values: Vec<Value>,
+}
+
+impl Component {
+    fn read(&mut self) -> Result<(), Error> {
+        let mut s = lock(&self.slave);
+        s.get(&self.outputs, &mut self.values)?;
+        for (o, v) in self.ports.outputs.iter_mut().zip(&self.values) {
+            *o = v.as_f64();
+        }
+        Ok(())
+    }
+}
+
+fn lock(s: &Shared) -> std::sync::MutexGuard<'_, Box<dyn Slave + Send>> {
+    s.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// The value of kind `k` a port's `f64` stands for (Booleans as 0 / 1, integers exact).
+fn value_of(k: Kind, x: f64) -> Value {
+    match k {
+        Kind::Float64 | Kind::Float32 => Value::F64(x),
+        Kind::Boolean => Value::Bool(x != 0.0),
+        Kind::UInt8 | Kind::UInt16 | Kind::UInt32 | Kind::UInt64 => Value::U64(x as u64),
+        _ => Value::I64(x as i64),
+    }
+}
+
+impl Block for Component {
+    fn ports(&self) -> &Ports {
+        &self.ports
+    }
+    fn ports_mut(&mut self) -> &mut Ports {
+        &mut self.ports
+    }
+    fn step(&mut self, t: f64, h: f64) -> Result<Status, Error> {
+        let end = {
+            let mut s = lock(&self.slave);
+            for (&i, &x) in self.inputs.iter().zip(&self.ports.inputs) {
+                let k = s.vars()[i].kind;
+                s.set(i, &value_of(k, x))?;
+            }
+            s.do_step(t, h)?
+        };
+        self.read()?;
+        Ok(match end {
+            super::slave::StepEnd::Done => Status::Continue,
+            super::slave::StepEnd::Terminated(at, why) => Status::Stop(format!(
+                "{}: the FMU ended the run at {at} s: {why}",
+                self.ports.name
+            )),
+        })
+    }
+}
+
+/// What a type element of the SSD accepts.
+fn type_fits(ty: &str, k: Kind) -> bool {
+    match ty {
+        "Real" => k.is_float(),
+        "Integer" => {
+            !matches!(k, Kind::Boolean | Kind::String | Kind::Enumeration) && !k.is_float()
+        }
+        "Boolean" => k == Kind::Boolean,
+        "String" => k == Kind::String,
+        "Enumeration" => k == Kind::Enumeration,
+        other => other == k.to_string(),
+    }
+}
+
+/// The class a connection must keep: floating point, integer (incl. enumerations), Boolean.
+fn class(k: Kind) -> &'static str {
+    match k {
+        Kind::Float64 | Kind::Float32 => "floating-point",
+        Kind::Boolean => "Boolean",
+        Kind::String => "String",
+        _ => "integer",
+    }
+}
+
+/// A file of the package named by `source` (`resources/X.fmu`, `./resources/X.fmu`), inside
+/// `dir`; `None` if it escapes the package or is not a plain path.
+fn inside(dir: &Path, source: &str) -> Option<std::path::PathBuf> {
+    let rel = source.strip_prefix("./").unwrap_or(source);
+    let bad = rel.is_empty()
+        || rel.starts_with('/')
+        || rel.contains(':')
+        || rel.contains('\\')
+        || rel.split('/').any(|c| c == "..");
+    (!bad).then(|| dir.join(rel))
+}
+
+/// Run the SSP `file` as `opts` says.
+pub fn simulate_ssp(file: &Path, opts: &Options) -> Result<(Outcome, String), Error> {
+    if opts.input.is_some() {
+        return Err(Error::Invalid(format!(
+            "{}: --input applies to an FMU; an SSP's components take their inputs from its connections",
+            file.display()
+        )));
+    }
+    let text =
+        fmi2_import::read_entry(file, "SystemStructure.ssd", MAX_XML_BYTES)?.ok_or_else(|| {
+            Error::Invalid(format!(
+                "{}: the package has no SystemStructure.ssd",
+                file.display()
+            ))
+        })?;
+    let mut read = |p: &str| {
+        let p = p.strip_prefix("./").unwrap_or(p);
+        fmi2_import::read_entry(file, p, MAX_XML_BYTES)?.ok_or_else(|| {
+            Error::Invalid(format!(
+                "{}: the parameter set `{p}` a ParameterBinding names is not in the package",
+                file.display()
+            ))
+        })
+    };
+    let ssd = Ssd::parse(&text, &mut read)?;
+    if ssd.components.is_empty() {
+        return Err(Error::Invalid(format!(
+            "{}: the system `{}` has no components",
+            file.display(),
+            ssd.name
+        )));
+    }
+    let dir = tempfile::tempdir().map_err(|e| Error::io(&std::env::temp_dir(), e))?;
+    fmi2_import::unpack(file, dir.path())?;
+
+    // the FMUs, and every connector checked against its variable
+    let mut slaves: Vec<Box<dyn Slave + Send>> = Vec::new();
+    let mut kinds: Vec<Vec<Option<(usize, Kind)>>> = Vec::new();
+    for c in &ssd.components {
+        let path = inside(dir.path(), &c.source)
+            .filter(|p| p.is_file())
+            .ok_or_else(|| {
+                Error::Invalid(format!(
+                    "{}: component `{}`: its source `{}` is not a file in the package",
+                    file.display(),
+                    c.name,
+                    c.source
+                ))
+            })?;
+        let s = super::open(&path)?;
+        let mut k = Vec::new();
+        for con in &c.connectors {
+            k.push(check_connector(s.as_ref(), &c.name, con)?);
+        }
+        kinds.push(k);
+        slaves.push(s);
+    }
+    let comp = |name: &str| ssd.components.iter().position(|c| c.name == name);
+    // (component, connector index) of one end of a connection
+    let end = |(e, k): &(String, String), text: &str| -> Result<(usize, usize), Error> {
+        let ci = comp(e).ok_or_else(|| {
+            Error::Invalid(format!(
+                "SystemStructure.ssd: connection {text}: no component `{e}`"
+            ))
+        })?;
+        let ki = ssd.components[ci]
+            .connectors
+            .iter()
+            .position(|c| &c.name == k)
+            .ok_or_else(|| {
+                Error::Invalid(format!(
+                    "SystemStructure.ssd: connection {text}: component `{e}` has no connector `{k}`"
+                ))
+            })?;
+        Ok((ci, ki))
+    };
+    let mut fed: Vec<Vec<bool>> = ssd
+        .components
+        .iter()
+        .map(|c| vec![false; c.connectors.len()])
+        .collect();
+    // per connection: (start, end) as (component, connector index)
+    let mut links = Vec::new();
+    for cn in &ssd.connections {
+        let text = format!("{}.{} -> {}.{}", cn.from.0, cn.from.1, cn.to.0, cn.to.1);
+        let (a, b) = (end(&cn.from, &text)?, end(&cn.to, &text)?);
+        let var = |(c, k): (usize, usize)| {
+            kinds[c][k].ok_or_else(|| {
+                Error::Invalid(format!(
+                    "SystemStructure.ssd: connection {text}: `{}.{}` is a String; String connections are not supported by `levelsim simulate`",
+                    ssd.components[c].name, ssd.components[c].connectors[k].name
+                ))
+            })
+        };
+        let ((ia, ka), (ib, kb)) = (var(a)?, var(b)?);
+        let (sa, sb) = (&slaves[a.0].vars()[ia], &slaves[b.0].vars()[ib]);
+        if sa.causality == Causality::Input {
+            return Err(Error::Invalid(format!(
+                "SystemStructure.ssd: connection {text}: its start `{}` is an input of the FMU, not an output",
+                sa.name
+            )));
+        }
+        if sb.causality != Causality::Input {
+            return Err(Error::Invalid(format!(
+                "SystemStructure.ssd: connection {text}: its end `{}` is {:?} in the FMU, not an input",
+                sb.name, sb.causality
+            )));
+        }
+        if class(ka) != class(kb) {
+            return Err(Error::Invalid(format!(
+                "SystemStructure.ssd: connection {text}: type mismatch: {ka} -> {kb} (a connection keeps its type; SSP transformations are not supported)"
+            )));
+        }
+        let (ua, ub) = (
+            &ssd.components[a.0].connectors[a.1].unit,
+            &ssd.components[b.0].connectors[b.1].unit,
+        );
+        if let (Some(ua), Some(ub)) = (ua, ub)
+            && ua != ub
+        {
+            return Err(Error::Invalid(format!(
+                "SystemStructure.ssd: connection {text}: unit conversion from `{ua}` to `{ub}` is not supported by `levelsim simulate`"
+            )));
+        }
+        if std::mem::replace(&mut fed[b.0][b.1], true) {
+            return Err(Error::Invalid(format!(
+                "SystemStructure.ssd: connection {text}: `{}.{}` has two sources",
+                cn.to.0, cn.to.1
+            )));
+        }
+        links.push((a, b));
+    }
+
+    // the experiment
+    let start = ssd.start.unwrap_or(0.0);
+    let stop = opts.stop_time.or(ssd.stop).unwrap_or(start + 1.0);
+    if !(stop > start && stop.is_finite()) {
+        return Err(Error::Invalid(format!(
+            "--stop-time {stop} must be finite and after the start time {start} s"
+        )));
+    }
+    // the coarsest step a component's DefaultExperiment asks for (SSP 1.0's DefaultExperiment
+    // has none)
+    let step = opts
+        .step
+        .or_else(|| {
+            slaves
+                .iter()
+                .filter_map(|s| s.experiment().step)
+                .reduce(f64::max)
+        })
+        .unwrap_or_else(|| auto_interval(stop - start));
+    let (step, every) = output_every(opts, step)?;
+
+    // start values: the parameter bindings, then --start-value COMPONENT.NAME=VALUE
+    let mut starts: Vec<Vec<(usize, Value)>> = vec![Vec::new(); slaves.len()];
+    for (ci, c) in ssd.components.iter().enumerate() {
+        for p in &c.parameters {
+            let what = format!(
+                "{}: component `{}`: parameter `{}`",
+                p.origin, c.name, p.name
+            );
+            let (i, v) = start_value(slaves[ci].as_ref(), &p.name, &p.value, &what)?;
+            let k = slaves[ci].vars()[i].kind;
+            if !type_fits(&p.ty, k) {
+                return Err(Error::Invalid(format!(
+                    "{what}: type mismatch: an ssv:{} value for a {k} variable",
+                    p.ty
+                )));
+            }
+            starts[ci].push((i, v));
+        }
+    }
+    for kv in &opts.start_values {
+        let (name, text) = kv.split_once('=').ok_or_else(|| {
+            Error::Invalid(format!("--start-value {kv}: expected COMPONENT.NAME=VALUE"))
+        })?;
+        let name = name.trim();
+        let ci = (0..slaves.len())
+            .filter(|&ci| name.starts_with(&format!("{}.", ssd.components[ci].name)))
+            .max_by_key(|&ci| ssd.components[ci].name.len())
+            .ok_or_else(|| {
+                Error::Invalid(format!(
+                    "--start-value {kv}: no component of the SSP is named by `{name}` (COMPONENT.NAME=VALUE; components: {})",
+                    ssd.components.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
+                ))
+            })?;
+        let var = &name[ssd.components[ci].name.len() + 1..];
+        let sv = start_value(
+            slaves[ci].as_ref(),
+            var,
+            text,
+            &format!("--start-value {kv}"),
+        )?;
+        starts[ci].push(sv);
+    }
+    for (s, st) in slaves.iter_mut().zip(starts) {
+        initialise(s.as_mut(), start, stop, st, Vec::new())?;
+    }
+
+    // the blocks and the connection table
+    let shared: Vec<Shared> = slaves
+        .into_iter()
+        .map(|s| Arc::new(Mutex::new(s)))
+        .collect();
+    let mut blocks: Vec<Box<dyn Block>> = Vec::new();
+    // per component, per connector: Some(output port) for the ones read from the FMU
+    let mut out_port: Vec<Vec<Option<usize>>> = Vec::new();
+    for (ci, c) in ssd.components.iter().enumerate() {
+        let (mut inames, mut onames, mut inputs, mut outputs) = (vec![], vec![], vec![], vec![]);
+        let mut ports_of = Vec::new();
+        for (ki, con) in c.connectors.iter().enumerate() {
+            match kinds[ci][ki] {
+                Some((i, _)) if fed[ci][ki] => {
+                    inames.push(con.name.clone());
+                    inputs.push(i);
+                    ports_of.push(None);
+                }
+                Some((i, _)) => {
+                    ports_of.push(Some(onames.len()));
+                    onames.push(con.name.clone());
+                    outputs.push(i);
+                }
+                None => ports_of.push(None),
+            }
+        }
+        let mut b = Component {
+            slave: shared[ci].clone(),
+            ports: Ports::new(&c.name, inames, onames),
+            inputs,
+            outputs,
+            values: Vec::new(),
+        };
+        b.read()?;
+        blocks.push(Box::new(b));
+        out_port.push(ports_of);
+    }
+    let table: Vec<Connection> = ssd
+        .connections
+        .iter()
+        .map(|c| Connection {
+            from: Endpoint {
+                block: c.from.0.clone(),
+                port: c.from.1.clone(),
+            },
+            to: Endpoint {
+                block: c.to.0.clone(),
+                port: c.to.1.clone(),
+            },
+        })
+        .collect();
+    let mut diagram = Diagram::new(blocks, &table)?;
+
+    // the columns: (name, component, output port of the value, kind)
+    let source_of = |ci: usize, ki: usize| {
+        links
+            .iter()
+            .find(|(_, b)| *b == (ci, ki))
+            .map_or((ci, ki), |(a, _)| *a)
+    };
+    let mut cols: Vec<(String, usize, usize, Kind)> = Vec::new();
+    for (name, (e, k)) in &ssd.outputs {
+        let text = format!("{e}.{k} -> {name}");
+        let (ci, ki) = end(&(e.clone(), k.clone()), &text)?;
+        let (ci, ki) = source_of(ci, ki);
+        if let (Some(p), Some((_, kind))) = (out_port[ci][ki], kinds[ci][ki]) {
+            cols.push((name.clone(), ci, p, kind));
+        }
+    }
+    for (ci, c) in ssd.components.iter().enumerate() {
+        for (ki, con) in c.connectors.iter().enumerate() {
+            let (sc, sk) = source_of(ci, ki);
+            if let (Some(p), Some((_, kind))) = (out_port[sc][sk], kinds[ci][ki]) {
+                cols.push((format!("{}.{}", c.name, con.name), sc, p, kind));
+            }
+        }
+    }
+    let names: Vec<&str> = ssd.components.iter().map(|c| c.name.as_str()).collect();
+    let mut csv = String::from("time");
+    for (n, ..) in &cols {
+        csv.push(',');
+        csv.push_str(n);
+    }
+    csv.push('\n');
+    let mut rows = 0;
+    let mut row = |d: &Diagram, t: f64, csv: &mut String| {
+        let _ = write!(csv, "{t}");
+        for &(_, ci, p, kind) in &cols {
+            let x = d
+                .block(names[ci])
+                .map_or(f64::NAN, |b| b.ports().outputs[p]);
+            let _ = write!(csv, ",{}", value_of(kind, x));
+        }
+        csv.push('\n');
+        rows += 1;
+    };
+    row(&diagram, start, &mut csv);
+    let exchange = opts.exchange.unwrap_or(Exchange::Jacobi);
+    let mut terminated = None;
+    let mut n: u64 = 0;
+    loop {
+        let time = start + n as f64 * step;
+        if time > stop || super::input::isclose(time, stop) {
+            break;
+        }
+        let next = start + (n + 1) as f64 * step;
+        if next > stop && !super::input::isclose(next, stop) {
+            break;
+        }
+        let fault = diagram.step(time, step, exchange)?;
+        n += 1;
+        if let Some(why) = fault {
+            row(&diagram, next, &mut csv);
+            terminated = Some((next, why));
+            break;
+        }
+        if n.is_multiple_of(every) {
+            row(&diagram, next, &mut csv);
+        }
+    }
+    drop(diagram);
+    for s in &shared {
+        lock(s).terminate()?;
+    }
+    let summary = format!("{} ({} components)", ssd.name, shared.len());
+    Ok((
+        Outcome {
+            csv,
+            rows,
+            terminated,
+        },
+        summary,
+    ))
+}
+
+/// Check connector `con` of component `comp` against the FMU `s`: the variable's index and
+/// kind, `None` for a String (recorded by no column, connected by no connection).
+fn check_connector(
+    s: &dyn Slave,
+    comp: &str,
+    con: &Connector,
+) -> Result<Option<(usize, Kind)>, Error> {
+    let i = s
+        .vars()
+        .iter()
+        .position(|v| v.name == con.name)
+        .ok_or_else(|| {
+            Error::Invalid(format!(
+                "SystemStructure.ssd: component `{comp}`: connector `{}`: the FMU {} has no variable `{}`",
+                con.name,
+                s.identifier(),
+                con.name
+            ))
+        })?;
+    let k = s.vars()[i].kind;
+    if let Some(ty) = &con.ty
+        && !type_fits(ty, k)
+    {
+        return Err(Error::Invalid(format!(
+            "SystemStructure.ssd: component `{comp}`: connector `{}` is declared {ty} but the FMU's variable is {k}: type mismatch",
+            con.name
+        )));
+    }
+    Ok((k != Kind::String).then_some((i, k)))
+}
