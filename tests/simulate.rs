@@ -342,7 +342,7 @@ fn refusals_name_what_is_not_supported() {
     let ssp = tempfile::tempdir().unwrap().keep().join("x.ssp");
     std::fs::write(&ssp, b"").unwrap();
     let e = err(&ssp, &[]);
-    assert!(e.contains("SSP"), "{e}");
+    assert!(e.contains("x.ssp") && e.contains("zip"), "{e}");
 }
 
 #[test]
@@ -357,4 +357,340 @@ fn info_reads_fmi3() {
     assert!(s.contains("FMI Version        3.0"), "{s}");
     assert!(s.contains("x32") && s.contains("Float32"), "{s}");
     assert!(s.contains("instantiated and freed one instance: OK"), "{s}");
+}
+
+/// An SSP of the test FMUs with a closed-form answer, written here: `src` (Feedthrough, FMI 2:
+/// `real_in` = 1 and `bool_in` = true bound inline, `int_in` fed back from the counter), `count`
+/// (Counter, FMI 2: `start` = 3 inline, `increment` = 2 from `resources/count.ssv`), `lag`
+/// (Lag, FMI 2: u = src.real_out, tau = 0.25) and `lag3` (Lag3, FMI 3: u = lag.x, tau = 0.5 from
+/// `resources/lag3.ssv`). `edit` changes the SSD text; `skip` leaves a file out.
+fn test_ssp(name: &str, edit: impl Fn(String) -> String, skip: &str) -> PathBuf {
+    let conn = |k: &str, ty: &str, kind: &str| {
+        format!(r#"<ssd:Connector name="{k}" kind="{kind}"><ssc:{ty}/></ssd:Connector>"#)
+    };
+    let real = |name: &str, v: &str| {
+        format!(r#"<ssv:Parameter name="{name}"><ssv:Real value="{v}"/></ssv:Parameter>"#)
+    };
+    let inline = |params: &str| {
+        format!(
+            r#"<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters>{params}</ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>"#
+        )
+    };
+    let from_ssv = |file: &str| {
+        format!(
+            r#"<ssd:ParameterBindings><ssd:ParameterBinding type="application/x-ssp-parameter-set" source="resources/{file}"/></ssd:ParameterBindings>"#
+        )
+    };
+    let ssd = format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="small">
+  <ssd:System name="small">
+    <ssd:Elements>
+      <ssd:Component name="src" type="application/x-fmu-sharedlibrary" source="resources/Feedthrough.fmu">
+        <ssd:Connectors>{}{}{}{}</ssd:Connectors>
+        {}
+      </ssd:Component>
+      <ssd:Component name="count" source="resources/Counter.fmu">
+        <ssd:Connectors>{}{}</ssd:Connectors>
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="c"><ssv:Parameters><ssv:Parameter name="start"><ssv:Integer value="3"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>
+          <ssd:ParameterBinding source="resources/count.ssv"/>
+        </ssd:ParameterBindings>
+      </ssd:Component>
+      <ssd:Component name="lag" source="resources/Lag.fmu">
+        <ssd:Connectors>{}{}</ssd:Connectors>
+        {}
+      </ssd:Component>
+      <ssd:Component name="lag3" source="resources/Lag3.fmu">
+        <ssd:Connectors>{}{}{}</ssd:Connectors>
+        {}
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="src" startConnector="real_out" endElement="lag" endConnector="u"/>
+      <ssd:Connection startElement="src" startConnector="bool_out" endElement="count" endConnector="enabled"/>
+      <ssd:Connection startElement="count" startConnector="n" endElement="src" endConnector="int_in"/>
+      <ssd:Connection startElement="lag" startConnector="x" endElement="lag3" endConnector="u"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="1"/>
+</ssd:SystemStructureDescription>
+"#,
+        conn("int_in", "Integer", "input"),
+        conn("real_out", "Real", "output"),
+        conn("bool_out", "Boolean", "output"),
+        conn("int_out", "Integer", "output"),
+        inline(&format!(
+            r#"{}<ssv:Parameter name="bool_in"><ssv:Boolean value="true"/></ssv:Parameter>"#,
+            real("real_in", "1")
+        )),
+        conn("enabled", "Boolean", "input"),
+        conn("n", "Integer", "output"),
+        conn("u", "Real", "input"),
+        conn("x", "Real", "output"),
+        inline(&real("tau", "0.25")),
+        conn("u", "Real", "input"),
+        conn("x", "Real", "output"),
+        conn("n", "UInt32", "output"),
+        from_ssv("lag3.ssv"),
+    );
+    let ssv = |params: &str| {
+        format!(
+            r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="set"><ssv:Parameters>{params}</ssv:Parameters></ssv:ParameterSet>"#
+        )
+    };
+    let count_ssv =
+        ssv(r#"<ssv:Parameter name="increment"><ssv:Integer value="2"/></ssv:Parameter>"#);
+    let lag3_ssv = ssv(&real("tau", "0.5"));
+    let ssd = edit(ssd);
+    let files: Vec<(String, Vec<u8>)> = ["Feedthrough", "Counter", "Lag", "Lag3"]
+        .iter()
+        .map(|m| {
+            (
+                format!("resources/{m}.fmu"),
+                std::fs::read(fmus().join(format!("{m}.fmu"))).unwrap(),
+            )
+        })
+        .chain([
+            ("SystemStructure.ssd".to_string(), ssd.into_bytes()),
+            ("resources/count.ssv".to_string(), count_ssv.into_bytes()),
+            ("resources/lag3.ssv".to_string(), lag3_ssv.into_bytes()),
+        ])
+        .filter(|(n, _)| n != skip)
+        .collect();
+    let out = tempfile::tempdir().unwrap().keep().join(name);
+    let refs: Vec<(&str, &[u8])> = files
+        .iter()
+        .map(|(n, d)| (n.as_str(), d.as_slice()))
+        .collect();
+    write_zip(&out, &refs);
+    out
+}
+
+#[test]
+fn an_ssp_of_the_test_fmus_follows_its_closed_form_in_either_exchange() {
+    let ssp = test_ssp("small.ssp", |s| s, "");
+    let h = 0.01f64;
+    for exchange in ["jacobi", "gauss-seidel"] {
+        let (o, head, rows) = simulate(&ssp, &["--step", "0.01", "--exchange", exchange]);
+        ok(&o);
+        // the columns as fmpy's simulate_ssp names them: component.connector, in the SSD's order
+        assert_eq!(
+            head,
+            [
+                "time",
+                "src.int_in",
+                "src.real_out",
+                "src.bool_out",
+                "src.int_out",
+                "count.enabled",
+                "count.n",
+                "lag.u",
+                "lag.x",
+                "lag3.u",
+                "lag3.x",
+                "lag3.n"
+            ],
+            "{exchange}"
+        );
+        // the DefaultExperiment's 1 s, a row at t = 0
+        assert_eq!(rows.len(), 101, "{exchange}");
+        let (a1, a2) = ((-h / 0.25).exp(), (-h / 0.5).exp());
+        let (mut x, mut y) = (0.0f64, 0.0f64);
+        for (k, r) in rows.iter().enumerate() {
+            let t = k as f64 * h;
+            let at = |c: &str| r[col(&head, c)].as_str();
+            assert!((f(at("time")) - t).abs() < 1e-12, "{exchange}: time {r:?}");
+            // the counter: 3, then +2 each step (enabled by the Feedthrough's held Boolean)
+            let n = 3 + 2 * k as i64;
+            assert_eq!(at("count.n"), n.to_string(), "{exchange} row {k}");
+            assert_eq!(at("count.enabled"), "1");
+            assert_eq!(at("src.int_in"), n.to_string(), "{exchange} row {k}");
+            // the Feedthrough's int_out: the count it was fed for the step before (in either
+            // order: src steps before count, so it reads the count at t)
+            let fed = if k == 0 { 0 } else { 3 + 2 * (k as i64 - 1) };
+            assert_eq!(at("src.int_out"), fed.to_string(), "{exchange} row {k}");
+            assert_eq!(at("lag3.n"), k.to_string());
+            // the lag of a held 1: exact; the FMI 3 lag of the lag: its recurrence, on x at t
+            // (Jacobi) or at t + h (Gauss-Seidel: lag steps before lag3)
+            assert!(
+                (f(at("lag.x")) - (1.0 - (-t / 0.25).exp())).abs() < 1e-12,
+                "{exchange} row {k}: {r:?}"
+            );
+            assert!(
+                (f(at("lag3.x")) - y).abs() < 1e-12,
+                "{exchange} row {k}: lag3.x {} vs {y}",
+                at("lag3.x")
+            );
+            assert_eq!(at("lag3.u"), at("lag.x"));
+            let x_next = 1.0 + (x - 1.0) * a1;
+            let u = if exchange == "jacobi" { x } else { x_next };
+            y = u + (y - u) * a2;
+            x = x_next;
+        }
+    }
+}
+
+#[test]
+fn an_ssp_it_cannot_run_is_refused_by_name() {
+    let refused = |name: &str,
+                   edit: &dyn Fn(String) -> String,
+                   skip: &str,
+                   args: &[&str],
+                   needle: &[&str]| {
+        let ssp = test_ssp(name, |s| edit(s), skip);
+        let (o, _, _) = simulate(&ssp, args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{name}: ran");
+        for n in needle {
+            assert!(err.contains(n), "{name}: {err}");
+        }
+    };
+    let same = |s: String| s;
+    refused(
+        "missing-source.ssp",
+        &same,
+        "resources/Lag3.fmu",
+        &[],
+        &[
+            "component `lag3`",
+            "resources/Lag3.fmu",
+            "not a file in the package",
+        ],
+    );
+    refused(
+        "missing-ssv.ssp",
+        &same,
+        "resources/count.ssv",
+        &[],
+        &["resources/count.ssv", "not in the package"],
+    );
+    refused(
+        "unknown-variable.ssp",
+        &|s| {
+            s.replace(
+                r#"endElement="lag" endConnector="u"/>"#,
+                r#"endElement="lag" endConnector="v"/>"#,
+            )
+        },
+        "",
+        &[],
+        &["lag.v", "component `lag` has no connector `v`"],
+    );
+    refused(
+        "undeclared-variable.ssp",
+        &|s| {
+            s.replacen(
+                r#"<ssd:Connector name="u" kind="input">"#,
+                r#"<ssd:Connector name="w" kind="input">"#,
+                1,
+            )
+            .replace(
+                r#"endElement="lag" endConnector="u"/>"#,
+                r#"endElement="lag" endConnector="w"/>"#,
+            )
+        },
+        "",
+        &[],
+        &["component `lag`", "connector `w`", "has no variable `w`"],
+    );
+    refused(
+        "type-mismatch.ssp",
+        &|s| {
+            s.replace(
+                r#"startElement="src" startConnector="bool_out" endElement="count""#,
+                r#"startElement="lag" startConnector="x" endElement="count""#,
+            )
+        },
+        "",
+        &[],
+        &[
+            "lag.x -> count.enabled",
+            "type mismatch: Float64 -> Boolean",
+        ],
+    );
+    refused(
+        "declared-type.ssp",
+        &|s| {
+            s.replace(
+                r#"<ssd:Connector name="n" kind="output"><ssc:Integer/>"#,
+                r#"<ssd:Connector name="n" kind="output"><ssc:Real/>"#,
+            )
+        },
+        "",
+        &[],
+        &[
+            "component `count`",
+            "connector `n` is declared Real",
+            "Int32: type mismatch",
+        ],
+    );
+    refused(
+        "parameter-type.ssp",
+        &|s| s.replace(r#"<ssv:Integer value="3"/>"#, r#"<ssv:Real value="3.5"/>"#),
+        "",
+        &[],
+        &["parameter `start`", "`3.5` is not a Int32 value"],
+    );
+    refused(
+        "transformation.ssp",
+        &|s| {
+            s.replace(r#"endElement="lag3" endConnector="u"/>"#, r#"endElement="lag3" endConnector="u"><ssc:LinearTransformation factor="2" offset="0"/></ssd:Connection>"#)
+        },
+        "",
+        &[],
+        &[
+            "LinearTransformation on connection lag.x -> lag3.u",
+            "not supported",
+        ],
+    );
+    refused(
+        "units.ssp",
+        &|s| {
+            s.replace(r#"<ssd:Connector name="x" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors>
+        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters><ssv:Parameter name="tau">"#, r#"<ssd:Connector name="x" kind="output"><ssc:Real unit="m"/></ssd:Connector></ssd:Connectors>
+        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters><ssv:Parameter name="tau">"#).replacen(r#"<ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector><ssd:Connector name="x" kind="output"><ssc:Real/></ssd:Connector><ssd:Connector name="n""#, r#"<ssd:Connector name="u" kind="input"><ssc:Real unit="mm"/></ssd:Connector><ssd:Connector name="x" kind="output"><ssc:Real/></ssd:Connector><ssd:Connector name="n""#, 1)
+        },
+        "",
+        &[],
+        &["unit conversion from `m` to `mm`"],
+    );
+    refused(
+        "nested.ssp",
+        &|s| {
+            s.replace(
+                "<ssd:Elements>",
+                r#"<ssd:Elements><ssd:System name="inner"/>"#,
+            )
+        },
+        "",
+        &[],
+        &["nested ssd:System `inner`", "not supported"],
+    );
+    refused(
+        "start-value.ssp",
+        &same,
+        "",
+        &["--start-value", "nobody.tau=1"],
+        &["no component of the SSP is named by `nobody.tau`"],
+    );
+    refused(
+        "start-value2.ssp",
+        &same,
+        "",
+        &["--start-value", "lag.nothing=1"],
+        &["has no variable `nothing`"],
+    );
+    refused(
+        "input.ssp",
+        &same,
+        "",
+        &["--input", "in.csv"],
+        &["--input applies to an FMU"],
+    );
+    // --exchange means nothing for one FMU
+    let (o, _, _) = simulate(&fmus().join("Lag.fmu"), &["--exchange", "jacobi"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--exchange applies to an SSP"));
 }
