@@ -539,7 +539,7 @@ fn an_ssp_it_cannot_run_is_refused_by_name() {
                    skip: &str,
                    args: &[&str],
                    needle: &[&str]| {
-        let ssp = test_ssp(name, |s| edit(s), skip);
+        let ssp = test_ssp(name, edit, skip);
         let (o, _, _) = simulate(&ssp, args);
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{name}: ran");

@@ -34,8 +34,8 @@ fn kind(t: Fmi3Type) -> Option<Kind> {
 }
 
 impl Fmi3Slave {
-    /// Open `path` and instantiate it (the FMU's messages echoed to stderr).
-    pub fn open(path: &Path) -> Result<Self, Error> {
+    /// Open `path` and instantiate it as `instance` (the FMU's messages echoed to stderr).
+    pub fn open(path: &Path, instance: &str) -> Result<Self, Error> {
         let fmu = fmi3_import::Fmu::open(path)?;
         let vars = fmu
             .description
@@ -53,7 +53,7 @@ impl Fmi3Slave {
                 })
             })
             .collect();
-        let inst = fmu.instantiate("levelsim-simulate", false, true)?;
+        let inst = fmu.instantiate(instance, false, true)?;
         Ok(Self {
             inst,
             vars,

@@ -51,6 +51,11 @@ pub struct Outcome {
 
 /// Open `file` (an `.fmu`) as the slave of its FMI version.
 pub fn open(file: &Path) -> Result<Box<dyn Slave + Send>, Error> {
+    open_as(file, "levelsim-simulate")
+}
+
+/// [`open`], the instance named `instance` (an SSP's component name).
+pub fn open_as(file: &Path, instance: &str) -> Result<Box<dyn Slave + Send>, Error> {
     let text = fmi2_import::read_entry(
         file,
         "modelDescription.xml",
@@ -62,12 +67,12 @@ pub fn open(file: &Path) -> Result<Box<dyn Slave + Send>, Error> {
         })
     })?;
     match fmi2_import::sniff_version(&text).as_deref() {
-        Some(v) if v.starts_with("3.") => Ok(Box::new(fmi3::Fmi3Slave::open(file)?)),
+        Some(v) if v.starts_with("3.") => Ok(Box::new(fmi3::Fmi3Slave::open(file, instance)?)),
         Some("1.0") => Err(Error::Invalid(format!(
             "{}: fmiVersion is \"1.0\": FMI 1.0 FMUs are not supported (FMI 2.0 and 3.0 Co-Simulation are)",
             file.display()
         ))),
-        _ => Ok(Box::new(slave::Fmi2Slave::open(file)?)),
+        _ => Ok(Box::new(slave::Fmi2Slave::open(file, instance)?)),
     }
 }
 

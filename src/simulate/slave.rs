@@ -197,8 +197,8 @@ pub struct Fmi2Slave {
 }
 
 impl Fmi2Slave {
-    /// Open `path` and instantiate it (the FMU's messages echoed to stderr).
-    pub fn open(path: &Path) -> Result<Self, Error> {
+    /// Open `path` and instantiate it as `instance` (the FMU's messages echoed to stderr).
+    pub fn open(path: &Path, instance: &str) -> Result<Self, Error> {
         let fmu = fmi2_import::Fmu::open(path)?;
         let vars = fmu
             .description
@@ -228,7 +228,7 @@ impl Fmi2Slave {
                 })
             })
             .collect();
-        let inst = fmu.instantiate("levelsim-simulate", false, true)?;
+        let inst = fmu.instantiate(instance, false, true)?;
         Ok(Self { inst, vars })
     }
 }

@@ -70,6 +70,18 @@ impl Block for Component {
         &mut self.ports
     }
     fn step(&mut self, t: f64, h: f64) -> Result<Status, Error> {
+        self.step_inner(t, h)
+            .map_err(|e| named(&self.ports.name, e))
+    }
+}
+
+/// `e`, said to be of component `name`.
+fn named(name: &str, e: Error) -> Error {
+    Error::Invalid(format!("component `{name}`: {e}"))
+}
+
+impl Component {
+    fn step_inner(&mut self, t: f64, h: f64) -> Result<Status, Error> {
         let end = {
             let mut s = lock(&self.slave);
             for (&i, &x) in self.inputs.iter().zip(&self.ports.inputs) {
@@ -174,7 +186,7 @@ pub fn simulate_ssp(file: &Path, opts: &Options) -> Result<(Outcome, String), Er
                     c.source
                 ))
             })?;
-        let s = super::open(&path)?;
+        let s = super::open_as(&path, &c.name).map_err(|e| named(&c.name, e))?;
         let mut k = Vec::new();
         for con in &c.connectors {
             k.push(check_connector(s.as_ref(), &c.name, con)?);
@@ -321,8 +333,8 @@ pub fn simulate_ssp(file: &Path, opts: &Options) -> Result<(Outcome, String), Er
         )?;
         starts[ci].push(sv);
     }
-    for (s, st) in slaves.iter_mut().zip(starts) {
-        initialise(s.as_mut(), start, stop, st, Vec::new())?;
+    for ((s, st), c) in slaves.iter_mut().zip(starts).zip(&ssd.components) {
+        initialise(s.as_mut(), start, stop, st, Vec::new()).map_err(|e| named(&c.name, e))?;
     }
 
     // the blocks and the connection table
@@ -446,8 +458,8 @@ pub fn simulate_ssp(file: &Path, opts: &Options) -> Result<(Outcome, String), Er
         }
     }
     drop(diagram);
-    for s in &shared {
-        lock(s).terminate()?;
+    for (s, c) in shared.iter().zip(&ssd.components) {
+        lock(s).terminate().map_err(|e| named(&c.name, e))?;
     }
     let summary = format!("{} ({} components)", ssd.name, shared.len());
     Ok((
