@@ -533,6 +533,30 @@ fn an_ssp_of_the_test_fmus_follows_its_closed_form_in_either_exchange() {
 }
 
 #[test]
+fn a_connection_may_name_a_variable_its_component_does_not_declare() {
+    // as libcosim's examples do: lag's input `u` is connected but not among its connectors
+    let ssp = test_ssp(
+        "undeclared.ssp",
+        |s| {
+            s.replacen(
+                r#"<ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>"#,
+                "",
+                1,
+            )
+        },
+        "",
+    );
+    let (o, head, rows) = simulate(&ssp, &["--step", "0.01"]);
+    ok(&o);
+    assert!(!head.iter().any(|h| h == "lag.u"), "{head:?}");
+    let x = col(&head, "lag.x");
+    for (k, r) in rows.iter().enumerate() {
+        let want = 1.0 - (-(k as f64) * 0.01 / 0.25).exp();
+        assert!((f(&r[x]) - want).abs() < 1e-12, "row {k}: {r:?}");
+    }
+}
+
+#[test]
 fn an_ssp_it_cannot_run_is_refused_by_name() {
     let refused = |name: &str,
                    edit: &dyn Fn(String) -> String,
@@ -576,7 +600,7 @@ fn an_ssp_it_cannot_run_is_refused_by_name() {
         },
         "",
         &[],
-        &["lag.v", "component `lag` has no connector `v`"],
+        &["component `lag`", "the FMU Lag has no variable `v`"],
     );
     refused(
         "undeclared-variable.ssp",

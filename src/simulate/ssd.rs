@@ -145,6 +145,9 @@ pub struct Ssd {
     pub start: Option<f64>,
     /// See `start`.
     pub stop: Option<f64>,
+    /// The communication step \[s\] of an OSP annotation in the DefaultExperiment
+    /// (`osp:FixedStepAlgorithm baseStepSize`, as libcosim reads it), if any.
+    pub step: Option<f64>,
 }
 
 /// Connector and parameter type elements the SSD may give (SSP 1.0 and 2.0).
@@ -181,7 +184,7 @@ fn time(n: &Node, k: &str) -> Result<Option<f64>, Error> {
                 .filter(|x| x.is_finite())
                 .ok_or_else(|| {
                     Error::Invalid(format!(
-                        "SystemStructure.ssd: DefaultExperiment {k}=\"{v}\" is not a finite number of seconds"
+                        "SystemStructure.ssd: {k}=\"{v}\" is not a finite number of seconds"
                     ))
                 })
         })
@@ -325,6 +328,10 @@ impl Ssd {
         let ex = root.child("DefaultExperiment");
         let start = ex.map(|e| time(e, "startTime")).transpose()?.flatten();
         let stop = ex.map(|e| time(e, "stopTime")).transpose()?.flatten();
+        let step = match ex.and_then(|e| find(e, "FixedStepAlgorithm")) {
+            Some(a) => time(a, "baseStepSize")?.filter(|h| *h > 0.0),
+            None => None,
+        };
         if sys.child("SignalDictionaries").is_some() {
             return Err(refuse(format!("system `{sys_name}`: SignalDictionaries")));
         }
@@ -439,8 +446,20 @@ impl Ssd {
             outputs,
             start,
             stop,
+            step,
         })
     }
+}
+
+/// The first element called `name` under `n`, depth first.
+fn find<'a>(n: &'a Node, name: &str) -> Option<&'a Node> {
+    n.children.iter().find_map(|c| {
+        if c.name == name {
+            Some(c)
+        } else {
+            find(c, name)
+        }
+    })
 }
 
 #[cfg(test)]
@@ -516,6 +535,21 @@ mod tests {
         assert_eq!(s.connections.len(), 1);
         assert_eq!(s.connections[0].to, ("b".to_string(), "u".to_string()));
         assert_eq!(s.outputs, [("y".to_string(), ("a".into(), "y".into()))]);
+    }
+
+    #[test]
+    fn reads_an_osp_step_annotation() {
+        let xml = SSD.replace(
+            r#"<ssd:DefaultExperiment startTime="0" stopTime="2.5"/>"#,
+            r#"<ssd:DefaultExperiment startTime="0" stopTime="2.5"><ssd:Annotations><ssc:Annotation type="com.opensimulationplatform"><osp:Algorithm xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations"><osp:FixedStepAlgorithm baseStepSize="0.004"/></osp:Algorithm></ssc:Annotation></ssd:Annotations></ssd:DefaultExperiment>"#,
+        );
+        assert_ne!(xml, SSD);
+        let s = Ssd::parse(&xml, &mut |_| Ok(SSV.to_string())).unwrap();
+        assert_eq!((s.stop, s.step), (Some(2.5), Some(0.004)));
+        assert_eq!(
+            Ssd::parse(SSD, &mut |_| Ok(SSV.to_string())).unwrap().step,
+            None
+        );
     }
 
     #[test]

@@ -20,6 +20,9 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::{Arc, Mutex};
 
+/// The kind given to a variable a connection names but its component does not declare.
+const UNDECLARED: &str = "(undeclared)";
+
 /// Largest SSD or SSV read from a package \[bytes\].
 const MAX_XML_BYTES: u64 = 64 << 20;
 
@@ -161,7 +164,23 @@ pub fn simulate_ssp(file: &Path, opts: &Options) -> Result<(Outcome, String), Er
             ))
         })
     };
-    let ssd = Ssd::parse(&text, &mut read)?;
+    let mut ssd = Ssd::parse(&text, &mut read)?;
+    // a connection may name a variable its component does not declare as a connector (libcosim
+    // and others accept that): it is connected, and has no column
+    for cn in ssd.connections.clone() {
+        for (e, k) in [&cn.from, &cn.to] {
+            if let Some(c) = ssd.components.iter_mut().find(|c| &c.name == e)
+                && !c.connectors.iter().any(|x| &x.name == k)
+            {
+                c.connectors.push(Connector {
+                    name: k.clone(),
+                    kind: UNDECLARED.to_string(),
+                    ty: None,
+                    unit: None,
+                });
+            }
+        }
+    }
     if ssd.components.is_empty() {
         return Err(Error::Invalid(format!(
             "{}: the system `{}` has no components",
@@ -278,10 +297,11 @@ pub fn simulate_ssp(file: &Path, opts: &Options) -> Result<(Outcome, String), Er
             "--stop-time {stop} must be finite and after the start time {start} s"
         )));
     }
-    // the coarsest step a component's DefaultExperiment asks for (SSP 1.0's DefaultExperiment
-    // has none)
+    // the step the SSD's DefaultExperiment gives in an OSP annotation, else the coarsest one a
+    // component's DefaultExperiment asks for (SSP 1.0's DefaultExperiment has none)
     let step = opts
         .step
+        .or(ssd.step)
         .or_else(|| {
             slaves
                 .iter()
@@ -409,6 +429,9 @@ pub fn simulate_ssp(file: &Path, opts: &Options) -> Result<(Outcome, String), Er
     for (ci, c) in ssd.components.iter().enumerate() {
         for (ki, con) in c.connectors.iter().enumerate() {
             let (sc, sk) = source_of(ci, ki);
+            if con.kind == UNDECLARED {
+                continue;
+            }
             if let (Some(p), Some((_, kind))) = (out_port[sc][sk], kinds[ci][ki]) {
                 cols.push((format!("{}.{}", c.name, con.name), sc, p, kind));
             }
