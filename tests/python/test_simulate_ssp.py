@@ -155,3 +155,30 @@ def test_gauss_seidel_steps_the_components_in_the_ssd_order(tmp_path):
     f = "robot2.piston_force"
     assert np.max(np.abs(col(plant_first, f) - col(gs, f))) > 1e-6
     assert np.max(np.abs(col(jacobi, f) - col(gs, f))) > 1e-6
+
+
+def test_the_ssp_with_fmi3_components_gives_the_same_csv(case):
+    """The same SSP with its FMUs swapped for the FMI 3.0 exports (`levelsim export --fmi-version
+    3 --scenario ...`): the closed loop through FMI 3 components writes the same CSV, byte for
+    byte."""
+    kind, ssp, duration, _, _, d = case
+    scen = next(d.glob("*.toml"))
+    f3 = d / "fmi3"
+    subprocess.run([str(levelsim_exe()), "export", "--scenario", str(scen), "--fmi-version", "3", "--out", str(f3)],
+                   check=True, capture_output=True)
+    ssp3 = d / "fmi3.ssp"
+    with zipfile.ZipFile(ssp) as src, zipfile.ZipFile(ssp3, "w") as z:
+        swapped = 0
+        for name in src.namelist():
+            data = src.read(name)
+            if name.startswith("resources/") and name.endswith(".fmu"):
+                data = (f3 / name.split("/")[1]).read_bytes()
+                assert b'fmiVersion="3.0"' in zipfile.ZipFile(io.BytesIO(data)).read("modelDescription.xml")
+                swapped += 1
+            z.writestr(name, data)
+    assert swapped == (3 if kind == "driving" else 2)
+    simulate(ssp, d / "sim2.csv")
+    simulate(ssp3, d / "sim3.csv")
+    a, b = (d / "sim2.csv").read_text(), (d / "sim3.csv").read_text()
+    assert a.count("\n") == round(duration / STEP) + 2
+    assert a == b, next(i for i, (x, y) in enumerate(zip(a.splitlines(), b.splitlines())) if x != y)
