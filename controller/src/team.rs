@@ -153,6 +153,15 @@ pub struct TeamConfig {
     pub goal_tolerance: f64,
     /// Admittance: velocity a robot yields per newton it pushes the payload with [m/(s N)].
     pub compliance: f64,
+    /// Stage centring gain [1/s]: with a compliant stage under the plates
+    /// ([`Team::set_stage`]), each chassis' speed along its heading adds this much per metre
+    /// of the stage's deflection (so its stage stays off its end stops; across the heading
+    /// see `k_stage_steer`).
+    pub k_stage: f64,
+    /// Stage steering gain [1/s]: the sideways velocity per metre of the stage's deflection
+    /// across the direction of motion that turns a robot's heading target towards its plate
+    /// (at most 5 deg).
+    pub k_stage_steer: f64,
 }
 
 impl Default for TeamConfig {
@@ -173,6 +182,8 @@ impl Default for TeamConfig {
             lag_stop: 0.25,
             goal_tolerance: 0.05,
             compliance: 2e-3,
+            k_stage: 1.0,
+            k_stage_steer: 0.2,
         }
     }
 }
@@ -219,6 +230,9 @@ pub struct Team {
     scratch: Vec<(f64, Vector2<f64>, Vector2<f64>, f64)>,
     /// What held the reference at the last update (diagnostic; not part of the state).
     hold: Hold,
+    /// Each robot's compliant-stage deflection \[m\], world frame (where its plate holds the
+    /// payload less its ball joint); empty: no stage.
+    stage: Vec<Vector2<f64>>,
 }
 
 impl Team {
@@ -241,7 +255,16 @@ impl Team {
             speed_cap: f64::INFINITY,
             scratch: Vec::new(),
             hold: Hold::Nothing,
+            stage: Vec::new(),
         }
+    }
+
+    /// Each robot's compliant-stage deflection \[m\], world frame (where its plate holds the
+    /// payload less its ball joint), for the next updates; empty: no stage. The robots' poses
+    /// given to [`Team::update`] are then where the plates hold the payload.
+    pub fn set_stage(&mut self, stage: &[Vector2<f64>]) {
+        self.stage.clear();
+        self.stage.extend_from_slice(stage);
     }
 
     /// Cap the reference speed at `cap` [m/s] from the next update on (a governor's; NaN or
@@ -480,8 +503,22 @@ impl Team {
             // admittance: yield to the force this robot pushes the payload with
             let yield_v = -cfg.compliance * forces.get(i).copied().unwrap_or_else(Vector2::zeros);
             let team_fb = fb_c + fb_yaw * perp(rr);
-            let fb = team_fb + e_i + yield_v;
+            let mut fb = team_fb + e_i + yield_v;
             let q = s_dir * d + team_fb;
+            // the chassis follows its plate: the stage's deflection, closed by speed along the
+            // heading and by heading across it (the heading target turned towards the plate, at
+            // most `STAGE_STEER`; the heading gate judges that target)
+            let mut steer = 0.0;
+            if let Some(st) = self.stage.get(i) {
+                fb += cfg.k_stage * st;
+                if q.norm() > 1e-6 {
+                    // the deflection across the direction of motion, as a sideways velocity
+                    let n = perp(q / q.norm());
+                    steer = (cfg.k_stage_steer * st.dot(&n))
+                        .atan2(q.norm())
+                        .clamp(-STAGE_STEER, STAGE_STEER);
+                }
+            }
             let here = p.yaw;
             let mut target = if q.norm() > 1e-6 {
                 q.y.atan2(q.x)
@@ -501,7 +538,11 @@ impl Team {
             if self.reverse[i] {
                 target += std::f64::consts::PI;
             }
-            let err = wrap(target - here);
+            let err = if steer == 0.0 {
+                wrap(target - here)
+            } else {
+                wrap(target + steer - here)
+            };
             // points that barely move (near the centre of rotation) need no alignment
             if d.norm() > 0.1 && err.abs() > worst_align {
                 worst_align = err.abs();
@@ -564,6 +605,9 @@ impl Team {
         status(self, s)
     }
 }
+
+/// The most a robot's heading target turns to follow its plate on a compliant stage \[rad\].
+const STAGE_STEER: f64 = 5.0 * std::f64::consts::PI / 180.0;
 
 /// `J v`: `v` turned by +90 deg.
 fn perp(v: Vector2<f64>) -> Vector2<f64> {

@@ -45,6 +45,17 @@ pub struct RobotSpec {
     pub plate: [f64; 2],
     /// Plate mass \[kg\].
     pub plate_mass: f64,
+    /// The compliant stage between the ball joint and the plate (a passive XY stage under the
+    /// plate): travel \[m\] either way from centre along the plate's x and y (the payload's
+    /// axes), each an end-stopped carriage on a linear guide in the plate's plane. 0 on an
+    /// axis: no guide, the plate sits rigidly on the ball joint along it (both 0: no stage).
+    pub stage_travel: [f64; 2],
+    /// The stage's centring spring, per axis [N/m] (the force at a deflection `d` is `-k d`).
+    pub stage_stiffness: f64,
+    /// The stage's damper, per axis [N s/m].
+    pub stage_damping: f64,
+    /// Mass of one stage carriage \[kg\] (per axis with travel; it rides on the rod).
+    pub stage_mass: f64,
 }
 
 impl RobotSpec {
@@ -59,6 +70,13 @@ impl RobotSpec {
     /// half the plate.
     pub fn plate_centre_above_chassis(&self, length: f64) -> f64 {
         self.chassis[2] / 2.0 + 0.03 + length + self.plate[1] / 2.0
+    }
+
+    /// Mass of the stage's carriages \[kg\] (one per axis with travel; 0 without a stage): what
+    /// the piston lifts besides its rod, the plate and the payload.
+    pub fn stage_carriages_mass(&self) -> f64 {
+        let carriages = self.stage_travel.iter().filter(|t| **t > 0.0).count() as f64;
+        carriages * self.stage_mass
     }
 }
 
@@ -81,6 +99,10 @@ impl Default for RobotSpec {
             piston_max_speed: 0.03,
             plate: [0.16, 0.01],
             plate_mass: 0.2,
+            stage_travel: [0.0, 0.0],
+            stage_stiffness: 50.0,
+            stage_damping: 5.0,
+            stage_mass: 0.1,
         }
     }
 }
@@ -387,6 +409,18 @@ impl PlantConfig {
         r("robot.plate[0]", rb.plate[0], 0.005, 10.0, "m")?;
         r("robot.plate[1]", rb.plate[1], 0.001, 1.0, "m")?;
         r("robot.plate_mass", rb.plate_mass, 0.001, 1e3, "kg")?;
+        for (k, t) in rb.stage_travel.iter().enumerate() {
+            r(
+                &format!("robot.stage_travel[{k}]"),
+                *t,
+                0.0,
+                rb.plate[0],
+                "m (at most the plate's side)",
+            )?;
+        }
+        r("robot.stage_stiffness", rb.stage_stiffness, 0.0, 1e6, "N/m")?;
+        r("robot.stage_damping", rb.stage_damping, 0.0, 1e4, "N s/m")?;
+        r("robot.stage_mass", rb.stage_mass, 0.001, 1e3, "kg")?;
         let p = &self.payload;
         r("payload.mass", p.mass, 1e-3, 1e5, "kg")?;
         for (k, x) in p.size.iter().enumerate() {
@@ -426,6 +460,26 @@ impl PlantConfig {
         let ph = &self.physics;
         r("physics.step", ph.step, 1e-5, 0.01, "s")?;
         r("physics.sor", ph.sor, 0.1, 2.0, "")?;
+        if rb.stage_travel.iter().any(|t| *t > 0.0) {
+            // the stage's spring and damper are explicit forces: stable while one physics step
+            // changes the lightest moving part (a carriage and the plate) by little
+            let m = rb.stage_mass + rb.plate_mass;
+            let h = ph.step;
+            r(
+                "robot.stage_stiffness",
+                rb.stage_stiffness,
+                0.0,
+                0.25 * m / (h * h),
+                "N/m (k h^2 / m <= 0.25 for the explicit spring at this physics step, carriage and plate)",
+            )?;
+            r(
+                "robot.stage_damping",
+                rb.stage_damping,
+                0.0,
+                0.5 * m / h,
+                "N s/m (c h / m <= 0.5 for the explicit damper at this physics step, carriage and plate)",
+            )?;
+        }
         if !(1..=10_000).contains(&ph.iterations) {
             return Err(format!(
                 "physics.iterations: {} must be in [1, 10000]",

@@ -730,6 +730,21 @@ impl Ode {
         }
     }
 
+    /// Add a force \[N\] (world frame) at body `b`'s centre for the next step.
+    pub fn add_force(&mut self, b: BodyId, f: Vector3<f64>) {
+        // SAFETY: body alive (our own construction); the force is accumulated on it and
+        // cleared by the next step.
+        unsafe { sys::dBodyAddForce(self.bodies[b.0].0, f.x, f.y, f.z) };
+    }
+
+    /// Add a force \[N\] along slider `j`'s axis for the next step: `+force` on its first body,
+    /// `-force` on its second (a spring or damper between them).
+    pub fn add_slider_force(&mut self, j: JointId, force: f64) {
+        // SAFETY: joint alive and a slider (our own construction); the force is accumulated
+        // on its bodies and cleared by the next step.
+        unsafe { sys::dJointAddSliderForce(self.joints[j.0].0, force) };
+    }
+
     /// Slider position \[m\] and rate [m/s].
     pub fn slider(&self, j: JointId) -> (f64, f64) {
         // SAFETY: joint alive and a slider.

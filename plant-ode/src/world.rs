@@ -58,6 +58,10 @@ pub struct RobotSensors {
     /// z): the ball joint's force on the plate over the last physics step, less the plate's
     /// own weight. Positive pushes the piston in; 0 when the payload has lifted off the plate.
     pub piston_load: f64,
+    /// The compliant stage's deflection \[m\], world frame, horizontal (x, y): where the plate
+    /// holds the payload less where the ball joint is; 0 without a stage
+    /// (`robot.stage_travel`). `ball_x + stage[0]` is where the plate holds the payload.
+    pub stage: [f64; 2],
 }
 
 /// What stopped a run.
@@ -105,8 +109,12 @@ struct Robot {
     omega: f64,
     /// Length \[m\] at which a stuck piston is locked (`faults.stuck_piston`), once it is.
     locked: Option<f64>,
-    /// The ball joint (plate, rod); its force feedback is the coupling force.
+    /// The ball joint (plate or the stage's first carriage, rod); its force feedback is the
+    /// coupling force.
     ball: JointId,
+    /// The compliant stage's guides along the plate's x and y (upper body, lower), where
+    /// `robot.stage_travel` gives that axis travel.
+    stage: [Option<JointId>; 2],
     /// Where the plate sits under the payload: payload frame x, y \[m\].
     home: [f64; 2],
     /// Held look-ahead heights \[m\] and whether the last sample was good.
@@ -307,6 +315,24 @@ impl Plant {
                 s[2] += cfg.initial_length;
                 ode.set_body_state(rod, &s);
             }
+            // the compliant stage, between the ball joint and the plate: a carriage per axis with
+            // travel, the first on the ball joint; the plate's x guide on it, then (with both
+            // axes) a second carriage and the y guide. The guides are end-stopped sliders in the
+            // plate's plane (level while the payload is: the payload's weight has no part along
+            // them), their springs and dampers act in `apply_inputs`.
+            let axes: Vec<usize> = (0..2).filter(|k| spec.stage_travel[*k] > 0.0).collect();
+            let carriages: Vec<BodyId> = axes
+                .iter()
+                .map(|_| {
+                    ode.add_body_box(
+                        spec.stage_mass,
+                        [0.04, 0.04, 0.01],
+                        Vector3::new(cpos.x, cpos.y, rod_top),
+                        &r0,
+                    )
+                })
+                .collect::<Result<_, _>>()
+                .map_err(PlantError::Ode)?;
             let plate_c = Vector3::new(cpos.x, cpos.y, rod_top + spec.plate[1] / 2.0);
             let plate = ode
                 .add_body_box(
@@ -325,7 +351,15 @@ impl Plant {
                 PLATE,
                 PAYLOAD | TERRAIN,
             );
-            let ball = ode.add_ball(plate, rod, Vector3::new(cpos.x, cpos.y, rod_top));
+            let mut stage = [None; 2];
+            for (n, &k) in axes.iter().enumerate() {
+                let upper = carriages.get(n + 1).copied().unwrap_or(plate);
+                let travel = spec.stage_travel[k];
+                let axis = r0 * [Vector3::x(), Vector3::y()][k];
+                stage[k] = Some(ode.add_slider(upper, carriages[n], axis, -travel, travel));
+            }
+            let on_ball = carriages.first().copied().unwrap_or(plate);
+            let ball = ode.add_ball(on_ball, rod, Vector3::new(cpos.x, cpos.y, rod_top));
             ode.enable_feedback(ball);
             plate_top_max = plate_top_max.max(rod_top + spec.plate[1]);
             robots.push(Robot {
@@ -340,6 +374,7 @@ impl Plant {
                 omega: 0.0,
                 locked: None,
                 ball,
+                stage,
                 home: *p,
                 lookahead: ([0.0; LOOKAHEAD_POINTS], false),
             });
@@ -458,6 +493,13 @@ impl Plant {
                 let at_end = (len >= stroke - 1e-4 && force > 0.0) || (len <= 1e-4 && force < 0.0);
                 let vel = if at_end { 0.0 } else { vmax * force.signum() };
                 self.ode.set_slider_motor(slider, vel, force.abs());
+            }
+            // the stage's centring spring and damper (explicit; `PlantConfig::validate` keeps
+            // them stable at the physics step)
+            let (k, c) = (self.cfg.robot.stage_stiffness, self.cfg.robot.stage_damping);
+            for j in self.robots[i].stage.into_iter().flatten() {
+                let (x, xd) = self.ode.slider(j);
+                self.ode.add_slider_force(j, -k * x - c * xd);
             }
             let (wl, wr) = self.kin.wheel_speeds(v, omega);
             // wheels 0, 2 are on the left (+y), 1, 3 on the right
@@ -729,10 +771,36 @@ impl Plant {
             lookahead_ok: rb.lookahead.1,
             piston_load: {
                 let up = r * Vector3::z();
-                let plate = self.cfg.robot.plate_mass * self.cfg.physics.gravity;
+                // the plate's weight and the stage's carriages' (0 without a stage)
+                let plate = (self.cfg.robot.plate_mass + self.cfg.robot.stage_carriages_mass())
+                    * self.cfg.physics.gravity;
                 f.dot(&up) - plate * up.z
             },
+            stage: {
+                let d = self.stage_deflection(i);
+                if d == [0.0, 0.0] {
+                    [0.0, 0.0]
+                } else {
+                    let w = self.ode.rotation(rb.plate) * Vector3::new(d[0], d[1], 0.0);
+                    [w.x, w.y]
+                }
+            },
         }
+    }
+
+    /// Push the payload with `f` \[N\] (world frame, at its centre) during the next physics
+    /// step (an external disturbance: a hand, wind; call it before every [`Plant::step`] of
+    /// one physics step to hold it).
+    pub fn push_payload(&mut self, f: [f64; 3]) {
+        self.ode.add_force(self.payload, Vector3::from(f));
+    }
+
+    /// Robot `i`'s stage deflection \[m\] along the plate's own x and y (the plate less the
+    /// ball joint; 0 on an axis without travel).
+    pub fn stage_deflection(&self, i: usize) -> [f64; 2] {
+        self.robots[i]
+            .stage
+            .map(|j| j.map_or(0.0, |j| self.ode.slider(j).0))
     }
 
     /// How far robot `i`'s plate has slid from where it started under the payload \[m\].

@@ -128,6 +128,7 @@ impl PlantOutputs {
                 lookahead: std::array::from_fn(|k| b[robot_out::LOOKAHEAD + k]),
                 lookahead_ok: b[robot_out::LOOKAHEAD_OK] != 0.0,
                 piston_load: b[robot_out::PISTON_LOAD],
+                stage: [b[robot_out::STAGE_X], b[robot_out::STAGE_X + 1]],
             };
         }
     }

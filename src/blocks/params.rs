@@ -21,9 +21,16 @@ pub fn leveler_parameters(s: &Scenario, i: usize) -> (Vec<(&'static str, f64)>, 
     let load_gain = c.load_gain_for(robots.len());
     let bias = if c.force_bias < 0.0 && load_gain > 0.0 {
         // the piston's own share (the load term's goal) plus its plate and rod
-        share + (s.plant.robot.plate_mass + s.plant.robot.rod_mass) * s.plant.physics.gravity
+        share
+            + (s.plant.robot.plate_mass
+                + s.plant.robot.rod_mass
+                + s.plant.robot.stage_carriages_mass())
+                * s.plant.physics.gravity
     } else if c.force_bias < 0.0 {
-        (s.plant.payload.mass / n + s.plant.robot.plate_mass + s.plant.robot.rod_mass)
+        (s.plant.payload.mass / n
+            + s.plant.robot.plate_mass
+            + s.plant.robot.rod_mass
+            + s.plant.robot.stage_carriages_mass())
             * s.plant.physics.gravity
     } else {
         c.force_bias

@@ -56,8 +56,9 @@ impl Scenario {
     pub fn startup_failure(&self, t: f64) -> String {
         let n = self.robots().len() as f64;
         let rb = &self.plant.robot;
-        let need = (self.plant.payload.mass / n + rb.plate_mass + rb.rod_mass)
-            * self.plant.physics.gravity;
+        let need =
+            (self.plant.payload.mass / n + rb.plate_mass + rb.rod_mass + rb.stage_carriages_mass())
+                * self.plant.physics.gravity;
         let fmax = self.controller.force_max;
         let why = if need > fmax {
             format!(

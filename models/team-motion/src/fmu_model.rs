@@ -77,6 +77,11 @@ const INPUT_DOCS: [(&str, &str); input::ACTIVE] = [
         "1",
         "Look-ahead sample good (1) or missing (0: preview off, the governor holds its cap)",
     ),
+    (
+        "m",
+        "Compliant stage deflection x, world frame: where the plate holds the payload less the ball joint (the plant's robot[i].stage_x; 0 without a stage)",
+    ),
+    ("m", "Compliant stage deflection y, world frame"),
 ];
 
 fn build(t: &mut VarTable, c: &MotionConfig) -> Result<Vars, Error> {

@@ -29,7 +29,7 @@ pub use fmu_model::TeamMotionFmu;
 
 /// Per-robot input ports `robot[i].<name>`, in order (all Real but the last, Boolean
 /// `leveling_active`; the look-ahead names are the plant's outputs).
-pub const INPUTS: [&str; 16] = [
+pub const INPUTS: [&str; 18] = [
     "x",
     "y",
     "yaw",
@@ -45,6 +45,8 @@ pub const INPUTS: [&str; 16] = [
     "lookahead_h3",
     "lookahead_h4",
     "lookahead_ok",
+    "stage_x",
+    "stage_y",
     "leveling_active",
 ];
 
@@ -64,8 +66,11 @@ pub mod input {
     pub const LOOKAHEAD_H: usize = 10;
     /// Look-ahead sample good (0/1).
     pub const LOOKAHEAD_OK: usize = 14;
+    /// Compliant stage deflection x \[m\], world frame (y follows): the plate less the ball
+    /// joint (0 without a stage).
+    pub const STAGE_X: usize = 15;
     /// Leveler start-up done (0/1; the one Boolean, last).
-    pub const ACTIVE: usize = 15;
+    pub const ACTIVE: usize = 17;
     /// Look-ahead heights per robot.
     pub const LOOKAHEAD: usize = 4;
 }
@@ -240,6 +245,14 @@ pub struct PathSpec {
     /// Admittance [m/(s N)]: the speed a robot yields per newton it pushes the payload with
     /// (rigid law; 0 = pure velocity control).
     pub compliance: f64,
+    /// Stage centring gain [1/s] (rigid law, with a compliant stage under the plates,
+    /// `robot.stage_travel`): each chassis' speed adds this much per metre of its stage's
+    /// deflection along its heading.
+    pub stage_gain: f64,
+    /// Stage steering gain [1/s] (rigid law, with a stage): the sideways velocity per metre of
+    /// the stage's deflection across the direction of motion that turns a robot's heading
+    /// target towards its plate (at most 5 deg).
+    pub stage_steer_gain: f64,
     /// Distance of the payload centre from the route's end at which it counts as reached \[m\].
     pub goal_tolerance: f64,
     /// The run stops `stalled` after this long without 2 cm of progress while driving \[s\].
@@ -268,6 +281,8 @@ impl Default for PathSpec {
             formation_gain: 1.0,
             heading_gain: 2.0,
             compliance: 2e-3,
+            stage_gain: 1.0,
+            stage_steer_gain: 0.2,
             goal_tolerance: 0.05,
             stall_s: 15.0,
             governor: true,
@@ -400,6 +415,8 @@ impl MotionConfig {
             k_formation: p.formation_gain,
             k_heading: p.heading_gain,
             compliance: p.compliance,
+            k_stage: p.stage_gain,
+            k_stage_steer: p.stage_steer_gain,
             goal_tolerance: p.goal_tolerance,
             ..Default::default()
         }
@@ -582,10 +599,14 @@ impl TeamMotion {
             .enumerate()
         {
             let b = input::BALL_X;
-            let (x, y) = if rigid {
+            let st = input::STAGE_X;
+            let (x, y) = if !rigid {
+                (u[0], u[1])
+            } else if u[st] == 0.0 && u[st + 1] == 0.0 {
                 (u[b], u[b + 1])
             } else {
-                (u[0], u[1])
+                // where the plate holds the payload: the ball joint and the stage's deflection
+                (u[b] + u[st], u[b + 1] + u[st + 1])
             };
             let yaw = u[input::YAW];
             *p = Pose { x, y, yaw };
@@ -631,6 +652,21 @@ impl TeamMotion {
         let f = input::COUPLING_FX;
         self.forces
             .extend(inputs.chunks_exact(k).map(|u| Vector2::new(u[f], u[f + 1])));
+        // a compliant stage under the plates (any deflection measured): the chassis follow
+        // their plates (without one the law sees no stage, as before it existed)
+        let st = input::STAGE_X;
+        if inputs
+            .chunks_exact(k)
+            .any(|u| u[st] != 0.0 || u[st + 1] != 0.0)
+        {
+            let stage: Vec<Vector2<f64>> = inputs
+                .chunks_exact(k)
+                .map(|u| Vector2::new(u[st], u[st + 1]))
+                .collect();
+            self.team.set_stage(&stage);
+        } else {
+            self.team.set_stage(&[]);
+        }
         if self.startup_done.is_none() && all_active {
             self.startup_done = Some(t);
         }

@@ -40,7 +40,7 @@ const ROBOT_INPUTS: [(&str, &str, &str); 3] = [
 ];
 
 /// Per-robot outputs: `robot[i].<name>`, unit, description (order of [`output_values`]).
-pub const ROBOT_OUTPUTS: [(&str, &str, &str); 22] = [
+pub const ROBOT_OUTPUTS: [(&str, &str, &str); 24] = [
     ("piston_length", "m", "Piston length"),
     (
         "piston_velocity",
@@ -114,6 +114,16 @@ pub const ROBOT_OUTPUTS: [(&str, &str, &str); 22] = [
         "piston_load",
         "N",
         "The payload's load on the piston along its axis (ball-joint force feedback on the plate, less the plate's weight); the leveler's load-sharing input",
+    ),
+    (
+        "stage_x",
+        "m",
+        "Compliant stage deflection along the chassis' x: the ball joint's offset from the rod's axis (0 without travel, robot.stage_travel[0])",
+    ),
+    (
+        "stage_y",
+        "m",
+        "Compliant stage deflection along the chassis' y (0 without travel, robot.stage_travel[1])",
     ),
 ];
 
@@ -224,6 +234,8 @@ pub mod robot_out {
     pub const LOOKAHEAD_OK: usize = 20;
     /// The payload's load on the piston \[N\].
     pub const PISTON_LOAD: usize = 21;
+    /// Stage deflection along the chassis' x \[m\] (y follows).
+    pub const STAGE_X: usize = 22;
 }
 
 /// Per-robot input names, `robot[i].<name>` (order of the FMU's inputs).
@@ -275,6 +287,7 @@ pub fn output_values(p: &Plant, out: &mut Vec<f64>) {
         out.extend(s.lookahead);
         out.push(if s.lookahead_ok { 1.0 } else { 0.0 });
         out.push(s.piston_load);
+        out.extend(s.stage);
     }
 }
 

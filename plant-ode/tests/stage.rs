@@ -1,0 +1,120 @@
+//! The compliant stage's law (`robot.stage_travel`, `stage_stiffness`, `stage_damping`): a
+//! horizontal force `F` on the payload, carried by the team's stages in parallel, deflects each
+//! by `F / (n k)` once the damper has settled, and no stage goes past its travel however hard
+//! the push; without travel the plate sits on the ball joint (deflection 0).
+
+use controller::Pid;
+use plant_ode::{Plant, PlantConfig, Terrain};
+
+const PAPER: [[f64; 2]; 3] = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]];
+const DT: f64 = 0.002;
+
+fn config(travel: [f64; 2], k: f64) -> PlantConfig {
+    let &(_, step, iterations, sor) = plant_ode::config::PRESETS
+        .iter()
+        .find(|p| p.0 == "default")
+        .unwrap();
+    let mut cfg = PlantConfig {
+        terrain: Terrain::Flat,
+        robots: PAPER.to_vec(),
+        robot: Default::default(),
+        payload: Default::default(),
+        imu: Default::default(),
+        lookahead: Default::default(),
+        physics: plant_ode::PhysicsSpec {
+            step,
+            iterations,
+            sor,
+            ..Default::default()
+        },
+        start: [0.0, 0.0, 0.0],
+        initial_length: 0.125,
+        faults: Default::default(),
+        limits: Default::default(),
+    };
+    cfg.robot.stage_travel = travel;
+    cfg.robot.stage_stiffness = k;
+    cfg.robot.stage_damping = 0.1 * k;
+    cfg
+}
+
+/// Stand for `seconds` with the pistons held at 0.125 m and the payload pushed with `push`
+/// \[N\] (world frame) from `from` \[s\] on; returns the plant.
+fn stand(cfg: PlantConfig, push: [f64; 3], from: f64, seconds: f64) -> Plant {
+    let mut plant = Plant::new(cfg, None).unwrap();
+    let mut pid: Vec<Pid> = (0..plant.robot_count())
+        .map(|_| Pid {
+            force_bias: 21.0,
+            force_max: 150.0,
+            ..Default::default()
+        })
+        .collect();
+    for _ in 0..(seconds / DT).round() as usize {
+        for (i, p) in pid.iter_mut().enumerate() {
+            let s = plant.robot(i);
+            let f = p.update(0.125, s.piston_length, s.piston_velocity, DT);
+            plant.set_inputs(i, f, 0.0, 0.0);
+        }
+        if plant.time() >= from {
+            plant.push_payload(push);
+        }
+        plant.step(DT).unwrap_or_else(|e| panic!("fault: {e}"));
+    }
+    plant
+}
+
+/// Each robot's stage deflection [m] (world frame, x and y).
+fn deflections(plant: &Plant) -> Vec<[f64; 2]> {
+    (0..plant.robot_count())
+        .map(|i| plant.robot(i).stage)
+        .collect()
+}
+
+#[test]
+fn a_push_on_the_payload_deflects_every_stage_by_its_share_over_k() {
+    let k = 50.0;
+    for (push, axis) in [([3.0, 0.0, 0.0], 0), ([0.0, -3.0, 0.0], 1)] {
+        let plant = stand(config([0.05, 0.05], k), push, 3.0, 8.0);
+        let d = deflections(&plant);
+        let mean = d.iter().map(|d| d[axis]).sum::<f64>() / d.len() as f64;
+        let want = push[axis] / (d.len() as f64 * k);
+        assert!(
+            (mean - want).abs() < 0.1 * want.abs(),
+            "push {push:?} N: mean stage deflection {:.2} cm, F/(n k) = {:.2} cm (all: {d:?})",
+            mean * 100.0,
+            want * 100.0
+        );
+        // across the push no net force: the stages' mean stays at centre (they may deflect
+        // either way: the push at the payload's centre is off the stages' centroid, a torque)
+        let other = d.iter().map(|d| d[1 - axis]).sum::<f64>() / d.len() as f64;
+        assert!(
+            other.abs() < 0.001,
+            "across the push: mean {other} m ({d:?})"
+        );
+        for i in 0..3 {
+            assert!(plant.plate_slide(i) < 0.002, "plate {i} slid");
+        }
+    }
+}
+
+#[test]
+fn no_stage_goes_past_its_travel() {
+    let (travel, k) = (0.02, 50.0);
+    // 3 x 50 N/m x 2 cm = 3 N would be the springs' whole force at the stops: push harder
+    let plant = stand(config([travel, travel], k), [0.0, 6.0, 0.0], 3.0, 8.0);
+    let d = deflections(&plant);
+    for (i, d) in d.iter().enumerate() {
+        assert!(
+            d[1] > 0.9 * travel && d[1] < travel + 1e-3,
+            "robot {i}: {:.2} cm, travel {:.2} cm",
+            d[1] * 100.0,
+            travel * 100.0
+        );
+    }
+}
+
+#[test]
+fn without_travel_the_plate_sits_on_the_ball_joint() {
+    let plant = stand(config([0.0, 0.0], 50.0), [0.0, 3.0, 0.0], 3.0, 5.0);
+    assert!(deflections(&plant).iter().all(|d| *d == [0.0, 0.0]));
+}

@@ -1,0 +1,81 @@
+//! The compliant stage under the plates (release profile): a team on rough ground whose light
+//! plate slides and whose formation gate then stalls it with rigid rods completes the route
+//! with a stage (`robot.stage_travel`) and the team law following its plates
+//! (`path.stage_gain`).
+
+use levelsim::scenario::{ControllerImpl, Scenario};
+use levelsim::sim::{Options, Simulation};
+
+/// `bench/fractal.toml` at RMS 4 cm, seed 3 (the campaign's rough class: rigid rods stall it
+/// at about 3 m), with `robot` keys added.
+fn rough(robot: &str) -> Scenario {
+    let text = format!(
+        r#"
+name = "rough-stage"
+duration = 140.0
+step = 0.002
+robots = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]]
+
+[robot]
+{robot}
+
+[terrain]
+kind = "fractal"
+size_x = 12.0
+size_y = 5.0
+center_x = 4.0
+cell = 0.05
+rms = 0.04
+correlation_length = 1.0
+hurst = 0.8
+seed = 3
+flat_radius = 1.3
+flat_blend = 0.5
+
+[path]
+waypoints = [[0.0, 0.0], [7.5, 0.0]]
+speed = 0.08
+"#
+    );
+    Scenario::from_toml(&text, "rough-stage").unwrap()
+}
+
+/// Run to the route's end or a stop: (the stop, done, the largest plate slide \[m\]).
+fn drive(s: Scenario) -> (Option<String>, bool, f64) {
+    let opts = Options {
+        controller: Some(ControllerImpl::Library),
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(s, &opts).unwrap();
+    let mut slide = 0.0f64;
+    while sim.time() < 140.0 - 1e-9 {
+        if let Some(stop) = sim.step().unwrap() {
+            return (Some(stop), false, slide);
+        }
+        let p = sim.plant_outputs();
+        slide = p.robots.iter().map(|r| r.plate_slide).fold(slide, f64::max);
+        if sim.motion_outputs().done {
+            return (None, true, slide);
+        }
+    }
+    (None, false, slide)
+}
+
+const STAGE: &str = "stage_travel = [0.05, 0.05]\nstage_stiffness = 50.0\nstage_damping = 5.0";
+
+#[test]
+fn a_team_that_stalls_on_rigid_rods_completes_with_the_stage() {
+    let (stop, done, slide) = drive(rough(""));
+    eprintln!("rigid rods: {stop:?}, done {done}, plate slide up to {slide:.3} m");
+    assert!(
+        !done && stop.is_some(),
+        "the rigid team got through: this ground shows nothing"
+    );
+    let (stop, done, slide) = drive(rough(STAGE));
+    eprintln!("stage: {stop:?}, done {done}, plate slide up to {slide:.3} m");
+    assert!(
+        done,
+        "with the stage the team did not complete: {stop:?} (plate slide up to {slide:.3} m)"
+    );
+    assert!(slide < 0.01, "a plate slid {slide:.3} m with the stage");
+}
