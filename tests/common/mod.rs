@@ -28,6 +28,8 @@ pub const FIELDS: &[(&str, f64, f64)] = &[
     ("path.omega_max", 1e-3, 10.0),
     ("path.wheel_max", 1e-3, 10.0),
     ("path.compliance", 0.0, 1.0),
+    ("path.stage_gain", 0.0, 100.0),
+    ("path.stage_steer_gain", 0.0, 100.0),
     ("path.heading_gain", 0.0, 100.0),
     ("path.goal_tolerance", 1e-3, 10.0),
     ("path.stall_s", 0.1, 1e6),
@@ -64,6 +66,10 @@ pub const FIELDS: &[(&str, f64, f64)] = &[
     ("robot.plate[0]", 0.005, 10.0),
     ("robot.plate[1]", 0.001, 1.0),
     ("robot.plate_mass", 0.001, 1e3),
+    ("robot.stage_travel[1]", 0.0, 0.16),
+    ("robot.stage_stiffness", 0.0, 1e6),
+    ("robot.stage_damping", 0.0, 1e4),
+    ("robot.stage_mass", 0.001, 1e3),
     ("payload.size[2]", 0.001, 1000.0),
     ("payload.mu", 0.0, 100.0),
     ("imu.rate", 1e-3, 1000.0),
@@ -187,7 +193,7 @@ pub fn base() -> toml::Table {
     t.insert("faults".into(), toml::Value::Table(faults));
     // the arrays the field list indexes, at their defaults
     let extra: toml::Table = toml::from_str(
-        "start = [0.0, 0.0, 0.0]\n[terrain]\nflat_center = [0.0, 0.0]\n[robot]\nchassis = [0.3, 0.2, 0.1]\nplate = [0.16, 0.01]\n[payload]\nsize = [1.6, 2.6, 0.02]\n[imu]\nbias = [0.0, 0.0]\n[lookahead]\ndistances = [0.0, 0.15, 0.3, 0.45]\ndropout = [[1.0, 2.0]]\n[path]\nwaypoints = [[0.0, 0.0], [0.3, 0.0]]\n",
+        "start = [0.0, 0.0, 0.0]\n[terrain]\nflat_center = [0.0, 0.0]\n[robot]\nchassis = [0.3, 0.2, 0.1]\nplate = [0.16, 0.01]\nstage_travel = [0.0, 0.0]\n[payload]\nsize = [1.6, 2.6, 0.02]\n[imu]\nbias = [0.0, 0.0]\n[lookahead]\ndistances = [0.0, 0.15, 0.3, 0.45]\ndropout = [[1.0, 2.0]]\n[path]\nwaypoints = [[0.0, 0.0], [0.3, 0.0]]\n",
     )
     .unwrap();
     for (k, v) in extra {
