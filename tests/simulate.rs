@@ -533,6 +533,41 @@ fn an_ssp_of_the_test_fmus_follows_its_closed_form_in_either_exchange() {
 }
 
 #[test]
+fn an_ssp_takes_output_interval_stop_time_and_component_start_values() {
+    let ssp = test_ssp("small.ssp", |s| s, "");
+    let (o, h, full) = simulate(&ssp, &["--step", "0.01", "--stop-time", "0.5"]);
+    ok(&o);
+    assert_eq!(full.len(), 51);
+    let (o, h2, thin) = simulate(
+        &ssp,
+        &[
+            "--step",
+            "0.01",
+            "--stop-time",
+            "0.5",
+            "--output-interval",
+            "0.05",
+        ],
+    );
+    ok(&o);
+    assert_eq!(h, h2);
+    let every5: Vec<_> = full.iter().step_by(5).cloned().collect();
+    assert_eq!(thin, every5);
+    // --start-value COMPONENT.NAME=VALUE wins over the SSD's binding (lag's tau 0.25)
+    let (o, h, rows) = simulate(&ssp, &["--step", "0.01", "--start-value", "lag.tau=0.5"]);
+    ok(&o);
+    let x = col(&h, "lag.x");
+    for (k, r) in rows.iter().enumerate() {
+        let want = 1.0 - (-(k as f64) * 0.01 / 0.5).exp();
+        assert!(
+            (f(&r[x]) - want).abs() < 1e-12,
+            "row {k}: {} vs {want}",
+            r[x]
+        );
+    }
+}
+
+#[test]
 fn a_connection_may_name_a_variable_its_component_does_not_declare() {
     // as libcosim's examples do: lag's input `u` is connected but not among its connectors
     let ssp = test_ssp(
