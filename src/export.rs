@@ -310,44 +310,70 @@ pub fn export_transport_plant_as(
     version: FmiVersion,
 ) -> Result<PathBuf, Error> {
     use transport_plant::{Config, TransportPlant};
-    let mut plant = scenario.plant.clone();
+    let (plant, terrain) = packaged_plant(scenario);
     let mut resources = Vec::new();
-    if let Some(path) = plant.terrain.file_path_mut() {
-        let full = match &scenario.base_dir {
-            Some(b) if path.is_relative() => b.join(&*path),
-            _ => path.clone(),
-        };
+    if let Some((full, name)) = terrain {
         let bytes = std::fs::read(&full).map_err(|e| Error::io(&full, e))?;
-        let name = format!(
-            "terrain-{}",
-            full.file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default()
-        );
-        resources.push((name.clone(), bytes));
-        *path = PathBuf::from(name);
+        resources.push((name, bytes));
     }
     let cfg = Config {
         plant: plant.clone(),
         resources: None,
     };
     let md = Description::of::<TransportPlant>(&cfg, version)?;
-    let toml_of = |p: &plant_ode::PlantConfig| {
-        toml::to_string(p).map_err(|e| Error::Invalid(format!("plant configuration to TOML: {e}")))
-    };
-    resources.push(("plant.toml".into(), toml_of(&plant)?.into_bytes()));
+    resources.push(("plant.toml".into(), plant_toml(&plant)?.into_bytes()));
     for name in crate::scenario::Scenario::builtin_names() {
         let s = crate::scenario::Scenario::load(&name)?;
         if s.robots().len() == plant.robots.len() {
             resources.push((
                 format!("scenarios/{name}.toml"),
-                toml_of(&s.plant)?.into_bytes(),
+                plant_toml(&s.plant)?.into_bytes(),
             ));
         }
     }
     let lib = find_library("TransportPlant", lib_dir)?;
     let deps = bundled_dependencies(&lib, &["libode.so.8", "libccd.so.2"])?;
     write_fmu_of(out_dir, &md, &lib, &deps, &resources)
+}
+
+/// The plant TransportPlant.fmu carries for `scenario`: its terrain file (if any) renamed to
+/// `terrain-<file name>` in `resources/`, with (the file, that name).
+fn packaged_plant(
+    scenario: &crate::scenario::Scenario,
+) -> (plant_ode::PlantConfig, Option<(PathBuf, String)>) {
+    let mut plant = scenario.plant.clone();
+    let mut terrain = None;
+    if let Some(path) = plant.terrain.file_path_mut() {
+        let full = match &scenario.base_dir {
+            Some(b) if path.is_relative() => b.join(&*path),
+            _ => path.clone(),
+        };
+        let name = format!(
+            "terrain-{}",
+            full.file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        );
+        *path = PathBuf::from(&name);
+        terrain = Some((full, name));
+    }
+    (plant, terrain)
+}
+
+fn plant_toml(p: &plant_ode::PlantConfig) -> Result<String, Error> {
+    toml::to_string(p).map_err(|e| Error::Invalid(format!("plant configuration to TOML: {e}")))
+}
+
+/// The `resources/plant.toml` TransportPlant.fmu carries for `scenario` (what a run compares a
+/// TransportPlant.fmu found in `--fmu-dir` with).
+pub fn transport_plant_toml(scenario: &crate::scenario::Scenario) -> Result<String, Error> {
+    plant_toml(&packaged_plant(scenario).0)
+}
+
+/// The `resources/motion.toml` TeamMotion.fmu carries for `scenario`.
+pub fn team_motion_toml(scenario: &crate::scenario::Scenario) -> Result<String, Error> {
+    toml::to_string(&scenario.motion_config())
+        .map_err(|e| Error::Invalid(format!("motion configuration to TOML: {e}")))
 }
 
 /// Export `TeamMotion.fmu` for `scenario` (its `[path]`, robots, start pose, track and settle
@@ -369,8 +395,7 @@ pub fn export_team_motion_as(
 ) -> Result<PathBuf, Error> {
     let cfg = scenario.motion_config();
     let md = Description::of::<team_motion::TeamMotionFmu>(&cfg, version)?;
-    let text = toml::to_string(&cfg)
-        .map_err(|e| Error::Invalid(format!("motion configuration to TOML: {e}")))?;
+    let text = team_motion_toml(scenario)?;
     let lib = find_library("TeamMotion", lib_dir)?;
     write_fmu_of(
         out_dir,

@@ -113,6 +113,9 @@ pub struct StepResult {
     pub early_return: bool,
     /// `lastSuccessfulTime` \[s\].
     pub last_successful_time: f64,
+    /// The call returned `fmi3Discard` (the step was not done; `terminate` says whether the
+    /// FMU can go on).
+    pub discarded: bool,
 }
 
 /// One live `fmi3Instance`; freed on drop.
@@ -236,7 +239,8 @@ impl Instance {
         self.check("fmi3Terminate", s).map(|_| ())
     }
 
-    /// `fmi3DoStep` (`noSetFMUStatePriorToCurrentPoint` true).
+    /// `fmi3DoStep` (`noSetFMUStatePriorToCurrentPoint` true); `fmi3Discard` is no error here
+    /// but [`StepResult::discarded`].
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<StepResult, Error> {
         let (mut event, mut term, mut early, mut last) = (0u8, 0u8, 0u8, t);
         // SAFETY: live instance; the four out-pointers point to locals.
@@ -245,12 +249,16 @@ impl Instance {
                 self.c, t, h, fmi3True, &mut event, &mut term, &mut early, &mut last,
             )
         };
-        self.check("fmi3DoStep", s)?;
+        let discarded = s == fmi3Discard;
+        if !discarded {
+            self.check("fmi3DoStep", s)?;
+        }
         Ok(StepResult {
             event_handling_needed: event != 0,
             terminate: term != 0,
             early_return: early != 0,
             last_successful_time: last,
+            discarded,
         })
     }
 

@@ -16,7 +16,7 @@ pub mod instance;
 pub mod types;
 
 pub use api::Api;
-pub use instance::{Instance, LogRecord, Scalar};
+pub use instance::{Instance, LogRecord, Scalar, StepResult};
 pub use modeldescription::fmi3_reader::{Fmi3ModelDescription, Fmi3Type, Fmi3Variable};
 
 use std::path::{Path, PathBuf};
@@ -116,7 +116,9 @@ pub struct Fmu {
     pub resources: PathBuf,
     // Order matters: the library must be unloaded before the folder is removed.
     _lib: libloading::Library,
-    _dir: tempfile::TempDir,
+    /// The unpack folder; `None` when it belongs to someone else ([`Fmu::open_unpacked`]).
+    _dir: Option<tempfile::TempDir>,
+    dir_path: PathBuf,
 }
 
 impl Fmu {
@@ -191,7 +193,23 @@ impl Fmu {
                 source,
             })?;
         fmi2_import::unpack(path, dir.path())?;
-        let xml = dir.path().join("modelDescription.xml");
+        let p = dir.path().to_path_buf();
+        Self::from_unpacked(path, &p, Some(dir))
+    }
+
+    /// Load an FMU already unpacked (by `fmi2_import::unpack`) in `dir`, which stays where it
+    /// is when the FMU is dropped (its owner removes it): an FMU host process loads the folder
+    /// its parent unpacked. `path` names the `.fmu` in errors.
+    pub fn open_unpacked(path: &Path, dir: &Path) -> Result<Arc<Self>, Error> {
+        Self::from_unpacked(path, dir, None)
+    }
+
+    fn from_unpacked(
+        path: &Path,
+        dir_path: &Path,
+        dir: Option<tempfile::TempDir>,
+    ) -> Result<Arc<Self>, Error> {
+        let xml = dir_path.join("modelDescription.xml");
         if !xml.is_file() {
             return Err(Error::MissingDescription {
                 path: path.to_path_buf(),
@@ -206,17 +224,23 @@ impl Fmu {
             .map(|c| c.model_identifier.clone())
             .unwrap_or_default();
         let rel = format!("binaries/{PLATFORM}/{identifier}.so");
-        let (lib, binary) = fmi2_import::load_binary(path, dir.path(), &rel)?;
+        let (lib, binary) = fmi2_import::load_binary(path, dir_path, &rel)?;
         let api = Api::load(&lib, &binary)?;
         Ok(Arc::new(Self {
             path: path.to_path_buf(),
             description: md,
             identifier,
             api,
-            resources: dir.path().join("resources"),
+            resources: dir_path.join("resources"),
             _lib: lib,
             _dir: dir,
+            dir_path: dir_path.to_path_buf(),
         }))
+    }
+
+    /// The folder the FMU was unpacked to.
+    pub fn unpacked_dir(&self) -> &Path {
+        &self.dir_path
     }
 
     /// Create a Co-Simulation instance (no event mode, no early return). `echo` prints the

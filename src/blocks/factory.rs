@@ -7,9 +7,15 @@
 //! stops the run) or, with isolation off, on a thread of its own under a watchdog (a hung
 //! `fmi2DoStep` stops the run); otherwise it is exported there from the library next to this
 //! executable and called directly (isolated only if asked). `TransportPlant.fmu` carries the scenario's plant,
-//! so it is exported for every scenario, to `<fmu_dir>/<scenario>/TransportPlant.fmu`.
+//! so it is exported for every scenario, to `<fmu_dir>/<scenario>/TransportPlant.fmu`, unless
+//! the folder holds a `TransportPlant.fmu` itself (as `levelsim export` writes it), which is
+//! then used as it is, in this process; the same for `TeamMotion.fmu`. One of ours (it carries
+//! `resources/plant.toml` or `resources/motion.toml`) must carry this scenario's plant or route,
+//! or it is refused by name. Every FMU may be FMI 2.0 or FMI 3.0 ([`OpenFmu`], by its
+//! `fmiVersion`); what levelsim exports itself is FMI 2.0.
 
 use super::Block;
+use super::calls::OpenFmu;
 use super::leveler_fmu::FmuLeveler;
 use super::leveler_lib::LibLeveler;
 use super::motion::Motion;
@@ -19,7 +25,6 @@ use super::plant_native::NativePlant;
 use crate::Error;
 use crate::blocks::isolate::HostedFmu;
 use crate::scenario::{ControllerImpl, MotionImpl, PlantImpl, Scenario};
-use fmi2_import::Fmu;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Duration;
@@ -33,7 +38,7 @@ pub const MAX_STEP_TIMEOUT: f64 = 1e6;
 pub struct Factory {
     dir: PathBuf,
     _tmp: Option<tempfile::TempDir>,
-    leveler: Option<Arc<Fmu>>,
+    leveler: Option<OpenFmu>,
     /// True if PayloadLeveler.fmu was found in the folder (not exported by us): its calls then
     /// run under the watchdog.
     external: bool,
@@ -120,9 +125,9 @@ impl Factory {
     }
 
     /// PayloadLeveler.fmu, opened once.
-    pub fn payload_leveler(&mut self) -> Result<Arc<Fmu>, Error> {
+    pub fn payload_leveler(&mut self) -> Result<OpenFmu, Error> {
         if let Some(f) = &self.leveler {
-            return Ok(Arc::clone(f));
+            return Ok(f.clone());
         }
         let path = self.dir.join("PayloadLeveler.fmu");
         if path.exists() {
@@ -130,16 +135,49 @@ impl Factory {
         } else {
             crate::export::export_payload_leveler(&self.dir, None)?;
         }
-        let f = Fmu::open(&path)?;
-        self.leveler = Some(Arc::clone(&f));
+        let f = OpenFmu::open(&path)?;
+        self.leveler = Some(f.clone());
         Ok(f)
     }
 
-    /// TransportPlant.fmu exported for `s`.
-    pub fn transport_plant(&mut self, s: &Scenario) -> Result<Arc<Fmu>, Error> {
+    /// `<fmu_dir>/<file>` if it is there, after checking that its `resources/<resource>` (if
+    /// it has one: an FMU levelsim exported) is `want`.
+    fn found(
+        &self,
+        file: &str,
+        resource: &str,
+        want: &str,
+        s: &Scenario,
+    ) -> Result<Option<OpenFmu>, Error> {
+        let path = self.dir.join(file);
+        if !path.exists() {
+            return Ok(None);
+        }
+        let entry = format!("resources/{resource}");
+        let limit = modeldescription::MAX_DESCRIPTION_BYTES;
+        if let Some(has) = fmi2_import::read_entry(&path, &entry, limit)?
+            && has != want
+        {
+            return Err(Error::Invalid(format!(
+                "{}: its {entry} is not scenario {}'s (it was exported for another scenario); export it for this one (`levelsim export --scenario {} --out {}`) or remove it",
+                path.display(),
+                s.name,
+                s.name,
+                self.dir.display()
+            )));
+        }
+        Ok(Some(OpenFmu::open(&path)?))
+    }
+
+    /// TransportPlant.fmu: the one in the folder, or exported for `s`.
+    pub fn transport_plant(&mut self, s: &Scenario) -> Result<OpenFmu, Error> {
+        let want = crate::export::transport_plant_toml(s)?;
+        if let Some(f) = self.found("TransportPlant.fmu", "plant.toml", &want, s)? {
+            return Ok(f);
+        }
         let dir = self.dir.join(s.file_name()?);
         let path = crate::export::export_transport_plant(&dir, s, None)?;
-        Ok(Fmu::open(&path)?)
+        OpenFmu::open(&path)
     }
 
     /// The plant block.
@@ -176,11 +214,15 @@ impl Factory {
         })
     }
 
-    /// TeamMotion.fmu exported for `s`.
-    pub fn team_motion(&mut self, s: &Scenario) -> Result<Arc<Fmu>, Error> {
+    /// TeamMotion.fmu: the one in the folder, or exported for `s`.
+    pub fn team_motion(&mut self, s: &Scenario) -> Result<OpenFmu, Error> {
+        let want = crate::export::team_motion_toml(s)?;
+        if let Some(f) = self.found("TeamMotion.fmu", "motion.toml", &want, s)? {
+            return Ok(f);
+        }
         let dir = self.dir.join(s.file_name()?);
         let path = crate::export::export_team_motion(&dir, s, None)?;
-        Ok(Fmu::open(&path)?)
+        OpenFmu::open(&path)
     }
 
     /// The motion block.

@@ -1,6 +1,7 @@
 //! Foreign FMUs out of process (`--isolate`): each instance of an FMU taken from `--fmu-dir`
 //! runs in a host process of its own (`levelsim fmu-host`, this executable), which loads the FMU
-//! with [`fmi2_import`] and serves its FMI 2 calls over its stdin and stdout. An `exit()`, a
+//! with [`fmi2_import`] or [`fmi3_import`] (by its `fmiVersion`) and serves its calls
+//! ([`FmuCalls`]) over its stdin and stdout. An `exit()`, a
 //! crash (SIGSEGV, SIGABRT, ...) or a hang inside the FMU then ends the host only: the master
 //! sees the pipe close (or its watchdog kills the host after `--step-timeout`) and stops the
 //! run with a fault naming the instance, the call and the exit status or signal, writing its
@@ -15,10 +16,8 @@
 //! ([`op::EXCHANGE`]: the inputs, `fmi2DoStep`, the outputs) with the value references sent
 //! once before ([`op::PREPARE`]).
 
-use super::calls::{Fmi2Calls, StepIo};
+use super::calls::{Description, FmuCalls, OpenFmu, Standard, StepIo, file_label};
 use crate::Error;
-use fmi2_import::{Fmu, Instance};
-use modeldescription::ModelDescription;
 use std::io::{BufReader, Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
@@ -59,23 +58,33 @@ pub mod op {
     /// One step: `t`, `h`, the input values; answers 1 (or 0 if discarded), the Real and the
     /// Boolean outputs.
     pub const EXCHANGE: u8 = 11;
+    /// `fmi2SetBoolean(vrs, values)`.
+    pub const SET_BOOLEAN: u8 = 12;
+    /// Why the FMU stopped (after a step that did not complete): answers 0, or 1 and the text.
+    pub const TERMINATED: u8 = 13;
 }
 
-/// The call a request stands for, in messages.
-fn call_name(op: u8) -> &'static str {
-    match op {
-        op::INSTANTIATE => "fmi2Instantiate",
-        op::SETUP => "fmi2SetupExperiment",
-        op::ENTER_INIT => "fmi2EnterInitializationMode",
-        op::EXIT_INIT => "fmi2ExitInitializationMode",
-        op::SET_REAL => "fmi2SetReal",
-        op::SET_INTEGER => "fmi2SetInteger",
-        op::GET_REAL => "fmi2GetReal",
-        op::GET_BOOLEAN => "fmi2GetBoolean",
-        op::DO_STEP | op::EXCHANGE => "fmi2DoStep",
-        op::PREPARE => "the host's set-up",
-        _ => "an unknown call",
-    }
+/// The call a request stands for, in messages, in the words of standard `s`.
+fn call_name(op: u8, s: Standard) -> String {
+    let f3 = s == Standard::Fmi3;
+    let pick = |two: &'static str, three: &'static str| if f3 { three } else { two };
+    let name = match op {
+        op::INSTANTIATE => pick("Instantiate", "InstantiateCoSimulation"),
+        op::SETUP if f3 => return "the experiment's set-up".into(),
+        op::SETUP => "SetupExperiment",
+        op::ENTER_INIT => "EnterInitializationMode",
+        op::EXIT_INIT => "ExitInitializationMode",
+        op::SET_REAL => pick("SetReal", "SetFloat64"),
+        op::SET_INTEGER => pick("SetInteger", "SetInt32"),
+        op::SET_BOOLEAN => "SetBoolean",
+        op::GET_REAL => pick("GetReal", "GetFloat64"),
+        op::GET_BOOLEAN => "GetBoolean",
+        op::DO_STEP | op::EXCHANGE => "DoStep",
+        op::PREPARE => return "the host's set-up".into(),
+        op::TERMINATED => return "the stop reason".into(),
+        _ => return "an unknown call".into(),
+    };
+    format!("{}{name}", s.prefix())
 }
 
 /// Append-only encoder of a frame's payload.
@@ -203,6 +212,10 @@ impl<'a> Dec<'a> {
         }
         Ok(())
     }
+    fn bools(&mut self) -> Result<Vec<bool>, String> {
+        let n = self.count(1)?;
+        Ok(self.take(n)?.iter().map(|b| *b != 0).collect())
+    }
     fn str(&mut self) -> Result<String, String> {
         let n = self.count(1)?;
         Ok(String::from_utf8_lossy(self.take(n)?).into_owned())
@@ -247,7 +260,7 @@ pub fn host(fmu: &Path, unpacked: &Path) -> Result<(), Error> {
         out.write_all(enc.frame())?;
         out.flush()
     }
-    let fmu = match Fmu::open_unpacked(fmu, unpacked) {
+    let fmu = match OpenFmu::open_unpacked(fmu, unpacked) {
         Ok(f) => {
             enc.start(0);
             send(&mut enc, &mut out).map_err(io_err)?;
@@ -279,8 +292,8 @@ pub fn host(fmu: &Path, unpacked: &Path) -> Result<(), Error> {
 
 /// The host's FMU, its instance and the prepared step.
 struct HostState {
-    fmu: Arc<Fmu>,
-    inst: Option<Instance>,
+    fmu: OpenFmu,
+    inst: Option<Box<dyn FmuCalls>>,
     io: StepIo,
     reals: Vec<f64>,
     flags: Vec<bool>,
@@ -291,21 +304,21 @@ impl HostState {
     fn serve(&mut self, req: &[u8], enc: &mut Enc) -> Result<(), String> {
         let mut d = Dec(req);
         let opc = d.u8()?;
+        let std = self.fmu.standard();
         if opc == op::INSTANTIATE {
             let name = d.str()?;
-            self.inst = Some(
-                self.fmu
-                    .instantiate(&name, false, false)
-                    .map_err(|e| e.to_string())?,
-            );
+            self.inst = Some(self.fmu.instantiate_raw(&name).map_err(|e| e.to_string())?);
             enc.start(0);
             return Ok(());
         }
-        let inst = self
-            .inst
-            .as_mut()
-            .ok_or_else(|| format!("{} before fmi2Instantiate", call_name(opc)))?;
-        let e = |e: fmi2_import::ImportError| e.to_string();
+        let inst = self.inst.as_mut().ok_or_else(|| {
+            format!(
+                "{} before {}",
+                call_name(opc, std),
+                call_name(op::INSTANTIATE, std)
+            )
+        })?;
+        let e = |e: Error| e.to_string();
         match opc {
             op::SETUP => {
                 let start = d.f64()?;
@@ -337,6 +350,21 @@ impl HostState {
                 inst.set_integer(&vrs, &v).map_err(e)?;
                 enc.start(0);
             }
+            op::SET_BOOLEAN => {
+                let vrs = d.u32s()?;
+                let v = d.bools()?;
+                check_len(vrs.len(), v.len())?;
+                inst.set_boolean(&vrs, &v).map_err(e)?;
+                enc.start(0);
+            }
+            op::TERMINATED => match inst.terminated_reason() {
+                Some(why) => {
+                    enc.start(0).u8(1).str(&why);
+                }
+                None => {
+                    enc.start(0).u8(0);
+                }
+            },
             op::GET_REAL => {
                 let vrs = d.u32s()?;
                 let mut v = vec![0.0; vrs.len()];
@@ -368,9 +396,9 @@ impl HostState {
                 let (t, h) = (d.f64()?, d.f64()?);
                 let v = d.f64s()?;
                 check_len(self.io.inputs.len(), v.len())?;
-                let ok =
-                    Fmi2Calls::exchange(inst, &self.io, t, h, &v, &mut self.reals, &mut self.flags)
-                        .map_err(|e| e.to_string())?;
+                let ok = inst
+                    .exchange(&self.io, t, h, &v, &mut self.reals, &mut self.flags)
+                    .map_err(e)?;
                 enc.start(0)
                     .u8(ok as u8)
                     .f64s(&self.reals)
@@ -401,8 +429,8 @@ fn check_len(vrs: usize, values: usize) -> Result<(), String> {
 pub struct HostedFmu {
     /// The `.fmu`.
     pub path: PathBuf,
-    /// Its description.
-    pub description: ModelDescription,
+    /// Its description (FMI 2.0 or 3.0).
+    pub description: Description,
     /// The host program (`<exe> fmu-host`).
     pub exe: PathBuf,
     /// Longest one call may take before the host is killed.
@@ -414,7 +442,7 @@ impl HostedFmu {
     /// Read `path`'s description and unpack it (nothing of it is loaded here); its hosts run
     /// `exe fmu-host` (default: this executable) and each call gets `timeout`.
     pub fn new(path: &Path, exe: Option<&Path>, timeout: Duration) -> Result<Self, Error> {
-        let description = Fmu::read_description(path)?;
+        let description = Description::read(path)?;
         let unpacked = tempfile::Builder::new()
             .prefix("levelsim-fmu-")
             .tempdir()
@@ -435,10 +463,7 @@ impl HostedFmu {
 
     /// The model identifier.
     pub fn identifier(&self) -> &str {
-        self.description
-            .co_simulation
-            .as_ref()
-            .map_or("?", |c| c.model_identifier.as_str())
+        self.description.identifier()
     }
 }
 
@@ -454,10 +479,11 @@ struct Watch {
     stop: AtomicBool,
 }
 
-/// One FMU instance in a host process: [`Fmi2Calls`] over the pipe, every call under the
+/// One FMU instance in a host process: [`FmuCalls`] over the pipe, every call under the
 /// watchdog. After the host died or hung every call fails with the same fault.
 pub struct Remote {
     name: String,
+    standard: Standard,
     what: String,
     timeout: Duration,
     to: Option<ChildStdin>,
@@ -511,15 +537,14 @@ impl Remote {
                 .spawn(move || watchdog(&w, limit, period))
                 .map_err(|e| Error::Invalid(format!("{name}: cannot start its watchdog: {e}")))?
         };
+        let standard = fmu.description.standard();
         let mut r = Self {
             name: name.to_string(),
+            standard,
             what: format!(
-                "{} from {}, isolated",
+                "{} from {}, {standard}, isolated",
                 fmu.identifier(),
-                fmu.path.file_name().map_or_else(
-                    || fmu.path.display().to_string(),
-                    |f| f.to_string_lossy().into_owned()
-                )
+                file_label(&fmu.path)
             ),
             timeout: fmu.timeout,
             to,
@@ -534,7 +559,7 @@ impl Remote {
         // the host's unasked first frame: the FMU loaded (or why not)
         r.round_trip("loading the FMU", false)?;
         r.enc.start(op::INSTANTIATE).str(name);
-        r.call(call_name(op::INSTANTIATE))?;
+        r.call_op(op::INSTANTIATE)?;
         Ok(r)
     }
 
@@ -542,6 +567,12 @@ impl Remote {
     /// succeeded, its message if it failed, the fault if the host died or hung.
     fn call(&mut self, call: &str) -> Result<(), Error> {
         self.round_trip(call, true)
+    }
+
+    /// [`Remote::call`] of the request `op` (named by it).
+    fn call_op(&mut self, op: u8) -> Result<(), Error> {
+        let c = call_name(op, self.standard);
+        self.call(&c)
     }
 
     /// [`Remote::call`]; without `send` only the answer is read (the host's first frame).
@@ -706,49 +737,65 @@ impl Drop for Remote {
     }
 }
 
-impl Fmi2Calls for Remote {
+impl FmuCalls for Remote {
+    fn standard(&self) -> Standard {
+        self.standard
+    }
     fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), Error> {
         self.enc
             .start(op::SETUP)
             .f64(start)
             .u8(stop.is_some() as u8)
             .f64(stop.unwrap_or(0.0));
-        self.call(call_name(op::SETUP))
+        self.call_op(op::SETUP)
     }
     fn enter_initialization_mode(&mut self) -> Result<(), Error> {
         self.enc.start(op::ENTER_INIT);
-        self.call(call_name(op::ENTER_INIT))
+        self.call_op(op::ENTER_INIT)
     }
     fn exit_initialization_mode(&mut self) -> Result<(), Error> {
         self.enc.start(op::EXIT_INIT);
-        self.call(call_name(op::EXIT_INIT))
+        self.call_op(op::EXIT_INIT)
     }
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Error> {
         self.enc.start(op::SET_REAL).u32s(vrs).f64s(values);
-        self.call(call_name(op::SET_REAL))
+        self.call_op(op::SET_REAL)
     }
     fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), Error> {
         self.enc.start(op::SET_INTEGER).u32s(vrs).i32s(values);
-        self.call(call_name(op::SET_INTEGER))
+        self.call_op(op::SET_INTEGER)
     }
     fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Error> {
         self.enc.start(op::GET_REAL).u32s(vrs);
-        self.call(call_name(op::GET_REAL))?;
+        self.call_op(op::GET_REAL)?;
         let r = self.ok_payload().f64s_into(out);
-        r.map_err(|e| self.bad("fmi2GetReal", e))
+        r.map_err(|e| self.bad(&call_name(op::GET_REAL, self.standard), e))
     }
     fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), Error> {
         self.enc.start(op::GET_BOOLEAN).u32s(vrs);
-        self.call(call_name(op::GET_BOOLEAN))?;
+        self.call_op(op::GET_BOOLEAN)?;
         let r = self.ok_payload().bools_into(out);
-        r.map_err(|e| self.bad("fmi2GetBoolean", e))
+        r.map_err(|e| self.bad(&call_name(op::GET_BOOLEAN, self.standard), e))
     }
     fn do_step(&mut self, t: f64, h: f64) -> Result<bool, Error> {
         self.enc.start(op::DO_STEP).f64(t).f64(h);
-        let call = format!("fmi2DoStep at t = {t}");
+        let call = format!("{} at t = {t}", call_name(op::DO_STEP, self.standard));
         self.call(&call)?;
         let r = self.ok_payload().u8();
         r.map(|b| b != 0).map_err(|e| self.bad(&call, e))
+    }
+    fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), Error> {
+        self.enc.start(op::SET_BOOLEAN).u32s(vrs).bools(values);
+        self.call_op(op::SET_BOOLEAN)
+    }
+    fn terminated_reason(&mut self) -> Option<String> {
+        self.enc.start(op::TERMINATED);
+        self.call_op(op::TERMINATED).ok()?;
+        let mut d = self.ok_payload();
+        match d.u8() {
+            Ok(1) => d.str().ok(),
+            _ => None,
+        }
     }
     fn prepare(&mut self, io: &StepIo) -> Result<(), Error> {
         self.enc
@@ -756,7 +803,7 @@ impl Fmi2Calls for Remote {
             .u32s(&io.inputs)
             .u32s(&io.reals)
             .u32s(&io.flags);
-        self.call(call_name(op::PREPARE))?;
+        self.call_op(op::PREPARE)?;
         self.prepared = (io.inputs.len(), io.reals.len(), io.flags.len());
         Ok(())
     }
@@ -776,7 +823,12 @@ impl Fmi2Calls for Remote {
         );
         self.enc.start(op::EXCHANGE).f64(t).f64(h).f64s(inputs);
         // the step's calls: fmi2SetReal, fmi2DoStep, fmi2GetReal, fmi2GetBoolean
-        let call = format!("fmi2DoStep at t = {t} (one request with its fmi2SetReal and fmi2Get*)");
+        let p = self.standard.prefix();
+        let call = format!(
+            "{} at t = {t} (one request with its {} and {p}Get*)",
+            call_name(op::DO_STEP, self.standard),
+            call_name(op::SET_REAL, self.standard)
+        );
         self.call(&call)?;
         let mut d = self.ok_payload();
         let r = d.u8().and_then(|ok| {

@@ -1,15 +1,14 @@
 //! PayloadLeveler.fmu (one instance per robot) through the importer, as a block: in this
-//! process, or in a host process of its own ([`FmuLeveler::isolated`]); the block talks to
-//! either through [`Fmi2Calls`].
+//! process, or in a host process of its own ([`FmuLeveler::isolated`]), FMI 2.0 or FMI 3.0; the
+//! block talks to any of them through [`FmuCalls`].
 
-use super::calls::{Fmi2Calls, StepIo};
+use super::calls::{Description, FmuCalls, OpenFmu, StepIo, named};
 use super::{Block, Ports, Status, leveler_ports};
 use crate::Error;
 use crate::blocks::isolate::{HostedFmu, Remote};
 use crate::scenario::Scenario;
-use fmi2_import::Fmu;
-use modeldescription::{ModelDescription, VarType};
-use std::sync::{Arc, mpsc};
+use modeldescription::VarType;
+use std::sync::mpsc;
 use std::time::Duration;
 
 /// Number of exchanged inputs.
@@ -50,6 +49,8 @@ impl LevelerVrs {
 pub struct FmuLeveler {
     backend: Backend,
     ports: Ports,
+    /// `fmi2DoStep` or `fmi3DoStep`, for messages.
+    step_call: String,
 }
 
 /// Where the instance's calls run.
@@ -97,7 +98,7 @@ impl Drop for FmuLeveler {
 
 /// The instance and what one step does with it.
 struct Stepper {
-    inst: Box<dyn Fmi2Calls>,
+    inst: Box<dyn FmuCalls>,
     vr: LevelerVrs,
     io: StepIo,
     name: String,
@@ -110,8 +111,13 @@ impl Stepper {
         let (t, h) = (self.t, self.h);
         let (mut o, mut f) = ([0.0; 2], [false; 2]);
         if !self.inst.exchange(&self.io, t, h, inputs, &mut o, &mut f)? {
+            let p = self.inst.standard().prefix();
+            let why = self
+                .inst
+                .terminated_reason()
+                .unwrap_or_else(|| format!("it returned {p}Discard (or asked to terminate)"));
             return Err(Error::Invalid(format!(
-                "{}: fmi2DoStep returned fmi2Discard at t = {t}",
+                "{}: {p}DoStep at t = {t} did not complete: {why}",
                 self.name
             )));
         }
@@ -131,15 +137,15 @@ impl FmuLeveler {
     /// Instantiate and initialise robot `i`'s controller (0-based; named `robot{i+1}`).
     /// `timeout`: run its calls on a watched thread (see `Backend`).
     pub fn new(
-        fmu: &Arc<Fmu>,
+        fmu: &OpenFmu,
         s: &Scenario,
         i: usize,
         timeout: Option<Duration>,
     ) -> Result<Self, Error> {
         let name = format!("robot{}", i + 1);
-        let inst = fmu.instantiate(&name, false, false)?;
-        let watch = timeout.map(|t| (t, fmu.unpacked_dir().to_path_buf()));
-        Self::init(Box::new(inst), &fmu.description, name, s, i, watch)
+        let inst = fmu.instantiate(&name)?;
+        let watch = timeout.map(|t| (t, fmu.unpacked_dir()));
+        Self::init(inst, &fmu.description(), fmu.path(), name, s, i, watch)
     }
 
     /// Robot `i`'s controller in a host process of its own (see [`crate::blocks::isolate`]): an exit,
@@ -147,20 +153,30 @@ impl FmuLeveler {
     pub fn isolated(fmu: &HostedFmu, s: &Scenario, i: usize) -> Result<Self, Error> {
         let name = format!("robot{}", i + 1);
         let inst = Remote::start(fmu, &name)?;
-        Self::init(Box::new(inst), &fmu.description, name, s, i, None)
+        Self::init(
+            Box::new(inst),
+            &fmu.description,
+            &fmu.path,
+            name,
+            s,
+            i,
+            None,
+        )
     }
 
-    /// Initialise `inst` (described by `md`) as robot `i`'s controller `name`; `watch` (the
+    /// Initialise `inst` (described by `md`, from `file`) as robot `i`'s controller `name`; `watch` (the
     /// limit and the FMU's unpack folder): step it on a watched thread.
     fn init(
-        mut inst: Box<dyn Fmi2Calls>,
-        md: &ModelDescription,
+        mut inst: Box<dyn FmuCalls>,
+        md: &Description,
+        file: &std::path::Path,
         name: String,
         s: &Scenario,
         i: usize,
         watch: Option<(Duration, std::path::PathBuf)>,
     ) -> Result<Self, Error> {
-        let vr_of = |n: &str, t| fmi2_import::vr(md, n, t);
+        let vr_of = |n: &str, t| md.vr(n, t).map_err(|e| named(file, md.standard(), e));
+        let step_call = format!("{}DoStep", inst.standard().prefix());
         inst.setup_experiment(0.0, None)?;
         inst.enter_initialization_mode()?;
         let (params, mode) = super::params::leveler_parameters(s, i);
@@ -169,7 +185,7 @@ impl FmuLeveler {
         }
         inst.set_integer(&[vr_of("mode", VarType::Integer)?], &[mode])?;
         inst.exit_initialization_mode()?;
-        let vr = LevelerVrs::resolve(|n, t| Ok(vr_of(n, t)?))?;
+        let vr = LevelerVrs::resolve(vr_of)?;
         let io = StepIo {
             inputs: vr.inputs.to_vec(),
             reals: vr.reals.to_vec(),
@@ -215,7 +231,11 @@ impl FmuLeveler {
                 }
             }
         };
-        Ok(Self { backend, ports })
+        Ok(Self {
+            backend,
+            ports,
+            step_call,
+        })
     }
 }
 
@@ -257,7 +277,8 @@ impl Block for FmuLeveler {
                     Err(mpsc::RecvTimeoutError::Timeout) => {
                         *hung = true;
                         return Err(Error::Invalid(format!(
-                            "{name}: fmi2DoStep at t = {t} did not return within {} s (the FMU hangs; its thread is abandoned)",
+                            "{name}: {} at t = {t} did not return within {} s (the FMU hangs; its thread is abandoned)",
+                            self.step_call,
                             timeout.as_secs_f64()
                         )));
                     }

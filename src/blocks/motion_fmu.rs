@@ -1,19 +1,18 @@
-//! TeamMotion.fmu through the importer, as a block. Unlike the library block it is a stepped
+//! TeamMotion.fmu (FMI 2.0 or 3.0) through the importer, as a block. Unlike the library block it is a stepped
 //! block (not feed-through): `fmi2DoStep(t, h)` computes the commands from the inputs at `t`,
 //! as any FMI master sees it. Under Gauss-Seidel (it steps first, on the plant's outputs at `t`)
 //! the loop is the library's; under Jacobi the plant gets the commands one step later, as in
 //! fmpy's and libcosim's runs of the SSP.
 
+use super::calls::{FmuCalls, OpenFmu};
 use super::{Block, Ports, Status};
 use crate::Error;
-use fmi2_import::{Fmu, Instance};
 use modeldescription::VarType;
-use std::sync::Arc;
 use team_motion::{INPUTS, OUTPUTS, TEAM_INPUTS, TEAM_OUTPUTS, team_out};
 
 /// TeamMotion.fmu.
 pub struct FmuMotion {
-    inst: Instance,
+    inst: Box<dyn FmuCalls>,
     /// Real inputs (all of [`INPUTS`] but `leveling_active`), robot by robot, then the
     /// [`TEAM_INPUTS`].
     vr_real_in: Vec<u32>,
@@ -31,12 +30,12 @@ pub struct FmuMotion {
 
 impl FmuMotion {
     /// Instantiate and initialise `fmu` (exported for a team of `n` robots).
-    pub fn new(fmu: &Arc<Fmu>, n: usize) -> Result<Self, Error> {
-        let mut inst = fmu.instantiate("motion", false, false)?;
+    pub fn new(fmu: &OpenFmu, n: usize) -> Result<Self, Error> {
+        let mut inst = fmu.instantiate("motion")?;
         inst.setup_experiment(0.0, None)?;
         inst.enter_initialization_mode()?;
         inst.exit_initialization_mode()?;
-        let vr = |name: &str, t| fmu.vr(name, t).map_err(Error::from);
+        let vr = |name: &str, t| fmu.vr(name, t);
         let (mut input_names, mut output_names) = (Vec::new(), Vec::new());
         let (mut vr_real_in, mut vr_bool_in, mut vr_real_out) =
             (Vec::new(), Vec::new(), Vec::new());

@@ -1,14 +1,13 @@
-//! TransportPlant.fmu through the importer, as a block.
+//! TransportPlant.fmu (FMI 2.0 or 3.0) through the importer, as a block.
 
+use super::calls::{FmuCalls, OpenFmu};
 use super::{Block, Ports, Status, ports};
 use crate::Error;
-use fmi2_import::{Fmu, Instance};
 use modeldescription::VarType;
-use std::sync::Arc;
 
 /// TransportPlant.fmu.
 pub struct FmuPlant {
-    inst: Instance,
+    inst: Box<dyn FmuCalls>,
     vr_in: Vec<u32>,
     vr_out: Vec<u32>,
     ports: Ports,
@@ -16,8 +15,8 @@ pub struct FmuPlant {
 
 impl FmuPlant {
     /// Instantiate and initialise `fmu` (exported for a plant of `n` robots).
-    pub fn new(fmu: &Arc<Fmu>, n: usize) -> Result<Self, Error> {
-        let mut inst = fmu.instantiate("plant", false, false)?;
+    pub fn new(fmu: &OpenFmu, n: usize) -> Result<Self, Error> {
+        let mut inst = fmu.instantiate("plant")?;
         inst.setup_experiment(0.0, None)?;
         inst.enter_initialization_mode()?;
         inst.exit_initialization_mode()?;

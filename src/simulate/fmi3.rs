@@ -187,6 +187,12 @@ impl Slave for Fmi3Slave {
     }
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepEnd, Error> {
         let r = self.inst.do_step(t, h)?;
+        if r.discarded && !r.terminate {
+            return Err(Error::Invalid(format!(
+                "{}: fmi3DoStep({t}, {h}) returned fmi3Discard without terminateSimulation (retrying a step is not supported)",
+                self.identifier()
+            )));
+        }
         if r.terminate {
             let why = self
                 .inst

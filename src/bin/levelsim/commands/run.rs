@@ -33,8 +33,10 @@ pub struct Args {
     #[arg(long)]
     pub no_plots: bool,
     /// Folder to take the FMUs from and export them to: a PayloadLeveler.fmu found there is
-    /// used as it is (e.g. another build); TransportPlant.fmu is exported per scenario to
-    /// DIR/<scenario>/. Default: a temporary folder.
+    /// used as it is (e.g. another build); so are TransportPlant.fmu and TeamMotion.fmu
+    /// (ours must carry this scenario's plant and route), else they are exported per scenario
+    /// to DIR/<scenario>/. FMI 2.0 or FMI 3.0, by each FMU's fmiVersion. Default: a temporary
+    /// folder.
     #[arg(long)]
     pub fmu_dir: Option<PathBuf>,
     /// Longest one fmi2DoStep of an FMU taken from --fmu-dir may take [s]; a hung FMU
