@@ -131,6 +131,15 @@ impl Instance {
         })
     }
 
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)` (after a discarded step: the time the FMU
+    /// reached), if the FMU answers it.
+    pub fn last_successful_time(&mut self) -> Option<f64> {
+        let mut t: fmi2Real = f64::NAN;
+        // SAFETY: live component; valid out-pointer.
+        let s = unsafe { (self.fmu.api.get_real_status)(self.c, fmi2LastSuccessfulTime, &mut t) };
+        (s == fmi2OK && t.is_finite()).then_some(t)
+    }
+
     /// `fmi2GetReal` into `out` (same length as `vrs`).
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), ImportError> {
         assert_eq!(

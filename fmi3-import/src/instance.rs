@@ -271,6 +271,33 @@ impl Instance {
         self.check(name, s).map(|_| ())
     }
 
+    /// `fmi3Get<T>` of one variable's `out.len()` values (an array, row-major; or a scalar).
+    pub fn get_values<T: Scalar>(&mut self, vr: u32, out: &mut [T]) -> Result<(), Error> {
+        let (f, name) = T::getter(&self.fmu.api);
+        // SAFETY: one value reference; `out` holds the `out.len()` values asked for.
+        let s = unsafe { f(self.c, &vr, 1, out.as_mut_ptr(), out.len()) };
+        self.check(name, s).map(|_| ())
+    }
+
+    /// `fmi3GetBoolean` of one variable's `out.len()` values.
+    pub fn get_boolean_values(&mut self, vr: u32, out: &mut [bool]) -> Result<(), Error> {
+        let mut raw = vec![0u8; out.len()];
+        // SAFETY: one value reference; `raw` holds the `raw.len()` bytes asked for.
+        let s = unsafe { (self.fmu.api.get_boolean)(self.c, &vr, 1, raw.as_mut_ptr(), raw.len()) };
+        self.check("fmi3GetBoolean", s)?;
+        for (o, r) in out.iter_mut().zip(&raw) {
+            *o = *r != 0;
+        }
+        Ok(())
+    }
+
+    /// `fmi3GetUInt8` of one variable's `out.len()` values.
+    pub fn get_uint8_values(&mut self, vr: u32, out: &mut [u8]) -> Result<(), Error> {
+        // SAFETY: one value reference; `out` holds the `out.len()` values asked for.
+        let s = unsafe { (self.fmu.api.get_uint8)(self.c, &vr, 1, out.as_mut_ptr(), out.len()) };
+        self.check("fmi3GetUInt8", s).map(|_| ())
+    }
+
     /// `fmi3Set<T>` of scalars.
     pub fn set<T: Scalar>(&mut self, vrs: &[u32], values: &[T]) -> Result<(), Error> {
         assert_eq!(

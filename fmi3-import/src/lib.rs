@@ -7,8 +7,8 @@
 //! [`Fmu`] owns the unpacked folder and the library; [`Instance`] owns one `fmi3Instance` and
 //! frees it on drop. FMI 3's logger is not variadic, so the callback is Rust ([`instance`]).
 //! Refused, each with its own error: FMI 1/2 descriptions, Model-Exchange- or
-//! Scheduled-Execution-only FMUs, FMUs with clocks, array variables and event mode (which this
-//! importer does not drive). unsafe code lives in `api` and `instance` (the `dlopen` is
+//! Scheduled-Execution-only FMUs, FMUs with clocks, array variables whose size the description
+//! does not give ([`array_len`]) and event mode (which this importer does not drive). unsafe code lives in `api` and `instance` (the `dlopen` is
 //! `fmi2_import::load_binary`); each block has a `// SAFETY:` line.
 
 pub mod api;
@@ -102,6 +102,52 @@ fn fmt_log(log: &[LogRecord]) -> String {
     }
 }
 
+/// The number of values of `v` in `md`: the product of its dimensions, each a fixed `start`
+/// or the start value of the structural parameter it names (1 for a scalar). `Err` says why the
+/// size is unknown.
+pub fn array_len(md: &Fmi3ModelDescription, v: &Fmi3Variable) -> Result<usize, String> {
+    let mut n: usize = 1;
+    for (k, d) in v.dimensions.iter().enumerate() {
+        let size = match (d.start, d.value_reference) {
+            (Some(s), _) => s,
+            (None, Some(vr)) => {
+                let vars = md.variables();
+                let p = vars.iter().find(|p| p.value_reference == vr).ok_or_else(|| {
+                    format!(
+                        "variable `{}`: dimension {} names value reference {vr}, which no variable has",
+                        v.name,
+                        k + 1
+                    )
+                })?;
+                p.start
+                    .as_deref()
+                    .and_then(|s| s.trim().parse::<u64>().ok())
+                    .ok_or_else(|| {
+                        format!(
+                            "variable `{}`: dimension {} is `{}`, which has no integer start value",
+                            v.name,
+                            k + 1,
+                            p.name
+                        )
+                    })?
+            }
+            (None, None) => {
+                return Err(format!(
+                    "variable `{}`: dimension {} has neither start nor valueReference",
+                    v.name,
+                    k + 1
+                ));
+            }
+        };
+        n = usize::try_from(size)
+            .ok()
+            .and_then(|s| n.checked_mul(s))
+            .filter(|&n| n <= 1 << 24)
+            .ok_or_else(|| format!("variable `{}`: more than 2^24 values", v.name))?;
+    }
+    Ok(n)
+}
+
 /// An unpacked, loaded FMI 3 FMU.
 pub struct Fmu {
     /// Where the FMU came from.
@@ -172,12 +218,10 @@ impl Fmu {
                     v.name
                 )));
             }
+            // arrays: their sizes are known from the description (a fixed `start` or a
+            // structural parameter's start value)
             if !v.dimensions.is_empty() {
-                return Err(unsupported(format!(
-                    "variable `{}` is an array ({} dimension(s)); only scalar variables are supported",
-                    v.name,
-                    v.dimensions.len()
-                )));
+                array_len(&md, &v).map_err(unsupported)?;
             }
         }
         Ok(md)

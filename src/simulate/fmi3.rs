@@ -9,6 +9,10 @@ use std::path::Path;
 pub struct Fmi3Slave {
     inst: Instance,
     vars: Vec<Var>,
+    /// Per variable: its number of values (1: a scalar; more: an array).
+    lens: Vec<usize>,
+    /// Per variable: a structural parameter that sizes an array (not settable here).
+    sizes_arrays: Vec<bool>,
     start_stop: (f64, f64),
 }
 
@@ -37,28 +41,85 @@ impl Fmi3Slave {
     /// Open `path` and instantiate it (the FMU's messages echoed to stderr).
     pub fn open(path: &Path) -> Result<Self, Error> {
         let fmu = fmi3_import::Fmu::open(path)?;
-        let vars = fmu
-            .description
-            .variables()
+        let md = &fmu.description;
+        let all = md.variables();
+        let sizing: Vec<u32> = all
             .iter()
-            .filter_map(|v| {
-                Some(Var {
-                    name: v.name.clone(),
-                    vr: v.value_reference,
-                    kind: kind(v.var_type)?,
-                    causality: v.causality2(),
-                    variability: v.variability,
-                    initial: v.initial,
-                    has_start: v.start.is_some(),
-                })
-            })
+            .flat_map(|v| v.dimensions.iter().filter_map(|d| d.value_reference))
             .collect();
+        let (mut vars, mut lens, mut sizes_arrays) = (Vec::new(), Vec::new(), Vec::new());
+        for v in &all {
+            let Some(kind) = kind(v.var_type) else {
+                continue;
+            };
+            // the importer has checked that every array's size is known
+            let n =
+                fmi3_import::array_len(md, v).map_err(|what| fmi3_import::Error::Unsupported {
+                    path: path.to_path_buf(),
+                    what,
+                })?;
+            vars.push(Var {
+                name: v.name.clone(),
+                vr: v.value_reference,
+                kind,
+                causality: v.causality2(),
+                variability: v.variability,
+                initial: v.initial,
+                has_start: v.start.is_some(),
+            });
+            lens.push(n);
+            sizes_arrays.push(sizing.contains(&v.value_reference));
+        }
         let inst = fmu.instantiate("levelsim-simulate", false, true)?;
         Ok(Self {
             inst,
             vars,
+            lens,
+            sizes_arrays,
             start_stop: (0.0, 0.0),
         })
+    }
+}
+
+impl Fmi3Slave {
+    /// The values of the array variable `vars[i]`.
+    fn get_array(&mut self, i: usize) -> Result<Value, Error> {
+        let (vr, n) = (self.vars[i].vr, self.lens[i]);
+        macro_rules! all {
+            ($t:ty, $wrap:expr) => {{
+                let mut x = vec![<$t>::default(); n];
+                self.inst.get_values::<$t>(vr, &mut x)?;
+                x.into_iter().map($wrap).collect()
+            }};
+        }
+        let values: Vec<Value> = match self.vars[i].kind {
+            Kind::Float64 => all!(f64, Value::F64),
+            Kind::Float32 => all!(f32, |x: f32| Value::F64(f64::from(x))),
+            Kind::Int8 => all!(i8, |x: i8| Value::I64(x.into())),
+            Kind::Int16 => all!(i16, |x: i16| Value::I64(x.into())),
+            Kind::Int32 => all!(i32, |x: i32| Value::I64(x.into())),
+            Kind::Int64 | Kind::Enumeration => all!(i64, Value::I64),
+            Kind::UInt8 => {
+                let mut x = vec![0u8; n];
+                self.inst.get_uint8_values(vr, &mut x)?;
+                x.into_iter().map(|x| Value::U64(x.into())).collect()
+            }
+            Kind::UInt16 => all!(u16, |x: u16| Value::U64(x.into())),
+            Kind::UInt32 => all!(u32, |x: u32| Value::U64(x.into())),
+            Kind::UInt64 => all!(u64, Value::U64),
+            Kind::Boolean => {
+                let mut x = vec![false; n];
+                self.inst.get_boolean_values(vr, &mut x)?;
+                x.into_iter().map(Value::Bool).collect()
+            }
+            Kind::String => {
+                return Err(Error::Invalid(format!(
+                    "{}: String arrays are not supported",
+                    self.vars[i].name
+                )));
+            }
+        };
+        Ok(Value::Array(values))
     }
 }
 
@@ -117,6 +178,17 @@ impl Slave for Fmi3Slave {
     fn set(&mut self, i: usize, value: &Value) -> Result<(), Error> {
         let v = &self.vars[i];
         let (vr, name) = ([v.vr], v.name.as_str());
+        if self.lens[i] != 1 {
+            return Err(Error::Invalid(format!(
+                "{name} is an array of {} values: setting arrays (--start-value, --input) is not supported; its start value is used",
+                self.lens[i]
+            )));
+        }
+        if self.sizes_arrays[i] {
+            return Err(Error::Invalid(format!(
+                "{name} is a structural parameter that sizes arrays: changing it needs configuration mode, which is not supported"
+            )));
+        }
         let mismatch = || {
             Error::Invalid(format!(
                 "{name}: {value:?} is not a {} value",
@@ -145,13 +217,17 @@ impl Slave for Fmi3Slave {
         // the Float64s in one call, the rest one by one
         let f64s: Vec<u32> = idx
             .iter()
-            .filter(|&&i| self.vars[i].kind == Kind::Float64)
+            .filter(|&&i| self.vars[i].kind == Kind::Float64 && self.lens[i] == 1)
             .map(|&i| self.vars[i].vr)
             .collect();
         let mut fv = vec![0.0f64; f64s.len()];
         self.inst.get(&f64s, &mut fv)?;
         let mut fv = fv.into_iter();
         for &i in idx {
+            if self.lens[i] != 1 {
+                out.push(self.get_array(i)?);
+                continue;
+            }
             let vr = [self.vars[i].vr];
             macro_rules! one {
                 ($t:ty, $wrap:expr) => {{

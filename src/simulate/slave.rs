@@ -68,6 +68,9 @@ pub enum Value {
     U64(u64),
     Bool(bool),
     Str(String),
+    /// An FMI 3 array variable's values (row-major), read only: written to the CSV as its
+    /// values separated by spaces, as fmusim writes them.
+    Array(Vec<Value>),
 }
 
 impl fmt::Display for Value {
@@ -77,6 +80,15 @@ impl fmt::Display for Value {
             Value::I64(x) => write!(f, "{x}"),
             Value::U64(x) => write!(f, "{x}"),
             Value::Bool(b) => f.write_str(if *b { "1" } else { "0" }),
+            Value::Array(v) => {
+                for (k, x) in v.iter().enumerate() {
+                    if k > 0 {
+                        f.write_str(" ")?;
+                    }
+                    write!(f, "{x}")?;
+                }
+                Ok(())
+            }
             Value::Str(s) => {
                 if s.contains([',', '"', '\n', '\r']) {
                     write!(f, "\"{}\"", s.replace('"', "\"\""))
@@ -126,7 +138,7 @@ impl Value {
             Value::I64(x) => *x as f64,
             Value::U64(x) => *x as f64,
             Value::Bool(b) => f64::from(u8::from(*b)),
-            Value::Str(_) => f64::NAN,
+            Value::Str(_) | Value::Array(_) => f64::NAN,
         }
     }
 }
@@ -285,6 +297,12 @@ impl Slave for Fmi2Slave {
             }
             Value::Bool(b) => self.inst.set_boolean(&vr, &[*b])?,
             Value::Str(s) => self.inst.set_string(&vr, &[s.as_str()])?,
+            Value::Array(_) => {
+                return Err(Error::Invalid(format!(
+                    "{}: FMI 2.0 has no array variables",
+                    self.vars[i].name
+                )));
+            }
         }
         Ok(())
     }
@@ -323,7 +341,12 @@ impl Slave for Fmi2Slave {
             Ok(StepEnd::Done)
         } else {
             match self.inst.terminated_reason() {
-                Some(why) => Ok(StepEnd::Terminated(t, why)),
+                // the time the FMU reached, as fmpy reads it (the Reference FMUs' Stair: 9 s,
+                // not the step's start)
+                Some(why) => Ok(StepEnd::Terminated(
+                    self.inst.last_successful_time().unwrap_or(t),
+                    why,
+                )),
                 None => Err(Error::Invalid(format!(
                     "{}: fmi2DoStep({t}, {h}) returned fmi2Discard without terminating",
                     self.identifier()

@@ -1,23 +1,31 @@
-//! Compile `lag3.c` into `$OUT_DIR/Lag3.so` with the C compiler the `cc` crate finds (a shared
-//! library, not a static one: it is an FMU binary, loaded by `dlopen`).
+//! Compile `lag3.c` into `$OUT_DIR/Lag3.so` and `ramp3.c` into `$OUT_DIR/Ramp3.so` with the C
+//! compiler the `cc` crate finds (shared libraries, not static ones: they are FMU binaries,
+//! loaded by `dlopen`).
 use std::path::PathBuf;
 use std::process::Command;
 
 fn main() {
-    println!("cargo:rerun-if-changed=lag3.c");
+    for f in ["lag3.c", "ramp3.c", "fmi3_min.h"] {
+        println!("cargo:rerun-if-changed={f}");
+    }
     let out = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
-    let so = out.join("Lag3.so");
     let compiler = cc::Build::new().get_compiler();
-    let status = Command::new(compiler.path())
-        .args([
-            "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC",
-        ])
-        .args(["-fvisibility=hidden", "-o"])
-        .arg(&so)
-        .arg("lag3.c")
-        .arg("-lm")
-        .status()
-        .expect("run the C compiler");
-    assert!(status.success(), "compiling lag3.c failed");
-    println!("cargo:rustc-env=LAG3_SO={}", so.display());
+    for (src, name, var) in [
+        ("lag3.c", "Lag3.so", "LAG3_SO"),
+        ("ramp3.c", "Ramp3.so", "RAMP3_SO"),
+    ] {
+        let so = out.join(name);
+        let status = Command::new(compiler.path())
+            .args([
+                "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC",
+            ])
+            .args(["-fvisibility=hidden", "-o"])
+            .arg(&so)
+            .arg(src)
+            .arg("-lm")
+            .status()
+            .expect("run the C compiler");
+        assert!(status.success(), "compiling {src} failed");
+        println!("cargo:rustc-env={var}={}", so.display());
+    }
 }

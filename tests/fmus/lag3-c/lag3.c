@@ -2,8 +2,7 @@
  * dx/dt = (u - x) / tau, stepped exactly for u held over the step:
  *   x(t + h) = u + (x - u) * exp(-h / tau),  x(0) = x0;
  * n counts the steps, x32 is x as a float.
- * The FMI 3 declarations below are written by hand from fmi3PlatformTypes.h and
- * fmi3FunctionTypes.h (only what this FMU uses). */
+ * The FMI 3 declarations are in fmi3_min.h (by hand, shared with ramp3.c). */
 #include <math.h>
 #include <stdbool.h>
 #include <stddef.h>
@@ -11,19 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-typedef void *fmi3Instance;
-typedef void *fmi3InstanceEnvironment;
-typedef uint32_t fmi3ValueReference;
-typedef bool fmi3Boolean;
-typedef const char *fmi3String;
-typedef enum { fmi3OK, fmi3Warning, fmi3Discard, fmi3Error, fmi3Fatal } fmi3Status;
-typedef void (*fmi3LogMessageCallback)(fmi3InstanceEnvironment, fmi3Status, fmi3String,
-                                       fmi3String);
-typedef void (*fmi3IntermediateUpdateCallback)(fmi3InstanceEnvironment, double, fmi3Boolean,
-                                               fmi3Boolean, fmi3Boolean, fmi3Boolean,
-                                               fmi3Boolean *, double *);
-
-#define EXPORT __attribute__((visibility("default")))
+#include "fmi3_min.h"
 
 enum { VR_TIME, VR_U, VR_TAU, VR_X0, VR_X, VR_N, VR_X32 };
 typedef enum { INSTANTIATED, INITIALIZATION, STEP, TERMINATED } State;
@@ -190,32 +177,26 @@ EXPORT fmi3Status fmi3GetUInt32(fmi3Instance i, const fmi3ValueReference vr[], s
 }
 
 /* the types Lag3 has no variables of: any value reference is an error */
-#define NONE(name, T)                                                                       \
-    EXPORT fmi3Status name(fmi3Instance i, const fmi3ValueReference vr[], size_t nv, T v[], \
-                           size_t n) {                                                      \
-        (void)vr; (void)v; (void)n;                                                         \
-        return nv == 0 ? fmi3OK : fail(i, #name ": Lag3 has no variable of this type");     \
-    }
-NONE(fmi3SetFloat32, const float)
-NONE(fmi3SetUInt32, const uint32_t)
-NONE(fmi3GetInt8, int8_t)
-NONE(fmi3SetInt8, const int8_t)
-NONE(fmi3GetUInt8, uint8_t)
-NONE(fmi3SetUInt8, const uint8_t)
-NONE(fmi3GetInt16, int16_t)
-NONE(fmi3SetInt16, const int16_t)
-NONE(fmi3GetUInt16, uint16_t)
-NONE(fmi3SetUInt16, const uint16_t)
-NONE(fmi3GetInt32, int32_t)
-NONE(fmi3SetInt32, const int32_t)
-NONE(fmi3GetInt64, int64_t)
-NONE(fmi3SetInt64, const int64_t)
-NONE(fmi3GetUInt64, uint64_t)
-NONE(fmi3SetUInt64, const uint64_t)
-NONE(fmi3GetBoolean, fmi3Boolean)
-NONE(fmi3SetBoolean, const fmi3Boolean)
-NONE(fmi3GetString, fmi3String)
-NONE(fmi3SetString, const fmi3String)
+FMI3_NONE(fmi3SetFloat32, const float)
+FMI3_NONE(fmi3SetUInt32, const uint32_t)
+FMI3_NONE(fmi3GetInt8, int8_t)
+FMI3_NONE(fmi3SetInt8, const int8_t)
+FMI3_NONE(fmi3GetUInt8, uint8_t)
+FMI3_NONE(fmi3SetUInt8, const uint8_t)
+FMI3_NONE(fmi3GetInt16, int16_t)
+FMI3_NONE(fmi3SetInt16, const int16_t)
+FMI3_NONE(fmi3GetUInt16, uint16_t)
+FMI3_NONE(fmi3SetUInt16, const uint16_t)
+FMI3_NONE(fmi3GetInt32, int32_t)
+FMI3_NONE(fmi3SetInt32, const int32_t)
+FMI3_NONE(fmi3GetInt64, int64_t)
+FMI3_NONE(fmi3SetInt64, const int64_t)
+FMI3_NONE(fmi3GetUInt64, uint64_t)
+FMI3_NONE(fmi3SetUInt64, const uint64_t)
+FMI3_NONE(fmi3GetBoolean, fmi3Boolean)
+FMI3_NONE(fmi3SetBoolean, const fmi3Boolean)
+FMI3_NONE(fmi3GetString, fmi3String)
+FMI3_NONE(fmi3SetString, const fmi3String)
 
 /* The rest of the FMI 3 functions, which a tool may resolve at load time (fmpy does): Lag3
  * offers none of them (no Model Exchange, Scheduled Execution, clocks, binaries, states,

@@ -10,3 +10,12 @@ pub const LIBRARY: &str = env!("LAG3_SO");
 
 /// Its `modelDescription.xml`.
 pub const MODEL_DESCRIPTION: &str = include_str!("../modelDescription.xml");
+
+/// Ramp3 (`ramp3.c`): `y[k] = (k + 1) t` for `k < n` (an array output sized by the structural
+/// parameter `n`, start 3), `flags = [steps odd, t >= 0.25]` (a Boolean array of fixed size 2),
+/// `steps` (Int32); the step that reaches `stop_at` (start 0.35 s) sets `terminateSimulation`.
+/// It defines only the functions levelsim's importer resolves (not all that fmpy resolves).
+pub const RAMP3_LIBRARY: &str = env!("RAMP3_SO");
+
+/// Ramp3's `modelDescription.xml`.
+pub const RAMP3_MODEL_DESCRIPTION: &str = include_str!("../ramp3.xml");
