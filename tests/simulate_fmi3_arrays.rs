@@ -3,7 +3,9 @@
 //! `terminateSimulation`), on our own test FMU Ramp3 (tests/fmus/lag3-c/ramp3.c): `y[k] =
 //! (k + 1) t` for `k < n` (n a structural parameter, 3), `flags = [steps odd, t >= 0.25]` (a
 //! fixed size 2), `steps`; the FMU stops itself at the first step reaching `stop_at` (0.35 s).
-//! Arrays are written as their values separated by spaces, as fmusim writes them.
+//! Arrays are written as their values separated by spaces, as fmusim writes them. And the FMI 2
+//! side of Stair's stop: an FMI 2 FMU that stops itself (our Counter with `stop_at`) gets its
+//! last row at `fmi2LastSuccessfulTime`, the time it reached.
 
 mod common;
 use common::exe;
@@ -120,4 +122,44 @@ fn what_arrays_need_and_simulate_does_not_do_is_refused_by_name() {
             "{args:?}: {e}"
         );
     }
+}
+
+#[test]
+fn an_fmi2_fmu_that_stops_itself_gets_its_last_row_at_the_time_it_reached() {
+    let d = tempfile::tempdir().unwrap();
+    let md = fmu::describe::<simple_fmus::Counter>(&()).unwrap();
+    let lib = levelsim::export::find_library("Counter", None)
+        .expect("build the workspace first (cargo build --release --workspace)");
+    let fmu = levelsim::export::write_fmu(d.path(), &md, &lib, &[], &[]).unwrap();
+    let (o, rows) = simulate(
+        &fmu,
+        &[
+            "--start-value",
+            "stop_at=3",
+            "--step",
+            "0.1",
+            "--stop-time",
+            "1",
+        ],
+    );
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // n = 0, 1, 2, 3: the step from 0.2 reaches stop_at; its row is at the FMU's time after it
+    // (0.2 + 0.1), not at 0.2
+    let want: Vec<Vec<String>> = [
+        ["time", "n"],
+        ["0", "0"],
+        ["0.1", "1"],
+        ["0.2", "2"],
+        ["0.30000000000000004", "3"],
+    ]
+    .iter()
+    .map(|r| r.iter().map(|c| c.to_string()).collect())
+    .collect();
+    assert_eq!(rows, want);
+    assert!(
+        stdout.contains("ended the run at 0.30000000000000004 s")
+            && stdout.contains("n reached stop_at = 3"),
+        "{stdout}"
+    );
 }

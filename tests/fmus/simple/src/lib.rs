@@ -1,7 +1,9 @@
 //! Test FMUs with closed-form answers, for `levelsim simulate` (and fmpy on the same FMUs):
 //! - [`Lag`]: a first-order lag `dx/dt = (u - x) / tau`, stepped exactly for the input held over
 //!   the step: `x(t + h) = u(t) + (x(t) - u(t)) exp(-h / tau)`; `x(0) = x0`;
-//! - [`Counter`]: `n` grows by `increment` every step while `enabled`; `n(0) = start`;
+//! - [`Counter`]: `n` grows by `increment` every step while `enabled`; `n(0) = start`; with
+//!   `stop_at` > 0 the step at whose end `n >= stop_at` asks to stop (FMI 2: `fmi2Discard` with
+//!   `fmi2Terminated`, the time advanced);
 //! - [`Feedthrough`]: one input and one output of every FMI 2 type (Real continuous and
 //!   discrete, Integer, Boolean, String); after a step each output is the value its input had
 //!   during the step (and after initialisation, the initial input).
@@ -116,6 +118,7 @@ pub struct Counter {
     increment: IntegerVar,
     start: IntegerVar,
     n: IntegerVar,
+    stop_at: IntegerVar,
 }
 
 impl Model for Counter {
@@ -148,6 +151,13 @@ impl Model for Counter {
         )?;
         t.integer("start", Spec::PARAMETER, 0, (None, None), "n at the start")?;
         t.integer("n", Spec::OUTPUT_DISCRETE, 0, (None, None), "the count")?;
+        t.integer(
+            "stop_at",
+            Spec::PARAMETER,
+            0,
+            (None, None),
+            "ask to stop once n >= stop_at (0: never)",
+        )?;
         Ok(t)
     }
     fn new(_: &(), t: &VarTable) -> Result<Self, ModelError> {
@@ -156,6 +166,7 @@ impl Model for Counter {
             increment: IntegerVar(by_name(t, "increment")?),
             start: IntegerVar(by_name(t, "start")?),
             n: IntegerVar(by_name(t, "n")?),
+            stop_at: IntegerVar(by_name(t, "stop_at")?),
         })
     }
     fn initialize(&mut self, s: &mut Store, _: f64, _: &mut dyn Log) -> Result<(), ModelError> {
@@ -175,6 +186,12 @@ impl Model for Counter {
                 .checked_add(s.integer(self.increment))
                 .ok_or_else(|| ModelError::Error("n overflows".into()))?;
             s.set_integer(self.n, n);
+        }
+        let stop = s.integer(self.stop_at);
+        if stop > 0 && s.integer(self.n) >= stop {
+            return Ok(StepOutcome::Terminate(format!(
+                "n reached stop_at = {stop}"
+            )));
         }
         Ok(StepOutcome::Continue)
     }
