@@ -66,7 +66,7 @@ fn array_outputs_are_written_whole_and_the_fmus_own_stop_ends_the_run() {
         // a row at t = 0, one per 0.1 s step, the last at the time the FMU stopped
         assert_eq!(rows.len() - 1, rows_want, "{stop_at:?}: {rows:?}");
         assert!(
-            stdout.contains(&format!("ended the run at {end} s: stop_at reached")),
+            stdout.contains(&format!("the run ended at {end} s: stop_at reached")),
             "{stdout}"
         );
         for (k, r) in rows[1..].iter().enumerate() {
@@ -158,7 +158,7 @@ fn an_fmi2_fmu_that_stops_itself_gets_its_last_row_at_the_time_it_reached() {
     .collect();
     assert_eq!(rows, want);
     assert!(
-        stdout.contains("ended the run at 0.30000000000000004 s")
+        stdout.contains("the run ended at 0.30000000000000004 s")
             && stdout.contains("n reached stop_at = 3"),
         "{stdout}"
     );
