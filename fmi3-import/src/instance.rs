@@ -113,6 +113,9 @@ pub struct StepResult {
     pub early_return: bool,
     /// `lastSuccessfulTime` \[s\].
     pub last_successful_time: f64,
+    /// The call returned `fmi3Discard` (the step was not done; `terminate` says whether the
+    /// FMU can go on).
+    pub discarded: bool,
 }
 
 /// One live `fmi3Instance`; freed on drop.
@@ -236,7 +239,8 @@ impl Instance {
         self.check("fmi3Terminate", s).map(|_| ())
     }
 
-    /// `fmi3DoStep` (`noSetFMUStatePriorToCurrentPoint` true).
+    /// `fmi3DoStep` (`noSetFMUStatePriorToCurrentPoint` true); `fmi3Discard` is no error here
+    /// but [`StepResult::discarded`].
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<StepResult, Error> {
         let (mut event, mut term, mut early, mut last) = (0u8, 0u8, 0u8, t);
         // SAFETY: live instance; the four out-pointers point to locals.
@@ -245,12 +249,16 @@ impl Instance {
                 self.c, t, h, fmi3True, &mut event, &mut term, &mut early, &mut last,
             )
         };
-        self.check("fmi3DoStep", s)?;
+        let discarded = s == fmi3Discard;
+        if !discarded {
+            self.check("fmi3DoStep", s)?;
+        }
         Ok(StepResult {
             event_handling_needed: event != 0,
             terminate: term != 0,
             early_return: early != 0,
             last_successful_time: last,
+            discarded,
         })
     }
 
@@ -261,6 +269,33 @@ impl Instance {
         // SAFETY: both arrays hold `vrs.len()` elements (scalars: one value each).
         let s = unsafe { f(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len()) };
         self.check(name, s).map(|_| ())
+    }
+
+    /// `fmi3Get<T>` of one variable's `out.len()` values (an array, row-major; or a scalar).
+    pub fn get_values<T: Scalar>(&mut self, vr: u32, out: &mut [T]) -> Result<(), Error> {
+        let (f, name) = T::getter(&self.fmu.api);
+        // SAFETY: one value reference; `out` holds the `out.len()` values asked for.
+        let s = unsafe { f(self.c, &vr, 1, out.as_mut_ptr(), out.len()) };
+        self.check(name, s).map(|_| ())
+    }
+
+    /// `fmi3GetBoolean` of one variable's `out.len()` values.
+    pub fn get_boolean_values(&mut self, vr: u32, out: &mut [bool]) -> Result<(), Error> {
+        let mut raw = vec![0u8; out.len()];
+        // SAFETY: one value reference; `raw` holds the `raw.len()` bytes asked for.
+        let s = unsafe { (self.fmu.api.get_boolean)(self.c, &vr, 1, raw.as_mut_ptr(), raw.len()) };
+        self.check("fmi3GetBoolean", s)?;
+        for (o, r) in out.iter_mut().zip(&raw) {
+            *o = *r != 0;
+        }
+        Ok(())
+    }
+
+    /// `fmi3GetUInt8` of one variable's `out.len()` values.
+    pub fn get_uint8_values(&mut self, vr: u32, out: &mut [u8]) -> Result<(), Error> {
+        // SAFETY: one value reference; `out` holds the `out.len()` values asked for.
+        let s = unsafe { (self.fmu.api.get_uint8)(self.c, &vr, 1, out.as_mut_ptr(), out.len()) };
+        self.check("fmi3GetUInt8", s).map(|_| ())
     }
 
     /// `fmi3Set<T>` of scalars.
