@@ -165,6 +165,10 @@ impl Drop for Space {
 struct WorldHandle(sys::dWorldID, sys::dThreadingImplementationID);
 impl Drop for WorldHandle {
     fn drop(&mut self) {
+        // dCloseODE under the same lock as `Ode::new`'s dInitODE2: unlocked, the last world's
+        // close on one thread raced another thread's init (ODE aborted: "m_defaultThreadingImpl
+        // == NULL failed in initializeDefaultThreading", seen in plant-ode's stage tests).
+        let _g = lock();
         // SAFETY: created by dWorldCreate; bodies and joints were destroyed before. The world's
         // own threading implementation is detached before it is freed.
         unsafe {
