@@ -1,6 +1,6 @@
 //! `levelsim simulate FILE.ssp`: the system of an SSP through the master of `levelsim run`
 //! ([`crate::sim::Diagram`]): each component an FMU [`Slave`] (FMI 2.0 or 3.0) behind a block
-//! ([`Component`]) whose ports are its connectors, the SSD's connections the connection table,
+//! (`Component`) whose ports are its connectors, the SSD's connections the connection table,
 //! Jacobi (the default, as fmpy's `simulate_ssp` and libcosim step) or Gauss-Seidel (the
 //! components in the SSD's order) exchange. The CSV has a row at the start time after
 //! initialisation and then one per output interval, its columns named as fmpy's
