@@ -22,7 +22,9 @@ distributed = pytest.importorskip("distributed")
 # 8 runs of about a second each
 BASE = "tilt-5-0"
 AXES = {"terrain.roll_deg": [2.0, 3.0, 4.0, 5.0], "controller.kp": [1500.0, 2500.0]}
-SET = {"duration": 8.0}
+# 20 s of tilt-5-0 a run: long enough that the killer below finds a worker 0.2 s of CPU into a
+# run (8 s runs took about 0.2 s each on ray wheels, and the sweep ended before one was killed)
+SET = {"duration": 20.0}
 
 
 def same(a: pd.DataFrame, b: pd.DataFrame, columns) -> None:
@@ -71,7 +73,7 @@ def test_local_sweep_rows(local):
 def test_local_sweep_equals_levelsim_sweep(cli, tmp_path, local):
     f = tmp_path / "sweep.toml"
     f.write_text(
-        'scenario = "tilt-5-0"\n[set]\nduration = 8.0\n[axes]\n'
+        'scenario = "tilt-5-0"\n[set]\nduration = 20.0\n[axes]\n'
         '"terrain.roll_deg" = [2.0, 3.0, 4.0, 5.0]\n"controller.kp" = [1500.0, 2500.0]\n'
     )
     subprocess.run([str(cli), "sweep", str(f), "--out", str(tmp_path / "o"), "--jobs", "2"],
