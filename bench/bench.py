@@ -120,13 +120,14 @@ def ssp_cases(out, seconds):
     from ssp_util import fmpy_parameter_set
     pset = fmpy_parameter_set(ssp)
     t0 = time.perf_counter()
-    simulate_ssp(str(ssp), stop_time=seconds, step_size=0.001, parameter_set=pset)
+    # the SSP's communication step is the plant's physics step at the `default` preset (2 ms)
+    simulate_ssp(str(ssp), stop_time=seconds, step_size=0.002, parameter_set=pset)
     fmpy_wall = time.perf_counter() - t0
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     log_output_level(CosimLogLevel.ERROR)
     t0 = time.perf_counter()
-    ex = CosimExecution.from_ssp_file(str(ssp), step_size=1_000_000)
+    ex = CosimExecution.from_ssp_file(str(ssp), step_size=2_000_000)
     ex.simulate_until(int(seconds * 1e9))
     cosim_wall = time.perf_counter() - t0
     return {"sim_s": seconds, "levelsim_wall_s": ours, "fmpy_wall_s": fmpy_wall, "libcosim_wall_s": cosim_wall,
