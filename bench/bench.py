@@ -185,7 +185,9 @@ def python_vs_cli(out):
                        capture_output=True, text=True)
     proc = time.perf_counter() - t0
     py = json.loads(r.stdout.strip().splitlines()[-1])
-    assert py["ok"] and py["rows"] == 20000, py
+    with open(d / "run.csv") as f:
+        cli_rows = sum(1 for _ in f) - 1  # the CLI's rows (10,000 at the default 2 ms step)
+    assert py["ok"] and py["rows"] == cli_rows, (py, cli_rows)
     return cli, py["call_s"], proc, py["import_s"]
 
 
