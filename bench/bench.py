@@ -242,7 +242,7 @@ def main():
     res["isolate"] = iso
     res["isolate_overhead"] = (iso["isolate_wall_s"] - iso["direct_wall_s"]) / iso["steps"] * 1e6
 
-    res["ssp_closed_loop"] = ssp_cases(out, 3.0 if q else 10.0)
+    res["ssp_closed_loop"] = ssp_cases(out, 8.0 if q else 10.0)  # past the 6.25 s start-up: a shorter run exits 1
 
     counts = [3, 6, 12, 24, 48]
     ssec = 1.0 if q else 3.0
