@@ -265,7 +265,7 @@ def main():
                     "identical_sweep_csv": len({x[1] for x in one + two}) == 1}
     res["sweep_speedup_2_jobs"] = statistics.median([x[0] for x in one]) / statistics.median([x[0] for x in two])
 
-    osecs = 5.0 if q else 20.0
+    osecs = 8.0 if q else 20.0  # past the 6.25 s start-up: a shorter run exits 1
     every = repeat(reps, lambda: output_wall(out, None, osecs))
     thin = repeat(reps, lambda: output_wall(out, 0.1, osecs))
     res["output"] = {"sim_s": osecs, "every_step_wall_s": stats([x[0] for x in every]),
