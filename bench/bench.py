@@ -290,8 +290,10 @@ def main():
     fdir = out / "frontier"
     r = subprocess.run(["taskset", "-c", "0", EXE, "frontier", "heightmap", "--duration", str(fsecs),
                         "--out", str(fdir)], capture_output=True, text=True)
-    if r.returncode != 0:
+    # a ladder that did not converge exits 1 and still writes frontier.csv: recorded, not fatal
+    if not (fdir / "frontier.csv").exists():
         raise RuntimeError(r.stderr)
+    res["frontier_converged"] = r.returncode == 0
     import csv as _csv
     rows = list(_csv.DictReader(open(fdir / "frontier.csv")))
     # the presets of src/scenario/file.rs FIDELITY (heightmap's 2 ms communication step raised to
