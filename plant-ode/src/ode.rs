@@ -414,27 +414,11 @@ impl Ode {
         pos: Vector3<f64>,
         rot: &Rotation3<f64>,
     ) -> Result<BodyId, String> {
-        let mut msg = [0 as std::os::raw::c_char; 512];
-        // SAFETY: world alive; the guarded C call reads 6 dReals and only sets the new body's
-        // mass; the message buffer is 512 bytes.
-        unsafe {
-            let b = sys::dBodyCreate(self.world.0);
-            self.bodies.push(Body(b));
-            if levelsim_ode_set_mass_parameters(
-                b,
-                mass,
-                inertia.as_ptr(),
-                msg.as_mut_ptr(),
-                msg.len(),
-            ) != 0
-            {
-                self.poisoned = Some(message(&msg));
-                return Err(message(&msg));
-            }
-            sys::dBodySetPosition(b, pos.x, pos.y, pos.z);
-            sys::dBodySetRotation(b, to_ode(rot).as_ptr());
-        }
-        Ok(BodyId(self.bodies.len() - 1))
+        self.body_with(pos, rot, |b, msg, len| {
+            // SAFETY: `b` is the new body; the guarded C call reads 6 dReals and only sets its
+            // mass; `msg` is a buffer of `len` bytes.
+            unsafe { levelsim_ode_set_mass_parameters(b, mass, inertia.as_ptr(), msg, len) }
+        })
     }
 
     /// A body with a box (`shape` 0, sides `d`) or sphere (1, radius `d[0]`) mass; ODE's refusal
@@ -447,26 +431,31 @@ impl Ode {
         pos: Vector3<f64>,
         rot: &Rotation3<f64>,
     ) -> Result<BodyId, String> {
+        self.body_with(pos, rot, |b, msg, len| {
+            // SAFETY: `b` is the new body; the guarded C call only sets its mass; `msg` is a
+            // buffer of `len` bytes.
+            unsafe { levelsim_ode_set_mass(b, shape, mass, d[0], d[1], d[2], msg, len) }
+        })
+    }
+
+    /// A new body at `pos`, `rot` whose mass `set_mass` sets through a guarded C call (non-zero:
+    /// ODE refused it; the message is an error and the world is poisoned).
+    fn body_with(
+        &mut self,
+        pos: Vector3<f64>,
+        rot: &Rotation3<f64>,
+        set_mass: impl FnOnce(sys::dBodyID, *mut std::os::raw::c_char, usize) -> c_int,
+    ) -> Result<BodyId, String> {
         let mut msg = [0 as std::os::raw::c_char; 512];
-        // SAFETY: world alive; the guarded C call only sets the mass of the new body; the
-        // message buffer is 512 bytes.
+        // SAFETY: world alive; the body is created in it and owned by `self.bodies`.
+        let b = unsafe { sys::dBodyCreate(self.world.0) };
+        self.bodies.push(Body(b));
+        if set_mass(b, msg.as_mut_ptr(), msg.len()) != 0 {
+            self.poisoned = Some(message(&msg));
+            return Err(message(&msg));
+        }
+        // SAFETY: `b` is alive; ODE copies the position and the 12 dReals of the rotation.
         unsafe {
-            let b = sys::dBodyCreate(self.world.0);
-            self.bodies.push(Body(b));
-            if levelsim_ode_set_mass(
-                b,
-                shape,
-                mass,
-                d[0],
-                d[1],
-                d[2],
-                msg.as_mut_ptr(),
-                msg.len(),
-            ) != 0
-            {
-                self.poisoned = Some(message(&msg));
-                return Err(message(&msg));
-            }
             sys::dBodySetPosition(b, pos.x, pos.y, pos.z);
             sys::dBodySetRotation(b, to_ode(rot).as_ptr());
         }
