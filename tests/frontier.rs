@@ -119,7 +119,7 @@ fn frontier_writes_the_reference_ladder_and_the_grid() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "kind,physics_step,iterations,sor,step,real_time_factor,max_tilt_dev_deg,max_length_dev_mm,final_pos_dev_m,erp,cfm,contacts,max_pos_dev_mm"
+        "kind,physics_step,iterations,sor,step,real_time_factor,max_tilt_dev_deg,max_length_dev_mm,final_pos_dev_m,erp,cfm,contacts,max_pos_dev_mm,startup_end_s"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     let num = |r: &Vec<&str>, k: usize| -> f64 { r[k].parse().unwrap() };

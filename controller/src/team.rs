@@ -153,6 +153,12 @@ pub struct TeamConfig {
     pub goal_tolerance: f64,
     /// Admittance: velocity a robot yields per newton it pushes the payload with [m/(s N)].
     pub compliance: f64,
+    /// Time constant of the low-pass filter on the force the admittance yields to \[s\] (a
+    /// force sensor's bandwidth; 0 = the raw force of each update). Yielding to the raw
+    /// constraint force closes a loop through the stiff payload coupling within one update:
+    /// with the plant's step refined it rang at the update rate (signs alternating every 2 ms,
+    /// 10-16 N at 0.5 ms where 1 ms showed 0.1 N; measured on heightmap).
+    pub compliance_time: f64,
     /// Stage centring gain [1/s]: with a compliant stage under the plates
     /// ([`Team::set_stage`]), each chassis' speed along its heading adds this much per metre
     /// of the stage's deflection (so its stage stays off its end stops; across the heading
@@ -182,6 +188,7 @@ impl Default for TeamConfig {
             lag_stop: 0.25,
             goal_tolerance: 0.05,
             compliance: 2e-3,
+            compliance_time: COMPLIANCE_TIME,
             k_stage: 1.0,
             k_stage_steer: 0.2,
         }
@@ -233,13 +240,19 @@ pub struct Team {
     /// Each robot's compliant-stage deflection \[m\], world frame (where its plate holds the
     /// payload less its ball joint); empty: no stage.
     stage: Vec<Vector2<f64>>,
+    /// Each robot's filtered coupling force \[N\], world frame (the admittance's input).
+    force: Vec<Vector2<f64>>,
 }
+
+/// The default [`TeamConfig::compliance_time`] \[s\].
+pub const COMPLIANCE_TIME: f64 = 0.2;
 
 impl Team {
     /// The law for robots at `slots` (payload frame \[m\]) along `route`.
     pub fn new(route: Route, slots: &[(f64, f64)], cfg: TeamConfig) -> Self {
         let slots: Vec<Vector2<f64>> = slots.iter().map(|&(x, y)| Vector2::new(x, y)).collect();
         let plan = plan_speed(&route, &slots, &cfg);
+        let n = slots.len();
         Self {
             reverse: vec![false; slots.len()],
             route,
@@ -256,6 +269,7 @@ impl Team {
             scratch: Vec::new(),
             hold: Hold::Nothing,
             stage: Vec::new(),
+            force: vec![Vector2::zeros(); n],
         }
     }
 
@@ -294,7 +308,8 @@ impl Team {
     }
 
     /// The law's dynamic state as plain numbers (reference, speed, progress, stall clock,
-    /// formation error, done, then each robot's reversing flag), for FMU state save/restore.
+    /// formation error, done, then each robot's reversing flag, then each robot's filtered
+    /// coupling force x, y), for FMU state save/restore.
     pub fn state(&self) -> Vec<f64> {
         let mut v = vec![
             self.u,
@@ -306,12 +321,13 @@ impl Team {
             if self.done { 1.0 } else { 0.0 },
         ];
         v.extend(self.reverse.iter().map(|&r| if r { 1.0 } else { 0.0 }));
+        v.extend(self.force.iter().flat_map(|f| [f.x, f.y]));
         v
     }
 
     /// Restore what [`Team::state`] returned (for the same route and robots).
     pub fn set_state(&mut self, x: &[f64]) -> Result<(), String> {
-        let n = 7 + self.reverse.len();
+        let n = 7 + 3 * self.reverse.len();
         if x.len() != n || x.iter().any(|v| !v.is_finite()) {
             return Err(format!(
                 "team state: {} finite numbers expected, got {}",
@@ -325,8 +341,12 @@ impl Team {
         self.best = (x[3], x[4]);
         self.formation = x[5];
         self.done = x[6] != 0.0;
+        let robots = self.reverse.len();
         for (r, v) in self.reverse.iter_mut().zip(&x[7..]) {
             *r = *v != 0.0;
+        }
+        for (f, v) in self.force.iter_mut().zip(x[7 + robots..].chunks_exact(2)) {
+            *f = Vector2::new(v[0], v[1]);
         }
         Ok(())
     }
@@ -454,6 +474,16 @@ impl Team {
             estimate: est,
             done: s.done,
         };
+        // the admittance's force, low-passed (backward Euler: stable for any update step)
+        let a = if cfg.compliance_time > 0.0 {
+            dt / (cfg.compliance_time + dt)
+        } else {
+            1.0
+        };
+        for (i, f) in self.force.iter_mut().enumerate() {
+            let raw = forces.get(i).copied().unwrap_or_else(Vector2::zeros);
+            *f += a * (raw - *f);
+        }
         out.clear();
         if !go || self.done || self.route.is_empty() {
             out.resize(robots.len(), (0.0, 0.0));
@@ -501,7 +531,7 @@ impl Team {
             // robot's own slot error only sets its speed along its heading, never its heading
             // (turning a robot against the rigid payload only pushes the others)
             // admittance: yield to the force this robot pushes the payload with
-            let yield_v = -cfg.compliance * forces.get(i).copied().unwrap_or_else(Vector2::zeros);
+            let yield_v = -cfg.compliance * self.force[i];
             let team_fb = fb_c + fb_yaw * perp(rr);
             let mut fb = team_fb + e_i + yield_v;
             let q = s_dir * d + team_fb;

@@ -257,6 +257,8 @@ pub struct Point {
     pub final_pos_dev_m: f64,
     /// Largest payload-position deviation over the trace \[mm\] (after start-up on the ladder).
     pub max_pos_dev_mm: f64,
+    /// When this setting's run ended its start-up \[s\] (NaN: it did not).
+    pub startup_end_s: f64,
 }
 
 /// `x <= limit`, false for NaN.
@@ -360,6 +362,7 @@ pub fn frontier(
             max_length_dev_mm: d.length_mm,
             final_pos_dev_m: d.end_m,
             max_pos_dev_mm: d.position_mm,
+            startup_end_s: prev.startup.unwrap_or(f64::NAN),
         };
         progress(&p);
         pairs.push(p);
@@ -377,6 +380,7 @@ pub fn frontier(
         max_length_dev_mm: 0.0,
         final_pos_dev_m: 0.0,
         max_pos_dev_mm: 0.0,
+        startup_end_s: reference_trace.startup.unwrap_or(f64::NAN),
     });
     for st in settings {
         let tr = run_at(st)?;
@@ -393,6 +397,7 @@ pub fn frontier(
             max_length_dev_mm: d.length_mm,
             final_pos_dev_m: d.end_m,
             max_pos_dev_mm: d.position_mm,
+            startup_end_s: tr.startup.unwrap_or(f64::NAN),
         };
         progress(&p);
         points.push(p);
@@ -414,12 +419,12 @@ pub fn frontier(
 
 fn write_csv(out: &Path, points: &[Point]) -> Result<(), Error> {
     let mut s = String::from(
-        "kind,physics_step,iterations,sor,step,real_time_factor,max_tilt_dev_deg,max_length_dev_mm,final_pos_dev_m,erp,cfm,contacts,max_pos_dev_mm\n",
+        "kind,physics_step,iterations,sor,step,real_time_factor,max_tilt_dev_deg,max_length_dev_mm,final_pos_dev_m,erp,cfm,contacts,max_pos_dev_mm,startup_end_s\n",
     );
     for p in points {
         let st = &p.setting;
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             p.kind,
             st.physics_step,
             st.iterations,
@@ -432,7 +437,8 @@ fn write_csv(out: &Path, points: &[Point]) -> Result<(), Error> {
             st.erp,
             st.cfm,
             st.contacts,
-            p.max_pos_dev_mm
+            p.max_pos_dev_mm,
+            p.startup_end_s
         ));
     }
     let path = out.join("frontier.csv");

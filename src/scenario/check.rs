@@ -213,6 +213,7 @@ impl Scenario {
         r("path.omega_max", p.omega_max, 1e-3, 10.0, "rad/s")?;
         r("path.wheel_max", p.wheel_max, 1e-3, 10.0, "m/s")?;
         r("path.compliance", p.compliance, 0.0, 1.0, "m/(s N)")?;
+        r("path.compliance_time", p.compliance_time, 0.0, 100.0, "s")?;
         r("path.stage_gain", p.stage_gain, 0.0, 100.0, "1/s")?;
         r(
             "path.stage_steer_gain",

@@ -28,6 +28,7 @@ pub const FIELDS: &[(&str, f64, f64)] = &[
     ("path.omega_max", 1e-3, 10.0),
     ("path.wheel_max", 1e-3, 10.0),
     ("path.compliance", 0.0, 1.0),
+    ("path.compliance_time", 0.0, 100.0),
     ("path.stage_gain", 0.0, 100.0),
     ("path.stage_steer_gain", 0.0, 100.0),
     ("path.heading_gain", 0.0, 100.0),

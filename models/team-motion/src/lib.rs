@@ -245,6 +245,9 @@ pub struct PathSpec {
     /// Admittance [m/(s N)]: the speed a robot yields per newton it pushes the payload with
     /// (rigid law; 0 = pure velocity control).
     pub compliance: f64,
+    /// Time constant of the low-pass filter on the force the admittance yields to \[s\]
+    /// (rigid law; 0 = the raw force of each step).
+    pub compliance_time: f64,
     /// Stage centring gain [1/s] (rigid law, with a compliant stage under the plates,
     /// `robot.stage_travel`): each chassis' speed adds this much per metre of its stage's
     /// deflection along its heading.
@@ -281,6 +284,7 @@ impl Default for PathSpec {
             formation_gain: 1.0,
             heading_gain: 2.0,
             compliance: 2e-3,
+            compliance_time: controller::team::COMPLIANCE_TIME,
             stage_gain: 1.0,
             stage_steer_gain: 0.2,
             goal_tolerance: 0.05,
@@ -415,6 +419,7 @@ impl MotionConfig {
             k_formation: p.formation_gain,
             k_heading: p.heading_gain,
             compliance: p.compliance,
+            compliance_time: p.compliance_time,
             k_stage: p.stage_gain,
             k_stage_steer: p.stage_steer_gain,
             goal_tolerance: p.goal_tolerance,

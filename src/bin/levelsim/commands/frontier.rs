@@ -56,7 +56,7 @@ pub fn exec(args: Args) -> Result<(), Error> {
         |p| {
             let st = &p.setting;
             eprintln!(
-                "{:12} {:>7} s {:>4} it  sor {:<4} erp {:<4} cfm {:<6e} contacts {} comm {:>6} s: {:>7.1}x real time, tilt dev {:.4} deg, length dev {:.3} mm, position dev {:.2} mm, end dev {:.4} m",
+                "{:12} {:>7} s {:>4} it  sor {:<4} erp {:<4} cfm {:<6e} contacts {} comm {:>6} s: {:>7.1}x real time, tilt dev {:.4} deg, length dev {:.3} mm, position dev {:.2} mm, end dev {:.4} m, start-up ended {:.3} s",
                 p.kind,
                 st.physics_step,
                 st.iterations,
@@ -69,7 +69,8 @@ pub fn exec(args: Args) -> Result<(), Error> {
                 p.max_tilt_dev_deg,
                 p.max_length_dev_mm,
                 p.max_pos_dev_mm,
-                p.final_pos_dev_m
+                p.final_pos_dev_m,
+                p.startup_end_s
             );
         },
         |ladder| {
