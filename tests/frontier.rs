@@ -208,3 +208,48 @@ fn frontier_writes_the_reference_ladder_and_the_grid() {
     assert!(num(grid[2], 6) > num(grid[0], 6), "{grid:?}");
     assert!(d.path().join("frontier.png").is_file());
 }
+
+/// The plant and the team law converge under refinement on a driving route: on heightmap's
+/// first 14 s (6.25 s of start-up, then the team drives off over the terrain) the ladder
+/// 2 -> 1 -> 0.5 ms says converged, and every difference shrinks from one pair to the next,
+/// the positions' to well under a millimetre. Before the team law low-passed the force its
+/// admittance yields to (`path.compliance_time`), the 1 ms / 0.5 ms pair was 3.9 mm apart as
+/// the team drove off (the raw force rang at the update rate) and the verdict was "not converged".
+#[test]
+fn the_ladder_converges_while_the_team_drives_over_terrain() {
+    let d = tempfile::tempdir().unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_levelsim"))
+        .args([
+            "frontier",
+            "heightmap",
+            "--duration",
+            "14",
+            "--levels",
+            "3",
+            "--ladder-only",
+            "--out",
+        ])
+        .arg(d.path())
+        .output()
+        .unwrap();
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success() && out.contains("\nconverged"), "{out}{err}");
+    let csv = std::fs::read_to_string(d.path().join("frontier.csv")).unwrap();
+    let pairs: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .filter(|l| l.starts_with("reference-"))
+        .map(|l| l.split(',').skip(1).map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(pairs.len(), 2, "{csv}");
+    // columns (after kind): 5 tilt [deg], 6 length [mm], 11 position [mm], 12 start-up end [s]
+    for col in [5, 6, 11] {
+        assert!(pairs[1][col] < pairs[0][col], "column {col} grew: {csv}");
+    }
+    assert!(pairs[1][11] < 0.5, "positions {} mm apart: {csv}", pairs[1][11]);
+    // the team drove: start-up ended, with time to drive left
+    assert!(pairs[0][12] > 6.0 && pairs[0][12] < 8.0, "{csv}");
+}

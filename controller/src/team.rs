@@ -245,7 +245,7 @@ pub struct Team {
 }
 
 /// The default [`TeamConfig::compliance_time`] \[s\].
-pub const COMPLIANCE_TIME: f64 = 0.2;
+pub const COMPLIANCE_TIME: f64 = 0.05;
 
 impl Team {
     /// The law for robots at `slots` (payload frame \[m\]) along `route`.
