@@ -41,4 +41,4 @@ pub use pid::Pid;
 pub use preview::{GovernorConfig, Limit, PlaneFit, Preview};
 pub use route::{LeaderFollower, PurePursuit};
 pub use sharing::{ShareError, shares};
-pub use team::{Team, TeamConfig, TeamStatus};
+pub use team::{Hold, Team, TeamConfig, TeamStatus};

@@ -237,6 +237,8 @@ pub struct Team {
     scratch: Vec<(f64, Vector2<f64>, Vector2<f64>, f64)>,
     /// What held the reference at the last update (diagnostic; not part of the state).
     hold: Hold,
+    /// The last gate (or cap) that held the reference and when \[s\] (diagnostic, as `hold`).
+    last_hold: Option<(Hold, f64)>,
     /// Each robot's compliant-stage deflection \[m\], world frame (where its plate holds the
     /// payload less its ball joint); empty: no stage.
     stage: Vec<Vector2<f64>>,
@@ -268,6 +270,7 @@ impl Team {
             speed_cap: f64::INFINITY,
             scratch: Vec::new(),
             hold: Hold::Nothing,
+            last_hold: None,
             stage: Vec::new(),
             force: vec![Vector2::zeros(); n],
         }
@@ -359,6 +362,13 @@ impl Team {
     /// What held the reference speed down at the last update (named by a stall).
     pub fn holding(&self) -> Hold {
         self.hold
+    }
+
+    /// The last gate (or speed cap) that held the reference, and the time \[s\] of that update
+    /// (`None`: nothing has held it yet): what to name when a team that made no progress was
+    /// held by nothing at the very last update.
+    pub fn last_held(&self) -> Option<(Hold, f64)> {
+        self.last_hold
     }
 
     /// Restart the stall clock at `t` (when the team is told to go).
@@ -534,7 +544,7 @@ impl Team {
             let yield_v = -cfg.compliance * self.force[i];
             let team_fb = fb_c + fb_yaw * perp(rr);
             let mut fb = team_fb + e_i + yield_v;
-            let q = s_dir * d + team_fb;
+            let q = bounded_turn(s_dir * d + team_fb, d);
             // the chassis follows its plate: the stage's deflection, closed by speed along the
             // heading and by heading across it (the heading target turned towards the plate, at
             // most `STAGE_STEER`; the heading gate judges that target)
@@ -544,8 +554,11 @@ impl Team {
                 if q.norm() > 1e-6 {
                     // the deflection across the direction of motion, as a sideways velocity
                     let n = perp(q / q.norm());
+                    // against the route's speed, not the reference's: a slowing reference
+                    // must not turn the heading target further (the heading gate would slow
+                    // it more, down to a dead stop within a few updates)
                     steer = (cfg.k_stage_steer * st.dot(&n))
-                        .atan2(q.norm())
+                        .atan2(q.norm().max(cfg.speed))
                         .clamp(-STAGE_STEER, STAGE_STEER);
                 }
             }
@@ -618,6 +631,9 @@ impl Team {
                 gate: g_form,
             }
         };
+        if self.hold != Hold::Nothing {
+            self.last_hold = Some((self.hold, t));
+        }
         self.s = want.min(self.s + cfg.accel * dt).max(0.0);
         let s = self.s;
         for (p, &(err, fb, d, ff)) in robots.iter().zip(&targets) {
@@ -638,6 +654,34 @@ impl Team {
 
 /// The most a robot's heading target turns to follow its plate on a compliant stage \[rad\].
 const STAGE_STEER: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
+/// The most the team's pose feedback turns a robot's direction of motion away from the
+/// route's \[rad\] (see [`bounded_turn`]).
+pub const FEEDBACK_TURN: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
+/// The direction of motion `q` (the route's `d` per unit of progress plus the team's pose
+/// feedback) turned back to within [`FEEDBACK_TURN`] of `d`, its length kept; `q` as it is
+/// where `d` is short (a point near the centre of rotation) or `q` points more than 90 deg
+/// away from `d` (the team backs up to its reference).
+///
+/// Why: the feedback is at most half the route's speed while the reference's own part slows
+/// to that when a gate holds it, so a team that yawed a few degrees turned the light robot's
+/// heading target 30-90 deg off the route (measured on the campaign's 4 cm ground, seed 7: with the
+/// payload 2-4 deg off its yaw, robot 1's heading error swung between 10 and 95 deg for the
+/// 15 s the team stood before it stalled); the heading gate then held the
+/// reference and the robots pivoted in place, which yawed the payload more (stalls, plates
+/// at their stops, `payload_sliding`). Bounded, the heading gate judges only what the route
+/// and the stage ask, and the team corrects its pose while it drives.
+fn bounded_turn(q: Vector2<f64>, d: Vector2<f64>) -> Vector2<f64> {
+    if d.norm() <= 0.1 || q.norm() <= 1e-6 {
+        return q;
+    }
+    let ang = wrap(q.y.atan2(q.x) - d.y.atan2(d.x));
+    if ang.abs() <= FEEDBACK_TURN || ang.abs() >= std::f64::consts::FRAC_PI_2 {
+        return q;
+    }
+    Rotation2::new(ang.clamp(-FEEDBACK_TURN, FEEDBACK_TURN)) * (d / d.norm()) * q.norm()
+}
 
 /// `J v`: `v` turned by +90 deg.
 fn perp(v: Vector2<f64>) -> Vector2<f64> {
@@ -1015,6 +1059,95 @@ mod tests {
                 );
             }
             h => panic!("held by {h}"),
+        }
+    }
+
+    /// A team yawed 3 deg off its straight route, just started (the reference at rest):
+    /// the pose feedback turns no robot's heading target more than [`FEEDBACK_TURN`] off the
+    /// route, so the heading gate does not hold the reference (unbounded, robot 1 at
+    /// (-0.5, 1) was sent 30+ deg off and the team stood while the robots pivoted), and the
+    /// team, driving, takes its yaw out.
+    #[test]
+    fn a_yawed_team_drives_with_bounded_heading_targets_and_corrects_its_yaw() {
+        let r = route(&[(0.0, 0.0), (6.0, 0.0)], 0.0, vec![]);
+        let mut team = Team::new(r, &SLOTS, TeamConfig::default());
+        let yaw0 = -3f64.to_radians();
+        let mut poses: Vec<Pose> = SLOTS
+            .iter()
+            .map(|&(x, y)| {
+                let p = Rotation2::new(yaw0) * Vector2::new(x, y);
+                Pose {
+                    x: p.x,
+                    y: p.y,
+                    yaw: yaw0,
+                }
+            })
+            .collect();
+        team.start_clock(0.0);
+        let mut out = Vec::new();
+        let dt = 0.01;
+        team.update(&poses, &[], true, 0.0, dt, &mut out);
+        match team.holding() {
+            Hold::Heading { error_rad, .. } => assert!(
+                error_rad <= FEEDBACK_TURN - yaw0 + 1e-9,
+                "heading target {:.1} deg off",
+                error_rad.to_degrees()
+            ),
+            Hold::Nothing => {}
+            h => panic!("held by {h}"),
+        }
+        for k in 1..3000 {
+            team.update(&poses, &[], true, k as f64 * dt, dt, &mut out);
+            for (p, &(v, w)) in poses.iter_mut().zip(&out) {
+                *p = p.step(v, w, dt);
+            }
+        }
+        let e = team.estimate(&poses);
+        assert!(e.x > 1.5, "the team drove: {:.2} m", e.x);
+        assert!(
+            e.yaw.abs() < 0.5f64.to_radians(),
+            "yaw {:.2} deg",
+            e.yaw.to_degrees()
+        );
+    }
+
+    #[test]
+    fn bounded_turn_keeps_short_backward_and_near_directions() {
+        let d = Vector2::new(1.0, 0.0);
+        let q = Vector2::new(0.04, 0.03);
+        let b = bounded_turn(q, d);
+        assert!((b.norm() - q.norm()).abs() < 1e-12);
+        assert!((b.y.atan2(b.x) - FEEDBACK_TURN).abs() < 1e-12);
+        let near = Vector2::new(0.08, 0.001);
+        assert_eq!(bounded_turn(near, d), near);
+        let back = Vector2::new(-0.01, 0.03);
+        assert_eq!(bounded_turn(back, d), back);
+        assert_eq!(bounded_turn(q, Vector2::new(0.05, 0.0)), q);
+    }
+
+    /// A gate that let go at the very last update is still named: the last one that held.
+    #[test]
+    fn the_last_gate_that_held_is_remembered() {
+        let mut team = Team::new(
+            route(&[(0.0, 0.0), (4.0, 0.0)], 0.0, vec![]),
+            &SLOTS,
+            TeamConfig::default(),
+        );
+        let mut poses: Vec<Pose> = SLOTS
+            .iter()
+            .map(|&(x, y)| Pose { x, y, yaw: 0.0 })
+            .collect();
+        assert_eq!(team.last_held(), None);
+        poses[1].yaw = std::f64::consts::FRAC_PI_2;
+        let mut out = Vec::new();
+        team.start_clock(0.0);
+        team.update(&poses, &[], true, 0.0, 0.01, &mut out);
+        poses[1].yaw = 0.0;
+        team.update(&poses, &[], true, 0.01, 0.01, &mut out);
+        assert_eq!(team.holding(), Hold::Nothing);
+        match team.last_held() {
+            Some((Hold::Heading { robot: 1, .. }, t)) => assert_eq!(t, 0.0),
+            h => panic!("{h:?}"),
         }
     }
 }

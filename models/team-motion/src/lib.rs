@@ -743,14 +743,25 @@ impl TeamMotion {
                         self.team.stalled_for(t),
                     )
                 } else {
+                    // a gate that let go at the last update still names itself: the last one
+                    // that held the reference (within the stall window)
+                    let held = match (self.team.holding(), self.team.last_held()) {
+                        (controller::Hold::Nothing, Some((h, at)))
+                            if t - at <= self.team.stalled_for(t) =>
+                        {
+                            format!(
+                                "{h}, last at t = {at:.2} s (at the last update no gate held it)"
+                            )
+                        }
+                        (h, _) => h.to_string(),
+                    };
                     format!(
-                        "stalled: the team made no progress for {:.1} s while commanded to move, at x = {:.2} m, y = {:.2} m ({:.2} of {:.2} m along the route) at t = {t:.2} s; held by {}",
+                        "stalled: the team made no progress for {:.1} s while commanded to move, at x = {:.2} m, y = {:.2} m ({:.2} of {:.2} m along the route) at t = {t:.2} s; held by {held}",
                         self.team.stalled_for(t),
                         e.x,
                         e.y,
                         status.progress_m,
                         self.team.route().length(),
-                        self.team.holding()
                     )
                 },
             );
