@@ -9,6 +9,11 @@ use levelsim::sim::{Options, Simulation};
 /// `bench/fractal.toml` at RMS 4 cm, seed 3 (the campaign's rough class: rigid rods stall it
 /// at about 3 m), with `robot` keys added.
 fn rough(robot: &str) -> Scenario {
+    rough_seed(robot, 3)
+}
+
+/// [`rough`] on the terrain of seed `seed`.
+fn rough_seed(robot: &str, seed: u64) -> Scenario {
     let text = format!(
         r#"
 name = "rough-stage"
@@ -28,7 +33,7 @@ cell = 0.05
 rms = 0.04
 correlation_length = 1.0
 hurst = 0.8
-seed = 3
+seed = {seed}
 flat_radius = 1.3
 flat_blend = 0.5
 
@@ -42,6 +47,12 @@ speed = 0.08
 
 /// Run to the route's end or a stop: (the stop, done, the largest plate slide \[m\]).
 fn drive(s: Scenario) -> (Option<String>, bool, f64) {
+    let (stop, done, slide, _) = drive_timed(s);
+    (stop, done, slide)
+}
+
+/// [`drive`], with the time it ended at \[s\].
+fn drive_timed(s: Scenario) -> (Option<String>, bool, f64, f64) {
     let opts = Options {
         controller: Some(ControllerImpl::Library),
         ..Default::default()
@@ -50,15 +61,15 @@ fn drive(s: Scenario) -> (Option<String>, bool, f64) {
     let mut slide = 0.0f64;
     while sim.time() < 140.0 - 1e-9 {
         if let Some(stop) = sim.step().unwrap() {
-            return (Some(stop), false, slide);
+            return (Some(stop), false, slide, sim.time());
         }
         let p = sim.plant_outputs();
         slide = p.robots.iter().map(|r| r.plate_slide).fold(slide, f64::max);
         if sim.motion_outputs().done {
-            return (None, true, slide);
+            return (None, true, slide, sim.time());
         }
     }
-    (None, false, slide)
+    (None, false, slide, sim.time())
 }
 
 const STAGE: &str = "stage_travel = [0.05, 0.05]\nstage_stiffness = 50.0\nstage_damping = 5.0";
@@ -78,4 +89,23 @@ fn a_team_that_stalls_on_rigid_rods_completes_with_the_stage() {
         "with the stage the team did not complete: {stop:?} (plate slide up to {slide:.3} m)"
     );
     assert!(slide < 0.01, "a plate slid {slide:.3} m with the stage");
+}
+
+/// The campaign's 4 cm seed 11 (`bench/campaign.toml`): before the pose feedback's turn was
+/// bounded (`controller::team::FEEDBACK_TURN`) robot 3 yawed on a bump, the heading gate
+/// stopped the reference, the robots pivoted and the payload slid off robot 1's light plate
+/// at 43.7 s (with `path.compliance_time` 0.2 s; with today's 0.05 s and the bound taken out
+/// it runs out of time, 140 s, with a plate slid 4.7 cm); now the team completes at full
+/// speed (96.9 s: 7.5 m at 0.08 m/s is 94 s of driving after a 6.25 s start-up) with its
+/// plates in place.
+#[test]
+fn a_yawing_team_on_rough_ground_completes_at_speed_without_sliding() {
+    let (stop, done, slide, t) = drive_timed(rough_seed(STAGE, 11));
+    eprintln!("seed 11: {stop:?}, done {done} at {t:.2} s, plate slide up to {slide:.4} m");
+    assert!(
+        done,
+        "the team did not complete: {stop:?} at {t:.2} s (plate slide up to {slide:.3} m)"
+    );
+    assert!(t < 110.0, "completed only at {t:.2} s: gates held it");
+    assert!(slide < 0.01, "a plate slid {slide:.3} m");
 }
