@@ -236,7 +236,10 @@ fn the_ladder_converges_while_the_team_drives_over_terrain() {
         String::from_utf8_lossy(&o.stdout),
         String::from_utf8_lossy(&o.stderr),
     );
-    assert!(o.status.success() && out.contains("\nconverged"), "{out}{err}");
+    assert!(
+        o.status.success() && out.contains("\nconverged"),
+        "{out}{err}"
+    );
     let csv = std::fs::read_to_string(d.path().join("frontier.csv")).unwrap();
     let pairs: Vec<Vec<f64>> = csv
         .lines()
@@ -249,7 +252,11 @@ fn the_ladder_converges_while_the_team_drives_over_terrain() {
     for col in [5, 6, 11] {
         assert!(pairs[1][col] < pairs[0][col], "column {col} grew: {csv}");
     }
-    assert!(pairs[1][11] < 0.5, "positions {} mm apart: {csv}", pairs[1][11]);
+    assert!(
+        pairs[1][11] < 0.5,
+        "positions {} mm apart: {csv}",
+        pairs[1][11]
+    );
     // the team drove: start-up ended, with time to drive left
     assert!(pairs[0][12] > 6.0 && pairs[0][12] < 8.0, "{csv}");
 }

@@ -492,7 +492,10 @@ impl Team {
         };
         for (i, f) in self.force.iter_mut().enumerate() {
             let raw = forces.get(i).copied().unwrap_or_else(Vector2::zeros);
-            *f += a * (raw - *f);
+            // a non-finite sample is skipped (it would stay in the filter for good)
+            if raw.x.is_finite() && raw.y.is_finite() {
+                *f += a * (raw - *f);
+            }
         }
         out.clear();
         if !go || self.done || self.route.is_empty() {

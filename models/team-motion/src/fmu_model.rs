@@ -394,7 +394,7 @@ impl Model for TeamMotionFmu {
             return Ok(());
         }
         let n = r.u64()? as usize;
-        if n > 16 + self.v.inputs.len() {
+        if n > 16 + 3 * self.v.inputs.len() {
             return Err(Error::State(format!(
                 "{n} state numbers for {} robots",
                 self.v.inputs.len()
