@@ -96,8 +96,7 @@ fn a_team_that_stalls_on_rigid_rods_completes_with_the_stage() {
 /// stopped the reference, the robots pivoted and the payload slid off robot 1's light plate
 /// at 43.7 s (with `path.compliance_time` 0.2 s; with today's 0.05 s and the bound taken out
 /// it runs out of time, 140 s, with a plate slid 4.7 cm); now the team completes at full
-/// speed (96.9 s: 7.5 m at 0.08 m/s is 94 s of driving after a 6.25 s start-up) with its
-/// plates in place.
+/// speed (in 96.9 s; 7.5 m at 0.08 m/s alone is 94 s) with its plates in place.
 #[test]
 fn a_yawing_team_on_rough_ground_completes_at_speed_without_sliding() {
     let (stop, done, slide, t) = drive_timed(rough_seed(STAGE, 11));

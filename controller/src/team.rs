@@ -157,7 +157,7 @@ pub struct TeamConfig {
     /// force sensor's bandwidth; 0 = the raw force of each update). Yielding to the raw
     /// constraint force closes a loop through the stiff payload coupling within one update:
     /// with the plant's step refined it rang at the update rate (signs alternating every 2 ms,
-    /// 10-16 N at 0.5 ms where 1 ms showed 0.1 N; measured on heightmap).
+    /// 6-16 N at 0.5 ms where 1 ms showed 0.1 N; measured on heightmap).
     pub compliance_time: f64,
     /// Stage centring gain [1/s]: with a compliant stage under the plates
     /// ([`Team::set_stage`]), each chassis' speed along its heading adds this much per metre
@@ -675,6 +675,9 @@ pub const FEEDBACK_TURN: f64 = 5.0 * std::f64::consts::PI / 180.0;
 /// reference and the robots pivoted in place, which yawed the payload more (stalls, plates
 /// at their stops, `payload_sliding`). Bounded, the heading gate judges only what the route
 /// and the stage ask, and the team corrects its pose while it drives.
+///
+/// Known edge: the rule is discontinuous at 90 deg (89.9 deg is turned back to 5 deg, 90.1 deg
+/// passes), so a correction crossing 90 deg moves the heading target by up to 85 deg at once.
 fn bounded_turn(q: Vector2<f64>, d: Vector2<f64>) -> Vector2<f64> {
     if d.norm() <= 0.1 || q.norm() <= 1e-6 {
         return q;
