@@ -659,7 +659,7 @@ impl Team {
 const STAGE_STEER: f64 = 5.0 * std::f64::consts::PI / 180.0;
 
 /// The most the team's pose feedback turns a robot's direction of motion away from the
-/// route's \[rad\] (see [`bounded_turn`]).
+/// route's \[rad\] (see the private `bounded_turn`).
 pub const FEEDBACK_TURN: f64 = 5.0 * std::f64::consts::PI / 180.0;
 
 /// The direction of motion `q` (the route's `d` per unit of progress plus the team's pose
