@@ -328,9 +328,14 @@ impl Team {
         v
     }
 
+    /// How many numbers [`Team::state`] returns for a team of `robots`.
+    pub fn state_len(robots: usize) -> usize {
+        7 + 3 * robots
+    }
+
     /// Restore what [`Team::state`] returned (for the same route and robots).
     pub fn set_state(&mut self, x: &[f64]) -> Result<(), String> {
-        let n = 7 + 3 * self.reverse.len();
+        let n = Self::state_len(self.reverse.len());
         if x.len() != n || x.iter().any(|v| !v.is_finite()) {
             return Err(format!(
                 "team state: {} finite numbers expected, got {}",

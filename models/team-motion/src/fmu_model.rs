@@ -394,7 +394,9 @@ impl Model for TeamMotionFmu {
             return Ok(());
         }
         let n = r.u64()? as usize;
-        if n > 16 + 3 * self.v.inputs.len() {
+        // the allocation's bound (the state's own length, from the model); `set_state`
+        // refuses any other length
+        if n > TeamMotion::state_len(self.v.inputs.len()) {
             return Err(Error::State(format!(
                 "{n} state numbers for {} robots",
                 self.v.inputs.len()

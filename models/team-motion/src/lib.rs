@@ -548,6 +548,11 @@ impl TeamMotion {
         v
     }
 
+    /// How many numbers [`TeamMotion::state`] returns for a team of `robots`.
+    pub fn state_len(robots: usize) -> usize {
+        6 + controller::team::Team::state_len(robots)
+    }
+
     /// Restore what [`TeamMotion::state`] returned (for the same configuration).
     pub fn set_state(&mut self, x: &[f64]) -> Result<(), String> {
         if x.len() < 6 {
