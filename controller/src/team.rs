@@ -44,8 +44,10 @@
 //! gates in `[0, 1]`: heading (every robot whose point moves must be within `align_go` of its
 //! target; at `align_stop` the reference waits while the robots pivot) and lag (the reference
 //! waits for a team more than `lag_go` behind it, stopping at `lag_stop`), and formation (a
-//! robot 2 cm or more from its slot on the estimated payload, blocked or slipping, slows the
-//! whole team, pose feedback included, to a stop at 4 cm). Pose feedback is capped at half the
+//! robot 2 cm or more from its seat on the estimated payload, blocked or slipping, slows the
+//! whole team, pose feedback included, to a stop at 4 cm; a robot's seat is its slot plus the
+//! part of its offset beyond 2 cm, adopted over [`SEAT_TIME`] while the team drives and at most
+//! [`SEAT_MAX`]: a plate that slid on the payload is not waited for). Pose feedback is capped at half the
 //! route's speed. So the reference never
 //! runs away from a team that cannot follow, and a team that makes no progress is seen as
 //! stalled ([`Team::stalled_for`]).
@@ -76,9 +78,10 @@ pub enum Hold {
         /// The gate's value \[1\].
         gate: f64,
     },
-    /// The formation gate: a robot was `error_m` from its slot on the estimated payload.
+    /// The formation gate: a robot was `error_m` from its seat on the estimated payload (its
+    /// slot plus what the law adopted of a slid plate's offset, at most [`SEAT_MAX`]).
     Formation {
-        /// Largest slot error \[m\].
+        /// Largest seat error \[m\].
         error_m: f64,
         /// The gate's value \[1\].
         gate: f64,
@@ -110,7 +113,7 @@ impl std::fmt::Display for Hold {
             ),
             Hold::Formation { error_m, gate } => write!(
                 f,
-                "the formation gate at {gate:.2}: a robot was {:.1} cm from its slot on the payload (blocked or slipping)",
+                "the formation gate at {gate:.2}: a robot was {:.1} cm from its seat on the payload (its slot and at most 2.5 cm adopted of a slid plate: blocked or slipping)",
                 error_m * 100.0
             ),
             Hold::SpeedCap { cap_m_s } => {
@@ -244,10 +247,41 @@ pub struct Team {
     stage: Vec<Vector2<f64>>,
     /// Each robot's filtered coupling force \[N\], world frame (the admittance's input).
     force: Vec<Vector2<f64>>,
+    /// Each robot's adopted seat \[m\], payload frame: the part of its offset from its slot
+    /// beyond [`SEAT_DEADBAND`] that the law has taken as where its plate now holds the payload
+    /// (see [`SEAT_TIME`]).
+    seat: Vec<Vector2<f64>>,
+    /// Each robot's ball joint less its chassis centre \[m\], world frame, as last given by
+    /// [`Team::set_ball_offset`] (NaN: none yet), and the one the last update used.
+    offset: Vec<Vector2<f64>>,
+    offset_used: Vec<Vector2<f64>>,
+    /// Each robot's filtered rate of that offset [m/s] (the feed-forward's input).
+    offset_rate: Vec<Vector2<f64>>,
 }
+
+/// Time constant of the filter on the rate of each ball joint's offset from its chassis \[s\]
+/// (see [`Team::set_ball_offset`]).
+pub const OFFSET_RATE_TIME: f64 = 0.1;
 
 /// The default [`TeamConfig::compliance_time`] \[s\].
 pub const COMPLIANCE_TIME: f64 = 0.05;
+
+/// A robot's offset from its slot up to which the law keeps its slot as it is \[m\] (the
+/// formation gate starts closing here). Beyond it, while a team on compliant stages drives
+/// ([`Team::set_stage`]; on rigid rods never), the law adopts the
+/// rest of the offset as the robot's seat on the payload (time constant [`SEAT_TIME`], at most
+/// [`SEAT_MAX`]): a plate that slid on the payload holds it where it now is, and nothing but
+/// sliding it back could close that offset, which a skid-steer standing still cannot do across
+/// its heading. Without this, the formation gate waited for ever (issue 24: 7 of 24 windows of
+/// real topography at default settings stalled, held by the formation gate at 3.9-4.5 cm).
+pub const SEAT_DEADBAND: f64 = 0.02;
+/// Time constant of the seat's adoption \[s\] (well inside the stall detector's 15 s).
+pub const SEAT_TIME: f64 = 2.0;
+/// The most the law adopts as a robot's seat \[m\]: a robot still held back past
+/// `SEAT_DEADBAND + SEAT_MAX` plus the formation gate's 2 cm (6.5 cm: blocked, not a slid
+/// plate) stops the team before its plate reaches half the plate's width (8 cm, where the plant
+/// stops the run `payload_sliding`).
+pub const SEAT_MAX: f64 = 0.025;
 
 impl Team {
     /// The law for robots at `slots` (payload frame \[m\]) along `route`.
@@ -273,6 +307,10 @@ impl Team {
             last_hold: None,
             stage: Vec::new(),
             force: vec![Vector2::zeros(); n],
+            seat: vec![Vector2::zeros(); n],
+            offset: vec![Vector2::repeat(f64::NAN); n],
+            offset_used: vec![Vector2::repeat(f64::NAN); n],
+            offset_rate: vec![Vector2::zeros(); n],
         }
     }
 
@@ -282,6 +320,21 @@ impl Team {
     pub fn set_stage(&mut self, stage: &[Vector2<f64>]) {
         self.stage.clear();
         self.stage.extend_from_slice(stage);
+    }
+
+    /// Each robot's ball joint less its chassis centre \[m\], world frame, for the next update
+    /// (the robots' poses given to [`Team::update`] are their ball joints, or plates). A chassis
+    /// that pitches or rolls swings its ball joint (0.3 m up, 10 deg: 5 cm) while its wheels
+    /// stand; the law subtracts the offset's rate (filtered over [`OFFSET_RATE_TIME`]) from what
+    /// it commands the chassis, so the ball stays on its path instead of dragging the plate
+    /// until the formation feedback catches up (feed-forward, not lag). Used with a compliant
+    /// stage ([`Team::set_stage`]); on rigid rods, or never given: no feed-forward (on rigid
+    /// rods it was measured to change no outcome: the swing that slides a plate is across the
+    /// heading, where a skid-steer cannot follow).
+    pub fn set_ball_offset(&mut self, offset: &[Vector2<f64>]) {
+        for (o, n) in self.offset.iter_mut().zip(offset) {
+            *o = *n;
+        }
     }
 
     /// Cap the reference speed at `cap` [m/s] from the next update on (a governor's; NaN or
@@ -312,7 +365,8 @@ impl Team {
 
     /// The law's dynamic state as plain numbers (reference, speed, progress, stall clock,
     /// formation error, done, then each robot's reversing flag, then each robot's filtered
-    /// coupling force x, y), for FMU state save/restore.
+    /// coupling force x, y, then each robot's seat x, y, then each robot's ball offset as the
+    /// last update used it x, y and its filtered rate x, y), for FMU state save/restore.
     pub fn state(&self) -> Vec<f64> {
         let mut v = vec![
             self.u,
@@ -325,18 +379,26 @@ impl Team {
         ];
         v.extend(self.reverse.iter().map(|&r| if r { 1.0 } else { 0.0 }));
         v.extend(self.force.iter().flat_map(|f| [f.x, f.y]));
+        v.extend(self.seat.iter().flat_map(|a| [a.x, a.y]));
+        v.extend(self.offset_used.iter().flat_map(|a| [a.x, a.y]));
+        v.extend(self.offset_rate.iter().flat_map(|a| [a.x, a.y]));
         v
     }
 
     /// How many numbers [`Team::state`] returns for a team of `robots`.
     pub fn state_len(robots: usize) -> usize {
-        7 + 3 * robots
+        7 + 9 * robots
     }
 
     /// Restore what [`Team::state`] returned (for the same route and robots).
     pub fn set_state(&mut self, x: &[f64]) -> Result<(), String> {
         let n = Self::state_len(self.reverse.len());
-        if x.len() != n || x.iter().any(|v| !v.is_finite()) {
+        let base = 7 + 5 * self.reverse.len();
+        // (the used offsets are NaN before the first offset was given)
+        if x.len() != n
+            || x[..base].iter().any(|v| !v.is_finite())
+            || x[base..].iter().any(|v| v.is_infinite())
+        {
             return Err(format!(
                 "team state: {} finite numbers expected, got {}",
                 n,
@@ -355,6 +417,18 @@ impl Team {
         }
         for (f, v) in self.force.iter_mut().zip(x[7 + robots..].chunks_exact(2)) {
             *f = Vector2::new(v[0], v[1]);
+        }
+        for (a, v) in self.seat.iter_mut().zip(x[7 + 3 * robots..].chunks_exact(2)) {
+            *a = Vector2::new(v[0], v[1]);
+        }
+        for (a, v) in self.offset_used.iter_mut().zip(x[base..].chunks_exact(2)) {
+            *a = Vector2::new(v[0], v[1]);
+        }
+        for (a, v) in self.offset_rate.iter_mut().zip(x[base + 2 * robots..].chunks_exact(2)) {
+            *a = Vector2::new(v[0], v[1]);
+            if !(a.x.is_finite() && a.y.is_finite()) {
+                return Err("team state: an offset rate is not finite".into());
+            }
         }
         Ok(())
     }
@@ -502,6 +576,23 @@ impl Team {
                 *f += a * (raw - *f);
             }
         }
+        // the ball joints' offsets from their chassis: rate, low-passed (a first sample, a
+        // non-finite one or an update of no length leaves the rate as it is)
+        let c = dt / (OFFSET_RATE_TIME + dt);
+        for ((prev, now), rate) in self
+            .offset_used
+            .iter_mut()
+            .zip(&self.offset)
+            .zip(self.offset_rate.iter_mut())
+        {
+            let ok = |v: &Vector2<f64>| v.x.is_finite() && v.y.is_finite();
+            if ok(prev) && ok(now) && dt > 0.0 {
+                *rate += c * ((*now - *prev) / dt - *rate);
+            }
+            if ok(now) {
+                *prev = *now;
+            }
+        }
         out.clear();
         if !go || self.done || self.route.is_empty() {
             out.resize(robots.len(), (0.0, 0.0));
@@ -509,10 +600,30 @@ impl Team {
             return status(self, 0.0);
         }
         let (dc, dpsi) = self.route.rate(self.u);
-        // the twist's feedback part (world frame): team pose error, then per robot its slot
+        // each robot's seat: the part of its offset from its slot (payload frame) beyond the
+        // dead band, adopted slowly and bounded (a plate that slid stays where it slid to)
+        // (with a compliant stage only: on rigid rods the law is as it was, and a slid plate
+        // holds the team by the formation gate, a stall rather than a plate driven off)
+        let staged = !self.stage.is_empty();
+        let b = dt / (SEAT_TIME + dt);
+        let mut seated = 0.0f64;
+        for ((r, p), a) in self.slots.iter().zip(robots).zip(self.seat.iter_mut()) {
+            let off = re.inverse() * (Vector2::new(p.x, p.y) - ce) - r;
+            if staged {
+                let beyond = off * (1.0 - SEAT_DEADBAND / off.norm().max(SEAT_DEADBAND));
+                *a += b * (beyond - *a);
+                if a.norm() > SEAT_MAX {
+                    *a *= SEAT_MAX / a.norm();
+                }
+            }
+            seated = seated.max((off - *a).norm());
+        }
+        // (rigid rods: the formation error itself, bit for bit as before the seat existed)
+        let seated = if staged { seated } else { formation };
+        // the twist's feedback part (world frame): team pose error, then per robot its seat
         // a robot that cannot follow (blocked, slipping) opens the formation: the whole team
         // then waits, pose feedback included, rather than push the payload off its plate
-        let g_form = ((0.04 - formation) / 0.02).clamp(0.0, 1.0);
+        let g_form = ((0.04 - seated) / 0.02).clamp(0.0, 1.0);
         // pose feedback, at most half the route's speed
         let cap = |v: Vector2<f64>, m: f64| if v.norm() > m { v * (m / v.norm()) } else { v };
         let fb_c = g_form * cap(cfg.k_pose * (cref - ce), 0.5 * cfg.speed);
@@ -533,7 +644,7 @@ impl Team {
         let mut targets = std::mem::take(&mut self.scratch);
         targets.clear();
         for (i, (r, p)) in self.slots.iter().zip(robots).enumerate() {
-            let rr = re * r;
+            let rr = re * (r + self.seat[i]);
             let d_here = dc + dpsi * perp(rot_ref * r);
             let d2 = dc2 + dpsi2 * perp(rot_ref2 * r);
             // the direction jumps here (a turn in place begins or ends; the plan stops the
@@ -635,7 +746,7 @@ impl Team {
             }
         } else {
             Hold::Formation {
-                error_m: formation,
+                error_m: seated,
                 gate: g_form,
             }
         };
@@ -644,8 +755,10 @@ impl Team {
         }
         self.s = want.min(self.s + cfg.accel * dt).max(0.0);
         let s = self.s;
-        for (p, &(err, fb, d, ff)) in robots.iter().zip(&targets) {
-            let w = s * d + fb;
+        for ((p, &(err, fb, d, ff)), rate) in robots.iter().zip(&targets).zip(&self.offset_rate) {
+            // the chassis moves so that its ball joint moves as asked: less the ball's own
+            // swing over the chassis
+            let w = if staged { s * d + fb - rate } else { s * d + fb };
             let h = Vector2::new(p.yaw.cos(), p.yaw.sin());
             // a robot far off its heading target pivots first: driving along a wrong heading
             // only pushes the payload sideways

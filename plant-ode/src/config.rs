@@ -48,7 +48,8 @@ pub struct RobotSpec {
     /// The compliant stage between the ball joint and the plate (a passive XY stage under the
     /// plate): travel \[m\] either way from centre along the plate's x and y (the payload's
     /// axes), each an end-stopped carriage on a linear guide in the plate's plane. 0 on an
-    /// axis: no guide, the plate sits rigidly on the ball joint along it (both 0: no stage).
+    /// axis: no guide, the plate sits rigidly on the ball joint along it (both 0: no stage, the
+    /// paper's rigid rod). Default [`STAGE_TRAVEL`] on both axes.
     pub stage_travel: [f64; 2],
     /// The stage's centring spring, per axis [N/m] (the force at a deflection `d` is `-k d`).
     pub stage_stiffness: f64,
@@ -56,6 +57,10 @@ pub struct RobotSpec {
     pub stage_damping: f64,
     /// Mass of one stage carriage \[kg\] (per axis with travel; it rides on the rod).
     pub stage_mass: f64,
+    /// The stage's brake: it holds the carriages where they are while the robot is commanded
+    /// to stand (both speeds exactly 0) and releases them while it drives (default true). A
+    /// free stage under a standing team lets the payload swing down a tilted start.
+    pub stage_brake: bool,
 }
 
 impl RobotSpec {
@@ -99,10 +104,11 @@ impl Default for RobotSpec {
             piston_max_speed: 0.03,
             plate: [0.16, 0.01],
             plate_mass: 0.2,
-            stage_travel: [0.0, 0.0],
+            stage_travel: [STAGE_TRAVEL, STAGE_TRAVEL],
             stage_stiffness: 50.0,
             stage_damping: 5.0,
             stage_mass: 0.1,
+            stage_brake: true,
         }
     }
 }
@@ -156,6 +162,13 @@ impl Default for ImuSpec {
 
 /// Rays per robot of the look-ahead sensor (fixed: it sets the plant's output layout).
 pub const LOOKAHEAD_POINTS: usize = 4;
+
+/// The default compliant stage's travel either way \[m\] (`robot.stage_travel`, both axes).
+/// On by default since round six (issue 24): on rigid rods a chassis pitching or rolling on
+/// real ground swings its ball joint 5-9 cm, which a skid-steer cannot follow across its heading,
+/// and the plate with the least load slides; measured on 24 windows of real topography at
+/// default settings (`bench/real_dem.py`), rigid rods completed 14, the stage 22.
+pub const STAGE_TRAVEL: f64 = 0.05;
 
 /// The look-ahead terrain sensor every robot carries: rays cast straight down at points ahead
 /// of the chassis centre, along its heading (behind it while it reverses), giving the ground

@@ -21,6 +21,9 @@ pub struct PlantState {
     pub inputs: Vec<[f64; 3]>,
     /// Per robot: the length a stuck piston is locked at \[m\], if it is.
     pub locked: Vec<Option<f64>>,
+    /// Per robot: where its stage's brake holds the carriages (x, y deflection \[m\]; 0 on an
+    /// axis without a guide), if it does.
+    pub stage_lock: Vec<Option<[f64; 2]>>,
     /// Per robot: the ball joint's last force on the plate \[N\], world frame.
     pub coupling: Vec<[f64; 3]>,
     /// Per robot: the look-ahead sensor's held heights \[m\] and whether the last sample was good.

@@ -172,10 +172,24 @@ struct Robot {
     /// The compliant stage's guides along the plate's x and y (upper body, lower), where
     /// `robot.stage_travel` gives that axis travel.
     stage: [Option<JointId>; 2],
+    /// Where the stage's brake holds its carriages (x, y deflection \[m\]) while the robot is
+    /// commanded to stand (`robot.stage_brake`, see `apply_inputs`); `None`: released.
+    stage_lock: Option<[f64; 2]>,
     /// Where the plate sits under the payload: payload frame x, y \[m\].
     home: [f64; 2],
     /// Held look-ahead heights \[m\] and whether the last sample was good.
     lookahead: ([f64; LOOKAHEAD_POINTS], bool),
+}
+
+/// Robot `rb`'s stage guides' stops: where its brake holds them, else the `travel` \[m\].
+fn set_stage_stops(ode: &mut Ode, rb: &Robot, travel: [f64; 2]) {
+    for (k, j) in rb.stage.into_iter().enumerate() {
+        if let Some(j) = j {
+            let t = travel[k];
+            let (lo, hi) = rb.stage_lock.map_or((-t, t), |l| (l[k], l[k]));
+            ode.set_slider_stops(j, lo, hi);
+        }
+    }
 }
 
 /// Look-ahead rays start this far above the chassis centre \[m\] and reach this far down.
@@ -444,6 +458,7 @@ impl Plant {
                 v: 0.0,
                 omega: 0.0,
                 locked: None,
+                stage_lock: None,
                 ball,
                 stage,
                 home: *p,
@@ -574,6 +589,22 @@ impl Plant {
             // the stage's centring spring and damper (explicit; `PlantConfig::validate` keeps
             // them stable at the physics step)
             let (k, c) = (self.cfg.robot.stage_stiffness, self.cfg.robot.stage_damping);
+            // A stage brake: locked where it is while the robot is commanded to stand (both
+            // speeds exactly 0: start-up, a held team, the end of the route), released while it
+            // drives. Free on a standing team, the payload on three soft stages slides down a
+            // tilted start (7 deg on `tilt-5-5`: 6 N along the guides against 150 N/m, an
+            // underdamped swing into the end stops, robot 1's light plate slid 8 cm in 1 s).
+            let stand = self.cfg.robot.stage_brake && v == 0.0 && omega == 0.0;
+            if stand != self.robots[i].stage_lock.is_some() {
+                let stage = self.robots[i].stage;
+                let travel = self.cfg.robot.stage_travel;
+                let at = |j: Option<JointId>, k: usize| {
+                    j.map_or(0.0, |j| self.ode.slider(j).0.clamp(-travel[k], travel[k]))
+                };
+                let lock = stand.then(|| [at(stage[0], 0), at(stage[1], 1)]);
+                self.robots[i].stage_lock = lock;
+                set_stage_stops(&mut self.ode, &self.robots[i], travel);
+            }
             for j in self.robots[i].stage.into_iter().flatten() {
                 let (x, xd) = self.ode.slider(j);
                 self.ode.add_slider_force(j, -k * x - c * xd);
@@ -950,6 +981,7 @@ impl Plant {
                 .map(|r| [r.force, r.v, r.omega])
                 .collect(),
             locked: self.robots.iter().map(|r| r.locked).collect(),
+            stage_lock: self.robots.iter().map(|r| r.stage_lock).collect(),
             coupling: self
                 .robots
                 .iter()
@@ -995,6 +1027,13 @@ impl Plant {
                 self.robots.len()
             )));
         }
+        if st.stage_lock.len() != self.robots.len() {
+            return Err(PlantError::State(format!(
+                "{} stage brakes, this plant has {} robots",
+                st.stage_lock.len(),
+                self.robots.len()
+            )));
+        }
         if st.coupling.len() != self.robots.len() {
             return Err(PlantError::State(format!(
                 "{} coupling forces, this plant has {} robots",
@@ -1024,6 +1063,10 @@ impl Plant {
             rb.locked = *locked;
             let (lo, hi) = locked.map_or((0.0, stroke), |l| (l, l));
             self.ode.set_slider_stops(rb.slider, lo, hi);
+        }
+        for (rb, l) in self.robots.iter_mut().zip(&st.stage_lock) {
+            rb.stage_lock = *l;
+            set_stage_stops(&mut self.ode, rb, self.cfg.robot.stage_travel);
         }
         self.steps = st.steps;
         self.time = st.steps as f64 * self.cfg.physics.step;

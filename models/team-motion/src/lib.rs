@@ -448,6 +448,8 @@ pub struct TeamMotion {
     level: [f64; 2],
     poses: Vec<Pose>,
     forces: Vec<Vector2<f64>>,
+    /// Each ball joint less its chassis centre [m], world frame (the team law's feed-forward).
+    offsets: Vec<Vector2<f64>>,
     cmds: Vec<(f64, f64)>,
     /// The preview over the team's slots (`None`: the slots lie on one line).
     preview: Option<controller::Preview>,
@@ -515,6 +517,7 @@ impl TeamMotion {
             level: [f64::NAN; 2],
             poses: vec![Pose::default(); n],
             forces: Vec::with_capacity(n),
+            offsets: Vec::with_capacity(n),
             cmds: Vec::with_capacity(n),
             preview,
             governor,
@@ -676,6 +679,18 @@ impl TeamMotion {
             self.team.set_stage(&stage);
         } else {
             self.team.set_stage(&[]);
+        }
+        // each ball joint's offset from its chassis centre: the law feeds its rate forward
+        // (a pitching or rolling chassis swings its ball while its wheels stand)
+        if rigid {
+            self.offsets.clear();
+            let b = input::BALL_X;
+            self.offsets.extend(
+                inputs
+                    .chunks_exact(k)
+                    .map(|u| Vector2::new(u[b] - u[0], u[b + 1] - u[1])),
+            );
+            self.team.set_ball_offset(&self.offsets);
         }
         if self.startup_done.is_none() && all_active {
             self.startup_done = Some(t);

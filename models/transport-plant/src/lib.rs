@@ -538,6 +538,11 @@ fn write_state(st: &PlantState, w: &mut Writer) {
     for l in &st.locked {
         w.f64(l.unwrap_or(f64::NAN));
     }
+    for l in &st.stage_lock {
+        let [x, y] = l.unwrap_or([f64::NAN; 2]);
+        w.f64(x);
+        w.f64(y);
+    }
     for c in &st.coupling {
         for x in c {
             w.f64(*x);
@@ -589,6 +594,11 @@ fn read_state(r: &mut Reader<'_>, robots: usize, bodies: usize) -> Result<PlantS
         let l = r.f64()?;
         locked.push((!l.is_nan()).then_some(l));
     }
+    let mut stage_lock = Vec::with_capacity(robots);
+    for _ in 0..robots {
+        let (x, y) = (r.f64()?, r.f64()?);
+        stage_lock.push((!x.is_nan()).then_some([x, y]));
+    }
     let mut coupling = Vec::with_capacity(robots);
     for _ in 0..robots {
         coupling.push([r.f64()?, r.f64()?, r.f64()?]);
@@ -616,6 +626,7 @@ fn read_state(r: &mut Reader<'_>, robots: usize, bodies: usize) -> Result<PlantS
         bodies,
         inputs,
         locked,
+        stage_lock,
         coupling,
         lookahead,
         lookahead_rng,
