@@ -73,10 +73,12 @@ fn drive_timed(s: Scenario) -> (Option<String>, bool, f64, f64) {
 }
 
 const STAGE: &str = "stage_travel = [0.05, 0.05]\nstage_stiffness = 50.0\nstage_damping = 5.0";
+/// The paper's rigid rods (the stage is on by default).
+const RIGID: &str = "stage_travel = [0.0, 0.0]";
 
 #[test]
 fn a_team_that_stalls_on_rigid_rods_completes_with_the_stage() {
-    let (stop, done, slide) = drive(rough(""));
+    let (stop, done, slide) = drive(rough(RIGID));
     eprintln!("rigid rods: {stop:?}, done {done}, plate slide up to {slide:.3} m");
     assert!(
         !done && stop.is_some(),

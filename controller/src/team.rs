@@ -418,13 +418,21 @@ impl Team {
         for (f, v) in self.force.iter_mut().zip(x[7 + robots..].chunks_exact(2)) {
             *f = Vector2::new(v[0], v[1]);
         }
-        for (a, v) in self.seat.iter_mut().zip(x[7 + 3 * robots..].chunks_exact(2)) {
+        for (a, v) in self
+            .seat
+            .iter_mut()
+            .zip(x[7 + 3 * robots..].chunks_exact(2))
+        {
             *a = Vector2::new(v[0], v[1]);
         }
         for (a, v) in self.offset_used.iter_mut().zip(x[base..].chunks_exact(2)) {
             *a = Vector2::new(v[0], v[1]);
         }
-        for (a, v) in self.offset_rate.iter_mut().zip(x[base + 2 * robots..].chunks_exact(2)) {
+        for (a, v) in self
+            .offset_rate
+            .iter_mut()
+            .zip(x[base + 2 * robots..].chunks_exact(2))
+        {
             *a = Vector2::new(v[0], v[1]);
             if !(a.x.is_finite() && a.y.is_finite()) {
                 return Err("team state: an offset rate is not finite".into());
@@ -758,7 +766,11 @@ impl Team {
         for ((p, &(err, fb, d, ff)), rate) in robots.iter().zip(&targets).zip(&self.offset_rate) {
             // the chassis moves so that its ball joint moves as asked: less the ball's own
             // swing over the chassis
-            let w = if staged { s * d + fb - rate } else { s * d + fb };
+            let w = if staged {
+                s * d + fb - rate
+            } else {
+                s * d + fb
+            };
             let h = Vector2::new(p.yaw.cos(), p.yaw.sin());
             // a robot far off its heading target pivots first: driving along a wrong heading
             // only pushes the payload sideways

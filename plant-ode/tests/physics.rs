@@ -5,8 +5,10 @@ use plant_ode::{Ground, LOOKAHEAD_POINTS, Plank, Plant, PlantConfig, Terrain, Wh
 
 const PAPER: [[f64; 2]; 3] = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]];
 
+/// The paper's rigid robot (no compliant stage: these tests are about the rigid plant; a soft
+/// stage lets the payload lag a chassis that starts off, 1 cm after 1 s at 0.08 m/s).
 fn config(terrain: Terrain) -> PlantConfig {
-    PlantConfig {
+    let mut cfg = PlantConfig {
         terrain,
         robots: PAPER.to_vec(),
         robot: Default::default(),
@@ -18,7 +20,9 @@ fn config(terrain: Terrain) -> PlantConfig {
         initial_length: 0.125,
         faults: Default::default(),
         limits: Default::default(),
-    }
+    };
+    cfg.robot.stage_travel = [0.0, 0.0];
+    cfg
 }
 
 fn pids(n: usize) -> Vec<Pid> {

@@ -35,6 +35,9 @@ fn config(travel: [f64; 2], k: f64) -> PlantConfig {
     cfg.robot.stage_travel = travel;
     cfg.robot.stage_stiffness = k;
     cfg.robot.stage_damping = 0.1 * k;
+    // these stand and push: the brake (on by default) would hold every stage where it is
+    // (`a_standing_robots_brake_holds_its_stage`)
+    cfg.robot.stage_brake = false;
     cfg
 }
 
@@ -68,6 +71,23 @@ fn deflections(plant: &Plant) -> Vec<[f64; 2]> {
     (0..plant.robot_count())
         .map(|i| plant.robot(i).stage)
         .collect()
+}
+
+/// With the brake (the default), a robot commanded to stand holds its stage where it is: the
+/// push that deflects free stages by 2 cm moves them by less than 0.1 mm. Without it, a payload
+/// on soft stages slid down `tilt-5-5`'s 7 deg start (robot 1's plate 8 cm in 1 s).
+#[test]
+fn a_standing_robots_brake_holds_its_stage() {
+    let mut cfg = config([0.05, 0.05], 50.0);
+    cfg.robot.stage_brake = true;
+    let plant = stand(cfg, [3.0, 0.0, 0.0], 3.0, 8.0);
+    for (i, d) in deflections(&plant).iter().enumerate() {
+        assert!(
+            d[0].hypot(d[1]) < 1e-4,
+            "robot {i}: stage at {:.2} mm with the brake on",
+            d[0].hypot(d[1]) * 1e3
+        );
+    }
 }
 
 #[test]

@@ -727,7 +727,7 @@ mod tests {
             e.contains("imu.rate") && e.contains("5000 Hz") && e.contains(", 500]"),
             "{e}"
         );
-        let e = bad(&format!("{text}\n[robot]\nstroke = -0.1\n"));
+        let e = bad(&text.replace("[robot]\n", "[robot]\nstroke = -0.1\n"));
         assert!(
             e.contains("robot.stroke") && e.contains("must be in [0.001, 10]"),
             "{e}"
