@@ -1,6 +1,29 @@
 """A minimal GeoTIFF writer for the bench scripts: float32, uncompressed, one strip, north-up,
-ModelPixelScale + ModelTiepoint (pixel-is-area), projected metres. No GDAL needed."""
+ModelPixelScale + ModelTiepoint (pixel-is-area), projected metres. No GDAL needed. And the
+scenario both DEM scripts drive on it."""
 import struct
+
+# Every key the default but the team, the route and where it starts on the map: the heightmap
+# team, 7.5 m along +x from map point (500003, 4100003), 140 s.
+SCENARIO = '''name = "{name}"
+description = "{description}"
+duration = 140.0
+robots = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]]
+
+[terrain]
+kind = "geotiff"
+path = "{tif}"
+start = [500003.0, 4100003.0]
+
+[path]
+waypoints = [[0.0, 0.0], [7.5, 0.0]]
+speed = 0.08
+'''
+
+
+def scenario(name, tif, description):
+    """The scenario text for DEM file `tif` (next to the scenario file)."""
+    return SCENARIO.format(name=name, tif=tif, description=description)
 
 
 def write(path, z, x0, y0, px):

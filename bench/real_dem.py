@@ -6,7 +6,7 @@ with its heights scaled to a relief class, and a scenario with every key at its 
 heightmap team, 7.5 m straight along +x). Nothing was tuned on these windows.
 
     python bench/real_dem.py DIR              write DIR/<class>-<k>.tif and .toml
-    python bench/real_dem.py DIR --run [--levelsim PATH] [--jobs 2] [--set KEY=VALUE ...]
+    python bench/real_dem.py DIR --run [--levelsim PATH] [--jobs 2] [--seed K] [--set KEY=VALUE ...]
                                               ... and run them, printing a table and DIR/summary.json
 """
 import argparse
@@ -20,22 +20,11 @@ import sys
 import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
-from geotiff import write  # noqa: E402
+from geotiff import scenario, write  # noqa: E402
 
-SCENARIO = '''name = "real-{name}"
-description = "Real topography (USGS DEM of the Jacksboro fault, matplotlib sample data), window {k} at rows {r}, columns {c}, flip {f}, scaled to {relief} m of relief (bench/real_dem.py); every other key the default."
-duration = 140.0
-robots = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]]
-
-[terrain]
-kind = "geotiff"
-path = "{name}.tif"
-start = [500003.0, 4100003.0]
-
-[path]
-waypoints = [[0.0, 0.0], [7.5, 0.0]]
-speed = 0.08
-'''
+DESCRIPTION = ('Real topography (USGS DEM of the Jacksboro fault, matplotlib sample data), window '
+               '{k} at rows {r}, columns {c}, flip {f}, scaled to {relief} m of relief '
+               '(bench/real_dem.py); every other key the default.')
 CLASSES = {'r15': 0.15, 'r25': 0.25}
 W, H, PX = 140, 60, 0.1
 
@@ -67,19 +56,20 @@ def cut(z, r, c, f, h, w):
     return np.flip(a, 1) if f % 2 else a
 
 
-def make(out, n):
+def make(out, n, seed=0):
     z = dem()
     out.mkdir(parents=True, exist_ok=True)
     names = []
-    for k, (r, c, f, h, w) in enumerate(windows(z, n)):
+    for k, (r, c, f, h, w) in enumerate(windows(z, n, seed)):
         a = cut(z, r, c, f, h, w)
         assert a.shape == (H, W), a.shape
         for cls, relief in CLASSES.items():
             name = '%s-%02d' % (cls, k)
             s = (a - a.min()) * (relief / (a.max() - a.min()))
             write(str(out / (name + '.tif')), s.astype(np.float32), 500000.0, 4100006.0, PX)
-            (out / (name + '.toml')).write_text(SCENARIO.format(
-                name=name, k=k, r=r, c=c, f=f, relief=relief))
+            (out / (name + '.toml')).write_text(scenario(
+                'real-' + name, name + '.tif',
+                DESCRIPTION.format(k=k, r=r, c=c, f=f, relief=relief)))
             names.append(name)
     return names
 
@@ -97,6 +87,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('dir')
     ap.add_argument('--windows', type=int, default=12)
+    ap.add_argument('--seed', type=int, default=0,
+                    help='which windows (0: the set the docs measured first)')
     ap.add_argument('--run', action='store_true')
     ap.add_argument('--levelsim', default='target/release/levelsim')
     ap.add_argument('--jobs', type=int, default=2)
@@ -104,7 +96,7 @@ def main():
                     help='passed to every `levelsim run` (e.g. robot.stage_travel=[0.05,0.05])')
     a = ap.parse_args()
     out = pathlib.Path(a.dir)
-    names = make(out, a.windows)
+    names = make(out, a.windows, a.seed)
     if not a.run:
         print('wrote %d scenarios in %s' % (len(names), out))
         return
@@ -121,9 +113,10 @@ def main():
     for cls in CLASSES:
         ms = [m for n, rc, m in rows if n.startswith(cls)]
         ok = [m for m in ms if m.get('route_completed')]
-        fast = [m for m in ms if (m.get('mean_speed_ratio') or 0) >= 0.6
+        fast = [m for m in ok if (m.get('mean_speed_ratio') or 0) >= 0.6
                 and (m.get('tilt_driving_max_deg') or 9) <= 0.5]
-        print('%s: %d/%d completed, %d/%d at >= 0.6 of the speed with tilt while driving <= 0.5 deg'
+        print('%s: %d/%d completed, %d/%d completed at >= 0.6 of the speed with tilt while driving '
+              '<= 0.5 deg'
               % (cls, len(ok), len(ms), len(fast), len(ms)))
     (out / 'summary.json').write_text(json.dumps(
         [{'run': n, 'exit': rc, **m} for n, rc, m in rows], indent=1))

@@ -11,22 +11,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
-from geotiff import write  # noqa: E402
-
-SCENARIO = '''name = "dem-{name}"
-description = "A synthetic DEM ({name}, bench/synthetic_dem.py), default settings."
-duration = 140.0
-robots = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]]
-
-[terrain]
-kind = "geotiff"
-path = "{name}.tif"
-start = [500003.0, 4100003.0]
-
-[path]
-waypoints = [[0.0, 0.0], [7.5, 0.0]]
-speed = 0.08
-'''
+from geotiff import scenario, write  # noqa: E402
 out = pathlib.Path(sys.argv[1])
 out.mkdir(parents=True, exist_ok=True)
 px = 0.05; w, h = 280, 120  # 14 x 6 m
@@ -49,5 +34,7 @@ dems = {
 for name, z in dems.items():
     z = z - z.min()
     write(str(out / ('%s.tif' % name)), z.astype(np.float32), 500000.0, 4100006.0, px)
-    (out / ('%s.toml' % name)).write_text(SCENARIO.format(name=name))
+    (out / ('%s.toml' % name)).write_text(scenario(
+        'dem-' + name, name + '.tif',
+        'A synthetic DEM (%s, bench/synthetic_dem.py), default settings.' % name))
     print(name, 'relief %.3f m' % (z.max() - z.min()))

@@ -113,8 +113,9 @@ impl std::fmt::Display for Hold {
             ),
             Hold::Formation { error_m, gate } => write!(
                 f,
-                "the formation gate at {gate:.2}: a robot was {:.1} cm from its seat on the payload (its slot and at most 2.5 cm adopted of a slid plate: blocked or slipping)",
-                error_m * 100.0
+                "the formation gate at {gate:.2}: a robot was {:.1} cm from its seat on the payload (its slot, plus with a compliant stage up to {:.1} cm adopted of a slid plate: blocked or slipping)",
+                error_m * 100.0,
+                SEAT_MAX * 100.0
             ),
             Hold::SpeedCap { cap_m_s } => {
                 write!(f, "the speed cap: {cap_m_s:.4} m/s (the governor)")
@@ -212,7 +213,9 @@ pub struct TeamStatus {
     pub speed: f64,
     /// Planned speed at the team's progress [m/s] (the route's own limits, no gates).
     pub planned_speed: f64,
-    /// Largest distance of a robot from its slot on the estimated payload \[m\].
+    /// Largest distance of a robot from its slot on the estimated payload \[m\] (from its slot:
+    /// with a compliant stage the formation gate judges the distance from its seat instead,
+    /// [`Hold::Formation`]).
     pub formation_error_m: f64,
     /// Estimated payload centre \[m\] and yaw \[rad\].
     pub estimate: Pose,
@@ -272,8 +275,10 @@ pub const COMPLIANCE_TIME: f64 = 0.05;
 /// rest of the offset as the robot's seat on the payload (time constant [`SEAT_TIME`], at most
 /// [`SEAT_MAX`]): a plate that slid on the payload holds it where it now is, and nothing but
 /// sliding it back could close that offset, which a skid-steer standing still cannot do across
-/// its heading. Without this, the formation gate waited for ever (issue 24: 7 of 24 windows of
-/// real topography at default settings stalled, held by the formation gate at 3.9-4.5 cm).
+/// its heading. Without this, a braked start-up (the rigid rod: the light plate slides 3-4 cm
+/// while the payload levels on rough ground) left the formation gate nearly shut (issue 24:
+/// with the stage and its brake but no seats, 10 of 24 runs on 12 windows of real topography
+/// did not complete, 8 of them crawling out of time).
 pub const SEAT_DEADBAND: f64 = 0.02;
 /// Time constant of the seat's adoption \[s\] (well inside the stall detector's 15 s).
 pub const SEAT_TIME: f64 = 2.0;
@@ -393,11 +398,14 @@ impl Team {
     /// Restore what [`Team::state`] returned (for the same route and robots).
     pub fn set_state(&mut self, x: &[f64]) -> Result<(), String> {
         let n = Self::state_len(self.reverse.len());
-        let base = 7 + 5 * self.reverse.len();
-        // (the used offsets are NaN before the first offset was given)
+        let robots = self.reverse.len();
+        let base = 7 + 5 * robots;
+        // (the used offsets are NaN before the first offset was given; everything else finite)
+        let (used, rates) = x.split_at(x.len().min(base + 2 * robots));
         if x.len() != n
-            || x[..base].iter().any(|v| !v.is_finite())
-            || x[base..].iter().any(|v| v.is_infinite())
+            || used[..base].iter().any(|v| !v.is_finite())
+            || used[base..].iter().any(|v| v.is_infinite())
+            || rates.iter().any(|v| !v.is_finite())
         {
             return Err(format!(
                 "team state: {} finite numbers expected, got {}",
@@ -411,7 +419,6 @@ impl Team {
         self.best = (x[3], x[4]);
         self.formation = x[5];
         self.done = x[6] != 0.0;
-        let robots = self.reverse.len();
         for (r, v) in self.reverse.iter_mut().zip(&x[7..]) {
             *r = *v != 0.0;
         }
@@ -434,11 +441,36 @@ impl Team {
             .zip(x[base + 2 * robots..].chunks_exact(2))
         {
             *a = Vector2::new(v[0], v[1]);
-            if !(a.x.is_finite() && a.y.is_finite()) {
-                return Err("team state: an offset rate is not finite".into());
-            }
         }
         Ok(())
+    }
+
+    /// Follow each robot's seat over `dt` \[s\] towards the part of its offset from its slot
+    /// (payload frame, the estimate at `ce`, `re`) beyond [`SEAT_DEADBAND`], at most
+    /// [`SEAT_MAX`]; returns the largest distance of a robot from its seat \[m\].
+    fn adopt_seats(
+        &mut self,
+        robots: &[Pose],
+        ce: Vector2<f64>,
+        re: Rotation2<f64>,
+        dt: f64,
+    ) -> f64 {
+        let b = dt / (SEAT_TIME + dt);
+        let mut worst = 0.0f64;
+        for ((r, p), a) in self.slots.iter().zip(robots).zip(self.seat.iter_mut()) {
+            let off = re.inverse() * (Vector2::new(p.x, p.y) - ce) - r;
+            // a non-finite pose is skipped (it would stay in the seat for good)
+            if !(off.x.is_finite() && off.y.is_finite()) {
+                continue;
+            }
+            let beyond = off * (1.0 - SEAT_DEADBAND / off.norm().max(SEAT_DEADBAND));
+            *a += b * (beyond - *a);
+            if a.norm() > SEAT_MAX {
+                *a *= SEAT_MAX / a.norm();
+            }
+            worst = worst.max((off - *a).norm());
+        }
+        worst
     }
 
     /// Seconds since the team's progress last grew by 2 cm, at time `t` \[s\].
@@ -612,22 +644,13 @@ impl Team {
         // dead band, adopted slowly and bounded (a plate that slid stays where it slid to)
         // (with a compliant stage only: on rigid rods the law is as it was, and a slid plate
         // holds the team by the formation gate, a stall rather than a plate driven off)
+        // (rigid rods: no seats, the formation error itself, bit for bit as before seats existed)
         let staged = !self.stage.is_empty();
-        let b = dt / (SEAT_TIME + dt);
-        let mut seated = 0.0f64;
-        for ((r, p), a) in self.slots.iter().zip(robots).zip(self.seat.iter_mut()) {
-            let off = re.inverse() * (Vector2::new(p.x, p.y) - ce) - r;
-            if staged {
-                let beyond = off * (1.0 - SEAT_DEADBAND / off.norm().max(SEAT_DEADBAND));
-                *a += b * (beyond - *a);
-                if a.norm() > SEAT_MAX {
-                    *a *= SEAT_MAX / a.norm();
-                }
-            }
-            seated = seated.max((off - *a).norm());
-        }
-        // (rigid rods: the formation error itself, bit for bit as before the seat existed)
-        let seated = if staged { seated } else { formation };
+        let seated = if staged {
+            self.adopt_seats(robots, ce, re, dt)
+        } else {
+            formation
+        };
         // the twist's feedback part (world frame): team pose error, then per robot its seat
         // a robot that cannot follow (blocked, slipping) opens the formation: the whole team
         // then waits, pose feedback included, rather than push the payload off its plate

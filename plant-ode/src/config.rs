@@ -5,7 +5,8 @@ use crate::PlantError;
 use crate::terrain::Terrain;
 use serde::{Deserialize, Serialize};
 
-/// One robot's geometry and actuators (paper Table 1 defaults).
+/// One robot's geometry and actuators (paper Table 1 defaults, plus the compliant stage the
+/// paper's robot does not have: `stage_travel` [`STAGE_TRAVEL`]; `[0, 0]` is the paper's rod).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RobotSpec {
@@ -166,8 +167,9 @@ pub const LOOKAHEAD_POINTS: usize = 4;
 /// The default compliant stage's travel either way \[m\] (`robot.stage_travel`, both axes).
 /// On by default since round six (issue 24): on rigid rods a chassis pitching or rolling on
 /// real ground swings its ball joint 5-9 cm, which a skid-steer cannot follow across its heading,
-/// and the plate with the least load slides; measured on 24 windows of real topography at
-/// default settings (`bench/real_dem.py`), rigid rods completed 14, the stage 22.
+/// and the plate with the least load slides; measured on 12 windows of real topography at two
+/// relief scales (24 runs, `bench/real_dem.py`), rigid rods completed 14, the stage (with its
+/// brake and the law's seats) 22.
 pub const STAGE_TRAVEL: f64 = 0.05;
 
 /// The look-ahead terrain sensor every robot carries: rays cast straight down at points ahead

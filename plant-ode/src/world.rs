@@ -590,12 +590,14 @@ impl Plant {
             // them stable at the physics step)
             let (k, c) = (self.cfg.robot.stage_stiffness, self.cfg.robot.stage_damping);
             // A stage brake: locked where it is while the robot is commanded to stand (both
-            // speeds exactly 0: start-up, a held team, the end of the route), released while it
+            // speeds exactly 0: start-up, a team not yet told to go, the route's end; a team a
+            // gate holds still sends its feedback's small commands), released while it
             // drives. Free on a standing team, the payload on three soft stages slides down a
             // tilted start (7 deg on `tilt-5-5`: 6 N along the guides against 150 N/m, an
             // underdamped swing into the end stops, robot 1's light plate slid 8 cm in 1 s).
             let stand = self.cfg.robot.stage_brake && v == 0.0 && omega == 0.0;
-            if stand != self.robots[i].stage_lock.is_some() {
+            let guided = self.robots[i].stage.iter().any(Option::is_some);
+            if guided && stand != self.robots[i].stage_lock.is_some() {
                 let stage = self.robots[i].stage;
                 let travel = self.cfg.robot.stage_travel;
                 let at = |j: Option<JointId>, k: usize| {

@@ -41,17 +41,23 @@ fn config(travel: [f64; 2], k: f64) -> PlantConfig {
     cfg
 }
 
-/// Stand for `seconds` with the pistons held at 0.125 m and the payload pushed with `push`
-/// \[N\] (world frame) from `from` \[s\] on; returns the plant.
-fn stand(cfg: PlantConfig, push: [f64; 3], from: f64, seconds: f64) -> Plant {
-    let mut plant = Plant::new(cfg, None).unwrap();
-    let mut pid: Vec<Pid> = (0..plant.robot_count())
+/// The plant of `cfg` and a piston PID per robot.
+fn team(cfg: PlantConfig) -> (Plant, Vec<Pid>) {
+    let plant = Plant::new(cfg, None).unwrap();
+    let pid = (0..plant.robot_count())
         .map(|_| Pid {
             force_bias: 21.0,
             force_max: 150.0,
             ..Default::default()
         })
         .collect();
+    (plant, pid)
+}
+
+/// Stand for `seconds` with the pistons held at 0.125 m and the payload pushed with `push`
+/// \[N\] (world frame) from `from` \[s\] on; returns the plant.
+fn stand(cfg: PlantConfig, push: [f64; 3], from: f64, seconds: f64) -> Plant {
+    let (mut plant, mut pid) = team(cfg);
     for _ in 0..(seconds / DT).round() as usize {
         for (i, p) in pid.iter_mut().enumerate() {
             let s = plant.robot(i);
@@ -137,4 +143,71 @@ fn no_stage_goes_past_its_travel() {
 fn without_travel_the_plate_sits_on_the_ball_joint() {
     let plant = stand(config([0.0, 0.0], 50.0), [0.0, 3.0, 0.0], 3.0, 5.0);
     assert!(deflections(&plant).iter().all(|d| *d == [0.0, 0.0]));
+}
+
+/// Step `plant` for `seconds` with the pistons held at 0.125 m, every robot told `omega`
+/// \[rad/s\] (0: stand, the brake holds; otherwise the brake is released) and the payload
+/// pushed with `push` \[N\].
+fn hold(plant: &mut Plant, pid: &mut [Pid], omega: f64, push: [f64; 3], seconds: f64) {
+    for _ in 0..(seconds / DT).round() as usize {
+        for (i, p) in pid.iter_mut().enumerate() {
+            let s = plant.robot(i);
+            let f = p.update(0.125, s.piston_length, s.piston_velocity, DT);
+            plant.set_inputs(i, f, 0.0, omega);
+        }
+        plant.push_payload(push);
+        plant.step(DT).unwrap_or_else(|e| panic!("fault: {e}"));
+    }
+}
+
+/// The brake locks a stage where it is, deflected or not, and its lock is part of the plant's
+/// state: a push deflects the released stages (a robot told to turn at 1e-9 rad/s), the robots
+/// are told to stand and the push ends: the stages stay where they were (free, the springs
+/// would centre them); saved there, released and moved, then restored: locked again, the same
+/// as the first continuation bit for bit; released for good, they centre.
+#[test]
+fn the_brake_locks_where_the_stage_is_and_its_lock_is_restored() {
+    let mut cfg = config([0.05, 0.05], 50.0);
+    cfg.robot.stage_brake = true;
+    let (mut plant, mut pid) = team(cfg);
+    let mean_x = |p: &Plant| deflections(p).iter().map(|d| d[0]).sum::<f64>() / 3.0;
+    hold(&mut plant, &mut pid, 0.0, [0.0; 3], 3.0);
+    hold(&mut plant, &mut pid, 1e-9, [3.0, 0.0, 0.0], 5.0);
+    let pushed = mean_x(&plant);
+    assert!(
+        pushed > 0.015,
+        "released and pushed: {:.2} cm",
+        pushed * 100.0
+    );
+    hold(&mut plant, &mut pid, 0.0, [0.0; 3], 3.0);
+    let held = mean_x(&plant);
+    assert!(
+        (held - pushed).abs() < 1e-3,
+        "braked, push gone: {:.2} cm, locked at {:.2} cm",
+        held * 100.0,
+        pushed * 100.0
+    );
+    let saved = plant.save();
+    let pid_saved = pid.clone();
+    hold(&mut plant, &mut pid, 0.0, [0.0; 3], 1.0);
+    let first: Vec<[f64; 2]> = deflections(&plant);
+    let first_state = plant.save();
+    // released and moved, then restored into the locked state
+    hold(&mut plant, &mut pid, 1e-9, [0.0; 3], 2.0);
+    plant.restore(&saved).unwrap();
+    pid = pid_saved;
+    hold(&mut plant, &mut pid, 0.0, [0.0; 3], 1.0);
+    assert_eq!(
+        deflections(&plant),
+        first,
+        "restored: not the first continuation"
+    );
+    assert_eq!(plant.save(), first_state);
+    hold(&mut plant, &mut pid, 1e-9, [0.0; 3], 5.0);
+    let free = mean_x(&plant);
+    assert!(
+        free.abs() < 0.005,
+        "released, no push: {:.2} cm",
+        free * 100.0
+    );
 }

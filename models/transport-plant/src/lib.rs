@@ -597,6 +597,12 @@ fn read_state(r: &mut Reader<'_>, robots: usize, bodies: usize) -> Result<PlantS
     let mut stage_lock = Vec::with_capacity(robots);
     for _ in 0..robots {
         let (x, y) = (r.f64()?, r.f64()?);
+        // released (both NaN) or held at finite deflections
+        if x.is_nan() != y.is_nan() || x.is_infinite() || y.is_infinite() {
+            return Err(Error::State(format!(
+                "a stage brake held at ({x}, {y}): both finite or both NaN expected"
+            )));
+        }
         stage_lock.push((!x.is_nan()).then_some([x, y]));
     }
     let mut coupling = Vec::with_capacity(robots);
