@@ -108,11 +108,132 @@ impl Diagram {
             links_in[tb].push(link);
         }
         let snapshot = blocks.iter().map(|b| b.ports().outputs.clone()).collect();
-        Ok(Self {
+        let mut d = Self {
             blocks,
             links_in,
             snapshot,
-        })
+        };
+        d.initialize()?;
+        Ok(d)
+    }
+
+    /// Initialization Mode, for blocks that are in it (FMUs; the others' outputs are already
+    /// their initial ones): values go from outputs to the connected inputs in the order of the
+    /// blocks' declared initial dependencies ([`Block::initial_dependencies`]), so that each
+    /// output is computed once its dependencies are final; an algebraic loop (outputs that
+    /// depend on each other through the connections) is iterated to a fixed point, at most
+    /// [`MAX_LOOP_ITERATIONS`] times, and named if it does not settle. Then every block gets
+    /// its final inputs and leaves Initialization Mode: the outputs are the consistent
+    /// initial state.
+    fn initialize(&mut self) -> Result<(), Error> {
+        let nb = self.blocks.len();
+        // output port (b, o) is node offset[b] + o
+        let mut offset = Vec::with_capacity(nb + 1);
+        offset.push(0);
+        for b in &self.blocks {
+            offset.push(offset.last().copied().unwrap_or(0) + b.ports().outputs.len());
+        }
+        let nodes = offset[nb];
+        let mut owner = vec![0usize; nodes];
+        for b in 0..nb {
+            owner[offset[b]..offset[b + 1]].fill(b);
+        }
+        // edges: the source of an input -> every output of its block that depends on it
+        let mut edges: Vec<Vec<usize>> = vec![Vec::new(); nodes];
+        for b in 0..nb {
+            let deps = self.blocks[b].initial_dependencies();
+            let mut source = vec![None; self.blocks[b].ports().inputs.len()];
+            for l in &self.links_in[b] {
+                source[l.to.1] = Some(offset[l.from.0] + l.from.1);
+            }
+            for (o, d) in deps.iter().enumerate().take(offset[b + 1] - offset[b]) {
+                let on = |i: usize| source.get(i).copied().flatten();
+                let from: Vec<usize> = match d {
+                    None => source.iter().flatten().copied().collect(),
+                    Some(list) => list.iter().filter_map(|&i| on(i)).collect(),
+                };
+                for f in from {
+                    edges[f].push(offset[b] + o);
+                }
+            }
+        }
+        let components = strongly_connected(&edges);
+        let mut last: Vec<Option<Vec<f64>>> = vec![None; nb];
+        // hand block b its current inputs and read its outputs, unless they did not change
+        let refresh = |d: &mut Self, last: &mut Vec<Option<Vec<f64>>>, b: usize| {
+            d.gather(b, true);
+            let inputs = &d.blocks[b].ports().inputs;
+            if last[b].as_ref() == Some(inputs) {
+                return Ok(());
+            }
+            last[b] = Some(inputs.clone());
+            d.blocks[b].update_initial().map_err(|e| {
+                Error::Invalid(format!(
+                    "{}: in Initialization Mode: {e}",
+                    d.blocks[b].ports().name
+                ))
+            })
+        };
+        // Tarjan's components come dependents first: take them the other way round
+        for comp in components.iter().rev() {
+            let looped = comp.len() > 1 || edges[comp[0]].contains(&comp[0]);
+            let mut blocks: Vec<usize> = comp.iter().map(|&n| owner[n]).collect();
+            blocks.sort_unstable();
+            blocks.dedup();
+            if !looped {
+                refresh(self, &mut last, blocks[0])?;
+                continue;
+            }
+            let value = |d: &Self, n: usize| d.blocks[owner[n]].ports().outputs[n - offset[owner[n]]];
+            let mut settled = false;
+            let mut change = (0.0f64, comp[0]);
+            for _ in 0..MAX_LOOP_ITERATIONS {
+                let before: Vec<f64> = comp.iter().map(|&n| value(self, n)).collect();
+                for &b in &blocks {
+                    refresh(self, &mut last, b)?;
+                }
+                change = (0.0, comp[0]);
+                for (&n, &x) in comp.iter().zip(&before) {
+                    let y = value(self, n);
+                    let dx = (y - x).abs();
+                    if !(dx <= change.0) {
+                        change = (dx, n);
+                    }
+                }
+                if change.0 <= 1e-12 * value(self, change.1).abs().max(1.0) {
+                    settled = true;
+                    break;
+                }
+            }
+            if !settled {
+                let name = |n: usize| {
+                    let p = self.blocks[owner[n]].ports();
+                    format!("{}.{}", p.name, p.output_names[n - offset[owner[n]]])
+                };
+                let mut names: Vec<String> = comp.iter().take(8).map(|&n| name(n)).collect();
+                if comp.len() > 8 {
+                    names.push(format!("... ({} outputs in all)", comp.len()));
+                }
+                return Err(Error::Invalid(format!(
+                    "initialisation: the algebraic loop through {} did not settle in {MAX_LOOP_ITERATIONS} iterations (the last changed `{}` by {:e}); the FMUs' declared initial dependencies make these outputs depend on each other through the connections",
+                    names.join(", "),
+                    name(change.1),
+                    change.0
+                )));
+            }
+        }
+        for b in 0..nb {
+            refresh(self, &mut last, b)?;
+        }
+        for b in self.blocks.iter_mut() {
+            b.exit_initialization().map_err(|e| {
+                Error::Invalid(format!("{}: leaving Initialization Mode: {e}", b.ports().name))
+            })?;
+        }
+        for (s, b) in self.snapshot.iter_mut().zip(&self.blocks) {
+            s.copy_from_slice(&b.ports().outputs);
+        }
+        Ok(())
     }
 
     /// The block called `name`.
@@ -183,6 +304,64 @@ impl Diagram {
         }
         Ok(stop)
     }
+}
+
+/// How often [`Diagram`]'s initialisation iterates an algebraic loop before it gives up.
+pub const MAX_LOOP_ITERATIONS: usize = 100;
+
+/// The strongly connected components of the graph `edges` (node -> successors), by Tarjan's
+/// algorithm without recursion (a deep graph does not overflow the stack); each component is
+/// given after every component it reaches.
+fn strongly_connected(edges: &[Vec<usize>]) -> Vec<Vec<usize>> {
+    const NONE: usize = usize::MAX;
+    let n = edges.len();
+    let (mut index, mut low, mut on) = (vec![NONE; n], vec![0; n], vec![false; n]);
+    let (mut stack, mut out, mut next) = (Vec::new(), Vec::new(), 0);
+    for root in 0..n {
+        if index[root] != NONE {
+            continue;
+        }
+        // (node, position in its successor list)
+        let mut work = vec![(root, 0usize)];
+        index[root] = next;
+        low[root] = next;
+        next += 1;
+        stack.push(root);
+        on[root] = true;
+        while let Some(&mut (v, ref mut k)) = work.last_mut() {
+            if let Some(&w) = edges[v].get(*k) {
+                *k += 1;
+                if index[w] == NONE {
+                    index[w] = next;
+                    low[w] = next;
+                    next += 1;
+                    stack.push(w);
+                    on[w] = true;
+                    work.push((w, 0));
+                } else if on[w] {
+                    low[v] = low[v].min(index[w]);
+                }
+                continue;
+            }
+            work.pop();
+            if let Some(&(u, _)) = work.last() {
+                low[u] = low[u].min(low[v]);
+            }
+            if low[v] == index[v] {
+                let mut comp = Vec::new();
+                while let Some(w) = stack.pop() {
+                    on[w] = false;
+                    comp.push(w);
+                    if w == v {
+                        break;
+                    }
+                }
+                comp.sort_unstable();
+                out.push(comp);
+            }
+        }
+    }
+    out
 }
 
 /// `Some(fault)` naming the first output of `p` that is NaN or infinite at `t`.

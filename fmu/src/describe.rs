@@ -186,25 +186,28 @@ pub(crate) fn description_from_table<M: Model>(
 
     let mut outputs = Vec::new();
     let mut initial_unknowns = Vec::new();
+    let one_based = |deps: &[usize]| {
+        deps.iter()
+            .map(|d| (d + 1).to_string())
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
     for (i, v) in table.vars().iter().enumerate() {
         if v.causality == Causality::Output {
-            let deps = M::output_dependencies(table, i + 1);
             outputs.push(md::Unknown {
                 index: i as u32 + 1,
-                dependencies: Some(
-                    deps.iter()
-                        .map(|d| d.to_string())
-                        .collect::<Vec<_>>()
-                        .join(" "),
-                ),
+                dependencies: Some(one_based(&v.step_dependencies)),
                 dependencies_kind: None,
             });
         }
         if is_initial_unknown(v) {
+            // Stated even when empty: a missing attribute means "depends on every known"
+            // (FMI 2.0, 2.2.8), which makes a master see an algebraic loop through every FMU.
             initial_unknowns.push(md::Unknown {
                 index: i as u32 + 1,
-                dependencies: None,
-                dependencies_kind: None,
+                dependencies: Some(one_based(&v.initial_dependencies)),
+                dependencies_kind: (!v.initial_dependencies.is_empty())
+                    .then(|| vec!["dependent"; v.initial_dependencies.len()].join(" ")),
             });
         }
     }

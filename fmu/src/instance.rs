@@ -61,6 +61,9 @@ pub struct Instance<M: Model> {
     terminated_by_model: Option<String>,
     string_cache: Vec<CString>,
     status_string: CString,
+    /// In Initialization Mode: something was set since the initial values were last computed
+    /// (a getter recomputes them first, [`Model::initialize`]).
+    initial_stale: bool,
     /// Unpacked `resources/` folder, if the importer gave one.
     pub resources: Option<PathBuf>,
 }
@@ -172,6 +175,7 @@ impl<M: Model> Instance<M> {
             terminated_by_model: None,
             string_cache: vec![CString::default(); n_strings],
             status_string: CString::default(),
+            initial_stale: false,
             resources,
         })
     }
@@ -269,6 +273,31 @@ impl<M: Model> Instance<M> {
             mask::ENTER_INITIALIZATION_MODE,
         )?;
         self.state = state::INITIALIZATION;
+        self.initial_stale = true;
+        Ok(())
+    }
+
+    /// A value was set: in Initialization Mode, the initial values are to be recomputed.
+    fn touch(&mut self) {
+        if self.state == state::INITIALIZATION {
+            self.initial_stale = true;
+        }
+    }
+
+    /// In Initialization Mode, compute the initial values from what is set now, if anything
+    /// was set since they were last computed: the outputs a getter returns in Initialization
+    /// Mode are those of the initial state (FMI 2.0, 2.2.8; FMI 3.0, 2.4.8).
+    fn refresh_initial(&mut self, function: &str) -> R {
+        if self.state != state::INITIALIZATION || !self.initial_stale {
+            return Ok(());
+        }
+        let mut log = ModelLog(&self.logger);
+        self.model
+            .initialize(&mut self.store, self.time, &mut log)
+            .map_err(|e| {
+                format!("{function}: the initial values cannot be computed from the values set so far: {e}")
+            })?;
+        self.initial_stale = false;
         Ok(())
     }
 
@@ -277,8 +306,14 @@ impl<M: Model> Instance<M> {
         self.allowed("fmi2ExitInitializationMode", mask::EXIT_INITIALIZATION_MODE)
             .map_err(|m| (fmi2Error, m))?;
         let mut log = ModelLog(&self.logger);
-        match self.model.initialize(&mut self.store, self.time, &mut log) {
+        let result = if self.initial_stale {
+            self.model.initialize(&mut self.store, self.time, &mut log)
+        } else {
+            Ok(()) // computed for a getter, and nothing was set since
+        };
+        match result {
             Ok(()) => {
+                self.initial_stale = false;
                 self.state = state::STEP_COMPLETE;
                 Ok(())
             }
@@ -307,6 +342,7 @@ impl<M: Model> Instance<M> {
         self.stop_time = None;
         self.tolerance = None;
         self.terminated_by_model = None;
+        self.initial_stale = false;
         self.state = state::INSTANTIATED;
         Ok(())
     }
@@ -367,16 +403,16 @@ impl<M: Model> Instance<M> {
         Err(format!("{function}: cannot set `{}`: {why}", v.name))
     }
 
-    fn check_get(&self, function: &str, t: VarType, vrs: &[u32]) -> R {
+    fn check_get(&mut self, function: &str, t: VarType, vrs: &[u32]) -> R {
         self.allowed(function, mask::GET)?;
         for &vr in vrs {
             self.var(function, t, vr)?;
         }
-        Ok(())
+        self.refresh_initial(function)
     }
 
     /// `fmi2GetReal`.
-    pub fn get_real(&self, vrs: &[u32], out: &mut [f64]) -> R {
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> R {
         self.check_get("fmi2GetReal", VarType::Real, vrs)?;
         for (o, &vr) in out.iter_mut().zip(vrs) {
             *o = self.store.reals[vr as usize];
@@ -385,7 +421,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// `fmi2GetInteger`.
-    pub fn get_integer(&self, vrs: &[u32], out: &mut [i32]) -> R {
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> R {
         self.check_get("fmi2GetInteger", VarType::Integer, vrs)?;
         for (o, &vr) in out.iter_mut().zip(vrs) {
             *o = self.store.integers[vr as usize];
@@ -394,7 +430,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// `fmi2GetBoolean`.
-    pub fn get_boolean(&self, vrs: &[u32], out: &mut [fmi2Boolean]) -> R {
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [fmi2Boolean]) -> R {
         self.check_get("fmi2GetBoolean", VarType::Boolean, vrs)?;
         for (o, &vr) in out.iter_mut().zip(vrs) {
             *o = self.store.booleans[vr as usize] as fmi2Boolean;
@@ -438,6 +474,7 @@ impl<M: Model> Instance<M> {
         for (&vr, &x) in vrs.iter().zip(values) {
             self.store.reals[vr as usize] = x;
         }
+        self.touch();
         Ok(())
     }
 
@@ -461,6 +498,7 @@ impl<M: Model> Instance<M> {
         for (&vr, &x) in vrs.iter().zip(values) {
             self.store.integers[vr as usize] = x;
         }
+        self.touch();
         Ok(())
     }
 
@@ -481,6 +519,7 @@ impl<M: Model> Instance<M> {
         for (&vr, &x) in vrs.iter().zip(values) {
             self.store.booleans[vr as usize] = x == fmi2True;
         }
+        self.touch();
         Ok(())
     }
 
@@ -501,6 +540,7 @@ impl<M: Model> Instance<M> {
         for (&vr, x) in vrs.iter().zip(values) {
             self.store.strings[vr as usize] = x.clone().unwrap_or_default();
         }
+        self.touch();
         Ok(())
     }
 
@@ -760,6 +800,7 @@ impl<M: Model> Instance<M> {
         self.stop_time = has_stop.then_some(stop);
         self.tolerance = has_tol.then_some(tol);
         self.terminated_by_model = has_term.then_some(term);
+        self.initial_stale = st == state::INITIALIZATION;
         self.store = Store {
             reals,
             integers,

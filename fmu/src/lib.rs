@@ -113,7 +113,12 @@ pub trait Model: Send + Sized + 'static {
     fn table(config: &Self::Config) -> Result<VarTable, Error>;
     /// A model in its start state.
     fn new(config: &Self::Config, table: &VarTable) -> Result<Self, ModelError>;
-    /// `fmi2ExitInitializationMode`: parameters are final; compute the initial outputs.
+    /// Compute the initial state and outputs from the parameters and inputs in `store`. Called
+    /// at `fmi2ExitInitializationMode`, and before a getter in Initialization Mode reads a value
+    /// after something was set (so that outputs are valid in Initialization Mode): it must
+    /// give the same result however often it is called on the same store. Dependencies of
+    /// the outputs (in Initialization Mode and at communication points) are declared in the
+    /// table ([`VarTable::initial_dependencies`], [`VarTable::step_dependencies`]).
     fn initialize(
         &mut self,
         store: &mut Store,
@@ -132,12 +137,6 @@ pub trait Model: Send + Sized + 'static {
     fn save(&self, out: &mut bytes::Writer);
     /// Restore what [`Model::save`] wrote.
     fn restore(&mut self, input: &mut bytes::Reader<'_>) -> Result<(), Error>;
-    /// Direct dependencies of each output on inputs (1-based variable indices), for
-    /// `ModelStructure/Outputs`. Default: none (outputs at `t + h` depend on inputs at `t` only
-    /// through the step, as in a sampled controller).
-    fn output_dependencies(_table: &VarTable, _output_index: usize) -> Vec<usize> {
-        Vec::new()
-    }
 }
 
 /// Generate the 34 `fmi2*` functions of an FMI 2.0 CS binary for the model type `$model`.

@@ -52,6 +52,14 @@ pub struct VarDef {
     pub max: Option<f64>,
     /// Human description, with the meaning of the sign where it matters.
     pub description: String,
+    /// An output's direct dependencies at communication points (`ModelStructure/Outputs`):
+    /// 0-based table indices of the inputs it reads without a step in between (feed-through).
+    /// Empty: the output changes only through a step (a sampled model).
+    pub step_dependencies: Vec<usize>,
+    /// An initial unknown's dependencies in Initialization Mode
+    /// (`ModelStructure/InitialUnknowns`): 0-based table indices of the inputs and parameters
+    /// its initial value is computed from. Empty: it depends on none of them.
+    pub initial_dependencies: Vec<usize>,
 }
 
 impl VarDef {
@@ -202,6 +210,8 @@ impl VarTable {
             min: range.0,
             max: range.1,
             description: description.into(),
+            step_dependencies: Vec::new(),
+            initial_dependencies: Vec::new(),
         })
         .map(RealVar)
     }
@@ -225,6 +235,8 @@ impl VarTable {
             min: range.0.map(f64::from),
             max: range.1.map(f64::from),
             description: description.into(),
+            step_dependencies: Vec::new(),
+            initial_dependencies: Vec::new(),
         })
         .map(IntegerVar)
     }
@@ -247,6 +259,8 @@ impl VarTable {
             min: None,
             max: None,
             description: description.into(),
+            step_dependencies: Vec::new(),
+            initial_dependencies: Vec::new(),
         })
         .map(BooleanVar)
     }
@@ -269,6 +283,8 @@ impl VarTable {
             min: None,
             max: None,
             description: description.into(),
+            step_dependencies: Vec::new(),
+            initial_dependencies: Vec::new(),
         })
         .map(StringVar)
     }
@@ -293,6 +309,67 @@ impl VarTable {
     /// Find by name.
     pub fn by_name(&self, name: &str) -> Option<&VarDef> {
         self.vars.iter().find(|v| v.name == name)
+    }
+
+    /// The 0-based index (position in `ModelVariables`) of the variable called `name`.
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.vars.iter().position(|v| v.name == name)
+    }
+
+    fn known_indices(&self, unknown: &str, knowns: &[&str], initial: bool) -> Result<Vec<usize>, Error> {
+        let mut out = Vec::with_capacity(knowns.len());
+        for k in knowns {
+            let i = self.index_of(k).ok_or_else(|| {
+                Error::Table(format!("`{unknown}` depends on `{k}`, which is no variable"))
+            })?;
+            let v = &self.vars[i];
+            let ok = match v.causality {
+                Causality::Input => true,
+                Causality::Parameter => initial,
+                _ => false,
+            };
+            if !ok {
+                return Err(Error::Table(format!(
+                    "`{unknown}` depends on `{k}` (causality {:?}); {} are knowns",
+                    v.causality,
+                    if initial { "inputs and parameters" } else { "inputs" }
+                )));
+            }
+            out.push(i);
+        }
+        out.sort_unstable();
+        out.dedup();
+        Ok(out)
+    }
+
+    /// Declare the inputs the output `output` depends on directly at communication points
+    /// (feed-through; written to `ModelStructure/Outputs`). Without a call: none.
+    pub fn step_dependencies(&mut self, output: &str, inputs: &[&str]) -> Result<(), Error> {
+        let i = self.index_of(output).ok_or_else(|| {
+            Error::Table(format!("dependencies of `{output}`, which is no variable"))
+        })?;
+        if self.vars[i].causality != Causality::Output {
+            return Err(Error::Table(format!(
+                "dependencies of `{output}`: it is not an output"
+            )));
+        }
+        self.vars[i].step_dependencies = self.known_indices(output, inputs, false)?;
+        Ok(())
+    }
+
+    /// Declare the inputs and parameters the initial unknown `unknown` is computed from in
+    /// Initialization Mode (written to `ModelStructure/InitialUnknowns`). Without a call: none.
+    pub fn initial_dependencies(&mut self, unknown: &str, knowns: &[&str]) -> Result<(), Error> {
+        let i = self.index_of(unknown).ok_or_else(|| {
+            Error::Table(format!("initial dependencies of `{unknown}`, which is no variable"))
+        })?;
+        if !crate::describe::is_initial_unknown(&self.vars[i]) {
+            return Err(Error::Table(format!(
+                "initial dependencies of `{unknown}`: it is not an initial unknown"
+            )));
+        }
+        self.vars[i].initial_dependencies = self.known_indices(unknown, knowns, true)?;
+        Ok(())
     }
 
     /// A fresh store holding every start value.
@@ -346,6 +423,7 @@ impl VarTable {
                 .as_bytes(),
             );
             feed(format!("{:?}{:?}", v.min, v.max).as_bytes());
+            feed(format!("{:?}{:?}", v.step_dependencies, v.initial_dependencies).as_bytes());
         }
         format!(
             "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",

@@ -109,6 +109,36 @@ pub struct Fmi3Unknown {
     /// Value references it depends on directly (`None`: not stated, i.e. on everything;
     /// `Some(empty)`: on nothing).
     pub dependencies: Option<Vec<u32>>,
+    /// `dependenciesKind`, one per dependency (`None`: not stated).
+    pub dependencies_kind: Option<Vec<DependencyKind>>,
+}
+
+/// One entry of `dependenciesKind` (FMI 3.0, 2.4.8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DependencyKind {
+    /// `dependent`: no particular structure.
+    Dependent,
+    /// `constant`: a constant factor.
+    Constant,
+    /// `fixed`: a factor fixed after initialisation.
+    Fixed,
+    /// `tunable`: a factor that changes at tunable parameters' changes.
+    Tunable,
+    /// `discrete`: a factor that changes at events.
+    Discrete,
+}
+
+impl DependencyKind {
+    /// The attribute's word.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DependencyKind::Dependent => "dependent",
+            DependencyKind::Constant => "constant",
+            DependencyKind::Fixed => "fixed",
+            DependencyKind::Tunable => "tunable",
+            DependencyKind::Discrete => "discrete",
+        }
+    }
 }
 
 /// `<fmiModelDescription fmiVersion="3.0">` of a Co-Simulation FMU.
@@ -267,6 +297,19 @@ impl Fmi3ModelDescription {
                 for d in u.dependencies.iter().flatten() {
                     if !by_vr.contains_key(d) {
                         return Err(invalid(el, format!("dependency {d} is no variable")));
+                    }
+                }
+                if let Some(kinds) = &u.dependencies_kind {
+                    let n = u.dependencies.as_ref().map(Vec::len);
+                    if n != Some(kinds.len()) {
+                        return Err(invalid(
+                            el,
+                            format!(
+                                "{} dependenciesKind entries for {} dependencies",
+                                kinds.len(),
+                                n.map_or("no".to_string(), |n| n.to_string())
+                            ),
+                        ));
                     }
                 }
             }
@@ -475,6 +518,10 @@ impl Fmi3ModelDescription {
                     let list: Vec<String> = d.iter().map(u32::to_string).collect();
                     let _ = write!(x, " dependencies=\"{}\"", list.join(" "));
                 }
+                if let Some(k) = &u.dependencies_kind {
+                    let list: Vec<&str> = k.iter().map(|k| k.as_str()).collect();
+                    let _ = write!(x, " dependenciesKind=\"{}\"", list.join(" "));
+                }
                 x.push_str("/>\n");
             }
         }
@@ -556,6 +603,7 @@ mod tests {
             outputs: vec![Fmi3Unknown {
                 value_reference: 3,
                 dependencies: Some(vec![]),
+                dependencies_kind: None,
             }],
             ..Default::default()
         }

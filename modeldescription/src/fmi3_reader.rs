@@ -57,6 +57,40 @@ pub struct Fmi3ModelDescription {
     /// The variables.
     #[serde(rename = "ModelVariables", default)]
     pub model_variables: Fmi3ModelVariables,
+    /// `<ModelStructure>`: outputs and initial unknowns with their dependencies.
+    #[serde(rename = "ModelStructure", default)]
+    pub model_structure: Fmi3ModelStructure,
+}
+
+/// `<ModelStructure>` of FMI 3.0 (the parts a master orders its exchange by).
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+pub struct Fmi3ModelStructure {
+    /// `<Output>` elements.
+    #[serde(rename = "Output", default)]
+    pub outputs: Vec<Fmi3Dependency>,
+    /// `<InitialUnknown>` elements.
+    #[serde(rename = "InitialUnknown", default)]
+    pub initial_unknowns: Vec<Fmi3Dependency>,
+}
+
+/// An `<Output>` or `<InitialUnknown>`: a variable and what it depends on.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+pub struct Fmi3Dependency {
+    /// The unknown's value reference.
+    #[serde(rename = "@valueReference")]
+    pub value_reference: u32,
+    /// Space-separated value references, or absent (then it depends on every known).
+    #[serde(rename = "@dependencies", default)]
+    pub dependencies: Option<String>,
+}
+
+impl Fmi3Dependency {
+    /// The value references it depends on; `None`: not stated (on every known).
+    pub fn value_references(&self) -> Option<Vec<u32>> {
+        self.dependencies
+            .as_ref()
+            .map(|d| d.split_whitespace().filter_map(|t| t.parse().ok()).collect())
+    }
 }
 
 /// `<ModelExchange>` or `<ScheduledExecution>`: the identifier.

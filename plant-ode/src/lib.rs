@@ -20,7 +20,7 @@ pub use config::{
 };
 pub use state::PlantState;
 pub use terrain::{Ground, Nodata, Plank, Terrain};
-pub use world::{Fault, Plant, RobotSensors};
+pub use world::{Fault, GRID_TOLERANCE, Plant, RobotSensors, physics_steps};
 
 /// Raw ODE bindings (bindgen over `ode/ode.h`, `d*` only).
 #[allow(

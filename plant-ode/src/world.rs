@@ -720,13 +720,8 @@ impl Plant {
     /// Advance by `dt` \[s\] (a whole number of internal steps); stops early on a fault.
     pub fn step(&mut self, dt: f64) -> Result<(), Fault> {
         let h = self.cfg.physics.step;
-        let n = (dt / h).round();
-        if n < 1.0 || ((n * h) - dt).abs() > 1e-9 * dt.max(1.0) {
-            return Err(Fault::BlowUp(format!(
-                "step {dt} s is not a multiple of the physics step {h} s"
-            )));
-        }
-        for _ in 0..n as u64 {
+        let n = physics_steps(dt, h).map_err(Fault::BlowUp)?;
+        for _ in 0..n {
             self.apply_inputs();
             if let Err(m) = self.ode.step() {
                 return Err(Fault::Ode(format!("{m} at t = {:.3} s", self.time)));
@@ -1079,6 +1074,25 @@ impl Plant {
         self.ode.touching = st.touching.clone();
         Ok(())
     }
+}
+
+/// How far a communication step may be off the physics grid, relative to the physics step: a
+/// master whose clock adds steps in floating point drifts by far less (after 30,000 steps of
+/// 2 ms, about 1e-7 of a step), a wrong step size by far more.
+pub const GRID_TOLERANCE: f64 = 1e-6;
+
+/// The number of physics steps of `h` \[s\] in a communication step `dt` \[s\]: `dt` within
+/// [`GRID_TOLERANCE`] `* h` of a multiple of `h` is taken as that multiple; 0 for a sliver far
+/// below `h` (what a drifting clock leaves at the end of a run: accepted, the physics does not
+/// advance). Anything else is refused with the reason.
+pub fn physics_steps(dt: f64, h: f64) -> Result<u64, String> {
+    let n = (dt / h).round();
+    if !(dt >= 0.0 && n < 1e15) || (dt - n * h).abs() > GRID_TOLERANCE * h {
+        return Err(format!(
+            "step {dt} s is not a multiple of the physics step {h} s (within {GRID_TOLERANCE} of a step)"
+        ));
+    }
+    Ok(n as u64)
 }
 
 #[cfg(test)]

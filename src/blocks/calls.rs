@@ -375,6 +375,55 @@ impl Description {
     }
 }
 
+impl Description {
+    /// In Initialization Mode, the positions in `inputs` (input variable names) of the inputs
+    /// the output `output`'s initial value depends on: from `ModelStructure`'s initial unknowns
+    /// (an output that is none is its start value: on nothing); `None` where its `dependencies`
+    /// attribute is missing (then it depends on every known, as the standards read it).
+    pub fn initial_dependencies(&self, output: &str, inputs: &[String]) -> Option<Vec<usize>> {
+        let pos = |name: &str| inputs.iter().position(|n| n == name);
+        match self {
+            Description::Fmi2(md) => {
+                let vars = md.variables();
+                let index = vars.iter().position(|v| v.name == output)? as u32 + 1;
+                let list = md.model_structure.initial_unknowns.as_ref();
+                let Some(u) = list.and_then(|l| l.unknowns.iter().find(|u| u.index == index))
+                else {
+                    return Some(Vec::new());
+                };
+                let deps = u.dependency_indices().ok()??;
+                Some(
+                    deps.iter()
+                        .filter_map(|&d| vars.get(d as usize - 1).and_then(|v| pos(&v.name)))
+                        .collect(),
+                )
+            }
+            Description::Fmi3(md) => {
+                let vars = md.variables();
+                let vr = vars.iter().find(|v| v.name == output)?.value_reference;
+                let Some(u) = md
+                    .model_structure
+                    .initial_unknowns
+                    .iter()
+                    .find(|u| u.value_reference == vr)
+                else {
+                    return Some(Vec::new());
+                };
+                let deps = u.value_references()?;
+                Some(
+                    deps.iter()
+                        .filter_map(|&d| {
+                            vars.iter()
+                                .find(|v| v.value_reference == d)
+                                .and_then(|v| pos(&v.name))
+                        })
+                        .collect(),
+                )
+            }
+        }
+    }
+}
+
 /// [`Description::vr`] of an FMI 3 description.
 fn vr3(md: &fmi3_import::Fmi3ModelDescription, name: &str, t: VarType) -> Result<u32, Error> {
     use fmi3_import::Fmi3Type as T;

@@ -49,12 +49,17 @@ impl LevelerVrs {
 pub struct FmuLeveler {
     backend: Backend,
     ports: Ports,
+    /// Per output, its initial dependencies on the inputs (from the FMU's ModelStructure).
+    initial: Vec<Option<Vec<usize>>>,
     /// `fmi2DoStep` or `fmi3DoStep`, for messages.
     step_call: String,
 }
 
 /// Where the instance's calls run.
 enum Backend {
+    /// In Initialization Mode, in the master's thread (a placeholder only while it is being
+    /// replaced: `None`); [`Block::exit_initialization`] moves it to `Direct` or `Watched`.
+    Initializing(Option<(Box<Stepper>, Option<(Duration, std::path::PathBuf)>)>),
     /// In the master's thread (FMUs levelsim exported itself), or in a host process of its own
     /// (an FMU from elsewhere, isolated: [`Remote`] has its own watchdog).
     Direct(Box<Stepper>),
@@ -184,7 +189,6 @@ impl FmuLeveler {
             inst.set_real(&[vr_of(p, VarType::Real)?], &[value])?;
         }
         inst.set_integer(&[vr_of("mode", VarType::Integer)?], &[mode])?;
-        inst.exit_initialization_mode()?;
         let vr = LevelerVrs::resolve(vr_of)?;
         let io = StepIo {
             inputs: vr.inputs.to_vec(),
@@ -201,43 +205,61 @@ impl FmuLeveler {
             t: 0.0,
             h: 0.0,
         };
+        // in Initialization Mode: the initial state's values
         ports.outputs.copy_from_slice(&stepper.read()?);
-        let backend = match watch {
-            None => Backend::Direct(Box::new(stepper)),
-            Some((timeout, unpacked)) => {
-                let (to, rx) = mpsc::channel::<(f64, f64, [f64; N_IN])>();
-                let (tx, from) = mpsc::channel();
-                let thread = std::thread::Builder::new()
-                    .name(format!("fmu-{name}"))
-                    .spawn(move || {
-                        while let Ok((t, h, inputs)) = rx.recv() {
-                            stepper.t = t;
-                            stepper.h = h;
-                            let r = stepper.step(&inputs).map_err(|e| e.to_string());
-                            let failed = r.is_err();
-                            if tx.send(r).is_err() || failed {
-                                break;
-                            }
-                        }
-                    })
-                    .map_err(|e| Error::Invalid(format!("{name}: cannot start its thread: {e}")))?;
-                Backend::Watched {
-                    to: Some(to),
-                    from,
-                    timeout,
-                    hung: false,
-                    thread: Some(thread),
-                    unpacked,
-                }
-            }
-        };
+        let initial = ports
+            .output_names
+            .iter()
+            .map(|o| md.initial_dependencies(o, &ports.input_names))
+            .collect();
         Ok(Self {
-            backend,
+            backend: Backend::Initializing(Some((Box::new(stepper), watch))),
+            initial,
             ports,
             step_call,
         })
     }
 }
+
+/// Where a leveler's calls run after initialisation: in the master's thread, or (`watch`: the
+/// limit and the FMU's unpack folder) on a watched thread of its own.
+fn running(
+    stepper: Box<Stepper>,
+    name: &str,
+    watch: Option<(Duration, std::path::PathBuf)>,
+) -> Result<Backend, Error> {
+    let mut stepper = stepper;
+    Ok(match watch {
+        None => Backend::Direct(stepper),
+        Some((timeout, unpacked)) => {
+            let (to, rx) = mpsc::channel::<(f64, f64, [f64; N_IN])>();
+            let (tx, from) = mpsc::channel();
+            let thread = std::thread::Builder::new()
+                .name(format!("fmu-{name}"))
+                .spawn(move || {
+                    while let Ok((t, h, inputs)) = rx.recv() {
+                        stepper.t = t;
+                        stepper.h = h;
+                        let r = stepper.step(&inputs).map_err(|e| e.to_string());
+                        let failed = r.is_err();
+                        if tx.send(r).is_err() || failed {
+                            break;
+                        }
+                    }
+                })
+                .map_err(|e| Error::Invalid(format!("{name}: cannot start its thread: {e}")))?;
+            Backend::Watched {
+                to: Some(to),
+                from,
+                timeout,
+                hung: false,
+                thread: Some(thread),
+                unpacked,
+            }
+        }
+    })
+}
+
 
 impl Block for FmuLeveler {
     fn ports(&self) -> &Ports {
@@ -246,10 +268,49 @@ impl Block for FmuLeveler {
     fn ports_mut(&mut self) -> &mut Ports {
         &mut self.ports
     }
+    fn initial_dependencies(&self) -> Vec<Option<Vec<usize>>> {
+        self.initial.clone()
+    }
+    fn update_initial(&mut self) -> Result<(), Error> {
+        let Backend::Initializing(Some((st, _))) = &mut self.backend else {
+            return Err(Error::Invalid(format!(
+                "{}: not in Initialization Mode",
+                self.ports.name
+            )));
+        };
+        let vrs = st.io.inputs.clone();
+        st.inst.set_real(&vrs, &self.ports.inputs)?;
+        self.ports.outputs.copy_from_slice(&st.read()?);
+        Ok(())
+    }
+    fn exit_initialization(&mut self) -> Result<(), Error> {
+        let Backend::Initializing(pending) = &mut self.backend else {
+            return Err(Error::Invalid(format!(
+                "{}: not in Initialization Mode",
+                self.ports.name
+            )));
+        };
+        let Some((mut st, watch)) = pending.take() else {
+            return Err(Error::Invalid(format!(
+                "{}: its initialisation failed earlier",
+                self.ports.name
+            )));
+        };
+        st.inst.exit_initialization_mode()?;
+        self.ports.outputs.copy_from_slice(&st.read()?);
+        self.backend = running(st, &self.ports.name, watch)?;
+        Ok(())
+    }
     fn step(&mut self, t: f64, h: f64) -> Result<Status, Error> {
         let mut inputs = [0.0; N_IN];
         inputs.copy_from_slice(&self.ports.inputs);
         let out = match &mut self.backend {
+            Backend::Initializing(_) => {
+                return Err(Error::Invalid(format!(
+                    "{}: stepped before initialisation ended",
+                    self.ports.name
+                )));
+            }
             Backend::Direct(s) => {
                 s.t = t;
                 s.h = h;

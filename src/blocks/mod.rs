@@ -78,6 +78,24 @@ pub trait Block: Send {
     /// Step `[t, t + h]` on the current inputs; afterwards the outputs are the values at
     /// `t + h`.
     fn step(&mut self, t: f64, h: f64) -> Result<Status, Error>;
+    /// Initialization Mode: per output port, the input ports its initial value depends on
+    /// (`None`: not declared, so on every input, as FMI reads a missing `dependencies`). The
+    /// default: on none (a block without an initialization mode, whose outputs at
+    /// construction are its initial ones whatever its inputs).
+    fn initial_dependencies(&self) -> Vec<Option<Vec<usize>>> {
+        vec![Some(Vec::new()); self.ports().outputs.len()]
+    }
+    /// Initialization Mode: hand the current input ports to the model and read its initial
+    /// outputs into the output ports ([`crate::sim::Diagram`] calls it in the order of the
+    /// declared dependencies). The default does nothing.
+    fn update_initial(&mut self) -> Result<(), Error> {
+        Ok(())
+    }
+    /// Leave Initialization Mode (after the last [`Block::update_initial`]); the output
+    /// ports are then the values at the start time. The default does nothing.
+    fn exit_initialization(&mut self) -> Result<(), Error> {
+        Ok(())
+    }
 }
 
 /// Port names of a block: `names` as owned strings.

@@ -26,15 +26,17 @@ pub struct FmuMotion {
     bool_in: Vec<bool>,
     bool_out: Vec<bool>,
     ports: Ports,
+    /// Per output, its initial dependencies on the inputs (from the FMU's ModelStructure).
+    initial: Vec<Option<Vec<usize>>>,
 }
 
 impl FmuMotion {
-    /// Instantiate and initialise `fmu` (exported for a team of `n` robots).
+    /// Instantiate `fmu` (exported for a team of `n` robots) and enter Initialization Mode;
+    /// [`crate::sim::Diagram`] takes it through initialisation.
     pub fn new(fmu: &OpenFmu, n: usize) -> Result<Self, Error> {
         let mut inst = fmu.instantiate("motion")?;
         inst.setup_experiment(0.0, None)?;
         inst.enter_initialization_mode()?;
-        inst.exit_initialization_mode()?;
         let vr = |name: &str, t| fmu.vr(name, t);
         let (mut input_names, mut output_names) = (Vec::new(), Vec::new());
         let (mut vr_real_in, mut vr_bool_in, mut vr_real_out) =
@@ -67,7 +69,13 @@ impl FmuMotion {
             vr(TEAM_OUTPUTS[team_out::DRIVING].0, VarType::Boolean)?,
         ];
         output_names.extend(TEAM_OUTPUTS.iter().map(|o| o.0.to_string()));
+        let md = fmu.description();
+        let initial = output_names
+            .iter()
+            .map(|o| md.initial_dependencies(o, &input_names))
+            .collect();
         let mut b = Self {
+            initial,
             inst,
             real_in: vec![0.0; vr_real_in.len()],
             bool_in: vec![false; vr_bool_in.len()],
@@ -80,6 +88,19 @@ impl FmuMotion {
         };
         b.read()?;
         Ok(b)
+    }
+
+    fn write_inputs(&mut self) -> Result<(), Error> {
+        let k = INPUTS.len();
+        let n = self.bool_in.len();
+        let (robots, team) = self.ports.inputs.split_at(n * k);
+        for (i, u) in robots.chunks_exact(k).enumerate() {
+            self.real_in[(k - 1) * i..(k - 1) * (i + 1)].copy_from_slice(&u[..k - 1]);
+            self.bool_in[i] = u[k - 1] != 0.0;
+        }
+        self.real_in[(k - 1) * n..].copy_from_slice(team);
+        self.inst.set_real(&self.vr_real_in, &self.real_in)?;
+        self.inst.set_boolean(&self.vr_bool_in, &self.bool_in)
     }
 
     fn read(&mut self) -> Result<(), Error> {
@@ -102,17 +123,19 @@ impl Block for FmuMotion {
     fn ports_mut(&mut self) -> &mut Ports {
         &mut self.ports
     }
+    fn initial_dependencies(&self) -> Vec<Option<Vec<usize>>> {
+        self.initial.clone()
+    }
+    fn update_initial(&mut self) -> Result<(), Error> {
+        self.write_inputs()?;
+        self.read()
+    }
+    fn exit_initialization(&mut self) -> Result<(), Error> {
+        self.inst.exit_initialization_mode()?;
+        self.read()
+    }
     fn step(&mut self, t: f64, h: f64) -> Result<Status, Error> {
-        let k = INPUTS.len();
-        let n = self.bool_in.len();
-        let (robots, team) = self.ports.inputs.split_at(n * k);
-        for (i, u) in robots.chunks_exact(k).enumerate() {
-            self.real_in[(k - 1) * i..(k - 1) * (i + 1)].copy_from_slice(&u[..k - 1]);
-            self.bool_in[i] = u[k - 1] != 0.0;
-        }
-        self.real_in[(k - 1) * n..].copy_from_slice(team);
-        self.inst.set_real(&self.vr_real_in, &self.real_in)?;
-        self.inst.set_boolean(&self.vr_bool_in, &self.bool_in)?;
+        self.write_inputs()?;
         let ok = self.inst.do_step(t, h)?;
         self.read()?;
         if ok {

@@ -9,7 +9,7 @@ use crate::describe::{
 use crate::{Error, Model, ModelMeta, Value, VarTable};
 use modeldescription as md;
 use modeldescription::fmi3::{
-    Fmi3CoSimulation, Fmi3ModelDescription, Fmi3Start, Fmi3Type, Fmi3Unknown, Fmi3Variable,
+    DependencyKind, Fmi3CoSimulation, Fmi3ModelDescription, Fmi3Start, Fmi3Type, Fmi3Unknown, Fmi3Variable,
 };
 use modeldescription::{Causality, Variability};
 
@@ -70,20 +70,25 @@ pub(crate) fn description_from_table<M: Model>(
 
     let mut outputs = Vec::new();
     let mut initial_unknowns = Vec::new();
+    // FMI 2.0's 0-based table index + 1 is FMI 3.0's value reference (see the module docs).
+    let vrs = |deps: &[usize]| deps.iter().map(|&d| value_reference(d)).collect::<Vec<_>>();
     for (i, v) in table.vars().iter().enumerate() {
         let vr = value_reference(i);
         if v.causality == Causality::Output {
-            // FMI 2.0's 1-based indices are FMI 3.0's value references (see the module docs).
-            let deps = M::output_dependencies(table, i + 1);
             outputs.push(Fmi3Unknown {
                 value_reference: vr,
-                dependencies: Some(deps.iter().map(|&d| d as u32).collect()),
+                dependencies: Some(vrs(&v.step_dependencies)),
+                dependencies_kind: None,
             });
         }
         if is_initial_unknown(v) {
+            // stated even when empty: a missing attribute means "depends on every known"
             initial_unknowns.push(Fmi3Unknown {
                 value_reference: vr,
-                dependencies: None,
+                dependencies: Some(vrs(&v.initial_dependencies)),
+                dependencies_kind: (!v.initial_dependencies.is_empty()).then(|| {
+                    vec![DependencyKind::Dependent; v.initial_dependencies.len()]
+                }),
             });
         }
     }

@@ -591,10 +591,10 @@ pub unsafe fn get_number_of_variable_dependencies<M: Model>(
 fn output_dependencies<M: Model>(inst: &Instance<M>, function: &str, vr: u32) -> R<Vec<u32>> {
     match variable(inst.table(), vr) {
         Some(v) if v.causality == modeldescription::Causality::Output => {
-            let index = vr as usize; // 1-based table index == FMI 3.0 value reference
-            Ok(M::output_dependencies(inst.table(), index)
-                .into_iter()
-                .map(|i| i as u32)
+            Ok(v
+                .step_dependencies
+                .iter()
+                .map(|&i| super::value_reference(i))
                 .collect())
         }
         _ => Err(refused(format!(

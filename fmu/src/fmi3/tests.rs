@@ -62,6 +62,8 @@ fn table() -> (VarTable, Vars) {
     let positive = t
         .boolean("positive", Spec::OUTPUT_DISCRETE, false, "")
         .unwrap();
+    // y depends on u here, to see the list reach both edges
+    t.step_dependencies("y", &["u"]).unwrap();
     (
         t,
         Vars {
@@ -131,10 +133,6 @@ impl Model for Toy {
     fn restore(&mut self, input: &mut Reader<'_>) -> Result<(), Error> {
         self.integral = input.f64()?;
         Ok(())
-    }
-    fn output_dependencies(_: &VarTable, index: usize) -> Vec<usize> {
-        // y (index 5) depends on u (index 1) here, to see the list reach both edges
-        if index == 5 { vec![1] } else { Vec::new() }
     }
 }
 
@@ -676,7 +674,7 @@ fn dependencies_agree_between_the_c_edge_and_the_xml() {
         "{xml}"
     );
     assert!(
-        xml.contains("<InitialUnknown valueReference=\"5\"/>"),
+        xml.contains("<InitialUnknown valueReference=\"5\" dependencies=\"\"/>"),
         "{xml}"
     );
     assert!(

@@ -119,7 +119,7 @@ fn build(t: &mut VarTable) -> Result<Vars, Error> {
     let free = (None, None);
     let d = LevelerConfig::default();
     let pid = Pid::default();
-    Ok(Vars {
+    let vars = Vars {
         robot_x: t.real("robot_x", p, names::DEFAULT_ROBOT[0], Some("m"), free, "This robot's piston in the payload frame, forward (REP-103 x); the default is the paper's robot 1, so the FMU loaded alone corrects a tilt")?,
         robot_y: t.real("robot_y", p, names::DEFAULT_ROBOT[1], Some("m"), free, "This robot's piston in the payload frame, left (REP-103 y); default: the paper's robot 1")?,
         centroid_x: t.real("centroid_x", p, 0.0, Some("m"), free, "Centroid of the formation's pistons, x; 0 gives the paper's law, the true centroid keeps the mean length")?,
@@ -143,7 +143,7 @@ fn build(t: &mut VarTable) -> Result<Vars, Error> {
         mode: t.integer("mode", p, 0, (Some(0), Some(1)), "0: paper (L = L_prev + dL), 1: measured (L = L_measured + dL)")?,
         payload_roll: t.real(names::PAYLOAD_ROLL, Spec::INPUT, 0.0, Some("rad"), free, "Payload roll from the IMU (REP-103, about x, ZYX)")?,
         payload_pitch: t.real(names::PAYLOAD_PITCH, Spec::INPUT, 0.0, Some("rad"), free, "Payload pitch from the IMU (REP-103, about y, ZYX)")?,
-        piston_length: t.real(names::PISTON_LENGTH, Spec::INPUT, 0.0, Some("m"), free, "Measured piston length")?,
+        piston_length: t.real(names::PISTON_LENGTH, Spec::INPUT, d.mean_length, Some("m"), free, "Measured piston length (start: mean_length's default, the operating point, so that the FMU loaded alone starts leveling at once)")?,
         piston_velocity: t.real(names::PISTON_VELOCITY, Spec::INPUT, 0.0, Some("m/s"), free, "Measured piston velocity, positive extending")?,
         target_roll: t.real(names::TARGET_ROLL, Spec::INPUT, 0.0, Some("rad"), free, "Desired payload roll")?,
         target_pitch: t.real(names::TARGET_PITCH, Spec::INPUT, 0.0, Some("rad"), free, "Desired payload pitch")?,
@@ -155,7 +155,12 @@ fn build(t: &mut VarTable) -> Result<Vars, Error> {
         saturated: t.boolean(names::SATURATED, Spec::OUTPUT_DISCRETE, false, "The last target had to be clamped to [0, stroke]: the tilt is outside this robot's reach")?,
         force_saturated: t.boolean("force_saturated", Spec::OUTPUT_DISCRETE, false, "The last force was clamped to +/- force_max")?,
         leveling_active: t.boolean(names::LEVELING_ACTIVE, Spec::OUTPUT_DISCRETE, false, "Start-up done, the plane law is active")?,
-    })
+    };
+    // In Initialization Mode the target is the measured length, clamped to the stroke
+    // (`initialize`); the force and the flags start at 0 / false whatever is set. At
+    // communication points no output reads an input without a step (no feed-through).
+    t.initial_dependencies(names::PISTON_TARGET, &[names::PISTON_LENGTH, "stroke"])?;
+    Ok(vars)
 }
 
 /// The model behind `PayloadLeveler.fmu`.

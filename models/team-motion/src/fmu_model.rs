@@ -147,13 +147,25 @@ fn build(t: &mut VarTable, c: &MotionConfig) -> Result<Vars, Error> {
     let mut inputs = Vec::with_capacity(n);
     let mut active = Vec::with_capacity(n);
     let mut outputs = Vec::with_capacity(n);
+    let (yaw0, (sy, cy)) = (c.start[2].to_radians(), c.start[2].to_radians().sin_cos());
     for i in 1..=n {
+        // Start values: the operating point, a team standing level at the route's start (the
+        // FMU loaded alone drives off once `settle` has passed).
+        let [rx, ry] = c.robots[i - 1];
+        let (x0, y0) = (c.start[0] + cy * rx - sy * ry, c.start[1] + sy * rx + cy * ry);
+        let mut start = [0.0; input::ACTIVE];
+        start[0] = x0;
+        start[1] = y0;
+        start[input::YAW] = yaw0;
+        start[input::BALL_X] = x0;
+        start[input::BALL_X + 1] = y0;
+        start[input::PISTON_LENGTH] = 0.5 * c.piston[1];
         let mut ins = [RealVar(0); input::ACTIVE];
         for (k, (unit, doc)) in INPUT_DOCS.iter().enumerate() {
             ins[k] = t.real(
                 &format!("robot[{i}].{}", INPUTS[k]),
                 Spec::INPUT,
-                0.0,
+                start[k],
                 Some(unit),
                 (None, None),
                 doc,
@@ -163,8 +175,8 @@ fn build(t: &mut VarTable, c: &MotionConfig) -> Result<Vars, Error> {
         active.push(t.boolean(
             &format!("robot[{i}].{}", INPUTS[input::ACTIVE]),
             Spec::INPUT_DISCRETE,
-            false,
-            "This robot's leveler finished start-up",
+            true,
+            "This robot's leveler finished start-up (start: true, the operating point)",
         )?);
         outputs.push([
             t.real(
@@ -190,7 +202,8 @@ fn build(t: &mut VarTable, c: &MotionConfig) -> Result<Vars, Error> {
         *v = t.real(
             name,
             Spec::INPUT,
-            0.0,
+            // start: the levelers' set-points (a level payload)
+            if name == "payload_roll" { c.target_deg[0] } else { c.target_deg[1] }.to_radians(),
             Some("rad"),
             (None, None),
             if name == "payload_roll" {

@@ -167,6 +167,32 @@ pub const PAYLOAD_OUTPUTS: [(&str, &str, &str); 12] = [
     ("payload_z", "m", "Payload centre z"),
 ];
 
+/// Outputs (payload names, or the per-robot name after `robot[i].`) that are 0 in the initial
+/// state of every world, whatever the scenario: the world is built level (chassis and payload
+/// roll and pitch 0; only the IMU's bias shows), at rest (rates and velocities 0), with the
+/// stages undeflected, the plates where they start and no contact force computed yet (the
+/// coupling forces need a step). Every other output depends on the `scenario` parameter in
+/// Initialization Mode (the declared initial dependencies).
+pub const AT_REST_OUTPUTS: [&str; 17] = [
+    "payload_roll_rate",
+    "payload_pitch_rate",
+    "payload_yaw_rate",
+    "payload_true_roll",
+    "payload_true_pitch",
+    "piston_velocity",
+    "roll",
+    "pitch",
+    "vx",
+    "vy",
+    "wheel_left",
+    "wheel_right",
+    "plate_slide",
+    "coupling_fx",
+    "coupling_fy",
+    "stage_x",
+    "stage_y",
+];
+
 /// Index of the first robot's outputs in [`output_values`]; robot `i` (0-based) starts at
 /// `ROBOT_BASE + i * ROBOT_STRIDE`.
 pub const ROBOT_BASE: usize = PAYLOAD_OUTPUTS.len();
@@ -300,7 +326,23 @@ struct Vars {
     outputs: Vec<RealVar>,
 }
 
-fn build(t: &mut VarTable, n: usize) -> Result<Vars, Error> {
+/// The piston force that holds robot `i`'s share of the standing team \[N\]: its static share
+/// of the payload's weight ([`controller::shares`]: the lever rule for 3, minimum norm for
+/// more) plus its plate, rod and stage carriages. `robot[i].piston_force`'s start value, so that
+/// the FMU loaded alone with nothing set stands at its operating point; 0 for a team without
+/// shares (collinear).
+pub fn standing_forces(c: &PlantConfig) -> Vec<f64> {
+    let g = c.physics.gravity;
+    let own = (c.robot.plate_mass + c.robot.rod_mass + c.robot.stage_carriages_mass()) * g;
+    match controller::shares(&c.robots, [0.0, 0.0], c.payload.mass * g, 0.0) {
+        Ok(s) => s.into_iter().map(|x| x + own).collect(),
+        Err(_) => vec![0.0; c.robots.len()],
+    }
+}
+
+fn build(t: &mut VarTable, c: &PlantConfig) -> Result<Vars, Error> {
+    let n = c.robots.len();
+    let standing = standing_forces(c);
     let f = (None, None);
     let scenario = t.string("scenario", Spec::PARAMETER, "", "Plant configuration: \"\" = resources/plant.toml; a name in resources/scenarios/; or a .toml path (same robot count)")?;
     let mut inputs = Vec::new();
@@ -311,7 +353,7 @@ fn build(t: &mut VarTable, n: usize) -> Result<Vars, Error> {
             ins[k] = t.real(
                 &format!("robot[{i}].{name}"),
                 Spec::INPUT,
-                0.0,
+                if k == 0 { standing[i - 1] } else { 0.0 },
                 Some(unit),
                 f,
                 desc,
@@ -334,6 +376,15 @@ fn build(t: &mut VarTable, n: usize) -> Result<Vars, Error> {
         outputs.push(t.real(name, Spec::OUTPUT, 0.0, Some(unit), f, desc)?);
     }
     outputs.extend(robot_outputs);
+    // In Initialization Mode the world is built from the `scenario` named (`initialize`): every
+    // output of where things are depends on it; the rates start at 0 in every world (it starts
+    // at rest), and no input acts before the first step.
+    for name in output_names(n) {
+        let short = name.rsplit('.').next().unwrap_or(&name);
+        if !AT_REST_OUTPUTS.contains(&short) {
+            t.initial_dependencies(&name, &["scenario"])?;
+        }
+    }
     Ok(Vars {
         scenario,
         inputs,
@@ -411,14 +462,14 @@ impl Model for TransportPlant {
 
     fn table(c: &Config) -> Result<VarTable, Error> {
         let mut t = VarTable::new();
-        build(&mut t, c.plant.robots.len())?;
+        build(&mut t, &c.plant)?;
         Ok(t)
     }
 
     fn new(c: &Config, _t: &VarTable) -> Result<Self, ModelError> {
         let mut t = VarTable::new();
         let v =
-            build(&mut t, c.plant.robots.len()).map_err(|e| ModelError::Error(e.to_string()))?;
+            build(&mut t, &c.plant).map_err(|e| ModelError::Error(e.to_string()))?;
         Ok(Self {
             cfg: c.clone(),
             v,
@@ -455,20 +506,28 @@ impl Model for TransportPlant {
     fn do_step(
         &mut self,
         s: &mut Store,
-        _t: f64,
+        t: f64,
         h: f64,
-        _log: &mut dyn Log,
+        log: &mut dyn Log,
     ) -> Result<StepOutcome, ModelError> {
         let plant = self
             .plant
             .as_mut()
             .ok_or_else(|| ModelError::Error("not initialised".into()))?;
         let dt = plant.config().physics.step;
-        let n = (h / dt).round();
-        if n < 1.0 || (n * dt - h).abs() > 1e-9 * h.max(1.0) {
-            return Err(ModelError::Discard(format!(
-                "communicationStepSize {h} s must be a multiple of the physics step {dt} s"
-            )));
+        let n = plant_ode::physics_steps(h, dt).map_err(|_| {
+            ModelError::Discard(format!(
+                "communicationStepSize {h} s must be a multiple of the physics step {dt} s \
+                 (within {} of a step; a sliver below that is taken as no step)",
+                plant_ode::GRID_TOLERANCE
+            ))
+        })?;
+        if n == 0 {
+            // a drifting master clock's remainder: time moves on, the physics does not
+            log.event(&format!(
+                "step of {h} s from t = {t} s is a sliver of the physics step {dt} s: accepted, the physics does not advance"
+            ));
+            return Ok(StepOutcome::Continue);
         }
         for (i, [f, v, w]) in self.v.inputs.iter().enumerate() {
             plant.set_inputs(i, s.real(*f), s.real(*v), s.real(*w));
