@@ -184,7 +184,8 @@ impl Diagram {
                 refresh(self, &mut last, blocks[0])?;
                 continue;
             }
-            let value = |d: &Self, n: usize| d.blocks[owner[n]].ports().outputs[n - offset[owner[n]]];
+            let value =
+                |d: &Self, n: usize| d.blocks[owner[n]].ports().outputs[n - offset[owner[n]]];
             let mut settled = false;
             let mut change = (0.0f64, comp[0]);
             for _ in 0..MAX_LOOP_ITERATIONS {
@@ -196,7 +197,7 @@ impl Diagram {
                 for (&n, &x) in comp.iter().zip(&before) {
                     let y = value(self, n);
                     let dx = (y - x).abs();
-                    if !(dx <= change.0) {
+                    if dx > change.0 || dx.is_nan() {
                         change = (dx, n);
                     }
                 }
@@ -227,7 +228,10 @@ impl Diagram {
         }
         for b in self.blocks.iter_mut() {
             b.exit_initialization().map_err(|e| {
-                Error::Invalid(format!("{}: leaving Initialization Mode: {e}", b.ports().name))
+                Error::Invalid(format!(
+                    "{}: leaving Initialization Mode: {e}",
+                    b.ports().name
+                ))
             })?;
         }
         for (s, b) in self.snapshot.iter_mut().zip(&self.blocks) {
@@ -571,5 +575,164 @@ impl Simulation {
             motion: &self.last_motion,
             shares: &self.shares,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::blocks::Ports;
+    use crate::wiring::Endpoint;
+    use std::sync::{Arc, Mutex};
+
+    /// A block in Initialization Mode whose one output is `gain * u + offset` of its one
+    /// input (declared as depending on it, or not); it counts its updates in `log`.
+    struct Affine {
+        ports: Ports,
+        gain: f64,
+        offset: f64,
+        declares: bool,
+        log: Arc<Mutex<Vec<String>>>,
+        exited: bool,
+    }
+
+    impl Affine {
+        fn boxed(
+            name: &str,
+            gain: f64,
+            offset: f64,
+            log: &Arc<Mutex<Vec<String>>>,
+        ) -> Box<dyn Block> {
+            Box::new(Affine {
+                ports: Ports::new(name, vec!["u".into()], vec!["y".into()]),
+                gain,
+                offset,
+                declares: true,
+                log: log.clone(),
+                exited: false,
+            })
+        }
+    }
+
+    impl Block for Affine {
+        fn ports(&self) -> &Ports {
+            &self.ports
+        }
+        fn ports_mut(&mut self) -> &mut Ports {
+            &mut self.ports
+        }
+        fn step(&mut self, _: f64, _: f64) -> Result<Status, Error> {
+            assert!(
+                self.exited,
+                "{}: stepped in Initialization Mode",
+                self.ports.name
+            );
+            Ok(Status::Continue)
+        }
+        fn initial_dependencies(&self) -> Vec<Option<Vec<usize>>> {
+            vec![if self.declares { Some(vec![0]) } else { None }]
+        }
+        fn update_initial(&mut self) -> Result<(), Error> {
+            assert!(!self.exited);
+            self.ports.outputs[0] = self.gain * self.ports.inputs[0] + self.offset;
+            self.log.lock().unwrap().push(self.ports.name.clone());
+            Ok(())
+        }
+        fn exit_initialization(&mut self) -> Result<(), Error> {
+            self.exited = true;
+            Ok(())
+        }
+    }
+
+    fn link(from: &str, to: &str) -> Connection {
+        Connection {
+            from: Endpoint {
+                block: from.into(),
+                port: "y".into(),
+            },
+            to: Endpoint {
+                block: to.into(),
+                port: "u".into(),
+            },
+        }
+    }
+
+    #[test]
+    fn components_come_after_what_they_reach_without_recursion() {
+        // 0 -> 1 -> 2 -> 1, 3 alone; a chain of 200,000 does not overflow the stack
+        let comps = strongly_connected(&[vec![1], vec![2], vec![1], vec![]]);
+        assert_eq!(comps, vec![vec![1, 2], vec![0], vec![3]]);
+        let n = 200_000;
+        let chain: Vec<Vec<usize>> = (0..n)
+            .map(|i| if i + 1 < n { vec![i + 1] } else { vec![] })
+            .collect();
+        let comps = strongly_connected(&chain);
+        assert_eq!(comps.len(), n);
+        assert_eq!(comps[0], vec![n - 1]);
+    }
+
+    #[test]
+    fn initial_values_go_along_the_declared_dependencies_once() {
+        // listed against the flow: c feeds b feeds a; each is computed once its source is
+
+        let log = Arc::new(Mutex::new(Vec::new()));
+        let blocks = vec![
+            Affine::boxed("a", 1.0, 1.0, &log),
+            Affine::boxed("b", 2.0, 1.0, &log),
+            Affine::boxed("c", 0.0, 1.0, &log),
+        ];
+        let d = Diagram::new(blocks, &[link("c", "b"), link("b", "a")]).unwrap();
+        assert_eq!(*log.lock().unwrap(), ["c", "b", "a"]);
+        assert_eq!(d.block("a").unwrap().ports().outputs[0], 4.0);
+        assert_eq!(d.block("a").unwrap().ports().inputs[0], 3.0);
+    }
+
+    #[test]
+    fn an_algebraic_loop_is_iterated_to_its_fixed_point_or_named() {
+        // y_a = y_b + 1, y_b = 0.5 y_a: the fixed point y_a = 2, y_b = 1
+        let log = Arc::new(Mutex::new(Vec::new()));
+        let blocks = vec![
+            Affine::boxed("a", 1.0, 1.0, &log),
+            Affine::boxed("b", 0.5, 0.0, &log),
+        ];
+        let d = Diagram::new(blocks, &[link("a", "b"), link("b", "a")]).unwrap();
+        let y = |n: &str| d.block(n).unwrap().ports().outputs[0];
+        assert!(
+            (y("a") - 2.0).abs() < 1e-11 && (y("b") - 1.0).abs() < 1e-11,
+            "{} {}",
+            y("a"),
+            y("b")
+        );
+        // y_a = y_b + 1, y_b = y_a + 1: no fixed point; the loop is named
+        let blocks = vec![
+            Affine::boxed("a", 1.0, 1.0, &log),
+            Affine::boxed("b", 1.0, 1.0, &log),
+        ];
+        let e = Diagram::new(blocks, &[link("a", "b"), link("b", "a")])
+            .err()
+            .expect("a loop without a fixed point")
+            .to_string();
+        assert!(e.contains("algebraic loop through a.y, b.y"), "{e}");
+        assert!(
+            e.contains(&format!(
+                "did not settle in {MAX_LOOP_ITERATIONS} iterations"
+            )),
+            "{e}"
+        );
+        // the same two blocks declaring nothing close the loop as well (a missing
+        // `dependencies` is "on every input")
+        let undeclared = |name: &str, gain: f64, offset: f64| -> Box<dyn Block> {
+            Box::new(Affine {
+                ports: Ports::new(name, vec!["u".into()], vec!["y".into()]),
+                gain,
+                offset,
+                declares: false,
+                log: log.clone(),
+                exited: false,
+            })
+        };
+        let (a, b) = (undeclared("a", 1.0, 1.0), undeclared("b", 0.0, 5.0));
+        let d = Diagram::new(vec![a, b], &[link("a", "b"), link("b", "a")]).unwrap();
+        assert_eq!(d.block("a").unwrap().ports().outputs[0], 6.0);
     }
 }

@@ -412,14 +412,12 @@ fn compare(what: &str, declared: &Deps, measured: &Deps) -> Vec<String> {
     for (o, m) in measured {
         let d = declared.get(o);
         match d {
-            None if what.starts_with("initial") => {
-                // not an initial unknown: its initial value is its start value
-                if m.as_ref().is_some_and(|m| !m.is_empty()) {
-                    bad.push(format!(
-                        "{what} `{o}`: not an initial unknown, yet it moves with {m:?}"
-                    ))
-                }
-            }
+            // not an initial unknown: its initial value is its start value
+            None if what.starts_with("initial") && m.as_ref().is_some_and(|m| !m.is_empty()) => bad
+                .push(format!(
+                    "{what} `{o}`: not an initial unknown, yet it moves with {m:?}"
+                )),
+            None if what.starts_with("initial") => {}
             None => bad.push(format!("{what} `{o}`: not listed")),
             Some(None) => bad.push(format!(
                 "{what} `{o}`: no `dependencies` attribute (= on every known), measured {m:?}"
@@ -446,7 +444,10 @@ fn plant_scenarios(plant_fmu: &Path, dir: &Path) -> Vec<String> {
             ("start = [0.0, 0.0, 0.0]", "start = [3.0, 0.7, 25.0]"),
             ("initial_length = 0.0", "initial_length = 0.1"),
         ],
-        &[("[lookahead]\nenabled = true", "[lookahead]\nenabled = false")],
+        &[(
+            "[lookahead]\nenabled = true",
+            "[lookahead]\nenabled = false",
+        )],
         &[
             ("bias = [0.0, 0.0]", "bias = [0.01, 0.02]"),
             ("plate_mass = 0.2", "plate_mass = 0.3"),
@@ -486,7 +487,10 @@ fn cases(paths: &[PathBuf; 3], dir: &Path) -> Vec<Case> {
         // TeamMotion: also from a driving-ready point (every leveler active, level)
         Case {
             fmu: 2,
-            bases: vec![vec![], vec![("speed", Val::Real(0.2)), ("settle", Val::Real(0.0))]],
+            bases: vec![
+                vec![],
+                vec![("speed", Val::Real(0.2)), ("settle", Val::Real(0.0))],
+            ],
             strings: vec![],
         },
     ]
@@ -569,7 +573,10 @@ fn transport_plant_takes_a_drifting_clock_and_its_last_sliver() {
             t += step;
         }
         let sliver = sliver.expect("the clock drifted");
-        assert!(sliver > 0.0 && sliver < 1e-9, "the clock drifted by {sliver}");
+        assert!(
+            sliver > 0.0 && sliver < 1e-9,
+            "the clock drifted by {sliver}"
+        );
         let a = exact.outputs(&outs);
         let b = drifting.outputs(&outs);
         assert_eq!(a, b, "{v:?}: a drifting clock ends elsewhere");

@@ -508,8 +508,10 @@ fn an_ssp_of_the_test_fmus_follows_its_closed_form_in_either_exchange() {
             assert_eq!(at("count.enabled"), "1");
             assert_eq!(at("src.int_in"), n.to_string(), "{exchange} row {k}");
             // the Feedthrough's int_out: the count it was fed for the step before (in either
-            // order: src steps before count, so it reads the count at t)
-            let fed = if k == 0 { 0 } else { 3 + 2 * (k as i64 - 1) };
+            // order: src steps before count, so it reads the count at t); at t = 0 the count's
+            // initial value, which the master took across the connection in Initialization
+            // Mode (the Feedthrough declares its outputs' initial dependency on its inputs)
+            let fed = 3 + 2 * (k as i64 - 1).max(0);
             assert_eq!(at("src.int_out"), fed.to_string(), "{exchange} row {k}");
             assert_eq!(at("lag3.n"), k.to_string());
             // the lag of a held 1: exact; the FMI 3 lag of the lag: its recurrence, on x at t

@@ -201,13 +201,16 @@ pub(crate) fn description_from_table<M: Model>(
             });
         }
         if is_initial_unknown(v) {
-            // Stated even when empty: a missing attribute means "depends on every known"
-            // (FMI 2.0, 2.2.8), which makes a master see an algebraic loop through every FMU.
+            // Stated even when empty (a missing attribute means "depends on every known", FMI
+            // 2.0, 2.2.8, which makes a master see an algebraic loop through every FMU); missing
+            // only where the model declared nothing.
+            let deps = v.initial_dependencies.as_deref();
             initial_unknowns.push(md::Unknown {
                 index: i as u32 + 1,
-                dependencies: Some(one_based(&v.initial_dependencies)),
-                dependencies_kind: (!v.initial_dependencies.is_empty())
-                    .then(|| vec!["dependent"; v.initial_dependencies.len()].join(" ")),
+                dependencies: deps.map(one_based),
+                dependencies_kind: deps
+                    .filter(|d| !d.is_empty())
+                    .map(|d| vec!["dependent"; d.len()].join(" ")),
             });
         }
     }

@@ -1,6 +1,7 @@
 //! One FMU instance: the FMI 2.0 Co-Simulation state machine over a [`Model`], in safe Rust.
 //! [`crate::ffi`] turns C pointers into the slices these methods take.
 
+use crate::Log as _;
 use crate::bytes::{Reader, Writer};
 pub use crate::logger::Logger;
 use crate::logger::ModelLog;
@@ -286,19 +287,24 @@ impl<M: Model> Instance<M> {
 
     /// In Initialization Mode, compute the initial values from what is set now, if anything
     /// was set since they were last computed: the outputs a getter returns in Initialization
-    /// Mode are those of the initial state (FMI 2.0, 2.2.8; FMI 3.0, 2.4.8).
-    fn refresh_initial(&mut self, function: &str) -> R {
+    /// Mode are those of the initial state (FMI 2.0, 2.2.8; FMI 3.0, 2.4.8). Values that do not
+    /// fit together yet (a master may set the rest later) are not a refusal: the getter answers
+    /// the values as they stand and logs why, and the next getter tries again;
+    /// `ExitInitializationMode` is where such values are refused.
+    fn refresh_initial(&mut self, function: &str) {
         if self.state != state::INITIALIZATION || !self.initial_stale {
-            return Ok(());
+            return;
         }
         let mut log = ModelLog(&self.logger);
-        self.model
-            .initialize(&mut self.store, self.time, &mut log)
-            .map_err(|e| {
-                format!("{function}: the initial values cannot be computed from the values set so far: {e}")
-            })?;
-        self.initial_stale = false;
-        Ok(())
+        match self.model.initialize(&mut self.store, self.time, &mut log) {
+            Ok(()) => self.initial_stale = false,
+            Err(e) => log.warning(&api_text(
+                self.api,
+                &format!(
+                    "{function}: the initial values cannot be computed from the values set so far ({e}); the outputs keep their last values until they can"
+                ),
+            )),
+        }
     }
 
     /// `fmi2ExitInitializationMode`. A model error here moves to `Error`.
@@ -408,7 +414,8 @@ impl<M: Model> Instance<M> {
         for &vr in vrs {
             self.var(function, t, vr)?;
         }
-        self.refresh_initial(function)
+        self.refresh_initial(function);
+        Ok(())
     }
 
     /// `fmi2GetReal`.

@@ -30,6 +30,8 @@ pub mod table;
 pub use fmi2_sys as types;
 
 pub use describe::describe;
+/// The causality of a variable (from `modeldescription`), for models that read their table.
+pub use modeldescription::Causality;
 pub use table::{BooleanVar, IntegerVar, RealVar, Spec, Store, StringVar, Value, VarDef, VarTable};
 
 use std::path::Path;

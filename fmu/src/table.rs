@@ -58,8 +58,11 @@ pub struct VarDef {
     pub step_dependencies: Vec<usize>,
     /// An initial unknown's dependencies in Initialization Mode
     /// (`ModelStructure/InitialUnknowns`): 0-based table indices of the inputs and parameters
-    /// its initial value is computed from. Empty: it depends on none of them.
-    pub initial_dependencies: Vec<usize>,
+    /// its initial value is computed from; empty: on none of them. `None` (not declared, the
+    /// default): on every known, as the standards read a missing `dependencies` attribute; a
+    /// master then sees an algebraic loop through every connection into this FMU, so every
+    /// model of ours declares them.
+    pub initial_dependencies: Option<Vec<usize>>,
 }
 
 impl VarDef {
@@ -211,7 +214,7 @@ impl VarTable {
             max: range.1,
             description: description.into(),
             step_dependencies: Vec::new(),
-            initial_dependencies: Vec::new(),
+            initial_dependencies: None,
         })
         .map(RealVar)
     }
@@ -236,7 +239,7 @@ impl VarTable {
             max: range.1.map(f64::from),
             description: description.into(),
             step_dependencies: Vec::new(),
-            initial_dependencies: Vec::new(),
+            initial_dependencies: None,
         })
         .map(IntegerVar)
     }
@@ -260,7 +263,7 @@ impl VarTable {
             max: None,
             description: description.into(),
             step_dependencies: Vec::new(),
-            initial_dependencies: Vec::new(),
+            initial_dependencies: None,
         })
         .map(BooleanVar)
     }
@@ -284,7 +287,7 @@ impl VarTable {
             max: None,
             description: description.into(),
             step_dependencies: Vec::new(),
-            initial_dependencies: Vec::new(),
+            initial_dependencies: None,
         })
         .map(StringVar)
     }
@@ -316,11 +319,18 @@ impl VarTable {
         self.vars.iter().position(|v| v.name == name)
     }
 
-    fn known_indices(&self, unknown: &str, knowns: &[&str], initial: bool) -> Result<Vec<usize>, Error> {
+    fn known_indices(
+        &self,
+        unknown: &str,
+        knowns: &[&str],
+        initial: bool,
+    ) -> Result<Vec<usize>, Error> {
         let mut out = Vec::with_capacity(knowns.len());
         for k in knowns {
             let i = self.index_of(k).ok_or_else(|| {
-                Error::Table(format!("`{unknown}` depends on `{k}`, which is no variable"))
+                Error::Table(format!(
+                    "`{unknown}` depends on `{k}`, which is no variable"
+                ))
             })?;
             let v = &self.vars[i];
             let ok = match v.causality {
@@ -332,7 +342,11 @@ impl VarTable {
                 return Err(Error::Table(format!(
                     "`{unknown}` depends on `{k}` (causality {:?}); {} are knowns",
                     v.causality,
-                    if initial { "inputs and parameters" } else { "inputs" }
+                    if initial {
+                        "inputs and parameters"
+                    } else {
+                        "inputs"
+                    }
                 )));
             }
             out.push(i);
@@ -358,17 +372,20 @@ impl VarTable {
     }
 
     /// Declare the inputs and parameters the initial unknown `unknown` is computed from in
-    /// Initialization Mode (written to `ModelStructure/InitialUnknowns`). Without a call: none.
+    /// Initialization Mode (written to `ModelStructure/InitialUnknowns`; `&[]`: none). Without
+    /// a call: on every known (no `dependencies` attribute).
     pub fn initial_dependencies(&mut self, unknown: &str, knowns: &[&str]) -> Result<(), Error> {
         let i = self.index_of(unknown).ok_or_else(|| {
-            Error::Table(format!("initial dependencies of `{unknown}`, which is no variable"))
+            Error::Table(format!(
+                "initial dependencies of `{unknown}`, which is no variable"
+            ))
         })?;
         if !crate::describe::is_initial_unknown(&self.vars[i]) {
             return Err(Error::Table(format!(
                 "initial dependencies of `{unknown}`: it is not an initial unknown"
             )));
         }
-        self.vars[i].initial_dependencies = self.known_indices(unknown, knowns, true)?;
+        self.vars[i].initial_dependencies = Some(self.known_indices(unknown, knowns, true)?);
         Ok(())
     }
 

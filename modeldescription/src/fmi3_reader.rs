@@ -87,9 +87,11 @@ pub struct Fmi3Dependency {
 impl Fmi3Dependency {
     /// The value references it depends on; `None`: not stated (on every known).
     pub fn value_references(&self) -> Option<Vec<u32>> {
-        self.dependencies
-            .as_ref()
-            .map(|d| d.split_whitespace().filter_map(|t| t.parse().ok()).collect())
+        self.dependencies.as_ref().map(|d| {
+            d.split_whitespace()
+                .filter_map(|t| t.parse().ok())
+                .collect()
+        })
     }
 }
 

@@ -50,7 +50,7 @@ impl Standard {
             Some("2.0") => Ok(Standard::Fmi2),
             Some(v) if v.starts_with("3.") => Ok(Standard::Fmi3),
             Some(v) => Err(Error::Invalid(format!(
-                "{}: fmiVersion is \"{v}\"; FMI 2.0 and FMI 3.0 Co-Simulation FMUs are supported",
+                "{}: fmiVersion is \"{v}\": FMI {v} FMUs are not supported (FMI 2.0 and FMI 3.0 Co-Simulation are)",
                 path.display()
             ))),
             None => Err(Error::Invalid(format!(

@@ -55,11 +55,14 @@ pub struct FmuLeveler {
     step_call: String,
 }
 
+/// A step limit and the FMU's unpack folder: step on a watched thread (`None`: directly).
+type Watch = Option<(Duration, std::path::PathBuf)>;
+
 /// Where the instance's calls run.
 enum Backend {
     /// In Initialization Mode, in the master's thread (a placeholder only while it is being
     /// replaced: `None`); [`Block::exit_initialization`] moves it to `Direct` or `Watched`.
-    Initializing(Option<(Box<Stepper>, Option<(Duration, std::path::PathBuf)>)>),
+    Initializing(Option<(Box<Stepper>, Watch)>),
     /// In the master's thread (FMUs levelsim exported itself), or in a host process of its own
     /// (an FMU from elsewhere, isolated: [`Remote`] has its own watchdog).
     Direct(Box<Stepper>),
@@ -223,11 +226,7 @@ impl FmuLeveler {
 
 /// Where a leveler's calls run after initialisation: in the master's thread, or (`watch`: the
 /// limit and the FMU's unpack folder) on a watched thread of its own.
-fn running(
-    stepper: Box<Stepper>,
-    name: &str,
-    watch: Option<(Duration, std::path::PathBuf)>,
-) -> Result<Backend, Error> {
+fn running(stepper: Box<Stepper>, name: &str, watch: Watch) -> Result<Backend, Error> {
     let mut stepper = stepper;
     Ok(match watch {
         None => Backend::Direct(stepper),
@@ -259,7 +258,6 @@ fn running(
         }
     })
 }
-
 
 impl Block for FmuLeveler {
     fn ports(&self) -> &Ports {

@@ -243,6 +243,7 @@ mod tests {
             variability,
             initial: None,
             has_start: true,
+            initial_dependencies: Some(Vec::new()),
         }
     }
 

@@ -56,24 +56,11 @@ pub fn open(file: &Path) -> Result<Box<dyn Slave + Send>, Error> {
 
 /// [`open`], the instance named `instance` (an SSP's component name).
 pub fn open_as(file: &Path, instance: &str) -> Result<Box<dyn Slave + Send>, Error> {
-    let text = fmi2_import::read_entry(
-        file,
-        "modelDescription.xml",
-        modeldescription::MAX_DESCRIPTION_BYTES,
-    )?
-    .ok_or_else(|| {
-        Error::Import(fmi2_import::ImportError::MissingDescription {
-            path: file.to_path_buf(),
-        })
-    })?;
-    match fmi2_import::sniff_version(&text).as_deref() {
-        Some(v) if v.starts_with("3.") => Ok(Box::new(fmi3::Fmi3Slave::open(file, instance)?)),
-        Some("1.0") => Err(Error::Invalid(format!(
-            "{}: fmiVersion is \"1.0\": FMI 1.0 FMUs are not supported (FMI 2.0 and 3.0 Co-Simulation are)",
-            file.display()
-        ))),
-        _ => Ok(Box::new(slave::Fmi2Slave::open(file, instance)?)),
-    }
+    // the one sniffer of the FMI version (also the run's FMU blocks')
+    Ok(match crate::blocks::calls::Standard::of_file(file)? {
+        crate::blocks::calls::Standard::Fmi3 => Box::new(fmi3::Fmi3Slave::open(file, instance)?),
+        crate::blocks::calls::Standard::Fmi2 => Box::new(slave::Fmi2Slave::open(file, instance)?),
+    })
 }
 
 /// fmpy's `auto_interval(t)`: a round interval giving 500 to 1000 steps over `t`.
@@ -160,6 +147,19 @@ fn initialise(
     starts: Vec<(usize, Value)>,
     inputs: Vec<(usize, Value)>,
 ) -> Result<(), Error> {
+    enter_initialisation(s, start, stop, starts, inputs)?;
+    s.exit_initialization()
+}
+
+/// [`initialise`] up to Initialization Mode, with its values set (an SSP's components stay
+/// there while the master takes values across the connections).
+fn enter_initialisation(
+    s: &mut dyn Slave,
+    start: f64,
+    stop: f64,
+    starts: Vec<(usize, Value)>,
+    inputs: Vec<(usize, Value)>,
+) -> Result<(), Error> {
     s.setup(start, stop)?;
     let (early, late): (Vec<_>, Vec<_>) = starts.into_iter().partition(|(i, _)| {
         let v = &s.vars()[*i];
@@ -175,7 +175,7 @@ fn initialise(
     for (i, v) in &inputs {
         s.set(*i, v)?;
     }
-    s.exit_initialization()
+    Ok(())
 }
 
 fn positive(name: &str, x: f64) -> Result<f64, Error> {
@@ -333,53 +333,4 @@ pub fn run_file(file: &Path, opts: &Options, output: Option<&Path>) -> Result<St
         let _ = write!(line, " (the run ended at {t} s: {why})");
     }
     Ok(line)
-}
-
-/// The flags of `levelsim simulate`.
-// (the field docs are clap's --help text, printed as written: `[s]` stays unescaped there)
-#[allow(rustdoc::broken_intra_doc_links)]
-#[derive(Debug, Clone, clap::Args)]
-pub struct Args {
-    /// The .fmu (FMI 2.0 or 3.0 Co-Simulation) or .ssp (a system of such FMUs).
-    pub file: PathBuf,
-    /// Input CSV: first column the time [s], then one column per input (or tunable
-    /// parameter) by name; a repeated time is a step change.
-    #[arg(long)]
-    pub input: Option<PathBuf>,
-    /// Set a variable before initialisation, parsed by its type (Booleans true/false/1/0);
-    /// repeatable; in an SSP, COMPONENT.NAME=VALUE (after the SSP's parameter bindings). An
-    /// unknown name, a constant or a calculated variable is refused.
-    #[arg(long = "start-value", value_name = "NAME=VALUE")]
-    pub start_value: Vec<String>,
-    /// Stop time [s] (default: the DefaultExperiment's stopTime, else start + 1 s).
-    #[arg(long, value_name = "T")]
-    pub stop_time: Option<f64>,
-    /// Communication step [s] (default: the DefaultExperiment's stepSize, else fmpy's
-    /// automatic interval: 500 to 1000 steps).
-    #[arg(long, value_name = "S")]
-    pub step: Option<f64>,
-    /// Output interval [s], a multiple of the step (default: the step).
-    #[arg(long, value_name = "S")]
-    pub output_interval: Option<f64>,
-    /// Output CSV (default: FILE's stem + `_out.csv`, beside it).
-    #[arg(long)]
-    pub output: Option<PathBuf>,
-    /// An SSP's exchange order: jacobi (default: every component steps on the outputs at t,
-    /// as fmpy's simulate_ssp and libcosim do) or gauss-seidel (the components in the SSD's
-    /// order, each on the newest outputs).
-    #[arg(long, value_enum)]
-    pub exchange: Option<crate::scenario::Exchange>,
-}
-
-/// `levelsim simulate` with its flags; returns the summary line.
-pub fn run_args(a: &Args) -> Result<String, Error> {
-    let opts = Options {
-        input: a.input.clone(),
-        start_values: a.start_value.clone(),
-        stop_time: a.stop_time,
-        step: a.step,
-        output_interval: a.output_interval,
-        exchange: a.exchange,
-    };
-    run_file(&a.file, &opts, a.output.as_deref())
 }

@@ -57,6 +57,10 @@ pub struct Var {
     pub initial: Option<Initial>,
     /// Has a `start` attribute.
     pub has_start: bool,
+    /// In Initialization Mode, the variables (by name) its value depends on: an initial
+    /// unknown's declared `dependencies`, `None` where the attribute is missing (on every
+    /// known); empty for a variable that is no initial unknown (its start value).
+    pub initial_dependencies: Option<Vec<String>>,
 }
 
 /// A value of any type (Float32 as the f64 it converts to exactly; integers widened).
@@ -212,11 +216,28 @@ impl Fmi2Slave {
     /// Open `path` and instantiate it as `instance` (the FMU's messages echoed to stderr).
     pub fn open(path: &Path, instance: &str) -> Result<Self, Error> {
         let fmu = fmi2_import::Fmu::open(path)?;
-        let vars = fmu
-            .description
-            .variables()
+        let all = fmu.description.variables();
+        let initial = |index: usize| -> Option<Vec<String>> {
+            let list = fmu.description.model_structure.initial_unknowns.as_ref();
+            let Some(u) =
+                list.and_then(|l| l.unknowns.iter().find(|u| u.index as usize == index + 1))
+            else {
+                return Some(Vec::new());
+            };
+            let deps = u.dependency_indices().ok()??;
+            Some(
+                deps.iter()
+                    .filter_map(|&d| {
+                        all.get((d as usize).wrapping_sub(1))
+                            .map(|v| v.name.clone())
+                    })
+                    .collect(),
+            )
+        };
+        let vars = all
             .iter()
-            .filter_map(|v| {
+            .enumerate()
+            .filter_map(|(index, v)| {
                 let kind = match v.var_type()? {
                     VarType::Real => Kind::Float64,
                     VarType::Integer => Kind::Int32,
@@ -237,6 +258,7 @@ impl Fmi2Slave {
                     variability: v.variability,
                     initial: v.initial,
                     has_start,
+                    initial_dependencies: initial(index),
                 })
             })
             .collect();

@@ -9,7 +9,7 @@
 
 use super::slave::{Kind, Slave, Value};
 use super::ssd::{Connector, Ssd};
-use super::{Options, Outcome, auto_interval, initialise, output_every, start_value};
+use super::{Options, Outcome, auto_interval, enter_initialisation, output_every, start_value};
 use crate::Error;
 use crate::blocks::{Block, Ports, Status};
 use crate::scenario::Exchange;
@@ -41,6 +41,15 @@ struct Component {
 }
 
 impl Component {
+    fn write_inputs(&mut self) -> Result<(), Error> {
+        let mut s = lock(&self.slave);
+        for (&i, &x) in self.inputs.iter().zip(&self.ports.inputs) {
+            let k = s.vars()[i].kind;
+            s.set(i, &value_of(k, x))?;
+        }
+        Ok(())
+    }
+
     fn read(&mut self) -> Result<(), Error> {
         let mut s = lock(&self.slave);
         s.get(&self.outputs, &mut self.values)?;
@@ -76,6 +85,35 @@ impl Block for Component {
         self.step_inner(t, h)
             .map_err(|e| named(&self.ports.name, e))
     }
+    fn initial_dependencies(&self) -> Vec<Option<Vec<usize>>> {
+        let s = lock(&self.slave);
+        let vars = s.vars();
+        self.outputs
+            .iter()
+            .map(|&o| {
+                let deps = vars[o].initial_dependencies.as_ref()?;
+                Some(
+                    self.inputs
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, i)| deps.contains(&vars[**i].name))
+                        .map(|(p, _)| p)
+                        .collect(),
+                )
+            })
+            .collect()
+    }
+    fn update_initial(&mut self) -> Result<(), Error> {
+        self.write_inputs()
+            .and_then(|()| self.read())
+            .map_err(|e| named(&self.ports.name, e))
+    }
+    fn exit_initialization(&mut self) -> Result<(), Error> {
+        let exited = lock(&self.slave).exit_initialization();
+        exited
+            .and_then(|()| self.read())
+            .map_err(|e| named(&self.ports.name, e))
+    }
 }
 
 /// `e`, said to be of component `name`.
@@ -85,14 +123,8 @@ fn named(name: &str, e: Error) -> Error {
 
 impl Component {
     fn step_inner(&mut self, t: f64, h: f64) -> Result<Status, Error> {
-        let end = {
-            let mut s = lock(&self.slave);
-            for (&i, &x) in self.inputs.iter().zip(&self.ports.inputs) {
-                let k = s.vars()[i].kind;
-                s.set(i, &value_of(k, x))?;
-            }
-            s.do_step(t, h)?
-        };
+        self.write_inputs()?;
+        let end = lock(&self.slave).do_step(t, h)?;
         self.read()?;
         Ok(match end {
             super::slave::StepEnd::Done => Status::Continue,
@@ -353,8 +385,12 @@ pub fn simulate_ssp(file: &Path, opts: &Options) -> Result<(Outcome, String), Er
         )?;
         starts[ci].push(sv);
     }
+    // every component enters Initialization Mode with its values; the master (`Diagram::new`)
+    // takes values across the connections in the order of their declared initial dependencies,
+    // then every component leaves it
     for ((s, st), c) in slaves.iter_mut().zip(starts).zip(&ssd.components) {
-        initialise(s.as_mut(), start, stop, st, Vec::new()).map_err(|e| named(&c.name, e))?;
+        enter_initialisation(s.as_mut(), start, stop, st, Vec::new())
+            .map_err(|e| named(&c.name, e))?;
     }
 
     // the blocks and the connection table

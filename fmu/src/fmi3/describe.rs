@@ -9,7 +9,8 @@ use crate::describe::{
 use crate::{Error, Model, ModelMeta, Value, VarTable};
 use modeldescription as md;
 use modeldescription::fmi3::{
-    DependencyKind, Fmi3CoSimulation, Fmi3ModelDescription, Fmi3Start, Fmi3Type, Fmi3Unknown, Fmi3Variable,
+    DependencyKind, Fmi3CoSimulation, Fmi3ModelDescription, Fmi3Start, Fmi3Type, Fmi3Unknown,
+    Fmi3Variable,
 };
 use modeldescription::{Causality, Variability};
 
@@ -82,13 +83,14 @@ pub(crate) fn description_from_table<M: Model>(
             });
         }
         if is_initial_unknown(v) {
-            // stated even when empty: a missing attribute means "depends on every known"
+            // stated where the model declared them, even when empty (missing: on every known)
+            let deps = v.initial_dependencies.as_deref();
             initial_unknowns.push(Fmi3Unknown {
                 value_reference: vr,
-                dependencies: Some(vrs(&v.initial_dependencies)),
-                dependencies_kind: (!v.initial_dependencies.is_empty()).then(|| {
-                    vec![DependencyKind::Dependent; v.initial_dependencies.len()]
-                }),
+                dependencies: deps.map(vrs),
+                dependencies_kind: deps
+                    .filter(|d| !d.is_empty())
+                    .map(|d| vec![DependencyKind::Dependent; d.len()]),
             });
         }
     }

@@ -590,13 +590,11 @@ pub unsafe fn get_number_of_variable_dependencies<M: Model>(
 
 fn output_dependencies<M: Model>(inst: &Instance<M>, function: &str, vr: u32) -> R<Vec<u32>> {
     match variable(inst.table(), vr) {
-        Some(v) if v.causality == modeldescription::Causality::Output => {
-            Ok(v
-                .step_dependencies
-                .iter()
-                .map(|&i| super::value_reference(i))
-                .collect())
-        }
+        Some(v) if v.causality == modeldescription::Causality::Output => Ok(v
+            .step_dependencies
+            .iter()
+            .map(|&i| super::value_reference(i))
+            .collect()),
         _ => Err(refused(format!(
             "{function}: value reference {vr} is {}, not an output (dependencies are given for \
              outputs)",

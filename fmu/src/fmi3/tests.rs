@@ -64,6 +64,8 @@ fn table() -> (VarTable, Vars) {
         .unwrap();
     // y depends on u here, to see the list reach both edges
     t.step_dependencies("y", &["u"]).unwrap();
+    // y's initial value is its start whatever is set; steps and positive declare nothing
+    t.initial_dependencies("y", &[]).unwrap();
     (
         t,
         Vars {
@@ -675,6 +677,10 @@ fn dependencies_agree_between_the_c_edge_and_the_xml() {
     );
     assert!(
         xml.contains("<InitialUnknown valueReference=\"5\" dependencies=\"\"/>"),
+        "{xml}"
+    );
+    assert!(
+        xml.contains("<InitialUnknown valueReference=\"6\"/>"),
         "{xml}"
     );
     assert!(

@@ -160,6 +160,14 @@ fn build(t: &mut VarTable) -> Result<Vars, Error> {
     // (`initialize`); the force and the flags start at 0 / false whatever is set. At
     // communication points no output reads an input without a step (no feed-through).
     t.initial_dependencies(names::PISTON_TARGET, &[names::PISTON_LENGTH, "stroke"])?;
+    for name in [
+        names::PISTON_FORCE,
+        names::SATURATED,
+        "force_saturated",
+        names::LEVELING_ACTIVE,
+    ] {
+        t.initial_dependencies(name, &[])?;
+    }
     Ok(vars)
 }
 

@@ -152,7 +152,10 @@ fn build(t: &mut VarTable, c: &MotionConfig) -> Result<Vars, Error> {
         // Start values: the operating point, a team standing level at the route's start (the
         // FMU loaded alone drives off once `settle` has passed).
         let [rx, ry] = c.robots[i - 1];
-        let (x0, y0) = (c.start[0] + cy * rx - sy * ry, c.start[1] + sy * rx + cy * ry);
+        let (x0, y0) = (
+            c.start[0] + cy * rx - sy * ry,
+            c.start[1] + sy * rx + cy * ry,
+        );
         let mut start = [0.0; input::ACTIVE];
         start[0] = x0;
         start[1] = y0;
@@ -203,7 +206,12 @@ fn build(t: &mut VarTable, c: &MotionConfig) -> Result<Vars, Error> {
             name,
             Spec::INPUT,
             // start: the levelers' set-points (a level payload)
-            if name == "payload_roll" { c.target_deg[0] } else { c.target_deg[1] }.to_radians(),
+            if name == "payload_roll" {
+                c.target_deg[0]
+            } else {
+                c.target_deg[1]
+            }
+            .to_radians(),
             Some("rad"),
             (None, None),
             if name == "payload_roll" {
@@ -226,6 +234,17 @@ fn build(t: &mut VarTable, c: &MotionConfig) -> Result<Vars, Error> {
         )
     };
     let flags = [flag(t, team_out::DONE)?, flag(t, team_out::DRIVING)?];
+    // In Initialization Mode every output is 0 (false) whatever is set: the commands and the
+    // team's figures come from the first step on.
+    let outputs_by_name: Vec<String> = t
+        .vars()
+        .iter()
+        .filter(|v| v.causality == fmu::Causality::Output)
+        .map(|v| v.name.clone())
+        .collect();
+    for name in outputs_by_name {
+        t.initial_dependencies(&name, &[])?;
+    }
     Ok(Vars {
         speed,
         formation_gain,

@@ -326,12 +326,18 @@ struct Vars {
     outputs: Vec<RealVar>,
 }
 
-/// The piston force that holds robot `i`'s share of the standing team \[N\]: its static share
-/// of the payload's weight ([`controller::shares`]: the lever rule for 3, minimum norm for
-/// more) plus its plate, rod and stage carriages. `robot[i].piston_force`'s start value, so that
-/// the FMU loaded alone with nothing set stands at its operating point; 0 for a team without
-/// shares (collinear).
+/// `robot[i].piston_force`'s start value: the force of a team standing on its ground, so that
+/// the FMU loaded alone with nothing set stays at its operating point \[N\]. With pistons that
+/// start on their bottom stops (`initial_length = 0`, every built-in) that is 0: the stops
+/// carry the payload (a force would lift it, since the actuator is a speed-limited motor that
+/// moves whenever it pushes harder than its load). With pistons that start extended, it is each
+/// robot's static share of the payload's weight ([`controller::shares`]: the lever rule for 3,
+/// minimum norm for more) plus its plate, rod and stage carriages, which holds them where
+/// they start (0 for a team without shares: collinear).
 pub fn standing_forces(c: &PlantConfig) -> Vec<f64> {
+    if c.initial_length <= 0.0 {
+        return vec![0.0; c.robots.len()];
+    }
     let g = c.physics.gravity;
     let own = (c.robot.plate_mass + c.robot.rod_mass + c.robot.stage_carriages_mass()) * g;
     match controller::shares(&c.robots, [0.0, 0.0], c.payload.mass * g, 0.0) {
@@ -381,9 +387,12 @@ fn build(t: &mut VarTable, c: &PlantConfig) -> Result<Vars, Error> {
     // at rest), and no input acts before the first step.
     for name in output_names(n) {
         let short = name.rsplit('.').next().unwrap_or(&name);
-        if !AT_REST_OUTPUTS.contains(&short) {
-            t.initial_dependencies(&name, &["scenario"])?;
-        }
+        let deps: &[&str] = if AT_REST_OUTPUTS.contains(&short) {
+            &[]
+        } else {
+            &["scenario"]
+        };
+        t.initial_dependencies(&name, deps)?;
     }
     Ok(Vars {
         scenario,
@@ -468,8 +477,7 @@ impl Model for TransportPlant {
 
     fn new(c: &Config, _t: &VarTable) -> Result<Self, ModelError> {
         let mut t = VarTable::new();
-        let v =
-            build(&mut t, &c.plant).map_err(|e| ModelError::Error(e.to_string()))?;
+        let v = build(&mut t, &c.plant).map_err(|e| ModelError::Error(e.to_string()))?;
         Ok(Self {
             cfg: c.clone(),
             v,

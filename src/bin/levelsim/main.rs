@@ -59,12 +59,14 @@ enum Command {
     /// `--fmi-version 3`: FMI 3.0 CS, x86_64-linux) into DIR.
     Export(commands::export::Args),
     /// Simulate any FMI 2.0 or 3.0 Co-Simulation FMU on its own, as fmpy's simulate_fmu and
-    /// fmusim do: writes a CSV `time,<outputs...>` with a row at the start time (after
-    /// initialisation) and one per output interval. Inputs from --input: continuous
-    /// Float64/Float32 inputs are interpolated linearly between rows, every other input
-    /// (discrete or tunable Reals, integers, Booleans, enumerations, strings) holds the last
-    /// row's value at or before t. Refused, by name: Model Exchange only FMUs, FMI 1.0,
-    /// clocks, event mode, array variables, SSP files (not yet).
+    /// fmusim do, or an SSP's system (its components' FMUs wired by its connections, initialised
+    /// in the order of their declared dependencies): writes a CSV `time,<outputs...>` with a
+    /// row at the start time (the initial state) and one per output interval; FMI 3 array
+    /// outputs are written space-separated. Inputs from --input: continuous Float64/Float32
+    /// inputs are interpolated linearly between rows, every other input (discrete or tunable
+    /// Reals, integers, Booleans, enumerations, strings) holds the last row's value at or
+    /// before t. Refused, by name: Model Exchange only FMUs, FMI 1.0, clocks, event mode,
+    /// arrays of unknown size, setting an array.
     Simulate(commands::simulate::Args),
     /// Print an FMU's summary (like `fmpy info`); FILE is an .fmu or a modelDescription.xml.
     Info(commands::info::Args),

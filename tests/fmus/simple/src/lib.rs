@@ -81,6 +81,7 @@ impl Model for Lag {
             (None, None),
             "the lagged input",
         )?;
+        t.initial_dependencies("x", &["x0"])?;
         Ok(t)
     }
     fn new(_: &(), t: &VarTable) -> Result<Self, ModelError> {
@@ -158,6 +159,7 @@ impl Model for Counter {
             (None, None),
             "ask to stop once n >= stop_at (0: never)",
         )?;
+        t.initial_dependencies("n", &["start"])?;
         Ok(t)
     }
     fn new(_: &(), t: &VarTable) -> Result<Self, ModelError> {
@@ -261,6 +263,10 @@ impl Model for Feedthrough {
         t.integer("int_out", Spec::OUTPUT_DISCRETE, 0, (None, None), "int_in")?;
         t.boolean("bool_out", Spec::OUTPUT_DISCRETE, false, "bool_in")?;
         t.string("string_out", Spec::OUTPUT_DISCRETE, "", "string_in")?;
+        // in Initialization Mode each output is its input (`initialize` copies them)
+        for k in ["real", "real_discrete", "int", "bool", "string"] {
+            t.initial_dependencies(&format!("{k}_out"), &[&format!("{k}_in")])?;
+        }
         Ok(t)
     }
     fn new(_: &(), t: &VarTable) -> Result<Self, ModelError> {
