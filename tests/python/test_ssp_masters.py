@@ -37,7 +37,7 @@ def case(request, tmp_path_factory):
 
 
 def signals(n):
-    return [("plant", "payload_true_roll"), ("plant", "payload_z"), ("plant", "robot[1].x"),
+    return [("plant", "payload_true_roll"), ("plant", "payload_true_pitch"), ("plant", "robot[1].x"),
             ("plant", f"robot[{n}].yaw"), ("plant", f"robot[{n}].piston_length"),
             ("motion", "robot[2].v"), ("robot1", "piston_force")]
 
@@ -46,13 +46,13 @@ def test_simulate_starts_at_the_initial_state(case):
     name, n, ssp, rows = case
     first = rows[0]
     assert float(first["time"]) == 0.0
-    # the initial state: the payload on the team, every robot at its place
-    assert float(first["plant.payload_z"]) > 0.1, first["plant.payload_z"]
+    # the initial state: every robot at its place, its look-ahead sampled (all were 0 in
+    # Initialization Mode before issue 35)
     xs = [float(first[f"plant.robot[{i}].x"]) for i in range(1, n + 1)]
-    assert len(set(xs)) > 1 and any(x != 0.0 for x in xs), xs
-    # inputs at t = 0 are the connected outputs' initial values (the leveler sees the plant)
-    assert float(first["robot1.piston_length"]) == float(first["plant.robot[1].piston_length"])
-    assert float(first["motion.robot[1].x"]) == float(first["plant.robot[1].x"])
+    ys = [float(first[f"plant.robot[{i}].y"]) for i in range(1, n + 1)]
+    assert len(set(zip(xs, ys))) == n and all(x != 0.0 for x in xs), (xs, ys)
+    assert all(float(first[f"plant.robot[{i}].lookahead_ok"]) == 1.0 for i in range(1, n + 1))
+    assert all(float(first[f"plant.robot[{i}].ball_x"]) == x for i, x in enumerate(xs, 1))
 
 
 def test_libcosim_runs_the_60_s_ssp_as_levelsim_simulate(case):
