@@ -24,6 +24,7 @@ fn the_physics_and_the_laws_know_nothing_of_fmi() {
             "fmi2-sys",
             "fmi3-sys",
             "fmi2-import",
+            "fmi3-import",
             "modeldescription",
         ] {
             assert!(
@@ -32,17 +33,15 @@ fn the_physics_and_the_laws_know_nothing_of_fmi() {
             );
         }
     }
-    // the importer and the exporter share only fmi2-sys
-    assert!(
-        !dependencies("fmi2-import/Cargo.toml")
-            .iter()
-            .any(|d| d == "fmu")
-    );
-    assert!(
-        !dependencies("fmu/Cargo.toml")
-            .iter()
-            .any(|d| d == "fmi2-import")
-    );
+    // the importers and the exporter share only the -sys crates (and the XML types)
+    for importer in ["fmi2-import/Cargo.toml", "fmi3-import/Cargo.toml"] {
+        let deps = dependencies(importer);
+        assert!(!deps.iter().any(|d| d == "fmu"), "{importer}: {deps:?}");
+    }
+    let deps = dependencies("fmu/Cargo.toml");
+    for importer in ["fmi2-import", "fmi3-import"] {
+        assert!(!deps.iter().any(|d| d == importer), "fmu: {deps:?}");
+    }
 }
 
 #[test]
@@ -51,6 +50,7 @@ fn control_laws_and_models_forbid_unsafe() {
         "controller/src/lib.rs",
         "models/payload-leveler/src/lib.rs",
         "models/transport-plant/src/lib.rs",
+        "models/team-motion/src/lib.rs",
     ] {
         let text =
             std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(lib)).unwrap();
@@ -102,6 +102,64 @@ fn the_ssp_connections_are_the_wiring_table() {
     }
 }
 
+/// The first segment of every `crate::` path in `text`'s code (comments dropped): `crate::m`,
+/// `use crate::{m::x, n::{y, z}}`, also when the group spans lines.
+fn crate_paths(text: &str) -> Vec<String> {
+    let code: String = text
+        .lines()
+        .map(|l| l.split("//").next().unwrap_or(""))
+        .collect::<Vec<_>>()
+        .join("\n");
+    // the entries of a `{...}` group at its top level (nested groups kept whole)
+    fn entries(group: &str) -> (Vec<String>, usize) {
+        let (mut out, mut depth, mut start) = (Vec::new(), 0usize, 0usize);
+        for (i, c) in group.char_indices() {
+            match c {
+                '{' => depth += 1,
+                '}' if depth == 0 => {
+                    out.push(group[start..i].to_string());
+                    return (out, i);
+                }
+                '}' => depth -= 1,
+                ',' if depth == 0 => {
+                    out.push(group[start..i].to_string());
+                    start = i + 1;
+                }
+                _ => {}
+            }
+        }
+        out.push(group[start..].to_string());
+        (out, group.len())
+    }
+    let first = |p: &str| {
+        p.trim()
+            .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .next()
+            .unwrap_or("")
+            .to_string()
+    };
+    let mut found = Vec::new();
+    let mut rest = code.as_str();
+    while let Some(k) = rest.find("crate::") {
+        rest = &rest[k + "crate::".len()..];
+        if let Some(group) = rest.strip_prefix('{') {
+            let (list, end) = entries(group);
+            found.extend(list.iter().map(|e| first(e)));
+            rest = &group[end..];
+        } else {
+            found.push(first(rest));
+        }
+    }
+    found.retain(|m| !m.is_empty());
+    found
+}
+
+#[test]
+fn the_module_parser_sees_groups_over_several_lines() {
+    let text = "use crate::{\n    alpha::X,\n    beta::{y, z},\n    gamma,\n};\n// crate::delta\nfn f() { crate::epsilon::g(); }";
+    assert_eq!(crate_paths(text), ["alpha", "beta", "gamma", "epsilon"]);
+}
+
 /// Each crate's top-level modules (a file or a folder under `src/`) and the others they name
 /// as `crate::m` in code (comments and doc links are not imports).
 fn module_imports(
@@ -136,31 +194,9 @@ fn module_imports(
         }
         let text = std::fs::read_to_string(&f).unwrap();
         let entry = map.entry(top.clone()).or_default();
-        for line in text.lines() {
-            let code = line.split("//").next().unwrap_or("");
-            // `crate::m` and `use crate::{m::.., n}`
-            let mut rest = code;
-            while let Some(k) = rest.find("crate::") {
-                rest = &rest[k + "crate::".len()..];
-                let names: Vec<&str> = if let Some(group) = rest.strip_prefix('{') {
-                    let end = group.find('}').unwrap_or(group.len());
-                    group[..end]
-                        .split(',')
-                        .map(|p| p.trim().split("::").next().unwrap_or("").trim())
-                        .collect()
-                } else {
-                    vec![
-                        rest.split(|c: char| !(c.is_alphanumeric() || c == '_'))
-                            .next()
-                            .unwrap_or(""),
-                    ]
-                };
-                for m in names {
-                    if !m.is_empty() && m != top && m.chars().next().is_some_and(char::is_lowercase)
-                    {
-                        entry.insert(m.to_string());
-                    }
-                }
+        for m in crate_paths(&text) {
+            if m != top && m.chars().next().is_some_and(char::is_lowercase) {
+                entry.insert(m);
             }
         }
     }

@@ -6,10 +6,11 @@
 2. no mdBook directive was left unexpanded (`{{#include ...}}` of a file that moved);
 3. every relative link and #anchor in README.md resolves in the repository (a file, and for a
    link into a Markdown file, a heading with that GitHub-style anchor);
-4. every `levelsim` command line in the book's ```sh blocks names a real subcommand and only
-   options that subcommand has (read from `levelsim <command> --help`; needs --cli), and every
-   `bash FILE` line names a file that exists. Blocks marked ```sh,ignore are not checked (the
-   page says why: a tool the project does not install).
+4. every `levelsim` command line in the book's and README.md's ```sh blocks, and every inline
+   `levelsim ...` command in their prose, names a real subcommand and only options that
+   subcommand defines (the options listed by `levelsim <command> --help`, not any text of it;
+   needs --cli), and every `bash FILE` line names a file that exists. Blocks marked
+   ```sh,ignore are not checked (the page says why: a tool the project does not install).
 
 The Python blocks are run elsewhere: docs/python.md's example by python/tests/test_readme.py,
 every other ```python block by tests/python/test_book_examples.py.
@@ -141,6 +142,28 @@ def shell_blocks(md: Path):
             buf.append(line)
 
 
+def inline_commands(md: Path):
+    """(line number, command) of every inline `levelsim ...` span in the page's prose (outside
+    code blocks); a span with a placeholder subcommand (`levelsim <command>`) is left out."""
+    fence = False
+    for number, line in enumerate(md.read_text().splitlines(), 1):
+        if line.startswith("```"):
+            fence = not fence
+            continue
+        if fence:
+            continue
+        for span in re.findall(r"`((?:target/release/)?levelsim(?: [^`]*)?)`", line):
+            words = span.split()
+            if len(words) > 1 and not re.fullmatch(r"-.*|[a-z][a-z0-9-]*", words[1]):
+                continue
+            yield number, span
+
+
+def options(help_out: str) -> set[str]:
+    """The long options a clap --help lists (its option lines, not its prose)."""
+    return set(re.findall(r"^\s+(?:-\w, )?(--[a-z][a-z0-9-]*)", help_out, re.M))
+
+
 _help_cache: dict[str, str] = {}
 
 
@@ -156,7 +179,7 @@ def help_text(cli: Path, sub: str | None) -> str | None:
 def check_commands(pages: list[Path], cli: Path | None) -> tuple[list[str], int]:
     problems, checked = [], 0
     for md in pages:
-        for number, cmd in shell_blocks(md):
+        for number, cmd in [*shell_blocks(md), *inline_commands(md)]:
             where = f"{md.relative_to(ROOT)}:{number}: {cmd!r}"
             words = cmd.split()
             if words[0] == "bash" and len(words) > 1:
@@ -169,12 +192,13 @@ def check_commands(pages: list[Path], cli: Path | None) -> tuple[list[str], int]
             checked += 1
             sub = words[1] if len(words) > 1 and not words[1].startswith("-") else None
             top = help_text(cli, None) or ""
-            if sub and not re.search(rf"^\s+{re.escape(sub)}\s", top, re.M):
+            # a hidden subcommand (fmu-host, sweep-worker, bench) is not listed but answers --help
+            if sub and not re.search(rf"^\s+{re.escape(sub)}\s", top, re.M) and help_text(cli, sub) is None:
                 problems.append(f"{where}: `levelsim {sub}` is not a subcommand")
                 continue
-            text = help_text(cli, sub) or ""
+            known = options(help_text(cli, sub) or "")
             for flag in re.findall(r"(?<!\S)(--[a-z][a-z0-9-]*)", cmd):
-                if flag != "--help" and not re.search(rf"(?<![\w-]){re.escape(flag)}(?![\w-])", text):
+                if flag != "--help" and flag not in known:
                     problems.append(f"{where}: `levelsim {sub}` has no option {flag}")
     return problems, checked
 
@@ -190,12 +214,12 @@ def main() -> int:
     pages = sorted(DOCS.glob("*.md"))
     problems = check_html(a.book)
     problems += check_markdown_links(ROOT / "README.md")
-    cmd_problems, commands = check_commands(pages, a.cli)
+    cmd_problems, commands = check_commands(pages + [ROOT / "README.md"], a.cli)
     problems += cmd_problems
     n_html = len(list(a.book.rglob("*.html")))
     for p in problems:
         print(p)
-    print(f"check_book: {n_html} HTML pages, README.md, {commands} shell commands checked"
+    print(f"check_book: {n_html} HTML pages, README.md, {commands} commands (blocks and inline) checked"
           f"{'' if a.cli else ' (levelsim lines skipped: no --cli)'}; {len(problems)} problems")
     return 1 if problems else 0
 

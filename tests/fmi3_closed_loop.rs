@@ -54,6 +54,26 @@ fn entry(fmu: &Path, name: &str) -> String {
 
 /// `levelsim run s` for `duration` s with the FMU plant and motion from `fmus`; its run.csv.
 fn run(fmus: &Path, out: &Path, s: &str, duration: &str, extra: &[&str]) -> Vec<u8> {
+    let o = run_output(fmus, out, s, duration, extra);
+    let err = String::from_utf8_lossy(&o.stderr);
+    // a short drive ends before the route does (exit status 1, said so): any other end is a
+    // failure
+    assert!(
+        o.status.success() || err.contains("route_not_completed"),
+        "{s} with {}: {err}",
+        fmus.display()
+    );
+    std::fs::read(out.join("run.csv")).unwrap()
+}
+
+/// The process of [`run`].
+fn run_output(
+    fmus: &Path,
+    out: &Path,
+    s: &str,
+    duration: &str,
+    extra: &[&str],
+) -> std::process::Output {
     let mut args = vec![
         "run",
         s,
@@ -70,16 +90,7 @@ fn run(fmus: &Path, out: &Path, s: &str, duration: &str, extra: &[&str]) -> Vec<
         out.to_str().unwrap(),
     ];
     args.extend_from_slice(extra);
-    let o = levelsim(&args);
-    let err = String::from_utf8_lossy(&o.stderr);
-    // a short drive ends before the route does (exit status 1, said so): any other end is a
-    // failure
-    assert!(
-        o.status.success() || err.contains("route_not_completed"),
-        "{s} with {}: {err}",
-        fmus.display()
-    );
-    std::fs::read(out.join("run.csv")).unwrap()
+    levelsim(&args)
 }
 
 /// The first line at which `a` and `b` differ, for the message.
@@ -114,6 +125,11 @@ fn the_closed_loop_through_the_fmi3_fmus_equals_the_fmi2_run() {
     ] {
         let f2 = export(tmp.path(), s, 2);
         let f3 = export(tmp.path(), s, 3);
+        let names = ["PayloadLeveler.fmu", "TransportPlant.fmu", "TeamMotion.fmu"];
+        let exported: Vec<Vec<u8>> = names
+            .iter()
+            .map(|f| std::fs::read(f3.join(f)).unwrap())
+            .collect();
         let r2 = run(&f2, &tmp.path().join(format!("{s}-run2")), s, duration, &[]);
         let r3 = run(&f3, &tmp.path().join(format!("{s}-run3")), s, duration, &[]);
         assert_eq!(
@@ -139,6 +155,38 @@ fn the_closed_loop_through_the_fmi3_fmus_equals_the_fmi2_run() {
                 r2 == r3n,
                 "{s}: --no-isolate FMI 3 run differs at {}",
                 first_difference(&r2, &r3n)
+            );
+            // every FMU of the run is the folder's: the folder still holds its FMI 3 files,
+            // byte for byte (nothing was exported over them) ...
+            for (f, bytes) in names.iter().zip(&exported) {
+                assert!(
+                    std::fs::read(f3.join(f)).unwrap() == *bytes,
+                    "{f} in the folder was replaced by the run"
+                );
+            }
+            // ... and the run opens the folder's TeamMotion.fmu: one whose route is not this
+            // scenario's (it accelerates at half the rate) is refused by name
+            let slow = tmp.path().join("heightmap-fmi3-slow");
+            std::fs::create_dir_all(&slow).unwrap();
+            for f in ["PayloadLeveler.fmu", "TransportPlant.fmu"] {
+                std::fs::copy(f3.join(f), slow.join(f)).unwrap();
+            }
+            rezip(
+                &f3.join("TeamMotion.fmu"),
+                &slow.join("TeamMotion.fmu"),
+                "resources/motion.toml",
+                |t| {
+                    assert!(t.contains("accel = 0.05\n"), "{t}");
+                    t.replace("accel = 0.05\n", "accel = 0.025\n")
+                },
+            );
+            let o = run_output(&slow, &tmp.path().join("heightmap-slow"), s, duration, &[]);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(
+                !o.status.success()
+                    && err.contains("heightmap-fmi3-slow/TeamMotion.fmu")
+                    && err.contains("is not scenario heightmap's"),
+                "{err}"
             );
         }
     }

@@ -281,20 +281,28 @@ fn an_isolated_fmu_gives_the_same_bytes_as_in_process() {
     // our own PayloadLeveler.fmu, in process (the default) and with --isolate
     let d = tempfile::tempdir().unwrap();
     let mut csv = Vec::new();
-    for (name, extra) in [("in", None), ("iso", Some("--isolate"))] {
+    for (name, extra, hosts) in [("in", None, 0), ("iso", Some("--isolate"), 3)] {
         let out = d.path().join(name);
-        let r = Command::new(exe())
+        let child = Command::new(exe())
             .args(["run", "tilt-5-0", "--controller", "fmu", "--no-plots"])
             .args(["--set", "duration=7", "--out"])
             .arg(&out)
             .args(extra)
-            .output()
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
             .unwrap();
-        assert!(
-            r.status.success(),
-            "{name}: {}",
-            String::from_utf8_lossy(&r.stderr)
-        );
+        // the host processes seen while it runs: `levelsim fmu-host` children of the run
+        let mut seen = std::collections::BTreeSet::new();
+        let (status, err) = common::watch(
+            child,
+            Duration::from_secs(300),
+            Duration::from_millis(20),
+            |pid| seen.extend(fmu_hosts_of(pid)),
+        )
+        .expect("the run ended");
+        assert!(status.success(), "{name}: {err}");
+        assert_eq!(seen.len(), hosts, "{name}: fmu-host processes {seen:?}");
         csv.push(std::fs::read(out.join("run.csv")).unwrap());
     }
     assert!(csv[0].len() > 1000);
@@ -302,6 +310,24 @@ fn an_isolated_fmu_gives_the_same_bytes_as_in_process() {
         csv[0] == csv[1],
         "run.csv differs between in-process and isolated"
     );
+}
+
+/// The pids of the `levelsim fmu-host` processes whose parent is `parent` (from /proc).
+fn fmu_hosts_of(parent: u32) -> Vec<u32> {
+    let Ok(dir) = std::fs::read_dir("/proc") else {
+        return Vec::new();
+    };
+    dir.filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
+        .filter(|pid| {
+            let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+            // pid (comm) state ppid ...: the fields after the last ')'
+            let ppid = stat
+                .rsplit_once(')')
+                .and_then(|(_, rest)| rest.split_whitespace().nth(1)?.parse::<u32>().ok());
+            let cmd = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+            ppid == Some(parent) && cmd.split(|&b| b == 0).any(|a| a == b"fmu-host")
+        })
+        .collect()
 }
 
 /// The FMU unpack folders left in `tmp`.

@@ -1,7 +1,8 @@
 //! Golden-file regression: every 100th row of an 8 s `tilt-5-0` run (library controller) must
 //! match `tests/golden/tilt-5-0.csv` to 1e-9. After an intended change of the numbers, rewrite
 //! it with `LEVELSIM_BLESS=1 cargo test --release --test golden` and say why in the commit.
-//! Blessing is refused under CI (a CI run must compare, never write), and a blessed file is
+//! Blessing is refused under CI and in strict mode (`bash tests/run`: a run of every test must
+//! compare, never write), and a blessed file is
 //! still checked: the rows an 8 s run at the scenario's step makes, each complete and finite.
 //! Columns added after the golden file's are not compared.
 
@@ -15,9 +16,11 @@ fn tilt_5_0_matches_the_golden_csv() {
     s.duration = 8.0;
     let d = tempfile::tempdir().unwrap();
     let bless = std::env::var_os("LEVELSIM_BLESS").is_some();
+    // refused under CI and in strict mode (`bash tests/run`): a stray LEVELSIM_BLESS in the
+    // caller's shell would rewrite the file and pass
     assert!(
-        !(bless && std::env::var_os("CI").is_some()),
-        "LEVELSIM_BLESS is set under CI: CI compares with the golden file, it never rewrites it"
+        !(bless && common::strict()),
+        "LEVELSIM_BLESS is set in strict mode (CI, or LEVELSIM_STRICT as `bash tests/run` sets it): such a run compares with the golden file, it never rewrites it; bless with `LEVELSIM_BLESS=1 cargo test --release --test golden` alone"
     );
     let step = s.step;
     let opts = common::run_options(d.path());

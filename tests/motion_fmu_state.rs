@@ -1,34 +1,163 @@
-//! TeamMotion.fmu's FMU state through the C ABI: saved while the team drives (the team law's
-//! reference, speed, reversing flags and low-passed coupling forces all in use), continued,
-//! restored and continued again gives the same commands bit for bit; so does a fresh instance
-//! restored from the same bytes.
+//! TeamMotion.fmu's FMU state through the C ABI, on a scenario of the users' default (a file
+//! of one's own: compliant stages, so the team law follows its plates, adopts seats and feeds
+//! the ball joints' swing forward) with the team turned 30 deg: saved while the team drives,
+//! continued, restored and continued again gives the same commands bit for bit; so does a
+//! fresh instance restored from the same bytes. The same inputs through the library model show
+//! that the state is in use: per robot the low-passed coupling force, the ball offset and its
+//! rate all change, and robot 1 (its plate 9.4 cm off its chassis) adopts a seat.
 
 use fmi2_import::{Fmu, Instance};
 use levelsim::scenario::Scenario;
 use modeldescription::VarType;
+use team_motion::input;
 
 /// Communication step [s].
 const H: f64 = 0.01;
+/// The team's heading \[deg\] (the route runs along it).
+const YAW_DEG: f64 = 30.0;
 
-/// The robots as the test integrates them (unicycles under the FMU's commands).
+/// A scenario as a user writes one: no `extends`, so the robots get the compliant stage.
+fn scenario() -> Scenario {
+    let (c, s) = (YAW_DEG.to_radians().cos(), YAW_DEG.to_radians().sin());
+    let text = format!(
+        r#"
+name = "turned-stage"
+duration = 30.0
+step = 0.002
+robots = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]]
+start = [0.0, 0.0, {YAW_DEG}]
+
+[terrain]
+kind = "flat"
+
+[path]
+waypoints = [[0.0, 0.0], [{x}, {y}]]
+speed = 0.08
+"#,
+        x = 7.0 * c,
+        y = 7.0 * s
+    );
+    let sc = Scenario::from_toml(&text, "turned-stage").unwrap();
+    assert!(
+        sc.plant.robot.stage_travel[0] > 0.0,
+        "a file of one's own gets the stage"
+    );
+    sc
+}
+
+/// The robots as the test integrates them (unicycles under the commands): chassis poses.
 #[derive(Clone)]
 struct Robots {
     pose: Vec<[f64; 3]>,
 }
 
+/// Robot `j`'s sensors at `t` in the order of [`team_motion::INPUTS`] (the last, 1.0, is
+/// `leveling_active`): its plate (ball joint) off its chassis, robot 1's by 9.4 cm (what the fit
+/// of the payload's pose leaves of it is past the seat's 2 cm dead band), a swinging stage deflection and a coupling force that varies.
+fn sensors(p: &[f64; 3], j: usize, t: f64) -> Vec<f64> {
+    let (c, s) = (p[2].cos(), p[2].sin());
+    let off = if j == 0 {
+        [0.08, -0.05]
+    } else {
+        [0.004, 0.003]
+    };
+    let mut u = vec![0.0; team_motion::INPUTS.len()];
+    u[0] = p[0];
+    u[1] = p[1];
+    u[input::YAW] = p[2];
+    u[input::BALL_X] = p[0] + c * off[0] - s * off[1];
+    u[input::BALL_X + 1] = p[1] + s * off[0] + c * off[1];
+    let f = 3.0 * (t * (1.0 + j as f64)).sin();
+    u[input::COUPLING_FX] = f;
+    u[input::COUPLING_FX + 1] = -0.5 * f;
+    u[input::PISTON_LENGTH] = 0.1;
+    u[input::LOOKAHEAD_OK] = 1.0;
+    u[input::STAGE_X] = 0.01 * (0.7 * t + j as f64).sin();
+    u[input::STAGE_X + 1] = 0.008 * (0.9 * t).cos();
+    u[input::ACTIVE] = 1.0;
+    u
+}
+
+/// Integrate the commands `o` (`v`, `omega` per robot) over one step.
+fn integrate(r: &mut Robots, o: &[f64]) {
+    for (j, p) in r.pose.iter_mut().enumerate() {
+        let (v, w) = (o[2 * j], o[2 * j + 1]);
+        p[0] += v * p[2].cos() * H;
+        p[1] += v * p[2].sin() * H;
+        p[2] += w * H;
+    }
+}
+
+fn start(s: &Scenario) -> Robots {
+    let yaw = YAW_DEG.to_radians();
+    let (c, si) = (yaw.cos(), yaw.sin());
+    Robots {
+        pose: s
+            .robots()
+            .iter()
+            .map(|r| [c * r[0] - si * r[1], si * r[0] + c * r[1], yaw])
+            .collect(),
+    }
+}
+
+#[test]
+fn the_library_team_law_uses_its_whole_state_on_the_users_default() {
+    let s = scenario();
+    let n = s.robots().len();
+    let mut m = team_motion::TeamMotion::new(s.motion_config()).unwrap();
+    let mut r = start(&s);
+    let k = team_motion::INPUTS.len();
+    let mut u = vec![0.0; k * n + team_motion::TEAM_INPUTS.len()];
+    let mut o = vec![0.0; 2 * n + team_motion::TEAM_OUTPUTS.len()];
+    let mut states = Vec::new();
+    for step in 0..1500 {
+        let t = step as f64 * H;
+        for (j, p) in r.pose.iter().enumerate() {
+            u[k * j..k * (j + 1)].copy_from_slice(&sensors(p, j, t));
+        }
+        assert_eq!(m.step(t, H, &u, &mut o), None, "stopped at {t} s");
+        integrate(&mut r, &o);
+        if step == 1200 || step == 1499 {
+            states.push(m.state());
+        }
+    }
+    let (a, b) = (&states[0], &states[1]);
+    // TeamMotion's 6 numbers, then the team law's: 7, then per robot a reverse flag, and the
+    // force, the seat, the offset used and its rate (2 each)
+    assert_eq!(a.len(), 6 + 7 + 9 * n);
+    let moved = |i: usize| a[i].to_bits() != b[i].to_bits();
+    let t = 6 + 7;
+    let (force, seat, used, rate) = (t + n, t + 3 * n, t + 5 * n, t + 7 * n);
+    for j in 0..n {
+        for (what, base) in [("force", force), ("offset", used), ("offset rate", rate)] {
+            assert!(
+                moved(base + 2 * j) && moved(base + 2 * j + 1),
+                "robot {}: the {what} did not change ({} -> {})",
+                j + 1,
+                a[base + 2 * j],
+                b[base + 2 * j]
+            );
+        }
+    }
+    assert!(
+        a[seat].hypot(a[seat + 1]) > 1e-3 && moved(seat),
+        "robot 1 adopted no seat: {:?}",
+        &a[seat..seat + 2]
+    );
+}
+
 #[test]
 fn team_motion_fmu_state_round_trip_is_bit_identical() {
     let d = tempfile::tempdir().unwrap();
-    let s = Scenario::load("heightmap").unwrap();
+    let s = scenario();
     let path = levelsim::export::export_team_motion(d.path(), &s, None).unwrap();
     let fmu = Fmu::open(&path).unwrap();
-    let slots: Vec<(f64, f64)> = s.robots().iter().map(|r| (r[0], r[1])).collect();
-    let n = slots.len();
+    let n = s.robots().len();
     let real = |name: &str| fmu.vr(name, VarType::Real).unwrap();
     // per robot the Real inputs in INPUTS order (all but the last, `leveling_active`)
     let inputs: Vec<Vec<u32>> = (1..=n)
         .map(|i| {
-            team_motion::INPUTS[..team_motion::input::ACTIVE]
+            team_motion::INPUTS[..input::ACTIVE]
                 .iter()
                 .map(|k| real(&format!("robot[{i}].{k}")))
                 .collect()
@@ -52,45 +181,26 @@ fn team_motion_fmu_state_round_trip_is_bit_identical() {
         i.exit_initialization_mode().unwrap();
         i
     };
-    // each step: the robots' sensors from their poses, a coupling force that varies in time
-    // (the admittance's filter has a state of its own), a step, the commands integrated
     let drive = |i: &mut Instance, r: &mut Robots, t0: f64, steps: usize| -> Vec<u64> {
         let mut bits = Vec::new();
         let mut o = vec![0.0; outs.len()];
         for k in 0..steps {
             let t = t0 + k as f64 * H;
             for (j, p) in r.pose.iter().enumerate() {
-                let f = 3.0 * (t * (1.0 + j as f64)).sin();
-                let mut u = vec![0.0; team_motion::input::ACTIVE];
-                u[0] = p[0];
-                u[1] = p[1];
-                u[team_motion::input::YAW] = p[2];
-                u[team_motion::input::BALL_X] = p[0];
-                u[team_motion::input::BALL_X + 1] = p[1];
-                u[team_motion::input::COUPLING_FX] = f;
-                u[team_motion::input::COUPLING_FX + 1] = -0.5 * f;
-                u[team_motion::input::PISTON_LENGTH] = 0.1;
-                u[team_motion::input::LOOKAHEAD_OK] = 1.0;
-                i.set_real(&inputs[j], &u).unwrap();
+                i.set_real(&inputs[j], &sensors(p, j, t)[..input::ACTIVE])
+                    .unwrap();
             }
             i.set_boolean(&active, &vec![true; n]).unwrap();
             i.set_real(&tilt, &[0.0, 0.0]).unwrap();
             assert!(i.do_step(t, H).unwrap());
             i.get_real(&outs, &mut o).unwrap();
             bits.extend(o.iter().map(|x| x.to_bits()));
-            for (j, p) in r.pose.iter_mut().enumerate() {
-                let (v, w) = (o[2 * j], o[2 * j + 1]);
-                p[0] += v * p[2].cos() * H;
-                p[1] += v * p[2].sin() * H;
-                p[2] += w * H;
-            }
+            integrate(r, &o);
         }
         bits
     };
     let mut a = ready("a");
-    let mut ra = Robots {
-        pose: slots.iter().map(|&(x, y)| [x, y, 0.0]).collect(),
-    };
+    let mut ra = start(&s);
     // past start-up and settle: the team drives when the state is taken
     drive(&mut a, &mut ra, 0.0, 1200);
     let (saved, r_saved) = (a.save_state().unwrap(), ra.clone());

@@ -1,18 +1,69 @@
 //! Random scenario files, valid and invalid, across the numeric fields: each one, run as a
 //! user would (`levelsim run FILE`, a short run), ends with a scenario error or a named fault
 //! (exit 1, "levelsim: error: ..."), or completes (exit 0) with metrics free of NaN; never a
-//! panic, an abort, a signal, an allocation failure or a hang (each case is killed after 60 s
-//! and fails). Expensive but valid knobs (QuickStep iterations, a 10 us physics step) are kept
+//! panic, an abort, a signal, an allocation failure or a hang (each case is killed after
+//! [`HANG_S`] and fails). Expensive but valid knobs (QuickStep iterations, a 10 us physics step) are kept
 //! to cheap values so that a slow-but-valid run is not mistaken for a hang. A stated share of
 //! the cases must run (a reader that refused every file would fail); files with one field
 //! changed inside its range run long enough to get past start-up, where the tilt metrics must
 //! be numbers; and the base scenario itself runs to its goal with exit 0.
+//!
+//! Every random test draws from a seeded generator: `LEVELSIM_FUZZ_SEED=N` replays a run (the
+//! same seed gives the same cases); without it the seed is taken from the clock and printed,
+//! in a failure's message too, so that any failure can be replayed.
 
 mod common;
 use common::{FIELDS, base, exe, set};
 use proptest::prelude::*;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
+
+/// Longest a case may run before it counts as a hang \[s\]: far above the slowest valid case
+/// (a few seconds), so that a busy machine does not make a slow run look like a hang.
+const HANG_S: u64 = 300;
+
+/// The seed of this run's random cases: `LEVELSIM_FUZZ_SEED`, else from the clock; printed.
+fn seed() -> u64 {
+    let s = std::env::var("LEVELSIM_FUZZ_SEED")
+        .ok()
+        .map(|v| {
+            v.trim()
+                .parse::<u64>()
+                .unwrap_or_else(|_| panic!("LEVELSIM_FUZZ_SEED={v}: not an unsigned integer"))
+        })
+        .unwrap_or_else(|| {
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(1, |d| d.as_nanos() as u64)
+        });
+    eprintln!("scenario_fuzz: LEVELSIM_FUZZ_SEED={s} (set it to replay these cases)");
+    s
+}
+
+/// A test runner of `cases` cases drawing from `seed` (ChaCha, the seed spread over its 32
+/// bytes), failures not persisted (the seed replays them).
+fn seeded(cases: u32, seed: u64) -> proptest::test_runner::TestRunner {
+    use proptest::test_runner::{RngAlgorithm, TestRng, TestRunner};
+    let mut bytes = [0u8; 32];
+    for (k, chunk) in bytes.chunks_mut(8).enumerate() {
+        chunk.copy_from_slice(
+            &(seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(k as u64 + 1))).to_le_bytes(),
+        );
+    }
+    let config = ProptestConfig {
+        cases,
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    };
+    TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &bytes))
+}
+
+/// `r`, with the seed that replays it named in a failure.
+fn replayable<T: std::fmt::Debug>(r: Result<(), proptest::test_runner::TestError<T>>, seed: u64) {
+    if let Err(e) = r {
+        panic!("{e}\nreplay: LEVELSIM_FUZZ_SEED={seed} cargo test --release --test scenario_fuzz");
+    }
+}
 
 /// A value of one of the classes a user may type.
 fn value(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
@@ -78,7 +129,7 @@ fn run_case(fields: &[(usize, f64)], duration: f64) -> Result<End, TestCaseError
     let d = tempfile::tempdir().unwrap();
     let file = d.path().join("fuzz.toml");
     std::fs::write(&file, toml::to_string(&t).unwrap()).unwrap();
-    let mut child = Command::new(exe())
+    let child = Command::new(exe())
         .args([
             "run",
             file.to_str().unwrap(),
@@ -92,28 +143,16 @@ fn run_case(fields: &[(usize, f64)], duration: f64) -> Result<End, TestCaseError
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if t0.elapsed() > Duration::from_secs(60) {
-            let _ = child.kill();
-            let _ = child.wait();
-            return Err(TestCaseError::fail(format!(
-                "{fields:?}: no end within 60 s"
-            )));
-        }
-        std::thread::sleep(Duration::from_millis(5));
+    let Some((status, err)) = common::watch(
+        child,
+        Duration::from_secs(HANG_S),
+        Duration::from_millis(5),
+        |_| {},
+    ) else {
+        return Err(TestCaseError::fail(format!(
+            "{fields:?}: no end within {HANG_S} s"
+        )));
     };
-    let mut err = String::new();
-    use std::io::Read;
-    child
-        .stderr
-        .take()
-        .unwrap()
-        .read_to_string(&mut err)
-        .unwrap();
     prop_assert!(
         status.code().is_some(),
         "{:?}: killed by a signal: {}",
@@ -185,20 +224,15 @@ fn run_case(fields: &[(usize, f64)], duration: f64) -> Result<End, TestCaseError
 fn random_scenarios_end_in_an_error_a_named_fault_or_clean_metrics() {
     use std::cell::RefCell;
     const CASES: u32 = 200;
-    let config = ProptestConfig {
-        cases: CASES,
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    };
+    let seed = seed();
     // this test's own tally (no counter shared with another test of the binary)
     let ends: RefCell<Vec<End>> = RefCell::new(Vec::new());
-    proptest::test_runner::TestRunner::new(config)
-        .run(&case(), |(fields, duration)| {
-            let end = run_case(&fields, duration)?;
-            ends.borrow_mut().push(end);
-            Ok(())
-        })
-        .unwrap();
+    let r = seeded(CASES, seed).run(&case(), |(fields, duration)| {
+        let end = run_case(&fields, duration)?;
+        ends.borrow_mut().push(end);
+        Ok(())
+    });
+    replayable(r, seed);
     let ran = ends.borrow().iter().filter(|e| e.ran).count();
     // one to three fields changed, a third of the values drawn inside the valid range: about
     // one case in five is a valid file, and a valid file runs. Far fewer means the files
@@ -411,13 +445,11 @@ fn name_case(name: &str) -> Result<(), TestCaseError> {
     Ok(())
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, failure_persistence: None, ..ProptestConfig::default() })]
-
-    #[test]
-    fn no_scenario_name_writes_outside_the_output_folder(name in hostile_name()) {
-        name_case(&name)?;
-    }
+#[test]
+fn no_scenario_name_writes_outside_the_output_folder() {
+    let seed = seed();
+    let r = seeded(24, seed).run(&hostile_name(), |name| name_case(&name));
+    replayable(r, seed);
 }
 
 #[test]

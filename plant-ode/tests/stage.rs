@@ -96,17 +96,27 @@ fn a_standing_robots_brake_holds_its_stage() {
     }
 }
 
+/// The deflections are in the world frame: the same push gives the same world deflection
+/// with the team turned 40 deg (in the chassis' frame it would be turned by 40 deg, 23 % off
+/// along the push and 64 % of it across).
 #[test]
 fn a_push_on_the_payload_deflects_every_stage_by_its_share_over_k() {
     let k = 50.0;
-    for (push, axis) in [([3.0, 0.0, 0.0], 0), ([0.0, -3.0, 0.0], 1)] {
-        let plant = stand(config([0.05, 0.05], k), push, 3.0, 8.0);
+    for (push, axis, yaw) in [
+        ([3.0, 0.0, 0.0], 0, 0.0),
+        ([0.0, -3.0, 0.0], 1, 0.0),
+        ([3.0, 0.0, 0.0], 0, 40.0),
+        ([0.0, -3.0, 0.0], 1, 40.0),
+    ] {
+        let mut cfg = config([0.05, 0.05], k);
+        cfg.start[2] = yaw;
+        let plant = stand(cfg, push, 3.0, 8.0);
         let d = deflections(&plant);
         let mean = d.iter().map(|d| d[axis]).sum::<f64>() / d.len() as f64;
         let want = push[axis] / (d.len() as f64 * k);
         assert!(
             (mean - want).abs() < 0.1 * want.abs(),
-            "push {push:?} N: mean stage deflection {:.2} cm, F/(n k) = {:.2} cm (all: {d:?})",
+            "push {push:?} N at yaw {yaw} deg: mean stage deflection {:.2} cm, F/(n k) = {:.2} cm (all: {d:?})",
             mean * 100.0,
             want * 100.0
         );
@@ -115,7 +125,7 @@ fn a_push_on_the_payload_deflects_every_stage_by_its_share_over_k() {
         let other = d.iter().map(|d| d[1 - axis]).sum::<f64>() / d.len() as f64;
         assert!(
             other.abs() < 0.001,
-            "across the push: mean {other} m ({d:?})"
+            "across the push at yaw {yaw} deg: mean {other} m ({d:?})"
         );
         for i in 0..3 {
             assert!(plant.plate_slide(i) < 0.002, "plate {i} slid");
@@ -126,16 +136,20 @@ fn a_push_on_the_payload_deflects_every_stage_by_its_share_over_k() {
 #[test]
 fn no_stage_goes_past_its_travel() {
     let (travel, k) = (0.02, 50.0);
-    // 3 x 50 N/m x 2 cm = 3 N would be the springs' whole force at the stops: push harder
-    let plant = stand(config([travel, travel], k), [0.0, 6.0, 0.0], 3.0, 8.0);
-    let d = deflections(&plant);
-    for (i, d) in d.iter().enumerate() {
-        assert!(
-            d[1] > 0.9 * travel && d[1] < travel + 1e-3,
-            "robot {i}: {:.2} cm, travel {:.2} cm",
-            d[1] * 100.0,
-            travel * 100.0
-        );
+    // 3 x 50 N/m x 2 cm = 3 N would be the springs' whole force at the stops: push harder,
+    // along each axis (the stops of x and of y)
+    for (push, axis) in [([0.0, 6.0, 0.0], 1), ([-6.0, 0.0, 0.0], 0)] {
+        let plant = stand(config([travel, travel], k), push, 3.0, 8.0);
+        let d = deflections(&plant);
+        for (i, d) in d.iter().enumerate() {
+            let x = d[axis].abs();
+            assert!(
+                x > 0.9 * travel && x < travel + 1e-3,
+                "robot {i}, push {push:?} N: {:.2} cm, travel {:.2} cm",
+                d[axis] * 100.0,
+                travel * 100.0
+            );
+        }
     }
 }
 

@@ -315,3 +315,32 @@ pub fn complete_csv(text: &str) -> (usize, f64) {
     }
     (rows, last)
 }
+
+/// Wait for `child` (its stderr piped), calling `tick` with its pid every `every` while it
+/// runs: its exit status and its stderr, or `None` if it ran past `limit` (then it is killed).
+pub fn watch(
+    mut child: std::process::Child,
+    limit: std::time::Duration,
+    every: std::time::Duration,
+    mut tick: impl FnMut(u32),
+) -> Option<(std::process::ExitStatus, String)> {
+    use std::io::Read;
+    let t0 = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            return None;
+        }
+        tick(child.id());
+        std::thread::sleep(every);
+    };
+    let mut err = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        e.read_to_string(&mut err).unwrap();
+    }
+    Some((status, err))
+}

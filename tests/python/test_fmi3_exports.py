@@ -228,3 +228,51 @@ def test_fmu_state_round_trip_and_serialisation_through_fmpy(fmu3_dir):
     fmu.terminate()
     fmu.freeInstance()
     shutil.rmtree(unzip, ignore_errors=True)
+
+
+@pytest.mark.parametrize("model", ["TransportPlant", "TeamMotion"])
+def test_fmi3_state_moves_into_a_new_instance_through_fmpy(fmu3_dir, model):
+    """A serialised FMI 3 state of TransportPlant (its ODE world) and of TeamMotion (the route
+    and the team law) restored into another instance: both then take the same steps to the
+    same bits. The team is commanded to drive (TransportPlant) or drives off by itself from
+    its operating point (TeamMotion), so the outputs move."""
+    path = str(fmu3_dir / f"{model}.fmu")
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    outs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Float64"]
+    unzip = extract(path)
+
+    def instance(name):
+        f = FMU3Slave(guid=md.instantiationToken, unzipDirectory=unzip,
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+        f.instantiate()
+        f.enterInitializationMode(startTime=0.0)
+        if model == "TeamMotion":
+            f.setFloat64([vr["settle"]], [0.0])
+        f.exitInitializationMode()
+        return f
+
+    h = 0.002
+
+    def run(f, t0, n):
+        rows, t = [], t0
+        for _ in range(n):
+            if model == "TransportPlant":
+                f.setFloat64([vr[f"robot[{i}].v"] for i in (1, 2, 3)], [0.1] * 3)
+            f.doStep(t, h)
+            t += h
+            rows.append(tuple(f.getFloat64(outs)))
+        return rows
+
+    a = instance("a")
+    run(a, 0.0, 250)
+    blob = a.serializeFMUState(a.getFMUState())
+    b = instance("b")
+    b.setFMUState(b.deserializeFMUState(blob))
+    ra, rb = run(a, 0.5, 250), run(b, 0.5, 250)
+    assert ra == rb
+    assert ra[0] != ra[-1], "the outputs did not move: the comparison shows nothing"
+    for f in (a, b):
+        f.terminate()
+        f.freeInstance()
+    shutil.rmtree(unzip, ignore_errors=True)

@@ -72,10 +72,17 @@ def test_loaded_alone_with_its_defaults_it_answers_a_2_deg_roll(leveler_fmu):
     r = simulate_fmu(leveler_fmu, stop_time=1.0, step_size=0.001, output_interval=0.001,
                      input=sig, output=["piston_target", "leveling_active"])
     assert r["leveling_active"][-1]
-    change = r["piston_target"][-1] - MEAN
-    # +roll raises the left: the left robot (y = 1.0) retracts; the default is the paper's
-    # mode (integrating), so the target has moved well beyond a millimetre after 1 s
-    assert change < -1e-3, change
+    # +roll raises the left: the left robot (y = 1.0) retracts by the plane law's
+    # leveling_gain * roll * y at the first update (the gain's default is 1)...
+    target = r["piston_target"]
+    k = np.nonzero(target != MEAN)[0][0]
+    assert target[k] == pytest.approx(MEAN - 1.0 * roll * 1.0, abs=1e-12), (r["time"][k], target[k])
+    # ...and the paper's mode (the default) integrates it every update (50 Hz) until the
+    # target is clamped at the bottom of the stroke: 0.125 m / 0.0349 m per update, at the
+    # 4th update, 3 update periods (0.02 s) after the first
+    assert target[-1] == 0.0
+    zero = r["time"][np.nonzero(target == 0.0)[0][0]]
+    assert zero - r["time"][k] == pytest.approx(3 * 0.02, abs=1e-9), (r["time"][k], zero)
 
 
 def run_steps(lev, n, h=0.001):

@@ -18,6 +18,7 @@
 //! robot; one instance per robot would need all poses anyway and would have to agree on one
 //! reference.
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 use controller::formation::{FormationLaw, Pose};
 use controller::{LeaderFollower, PurePursuit, Route, Team};

@@ -118,12 +118,12 @@ pub const ROBOT_OUTPUTS: [(&str, &str, &str); 24] = [
     (
         "stage_x",
         "m",
-        "Compliant stage deflection along the chassis' x: the ball joint's offset from the rod's axis (0 without travel, robot.stage_travel[0])",
+        "Compliant stage deflection x, world frame: where the plate holds the payload less the ball joint (0 without travel; robot.stage_travel bounds it along the chassis' axes)",
     ),
     (
         "stage_y",
         "m",
-        "Compliant stage deflection along the chassis' y (0 without travel, robot.stage_travel[1])",
+        "Compliant stage deflection y, world frame (0 without travel)",
     ),
 ];
 
@@ -260,7 +260,7 @@ pub mod robot_out {
     pub const LOOKAHEAD_OK: usize = 20;
     /// The payload's load on the piston \[N\].
     pub const PISTON_LOAD: usize = 21;
-    /// Stage deflection along the chassis' x \[m\] (y follows).
+    /// Stage deflection x \[m\], world frame (y follows).
     pub const STAGE_X: usize = 22;
 }
 
