@@ -568,3 +568,30 @@ fn a_scenario_cannot_raise_its_own_limits_only_the_command_line_can() {
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(err.contains("expected only a [limits] table"), "{err}");
 }
+
+/// Every error starts with `levelsim: error:` (docs/cli.md), an argument's too: clap's own
+/// `error: ` is replaced, the exit status is 2 (a usage error) and the hint stays; help is
+/// still printed as help, with exit 0.
+#[test]
+fn argument_errors_carry_the_one_error_prefix() {
+    for args in [
+        &["run", "heightmap", "--exchange", "sideways"][..],
+        &["run", "heightmap", "--no-such-flag"],
+        &["simulate"],
+    ] {
+        let o = std::process::Command::new(common::exe())
+            .args(args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.starts_with("levelsim: error: "), "{args:?}: {err}");
+        assert!(!err.contains("\nerror: "), "{args:?}: {err}");
+    }
+    let o = std::process::Command::new(common::exe())
+        .args(["run", "--help"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("Usage: levelsim run"));
+}

@@ -83,3 +83,19 @@ def test_the_fmu_loads_with_the_system_libode_hidden(plant_fmu):
     r = run_loader(plant_fmu, wrap=["unshare", "-m", "sh", "-c", script, "sh"])
     assert r.returncode == 0, r.stderr[-2000:]
     assert "LOADED" in r.stdout, r.stdout
+
+
+def test_levelsim_plant_as_documented_takes_the_scenario_step(tmp_path):
+    """`levelsim plant heightmap --out F.csv`, exactly as docs/cli.md gives it: the scenario's
+    own step by default (it failed with a step from before the `default` preset); a step that
+    is no multiple of the physics step is refused as that, not as a blow-up."""
+    out = tmp_path / "p.csv"
+    r = subprocess.run([str(levelsim_exe()), "plant", "heightmap", "--out", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    with open(out) as f:
+        rows = list(csv.DictReader(f))
+    assert float(rows[1]["time"]) == 0.002 and len(rows) == 1001, (rows[1]["time"], len(rows))
+    r = subprocess.run([str(levelsim_exe()), "plant", "heightmap", "--step", "0.003", "--out", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode != 0
+    assert "not a multiple of the physics step 0.002 s" in r.stderr and "blew up" not in r.stderr, r.stderr

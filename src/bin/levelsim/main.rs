@@ -73,7 +73,27 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) {
+                e.exit();
+            }
+            // one prefix for every error, an argument's too (clap's own is `error: `)
+            let text = e.render().to_string();
+            eprint!(
+                "levelsim: error: {}",
+                text.strip_prefix("error: ").unwrap_or(&text)
+            );
+            return ExitCode::from(2);
+        }
+    };
     // an FMU that calls exit() mid-run must not end levelsim with success
     let guard = fmi2_import::ExitGuard::arm();
     let result = run(cli);

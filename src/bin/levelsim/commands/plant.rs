@@ -16,9 +16,10 @@ pub struct Args {
     /// Simulated time [s].
     #[arg(long, default_value_t = 2.0)]
     pub duration: f64,
-    /// Communication step [s].
-    #[arg(long, default_value_t = 0.001)]
-    pub step: f64,
+    /// Communication step [s], a multiple of the scenario's physics step (default: the
+    /// scenario's own `step`).
+    #[arg(long)]
+    pub step: Option<f64>,
     /// Output CSV.
     #[arg(long)]
     pub out: PathBuf,
@@ -34,6 +35,19 @@ pub fn exec(args: Args) -> Result<(), Error> {
         out,
     } = args;
     let sc = levelsim::scenario::Scenario::load(&scenario)?;
+    let step = step.unwrap_or(sc.step);
+    let physics = sc.plant.physics.step;
+    if !(step > 0.0 && step.is_finite()) || plant_ode::physics_steps(step, physics) == Ok(0) {
+        return Err(Error::Invalid(format!(
+            "--step {step}: a communication step must be a positive multiple of the physics step {physics} s of scenario `{scenario}`"
+        )));
+    }
+    if plant_ode::physics_steps(step, physics).is_err() {
+        return Err(Error::Invalid(format!(
+            "--step {step}: not a multiple of the physics step {physics} s of scenario `{scenario}` (its own step is {} s)",
+            sc.step
+        )));
+    }
     let mut plant = plant_ode::Plant::new(sc.plant.clone(), sc.base_dir.as_deref())
         .map_err(|e| Error::Invalid(e.to_string()))?;
     let n = plant.robot_count();

@@ -13,13 +13,16 @@ pub struct Args {
     /// Output folder (default: out/<scenario>).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Plant: the linked-in ODE world, or TransportPlant.fmu through the importer.
+    /// Plant: the linked-in ODE world, or TransportPlant.fmu through the importer (default:
+    /// the scenario's `plant`, else native).
     #[arg(long, value_enum)]
     pub plant: Option<PlantImpl>,
-    /// Controller: PayloadLeveler.fmu per robot, or the same model as a Rust library.
+    /// Controller: PayloadLeveler.fmu per robot, or the same model as a Rust library
+    /// (default: the scenario's `controller_impl`, else fmu).
     #[arg(long, value_enum)]
     pub controller: Option<ControllerImpl>,
-    /// Order of exchange within a step.
+    /// Order of exchange within a step (default: the scenario's `exchange`, else
+    /// gauss-seidel).
     #[arg(long, value_enum)]
     pub exchange: Option<Exchange>,
     /// The team's motion: the model as a Rust library (default), or TeamMotion.fmu.
