@@ -6,81 +6,17 @@
 //! variables, a String's start value is a `<Start value=".."/>` child, the `ModelStructure` lists
 //! `<Output>`/`<InitialUnknown>` by value reference (their `dependencies` are value references
 //! too), and the root carries an `instantiationToken` instead of a `guid`. So it has its own
-//! types and a small hand-written writer; units, log categories and the default experiment are the
-//! FMI 2.0 types, which FMI 3.0 keeps as they were.
+//! description and a small hand-written writer; its variables are the reader's
+//! [`Fmi3Variable`] (one FMI 3 variable description for reading, writing and simulating); units,
+//! log categories and the default experiment are the FMI 2.0 types, which FMI 3.0 keeps as they
+//! were.
 
 use crate::{
-    Causality, DefaultExperiment, Error, Initial, LogCategories, Result, UnitDefinitions,
-    Variability,
+    DefaultExperiment, Error, Initial, LogCategories, Result, UnitDefinitions, Variability,
 };
 use std::fmt::Write as _;
 
-/// The type of an FMI 3.0 variable (the element name). Only the types our models use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Fmi3Type {
-    /// `<Float64>`.
-    Float64,
-    /// `<Int32>`.
-    Int32,
-    /// `<Boolean>`.
-    Boolean,
-    /// `<String>`.
-    String,
-}
-
-impl Fmi3Type {
-    /// The element name.
-    pub fn element(self) -> &'static str {
-        match self {
-            Fmi3Type::Float64 => "Float64",
-            Fmi3Type::Int32 => "Int32",
-            Fmi3Type::Boolean => "Boolean",
-            Fmi3Type::String => "String",
-        }
-    }
-}
-
-/// A start value.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Fmi3Start {
-    /// `start="<xs:double>"`.
-    Float64(f64),
-    /// `start="<xs:int>"`.
-    Int32(i32),
-    /// `start="true|false"`.
-    Boolean(bool),
-    /// `<Start value=".."/>`.
-    String(String),
-}
-
-/// One variable (a scalar: no `<Dimension>`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Fmi3Variable {
-    /// Type (the element).
-    pub var_type: Fmi3Type,
-    /// Unique name.
-    pub name: String,
-    /// Value reference, unique over all variables.
-    pub value_reference: u32,
-    /// Free text.
-    pub description: Option<String>,
-    /// Causality.
-    pub causality: Causality,
-    /// Variability.
-    pub variability: Variability,
-    /// `initial`, when written.
-    pub initial: Option<Initial>,
-    /// Start value, when written (its type must be `var_type`'s).
-    pub start: Option<Fmi3Start>,
-    /// Unit of a Float64.
-    pub unit: Option<String>,
-    /// Display unit of a Float64.
-    pub display_unit: Option<String>,
-    /// Lower bound (Float64, Int32).
-    pub min: Option<f64>,
-    /// Upper bound (Float64, Int32).
-    pub max: Option<f64>,
-}
+pub use crate::fmi3_reader::{Fmi3Causality, Fmi3Dimension, Fmi3Type, Fmi3Variable};
 
 /// `<CoSimulation>` of FMI 3.0 (the capability flags our exports state).
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -193,17 +129,6 @@ fn esc(s: &str) -> std::borrow::Cow<'_, str> {
     quick_xml::escape::escape(s)
 }
 
-fn causality_name(c: Causality) -> &'static str {
-    match c {
-        Causality::Parameter => "parameter",
-        Causality::CalculatedParameter => "calculatedParameter",
-        Causality::Input => "input",
-        Causality::Output => "output",
-        Causality::Local => "local",
-        Causality::Independent => "independent",
-    }
-}
-
 fn variability_name(v: Variability) -> &'static str {
     match v {
         Variability::Constant => "constant",
@@ -255,21 +180,26 @@ impl Fmi3ModelDescription {
                     ),
                 ));
             }
-            let start_ok = matches!(
-                (&v.start, v.var_type),
-                (None, _)
-                    | (Some(Fmi3Start::Float64(_)), Fmi3Type::Float64)
-                    | (Some(Fmi3Start::Int32(_)), Fmi3Type::Int32)
-                    | (Some(Fmi3Start::Boolean(_)), Fmi3Type::Boolean)
-                    | (Some(Fmi3Start::String(_)), Fmi3Type::String)
-            );
-            if !start_ok {
-                return Err(invalid(
-                    el,
-                    format!("start {:?} is not a {}", v.start, v.var_type.element()),
-                ));
+            if let Some(start) = &v.start {
+                let t = v.var_type;
+                let each = || start.split_whitespace();
+                let ok = match t {
+                    _ if t.is_float() => each()
+                        .all(|x| x.parse::<f64>().is_ok() || ["INF", "-INF", "NaN"].contains(&x)),
+                    _ if t.is_integer() => {
+                        each().all(|x| x.parse::<i64>().is_ok() || x.parse::<u64>().is_ok())
+                    }
+                    Fmi3Type::Boolean => each().all(|x| ["true", "false", "1", "0"].contains(&x)),
+                    _ => true,
+                };
+                if !ok {
+                    return Err(invalid(
+                        el,
+                        format!("start {start:?} is not a {}", t.element()),
+                    ));
+                }
             }
-            if v.var_type != Fmi3Type::Float64 && v.variability == Variability::Continuous {
+            if !v.var_type.is_float() && v.variability == Variability::Continuous {
                 return Err(invalid(el, "only Float variables may be continuous".into()));
             }
         }
@@ -283,7 +213,7 @@ impl Fmi3ModelDescription {
                         format!("@valueReference {} is no variable", u.value_reference),
                     ));
                 };
-                if outputs && v.causality != Causality::Output {
+                if outputs && v.causality != Fmi3Causality::Output {
                     return Err(invalid(el, format!("`{}` is not an output", v.name)));
                 }
                 let pos = self
@@ -318,7 +248,7 @@ impl Fmi3ModelDescription {
         check("Output", &self.outputs, true)?;
         check("InitialUnknown", &self.initial_unknowns, false)?;
         for v in &self.variables {
-            if v.causality == Causality::Output
+            if v.causality == Fmi3Causality::Output
                 && !self
                     .outputs
                     .iter()
@@ -467,7 +397,7 @@ impl Fmi3ModelDescription {
             let _ = write!(
                 x,
                 " causality=\"{}\" variability=\"{}\"",
-                causality_name(v.causality),
+                v.causality.name(),
                 variability_name(v.variability)
             );
             if let Some(i) = v.initial {
@@ -481,28 +411,39 @@ impl Fmi3ModelDescription {
             }
             let bound = |x: &mut String, n: &str, b: Option<f64>| {
                 if let Some(b) = b {
-                    let _ = match v.var_type {
-                        Fmi3Type::Int32 => write!(x, " {n}=\"{}\"", b as i32),
-                        _ => write!(x, " {n}=\"{}\"", xs_double(b)),
+                    let _ = if v.var_type.is_integer() {
+                        write!(x, " {n}=\"{}\"", b as i64)
+                    } else {
+                        write!(x, " {n}=\"{}\"", xs_double(b))
                     };
                 }
             };
             bound(&mut x, "min", v.min);
             bound(&mut x, "max", v.max);
-            match &v.start {
-                Some(Fmi3Start::Float64(s)) => {
-                    let _ = writeln!(x, " start=\"{}\"/>", xs_double(*s));
+            // a String's or Binary's start is a <Start> child; an array's size its <Dimension>s
+            let child_start = matches!(v.var_type, Fmi3Type::String | Fmi3Type::Binary);
+            if let (Some(s), false) = (&v.start, child_start) {
+                let _ = write!(x, " start=\"{}\"", esc(s));
+            }
+            let mut children = String::new();
+            for d in &v.dimensions {
+                match (d.start, d.value_reference) {
+                    (Some(n), _) => {
+                        let _ = writeln!(children, "      <Dimension start=\"{n}\"/>");
+                    }
+                    (None, Some(r)) => {
+                        let _ = writeln!(children, "      <Dimension valueReference=\"{r}\"/>");
+                    }
+                    (None, None) => {}
                 }
-                Some(Fmi3Start::Int32(s)) => {
-                    let _ = writeln!(x, " start=\"{s}\"/>");
-                }
-                Some(Fmi3Start::Boolean(s)) => {
-                    let _ = writeln!(x, " start=\"{s}\"/>");
-                }
-                Some(Fmi3Start::String(s)) => {
-                    let _ = write!(x, ">\n      <Start value=\"{}\"/>\n    </{el}>\n", esc(s));
-                }
-                None => x.push_str("/>\n"),
+            }
+            if let (Some(s), true) = (&v.start, child_start) {
+                let _ = writeln!(children, "      <Start value=\"{}\"/>", esc(s));
+            }
+            if children.is_empty() {
+                x.push_str("/>\n");
+            } else {
+                let _ = write!(x, ">\n{children}    </{el}>\n");
             }
         }
         x.push_str("  </ModelVariables>\n");
@@ -538,9 +479,9 @@ mod tests {
         name: &str,
         vr: u32,
         t: Fmi3Type,
-        c: Causality,
+        c: Fmi3Causality,
         v: Variability,
-        start: Option<Fmi3Start>,
+        start: Option<String>,
     ) -> Fmi3Variable {
         Fmi3Variable {
             var_type: t,
@@ -555,6 +496,7 @@ mod tests {
             display_unit: None,
             min: None,
             max: None,
+            dimensions: Vec::new(),
         }
     }
 
@@ -571,7 +513,7 @@ mod tests {
                     "time",
                     0,
                     Fmi3Type::Float64,
-                    Causality::Independent,
+                    Fmi3Causality::Independent,
                     Variability::Continuous,
                     None,
                 ),
@@ -579,23 +521,23 @@ mod tests {
                     "k",
                     1,
                     Fmi3Type::Float64,
-                    Causality::Parameter,
+                    Fmi3Causality::Parameter,
                     Variability::Fixed,
-                    Some(Fmi3Start::Float64(1e-7)),
+                    Some(xs_double(1e-7)),
                 ),
                 var(
                     "s",
                     2,
                     Fmi3Type::String,
-                    Causality::Parameter,
+                    Fmi3Causality::Parameter,
                     Variability::Fixed,
-                    Some(Fmi3Start::String("a\"b".into())),
+                    Some("a\"b".into()),
                 ),
                 var(
                     "y",
                     3,
                     Fmi3Type::Boolean,
-                    Causality::Output,
+                    Fmi3Causality::Output,
                     Variability::Discrete,
                     None,
                 ),
@@ -607,6 +549,24 @@ mod tests {
             }],
             ..Default::default()
         }
+    }
+
+    /// One description for writing and reading: what the writer writes, the reader reads
+    /// back as the same variables (bounds, display unit and a String's `<Start>` included).
+    #[test]
+    fn the_written_variables_read_back_as_themselves() {
+        let mut md = small();
+        md.variables[1].min = Some(-2.5);
+        md.variables[1].max = Some(1e300);
+        md.variables[1].unit = Some("rad".into());
+        md.variables[1].display_unit = Some("deg".into());
+        md.validate("t").unwrap();
+        let xml = md.to_xml().unwrap();
+        let back = crate::fmi3_reader::Fmi3ModelDescription::from_xml(&xml, "t").unwrap();
+        assert_eq!(back.variables(), md.variables, "{xml}");
+        // a start that is not of the variable's type is refused
+        md.variables[1].start = Some("fast".into());
+        assert!(md.validate("t").is_err());
     }
 
     #[test]

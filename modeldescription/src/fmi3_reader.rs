@@ -162,6 +162,71 @@ pub enum Fmi3Type {
     Clock,
 }
 
+impl Fmi3Type {
+    /// The element name (`Float64`, `Int32`, ...).
+    pub fn element(self) -> &'static str {
+        use Fmi3Type as T;
+        match self {
+            T::Float64 => "Float64",
+            T::Float32 => "Float32",
+            T::Int8 => "Int8",
+            T::UInt8 => "UInt8",
+            T::Int16 => "Int16",
+            T::UInt16 => "UInt16",
+            T::Int32 => "Int32",
+            T::UInt32 => "UInt32",
+            T::Int64 => "Int64",
+            T::UInt64 => "UInt64",
+            T::Boolean => "Boolean",
+            T::String => "String",
+            T::Binary => "Binary",
+            T::Enumeration => "Enumeration",
+            T::Clock => "Clock",
+        }
+    }
+
+    /// A floating-point type.
+    pub fn is_float(self) -> bool {
+        matches!(self, Fmi3Type::Float32 | Fmi3Type::Float64)
+    }
+
+    /// An integer type (enumerations included).
+    pub fn is_integer(self) -> bool {
+        !self.is_float()
+            && !matches!(
+                self,
+                Fmi3Type::Boolean | Fmi3Type::String | Fmi3Type::Binary | Fmi3Type::Clock
+            )
+    }
+}
+
+impl Fmi3Causality {
+    /// The FMI 3 causality of an FMI 2 one.
+    pub fn from2(c: Causality) -> Self {
+        match c {
+            Causality::Parameter => Fmi3Causality::Parameter,
+            Causality::CalculatedParameter => Fmi3Causality::CalculatedParameter,
+            Causality::Input => Fmi3Causality::Input,
+            Causality::Output => Fmi3Causality::Output,
+            Causality::Local => Fmi3Causality::Local,
+            Causality::Independent => Fmi3Causality::Independent,
+        }
+    }
+
+    /// The attribute's word.
+    pub fn name(self) -> &'static str {
+        match self {
+            Fmi3Causality::Parameter => "parameter",
+            Fmi3Causality::CalculatedParameter => "calculatedParameter",
+            Fmi3Causality::StructuralParameter => "structuralParameter",
+            Fmi3Causality::Input => "input",
+            Fmi3Causality::Output => "output",
+            Fmi3Causality::Local => "local",
+            Fmi3Causality::Independent => "independent",
+        }
+    }
+}
+
 /// Causality of an FMI 3 variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "camelCase")]
@@ -223,6 +288,15 @@ pub struct Fmi3Raw {
     /// Unit (floats).
     #[serde(rename = "@unit", default)]
     pub unit: Option<String>,
+    /// Display unit (floats).
+    #[serde(rename = "@displayUnit", default)]
+    pub display_unit: Option<String>,
+    /// Lower bound as written (numbers).
+    #[serde(rename = "@min", default)]
+    pub min: Option<String>,
+    /// Upper bound as written (numbers).
+    #[serde(rename = "@max", default)]
+    pub max: Option<String>,
     /// Declared type.
     #[serde(rename = "@declaredType", default)]
     pub declared_type: Option<String>,
@@ -255,7 +329,10 @@ pub enum Fmi3Element {
     Clock(Fmi3Raw),
 }
 
-/// A variable: its type and attributes, with the defaults of the standard applied.
+/// An FMI 3.0 variable: its type and attributes, with the defaults of the standard applied. The
+/// one FMI 3 variable description: the reader gives it ([`Fmi3ModelDescription::variables`]),
+/// the writer writes it ([`crate::fmi3::Fmi3ModelDescription::to_xml`]), the exporter builds it
+/// from its variable table and `levelsim simulate` drives an FMU by it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fmi3Variable {
     /// The element name.
@@ -276,6 +353,12 @@ pub struct Fmi3Variable {
     pub start: Option<String>,
     /// Unit.
     pub unit: Option<String>,
+    /// Display unit.
+    pub display_unit: Option<String>,
+    /// Lower bound (numbers; as f64).
+    pub min: Option<f64>,
+    /// Upper bound (numbers; as f64).
+    pub max: Option<f64>,
     /// Array dimensions (empty: a scalar).
     pub dimensions: Vec<Fmi3Dimension>,
 }
@@ -379,6 +462,9 @@ impl Fmi3ModelDescription {
                     initial: r.initial,
                     start,
                     unit: r.unit.clone(),
+                    display_unit: r.display_unit.clone(),
+                    min: r.min.as_deref().and_then(|x| x.trim().parse().ok()),
+                    max: r.max.as_deref().and_then(|x| x.trim().parse().ok()),
                     dimensions: r.dimensions.clone(),
                 }
             })

@@ -9,8 +9,8 @@ use crate::describe::{
 use crate::{Error, Model, ModelMeta, Value, VarTable};
 use modeldescription as md;
 use modeldescription::fmi3::{
-    DependencyKind, Fmi3CoSimulation, Fmi3ModelDescription, Fmi3Start, Fmi3Type, Fmi3Unknown,
-    Fmi3Variable,
+    DependencyKind, Fmi3Causality, Fmi3CoSimulation, Fmi3ModelDescription, Fmi3Type, Fmi3Unknown,
+    Fmi3Variable, xs_double,
 };
 use modeldescription::{Causality, Variability};
 
@@ -31,7 +31,7 @@ pub(crate) fn description_from_table<M: Model>(
         name: "time".into(),
         value_reference: TIME_VR,
         description: Some("Simulation time".into()),
-        causality: Causality::Independent,
+        causality: Fmi3Causality::Independent,
         variability: Variability::Continuous,
         initial: None,
         start: None,
@@ -39,6 +39,7 @@ pub(crate) fn description_from_table<M: Model>(
         display_unit: None,
         min: None,
         max: None,
+        dimensions: Vec::new(),
     }];
     if table.by_name("time").is_some() {
         return Err(Error::Table(
@@ -48,17 +49,17 @@ pub(crate) fn description_from_table<M: Model>(
     for (i, v) in table.vars().iter().enumerate() {
         let has_start = v.has_start();
         let (var_type, start) = match &v.start {
-            Value::Real(x) => (Fmi3Type::Float64, Fmi3Start::Float64(*x)),
-            Value::Integer(x) => (Fmi3Type::Int32, Fmi3Start::Int32(*x)),
-            Value::Boolean(x) => (Fmi3Type::Boolean, Fmi3Start::Boolean(*x)),
-            Value::String(x) => (Fmi3Type::String, Fmi3Start::String(x.clone())),
+            Value::Real(x) => (Fmi3Type::Float64, xs_double(*x)),
+            Value::Integer(x) => (Fmi3Type::Int32, x.to_string()),
+            Value::Boolean(x) => (Fmi3Type::Boolean, x.to_string()),
+            Value::String(x) => (Fmi3Type::String, x.clone()),
         };
         variables.push(Fmi3Variable {
             var_type,
             name: v.name.clone(),
             value_reference: value_reference(i),
             description: Some(v.description.clone()).filter(|d| !d.is_empty()),
-            causality: v.causality,
+            causality: Fmi3Causality::from2(v.causality),
             variability: v.variability,
             initial: written_initial(v),
             start: has_start.then_some(start),
@@ -66,6 +67,7 @@ pub(crate) fn description_from_table<M: Model>(
             display_unit: display_unit(v.unit),
             min: v.min,
             max: v.max,
+            dimensions: Vec::new(),
         });
     }
 
