@@ -21,6 +21,8 @@ struct Geo {
     sy: f64,
     nodata: Option<&'static str>,
     point: bool,
+    /// The tiepoint's raster coordinates (I, J): the pixel corner (or sample) at (x0, y0).
+    ij: [f64; 2],
 }
 
 fn write_u16(path: &Path, w: u32, h: u32, data: &[u16], g: &Geo) {
@@ -45,8 +47,11 @@ fn tags<W: std::io::Write + std::io::Seek, K: tiff::encoder::TiffKind>(
 ) {
     e.write_tag(Tag::Unknown(33550), &[g.sx, g.sy, 0.0][..])
         .unwrap();
-    e.write_tag(Tag::Unknown(33922), &[0.0, 0.0, 0.0, g.x0, g.y0, 0.0][..])
-        .unwrap();
+    e.write_tag(
+        Tag::Unknown(33922),
+        &[g.ij[0], g.ij[1], 0.0, g.x0, g.y0, 0.0][..],
+    )
+    .unwrap();
     // GeoKeyDirectory: version 1.1.0, one key: GTRasterTypeGeoKey = 1 (area) or 2 (point)
     let raster = if g.point { 2u16 } else { 1 };
     e.write_tag(
@@ -124,6 +129,7 @@ fn integer_samples_land_where_the_tags_put_them() {
         sy: 0.25,
         nodata: None,
         point: false,
+        ij: [0.0, 0.0],
     };
     write_u16(&d.join("dem.tif"), w, h, &data, &g);
     // start at the centre of pixel (10, 20): map (500000 + 10.5 * 0.5, 4100000 - 20.5 * 0.25)
@@ -173,6 +179,7 @@ fn float_samples_a_window_and_pixel_is_point() {
         sy: 1.0,
         nodata: None,
         point: true,
+        ij: [0.0, 0.0],
     };
     write_f32(&d.join("dem.tif"), w, h, &data, &g);
     let t = geotiff(
@@ -222,6 +229,7 @@ fn nodata_is_refused_or_filled() {
         sy: 1.0,
         nodata: Some("-9999"),
         point: false,
+        ij: [0.0, 0.0],
     };
     write_f32(&d.join("holes.tif"), w, h, &data, &g);
     let e = terrain("holes.tif")
@@ -244,6 +252,93 @@ fn nodata_is_refused_or_filled() {
     );
 }
 
+/// A tiepoint at raster (I, J) = (4, 2), not (0, 0): pixel (0, 0)'s corner is 4 pixels west
+/// and 2 north of the tiepoint's map point (a sign error in either moves every sample).
+#[test]
+fn a_tiepoint_off_the_first_pixel_places_the_raster_by_it() {
+    let d = dir("tiepoint");
+    let (w, h) = (12u32, 10u32);
+    let value = |c: u32, r: u32| (c + 10 * r) as u16;
+    let data: Vec<u16> = (0..h)
+        .flat_map(|r| (0..w).map(move |c| value(c, r)))
+        .collect();
+    let g = Geo {
+        x0: 300.0,
+        y0: 700.0,
+        sx: 2.0,
+        sy: 1.0,
+        nodata: None,
+        point: false,
+        ij: [4.0, 2.0],
+    };
+    write_u16(&d.join("tie.tif"), w, h, &data, &g);
+    // pixel (c, r)'s centre: x = 300 + (c - 4 + 0.5) 2, y = 700 - (r - 2 + 0.5) 1
+    let centre = |c: u32, r: u32| {
+        (
+            300.0 + (f64::from(c) - 4.0 + 0.5) * 2.0,
+            700.0 - (f64::from(r) - 2.0 + 0.5),
+        )
+    };
+    let start = centre(6, 5);
+    let t = geotiff(
+        "tie.tif",
+        Keys {
+            start: Some([start.0, start.1]),
+            ..Default::default()
+        },
+    );
+    let ground = t.ground(Some(&d)).unwrap();
+    for (c, r) in [(0u32, 0u32), (4, 2), (11, 9), (7, 1)] {
+        let (x, y) = centre(c, r);
+        let want = f64::from(value(c, r)) - f64::from(value(6, 5));
+        let got = ground.height(x - start.0, y - start.1);
+        assert!(
+            (got - want).abs() < 1e-9,
+            "pixel ({c}, {r}): {got} vs {want}"
+        );
+    }
+}
+
+/// Filled nodata takes the mean of its valid 4-neighbours (ring by ring), not a global
+/// figure: two holes side by side in the plane `c + 2 r` get (5 + 9 + 6) / 3 and
+/// (6 + 10 + 9) / 3, where the plane has 7 and 8 and the field's mean is about 8.5.
+#[test]
+fn nodata_is_filled_from_its_neighbours() {
+    let d = dir("fill");
+    let (w, h) = (8u32, 6u32);
+    let mut data: Vec<f32> = (0..h)
+        .flat_map(|r| (0..w).map(move |c| (c + 2 * r) as f32))
+        .collect();
+    data[(2 * w + 3) as usize] = -9999.0;
+    data[(2 * w + 4) as usize] = -9999.0;
+    let g = Geo {
+        x0: 0.0,
+        y0: 6.0,
+        sx: 1.0,
+        sy: 1.0,
+        nodata: Some("-9999"),
+        point: false,
+        ij: [0.0, 0.0],
+    };
+    write_f32(&d.join("plane.tif"), w, h, &data, &g);
+    // start at pixel (0, 0)'s centre, height 0
+    let t = geotiff(
+        "plane.tif",
+        Keys {
+            nodata: Nodata::Fill,
+            start: Some([0.5, 5.5]),
+            ..Default::default()
+        },
+    );
+    let ground = t.ground(Some(&d)).unwrap();
+    for (c, want) in [(3.0, 20.0 / 3.0), (4.0, 25.0 / 3.0)] {
+        let got = ground.height(c, -2.0);
+        assert!((got - want).abs() < 1e-6, "hole ({c}, 2): {got} vs {want}");
+    }
+    // the valid samples are untouched
+    assert!((ground.height(5.0, -2.0) - 9.0).abs() < 1e-6);
+}
+
 /// A file larger than `limits.terrain_cells` is refused from its header, with its size named.
 #[test]
 fn a_file_too_large_for_the_limits_is_refused() {
@@ -257,6 +352,7 @@ fn a_file_too_large_for_the_limits_is_refused() {
         sy: 1.0,
         nodata: None,
         point: false,
+        ij: [0.0, 0.0],
     };
     write_u16(&d.join("big.tif"), w, h, &data, &g);
     let limits = Limits {
@@ -301,6 +397,7 @@ fn a_team_stands_on_the_files_heights() {
         sy: 0.05,
         nodata: None,
         point: false,
+        ij: [0.0, 0.0],
     };
     write_u16(&d.join("ramp.tif"), w, h, &data, &g);
     let t = geotiff(

@@ -207,16 +207,23 @@ fn parked_on_a_15_deg_slope_a_robot_creeps_less_than_1_mm_in_10_s() {
     }
 }
 
-/// Past atan(mu) the same team slides: mu 0.2 (atan = 11.3 deg) on the 15 deg slope. A
-/// contact's mu is the geometric mean of its two surfaces' (the terrain's is 1), so the wheels
-/// get 0.04. Sliding robots soon tear the payload off a plate (a fault), so the test watches
-/// the first 1.5 s.
+/// Past atan(mu) the same team slides: mu 0.2 and 0.25 (atan = 14 deg) on the 15 deg slope
+/// (measured: about 1 m and 0.58 m in 1.5 s); at mu 0.5 (27 deg) and 1 it holds (4 cm and 2
+/// cm of settling). tan 15 deg = 0.27 lies between 0.25 and 0.5, so a contact whose mu came
+/// out halved or doubled fails one side. A contact's mu is the geometric mean of its two
+/// surfaces' (the terrain's is 1), so the wheels get 0.04, 0.0625, 0.25 and 1. Sliding robots
+/// soon tear the payload off a plate (a fault, which ends the sliding runs), so the test
+/// watches the first 1.5 s; a holding team must not fault at all.
 #[test]
 fn past_atan_mu_a_parked_robot_slides() {
-    for (wheels, wheel_mu, slides) in WHEELS
-        .into_iter()
-        .flat_map(|w| [(w, 0.04, true), (w, 1.0, false)])
-    {
+    for (wheels, wheel_mu, slides) in WHEELS.into_iter().flat_map(|w| {
+        [
+            (w, 0.04, true),
+            (w, 0.0625, true),
+            (w, 0.25, false),
+            (w, 1.0, false),
+        ]
+    }) {
         let (d, t) = ramp(&format!("slide-{wheels:?}-{wheel_mu}"), 15.0, 6.0);
         let mut cfg = config(t, 90.0, wheels);
         cfg.robot.wheel_mu = wheel_mu;
@@ -234,13 +241,18 @@ fn past_atan_mu_a_parked_robot_slides() {
                 ..Default::default()
             })
             .collect();
-        'run: for _ in 0..(1.5 / DT).round() as usize {
+        'run: for k in 0..(1.5 / DT).round() as usize {
             for (i, p) in pid.iter_mut().enumerate() {
                 let s = plant.robot(i);
                 let f = p.update(0.125, s.piston_length, s.piston_velocity, DT);
                 plant.set_inputs(i, f, 0.0, 0.0);
             }
-            if plant.step(DT).is_err() {
+            if let Err(f) = plant.step(DT) {
+                assert!(
+                    slides,
+                    "{wheels:?} mu {wheel_mu}: a fault at {:.3} s while it should hold: {f}",
+                    k as f64 * DT
+                );
                 break 'run;
             }
         }
@@ -421,8 +433,11 @@ fn a_ray_wheeled_team_drives_its_commanded_speed_and_turns() {
             "{terrain:?}: turning (v, yaw rate) ray {turning:.4?}, wheel bodies {bodies:.4?}"
         );
         for (i, (r, b)) in turning.iter().zip(&bodies).enumerate() {
+            // the commanded 0.2 rad/s within 30 % (measured: 16 % to 23 % fast on either wheel
+            // model: the payload couples the robots of a turning team), and the wheel bodies'
+            // rate within 20 %
             assert!(
-                r[1] > 0.05 && (r[1] - b[1]).abs() < 0.2 * b[1].abs(),
+                (r[1] - 0.2).abs() < 0.06 && (r[1] - b[1]).abs() < 0.2 * b[1].abs(),
                 "robot {i}: yaw rate {} rad/s on ray wheels, {} on wheel bodies",
                 r[1],
                 b[1]
