@@ -1309,4 +1309,93 @@ mod tests {
             h => panic!("{h:?}"),
         }
     }
+
+    fn team_at_rest() -> Team {
+        Team::new(
+            route(&[(0.0, 0.0), (5.0, 0.0)], 1.0, vec![]),
+            &SLOTS,
+            TeamConfig::default(),
+        )
+    }
+
+    /// The robots' poses: each at its slot plus `off[i]` (payload frame = world frame).
+    fn at_slots(off: [(f64, f64); 3]) -> Vec<Pose> {
+        SLOTS
+            .iter()
+            .zip(off)
+            .map(|(s, o)| Pose {
+                x: s.0 + o.0,
+                y: s.1 + o.1,
+                yaw: 0.0,
+            })
+            .collect()
+    }
+
+    /// The seats: an offset inside the 2 cm dead band adopts nothing; beyond it the part past
+    /// the band is adopted with the time constant SEAT_TIME (63 % after SEAT_TIME) and at most
+    /// SEAT_MAX; a robot whose pose is not finite keeps its seat.
+    #[test]
+    fn seats_adopt_the_offset_past_the_dead_band_over_their_time_and_up_to_their_cap() {
+        let (ce, re) = (Vector2::zeros(), Rotation2::identity());
+        let dt = 0.01;
+        let mut team = team_at_rest();
+        // robot 1: 1.5 cm (inside), robot 2: 3.5 cm along y (1.5 cm past), robot 3: 1 m (capped)
+        let poses = at_slots([(0.015, 0.0), (0.0, 0.035), (1.0, 0.0)]);
+        let steps = (SEAT_TIME / dt).round() as usize;
+        for _ in 0..steps {
+            team.adopt_seats(&poses, ce, re, dt);
+        }
+        assert_eq!(team.seat[0], Vector2::zeros(), "inside the dead band");
+        let past = 0.035 - SEAT_DEADBAND;
+        let want = past * (1.0 - (-1.0f64).exp());
+        assert!(
+            team.seat[1].x.abs() < 1e-12 && (team.seat[1].y - want).abs() < 0.01 * want,
+            "after SEAT_TIME: {:?}, want {want} along y",
+            team.seat[1]
+        );
+        for _ in 0..20 * steps {
+            team.adopt_seats(&poses, ce, re, dt);
+        }
+        assert!((team.seat[1].y - past).abs() < 1e-6, "{:?}", team.seat[1]);
+        assert!(
+            (team.seat[2].norm() - SEAT_MAX).abs() < 1e-12,
+            "capped: {:?}",
+            team.seat[2]
+        );
+        // a pose that is not finite is skipped: the seat stays where it was
+        let held = team.seat[1];
+        let mut bad = poses.clone();
+        bad[1].x = f64::NAN;
+        team.adopt_seats(&bad, ce, re, dt);
+        assert_eq!(team.seat[1], held);
+    }
+
+    /// A state with a number that is not finite where it must be is refused, and the team is
+    /// left as it was; the used offsets may be NaN (none given yet), not infinite.
+    #[test]
+    fn set_state_refuses_numbers_that_are_not_finite_and_changes_nothing() {
+        let mut team = team_at_rest();
+        let good = team.state();
+        let n = SLOTS.len();
+        let used = 7 + 5 * n..7 + 7 * n;
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for k in 0..good.len() {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut x = good.clone();
+                x[k] = bad;
+                let allowed = bad.is_nan() && used.contains(&k);
+                let r = team.set_state(&x);
+                assert_eq!(r.is_ok(), allowed, "number {k} = {bad}: {r:?}");
+                if !allowed {
+                    assert_eq!(
+                        bits(&team.state()),
+                        bits(&good),
+                        "number {k} = {bad} changed it"
+                    );
+                }
+                team.set_state(&good).unwrap();
+            }
+        }
+        assert!(team.set_state(&good[..good.len() - 1]).is_err());
+    }
 }
