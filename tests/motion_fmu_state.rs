@@ -216,10 +216,45 @@ fn team_motion_fmu_state_round_trip_is_bit_identical() {
     );
     let mut b = ready("b");
     b.restore_state(&saved).unwrap();
-    let mut r = r_saved;
+    let mut r = r_saved.clone();
     assert_eq!(
         drive(&mut b, &mut r, 12.0, 300),
         first,
         "a fresh instance restored from the state"
     );
+    // a state whose checksum is right but whose team-law numbers are not finite (crafted, or
+    // written by a broken build) is refused by the model, and the instance is left as it was
+    let len = team_motion::TeamMotion::state_len(n) as u64;
+    let at = saved
+        .windows(8)
+        .position(|w| w == len.to_le_bytes())
+        .expect("the model's state length in the FMU state")
+        + 8;
+    // (found it: its first numbers are the start-up's end and the time the team was told to
+    // go, times within the 12 s driven, the second after the first)
+    let num = |k: usize| f64::from_le_bytes(saved[at + 8 * k..at + 8 * k + 8].try_into().unwrap());
+    let (done, go) = (num(0), num(1));
+    assert!(
+        (0.0..12.0).contains(&done) && go > done && go < 12.0,
+        "start-up ended at {done} s, go at {go} s?"
+    );
+    for k in [6, 6 + 7 + n] {
+        let mut bad = saved.clone();
+        bad[at + 8 * k..at + 8 * k + 8].copy_from_slice(&f64::NAN.to_le_bytes());
+        let body = bad.len() - 8;
+        let sum = fmu::bytes::fnv1a64(&bad[..body]);
+        bad[body..].copy_from_slice(&sum.to_le_bytes());
+        let mut c = ready("c");
+        c.restore_state(&saved).unwrap();
+        assert!(
+            c.restore_state(&bad).is_err(),
+            "a NaN as state number {k} was taken"
+        );
+        let mut r = r_saved.clone();
+        assert_eq!(
+            drive(&mut c, &mut r, 12.0, 300),
+            first,
+            "refusing the state changed the instance"
+        );
+    }
 }
