@@ -196,7 +196,12 @@ impl Diagram {
                 change = (0.0, comp[0]);
                 for (&n, &x) in comp.iter().zip(&before) {
                     let y = value(self, n);
-                    let dx = (y - x).abs();
+                    // the same bits are settled (a NaN or an infinity that stays one too)
+                    let dx = if x.to_bits() == y.to_bits() {
+                        0.0
+                    } else {
+                        (y - x).abs()
+                    };
                     if dx > change.0 || dx.is_nan() {
                         change = (dx, n);
                     }
@@ -731,8 +736,15 @@ mod tests {
                 exited: false,
             })
         };
-        let (a, b) = (undeclared("a", 1.0, 1.0), undeclared("b", 0.0, 5.0));
+        // y_a = 0.5 y_b + 1, y_b = 0.5 y_a: the fixed point y_a = 4/3 (one pass in order and
+        // the final refresh, as if they depended on nothing, would give 1.25)
+        let (a, b) = (undeclared("a", 0.5, 1.0), undeclared("b", 0.5, 0.0));
         let d = Diagram::new(vec![a, b], &[link("a", "b"), link("b", "a")]).unwrap();
-        assert_eq!(d.block("a").unwrap().ports().outputs[0], 6.0);
+        let y = d.block("a").unwrap().ports().outputs[0];
+        assert!((y - 4.0 / 3.0).abs() < 1e-11, "{y}");
+        // a loop whose outputs stay NaN settles (the same bits), it is not 'not settling'
+        let (a, b) = (undeclared("a", f64::NAN, 0.0), undeclared("b", 1.0, 0.0));
+        let d = Diagram::new(vec![a, b], &[link("a", "b"), link("b", "a")]).unwrap();
+        assert!(d.block("b").unwrap().ports().outputs[0].is_nan());
     }
 }

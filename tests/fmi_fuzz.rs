@@ -51,7 +51,10 @@ fn observe(f: &Fmu, c: fmi2Component, n_real: u32) -> (Vec<u8>, Vec<u64>, Option
         (a.free_fmu_state)(c, &mut p);
         let vrs: Vec<u32> = (0..n_real).collect();
         let mut reals = vec![0.0; vrs.len()];
-        let reals = if (a.get_real)(c, vrs.as_ptr(), vrs.len(), reals.as_mut_ptr()) == fmi2OK {
+        // (fmi2Warning: in Initialization Mode with values that do not fit together yet, the
+        // values as they stand)
+        let got = (a.get_real)(c, vrs.as_ptr(), vrs.len(), reals.as_mut_ptr());
+        let reals = if got == fmi2OK || got == fmi2Warning {
             reals.iter().map(|x| x.to_bits()).collect()
         } else {
             Vec::new()
@@ -187,7 +190,22 @@ fn run_sequence(f: &Arc<Fmu>, ops: &[Op]) -> Result<(), TestCaseError> {
         };
         // the model refuses its parameters: fmi2Error and the Error state, by the standard
         let model_error = matches!(o, Op::Exit) && s == S::Init && stroke < MEAN_LENGTH;
-        prop_assert!(st == fmi2OK || st == fmi2Error, "status {st} for {o:?}");
+        // in Initialization Mode with a stroke below the mean length the initial values cannot
+        // be computed yet: a getter answers the values as they stand, with fmi2Warning
+        let warns = matches!(o, Op::GetReal(_)) && s == S::Init && stroke < MEAN_LENGTH;
+        prop_assert!(
+            st == fmi2OK || st == fmi2Error || (warns && st == fmi2Warning),
+            "status {st} for {o:?}"
+        );
+        prop_assert_eq!(
+            st == fmi2Warning,
+            warns && expect_ok,
+            "{:?} in {:?} gave {}",
+            o,
+            s,
+            st
+        );
+        let st = if st == fmi2Warning { fmi2OK } else { st };
         prop_assert_eq!(st == fmi2OK, expect_ok, "{:?} in {:?} gave {}", o, s, st);
         if st == fmi2OK {
             match o {

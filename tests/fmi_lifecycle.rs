@@ -714,3 +714,36 @@ fn binaries_export_exactly_the_34_fmi2_and_75_fmi3_functions() {
         assert_eq!(syms, want, "{id}: exported symbols");
     }
 }
+
+/// In Initialization Mode a getter answers the initial state computed from what is set; while
+/// the values set do not fit together yet (a stroke below the mean length), it answers the
+/// values as they stand with `fmi2Warning` and says why, and once they fit it answers the
+/// initial state with `fmi2OK`; values that still do not fit at exit are refused there.
+#[test]
+fn a_getter_in_initialization_mode_warns_while_the_values_do_not_fit() {
+    let f = open();
+    let mut i = f.instantiate("w", false, false).unwrap();
+    i.setup_experiment(0.0, None).unwrap();
+    i.enter_initialization_mode().unwrap();
+    let (stroke, target) = (vr(&f, "stroke"), [vr(&f, "piston_target")]);
+    let get = |i: &Instance| {
+        let mut out = [f64::NAN];
+        // SAFETY: a live instance of this FMU; one value reference and one slot.
+        let s = unsafe { (f.api.get_real)(i.raw(), target.as_ptr(), 1, out.as_mut_ptr()) };
+        (s, out[0])
+    };
+    i.set_real(&[stroke], &[0.1]).unwrap();
+    let (s, _) = get(&i);
+    assert_eq!(s, fmi2Warning);
+    assert!(
+        i.take_log()
+            .iter()
+            .any(|r| r.status == fmi2Warning && r.message.contains("cannot be computed")),
+        "the warning says why"
+    );
+    i.set_real(&[stroke], &[0.25]).unwrap();
+    // the initial target: the measured length (start: the mean, 0.125 m) within the stroke
+    assert_eq!(get(&i), (fmi2OK, 0.125));
+    i.set_real(&[stroke], &[0.1]).unwrap();
+    assert!(i.exit_initialization_mode().is_err());
+}

@@ -326,7 +326,12 @@ fn measure_initial(path: &Path, v: FmiVersion, md: &Md, case: &Case) -> Deps {
         at_base(&mut reference);
         let before = reference.outputs(&outs);
         reference.exit();
-        let after = reference.outputs(&outs);
+        // compared with an instance that was never read in Initialization Mode (so that its
+        // exit computes the initial state itself)
+        let mut unread = Inst::new(path, v);
+        at_base(&mut unread);
+        unread.exit();
+        let after = unread.outputs(&outs);
         for ((o, a), b) in outs.iter().zip(&before).zip(&after) {
             assert!(
                 a.to_bits() == b.to_bits(),
@@ -354,6 +359,9 @@ fn measure_initial(path: &Path, v: FmiVersion, md: &Md, case: &Case) -> Deps {
                 at_base(&mut inst);
                 inst.set(k, &x);
                 let got = inst.outputs(&outs);
+                // the perturbed values make a valid model (a plant's world that cannot be
+                // built would read as its start values and pass for 'depends on it')
+                inst.exit();
                 for ((o, a), b) in outs.iter().zip(&before).zip(&got) {
                     if differs(*a, *b) {
                         found.get_mut(&o.name).unwrap().insert(k.name.clone());

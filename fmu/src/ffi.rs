@@ -337,7 +337,12 @@ macro_rules! getter {
                     let vrs = slice_in(vr, nvr, $cname, "vr").map_err(refused)?;
                     let out = slice_out(value, nvr, $cname, "value").map_err(refused)?;
                     inst.$method(vrs, out).map_err(refused)?;
-                    Ok(fmi2OK)
+                    // values that are not the initial state's yet (logged as a warning)
+                    Ok(if inst.take_get_warning() {
+                        fmi2Warning
+                    } else {
+                        fmi2OK
+                    })
                 })
             }
         }

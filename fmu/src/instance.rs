@@ -65,6 +65,9 @@ pub struct Instance<M: Model> {
     /// In Initialization Mode: something was set since the initial values were last computed
     /// (a getter recomputes them first, [`Model::initialize`]).
     initial_stale: bool,
+    /// The last getter answered values that are not the initial state's (they could not be
+    /// computed yet): its C edge returns a warning status ([`Instance::take_get_warning`]).
+    get_warned: bool,
     /// Unpacked `resources/` folder, if the importer gave one.
     pub resources: Option<PathBuf>,
 }
@@ -177,6 +180,7 @@ impl<M: Model> Instance<M> {
             string_cache: vec![CString::default(); n_strings],
             status_string: CString::default(),
             initial_stale: false,
+            get_warned: false,
             resources,
         })
     }
@@ -278,9 +282,11 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    /// A value was set: in Initialization Mode, the initial values are to be recomputed.
-    fn touch(&mut self) {
-        if self.state == state::INITIALIZATION {
+    /// Values were set (`changed`: one of them differs from before): in Initialization Mode,
+    /// the initial values are then to be recomputed (a value set again to what it was changes
+    /// nothing, so TransportPlant does not rebuild its world for it).
+    fn touch(&mut self, changed: bool) {
+        if changed && self.state == state::INITIALIZATION {
             self.initial_stale = true;
         }
     }
@@ -298,13 +304,22 @@ impl<M: Model> Instance<M> {
         let mut log = ModelLog(&self.logger);
         match self.model.initialize(&mut self.store, self.time, &mut log) {
             Ok(()) => self.initial_stale = false,
-            Err(e) => log.warning(&api_text(
+            Err(e) => {
+                self.get_warned = true;
+                log.warning(&api_text(
                 self.api,
                 &format!(
                     "{function}: the initial values cannot be computed from the values set so far ({e}); the outputs keep their last values until they can"
                 ),
-            )),
+                ))
+            }
         }
+    }
+
+    /// Whether the last getter answered values that are not the initial state's (logged): its
+    /// C edge then returns `fmi2Warning` / `fmi3Warning`. Reading clears it.
+    pub fn take_get_warning(&mut self) -> bool {
+        std::mem::take(&mut self.get_warned)
     }
 
     /// `fmi2ExitInitializationMode`. A model error here moves to `Error`.
@@ -478,10 +493,14 @@ impl<M: Model> Instance<M> {
                 ));
             }
         }
+        let changed = vrs
+            .iter()
+            .zip(values)
+            .any(|(&vr, x)| self.store.reals[vr as usize].to_bits() != x.to_bits());
         for (&vr, &x) in vrs.iter().zip(values) {
             self.store.reals[vr as usize] = x;
         }
-        self.touch();
+        self.touch(changed);
         Ok(())
     }
 
@@ -502,10 +521,14 @@ impl<M: Model> Instance<M> {
                 ));
             }
         }
+        let changed = vrs
+            .iter()
+            .zip(values)
+            .any(|(&vr, &x)| self.store.integers[vr as usize] != x);
         for (&vr, &x) in vrs.iter().zip(values) {
             self.store.integers[vr as usize] = x;
         }
-        self.touch();
+        self.touch(changed);
         Ok(())
     }
 
@@ -523,10 +546,14 @@ impl<M: Model> Instance<M> {
                 ));
             }
         }
+        let changed = vrs
+            .iter()
+            .zip(values)
+            .any(|(&vr, &x)| self.store.booleans[vr as usize] != (x == fmi2True));
         for (&vr, &x) in vrs.iter().zip(values) {
             self.store.booleans[vr as usize] = x == fmi2True;
         }
-        self.touch();
+        self.touch(changed);
         Ok(())
     }
 
@@ -544,10 +571,14 @@ impl<M: Model> Instance<M> {
                 ));
             }
         }
+        let changed = vrs
+            .iter()
+            .zip(values)
+            .any(|(&vr, x)| x.as_deref().unwrap_or_default() != self.store.strings[vr as usize]);
         for (&vr, x) in vrs.iter().zip(values) {
             self.store.strings[vr as usize] = x.clone().unwrap_or_default();
         }
-        self.touch();
+        self.touch(changed);
         Ok(())
     }
 

@@ -85,13 +85,11 @@ pub struct Fmi3Dependency {
 }
 
 impl Fmi3Dependency {
-    /// The value references it depends on; `None`: not stated (on every known).
+    /// The value references it depends on; `None`: not stated, or not a list of value
+    /// references (either way: on every known, the safe reading).
     pub fn value_references(&self) -> Option<Vec<u32>> {
-        self.dependencies.as_ref().map(|d| {
-            d.split_whitespace()
-                .filter_map(|t| t.parse().ok())
-                .collect()
-        })
+        let d = self.dependencies.as_ref()?;
+        d.split_whitespace().map(|t| t.parse().ok()).collect()
     }
 }
 

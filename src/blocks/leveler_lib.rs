@@ -53,6 +53,12 @@ impl LibLeveler {
         Ok(b)
     }
 
+    fn write_inputs(&mut self) {
+        for (vr, v) in self.vr.inputs.iter().zip(&self.ports.inputs) {
+            self.store.reals[*vr as usize] = *v;
+        }
+    }
+
     fn read_outputs(&mut self) {
         let (r, f) = (&self.store.reals, &self.store.booleans);
         let o = [
@@ -72,10 +78,34 @@ impl Block for LibLeveler {
     fn ports_mut(&mut self) -> &mut Ports {
         &mut self.ports
     }
+    /// The model's own initial dependencies (PayloadLeveler's table): the target on the
+    /// measured length, nothing else on an input.
+    fn initial_dependencies(&self) -> Vec<Option<Vec<usize>>> {
+        let length = payload_leveler::INPUTS
+            .iter()
+            .position(|n| *n == payload_leveler::names::PISTON_LENGTH);
+        (0..self.ports.outputs.len())
+            .map(|o| {
+                Some(if o == 1 {
+                    length.into_iter().collect()
+                } else {
+                    Vec::new()
+                })
+            })
+            .collect()
+    }
+    /// As the FMU's Initialization Mode: the initial state from the inputs given (the same
+    /// `initialize` the FMU runs at its exit; it resets nothing but the start-up).
+    fn update_initial(&mut self) -> Result<(), Error> {
+        self.write_inputs();
+        self.model
+            .initialize(&mut self.store, 0.0, &mut NoLog)
+            .map_err(|e| Error::Invalid(format!("{}: {e}", self.ports.name)))?;
+        self.read_outputs();
+        Ok(())
+    }
     fn step(&mut self, t: f64, h: f64) -> Result<Status, Error> {
-        for (vr, v) in self.vr.inputs.iter().zip(&self.ports.inputs) {
-            self.store.reals[*vr as usize] = *v;
-        }
+        self.write_inputs();
         self.model
             .do_step(&mut self.store, t, h, &mut NoLog)
             .map_err(|e| Error::Invalid(format!("{}: {e}", self.ports.name)))?;

@@ -325,6 +325,15 @@ pub fn watch(
     mut tick: impl FnMut(u32),
 ) -> Option<(std::process::ExitStatus, String)> {
     use std::io::Read;
+    // drained while it runs: a child that writes more than a pipe holds does not block
+    let mut pipe = child.stderr.take();
+    let reader = std::thread::spawn(move || {
+        let mut err = String::new();
+        if let Some(e) = pipe.as_mut() {
+            let _ = e.read_to_string(&mut err);
+        }
+        err
+    });
     let t0 = std::time::Instant::now();
     let status = loop {
         if let Some(s) = child.try_wait().unwrap() {
@@ -338,9 +347,5 @@ pub fn watch(
         tick(child.id());
         std::thread::sleep(every);
     };
-    let mut err = String::new();
-    if let Some(mut e) = child.stderr.take() {
-        e.read_to_string(&mut err).unwrap();
-    }
-    Some((status, err))
+    Some((status, reader.join().unwrap_or_default()))
 }

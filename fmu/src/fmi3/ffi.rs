@@ -272,7 +272,12 @@ unsafe fn get_values<M: Model, T: Copy, U: Copy + Default>(
                     None => time_value(time),
                 };
             }
-            Ok(fmi3OK)
+            // values that are not the initial state's yet (logged as a warning)
+            Ok(if inst.take_get_warning() {
+                fmi3Warning
+            } else {
+                fmi3OK
+            })
         })
     }
 }
