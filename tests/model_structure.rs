@@ -44,6 +44,25 @@ struct Md {
     step: Deps,
 }
 
+impl Md {
+    /// The outputs, in the description's order.
+    fn outputs(&self) -> Vec<V> {
+        self.vars
+            .iter()
+            .filter(|x| x.causality == Causality::Output)
+            .cloned()
+            .collect()
+    }
+
+    /// Which FMU's description: FMI 2 or 3.
+    fn of(path: &Path, v: FmiVersion) -> Md {
+        match v {
+            FmiVersion::Fmi2 => fmi2_md(path),
+            FmiVersion::Fmi3 => fmi3_md(path),
+        }
+    }
+}
+
 fn fmi2_md(path: &Path) -> Md {
     let md = fmi2_import::Fmu::read_description(path).unwrap();
     let all = md.variables();
@@ -299,12 +318,7 @@ struct Case {
 /// knowns whose change moves it in Initialization Mode. Also checks that every output read
 /// in Initialization Mode equals its value after exit.
 fn measure_initial(path: &Path, v: FmiVersion, md: &Md, case: &Case) -> Deps {
-    let outs: Vec<V> = md
-        .vars
-        .iter()
-        .filter(|x| x.causality == Causality::Output)
-        .cloned()
-        .collect();
+    let outs = md.outputs();
     let knowns: Vec<V> = md
         .vars
         .iter()
@@ -376,12 +390,7 @@ fn measure_initial(path: &Path, v: FmiVersion, md: &Md, case: &Case) -> Deps {
 /// The measured dependencies at communication points: after a step, which inputs move which
 /// outputs without a step in between.
 fn measure_step(path: &Path, v: FmiVersion, md: &Md, h: f64) -> Deps {
-    let outs: Vec<V> = md
-        .vars
-        .iter()
-        .filter(|x| x.causality == Causality::Output)
-        .cloned()
-        .collect();
+    let outs = md.outputs();
     let inputs: Vec<&V> = md
         .vars
         .iter()
@@ -510,10 +519,7 @@ fn check_structure(v: FmiVersion) {
     let mut bad = Vec::new();
     for case in cases(paths, dir.path()) {
         let path = &paths[case.fmu];
-        let md = match v {
-            FmiVersion::Fmi2 => fmi2_md(path),
-            FmiVersion::Fmi3 => fmi3_md(path),
-        };
+        let md = Md::of(path, v);
         let initial = measure_initial(path, v, &md, &case);
         bad.extend(compare("initial unknown", &md.initial, &initial));
         let step = measure_step(path, v, &md, 0.002);
@@ -547,16 +553,8 @@ fn declared_dependencies_are_the_measured_ones_fmi3() {
 fn transport_plant_takes_a_drifting_clock_and_its_last_sliver() {
     for v in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
         let path = &fmus(v)[1];
-        let md = match v {
-            FmiVersion::Fmi2 => fmi2_md(path),
-            FmiVersion::Fmi3 => fmi3_md(path),
-        };
-        let outs: Vec<V> = md
-            .vars
-            .iter()
-            .filter(|x| x.causality == Causality::Output)
-            .cloned()
-            .collect();
+        let md = Md::of(path, v);
+        let outs = md.outputs();
         let h = 0.002;
         let stop = 3.0;
         let mut exact = Inst::new(path, v);

@@ -235,8 +235,8 @@ pub mod importer {
 
     pub use crate::{
         fmi3Discard, fmi3Error, fmi3Fatal, fmi3Float32, fmi3Float64, fmi3Instance,
-        fmi3InstanceEnvironment, fmi3OK, fmi3Status, fmi3String, fmi3ValueReference, fmi3Warning,
-        status_name,
+        fmi3InstanceEnvironment, fmi3LogMessageCallback, fmi3OK, fmi3Status, fmi3String,
+        fmi3ValueReference, fmi3Warning, status_name,
     };
     /// C `bool` (one byte); a `u8` here (not `fmi3_sys::fmi3Boolean`, a Rust `bool`), so that a
     /// byte other than 0 or 1 from a foreign FMU is no UB.
@@ -244,14 +244,6 @@ pub mod importer {
     pub const fmi3True: fmi3Boolean = 1;
     pub const fmi3False: fmi3Boolean = 0;
 
-    pub type fmi3LogMessageCallback = Option<
-        unsafe extern "C" fn(
-            env: fmi3InstanceEnvironment,
-            status: fmi3Status,
-            category: fmi3String,
-            message: fmi3String,
-        ),
-    >;
     /// `fmi3IntermediateUpdateCallback` (we pass NULL).
     pub type fmi3IntermediateUpdateCallback = Option<
         unsafe extern "C" fn(

@@ -493,10 +493,12 @@ impl<M: Model> Instance<M> {
                 ));
             }
         }
-        let changed = vrs
-            .iter()
-            .zip(values)
-            .any(|(&vr, x)| self.store.reals[vr as usize].to_bits() != x.to_bits());
+        // (only Initialization Mode cares: no comparison on a step's sets)
+        let changed = self.state == state::INITIALIZATION
+            && vrs
+                .iter()
+                .zip(values)
+                .any(|(&vr, x)| self.store.reals[vr as usize].to_bits() != x.to_bits());
         for (&vr, &x) in vrs.iter().zip(values) {
             self.store.reals[vr as usize] = x;
         }
@@ -521,10 +523,12 @@ impl<M: Model> Instance<M> {
                 ));
             }
         }
-        let changed = vrs
-            .iter()
-            .zip(values)
-            .any(|(&vr, &x)| self.store.integers[vr as usize] != x);
+        // (only Initialization Mode cares: no comparison on a step's sets)
+        let changed = self.state == state::INITIALIZATION
+            && vrs
+                .iter()
+                .zip(values)
+                .any(|(&vr, &x)| self.store.integers[vr as usize] != x);
         for (&vr, &x) in vrs.iter().zip(values) {
             self.store.integers[vr as usize] = x;
         }
@@ -546,10 +550,12 @@ impl<M: Model> Instance<M> {
                 ));
             }
         }
-        let changed = vrs
-            .iter()
-            .zip(values)
-            .any(|(&vr, &x)| self.store.booleans[vr as usize] != (x == fmi2True));
+        // (only Initialization Mode cares: no comparison on a step's sets)
+        let changed = self.state == state::INITIALIZATION
+            && vrs
+                .iter()
+                .zip(values)
+                .any(|(&vr, &x)| self.store.booleans[vr as usize] != (x == fmi2True));
         for (&vr, &x) in vrs.iter().zip(values) {
             self.store.booleans[vr as usize] = x == fmi2True;
         }
@@ -571,10 +577,11 @@ impl<M: Model> Instance<M> {
                 ));
             }
         }
-        let changed = vrs
-            .iter()
-            .zip(values)
-            .any(|(&vr, x)| x.as_deref().unwrap_or_default() != self.store.strings[vr as usize]);
+        // (only Initialization Mode cares: no comparison on a step's sets)
+        let changed = self.state == state::INITIALIZATION
+            && vrs.iter().zip(values).any(|(&vr, x)| {
+                x.as_deref().unwrap_or_default() != self.store.strings[vr as usize]
+            });
         for (&vr, x) in vrs.iter().zip(values) {
             self.store.strings[vr as usize] = x.clone().unwrap_or_default();
         }

@@ -428,6 +428,28 @@ impl Fmi3ModelDescription {
         Ok(md)
     }
 
+    /// In Initialization Mode, the names of the variables the variable with value reference
+    /// `vr` depends on: an initial unknown's `dependencies`; `None` where the attribute is
+    /// missing or not a list of value references (on every known); empty for a variable that
+    /// is no initial unknown (its start value). `vars` are [`Self::variables`].
+    pub fn initial_dependency_names(&self, vars: &[Fmi3Variable], vr: u32) -> Option<Vec<String>> {
+        let Some(u) = self
+            .model_structure
+            .initial_unknowns
+            .iter()
+            .find(|u| u.value_reference == vr)
+        else {
+            return Some(Vec::new());
+        };
+        Some(
+            u.value_references()?
+                .iter()
+                .filter_map(|&d| vars.iter().find(|v| v.value_reference == d))
+                .map(|v| v.name.clone())
+                .collect(),
+        )
+    }
+
     /// The variables in document order, defaults applied.
     pub fn variables(&self) -> Vec<Fmi3Variable> {
         self.model_variables

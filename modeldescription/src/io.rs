@@ -62,6 +62,28 @@ impl ModelDescription {
         Self::from_xml_named(&text, &path.display().to_string())
     }
 
+    /// In Initialization Mode, the names of the variables the variable at `index` (0-based, in
+    /// `ModelVariables`) depends on: an initial unknown's `dependencies`; `None` where the
+    /// attribute is missing or not a list of indices (on every known); empty for a variable
+    /// that is no initial unknown (its start value).
+    pub fn initial_dependency_names(&self, index: usize) -> Option<Vec<String>> {
+        let vars = self.variables();
+        let list = self.model_structure.initial_unknowns.as_ref();
+        let Some(u) = list.and_then(|l| l.unknowns.iter().find(|u| u.index as usize == index + 1))
+        else {
+            return Some(Vec::new());
+        };
+        let deps = u.dependency_indices().ok()??;
+        Some(
+            deps.iter()
+                .filter_map(|&d| {
+                    vars.get((d as usize).wrapping_sub(1))
+                        .map(|v| v.name.clone())
+                })
+                .collect(),
+        )
+    }
+
     /// All variables in order.
     pub fn variables(&self) -> &[ScalarVariable] {
         &self.model_variables.variables

@@ -1077,8 +1077,8 @@ impl Plant {
 }
 
 /// How far a communication step may be off the physics grid, relative to the physics step: a
-/// master whose clock adds steps in floating point drifts by far less (after 30,000 steps of
-/// 2 ms, about 1e-7 of a step), a wrong step size by far more.
+/// master whose clock adds steps in floating point drifts by far less (1500 additions of 2 ms
+/// end 1.1e-13 s short of 3 s: 5e-11 of a step), a wrong step size by far more.
 pub const GRID_TOLERANCE: f64 = 1e-6;
 
 /// The number of physics steps of `h` \[s\] in a communication step `dt` \[s\]: `dt` within

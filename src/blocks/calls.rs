@@ -381,46 +381,23 @@ impl Description {
     /// (an output that is none is its start value: on nothing); `None` where its `dependencies`
     /// attribute is missing (then it depends on every known, as the standards read it).
     pub fn initial_dependencies(&self, output: &str, inputs: &[String]) -> Option<Vec<usize>> {
-        let pos = |name: &str| inputs.iter().position(|n| n == name);
-        match self {
+        let names = match self {
             Description::Fmi2(md) => {
-                let vars = md.variables();
-                let index = vars.iter().position(|v| v.name == output)? as u32 + 1;
-                let list = md.model_structure.initial_unknowns.as_ref();
-                let Some(u) = list.and_then(|l| l.unknowns.iter().find(|u| u.index == index))
-                else {
-                    return Some(Vec::new());
-                };
-                let deps = u.dependency_indices().ok()??;
-                Some(
-                    deps.iter()
-                        .filter_map(|&d| vars.get(d as usize - 1).and_then(|v| pos(&v.name)))
-                        .collect(),
-                )
+                let index = md.variables().iter().position(|v| v.name == output)?;
+                md.initial_dependency_names(index)
             }
             Description::Fmi3(md) => {
                 let vars = md.variables();
                 let vr = vars.iter().find(|v| v.name == output)?.value_reference;
-                let Some(u) = md
-                    .model_structure
-                    .initial_unknowns
-                    .iter()
-                    .find(|u| u.value_reference == vr)
-                else {
-                    return Some(Vec::new());
-                };
-                let deps = u.value_references()?;
-                Some(
-                    deps.iter()
-                        .filter_map(|&d| {
-                            vars.iter()
-                                .find(|v| v.value_reference == d)
-                                .and_then(|v| pos(&v.name))
-                        })
-                        .collect(),
-                )
+                md.initial_dependency_names(&vars, vr)
             }
-        }
+        }?;
+        Some(
+            names
+                .iter()
+                .filter_map(|n| inputs.iter().position(|i| i == n))
+                .collect(),
+        )
     }
 }
 

@@ -66,20 +66,7 @@ impl Fmi3Slave {
                 variability: v.variability,
                 initial: v.initial,
                 has_start: v.start.is_some(),
-                initial_dependencies: match md
-                    .model_structure
-                    .initial_unknowns
-                    .iter()
-                    .find(|u| u.value_reference == v.value_reference)
-                {
-                    None => Some(Vec::new()),
-                    Some(u) => u.value_references().map(|d| {
-                        d.iter()
-                            .filter_map(|&r| all.iter().find(|x| x.value_reference == r))
-                            .map(|x| x.name.clone())
-                            .collect()
-                    }),
-                },
+                initial_dependencies: md.initial_dependency_names(&all, v.value_reference),
             });
             lens.push(n);
             sizes_arrays.push(sizing.contains(&v.value_reference));

@@ -217,23 +217,6 @@ impl Fmi2Slave {
     pub fn open(path: &Path, instance: &str) -> Result<Self, Error> {
         let fmu = fmi2_import::Fmu::open(path)?;
         let all = fmu.description.variables();
-        let initial = |index: usize| -> Option<Vec<String>> {
-            let list = fmu.description.model_structure.initial_unknowns.as_ref();
-            let Some(u) =
-                list.and_then(|l| l.unknowns.iter().find(|u| u.index as usize == index + 1))
-            else {
-                return Some(Vec::new());
-            };
-            let deps = u.dependency_indices().ok()??;
-            Some(
-                deps.iter()
-                    .filter_map(|&d| {
-                        all.get((d as usize).wrapping_sub(1))
-                            .map(|v| v.name.clone())
-                    })
-                    .collect(),
-            )
-        };
         let vars = all
             .iter()
             .enumerate()
@@ -258,7 +241,7 @@ impl Fmi2Slave {
                     variability: v.variability,
                     initial: v.initial,
                     has_start,
-                    initial_dependencies: initial(index),
+                    initial_dependencies: fmu.description.initial_dependency_names(index),
                 })
             })
             .collect();
