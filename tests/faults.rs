@@ -199,12 +199,24 @@ fn injected_faults_degrade_leveling_gracefully() {
                         .map(|(w, f)| (w[1].1 - w[0].1) / (w[1].0 - w[0].0) * f.1.signum())
                         .fold(0.0, f64::max)
                 };
-                // (QuickStep solves the motor's velocity row iteratively: at the default
-                // preset's 20 iterations it overshoots by up to about 8 %)
+                // QuickStep solves the motor's velocity row iteratively: at the default
+                // preset's 20 iterations it overshoots by up to about 8 % (measured 0.00538 m/s
+                // per step); with the solver converged (400 iterations: 0.00500 per step) the
+                // limit holds to 0.5 % and binds (the piston drives at it)
                 let v = driven(&dir);
                 assert!(
                     v <= 0.005 * 1.1,
-                    "slow piston drove at {v} m/s (limit 0.005)"
+                    "slow piston drove at {v} m/s (limit 0.005, 20 iterations)"
+                );
+                let mut s = Scenario::from_toml(&text, name).unwrap();
+                s.duration = 8.0;
+                s.plant.physics.iterations = 400;
+                let conv = d.path().join("slow-converged");
+                let _ = run(s, &opts(&conv));
+                let v = driven(&conv);
+                assert!(
+                    v <= 0.005 * 1.005 && v >= 0.005 * 0.995,
+                    "slow piston drove at {v} m/s with the solver converged (limit 0.005)"
                 );
                 let v_clean = driven(&d.path().join("clean"));
                 assert!(
@@ -295,9 +307,10 @@ fn a_payload_the_pistons_cannot_lift_ends_startup_failed() {
 /// default) the look-ahead sees that the step needs more stroke than the pistons have: the team
 /// slows and stops in front of it, nothing saturates, and the run stops `governor_stopped`.
 /// Both: complete files and (CLI) a non-zero exit. Without the governor the front robot's
-/// push against the step makes the light robot 1's plate slide (5 cm with wheel bodies, then
-/// the stall; with ray wheels, the default, its admittance keeps backing it off and the slide
-/// reaches half the plate at 36.5 s first): either named fault is the team stopped by the step.
+/// push against the step makes the light robot 1's plate slide: with ray wheels (the default)
+/// its admittance keeps backing it off and the slide reaches half the plate at 35.9 s
+/// (`payload_sliding`), so the stall detector is given 3 s (`path.stall_s`; the team stops
+/// making progress at 1.79 m about 31 s in, and the stall is named at 34.2 s).
 #[test]
 fn a_step_the_wheels_cannot_climb_ends_stalled_or_governor_stopped() {
     let d = tempfile::tempdir().unwrap();
@@ -311,46 +324,39 @@ duration = 80.0
 kind = "planks"
 planks = [{ x = 2.6, y = 0.0, z = 0.2, length = 0.4, width = 4.0, pitch_deg = 0.0 }]
 [path]
-stall_s = 8.0
+stall_s = 15.0
 "#,
     )
     .unwrap();
     for (governor, expect) in [
         (
             false,
-            &[
-                "stalled: the team made no progress for 8.0",
-                "payload_sliding: the payload slid on robot 1's plate",
-            ][..],
+            "stalled: the team made no progress for 3.0 s while commanded to move",
         ),
-        (
-            true,
-            &["governor_stopped: the ground ahead needs more stroke"][..],
-        ),
+        (true, "governor_stopped: the ground ahead needs more stroke"),
     ] {
         let out = d.path().join(format!("out-{governor}"));
         let o = std::process::Command::new(env!("CARGO_BIN_EXE_levelsim"))
             .args(["run", file.to_str().unwrap(), "--no-plots", "--set"])
             .arg(format!("path.governor={governor}"))
+            .args(["--set", "path.stall_s=3"])
             .arg("--out")
             .arg(&out)
             .output()
             .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "exit 0: {err}");
-        assert!(
-            expect.iter().any(|e| err.contains(e)),
-            "governor {governor}: {err}"
-        );
+        assert!(err.contains(expect), "governor {governor}: {err}");
         let m: levelsim::run::Metrics =
             serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap())
                 .unwrap();
         assert_eq!(m.route_completed, Some(false));
         let fault = m.fault.unwrap();
-        assert!(
-            fault.contains("along the route") || fault.starts_with("payload_sliding"),
-            "{fault}"
-        );
+        assert!(fault.contains("along the route"), "{fault}");
+        if !governor {
+            // held by the formation gate: the front robot against the step, the others waiting
+            assert!(fault.contains("held by the formation gate"), "{fault}");
+        }
         // stopped at the step (the front robot's nose at its near edge, 2.4 m), not before
         assert!(
             governor || m.distance_m > 1.5,

@@ -148,23 +148,32 @@ fn frontier_writes_the_reference_ladder_and_the_grid() {
     let reference = rows[ladder.len()].clone();
     assert_eq!(reference[0], "reference", "{rows:?}");
     assert!((num(&reference, 1) - 0.00025).abs() < 1e-15 && num(&reference, 2) == 200.0);
-    // the first pair's differences are those of the two runs it names (2 ms / 25 against
-    // 1 ms / 50), recomputed here from their run.csv
-    let finer: Vec<String> = {
+    // every pair's differences are those of the two runs it names (rung k against rung k+1;
+    // the last rung's finer run is the reference row's setting), recomputed here from their
+    // run.csv: the verdict rests on the last pairs, so each is checked
+    let at_rung = |k: usize| -> Vec<String> {
         let mut r: Vec<String> = ladder[0].iter().map(|x| x.to_string()).collect();
-        r[1] = "0.001".into();
-        r[2] = "50".into();
+        r[1] = rung(k).0.to_string();
+        r[2] = rung(k).1.to_string();
         r
     };
-    let finer: Vec<&str> = finer.iter().map(|x| x.as_str()).collect();
-    let dev1 = deviations(&run_at(ladder[0]), &run_at(&finer));
-    for (k, col) in [(0, 6), (1, 7), (2, 12)] {
-        assert!(
-            (dev1[k] - num(ladder[0], col)).abs() <= 1e-6 * dev1[k].max(1e-3),
-            "reference-1 column {col}: frontier.csv says {}, the runs differ by {}",
-            num(ladder[0], col),
-            dev1[k]
-        );
+    let runs: Vec<Trace> = (0..=ladder.len())
+        .map(|k| {
+            let r = at_rung(k);
+            run_at(&r.iter().map(|x| x.as_str()).collect::<Vec<_>>())
+        })
+        .collect();
+    for (k, r) in ladder.iter().enumerate() {
+        let dev = deviations(&runs[k], &runs[k + 1]);
+        for (j, col) in [(0, 6), (1, 7), (2, 12)] {
+            assert!(
+                (dev[j] - num(r, col)).abs() <= 1e-6 * dev[j].max(1e-3),
+                "reference-{} column {col}: frontier.csv says {}, the runs differ by {}",
+                k + 1,
+                num(r, col),
+                dev[j]
+            );
+        }
     }
     // the verdict follows the rule: the tilt differences shrink and the last pair is within
     // the limits; the exit code and the printed verdict say the same
@@ -186,7 +195,12 @@ fn frontier_writes_the_reference_ladder_and_the_grid() {
     let grid: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == "grid").collect();
     let want = levelsim::frontier::grid(true);
     assert_eq!(grid.len(), want.len());
-    let reference_run = run_at(&reference);
+    // the reference row's setting is the last rung's finer run
+    assert!(
+        (num(&reference, 1) - rung(ladder.len()).0).abs() < 1e-15
+            && num(&reference, 2) == rung(ladder.len()).1
+    );
+    let reference_run = &runs[ladder.len()];
     for (r, w) in grid.iter().zip(&want) {
         assert_eq!(
             (num(r, 1), num(r, 2)),
@@ -194,7 +208,7 @@ fn frontier_writes_the_reference_ladder_and_the_grid() {
         );
         assert!(num(r, 5) > 0.0, "a real-time factor: {r:?}");
         // the deviations are those of the setting's own run from the reference run
-        let d = deviations(&run_at(r), &reference_run);
+        let d = deviations(&run_at(r), reference_run);
         for (k, col) in [(0, 6), (1, 7), (2, 12)] {
             assert!(
                 (d[k] - num(r, col)).abs() <= 1e-6 * d[k].max(1e-3),

@@ -84,6 +84,12 @@ fn a_team_that_stalls_on_rigid_rods_completes_with_the_stage() {
         !done && stop.is_some(),
         "the rigid team got through: this ground shows nothing"
     );
+    // stopped as the docs say: the light plate slid and the formation gate held the team
+    let stop = stop.unwrap();
+    assert!(
+        stop.starts_with("stalled") && stop.contains("held by the formation gate"),
+        "{stop}"
+    );
     let (stop, done, slide) = drive(rough(STAGE));
     eprintln!("stage: {stop:?}, done {done}, plate slide up to {slide:.3} m");
     assert!(
@@ -109,4 +115,49 @@ fn a_yawing_team_on_rough_ground_completes_at_speed_without_sliding() {
     );
     assert!(t < 110.0, "completed only at {t:.2} s: gates held it");
     assert!(slide < 0.01, "a plate slid {slide:.3} m");
+}
+
+/// The stage's brake on the slide it was built for: the paper's tilt-5-5 (the team standing
+/// on a plane of roll and pitch 5 deg, levelling the payload from 7 deg) on the compliant
+/// stage. Unbraked, the carriages roll downhill under the levelling payload and robot 1's
+/// light plate slides off its ball joint within the first second (`payload_sliding` at
+/// 0.99 s); braked (the default) the stages hold while the robots stand and the plate slides
+/// no more than on the paper's rigid rods (3.1 cm against 3.0, measured: the payload levelling
+/// over the plates).
+#[test]
+fn the_brake_holds_the_stages_of_a_team_standing_on_a_slope() {
+    let run = |travel: [f64; 2], brake: bool| {
+        let mut s = Scenario::load("tilt-5-5").unwrap();
+        s.plant.robot.stage_travel = travel;
+        s.plant.robot.stage_brake = brake;
+        s.duration = 8.0;
+        let opts = Options {
+            controller: Some(ControllerImpl::Library),
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(s, &opts).unwrap();
+        let mut slide = 0.0f64;
+        while sim.time() < 8.0 - 1e-9 {
+            if let Some(stop) = sim.step().unwrap() {
+                return (Some(stop), slide, sim.time());
+            }
+            let p = sim.plant_outputs();
+            slide = p.robots.iter().map(|r| r.plate_slide).fold(slide, f64::max);
+        }
+        (None, slide, sim.time())
+    };
+    // the rigid rods' own slide while the payload levels (3.0 cm, measured), the bar
+    let (stop, rigid, _) = run([0.0, 0.0], true);
+    assert!(stop.is_none(), "rigid rods: {stop:?}");
+    let (stop, slide, t) = run([0.05, 0.05], true);
+    assert!(
+        stop.is_none() && slide < rigid + 0.005,
+        "braked: {stop:?} at {t:.3} s, plate slide up to {slide:.3} m (rigid rods {rigid:.3} m)"
+    );
+    let (stop, _, t) = run([0.05, 0.05], false);
+    let stop = stop.unwrap_or_default();
+    assert!(
+        stop.starts_with("payload_sliding") && t < 2.0,
+        "unbraked: {stop:?} at {t:.3} s"
+    );
 }

@@ -172,6 +172,14 @@ pub struct TeamConfig {
     /// across the direction of motion that turns a robot's heading target towards its plate
     /// (at most 5 deg).
     pub k_stage_steer: f64,
+    /// With a compliant stage: adopt a slid plate's offset as the robot's seat (see
+    /// [`SEAT_DEADBAND`]); false keeps every robot's slot as it is (the formation gate then
+    /// judges the raw offset, as on rigid rods). Default true.
+    pub seats: bool,
+    /// With a compliant stage: subtract each ball joint's swing over its chassis from the
+    /// chassis command (see [`Team::set_ball_offset`]); false drives the chassis as on rigid
+    /// rods. Default true.
+    pub ball_feedforward: bool,
 }
 
 impl Default for TeamConfig {
@@ -195,6 +203,8 @@ impl Default for TeamConfig {
             compliance_time: COMPLIANCE_TIME,
             k_stage: 1.0,
             k_stage_steer: 0.2,
+            seats: true,
+            ball_feedforward: true,
         }
     }
 }
@@ -646,7 +656,7 @@ impl Team {
         // holds the team by the formation gate, a stall rather than a plate driven off)
         // (rigid rods: no seats, the formation error itself, bit for bit as before seats existed)
         let staged = !self.stage.is_empty();
-        let seated = if staged {
+        let seated = if staged && cfg.seats {
             self.adopt_seats(robots, ce, re, dt)
         } else {
             formation
@@ -789,7 +799,7 @@ impl Team {
         for ((p, &(err, fb, d, ff)), rate) in robots.iter().zip(&targets).zip(&self.offset_rate) {
             // the chassis moves so that its ball joint moves as asked: less the ball's own
             // swing over the chassis
-            let w = if staged {
+            let w = if staged && cfg.ball_feedforward {
                 s * d + fb - rate
             } else {
                 s * d + fb
@@ -1329,6 +1339,70 @@ mod tests {
                 yaw: 0.0,
             })
             .collect()
+    }
+
+    /// The ball-offset feed-forward: with a compliant stage, a ball joint swinging over its
+    /// chassis at `r` [m/s] along the heading takes `r` off that chassis' speed command once
+    /// the rate's filter has settled (the other robots' commands unchanged, bit for bit);
+    /// switched off (`ball_feedforward = false`) or on rigid rods the offset changes nothing.
+    #[test]
+    fn the_ball_offsets_rate_is_taken_off_its_chassis_command() {
+        let r = 0.01;
+        let dt = 0.01;
+        let run = |cfg: TeamConfig, staged: bool, swing: bool| -> Vec<(f64, f64)> {
+            let mut team = Team::new(route(&[(0.0, 0.0), (5.0, 0.0)], 1.0, vec![]), &SLOTS, cfg);
+            let poses = at_slots([(0.0, 0.0); 3]);
+            let mut out = Vec::new();
+            team.start_clock(0.0);
+            for k in 0..200 {
+                if staged {
+                    team.set_stage(&[Vector2::zeros(); 3]);
+                }
+                let x = if swing { r * k as f64 * dt } else { 0.0 };
+                team.set_ball_offset(&[Vector2::new(x, 0.0), Vector2::zeros(), Vector2::zeros()]);
+                team.update(&poses, &[], true, k as f64 * dt, dt, &mut out);
+            }
+            out
+        };
+        let on = TeamConfig::default();
+        let (still, swinging) = (run(on, true, false), run(on, true, true));
+        assert!(
+            (swinging[0].0 - (still[0].0 - r)).abs() < 1e-6,
+            "robot 1's command {} with the swing, {} without: want {r} less",
+            swinging[0].0,
+            still[0].0
+        );
+        assert_eq!(swinging[1..], still[1..], "the other robots' commands");
+        let off = TeamConfig {
+            ball_feedforward: false,
+            ..on
+        };
+        assert_eq!(run(off, true, true), run(off, true, false), "switched off");
+        assert_eq!(run(on, false, true), run(on, false, false), "rigid rods");
+    }
+
+    /// The seats switch: with `seats = false` a staged team adopts nothing of an offset past
+    /// the dead band (its slots stay as they are); with the default it does.
+    #[test]
+    fn the_seats_switch_keeps_the_slots() {
+        // robot 2 8 cm off its slot: about 5 cm off it on the payload estimated from all three
+        let poses = at_slots([(0.0, 0.0), (0.0, 0.08), (0.0, 0.0)]);
+        let seat = |cfg: TeamConfig| {
+            let mut team = Team::new(route(&[(0.0, 0.0), (5.0, 0.0)], 1.0, vec![]), &SLOTS, cfg);
+            let mut out = Vec::new();
+            team.start_clock(0.0);
+            for k in 0..100 {
+                team.set_stage(&[Vector2::zeros(); 3]);
+                team.update(&poses, &[], true, k as f64 * 0.01, 0.01, &mut out);
+            }
+            team.seat[1]
+        };
+        assert!(seat(TeamConfig::default()).norm() > 1e-3);
+        let off = TeamConfig {
+            seats: false,
+            ..TeamConfig::default()
+        };
+        assert_eq!(seat(off), Vector2::zeros());
     }
 
     /// The seats: an offset inside the 2 cm dead band adopts nothing; beyond it the part past

@@ -259,6 +259,13 @@ pub struct PathSpec {
     pub stage_steer_gain: f64,
     /// Distance of the payload centre from the route's end at which it counts as reached \[m\].
     pub goal_tolerance: f64,
+    /// With a compliant stage: the law adopts a slid plate's offset as the robot's seat on the
+    /// payload (`controller::team::SEAT_DEADBAND`, `SEAT_TIME`, `SEAT_MAX`); false keeps the
+    /// slots (rigid law).
+    pub seats: bool,
+    /// With a compliant stage: the law subtracts each ball joint's swing over its chassis
+    /// from the chassis command (feed-forward); false drives as on rigid rods (rigid law).
+    pub ball_feedforward: bool,
     /// The run stops `stalled` after this long without 2 cm of progress while driving \[s\].
     pub stall_s: f64,
     /// Speed governor ([`controller::preview`]): from the look-ahead, cap the speed where a
@@ -289,6 +296,8 @@ impl Default for PathSpec {
             stage_gain: 1.0,
             stage_steer_gain: 0.2,
             goal_tolerance: 0.05,
+            seats: true,
+            ball_feedforward: true,
             stall_s: 15.0,
             governor: true,
             governor_margin: 0.6,
@@ -424,6 +433,8 @@ impl MotionConfig {
             k_stage: p.stage_gain,
             k_stage_steer: p.stage_steer_gain,
             goal_tolerance: p.goal_tolerance,
+            seats: p.seats,
+            ball_feedforward: p.ball_feedforward,
             ..Default::default()
         }
     }
