@@ -215,7 +215,7 @@ fn injected_faults_degrade_leveling_gracefully() {
                 let _ = run(s, &opts(&conv));
                 let v = driven(&conv);
                 assert!(
-                    v <= 0.005 * 1.005 && v >= 0.005 * 0.995,
+                    (0.005 * 0.995..=0.005 * 1.005).contains(&v),
                     "slow piston drove at {v} m/s with the solver converged (limit 0.005)"
                 );
                 let v_clean = driven(&d.path().join("clean"));
