@@ -2,7 +2,10 @@
 ships (`bench/real_dem.py`, written as a GeoTIFF), scaled to 0.25 m of relief. On the paper's
 rigid rods the team stalls there (robot 1's light plate slides and the formation gate waits);
 with the defaults (a compliant stage with its brake, the team law adopting a slid plate's seat)
-it completes at speed with the payload level while driving."""
+it completes at speed with the payload level while driving. Each of the defaults' parts is
+shown doing its job on a window where it matters: without the seats (`path.seats = false`)
+r25-06 crawls out of time; without the brake (`robot.stage_brake = false`) r25-07's light plate
+slides off in the first seconds of start-up, where with it the team completes."""
 import importlib.util
 import json
 import subprocess
@@ -25,8 +28,8 @@ def run(scenario, out, *sets):
 
 
 def test_a_window_of_real_topography_is_driven_at_default_settings(tmp_path):
-    names = real_dem().make(tmp_path, 7)
-    assert "r25-06" in names
+    names = real_dem().make(tmp_path, 8)
+    assert "r25-06" in names and "r25-07" in names
     scenario = tmp_path / "r25-06.toml"
     rc, m, text = run(scenario, tmp_path / "default")
     assert rc == 0 and m["status"] == "ok", text
@@ -36,3 +39,17 @@ def test_a_window_of_real_topography_is_driven_at_default_settings(tmp_path):
     rc, m, text = run(scenario, tmp_path / "rigid", "robot.stage_travel=[0.0, 0.0]")
     assert rc != 0 and not m["route_completed"], m
     assert "formation gate" in (m.get("fault") or ""), m
+    # without the seats: the slid plates' offsets keep the formation gate nearly shut
+    rc, m, text = run(scenario, tmp_path / "no-seats", "path.seats=false")
+    assert rc != 0 and not m["route_completed"], m
+    assert m["status"] == "route_not_completed", m
+
+
+def test_the_brake_holds_the_plates_on_real_topography(tmp_path):
+    real_dem().make(tmp_path, 8)
+    scenario = tmp_path / "r25-07.toml"
+    rc, m, text = run(scenario, tmp_path / "default")
+    assert rc == 0 and m["route_completed"], text
+    rc, m, text = run(scenario, tmp_path / "unbraked", "robot.stage_brake=false")
+    assert rc != 0 and (m.get("fault") or "").startswith("payload_sliding"), m
+    assert m["sim_s"] < 3.0, m
