@@ -1,6 +1,7 @@
 //! Load sharing of teams of more than three robots (release profile): the levelers' load term
 //! makes every piston carry its static share ([`controller::sharing`]) while the plane law
-//! keeps the payload level; without it a square rocks on three legs. Teams that cannot hold
+//! keeps the payload level (teams of 3 to 8 checked against their shares); without it a square
+//! rocks on three legs. Teams that cannot hold
 //! the payload are refused before anything runs; a triangle is untouched.
 
 use levelsim::scenario::{ControllerImpl, Scenario};
@@ -22,12 +23,14 @@ fn set(pairs: &[(&str, &str)]) -> Vec<(String, String)> {
 
 /// Each robot's mean piston load [N] over the `secs` after `t0`.
 fn mean_loads(sim: &mut Simulation, t0: f64, secs: f64) -> Vec<f64> {
-    assert_eq!(sim.run_until(t0).unwrap(), None);
+    let stop = sim.run_until(t0).unwrap();
+    assert_eq!(stop, None, "stopped before {t0} s");
     let n = sim.plant_outputs().robots.len();
     let steps = (secs / sim.scenario.step).round() as usize;
     let mut mean = vec![0.0; n];
     for _ in 0..steps {
-        assert_eq!(sim.step().unwrap(), None);
+        let stop = sim.step().unwrap();
+        assert_eq!(stop, None, "stopped before {} s", t0 + secs);
         for (m, r) in mean.iter_mut().zip(&sim.plant_outputs().robots) {
             *m += r.piston_load / steps as f64;
         }
@@ -56,6 +59,88 @@ fn four_robots_standing_on_a_plank_carry_their_shares_within_10_percent() {
     // and the payload stays level in pitch on the 6 deg plank
     let p = sim.plant_outputs().payload_rpy.1.to_degrees();
     assert!(p.abs() < 0.1, "payload pitch {p} deg");
+}
+
+/// Teams of 3 to 8 robots (on an irregular ellipse, so that no two shares are alike) standing
+/// on rolling ground (2 cm, no flat patch: every robot at its own height and slope; the users'
+/// default compliant stage) under the
+/// hexagon's payload (2.2 x 2.0 m, 12 kg): their static shares balance the payload's weight
+/// and its moments about the centre, and after start-up and settling every piston carries its
+/// share within 10 % while the payload is level (on a plane the plane law alone gets the
+/// shares too, so the ground is uneven: there, without the load term, a square's loads are up
+/// to 69 % off). Measured: 1.2 % at worst for 3 robots, 1.1-4.9 % for 4-8. (At 3 cm, 7 robots'
+/// robot 5 plate slides off during start-up, on rigid rods and on the stage alike: issue 37's.)
+#[test]
+fn teams_of_three_to_eight_robots_standing_on_rolling_ground_carry_their_shares() {
+    for n in 3..=8usize {
+        let robots: Vec<String> = (0..n)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / n as f64 + 0.25 * (k as f64).sin();
+                format!("[{:.4}, {:.4}]", 0.85 * a.cos() + 0.05, 0.75 * a.sin())
+            })
+            .collect();
+        let text = format!(
+            r#"
+name = "team-{n}"
+duration = 16.0
+step = 0.002
+robots = [{}]
+[payload]
+mass = 12.0
+size = [2.2, 2.0, 0.02]
+[terrain]
+kind = "procedural"
+size_x = 6.0
+size_y = 6.0
+cell = 0.05
+amplitude = 0.02
+wavelength = 2.0
+waves = 6
+seed = 5
+flat_radius = 0.0
+"#,
+            robots.join(", ")
+        );
+        let s = Scenario::from_toml(&text, &format!("team-{n}")).unwrap();
+        let shares = s.load_shares().unwrap();
+        let xy = s.robots().to_vec();
+        // statics of the shares: they carry the weight, and no moment about the centre
+        let w = s.plant.payload.mass * s.plant.physics.gravity;
+        let sum: f64 = shares.iter().sum();
+        let (mx, my) = shares.iter().zip(&xy).fold((0.0, 0.0), |(mx, my), (f, p)| {
+            (mx + f * p[1], my + f * p[0])
+        });
+        assert!((sum - w).abs() < 1e-6 * w, "{n} robots: shares {shares:?}");
+        assert!(
+            mx.abs() < 1e-6 * w && my.abs() < 1e-6 * w,
+            "{n}: moments {mx} {my}"
+        );
+        let mut sim = Simulation::new(s, &library()).unwrap();
+        let loads = mean_loads(&mut sim, 14.0, 1.0);
+        let worst = loads
+            .iter()
+            .zip(&shares)
+            .map(|(f, s)| (f - s).abs() / s)
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{n} robots: worst load off its share {:.1} %",
+            100.0 * worst
+        );
+        for (i, (f, share)) in loads.iter().zip(&shares).enumerate() {
+            assert!(
+                (f - share).abs() < 0.1 * share,
+                "{n} robots, robot {}: {f:.2} N, its share is {share:.2} N (all: {loads:?}, shares {shares:?})",
+                i + 1
+            );
+        }
+        let (r, p, _) = sim.plant_outputs().payload_rpy;
+        assert!(
+            r.to_degrees().abs() < 0.1 && p.to_degrees().abs() < 0.1,
+            "{n} robots: payload roll {} pitch {} deg",
+            r.to_degrees(),
+            p.to_degrees()
+        );
+    }
 }
 
 /// The issue's failure, shown on the square driving the heightmap route (first 60 s: start-up,
