@@ -1,8 +1,8 @@
 //! Load sharing of teams of more than three robots (release profile): the levelers' load term
 //! makes every piston carry its static share ([`controller::sharing`]) while the plane law
 //! keeps the payload level (teams of 3 to 8 checked against their shares); without it a square
-//! rocks on three legs. Teams that cannot hold
-//! the payload are refused before anything runs; a triangle is untouched.
+//! rocks on three legs. Teams that cannot hold the payload are refused before anything runs; a
+//! triangle is untouched.
 
 use levelsim::scenario::{ControllerImpl, Scenario};
 use levelsim::sim::{Options, Simulation};
