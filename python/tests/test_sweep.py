@@ -266,7 +266,16 @@ def test_ctrl_c_stops_a_local_sweep_and_its_workers():
         workers = psutil.Process(p.pid).children()
         time.sleep(0.1)
     assert len(workers) == 2, workers
-    time.sleep(1.0)  # the workers are into their first runs
+    # the workers are into their first runs: each has spent a second of CPU (importing the
+    # package takes about 0.25 s; a heightmap run is about 4 s of physics)
+    def busy(w):
+        t = w.cpu_times()
+        return t.user + t.system
+
+    while time.time() < deadline and min(busy(w) for w in workers) < 1.0:
+        time.sleep(0.05)
+    assert min(busy(w) for w in workers) >= 1.0, [busy(w) for w in workers]
+    assert p.poll() is None, "the sweep ended before the interrupt"
     t0 = time.perf_counter()
     os.kill(p.pid, signal.SIGINT)
     out, _ = p.communicate(timeout=30)
