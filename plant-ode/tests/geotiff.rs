@@ -69,6 +69,7 @@ struct Keys {
     x_range: Option<[f64; 2]>,
     y_range: Option<[f64; 2]>,
     pixel_size: Option<[f64; 2]>,
+    origin: Option<[f64; 2]>,
     start: Option<[f64; 2]>,
     vertical_scale: f64,
     nodata: Nodata,
@@ -80,6 +81,7 @@ impl Default for Keys {
             x_range: None,
             y_range: None,
             pixel_size: None,
+            origin: None,
             start: None,
             vertical_scale: 1.0,
             nodata: Nodata::Refuse,
@@ -93,7 +95,7 @@ fn geotiff(path: &str, k: Keys) -> Terrain {
         x_range: k.x_range,
         y_range: k.y_range,
         pixel_size: k.pixel_size,
-        origin: None,
+        origin: k.origin,
         vertical_scale: k.vertical_scale,
         start: k.start,
         nodata: k.nodata,
@@ -439,5 +441,173 @@ fn a_team_stands_on_the_files_heights() {
                 "robot {i} wheel at {wp:?}: {gap} m above the file's ground"
             );
         }
+    }
+}
+
+/// A float file with only a tiepoint (pixel (0, 0)'s corner at map (0, h)) and no
+/// ModelPixelScale: the pixel size must come from the scenario.
+fn write_f32_without_scale(path: &Path, w: u32, h: u32, data: &[f32]) {
+    let f = std::fs::File::create(path).unwrap();
+    let mut enc = TiffEncoder::new(std::io::BufWriter::new(f)).unwrap();
+    let mut img = enc.new_image::<colortype::Gray32Float>(w, h).unwrap();
+    img.encoder()
+        .write_tag(
+            Tag::Unknown(33922),
+            &[0.0, 0.0, 0.0, 0.0, f64::from(h), 0.0][..],
+        )
+        .unwrap();
+    img.write_data(data).unwrap();
+}
+
+/// `terrain.origin` (the map point of pixel (0, 0)'s corner) overrides the file's tiepoint:
+/// every sample lands where the origin puts it (a tiepoint 400 m away, ignored).
+#[test]
+fn the_origin_key_overrides_the_tiepoint() {
+    let d = dir("origin");
+    let (w, h) = (10u32, 8u32);
+    let value = |c: u32, r: u32| (c + 10 * r) as f32 * 0.01;
+    let data: Vec<f32> = (0..h)
+        .flat_map(|r| (0..w).map(move |c| value(c, r)))
+        .collect();
+    let g = Geo {
+        x0: 500.0,
+        y0: 800.0,
+        sx: 1.0,
+        sy: 1.0,
+        nodata: None,
+        point: false,
+        ij: [0.0, 0.0],
+    };
+    write_f32(&d.join("o.tif"), w, h, &data, &g);
+    // pixel (5, 3)'s centre is at (100 + 5.5, 200 - 3.5) by the origin
+    let t = geotiff(
+        "o.tif",
+        Keys {
+            origin: Some([100.0, 200.0]),
+            start: Some([105.5, 196.5]),
+            ..Default::default()
+        },
+    );
+    let ground = t.ground(Some(&d)).unwrap();
+    let h0 = f64::from(value(5, 3));
+    for (c, r) in [(5u32, 3u32), (0, 0), (9, 7), (2, 6), (8, 1)] {
+        let (x, y) = (f64::from(c) - 5.0, 3.0 - f64::from(r));
+        let want = f64::from(value(c, r)) - h0;
+        let got = ground.height(x, y);
+        assert!(
+            (got - want).abs() < 1e-6,
+            "pixel ({c}, {r}): {got} vs {want}"
+        );
+    }
+}
+
+/// The edges of nodata and georeferencing, each refused naming what to do: a NaN sample is
+/// nodata without a nodata tag; a window of nothing but nodata is refused even with `fill`;
+/// a GDAL_NODATA that is not a number is refused naming it; a file without ModelPixelScale is
+/// refused unless `terrain.pixel_size` is given (then read at that size).
+#[test]
+fn nan_samples_all_nodata_a_bad_nodata_tag_and_a_missing_pixel_scale() {
+    let d = dir("edges");
+    let (w, h) = (8u32, 6u32);
+    let plain = |nodata| Geo {
+        x0: 0.0,
+        y0: 6.0,
+        sx: 1.0,
+        sy: 1.0,
+        nodata,
+        point: false,
+        ij: [0.0, 0.0],
+    };
+    let refused = |name: &str, k: Keys| {
+        geotiff(name, k)
+            .ground(Some(&d))
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    };
+    // a NaN, no nodata tag
+    let mut data = vec![2.0f32; (w * h) as usize];
+    data[(3 * w + 2) as usize] = f32::NAN;
+    write_f32(&d.join("nan.tif"), w, h, &data, &plain(None));
+    let e = refused("nan.tif", Keys::default());
+    assert!(e.contains("1 of the window's 48 samples are nodata"), "{e}");
+    // ... filled like any nodata
+    let t = geotiff(
+        "nan.tif",
+        Keys {
+            nodata: Nodata::Fill,
+            start: Some([0.5, 5.5]),
+            ..Default::default()
+        },
+    );
+    assert!(
+        grid(&t.ground(Some(&d)).unwrap())
+            .h
+            .iter()
+            .all(|v| *v == 0.0)
+    );
+    // every sample nodata (by the tag; and all NaN)
+    write_f32(
+        &d.join("none.tif"),
+        w,
+        h,
+        &vec![-9999.0f32; (w * h) as usize],
+        &plain(Some("-9999")),
+    );
+    write_f32(
+        &d.join("allnan.tif"),
+        w,
+        h,
+        &vec![f32::NAN; (w * h) as usize],
+        &plain(None),
+    );
+    for name in ["none.tif", "allnan.tif"] {
+        let e = refused(
+            name,
+            Keys {
+                nodata: Nodata::Fill,
+                ..Default::default()
+            },
+        );
+        assert!(
+            e.contains("every sample in the window is nodata"),
+            "{name}: {e}"
+        );
+    }
+    // a nodata tag that is not a number
+    write_f32(&d.join("bad.tif"), w, h, &data, &plain(Some("none")));
+    let e = refused("bad.tif", Keys::default());
+    assert!(e.contains("GDAL_NODATA `none` is not a number"), "{e}");
+    // no pixel scale: refused, then read at the size given
+    let value = |c: u32, r: u32| (c + 10 * r) as f32 * 0.01;
+    let data: Vec<f32> = (0..h)
+        .flat_map(|r| (0..w).map(move |c| value(c, r)))
+        .collect();
+    write_f32_without_scale(&d.join("noscale.tif"), w, h, &data);
+    let e = refused("noscale.tif", Keys::default());
+    assert!(
+        e.contains("no ModelPixelScale tag: give terrain.pixel_size"),
+        "{e}"
+    );
+    let t = geotiff(
+        "noscale.tif",
+        Keys {
+            pixel_size: Some([0.5, 0.5]),
+            // pixel (2, 3)'s centre: the tiepoint's corner at map (0, 6), 0.5 m pixels
+            start: Some([1.25, 4.25]),
+            ..Default::default()
+        },
+    );
+    let ground = t.ground(Some(&d)).unwrap();
+    assert_eq!(grid(&ground).dx, 0.5);
+    let h0 = f64::from(value(2, 3));
+    for (c, r) in [(2u32, 3u32), (0, 0), (7, 5), (5, 1)] {
+        let (x, y) = (0.5 * (f64::from(c) - 2.0), 0.5 * (3.0 - f64::from(r)));
+        let want = f64::from(value(c, r)) - h0;
+        let got = ground.height(x, y);
+        assert!(
+            (got - want).abs() < 1e-6,
+            "pixel ({c}, {r}): {got} vs {want}"
+        );
     }
 }
