@@ -575,6 +575,56 @@ mod tests {
                 r#"source="resources/B.ssd" type="application/x-ssp-definition""#,
                 "application/x-ssp-definition",
             ),
+            (
+                r#"source="resources/B.fmu""#,
+                r#"source="resources/B.fmu" implementation="ModelExchange""#,
+                "implementation=\"ModelExchange\"",
+            ),
+            (
+                r#"<ssd:ParameterBinding source="resources/a.ssv"/>"#,
+                r#"<ssd:ParameterBinding source="resources/a.ssv" prefix="inner."/>"#,
+                "ParameterBinding prefix (\"inner.\")",
+            ),
+            (
+                r#"<ssd:ParameterBinding source="resources/a.ssv"/>"#,
+                r#"<ssd:ParameterBinding source="resources/a.ssv" sourceBase="component"/>"#,
+                "sourceBase=\"component\"",
+            ),
+            (
+                r#"<ssd:ParameterBinding source="resources/a.ssv"/>"#,
+                r#"<ssd:ParameterBinding source="resources/a.ssv" type="application/x-other"/>"#,
+                "ParameterBinding of type \"application/x-other\"",
+            ),
+            (
+                r#"<ssv:Integer value="3"/>"#,
+                r#"<ssv:Enumeration value="red"/>"#,
+                "parameter `k`: an ssv:Enumeration value",
+            ),
+            (
+                r#"<ssv:Integer value="3"/>"#,
+                r#"<ssv:Binary value="00ff"/>"#,
+                "parameter `k`: an ssv:Binary value",
+            ),
+            (
+                r#"<ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>"#,
+                r#"<ssd:Connector name="u" kind="input"><ssc:Binary/></ssd:Connector>"#,
+                "connector `u` of type Binary",
+            ),
+            (
+                r#"<ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>"#,
+                r#"<ssd:Connector name="u" kind="input"><ssc:Clock/></ssd:Connector>"#,
+                "connector `u` of type Clock",
+            ),
+            (
+                r#"<ssd:Elements>"#,
+                r#"<ssd:SignalDictionaries><ssd:SignalDictionary name="d"/></ssd:SignalDictionaries><ssd:Elements>"#,
+                "system `sys`: SignalDictionaries",
+            ),
+            (
+                r#"<ssd:Component name="b" source="resources/B.fmu">"#,
+                r#"<ssd:SignalDictionaryReference name="r" dictionary="d"/><ssd:Component name="b" source="resources/B.fmu">"#,
+                "the element ssd:SignalDictionaryReference `r`",
+            ),
         ];
         for (from, to, needle) in cases {
             let xml = SSD.replace(from, to);
