@@ -360,3 +360,93 @@ fn no_unpack_folder_is_left_in_the_temporary_folder() {
         assert!(leftovers(&tmp).is_empty(), "{mode}: {:?}", leftovers(&tmp));
     }
 }
+
+/// The host's side of the frame protocol, end to end (`levelsim fmu-host FMU DIR` as the
+/// master starts it, its stdin and stdout piped here): a request before `fmi2Instantiate` and
+/// a request whose list is cut short are answered as failed calls (`1` and a message) and the
+/// host serves the next request; a frame longer than the protocol's 1 MiB is refused from its
+/// length alone: the host ends non-zero naming the bound, without reading (or allocating) it.
+#[test]
+fn the_fmu_host_refuses_malformed_and_oversized_frames() {
+    use std::io::{Read, Write};
+    let d = tempfile::tempdir().unwrap();
+    faulty_fmu(d.path());
+    let fmu = d.path().join("PayloadLeveler.fmu");
+    let unpacked = d.path().join("unpacked");
+    fmi2_import::unpack(&fmu, &unpacked).unwrap();
+    let mut host = Command::new(exe())
+        .arg("fmu-host")
+        .arg(&fmu)
+        .arg(&unpacked)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut to = host.stdin.take().unwrap();
+    let mut from = host.stdout.take().unwrap();
+    let frame = |from: &mut std::process::ChildStdout| -> Vec<u8> {
+        let mut len = [0u8; 4];
+        from.read_exact(&mut len).unwrap();
+        let mut b = vec![0u8; u32::from_le_bytes(len) as usize];
+        from.read_exact(&mut b).unwrap();
+        b
+    };
+    let send = |to: &mut std::process::ChildStdin, body: &[u8]| {
+        to.write_all(&(body.len() as u32).to_le_bytes()).unwrap();
+        to.write_all(body).unwrap();
+        to.flush().unwrap();
+    };
+    // the unasked first frame: loaded
+    assert_eq!(frame(&mut from), [0u8]);
+    let message = |b: &[u8]| String::from_utf8_lossy(&b[5..]).into_owned();
+    // fmi2EnterInitializationMode (op 3) before fmi2Instantiate
+    send(&mut to, &[3]);
+    let a = frame(&mut from);
+    assert_eq!(a[0], 1, "{a:?}");
+    assert!(
+        message(&a).contains("before fmi2Instantiate"),
+        "{}",
+        message(&a)
+    );
+    // fmi2Instantiate("x"), then fmi2SetReal with 1000 references announced and none sent
+    send(&mut to, &[1, 1, 0, 0, 0, b'x']);
+    assert_eq!(frame(&mut from), [0u8]);
+    let mut cut = vec![5u8];
+    cut.extend(1000u32.to_le_bytes());
+    send(&mut to, &cut);
+    let a = frame(&mut from);
+    assert_eq!(a[0], 1, "a list cut short was answered {a:?}");
+    // ... and the host serves the next request: fmi2SetupExperiment(0, no stop)
+    let mut setup = vec![2u8];
+    setup.extend(0f64.to_le_bytes());
+    setup.push(0);
+    setup.extend(0f64.to_le_bytes());
+    send(&mut to, &setup);
+    assert_eq!(frame(&mut from), [0u8]);
+    // a frame of 1 MiB + 1 byte, announced and never sent: refused from its length
+    to.write_all(&((1u32 << 20) + 1).to_le_bytes()).unwrap();
+    to.flush().unwrap();
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = host.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(10),
+            "the host waits for the frame"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut err = String::new();
+    host.stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    assert!(!status.success(), "{status:?}");
+    assert!(
+        err.contains("a frame of 1048577 bytes (at most 1048576)"),
+        "{err}"
+    );
+}
