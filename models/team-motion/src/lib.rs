@@ -832,3 +832,160 @@ impl TeamMotion {
         stop
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SLOTS: [[f64; 2]; 3] = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]];
+
+    /// The paper's team on a 3 m straight along +x, `settle` 1 s.
+    fn config() -> MotionConfig {
+        MotionConfig {
+            path: PathSpec {
+                waypoints: vec![[0.0, 0.0], [3.0, 0.0]],
+                ..Default::default()
+            },
+            robots: SLOTS.to_vec(),
+            start: [0.0, 0.0, 0.0],
+            track: 0.22,
+            settle: 1.0,
+            lookahead: default_lookahead(),
+            preview_lead: default_lead(),
+            piston: default_piston(),
+            settle_tolerance_deg: 0.25,
+            wait_level: true,
+            target_deg: [0.0, 0.0],
+        }
+    }
+
+    /// Inputs of a team standing at its slots on flat ground (rigid rods), each leveler's
+    /// start-up done or not (`active`), the payload tilted `roll` \[rad\].
+    fn inputs(active: [bool; 3], roll: f64) -> Vec<f64> {
+        let mut v = Vec::new();
+        for (p, a) in SLOTS.iter().zip(active) {
+            let mut u = [0.0; INPUTS.len()];
+            u[0] = p[0];
+            u[1] = p[1];
+            u[input::BALL_X] = p[0];
+            u[input::BALL_X + 1] = p[1];
+            u[input::PISTON_LENGTH] = 0.125;
+            u[input::LOOKAHEAD_OK] = 1.0;
+            u[input::ACTIVE] = if a { 1.0 } else { 0.0 };
+            v.extend(u);
+        }
+        v.extend([roll, 0.0]);
+        v
+    }
+
+    fn outputs() -> Vec<f64> {
+        vec![0.0; 2 * SLOTS.len() + TEAM_OUTPUTS.len()]
+    }
+
+    /// The team drives only after every leveler's start-up, `settle` seconds and a level
+    /// payload: with one leveler still starting up, or the payload 1 deg off, it stands (every
+    /// command 0, `driving` 0); with both done it drives off.
+    #[test]
+    fn the_team_waits_for_every_leveler_and_a_level_payload() {
+        let dt = 0.01;
+        let driving = TEAM_OUTPUTS.len() - 1;
+        let run = |active: [bool; 3], roll: f64| {
+            let mut m = TeamMotion::new(config()).unwrap();
+            let mut out = outputs();
+            for k in 0..300 {
+                let stop = m.step(k as f64 * dt, dt, &inputs(active, roll), &mut out);
+                assert_eq!(stop, None);
+            }
+            out
+        };
+        for (active, roll) in [
+            ([true, false, true], 0.0),
+            ([true, true, true], 1f64.to_radians()),
+        ] {
+            let out = run(active, roll);
+            assert!(
+                out[..6].iter().all(|x| *x == 0.0) && out[6 + driving] == 0.0,
+                "{active:?}, roll {roll}: {out:?}"
+            );
+        }
+        let out = run([true; 3], 0.0);
+        assert_eq!(out[6 + driving], 1.0, "{out:?}");
+        assert!(out[0] > 0.0 && out[2] > 0.0 && out[4] > 0.0, "{out:?}");
+    }
+
+    /// A payload that never levels stops the run `startup_not_level` after `stall_s`, naming
+    /// the tilt and the tolerance.
+    #[test]
+    fn a_payload_that_never_levels_stops_the_run() {
+        let mut c = config();
+        c.path.stall_s = 2.0;
+        let mut m = TeamMotion::new(c).unwrap();
+        let mut out = outputs();
+        let dt = 0.01;
+        let mut stop = None;
+        for k in 0..400 {
+            stop = m.step(k as f64 * dt, dt, &inputs([true; 3], 0.02), &mut out);
+            if stop.is_some() {
+                break;
+            }
+        }
+        let s = stop.expect("a stop");
+        assert!(
+            s.starts_with("startup_not_level") && s.contains("1.15 deg") && s.contains("0.25"),
+            "{s}"
+        );
+    }
+
+    /// The state round-trips: a model restored from another's state at any time answers the
+    /// next steps with the same bits; a state cut short is refused.
+    #[test]
+    fn the_state_round_trips_into_a_new_model() {
+        let dt = 0.01;
+        let mut a = TeamMotion::new(config()).unwrap();
+        let mut out_a = outputs();
+        for k in 0..200 {
+            a.step(k as f64 * dt, dt, &inputs([true; 3], 0.0), &mut out_a);
+        }
+        let x = a.state();
+        assert_eq!(x.len(), TeamMotion::state_len(SLOTS.len()));
+        let mut b = TeamMotion::new(config()).unwrap();
+        b.set_state(&x).unwrap();
+        assert_eq!(
+            b.state().iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            x.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
+        let mut out_b = outputs();
+        for k in 200..300 {
+            let u = inputs([true; 3], 0.0);
+            a.step(k as f64 * dt, dt, &u, &mut out_a);
+            b.step(k as f64 * dt, dt, &u, &mut out_b);
+            assert_eq!(
+                out_a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                out_b.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                "step {k}"
+            );
+        }
+        assert!(b.set_state(&x[..5]).is_err());
+    }
+
+    /// A leg with two kinds is refused naming it; the team law gets the path's keys.
+    #[test]
+    fn legs_are_checked_and_the_path_keys_reach_the_team_law() {
+        let mut c = config();
+        c.path.legs = vec![LegSpec {
+            line: Some(1.0),
+            turn_deg: Some(90.0),
+            ..Default::default()
+        }];
+        let e = c.route().unwrap_err();
+        assert!(e.starts_with("path.legs[0]: give exactly one of"), "{e}");
+        let mut c = config();
+        c.path.seats = false;
+        c.path.ball_feedforward = false;
+        c.path.stage_gain = 0.7;
+        c.path.compliance_time = 0.3;
+        let t = c.team_config();
+        assert!(!t.seats && !t.ball_feedforward);
+        assert_eq!((t.k_stage, t.compliance_time, t.track), (0.7, 0.3, 0.22));
+    }
+}

@@ -706,3 +706,135 @@ fn read_state(r: &mut Reader<'_>, robots: usize, bodies: usize) -> Result<PlantS
         touching,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use plant_ode::Terrain;
+
+    /// The paper's three robots on flat ground at the default preset, the users' default
+    /// stage and its brake, pistons extended.
+    fn config() -> PlantConfig {
+        let &(_, step, iterations, sor) = plant_ode::config::PRESETS
+            .iter()
+            .find(|p| p.0 == "default")
+            .unwrap();
+        PlantConfig {
+            terrain: Terrain::Flat,
+            robots: vec![[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]],
+            robot: Default::default(),
+            payload: Default::default(),
+            imu: Default::default(),
+            lookahead: Default::default(),
+            physics: plant_ode::PhysicsSpec {
+                step,
+                iterations,
+                sor,
+                ..Default::default()
+            },
+            start: [0.0, 0.0, 0.0],
+            initial_length: 0.125,
+            faults: Default::default(),
+            limits: Default::default(),
+        }
+    }
+
+    /// The output names and the values are one list: as many, in one order, for any team.
+    #[test]
+    fn output_names_and_values_have_one_layout() {
+        for n in [3usize, 4, 6] {
+            let mut c = config();
+            c.robots = (0..n)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / n as f64;
+                    [0.8 * a.cos(), 0.8 * a.sin()]
+                })
+                .collect();
+            let plant = Plant::new(c, None).unwrap();
+            let names = output_names(n);
+            let mut values = Vec::new();
+            output_values(&plant, &mut values);
+            assert_eq!(names.len(), output_count(n));
+            assert_eq!(values.len(), names.len(), "{n} robots");
+            assert_eq!(names[ROBOT_BASE], robot_var(1, ROBOT_OUTPUTS[0].0));
+            assert_eq!(
+                names[ROBOT_BASE + (n - 1) * ROBOT_STRIDE],
+                robot_var(n, ROBOT_OUTPUTS[0].0)
+            );
+            // the rest outputs: every one named, and 0 on a plant built level and at rest
+            for r in AT_REST_OUTPUTS {
+                let hits: Vec<usize> = names
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, x)| *x == r || x.ends_with(&format!("].{r}")))
+                    .map(|(k, _)| k)
+                    .collect();
+                assert!(!hits.is_empty(), "{r} is not an output");
+                for k in hits {
+                    assert_eq!(values[k], 0.0, "{} at rest", names[k]);
+                }
+            }
+        }
+    }
+
+    /// The standing forces: 0 on the bottom stops; extended, each robot's share of the weight
+    /// plus what it carries of its own (the shares sum to the payload's weight); 0 for a team
+    /// on one line (no shares).
+    #[test]
+    fn standing_forces_are_the_shares_plus_the_robots_own_weight() {
+        let mut c = config();
+        c.initial_length = 0.0;
+        assert_eq!(standing_forces(&c), vec![0.0; 3]);
+        let c = config();
+        let g = c.physics.gravity;
+        let own = (c.robot.plate_mass + c.robot.rod_mass + c.robot.stage_carriages_mass()) * g;
+        let f = standing_forces(&c);
+        let w = c.payload.mass * g;
+        let sum: f64 = f.iter().map(|x| x - own).sum();
+        assert!((sum - w).abs() < 1e-9 * w, "{f:?}");
+        // the lever rule for the paper's triangle: robot 3 at (0.5, 0.5) carries half
+        assert!((f[2] - own - 0.5 * w).abs() < 1e-9 * w, "{f:?}");
+        let mut line = config();
+        line.robots = vec![[-0.6, 0.0], [0.0, 0.0], [0.6, 0.0]];
+        assert_eq!(standing_forces(&line), vec![0.0; 3]);
+    }
+
+    /// The FMU state's model section round-trips bit for bit with the brake holding some
+    /// stages and not others; a brake half held, a wrong body count and a cut-short section
+    /// are refused.
+    #[test]
+    fn the_plant_state_round_trips_and_broken_ones_are_refused() {
+        let c = config();
+        let mut plant = Plant::new(c, None).unwrap();
+        for k in 0..50 {
+            for i in 0..3 {
+                // robot 1 drives (its brake released), the others stand (braked)
+                let v = if i == 0 { 0.05 } else { 0.0 };
+                plant.set_inputs(i, 20.0 + k as f64 * 0.1, v, 0.0);
+            }
+            plant.step(0.002).unwrap();
+        }
+        let st = plant.save();
+        assert!(st.stage_lock[0].is_none() && st.stage_lock[1].is_some());
+        let mut w = Writer::default();
+        write_state(&st, &mut w);
+        let bodies = st.bodies.len();
+        let back = read_state(&mut Reader::new(&w.buf), 3, bodies).unwrap();
+        let mut w2 = Writer::default();
+        write_state(&back, &mut w2);
+        assert_eq!(w.buf, w2.buf);
+        assert_eq!(back, st);
+        // a wrong body count
+        let e = read_state(&mut Reader::new(&w.buf), 3, bodies + 1).unwrap_err();
+        assert!(e.to_string().contains("bodies"), "{e}");
+        // a brake held on one axis and released on the other
+        let mut half = st.clone();
+        half.stage_lock[1] = Some([0.01, f64::NAN]);
+        let mut w3 = Writer::default();
+        write_state(&half, &mut w3);
+        let e = read_state(&mut Reader::new(&w3.buf), 3, bodies).unwrap_err();
+        assert!(e.to_string().contains("stage brake held at"), "{e}");
+        // cut short
+        assert!(read_state(&mut Reader::new(&w.buf[..w.buf.len() / 2]), 3, bodies).is_err());
+    }
+}
