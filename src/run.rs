@@ -92,6 +92,9 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
     let name = scenario.name.clone();
     let wall = Instant::now();
     let mut sim = Simulation::new(scenario, &opts.sim)?;
+    for w in sim.warnings() {
+        eprintln!("levelsim: warning: {name}: {w}");
+    }
     // the first file touched
     std::fs::create_dir_all(&opts.out).map_err(|e| Error::io(&opts.out, e))?;
     let (mut table, mut sink) = match opts.format {
@@ -340,14 +343,16 @@ fn finish(
     wall: Instant,
     fault: Option<String>,
 ) -> Metrics {
-    acc.finish(
+    let mut m = acc.finish(
         name,
         sim.startup_done,
         sim.time(),
         sim.plant_outputs().payload_pos,
         wall.elapsed().as_secs_f64(),
         fault,
-    )
+    );
+    m.controller = sim.controller().to_string();
+    m
 }
 
 /// Default output folder of a scenario.

@@ -429,6 +429,10 @@ pub struct Simulation {
     /// Time at which all controllers finished start-up \[s\].
     pub startup_done: Option<f64>,
     shares: Vec<f64>,
+    /// What the levelers run (robot 1's, the same for every robot).
+    controller: String,
+    /// Warnings made while building the blocks.
+    warnings: Vec<String>,
     _factory: Factory,
 }
 
@@ -452,6 +456,9 @@ impl Simulation {
             blocks.push(b);
         }
         blocks.push(factory.plant(&scenario, plant_impl)?);
+        let controller = blocks[1].describe().unwrap_or_default();
+        let mut warnings: Vec<String> = blocks.iter().flat_map(|b| b.warnings()).collect();
+        warnings.extend(factory.unused_warning());
         let diagram = Diagram::new(blocks, &wiring::closed_loop(n, true))?;
         let plant = diagram.index("plant").expect("plant block");
         let motion = diagram.index("motion").expect("motion block");
@@ -472,6 +479,8 @@ impl Simulation {
             last_out: PlantOutputs::default(),
             last_motion: MotionOutputs::default(),
             startup_done: None,
+            controller,
+            warnings,
             _factory: factory,
         };
         sim.read_outputs();
@@ -486,6 +495,18 @@ impl Simulation {
         for (c, &b) in self.last_ctrl.iter_mut().zip(&self.levelers) {
             *c = LevelerOutputs::decode(&self.diagram.blocks[b].ports().outputs);
         }
+    }
+
+    /// What the levelers run: the controller's file, standard, topology and isolation (as
+    /// metrics.json's `controller` says).
+    pub fn controller(&self) -> &str {
+        &self.controller
+    }
+
+    /// Warnings made while the blocks were built: a scenario's feature the controller FMU
+    /// cannot take, an `.fmu` in `--fmu-dir` that no block used.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
     }
 
     /// The diagram (blocks and wiring).

@@ -245,19 +245,21 @@ fn fmus_the_run_cannot_use_are_refused_naming_the_file_and_the_standard() {
             && e.contains("resources/plant.toml is not scenario tilt-5-0's"),
         "{e}"
     );
-    // an FMI 3 PayloadLeveler.fmu without `mode`, isolated (the default) and in process
+    // an FMI 3 PayloadLeveler.fmu without `payload_roll`, isolated (the default) and in
+    // process (a parameter such as `mode` may be missing: the FMU's own value stands)
     let bad = tmp.path().join("bad");
     std::fs::create_dir_all(&bad).unwrap();
     rezip(
         &f3.join("PayloadLeveler.fmu"),
         &bad.join("PayloadLeveler.fmu"),
         "modelDescription.xml",
-        |s| s.replace("name=\"mode\"", "name=\"mode_renamed\""),
+        |s| s.replace("name=\"payload_roll\"", "name=\"payload_roll_renamed\""),
     );
     for extra in [&[][..], &["--no-isolate"][..]] {
         let e = fail(&bad, extra);
         assert!(
-            e.contains("PayloadLeveler.fmu (FMI 3.0)") && e.contains("no variable `mode`"),
+            e.contains("PayloadLeveler.fmu (FMI 3.0)")
+                && e.contains("required input `payload_roll`, Real [rad]: no such variable"),
             "{extra:?}: {e}"
         );
     }

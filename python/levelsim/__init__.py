@@ -65,7 +65,7 @@ class LevelsimWarning(UserWarning):
 
 
 def scenarios() -> list[str]:
-    """The built-in scenario names (``levelsim list``)."""
+    """The built-in scenario names (``levelsim scenarios``)."""
     return _levelsim.scenarios()
 
 
@@ -73,6 +73,12 @@ def _scenario_arg(scenario: Scenario) -> str:
     s = os.fspath(scenario)
     if not isinstance(s, str):
         raise TypeError(f"scenario must be a name or a path, not {type(scenario).__name__}")
+    if s not in _levelsim.scenarios() and not os.path.exists(s):
+        raise FileNotFoundError(
+            2,
+            "neither a built-in scenario (levelsim.scenarios()) nor a file",
+            s,
+        )
     return s
 
 
@@ -113,8 +119,10 @@ class Run:
 
     @property
     def ok(self) -> bool:
-        """True if the run ran to its end without a fault."""
-        return self.fault is None
+        """True if the run did its job: no fault, start-up done, and the route completed if it
+        has one (``metrics["status"] == "ok"``); False exactly when ``levelsim run`` would exit
+        non-zero (``failed``, ``startup_not_done``, ``route_not_completed``)."""
+        return self.metrics.get("status") == "ok"
 
     def raise_for_fault(self) -> None:
         """Raise :class:`FaultError` with the fault's text if the run stopped on one."""
@@ -165,7 +173,10 @@ def run(
     Raises:
         ValueError: the scenario or an override is wrong (the CLI's message; line and column for
             errors in a file).
-        FileNotFoundError: a file the scenario names is missing.
+        TypeError: ``scenario`` is not a str or path, ``overrides`` not a dict of str keys, or a
+            value not a bool, int, float, str or list of them.
+        FileNotFoundError: the scenario is neither a built-in nor a file, or a file it names
+            is missing.
         KeyboardInterrupt: Ctrl-C (the run stops within a step).
     """
     metrics_json, names, values, warning = _levelsim.run(
@@ -235,8 +246,8 @@ class Simulation:
         return self._sim.plant_outputs()
 
     def controller_outputs(self) -> list[dict[str, float]]:
-        """Each robot's PayloadLeveler.fmu outputs (robot 1 first): ``piston_force`` [N],
-        ``target_length`` [m], ``active`` (1/0), ..."""
+        """Each robot's controller outputs (robot 1 first): ``piston_force`` [N],
+        ``piston_target`` [m], ``saturated`` and ``leveling_active`` (1.0 or 0.0)."""
         return self._sim.controller_outputs()
 
     def row(self) -> dict[str, float]:

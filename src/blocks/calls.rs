@@ -376,6 +376,45 @@ impl Description {
 }
 
 impl Description {
+    /// Every variable: name, causality, scalar type (FMI 3's Float64 as Real, Int32 as
+    /// Integer; `None` for other types and arrays) and value reference.
+    pub fn variables_list(&self) -> Vec<super::contract::Var> {
+        use super::contract::Var;
+        match self {
+            Description::Fmi2(md) => md
+                .variables()
+                .iter()
+                .map(|v| Var {
+                    name: v.name.clone(),
+                    causality: v.causality,
+                    ty: v.var_type(),
+                    vr: v.value_reference,
+                })
+                .collect(),
+            Description::Fmi3(md) => md
+                .variables()
+                .into_iter()
+                .map(|v| {
+                    use fmi3_import::Fmi3Type as T;
+                    let ty = match v.var_type {
+                        _ if !v.dimensions.is_empty() => None,
+                        T::Float64 => Some(VarType::Real),
+                        T::Int32 => Some(VarType::Integer),
+                        T::Boolean => Some(VarType::Boolean),
+                        T::String => Some(VarType::String),
+                        _ => None,
+                    };
+                    Var {
+                        causality: v.causality2(),
+                        name: v.name,
+                        ty,
+                        vr: v.value_reference,
+                    }
+                })
+                .collect(),
+        }
+    }
+
     /// In Initialization Mode, the positions in `inputs` (input variable names) of the inputs
     /// the output `output`'s initial value depends on: from `ModelStructure`'s initial unknowns
     /// (an output that is none is its start value: on nothing); `None` where its `dependencies`

@@ -49,12 +49,18 @@ pub struct Factory {
     isolate: Option<bool>,
     /// PayloadLeveler.fmu, to run isolated (set up once).
     hosted: Option<Arc<HostedFmu>>,
+    /// The folder was given (not a temporary one): files in it that no block used are named
+    /// in a warning.
+    given: bool,
+    /// File names in the folder that blocks took.
+    used: std::collections::BTreeSet<String>,
 }
 
 impl Factory {
     /// FMUs in `dir`, or in a temporary folder removed with the factory; an FMU found in
     /// `dir` (not exported by us) gets `step_timeout` \[s\] per step.
     pub fn new(dir: Option<&Path>, step_timeout: f64) -> Result<Self, Error> {
+        let dir_given = dir.is_some();
         // below 10 ms a normal step looks like a hang; above 1e6 s (11.6 days) it is no
         // bound (and 1e308 s overflows the timer)
         plant_ode::check_range(
@@ -86,6 +92,8 @@ impl Factory {
             step_timeout: Duration::from_secs_f64(step_timeout),
             isolate: None,
             hosted: None,
+            given: dir_given,
+            used: Default::default(),
         })
     }
 
@@ -96,17 +104,37 @@ impl Factory {
         self
     }
 
-    /// PayloadLeveler.fmu set up for host processes, if its instances are to run isolated
-    /// (exported first if it is not in the folder).
-    fn hosted_leveler(&mut self) -> Result<Option<Arc<HostedFmu>>, Error> {
+    /// The controller FMU's path and whether it is foreign (not exported by levelsim):
+    /// `controller.fmu` (relative to the scenario's folder), else `<fmu_dir>/PayloadLeveler.fmu`
+    /// (foreign if it was there before levelsim exported one).
+    fn controller_path(&self, s: &Scenario) -> (PathBuf, bool) {
+        match &s.controller.fmu {
+            Some(f) => {
+                let p = Path::new(f);
+                let p = match &s.base_dir {
+                    Some(b) if p.is_relative() => b.join(p),
+                    _ => p.to_path_buf(),
+                };
+                (p, true)
+            }
+            None => {
+                let p = self.dir.join("PayloadLeveler.fmu");
+                let there = p.exists();
+                (p, there)
+            }
+        }
+    }
+
+    /// The controller FMU set up for host processes, if its instances are to run isolated
+    /// (exported first if it is ours and not in the folder).
+    fn hosted_leveler(&mut self, s: &Scenario) -> Result<Option<Arc<HostedFmu>>, Error> {
         if let Some(h) = &self.hosted {
             return Ok(Some(Arc::clone(h)));
         }
         if self.isolate == Some(false) || self.leveler.is_some() {
             return Ok(None);
         }
-        let path = self.dir.join("PayloadLeveler.fmu");
-        let external = path.exists();
+        let (path, external) = self.controller_path(s);
         if !(external || self.isolate == Some(true)) {
             return Ok(None);
         }
@@ -114,9 +142,44 @@ impl Factory {
             crate::export::export_payload_leveler(&self.dir, None)?;
         }
         self.external = external;
+        self.note_used(&path);
         let h = Arc::new(HostedFmu::new(&path, None, self.step_timeout)?);
         self.hosted = Some(Arc::clone(&h));
         Ok(Some(h))
+    }
+
+    /// Remember that `path` was taken (for the unused-file warning).
+    fn note_used(&mut self, path: &Path) {
+        if path.parent() == Some(self.dir.as_path())
+            && let Some(n) = path.file_name()
+        {
+            self.used.insert(n.to_string_lossy().into_owned());
+        }
+    }
+
+    /// The `.fmu` files in a folder the user gave that no block took, as a warning.
+    pub fn unused_warning(&self) -> Option<String> {
+        if !self.given {
+            return None;
+        }
+        let mut unused: Vec<String> = std::fs::read_dir(&self.dir)
+            .ok()?
+            .flatten()
+            .filter_map(|e| {
+                let n = e.file_name().to_string_lossy().into_owned();
+                (n.ends_with(".fmu") && !self.used.contains(&n)).then_some(n)
+            })
+            .collect();
+        if unused.is_empty() {
+            return None;
+        }
+        unused.sort();
+        Some(format!(
+            "{} in --fmu-dir {} {} not used: levelsim takes PayloadLeveler.fmu, TransportPlant.fmu and TeamMotion.fmu from it by those names; a controller FMU of your own is `controller.fmu = \"FILE\"` in the scenario (or --set controller.fmu=FILE; docs/controller.md)",
+            unused.join(", "),
+            self.dir.display(),
+            if unused.len() == 1 { "is" } else { "are" }
+        ))
     }
 
     /// The FMU folder.
@@ -124,17 +187,18 @@ impl Factory {
         &self.dir
     }
 
-    /// PayloadLeveler.fmu, opened once.
-    pub fn payload_leveler(&mut self) -> Result<OpenFmu, Error> {
+    /// The controller FMU, opened once.
+    pub fn payload_leveler(&mut self, s: &Scenario) -> Result<OpenFmu, Error> {
         if let Some(f) = &self.leveler {
             return Ok(f.clone());
         }
-        let path = self.dir.join("PayloadLeveler.fmu");
-        if path.exists() {
+        let (path, external) = self.controller_path(s);
+        if external {
             self.external = true;
         } else {
             crate::export::export_payload_leveler(&self.dir, None)?;
         }
+        self.note_used(&path);
         let f = OpenFmu::open(&path)?;
         self.leveler = Some(f.clone());
         Ok(f)
@@ -173,6 +237,7 @@ impl Factory {
     pub fn transport_plant(&mut self, s: &Scenario) -> Result<OpenFmu, Error> {
         let want = crate::export::transport_plant_toml(s)?;
         if let Some(f) = self.found("TransportPlant.fmu", "plant.toml", &want, s)? {
+            self.used.insert("TransportPlant.fmu".into());
             return Ok(f);
         }
         let dir = self.dir.join(s.file_name()?);
@@ -203,14 +268,47 @@ impl Factory {
     ) -> Result<Box<dyn Block>, Error> {
         Ok(match which {
             ControllerImpl::Fmu => {
-                if let Some(h) = self.hosted_leveler()? {
-                    return Ok(Box::new(FmuLeveler::isolated(&h, s, i)?));
+                if let Some(h) = self.hosted_leveler(s)? {
+                    let what = if self.external {
+                        format!(
+                            "{} from {}, {}, per robot, isolated",
+                            h.identifier(),
+                            h.path.display(),
+                            h.description.standard()
+                        )
+                    } else {
+                        format!(
+                            "PayloadLeveler.fmu exported by levelsim, {}, per robot, isolated",
+                            h.description.standard()
+                        )
+                    };
+                    return Ok(Box::new(FmuLeveler::isolated(&h, s, i)?.described(what)));
                 }
-                let fmu = self.payload_leveler()?;
+                let fmu = self.payload_leveler(s)?;
                 let watch = self.external.then_some(self.step_timeout);
-                Box::new(FmuLeveler::new(&fmu, s, i, watch)?)
+                let what = if self.external {
+                    format!(
+                        "{} from {}, {}, per robot, in process",
+                        fmu.description().identifier(),
+                        fmu.path().display(),
+                        fmu.standard()
+                    )
+                } else {
+                    format!(
+                        "PayloadLeveler.fmu exported by levelsim, {}, per robot, in process",
+                        fmu.standard()
+                    )
+                };
+                Box::new(FmuLeveler::new(&fmu, s, i, watch)?.described(what))
             }
-            ControllerImpl::Library => Box::new(LibLeveler::new(s, i)?),
+            ControllerImpl::Library => {
+                if let Some(f) = &s.controller.fmu {
+                    return Err(Error::Invalid(format!(
+                        "controller.fmu = \"{f}\" names a controller FMU, but the controller implementation is `library` (levelsim's own law called directly): drop --controller library, or controller.fmu"
+                    )));
+                }
+                Box::new(LibLeveler::new(s, i)?)
+            }
         })
     }
 
@@ -218,6 +316,7 @@ impl Factory {
     pub fn team_motion(&mut self, s: &Scenario) -> Result<OpenFmu, Error> {
         let want = crate::export::team_motion_toml(s)?;
         if let Some(f) = self.found("TeamMotion.fmu", "motion.toml", &want, s)? {
+            self.used.insert("TeamMotion.fmu".into());
             return Ok(f);
         }
         let dir = self.dir.join(s.file_name()?);

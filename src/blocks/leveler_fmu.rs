@@ -2,7 +2,8 @@
 //! process, or in a host process of its own ([`FmuLeveler::isolated`]), FMI 2.0 or FMI 3.0; the
 //! block talks to any of them through [`FmuCalls`].
 
-use super::calls::{Description, FmuCalls, OpenFmu, StepIo, named};
+use super::calls::{Description, FmuCalls, OpenFmu, StepIo};
+use super::contract::{self, Binding, Bound};
 use super::{Block, Ports, Status, leveler_ports};
 use crate::Error;
 use crate::blocks::isolate::{HostedFmu, Remote};
@@ -53,6 +54,10 @@ pub struct FmuLeveler {
     initial: Vec<Option<Vec<usize>>>,
     /// `fmi2DoStep` or `fmi3DoStep`, for messages.
     step_call: String,
+    /// What runs (file, standard, topology, isolation).
+    what: String,
+    /// Features the scenario asks for that the FMU cannot take.
+    warnings: Vec<String>,
 }
 
 /// A step limit and the FMU's unpack folder: step on a watched thread (`None`: directly).
@@ -107,18 +112,75 @@ impl Drop for FmuLeveler {
 /// The instance and what one step does with it.
 struct Stepper {
     inst: Box<dyn FmuCalls>,
-    vr: LevelerVrs,
+    /// The FMU's variables for levelsim's signals, with their conversions.
+    binding: Binding,
     io: StepIo,
+    /// The present inputs in the FMU's units (scratch).
+    sent: Vec<f64>,
+    reals: Vec<f64>,
+    flags: Vec<bool>,
     name: String,
     t: f64,
     h: f64,
 }
 
 impl Stepper {
+    fn new(inst: Box<dyn FmuCalls>, binding: Binding, name: String) -> Self {
+        let io = StepIo {
+            inputs: binding.inputs.iter().flatten().map(|b| b.vr).collect(),
+            reals: binding.reals.iter().flatten().map(|b| b.vr).collect(),
+            flags: binding.flags.iter().flatten().copied().collect(),
+        };
+        Self {
+            inst,
+            sent: Vec::with_capacity(io.inputs.len()),
+            reals: vec![0.0; io.reals.len()],
+            flags: vec![false; io.flags.len()],
+            io,
+            binding,
+            name,
+            t: 0.0,
+            h: 0.0,
+        }
+    }
+
+    /// The inputs the FMU has, in its units.
+    fn convert_inputs(&mut self, inputs: &[f64; N_IN]) {
+        self.sent.clear();
+        for (b, x) in self.binding.inputs.iter().zip(inputs) {
+            if let Some(b) = b {
+                self.sent.push(b.to_fmu(*x));
+            }
+        }
+    }
+
+    /// The block's outputs from what the FMU answered (`self.reals`, `self.flags`), in
+    /// levelsim's units, the missing ones by the contract's fallbacks.
+    fn outputs(&self) -> [f64; 4] {
+        let mut r = self.reals.iter();
+        let mut real = |b: &Option<Bound>| match b {
+            Some(b) => b.from_fmu(*r.next().expect("one value per bound output")),
+            None => f64::NAN,
+        };
+        let force = real(&self.binding.reals[0]);
+        let target = real(&self.binding.reals[1]);
+        let mut f = self.flags.iter();
+        let mut flag = |b: &Option<u32>, without: bool| match b {
+            Some(_) => *f.next().expect("one value per bound flag"),
+            None => without,
+        };
+        let saturated = flag(&self.binding.flags[0], false);
+        let active = flag(&self.binding.flags[1], true);
+        [force, target, saturated as u8 as f64, active as u8 as f64]
+    }
+
     fn step(&mut self, inputs: &[f64; N_IN]) -> Result<[f64; 4], Error> {
         let (t, h) = (self.t, self.h);
-        let (mut o, mut f) = ([0.0; 2], [false; 2]);
-        if !self.inst.exchange(&self.io, t, h, inputs, &mut o, &mut f)? {
+        self.convert_inputs(inputs);
+        if !self
+            .inst
+            .exchange(&self.io, t, h, &self.sent, &mut self.reals, &mut self.flags)?
+        {
             let p = self.inst.standard().prefix();
             let why = self
                 .inst
@@ -129,19 +191,40 @@ impl Stepper {
                 self.name
             )));
         }
-        Ok([o[0], o[1], f[0] as u8 as f64, f[1] as u8 as f64])
+        Ok(self.outputs())
     }
 
     fn read(&mut self) -> Result<[f64; 4], Error> {
-        let mut o = [0.0; 2];
-        self.inst.get_real(&self.vr.reals, &mut o)?;
-        let mut f = [false; 2];
-        self.inst.get_boolean(&self.vr.flags, &mut f)?;
-        Ok([o[0], o[1], f[0] as u8 as f64, f[1] as u8 as f64])
+        self.inst.get_real(&self.io.reals, &mut self.reals)?;
+        self.inst.get_boolean(&self.io.flags, &mut self.flags)?;
+        Ok(self.outputs())
+    }
+
+    /// Set the present inputs (Initialization Mode).
+    fn set_inputs(&mut self, inputs: &[f64]) -> Result<(), Error> {
+        let mut a = [0.0; N_IN];
+        a.copy_from_slice(inputs);
+        self.convert_inputs(&a);
+        let vrs = self.io.inputs.clone();
+        self.inst.set_real(&vrs, &self.sent)
     }
 }
 
+/// The contract's `&'static` name for a port name (the ports are the contract's first names).
+fn payload_leveler_name(n: &str) -> &'static str {
+    contract::CONTRACT
+        .iter()
+        .find(|s| s.name == n)
+        .map_or("", |s| s.name)
+}
+
 impl FmuLeveler {
+    /// This instance described as `what` (for the summary and metrics).
+    pub fn described(mut self, what: String) -> Self {
+        self.what = what;
+        self
+    }
+
     /// Instantiate and initialise robot `i`'s controller (0-based; named `robot{i+1}`).
     /// `timeout`: run its calls on a watched thread (see `Backend`).
     pub fn new(
@@ -183,43 +266,99 @@ impl FmuLeveler {
         i: usize,
         watch: Option<(Duration, std::path::PathBuf)>,
     ) -> Result<Self, Error> {
-        let vr_of = |n: &str, t| md.vr(n, t).map_err(|e| named(file, md.standard(), e));
+        let c = &s.controller;
+        let binding = contract::bind(md, file, &c.map, &c.parameters)?;
         let step_call = format!("{}DoStep", inst.standard().prefix());
+        // a set-point other than level needs the FMU's target inputs
+        if (c.target_roll_deg != 0.0 || c.target_pitch_deg != 0.0)
+            && (binding.inputs[4].is_none() || binding.inputs[5].is_none())
+        {
+            return Err(Error::Invalid(format!(
+                "{}: controller.target_roll_deg / target_pitch_deg ask for a set-point other than level, but {} has no target_roll and target_pitch inputs (map them with controller.map)",
+                crate::blocks::calls::file_label(file),
+                md.identifier()
+            )));
+        }
         inst.setup_experiment(0.0, None)?;
         inst.enter_initialization_mode()?;
         let (params, mode) = super::params::leveler_parameters(s, i);
         for (p, value) in params {
-            inst.set_real(&[vr_of(p, VarType::Real)?], &[value])?;
+            if let Some(b) = binding.parameters.get(p) {
+                inst.set_real(&[b.vr], &[b.to_fmu(value)])?;
+            }
         }
-        inst.set_integer(&[vr_of("mode", VarType::Integer)?], &[mode])?;
-        let vr = LevelerVrs::resolve(vr_of)?;
-        let io = StepIo {
-            inputs: vr.inputs.to_vec(),
-            reals: vr.reals.to_vec(),
-            flags: vr.flags.to_vec(),
-        };
-        inst.prepare(&io)?;
+        if let Some(b) = binding.parameters.get("mode") {
+            inst.set_integer(&[b.vr], &[(b.to_fmu(f64::from(mode))).round() as i32])?;
+        }
+        for &(vr, ty, value) in &binding.own {
+            match ty {
+                VarType::Real => inst.set_real(&[vr], &[value])?,
+                VarType::Boolean => inst.set_boolean(&[vr], &[value != 0.0])?,
+                _ => inst.set_integer(&[vr], &[value.round().clamp(-2e9, 2e9) as i32])?,
+            }
+        }
+        let missing = binding.missing.clone();
+        let mut stepper = Stepper::new(inst, binding, name.clone());
+        stepper.inst.prepare(&stepper.io)?;
         let mut ports = leveler_ports(&name);
-        let mut stepper = Stepper {
-            inst,
-            vr,
-            io,
-            name: name.clone(),
-            t: 0.0,
-            h: 0.0,
-        };
         // in Initialization Mode: the initial state's values
         ports.outputs.copy_from_slice(&stepper.read()?);
+        // the FMU's names of the ports (a missing input matches nothing; a missing output
+        // is its fallback, a constant)
+        let fmu_name = |ours: &str| -> Option<String> {
+            match c.map.get(ours) {
+                Some(m) => m.resolve().ok().map(|r| r.0),
+                None => Some(ours.to_string()),
+            }
+            .filter(|_| !missing.contains(&payload_leveler_name(ours)))
+        };
+        let fmu_inputs: Vec<String> = ports
+            .input_names
+            .iter()
+            .map(|n| fmu_name(n).unwrap_or_default())
+            .collect();
         let initial = ports
             .output_names
             .iter()
-            .map(|o| md.initial_dependencies(o, &ports.input_names))
+            .map(|o| match fmu_name(o) {
+                Some(f) => md.initial_dependencies(&f, &fmu_inputs),
+                None => Some(Vec::new()),
+            })
             .collect();
+        let mut warnings = Vec::new();
+        let id = md.identifier();
+        let lacks = |n: &str| missing.contains(&n);
+        if i == 0 {
+            if c.leveling
+                && c.preview
+                && s.plant.lookahead.enabled
+                && (lacks(payload_leveler::names::PREVIEW_ROLL_RATE)
+                    || lacks(payload_leveler::names::PREVIEW_PITCH_RATE))
+            {
+                warnings.push(format!(
+                    "controller.preview is on, but {id} has no preview_roll_rate and preview_pitch_rate inputs: it runs on feedback alone"
+                ));
+            }
+            if c.load_gain_for(s.robots().len()) > 0.0 && lacks(payload_leveler::names::PISTON_LOAD)
+            {
+                warnings.push(format!(
+                    "load sharing is on for {} robots (controller.load_gain), but {id} has no piston_load input: its pistons will not carry their shares",
+                    s.robots().len()
+                ));
+            }
+            if lacks(payload_leveler::names::LEVELING_ACTIVE) {
+                warnings.push(format!(
+                    "{id} has no leveling_active output: the team takes start-up as done at once, and drives after `settle` seconds once the payload is level within settle_tolerance_deg"
+                ));
+            }
+        }
         Ok(Self {
             backend: Backend::Initializing(Some((Box::new(stepper), watch))),
             initial,
             ports,
             step_call,
+            what: String::new(),
+            warnings,
         })
     }
 }
@@ -276,10 +415,15 @@ impl Block for FmuLeveler {
                 self.ports.name
             )));
         };
-        let vrs = st.io.inputs.clone();
-        st.inst.set_real(&vrs, &self.ports.inputs)?;
+        st.set_inputs(&self.ports.inputs)?;
         self.ports.outputs.copy_from_slice(&st.read()?);
         Ok(())
+    }
+    fn describe(&self) -> Option<String> {
+        Some(self.what.clone())
+    }
+    fn warnings(&self) -> Vec<String> {
+        self.warnings.clone()
     }
     fn exit_initialization(&mut self) -> Result<(), Error> {
         let Backend::Initializing(pending) = &mut self.backend else {

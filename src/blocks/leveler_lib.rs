@@ -72,6 +72,9 @@ impl LibLeveler {
 }
 
 impl Block for LibLeveler {
+    fn describe(&self) -> Option<String> {
+        Some("PayloadLeveler called as levelsim's library, per robot, in process".into())
+    }
     fn ports(&self) -> &Ports {
         &self.ports
     }

@@ -12,6 +12,7 @@
 //! through (in this process or in a host process, [`isolate`]).
 
 pub mod calls;
+pub mod contract;
 pub mod factory;
 pub mod isolate;
 pub mod leveler_fmu;
@@ -95,6 +96,16 @@ pub trait Block: Send {
     /// ports are then the values at the start time. The default does nothing.
     fn exit_initialization(&mut self) -> Result<(), Error> {
         Ok(())
+    }
+    /// What the block runs, for the run's summary and metrics (the controller's file,
+    /// standard, topology, isolation); `None`: nothing worth naming.
+    fn describe(&self) -> Option<String> {
+        None
+    }
+    /// Warnings about the block made when it was built (a scenario's feature the model cannot
+    /// take); empty by default.
+    fn warnings(&self) -> Vec<String> {
+        Vec::new()
     }
 }
 

@@ -86,6 +86,10 @@ pub struct Metrics {
     pub status: String,
     /// Why the run stopped early, if it did.
     pub fault: Option<String>,
+    /// The controller that ran: its file (or levelsim's library), standard, topology and
+    /// whether it ran isolated in a host process.
+    #[serde(default)]
+    pub controller: String,
 }
 
 /// Slip angles use the chassis' displacement over this long \[s\].
@@ -359,6 +363,7 @@ impl MetricsAccumulator {
             }
             .to_string(),
             fault,
+            controller: String::new(),
         }
     }
 }
@@ -418,6 +423,9 @@ pub fn summary(m: &Metrics) -> String {
                 100.0 * f
             ));
         }
+    }
+    if !m.controller.is_empty() {
+        s.push_str(&format!("; controller: {}", m.controller));
     }
     if let Some(f) = &m.fault {
         s.push_str(&format!("; STOPPED: {f}"));

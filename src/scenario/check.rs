@@ -197,6 +197,46 @@ impl Scenario {
             1.0,
             "of the equal share",
         )?;
+        // a controller FMU of one's own: its map and parameters (the map's keys and the
+        // contract itself are checked against the FMU's description when it is opened,
+        // `blocks::contract::bind`)
+        if c.topology == super::Topology::Team {
+            return Err(
+                "controller.topology = \"team\" (one controller instance for the whole team) is not built yet; use \"robot\" (one instance per robot), or wire a team controller by hand in an SSP for `levelsim simulate`".into(),
+            );
+        }
+        if let Some(f) = &c.fmu
+            && f.trim().is_empty()
+        {
+            return Err("controller.fmu: an empty path".into());
+        }
+        for (ours, m) in &c.map {
+            let (name, scale, offset) = m
+                .resolve()
+                .map_err(|e| format!("controller.map.{ours}: {e}"))?;
+            if name.is_empty() || name.len() > MAX_NAME_LEN {
+                return Err(format!(
+                    "controller.map.{ours}: the FMU's name must be 1 to {MAX_NAME_LEN} characters"
+                ));
+            }
+            if !(scale.is_finite() && scale != 0.0 && scale.abs() <= 1e12 && scale.abs() >= 1e-12) {
+                return Err(format!(
+                    "controller.map.{ours}.scale = {scale}: must be finite, non-zero and within 1e-12..1e12 in size"
+                ));
+            }
+            if !(offset.is_finite() && offset.abs() <= 1e12) {
+                return Err(format!(
+                    "controller.map.{ours}.offset = {offset}: must be finite, within -1e12..1e12"
+                ));
+            }
+        }
+        for (name, v) in &c.parameters {
+            if !v.is_finite() {
+                return Err(format!(
+                    "controller.parameters.{name} = {v}: must be a finite number"
+                ));
+            }
+        }
         // the team must be able to hold the payload at all, before anything runs
         self.load_shares().map_err(|e| format!("robots: {e}"))?;
         let p = &self.path;

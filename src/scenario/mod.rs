@@ -286,6 +286,85 @@ pub struct ControllerSpec {
     /// Least share of the payload's weight any robot is given, as a fraction of the equal
     /// share `W / n` \[1\] (teams of more than three; [`controller::sharing`]).
     pub load_floor: f64,
+    /// A controller FMU of your own (FMI 2.0 or 3.0, any model identifier and variable names;
+    /// relative to the scenario file's folder): it replaces PayloadLeveler.fmu, one instance
+    /// per robot, isolated in a host process unless `--no-isolate` (docs/controller.md; the
+    /// contract: [`crate::blocks::contract`]).
+    pub fmu: Option<String>,
+    /// How the controller FMU is instantiated: `robot` (one instance per robot, the paper's
+    /// decentralised scheme; the only one today).
+    pub topology: Topology,
+    /// levelsim's signal names (the PayloadLeveler variables) to the FMU's own, each with an
+    /// optional linear conversion: the FMU's value = levelsim's (SI) x `scale` + `offset`.
+    pub map: std::collections::BTreeMap<String, SignalMap>,
+    /// The FMU's own parameters (Real, Integer or Boolean, by its names), set before
+    /// initialisation after levelsim's.
+    pub parameters: std::collections::BTreeMap<String, f64>,
+}
+
+/// How a controller FMU is instantiated (`controller.topology`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Topology {
+    /// One instance per robot.
+    #[default]
+    Robot,
+    /// One instance for the whole team (not built yet: refused by name).
+    Team,
+}
+
+/// One entry of `controller.map`: the FMU's name for a levelsim signal, as a bare name or
+/// with a conversion (`{ name = "roll_deg", unit = "deg" }`, `{ name = "z", scale = 1000 }`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum SignalMap {
+    /// The FMU's variable name, no conversion.
+    Name(String),
+    /// The name and a conversion.
+    Converted {
+        /// The FMU's variable name.
+        name: String,
+        /// `deg` (radians to degrees) or `mm` (metres to millimetres): a scale by name.
+        #[serde(default)]
+        unit: Option<String>,
+        /// FMU value per levelsim value (default 1, or the unit's).
+        #[serde(default)]
+        scale: Option<f64>,
+        /// Added after the scale, in the FMU's units (default 0).
+        #[serde(default)]
+        offset: Option<f64>,
+    },
+}
+
+impl SignalMap {
+    /// The FMU's name, scale and offset; `Err` names a unit it does not know.
+    pub fn resolve(&self) -> Result<(String, f64, f64), String> {
+        match self {
+            SignalMap::Name(n) => Ok((n.clone(), 1.0, 0.0)),
+            SignalMap::Converted {
+                name,
+                unit,
+                scale,
+                offset,
+            } => {
+                let by_unit = match unit.as_deref() {
+                    None => 1.0,
+                    Some("deg") => 180.0 / std::f64::consts::PI,
+                    Some("mm") => 1000.0,
+                    Some(u) => {
+                        return Err(format!(
+                            "unit `{u}` is not one of `deg` (from radians), `mm` (from metres); give scale = NUMBER instead"
+                        ));
+                    }
+                };
+                Ok((
+                    name.clone(),
+                    scale.unwrap_or(1.0) * by_unit,
+                    offset.unwrap_or(0.0),
+                ))
+            }
+        }
+    }
 }
 
 /// The load term's admittance gain [m/(N s)] for teams of more than three robots when the
@@ -329,6 +408,10 @@ impl Default for ControllerSpec {
             load_gain: -1.0,
             load_offset_max: 0.05,
             load_floor: 0.25,
+            fmu: None,
+            topology: Topology::Robot,
+            map: Default::default(),
+            parameters: Default::default(),
         }
     }
 }

@@ -1,0 +1,613 @@
+//! The controller contract: what levelsim exchanges with a controller FMU (one instance per
+//! robot), by levelsim's names (PayloadLeveler's variables), which of them a foreign FMU must
+//! have and what levelsim does without the others. [`bind`] checks an FMU's description against
+//! the whole contract at once, through the scenario's `controller.map` (names and linear
+//! conversions), and refuses it with every missing or mistyped signal listed beside the FMU's
+//! own variables; what it accepts is a [`Binding`]: value references, conversions and the
+//! fallbacks of what is missing (with a warning where the scenario asks for a feature the FMU
+//! cannot take).
+
+use super::calls::Description;
+use crate::Error;
+use crate::scenario::SignalMap;
+use modeldescription::{Causality, VarType};
+use payload_leveler::names;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// What a signal is to the controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// An input of the FMU (levelsim sets it every step).
+    Input,
+    /// An output of the FMU (levelsim reads it every step).
+    Output,
+    /// A parameter (set once, before initialisation).
+    Parameter,
+}
+
+/// One signal of the contract.
+#[derive(Debug, Clone, Copy)]
+pub struct Signal {
+    /// levelsim's name (PayloadLeveler's variable).
+    pub name: &'static str,
+    /// Input, output or parameter.
+    pub role: Role,
+    /// Real, or Boolean (`saturated`, `leveling_active`) or Integer (`mode`).
+    pub ty: VarType,
+    /// The unit of levelsim's value (SI; "" for none).
+    pub unit: &'static str,
+    /// A foreign FMU must have it.
+    pub required: bool,
+    /// What levelsim does when the FMU lacks it.
+    pub without: &'static str,
+}
+
+const fn sig(
+    name: &'static str,
+    role: Role,
+    ty: VarType,
+    unit: &'static str,
+    required: bool,
+    without: &'static str,
+) -> Signal {
+    Signal {
+        name,
+        role,
+        ty,
+        unit,
+        required,
+        without,
+    }
+}
+
+const NOT_SET: &str = "not set (the FMU's own value stands)";
+
+/// The whole contract, in the order of the leveler block's ports (inputs, Real outputs,
+/// Boolean outputs), then the parameters levelsim sets from the scenario.
+pub const CONTRACT: [Signal; 33] = [
+    sig(
+        names::PAYLOAD_ROLL,
+        Role::Input,
+        VarType::Real,
+        "rad",
+        true,
+        "-",
+    ),
+    sig(
+        names::PAYLOAD_PITCH,
+        Role::Input,
+        VarType::Real,
+        "rad",
+        true,
+        "-",
+    ),
+    sig(
+        names::PISTON_LENGTH,
+        Role::Input,
+        VarType::Real,
+        "m",
+        false,
+        "not sent",
+    ),
+    sig(
+        names::PISTON_VELOCITY,
+        Role::Input,
+        VarType::Real,
+        "m/s",
+        false,
+        "not sent",
+    ),
+    sig(
+        names::TARGET_ROLL,
+        Role::Input,
+        VarType::Real,
+        "rad",
+        false,
+        "not sent: a set-point other than level is refused",
+    ),
+    sig(
+        names::TARGET_PITCH,
+        Role::Input,
+        VarType::Real,
+        "rad",
+        false,
+        "not sent: a set-point other than level is refused",
+    ),
+    sig(
+        names::PREVIEW_ROLL_RATE,
+        Role::Input,
+        VarType::Real,
+        "rad/s",
+        false,
+        "not sent: the controller runs on feedback alone (a warning when controller.preview is on)",
+    ),
+    sig(
+        names::PREVIEW_PITCH_RATE,
+        Role::Input,
+        VarType::Real,
+        "rad/s",
+        false,
+        "not sent (as preview_roll_rate)",
+    ),
+    sig(
+        names::PISTON_LOAD,
+        Role::Input,
+        VarType::Real,
+        "N",
+        false,
+        "not sent: no load sharing (a warning for teams of more than three, whose load term is on)",
+    ),
+    sig(
+        names::PISTON_FORCE,
+        Role::Output,
+        VarType::Real,
+        "N",
+        true,
+        "-",
+    ),
+    sig(
+        names::PISTON_TARGET,
+        Role::Output,
+        VarType::Real,
+        "m",
+        false,
+        "NaN in run.csv and the plots",
+    ),
+    sig(
+        names::SATURATED,
+        Role::Output,
+        VarType::Boolean,
+        "",
+        false,
+        "false (saturated_s counts nothing)",
+    ),
+    sig(
+        names::LEVELING_ACTIVE,
+        Role::Output,
+        VarType::Boolean,
+        "",
+        false,
+        "true from the start: the team still waits `settle` seconds and for a level payload (settle_tolerance_deg) before it drives",
+    ),
+    sig(
+        "robot_x",
+        Role::Parameter,
+        VarType::Real,
+        "m",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "robot_y",
+        Role::Parameter,
+        VarType::Real,
+        "m",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "centroid_x",
+        Role::Parameter,
+        VarType::Real,
+        "m",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "centroid_y",
+        Role::Parameter,
+        VarType::Real,
+        "m",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "stroke",
+        Role::Parameter,
+        VarType::Real,
+        "m",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "mean_length",
+        Role::Parameter,
+        VarType::Real,
+        "m",
+        false,
+        NOT_SET,
+    ),
+    sig("kp", Role::Parameter, VarType::Real, "N/m", false, NOT_SET),
+    sig(
+        "ki",
+        Role::Parameter,
+        VarType::Real,
+        "N/(m s)",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "kd",
+        Role::Parameter,
+        VarType::Real,
+        "N s/m",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "force_max",
+        Role::Parameter,
+        VarType::Real,
+        "N",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "force_bias",
+        Role::Parameter,
+        VarType::Real,
+        "N",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "leveling_gain",
+        Role::Parameter,
+        VarType::Real,
+        "",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "update_period",
+        Role::Parameter,
+        VarType::Real,
+        "s",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "startup_rate",
+        Role::Parameter,
+        VarType::Real,
+        "m/s",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "max_tilt_error",
+        Role::Parameter,
+        VarType::Real,
+        "rad",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "preview_gain",
+        Role::Parameter,
+        VarType::Real,
+        "",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "load_share",
+        Role::Parameter,
+        VarType::Real,
+        "N",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "load_gain",
+        Role::Parameter,
+        VarType::Real,
+        "m/(N s)",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "load_offset_max",
+        Role::Parameter,
+        VarType::Real,
+        "m",
+        false,
+        NOT_SET,
+    ),
+    sig(
+        "mode",
+        Role::Parameter,
+        VarType::Integer,
+        "",
+        false,
+        NOT_SET,
+    ),
+];
+
+/// Inputs, Real outputs and Boolean outputs of the block, as in [`CONTRACT`].
+const N_IN: usize = payload_leveler::INPUTS.len();
+
+/// True if `name` is one of the contract's signals (a key `controller.map` may have).
+pub fn is_signal(name: &str) -> bool {
+    CONTRACT.iter().any(|s| s.name == name)
+}
+
+/// The contract's names, for messages.
+pub fn signal_names() -> Vec<&'static str> {
+    CONTRACT.iter().map(|s| s.name).collect()
+}
+
+/// A signal bound to one of the FMU's variables: FMU value = levelsim's x `scale` + `offset`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bound {
+    /// The variable's value reference.
+    pub vr: u32,
+    /// FMU units per levelsim unit.
+    pub scale: f64,
+    /// In the FMU's units.
+    pub offset: f64,
+}
+
+impl Bound {
+    /// levelsim's value in the FMU's units.
+    pub fn to_fmu(&self, x: f64) -> f64 {
+        x * self.scale + self.offset
+    }
+    /// The FMU's value in levelsim's units.
+    pub fn from_fmu(&self, y: f64) -> f64 {
+        (y - self.offset) / self.scale
+    }
+}
+
+/// An FMU's description bound to the contract.
+#[derive(Debug, Clone)]
+pub struct Binding {
+    /// Per block input ([`payload_leveler::INPUTS`]): its variable, if the FMU has it.
+    pub inputs: [Option<Bound>; N_IN],
+    /// `piston_force`, `piston_target`.
+    pub reals: [Option<Bound>; 2],
+    /// `saturated`, `leveling_active`.
+    pub flags: [Option<u32>; 2],
+    /// levelsim's parameters the FMU has, by levelsim's name.
+    pub parameters: BTreeMap<&'static str, Bound>,
+    /// `controller.parameters`: the FMU's own, resolved (value reference, type).
+    pub own: Vec<(u32, VarType, f64)>,
+    /// Optional signals the FMU lacks (levelsim's names).
+    pub missing: Vec<&'static str>,
+}
+
+/// An FMU variable, for the check and the message.
+#[derive(Debug, Clone)]
+pub struct Var {
+    /// Name.
+    pub name: String,
+    /// Causality (FMI 2 words; an FMI 3 structural parameter is a parameter).
+    pub causality: Causality,
+    /// Type (FMI 3 Float64 is Real, Int32 Integer; `None`: another type, or an array).
+    pub ty: Option<VarType>,
+    /// Value reference.
+    pub vr: u32,
+}
+
+fn causality_word(c: Causality) -> &'static str {
+    match c {
+        Causality::Parameter => "parameter",
+        Causality::CalculatedParameter => "calculatedParameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+        Causality::Independent => "independent",
+    }
+}
+
+fn type_word(t: Option<VarType>) -> &'static str {
+    match t {
+        Some(VarType::Real) => "Real",
+        Some(VarType::Integer) => "Integer",
+        Some(VarType::Boolean) => "Boolean",
+        Some(VarType::String) => "String",
+        Some(VarType::Enumeration) => "Enumeration",
+        None => "another type",
+    }
+}
+
+fn role_causality(r: Role) -> Causality {
+    match r {
+        Role::Input => Causality::Input,
+        Role::Output => Causality::Output,
+        Role::Parameter => Causality::Parameter,
+    }
+}
+
+/// Bind `md` (the FMU at `file`) to the contract through `map`, with the FMU's own
+/// `parameters`. `foreign`: an FMU that is not levelsim's own PayloadLeveler (only then may
+/// signals be missing: ours has all). `Err` lists every missing required signal, every
+/// mistyped one and every map entry or parameter that names nothing, beside the FMU's variables.
+pub fn bind(
+    md: &Description,
+    file: &Path,
+    map: &BTreeMap<String, SignalMap>,
+    parameters: &BTreeMap<String, f64>,
+) -> Result<Binding, Error> {
+    for ours in map.keys() {
+        if !is_signal(ours) {
+            return Err(Error::Invalid(format!(
+                "controller.map.{ours}: not one of levelsim's controller signals ({})",
+                signal_names().join(", ")
+            )));
+        }
+    }
+    let vars = md.variables_list();
+    let find = |n: &str| vars.iter().find(|v| v.name == n);
+    let mut problems = Vec::new();
+    let mut binding = Binding {
+        inputs: [None; N_IN],
+        reals: [None; 2],
+        flags: [None; 2],
+        parameters: BTreeMap::new(),
+        own: Vec::new(),
+        missing: Vec::new(),
+    };
+    for (k, s) in CONTRACT.iter().enumerate() {
+        let (fmu_name, scale, offset) = match map.get(s.name) {
+            Some(m) => m
+                .resolve()
+                .map_err(|e| Error::Invalid(format!("controller.map.{}: {e}", s.name)))?,
+            None => (s.name.to_string(), 1.0, 0.0),
+        };
+        let mapped = if fmu_name == s.name {
+            String::new()
+        } else {
+            format!(" (mapped to `{fmu_name}`)")
+        };
+        let want = format!(
+            "{} {} `{}`{mapped}{}",
+            if s.required { "required" } else { "optional" },
+            match s.role {
+                Role::Input => "input",
+                Role::Output => "output",
+                Role::Parameter => "parameter",
+            },
+            s.name,
+            if s.unit.is_empty() {
+                format!(", {}", type_word(Some(s.ty)))
+            } else {
+                format!(", {} [{}]", type_word(Some(s.ty)), s.unit)
+            }
+        );
+        let Some(v) = find(&fmu_name) else {
+            if s.required || map.contains_key(s.name) {
+                problems.push(format!("{want}: no such variable"));
+            } else {
+                binding.missing.push(s.name);
+            }
+            continue;
+        };
+        let causality_ok = v.causality == role_causality(s.role)
+            || (s.role == Role::Parameter && v.causality == Causality::Input);
+        if !causality_ok || v.ty != Some(s.ty) {
+            problems.push(format!(
+                "{want}: `{}` is a {} {}",
+                v.name,
+                causality_word(v.causality),
+                type_word(v.ty)
+            ));
+            continue;
+        }
+        if s.ty == VarType::Boolean && (scale != 1.0 || offset != 0.0) {
+            problems.push(format!("{want}: a Boolean takes no scale or offset"));
+            continue;
+        }
+        let b = Bound {
+            vr: v.vr,
+            scale,
+            offset,
+        };
+        match (s.role, k) {
+            (Role::Input, k) => binding.inputs[k] = Some(b),
+            (Role::Output, k) if k < N_IN + 2 => binding.reals[k - N_IN] = Some(b),
+            (Role::Output, k) => binding.flags[k - N_IN - 2] = Some(v.vr),
+            (Role::Parameter, _) => {
+                binding.parameters.insert(s.name, b);
+            }
+        }
+    }
+    for (name, value) in parameters {
+        match find(name) {
+            Some(v)
+                if matches!(v.causality, Causality::Parameter | Causality::Input)
+                    && matches!(
+                        v.ty,
+                        Some(VarType::Real | VarType::Integer | VarType::Boolean)
+                    ) =>
+            {
+                binding.own.push((v.vr, v.ty.expect("matched"), *value));
+            }
+            Some(v) => problems.push(format!(
+                "controller.parameters.{name}: `{name}` is a {} {} (a Real, Integer or Boolean parameter is needed)",
+                causality_word(v.causality),
+                type_word(v.ty)
+            )),
+            None => problems.push(format!("controller.parameters.{name}: no such variable")),
+        }
+    }
+    if problems.is_empty() {
+        return Ok(binding);
+    }
+    let list = |c: &[Causality]| {
+        let v: Vec<String> = vars
+            .iter()
+            .filter(|v| c.contains(&v.causality))
+            .map(|v| format!("{} ({})", v.name, type_word(v.ty)))
+            .collect();
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.join(", ")
+        }
+    };
+    Err(Error::Invalid(format!(
+        "{} ({}): {} does not meet levelsim's controller contract (docs/controller.md):\n  - {}\n  its inputs: {}\n  its outputs: {}\n  its parameters: {}\n  map levelsim's names to the FMU's with controller.map (`[controller.map]`, e.g. payload_roll = \"roll\" or payload_roll = {{ name = \"roll_deg\", unit = \"deg\" }})",
+        crate::blocks::calls::file_label(file),
+        md.standard(),
+        md.identifier(),
+        problems.join("\n  - "),
+        list(&[Causality::Input]),
+        list(&[Causality::Output]),
+        list(&[Causality::Parameter, Causality::CalculatedParameter]),
+    )))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_contract_is_the_leveler_blocks_ports_then_its_parameters() {
+        let names: Vec<&str> = CONTRACT.iter().map(|s| s.name).collect();
+        assert_eq!(&names[..N_IN], &payload_leveler::INPUTS[..]);
+        assert_eq!(&names[N_IN..N_IN + 2], &payload_leveler::REAL_OUTPUTS[..]);
+        assert_eq!(
+            &names[N_IN + 2..N_IN + 4],
+            &payload_leveler::BOOLEAN_OUTPUTS[..]
+        );
+        // the parameters levelsim sets are the contract's
+        let s = crate::scenario::Scenario::load("heightmap").unwrap();
+        let (params, _) = crate::blocks::params::leveler_parameters(&s, 0);
+        let want: Vec<&str> = params.iter().map(|p| p.0).chain(["mode"]).collect();
+        assert_eq!(&names[N_IN + 4..], &want[..]);
+        for s in &CONTRACT {
+            assert_eq!(s.required, s.without == "-", "{}", s.name);
+        }
+    }
+
+    /// docs/controller.md's table is this contract, row for row, and names every parameter.
+    #[test]
+    fn the_books_table_is_the_contract() {
+        let doc = include_str!("../../docs/controller.md");
+        for s in &CONTRACT {
+            if s.role == Role::Parameter {
+                assert!(doc.contains(&format!("`{}`", s.name)), "{}", s.name);
+                continue;
+            }
+            let row = format!(
+                "| `{}` | {}, {} | {} | {} | {} |",
+                s.name,
+                if s.role == Role::Input {
+                    "input"
+                } else {
+                    "output"
+                },
+                type_word(Some(s.ty)),
+                s.unit,
+                if s.required { "yes" } else { "no" },
+                s.without
+            );
+            assert!(
+                doc.contains(&row),
+                "docs/controller.md lacks the row\n{row}"
+            );
+        }
+    }
+}
