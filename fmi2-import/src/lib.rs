@@ -371,9 +371,7 @@ pub fn load_binary(
             binary: rel.to_string(),
         });
     }
-    // SAFETY: loading a shared library runs its initialisers; an FMU binary is trusted
-    // code by the nature of FMI (the user chose to simulate it).
-    let lib = unsafe { libloading::Library::new(&binary) }.map_err(|e| {
+    let reason_of = |e: libloading::Error| {
         // libloading puts dlerror()'s text in the error's source
         let mut reason = e.to_string();
         let mut src = std::error::Error::source(&e);
@@ -381,13 +379,81 @@ pub fn load_binary(
             reason.push_str(&format!(": {s}"));
             src = s.source();
         }
-        ImportError::Load {
-            path: path.to_path_buf(),
-            binary: rel.to_string(),
-            reason,
+        reason
+    };
+    let fail = |reason: String| ImportError::Load {
+        path: path.to_path_buf(),
+        binary: rel.to_string(),
+        reason,
+    };
+    // SAFETY: loading a shared library runs its initialisers; an FMU binary is trusted
+    // code by the nature of FMI (the user chose to simulate it).
+    let lib = match unsafe { libloading::Library::new(&binary) } {
+        Ok(l) => l,
+        Err(e) => {
+            let reason = reason_of(e);
+            // an FMU that expects the Python runtime in the process (pythonfmu's export
+            // library leaves the Python C API to its host, as a Python master provides it)
+            if !(reason.contains("undefined symbol: Py")
+                || reason.contains("undefined symbol: _Py"))
+            {
+                return Err(fail(reason));
+            }
+            let py = python_runtime().map_err(|why| fail(format!("{reason} ({why})")))?;
+            // SAFETY: as above; the Python runtime is now in the process for its symbols
+            unsafe { libloading::Library::new(&binary) }
+                .map_err(|e| fail(format!("{} (with {} loaded)", reason_of(e), py.display())))?
         }
-    })?;
+    };
     Ok((lib, binary))
+}
+
+/// The Python runtime (`libpython3.*.so`) loaded into the process with its symbols global,
+/// once: `LEVELSIM_LIBPYTHON` if set, else the newest `libpython3.N.so.1.0` in the system's
+/// library folders. `Err` says what was looked for.
+fn python_runtime() -> Result<PathBuf, String> {
+    static LOADED: std::sync::OnceLock<Result<PathBuf, String>> = std::sync::OnceLock::new();
+    LOADED
+        .get_or_init(|| {
+            let path = match std::env::var_os("LEVELSIM_LIBPYTHON") {
+                Some(p) => PathBuf::from(p),
+                None => {
+                    let mut found: Vec<(u32, PathBuf)> = Vec::new();
+                    for d in ["/usr/lib/x86_64-linux-gnu", "/usr/lib64", "/usr/lib", "/usr/local/lib"] {
+                        let Ok(rd) = std::fs::read_dir(d) else {
+                            continue;
+                        };
+                        for e in rd.flatten() {
+                            let n = e.file_name().to_string_lossy().into_owned();
+                            let minor = n
+                                .strip_prefix("libpython3.")
+                                .and_then(|r| r.strip_suffix(".so.1.0"))
+                                .and_then(|m| m.parse::<u32>().ok());
+                            if let Some(m) = minor {
+                                found.push((m, e.path()));
+                            }
+                        }
+                    }
+                    found.sort();
+                    found.pop().map(|f| f.1).ok_or_else(|| {
+                        "it needs the Python runtime, and no libpython3.N.so.1.0 is in /usr/lib/x86_64-linux-gnu, /usr/lib64, /usr/lib or /usr/local/lib: install it (Debian: libpython3-dev) or set LEVELSIM_LIBPYTHON to its path".to_string()
+                    })?
+                }
+            };
+            // SAFETY: the system's Python runtime, loaded with its symbols global so that the
+            // FMU binary loaded next resolves the Python C API against it; kept for good (never
+            // unloaded: the FMU's code refers to it)
+            let lib = unsafe {
+                libloading::os::unix::Library::open(
+                    Some(&path),
+                    libloading::os::unix::RTLD_NOW | libloading::os::unix::RTLD_GLOBAL,
+                )
+            }
+            .map_err(|e| format!("it needs the Python runtime: {}: {e}", path.display()))?;
+            std::mem::forget(lib);
+            Ok(path)
+        })
+        .clone()
 }
 
 /// The `fmiVersion` attribute of a modelDescription.xml, read without parsing the rest.

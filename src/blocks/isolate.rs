@@ -467,6 +467,23 @@ impl HostedFmu {
     }
 }
 
+/// `PYTHONPATH` for a host: the active virtual environment's site-packages (`VIRTUAL_ENV`)
+/// before the caller's own `PYTHONPATH`; `None` outside a virtual environment.
+fn python_path() -> Option<std::ffi::OsString> {
+    let venv = PathBuf::from(std::env::var_os("VIRTUAL_ENV")?);
+    let mut site: Vec<PathBuf> = std::fs::read_dir(venv.join("lib"))
+        .ok()?
+        .flatten()
+        .map(|e| e.path().join("site-packages"))
+        .filter(|p| p.is_dir())
+        .collect();
+    site.sort();
+    if let Some(old) = std::env::var_os("PYTHONPATH") {
+        site.extend(std::env::split_paths(&old));
+    }
+    std::env::join_paths(site).ok()
+}
+
 /// What the master and a host's watchdog share.
 struct Watch {
     child: Mutex<Child>,
@@ -501,7 +518,13 @@ impl Remote {
     /// Start a host for `fmu` and instantiate it there as `name`.
     pub fn start(fmu: &HostedFmu, name: &str) -> Result<Self, Error> {
         use std::os::unix::process::CommandExt;
-        let mut child = Command::new(&fmu.exe)
+        let mut cmd = Command::new(&fmu.exe);
+        if let Some(p) = python_path() {
+            // an FMU written in Python (pythonfmu) imports its packages from the active
+            // virtual environment, as it would in a Python master started there
+            cmd.env("PYTHONPATH", p);
+        }
+        let mut child = cmd
             .arg("fmu-host")
             .arg(&fmu.path)
             .arg(fmu.unpacked.path())

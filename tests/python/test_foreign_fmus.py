@@ -70,11 +70,11 @@ def test_levelsim_info_refuses_a_non_fmu(tmp_path):
 
 
 def test_levelsim_info_load_on_a_pythonfmu_binary(foreign_fmu):
-    # pythonfmu's binary expects the host process to provide libpython's symbols: in a host
-    # without them it cannot load. Either way levelsim must say so plainly (file + dlerror).
-    r = subprocess.run([str(levelsim_exe()), "info", "--load", str(foreign_fmu)], capture_output=True, text=True)
-    if r.returncode == 0:
-        assert "instantiated and freed" in r.stdout
-    else:
-        assert str(foreign_fmu) in r.stderr and "cannot load binaries/linux64/" in r.stderr, r.stderr
-        assert "undefined symbol" in r.stderr or "cannot open" in r.stderr, r.stderr
+    # pythonfmu's binary expects the host process to provide libpython's symbols (a Python
+    # master has them): levelsim loads the Python runtime itself when a binary asks for it,
+    # with no LD_PRELOAD
+    env = {k: v for k, v in __import__("os").environ.items() if k != "LD_PRELOAD"}
+    r = subprocess.run([str(levelsim_exe()), "info", "--load", str(foreign_fmu)],
+                       capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    assert "instantiated and freed" in r.stdout
