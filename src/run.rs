@@ -199,7 +199,9 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
 }
 
 /// The metrics accumulator for `sim`'s scenario.
-fn accumulator(sim: &Simulation) -> MetricsAccumulator {
+/// The metrics accumulator of `sim`'s scenario (push every step's row; [`metrics_of`] at
+/// the end), as `levelsim run` uses it.
+pub fn accumulator(sim: &Simulation) -> MetricsAccumulator {
     let sc = &sim.scenario;
     MetricsAccumulator::new(
         sc.step,
@@ -333,6 +335,16 @@ pub fn run_to_table(
         Ok(())
     })?;
     Ok((metrics, Table { columns, values }))
+}
+
+/// The metrics of a finished `sim` (its accumulator `acc`, started at `wall`).
+pub fn metrics_of(
+    acc: &MetricsAccumulator,
+    sim: &Simulation,
+    wall: Instant,
+    fault: Option<String>,
+) -> Metrics {
+    finish(acc, sim.scenario.name.clone(), sim, wall, fault)
 }
 
 /// The metrics of a finished `sim`.

@@ -48,6 +48,10 @@ pub struct Options {
     /// default) those taken from `fmu_dir` (not exported by levelsim), `Some(true)` all,
     /// `Some(false)` none (in this process).
     pub isolate: Option<bool>,
+    /// The levelers' outputs are set from outside each step
+    /// ([`Simulation::set_leveler_outputs`]; a controller written in Python) instead of any
+    /// controller's.
+    pub external_controller: bool,
 }
 
 /// A connection resolved to indices: `blocks[from.0].outputs()[from.1]` feeds
@@ -65,6 +69,9 @@ pub struct Diagram {
     links_in: Vec<Vec<Link>>,
     /// Outputs at `t` (Jacobi).
     snapshot: Vec<Vec<f64>>,
+    /// A stop a feed-through block asked for in [`Diagram::step_feedthrough`], for
+    /// [`Diagram::step_rest`] to report.
+    pending_stop: Option<String>,
 }
 
 impl Diagram {
@@ -112,6 +119,7 @@ impl Diagram {
             blocks,
             links_in,
             snapshot,
+            pending_stop: None,
         };
         d.initialize()?;
         Ok(d)
@@ -258,6 +266,16 @@ impl Diagram {
     }
 
     /// Copy block `b`'s inputs from the current outputs (`fresh`) or the snapshot at `t`.
+    /// Block `b`'s inputs from the current outputs (what a Gauss-Seidel step would gather
+    /// now), unconnected ones as they are set.
+    pub fn fresh_inputs(&self, b: usize) -> Vec<f64> {
+        let mut v = self.blocks[b].ports().inputs.clone();
+        for l in &self.links_in[b] {
+            v[l.to.1] = self.blocks[l.from.0].ports().outputs[l.from.1];
+        }
+        v
+    }
+
     fn gather(&mut self, b: usize, fresh: bool) {
         for k in 0..self.links_in[b].len() {
             let l = self.links_in[b][k];
@@ -274,13 +292,23 @@ impl Diagram {
     /// outputs are not all finite after its step (an FMU answering NaN or infinity) stops it
     /// at once, naming the block and the variable, before any other block reads the value.
     pub fn step(&mut self, t: f64, h: f64, exchange: Exchange) -> Result<Option<String>, Error> {
-        let mut stop = None;
+        if let Some(stop) = self.step_feedthrough(t, h)? {
+            return Ok(Some(stop));
+        }
+        self.step_rest(t, h, exchange)
+    }
+
+    /// The first part of [`Diagram::step`]: the feed-through blocks at `t` (their outputs
+    /// are then the values at `t`). `Some` only for a non-finite output (a stop a block asks
+    /// for is kept for [`Diagram::step_rest`]).
+    pub fn step_feedthrough(&mut self, t: f64, h: f64) -> Result<Option<String>, Error> {
+        self.pending_stop = None;
         for b in 0..self.blocks.len() {
             if self.blocks[b].feedthrough() {
                 self.gather(b, true);
                 match self.blocks[b].step(t, h)? {
                     Status::Stop(r) => {
-                        stop.get_or_insert(r);
+                        self.pending_stop.get_or_insert(r);
                     }
                     Status::Continue => {
                         if let Some(r) = non_finite(self.blocks[b].ports(), t) {
@@ -290,6 +318,18 @@ impl Diagram {
                 }
             }
         }
+        Ok(None)
+    }
+
+    /// The rest of [`Diagram::step`] after [`Diagram::step_feedthrough`]: the stepped
+    /// blocks over `[t, t + h]` in the `exchange` order.
+    pub fn step_rest(
+        &mut self,
+        t: f64,
+        h: f64,
+        exchange: Exchange,
+    ) -> Result<Option<String>, Error> {
+        let mut stop = self.pending_stop.take();
         let fresh = exchange == Exchange::GaussSeidel;
         if !fresh {
             for (s, b) in self.snapshot.iter_mut().zip(&self.blocks) {
@@ -431,6 +471,9 @@ pub struct Simulation {
     shares: Vec<f64>,
     /// What the levelers run (robot 1's, the same for every robot).
     controller: String,
+    /// The feed-through blocks were stepped for the coming step already (an external
+    /// controller read its inputs): `Some(the stop they asked for, if any)`.
+    prepared: Option<Option<String>>,
     /// Warnings made while building the blocks.
     warnings: Vec<String>,
     _factory: Factory,
@@ -447,7 +490,11 @@ impl Simulation {
         let n = scenario.robots().len();
         let mut blocks = vec![factory.motion(&scenario, opts.motion.unwrap_or_default())?];
         for i in 0..n {
-            let mut b = factory.leveler(&scenario, i, ctrl_impl)?;
+            let mut b: Box<dyn crate::blocks::Block> = if opts.external_controller {
+                Box::new(crate::blocks::leveler_external::ExternalLeveler::new(i))
+            } else {
+                factory.leveler(&scenario, i, ctrl_impl)?
+            };
             let (tr, tp) = (
                 scenario.controller.target_roll_deg.to_radians(),
                 scenario.controller.target_pitch_deg.to_radians(),
@@ -480,6 +527,7 @@ impl Simulation {
             last_motion: MotionOutputs::default(),
             startup_done: None,
             controller,
+            prepared: None,
             warnings,
             _factory: factory,
         };
@@ -507,6 +555,55 @@ impl Simulation {
     /// cannot take, an `.fmu` in `--fmu-dir` that no block used.
     pub fn warnings(&self) -> &[String] {
         &self.warnings
+    }
+
+    /// Set robot `i`'s (0-based) leveler outputs for the next step, with an external
+    /// controller ([`Options::external_controller`]): the piston force \[N\], the length
+    /// target \[m\] (for run.csv and the plots; `None`: the measured length), saturated, and
+    /// start-up done (the team drives only once every robot's is).
+    pub fn set_leveler_outputs(
+        &mut self,
+        i: usize,
+        force: f64,
+        target: Option<f64>,
+        saturated: bool,
+        active: bool,
+    ) -> Result<(), Error> {
+        let n = self.levelers.len();
+        let measured = self.last_out.robots.get(i).map_or(0.0, |r| r.piston_length);
+        let b = self.levelers.get(i).copied().ok_or_else(|| {
+            Error::Invalid(format!(
+                "robot index {i}: the team has {n} robots (0 to {})",
+                n - 1
+            ))
+        })?;
+        let Some(ext) = self.diagram.blocks[b].as_external() else {
+            return Err(Error::Invalid(
+                "the levelers are a controller's, not set from outside (build the simulation with an external controller)".into(),
+            ));
+        };
+        ext.set(force, target.unwrap_or(measured), saturated, active)?;
+        self.read_outputs();
+        Ok(())
+    }
+
+    /// Robot `i`'s leveler inputs as the next step gives them (by port name: the IMU's
+    /// `payload_roll` and `payload_pitch` \[rad\], `piston_length` \[m\], `piston_velocity`
+    /// [m/s], the set-points, the preview rates [rad/s] (the motion block stepped once, for
+    /// the coming step) and `piston_load` \[N\]). Errors are the motion block's.
+    pub fn leveler_inputs(&mut self, i: usize) -> Result<Option<Vec<(String, f64)>>, Error> {
+        let Some(&b) = self.levelers.get(i) else {
+            return Ok(None);
+        };
+        if self.prepared.is_none() {
+            // the feed-through blocks (the motion law) at the coming step's time, once: the
+            // inputs are then exactly what that step gives the levelers
+            let h = self.scenario.step;
+            self.prepared = Some(self.diagram.step_feedthrough(self.time, h)?);
+        }
+        let values = self.diagram.fresh_inputs(b);
+        let p = self.diagram.blocks[b].ports();
+        Ok(Some(p.input_names.iter().cloned().zip(values).collect()))
     }
 
     /// The diagram (blocks and wiring).
@@ -542,7 +639,11 @@ impl Simulation {
     /// One communication step. `Ok(Some(reason))` if the plant reported a fault.
     pub fn step(&mut self) -> Result<Option<String>, Error> {
         let h = self.scenario.step;
-        let fault = self.diagram.step(self.time, h, self.exchange)?;
+        let fault = match self.prepared.take() {
+            Some(Some(stop)) => Some(stop),
+            Some(None) => self.diagram.step_rest(self.time, h, self.exchange)?,
+            None => self.diagram.step(self.time, h, self.exchange)?,
+        };
         self.steps += 1;
         self.time = self.steps as f64 * h;
         self.read_outputs();

@@ -151,6 +151,12 @@ fn write_parameters(x: &mut String, s: &Scenario, i: usize) {
 
 /// Write `out/<scenario>.ssp` (zip) and return its path.
 pub fn export(s: &Scenario, out: &Path) -> Result<PathBuf, Error> {
+    if let Some(f) = &s.controller.fmu {
+        return Err(Error::Invalid(format!(
+            "{}: controller.fmu = \"{f}\": the SSP is written with levelsim's PayloadLeveler.fmu; an SSP with a controller of your own (its names, its map) is not written yet: wire it in the SSD by hand, or drop controller.fmu",
+            s.name
+        )));
+    }
     let name = s.file_name()?;
     let fmus = tempfile::tempdir().map_err(|e| Error::io(&std::env::temp_dir(), e))?;
     let lev = crate::export::export_payload_leveler(fmus.path(), None)?;

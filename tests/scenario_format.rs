@@ -139,6 +139,7 @@ fn fmu_dir_is_where_the_fmus_are_taken_from_and_exported_to() {
         motion: None,
         step_timeout: None,
         isolate: None,
+        external_controller: false,
     };
     let s = Scenario::load("tilt-0-0").unwrap();
     let mut sim = Simulation::new(s.clone(), &opts).unwrap();

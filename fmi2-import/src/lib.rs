@@ -409,49 +409,70 @@ pub fn load_binary(
 }
 
 /// The Python runtime (`libpython3.*.so`) loaded into the process with its symbols global,
-/// once: `LEVELSIM_LIBPYTHON` if set, else the newest `libpython3.N.so.1.0` in the system's
-/// library folders. `Err` says what was looked for.
+/// once: `LEVELSIM_LIBPYTHON` if set; else, in a virtual environment (`VIRTUAL_ENV`), the
+/// runtime of its Python version by soname (the dynamic loader's search), else the newest
+/// `libpython3.N.so.1.0` in the system's library folders. `Err` says what was looked for.
 fn python_runtime() -> Result<PathBuf, String> {
     static LOADED: std::sync::OnceLock<Result<PathBuf, String>> = std::sync::OnceLock::new();
     LOADED
         .get_or_init(|| {
-            let path = match std::env::var_os("LEVELSIM_LIBPYTHON") {
-                Some(p) => PathBuf::from(p),
-                None => {
-                    let mut found: Vec<(u32, PathBuf)> = Vec::new();
-                    for d in ["/usr/lib/x86_64-linux-gnu", "/usr/lib64", "/usr/lib", "/usr/local/lib"] {
-                        let Ok(rd) = std::fs::read_dir(d) else {
-                            continue;
-                        };
-                        for e in rd.flatten() {
-                            let n = e.file_name().to_string_lossy().into_owned();
-                            let minor = n
-                                .strip_prefix("libpython3.")
-                                .and_then(|r| r.strip_suffix(".so.1.0"))
-                                .and_then(|m| m.parse::<u32>().ok());
-                            if let Some(m) = minor {
-                                found.push((m, e.path()));
-                            }
+            let mut candidates: Vec<PathBuf> = Vec::new();
+            if let Some(p) = std::env::var_os("LEVELSIM_LIBPYTHON") {
+                candidates.push(PathBuf::from(p));
+            } else {
+                // the virtual environment's version: its lib/python3.N folder
+                if let Some(v) = std::env::var_os("VIRTUAL_ENV")
+                    && let Ok(rd) = std::fs::read_dir(Path::new(&v).join("lib"))
+                {
+                    for e in rd.flatten() {
+                        let n = e.file_name().to_string_lossy().into_owned();
+                        if let Some(minor) = n.strip_prefix("python3.") {
+                            candidates.push(PathBuf::from(format!("libpython3.{minor}.so.1.0")));
                         }
                     }
-                    found.sort();
-                    found.pop().map(|f| f.1).ok_or_else(|| {
-                        "it needs the Python runtime, and no libpython3.N.so.1.0 is in /usr/lib/x86_64-linux-gnu, /usr/lib64, /usr/lib or /usr/local/lib: install it (Debian: libpython3-dev) or set LEVELSIM_LIBPYTHON to its path".to_string()
-                    })?
                 }
-            };
-            // SAFETY: the system's Python runtime, loaded with its symbols global so that the
-            // FMU binary loaded next resolves the Python C API against it; kept for good (never
-            // unloaded: the FMU's code refers to it)
-            let lib = unsafe {
-                libloading::os::unix::Library::open(
-                    Some(&path),
-                    libloading::os::unix::RTLD_NOW | libloading::os::unix::RTLD_GLOBAL,
-                )
+                let mut found: Vec<(u32, PathBuf)> = Vec::new();
+                for d in ["/usr/lib/x86_64-linux-gnu", "/usr/lib/aarch64-linux-gnu", "/usr/lib64", "/usr/lib", "/usr/local/lib"] {
+                    let Ok(rd) = std::fs::read_dir(d) else {
+                        continue;
+                    };
+                    for e in rd.flatten() {
+                        let n = e.file_name().to_string_lossy().into_owned();
+                        let minor = n
+                            .strip_prefix("libpython3.")
+                            .and_then(|r| r.strip_suffix(".so.1.0"))
+                            .and_then(|m| m.parse::<u32>().ok());
+                        if let Some(m) = minor {
+                            found.push((m, e.path()));
+                        }
+                    }
+                }
+                found.sort();
+                candidates.extend(found.into_iter().rev().map(|f| f.1));
             }
-            .map_err(|e| format!("it needs the Python runtime: {}: {e}", path.display()))?;
-            std::mem::forget(lib);
-            Ok(path)
+            let mut tried = Vec::new();
+            for path in candidates {
+                // SAFETY: the system's Python runtime, loaded with its symbols global so that
+                // the FMU binary loaded next resolves the Python C API against it; kept for
+                // good (never unloaded: the FMU's code refers to it)
+                match unsafe {
+                    libloading::os::unix::Library::open(
+                        Some(&path),
+                        libloading::os::unix::RTLD_NOW | libloading::os::unix::RTLD_GLOBAL,
+                    )
+                } {
+                    Ok(lib) => {
+                        std::mem::forget(lib);
+                        return Ok(path);
+                    }
+                    Err(e) => tried.push(format!("{}: {e}", path.display())),
+                }
+            }
+            Err(if tried.is_empty() {
+                "it needs the Python runtime, and no libpython3.N.so.1.0 was found in the library folders: install it (Debian: libpython3.11) or set LEVELSIM_LIBPYTHON to its path".to_string()
+            } else {
+                format!("it needs the Python runtime, and none loaded: {}; set LEVELSIM_LIBPYTHON to its path", tried.join("; "))
+            })
         })
         .clone()
 }

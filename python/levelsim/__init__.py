@@ -205,20 +205,80 @@ class Simulation:
     :attr:`fault` keeps its text.
     """
 
-    __slots__ = ("_sim",)
+    __slots__ = ("_sim", "_external")
 
     def __init__(
-        self, scenario: Scenario, overrides: Overrides | None = None, fidelity: str | None = None
+        self,
+        scenario: Scenario,
+        overrides: Overrides | None = None,
+        fidelity: str | None = None,
+        *,
+        controller: str | None = None,
     ):
-        self._sim = _levelsim.Simulation(_scenario_arg(scenario), _pairs(overrides), fidelity)
+        if controller not in (None, "python"):
+            raise ValueError(f"controller must be None (the scenario's) or 'python', not {controller!r}")
+        self._external = controller == "python"
+        self._sim = _levelsim.Simulation(_scenario_arg(scenario), _pairs(overrides), fidelity,
+                                         self._external)
+        for w in self._sim.build_warnings():
+            warnings.warn(w, LevelsimWarning, stacklevel=2)
 
     def step(self) -> None:
-        """One communication step."""
+        """One communication step. Raises ``RuntimeError`` once the run is :attr:`done` by its
+        duration."""
         self._sim.step()
 
     def run_until(self, t: float) -> None:
-        """Step until the time ``t`` [s] (Ctrl-C stops it between steps)."""
+        """Step until the time ``t`` [s], at most the scenario's duration (Ctrl-C stops it
+        between steps)."""
         self._sim.run_until(t)
+
+    @property
+    def done(self) -> bool:
+        """True once the run is over: its duration reached, its route completed, or a fault."""
+        return self._sim.done
+
+    def metrics(self) -> dict[str, Any]:
+        """The metrics of the steps so far, with metrics.json's keys (``tilt_rms_deg``,
+        ``status``, ``controller``, ...), as ``levelsim run`` computes them."""
+        return json.loads(self._sim.metrics_json())
+
+    def controller_inputs(self) -> list[dict[str, float]]:
+        """Each robot's controller inputs as the next step gives them (robot 1 first), by
+        PayloadLeveler's names: ``payload_roll``, ``payload_pitch`` [rad] (the IMU),
+        ``piston_length`` [m], ``piston_velocity`` [m/s], ``target_roll``, ``target_pitch``
+        [rad], ``preview_roll_rate``, ``preview_pitch_rate`` [rad/s] and ``piston_load`` [N]
+        (the motion law is evaluated once for the coming step to give the preview)."""
+        return self._sim.controller_inputs()
+
+    def controller_parameters(self) -> list[dict[str, float]]:
+        """Each robot's parameters as levelsim gives its own leveler (PayloadLeveler's names:
+        ``robot_x``, ``robot_y`` [m], ``kp`` [N/m], ``update_period`` [s], ..., ``mode``), for a
+        controller of one's own that wants the same geometry and gains."""
+        return self._sim.controller_parameters()
+
+    def set_controller_outputs(self, outputs: Sequence[float | Mapping[str, Any]]) -> None:
+        """With ``controller="python"``: each robot's outputs for the next step, robot 1 first:
+        a piston force [N], or a dict with ``piston_force`` [N] and optionally
+        ``piston_target`` [m] (default: the measured length), ``saturated`` and
+        ``leveling_active`` (default False: the team drives only once every robot says its
+        start-up is done)."""
+        if not self._external:
+            raise ValueError("set_controller_outputs needs Simulation(..., controller='python')")
+        outputs = list(outputs)
+        n = len(self._sim.controller_inputs())
+        if len(outputs) != n:
+            raise ValueError(f"set_controller_outputs: {len(outputs)} outputs for {n} robots")
+        for i, o in enumerate(outputs):
+            if isinstance(o, Mapping):
+                unknown = set(o) - {"piston_force", "piston_target", "saturated", "leveling_active"}
+                if unknown:
+                    raise ValueError(f"set_controller_outputs: robot {i + 1}: unknown keys {sorted(unknown)}")
+                self._sim.set_leveler_outputs(i, float(o["piston_force"]), o.get("piston_target"),
+                                              bool(o.get("saturated", False)),
+                                              bool(o.get("leveling_active", False)))
+            else:
+                self._sim.set_leveler_outputs(i, float(o))
 
     @property
     def time(self) -> float:

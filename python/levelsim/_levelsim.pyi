@@ -57,10 +57,34 @@ class Simulation:
     """A co-simulation stepped from Python."""
 
     def __new__(
-        cls, scenario: str, overrides: Sequence[tuple[str, Any]], fidelity: Optional[str] = None
+        cls,
+        scenario: str,
+        overrides: Sequence[tuple[str, Any]],
+        fidelity: Optional[str] = None,
+        external: bool = False,
     ) -> "Simulation": ...
     def step(self) -> None:
         """One communication step."""
+    @property
+    def done(self) -> bool:
+        """Duration reached, route completed or a fault."""
+    def controller_parameters(self) -> list[dict[str, float]]:
+        """Each robot's PayloadLeveler parameters as levelsim sets them."""
+    def build_warnings(self) -> list[str]:
+        """Warnings made when the blocks were built."""
+    def metrics_json(self) -> str:
+        """The metrics so far, as JSON."""
+    def controller_inputs(self) -> list[dict[str, float]]:
+        """Each robot's leveler inputs, by port name."""
+    def set_leveler_outputs(
+        self,
+        i: int,
+        force: float,
+        target: Optional[float] = None,
+        saturated: bool = False,
+        active: bool = False,
+    ) -> None:
+        """Set robot ``i``'s leveler outputs (an external controller)."""
     def run_until(self, t: float) -> None:
         """Step until ``t`` [s]."""
     @property

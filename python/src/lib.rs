@@ -259,6 +259,9 @@ fn sweep_worker(py: Python<'_>, base: &str) -> PyResult<()> {
 struct Simulation {
     sim: Mutex<levelsim::sim::Simulation>,
     fault: Mutex<Option<String>>,
+    /// The metrics of the steps so far (locked after `sim`, never before).
+    acc: Mutex<levelsim::run::MetricsAccumulator>,
+    wall: Instant,
 }
 
 impl Simulation {
@@ -294,32 +297,125 @@ fn outputs<'py>(py: Python<'py>, b: &dyn levelsim::blocks::Block) -> PyResult<Bo
 #[pymethods]
 impl Simulation {
     #[new]
-    #[pyo3(signature = (scenario, overrides, fidelity=None))]
+    #[pyo3(signature = (scenario, overrides, fidelity=None, external=false))]
     fn new(
         py: Python<'_>,
         scenario: &str,
         overrides: Vec<(String, Bound<'_, PyAny>)>,
         fidelity: Option<&str>,
+        external: bool,
     ) -> PyResult<Self> {
         let sc = load(scenario, &overrides, fidelity)?;
+        let opts = levelsim::sim::Options {
+            external_controller: external,
+            ..Default::default()
+        };
         let sim = py
-            .detach(|| levelsim::sim::Simulation::new(sc, &levelsim::sim::Options::default()))
+            .detach(|| levelsim::sim::Simulation::new(sc, &opts))
             .map_err(py_err)?;
+        let acc = levelsim::run::accumulator(&sim);
         Ok(Self {
             sim: Mutex::new(sim),
             fault: Mutex::new(None),
+            acc: Mutex::new(acc),
+            wall: Instant::now(),
         })
     }
 
-    /// One communication step (the scenario's `step`).
+    /// One communication step (the scenario's `step`); refused once the scenario's duration
+    /// is reached.
     fn step(&self, py: Python<'_>) -> PyResult<()> {
         self.check()?;
-        let r = py.detach(|| self.lock().step());
+        let r = py.detach(|| {
+            let mut sim = self.lock();
+            if sim.time() >= sim.scenario.duration - 1e-9 {
+                return Err(format!(
+                    "the run is done: the scenario's duration {} s is reached",
+                    sim.scenario.duration
+                ));
+            }
+            let r = sim.step();
+            let mut acc = self.acc.lock().unwrap_or_else(|p| p.into_inner());
+            acc.push(&sim.row(), sim.startup_done);
+            Ok(r)
+        });
         match r {
-            Ok(None) => Ok(()),
-            Ok(Some(f)) => Err(self.stopped(f)),
-            Err(e) => Err(self.stopped(e.to_string())),
+            Err(done) => Err(PyRuntimeError::new_err(done)),
+            Ok(Ok(None)) => Ok(()),
+            Ok(Ok(Some(f))) => Err(self.stopped(f)),
+            Ok(Err(e)) => Err(self.stopped(e.to_string())),
         }
+    }
+
+    /// True once the run is over: the scenario's duration reached, the route completed, or a
+    /// fault.
+    #[getter]
+    fn done(&self) -> bool {
+        if self.fault.lock().unwrap_or_else(|p| p.into_inner()).is_some() {
+            return true;
+        }
+        let sim = self.lock();
+        sim.time() >= sim.scenario.duration - 1e-9 || sim.motion_outputs().done
+    }
+
+    /// Every robot's PayloadLeveler parameters as levelsim gives its own leveler (by name;
+    /// `mode` as 0.0 or 1.0).
+    fn controller_parameters<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let sim = self.lock();
+        (0..sim.scenario.robots().len())
+            .map(|i| {
+                let (params, mode) = levelsim::blocks::params::leveler_parameters(&sim.scenario, i);
+                let d = PyDict::new(py);
+                for (n, v) in params {
+                    d.set_item(n, v)?;
+                }
+                d.set_item("mode", f64::from(mode))?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// Warnings made when the blocks were built (a feature the controller cannot take).
+    fn build_warnings(&self) -> Vec<String> {
+        self.lock().warnings().to_vec()
+    }
+
+    /// The metrics of the steps so far (metrics.json's keys), as JSON.
+    fn metrics_json(&self) -> PyResult<String> {
+        let sim = self.lock();
+        let acc = self.acc.lock().unwrap_or_else(|p| p.into_inner());
+        let fault = self.fault.lock().unwrap_or_else(|p| p.into_inner()).clone();
+        let m = levelsim::run::metrics_of(&acc, &sim, self.wall, fault);
+        serde_json::to_string(&m).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    }
+
+    /// Every robot's leveler inputs as the next step gives them, by port name.
+    fn controller_inputs<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let mut sim = self.lock();
+        (0..sim.scenario.robots().len())
+            .map(|i| {
+                let d = PyDict::new(py);
+                for (n, v) in sim.leveler_inputs(i).map_err(py_err)?.unwrap_or_default() {
+                    d.set_item(n, v)?;
+                }
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// Set robot `i`'s (0-based) leveler outputs for the next step (an external controller).
+    #[pyo3(signature = (i, force, target=None, saturated=false, active=false))]
+    fn set_leveler_outputs(
+        &self,
+        i: usize,
+        force: f64,
+        target: Option<f64>,
+        saturated: bool,
+        active: bool,
+    ) -> PyResult<()> {
+        self.lock()
+            .set_leveler_outputs(i, force, target, saturated, active)
+            .map_err(py_err)
     }
 
     /// Step until `t` [s]; Python signals are checked every 50 ms.
@@ -329,13 +425,22 @@ impl Simulation {
                 "run_until: t = {t} s is not a finite time"
             )));
         }
+        let end = self.lock().scenario.duration;
+        if t > end + 1e-9 {
+            return Err(PyValueError::new_err(format!(
+                "run_until: t = {t} s is past the scenario's duration {end} s (override `duration` to run longer)"
+            )));
+        }
         self.check()?;
         loop {
             let r = py.detach(|| {
                 let mut sim = self.lock();
                 let t0 = Instant::now();
+                let mut acc = self.acc.lock().unwrap_or_else(|p| p.into_inner());
                 while sim.time() < t - 1e-9 {
-                    match sim.step() {
+                    let r = sim.step();
+                    acc.push(&sim.row(), sim.startup_done);
+                    match r {
                         Ok(None) => {}
                         Ok(Some(f)) => return Err(f),
                         Err(e) => return Err(e.to_string()),

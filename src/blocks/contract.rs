@@ -352,10 +352,17 @@ pub struct Bound {
 impl Bound {
     /// levelsim's value in the FMU's units.
     pub fn to_fmu(&self, x: f64) -> f64 {
+        if self.scale == 1.0 && self.offset == 0.0 {
+            // no conversion: the value itself (-0.0 stays -0.0, NaN its payload)
+            return x;
+        }
         x * self.scale + self.offset
     }
     /// The FMU's value in levelsim's units.
     pub fn from_fmu(&self, y: f64) -> f64 {
+        if self.scale == 1.0 && self.offset == 0.0 {
+            return y;
+        }
         (y - self.offset) / self.scale
     }
 }
@@ -421,9 +428,10 @@ fn role_causality(r: Role) -> Causality {
 }
 
 /// Bind `md` (the FMU at `file`) to the contract through `map`, with the FMU's own
-/// `parameters`. `foreign`: an FMU that is not levelsim's own PayloadLeveler (only then may
-/// signals be missing: ours has all). `Err` lists every missing required signal, every
-/// mistyped one and every map entry or parameter that names nothing, beside the FMU's variables.
+/// `parameters`: every FMU alike, levelsim's own PayloadLeveler too (which has every signal).
+/// `Err` lists every missing required signal, every mistyped one, every conversion that does
+/// not fit its signal and every map entry or parameter that names nothing, beside the FMU's
+/// variables.
 pub fn bind(
     md: &Description,
     file: &Path,
@@ -495,9 +503,31 @@ pub fn bind(
             ));
             continue;
         }
-        if s.ty == VarType::Boolean && (scale != 1.0 || offset != 0.0) {
-            problems.push(format!("{want}: a Boolean takes no scale or offset"));
+        if s.ty != VarType::Real && (scale != 1.0 || offset != 0.0) {
+            problems.push(format!(
+                "{want}: a {} takes no scale or offset",
+                type_word(Some(s.ty))
+            ));
             continue;
+        }
+        // a named unit only where it converts levelsim's: degrees from radians, millimetres
+        // from metres (in the numerator)
+        match map.get(s.name).and_then(SignalMap::unit) {
+            Some("deg") if !s.unit.starts_with("rad") => {
+                problems.push(format!(
+                    "{want}: unit = \"deg\" converts radians; this signal is in [{}] (give scale = NUMBER)",
+                    s.unit
+                ));
+                continue;
+            }
+            Some("mm") if !(s.unit == "m" || s.unit.starts_with("m/")) => {
+                problems.push(format!(
+                    "{want}: unit = \"mm\" converts metres; this signal is in [{}] (give scale = NUMBER)",
+                    s.unit
+                ));
+                continue;
+            }
+            _ => {}
         }
         let b = Bound {
             vr: v.vr,

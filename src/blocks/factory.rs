@@ -150,7 +150,8 @@ impl Factory {
 
     /// Remember that `path` was taken (for the unused-file warning).
     fn note_used(&mut self, path: &Path) {
-        if path.parent() == Some(self.dir.as_path())
+        let canon = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+        if path.parent().map(canon) == Some(canon(&self.dir))
             && let Some(n) = path.file_name()
         {
             self.used.insert(n.to_string_lossy().into_owned());
@@ -175,7 +176,7 @@ impl Factory {
         }
         unused.sort();
         Some(format!(
-            "{} in --fmu-dir {} {} not used: levelsim takes PayloadLeveler.fmu, TransportPlant.fmu and TeamMotion.fmu from it by those names; a controller FMU of your own is `controller.fmu = \"FILE\"` in the scenario (or --set controller.fmu=FILE; docs/controller.md)",
+            "{} in --fmu-dir {} {} not used by this run: levelsim takes PayloadLeveler.fmu, TransportPlant.fmu and TeamMotion.fmu from it by those names (when the run uses FMUs: --controller, --plant, --motion); a controller FMU of your own is `controller.fmu = \"FILE\"` in the scenario (or --set controller.fmu=FILE; docs/controller.md)",
             unused.join(", "),
             self.dir.display(),
             if unused.len() == 1 { "is" } else { "are" }
@@ -304,7 +305,7 @@ impl Factory {
             ControllerImpl::Library => {
                 if let Some(f) = &s.controller.fmu {
                     return Err(Error::Invalid(format!(
-                        "controller.fmu = \"{f}\" names a controller FMU, but the controller implementation is `library` (levelsim's own law called directly): drop --controller library, or controller.fmu"
+                        "controller.fmu = \"{f}\" names a controller FMU, but the controller implementation is `library` (levelsim's own law called directly, from --controller library or the scenario's controller_impl): drop that, or controller.fmu"
                     )));
                 }
                 Box::new(LibLeveler::new(s, i)?)

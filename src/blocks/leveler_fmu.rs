@@ -119,6 +119,8 @@ struct Stepper {
     sent: Vec<f64>,
     reals: Vec<f64>,
     flags: Vec<bool>,
+    /// The last `piston_length` given \[m\] (the fallback of a missing `piston_target`).
+    length: f64,
     name: String,
     t: f64,
     h: f64,
@@ -136,6 +138,7 @@ impl Stepper {
             sent: Vec::with_capacity(io.inputs.len()),
             reals: vec![0.0; io.reals.len()],
             flags: vec![false; io.flags.len()],
+            length: 0.0,
             io,
             binding,
             name,
@@ -146,6 +149,7 @@ impl Stepper {
 
     /// The inputs the FMU has, in its units.
     fn convert_inputs(&mut self, inputs: &[f64; N_IN]) {
+        self.length = inputs[2];
         self.sent.clear();
         for (b, x) in self.binding.inputs.iter().zip(inputs) {
             if let Some(b) = b {
@@ -158,12 +162,13 @@ impl Stepper {
     /// levelsim's units, the missing ones by the contract's fallbacks.
     fn outputs(&self) -> [f64; 4] {
         let mut r = self.reals.iter();
-        let mut real = |b: &Option<Bound>| match b {
+        let mut real = |b: &Option<Bound>, without: f64| match b {
             Some(b) => b.from_fmu(*r.next().expect("one value per bound output")),
-            None => f64::NAN,
+            None => without,
         };
-        let force = real(&self.binding.reals[0]);
-        let target = real(&self.binding.reals[1]);
+        let force = real(&self.binding.reals[0], 0.0);
+        // no target: the measured length (finite, as every output must be)
+        let target = real(&self.binding.reals[1], self.length);
         let mut f = self.flags.iter();
         let mut flag = |b: &Option<u32>, without: bool| match b {
             Some(_) => *f.next().expect("one value per bound flag"),

@@ -15,6 +15,7 @@ pub mod calls;
 pub mod contract;
 pub mod factory;
 pub mod isolate;
+pub mod leveler_external;
 pub mod leveler_fmu;
 pub mod leveler_lib;
 pub mod motion;
@@ -100,6 +101,11 @@ pub trait Block: Send {
     /// What the block runs, for the run's summary and metrics (the controller's file,
     /// standard, topology, isolation); `None`: nothing worth naming.
     fn describe(&self) -> Option<String> {
+        None
+    }
+    /// This block as a leveler driven from outside ([`leveler_external::ExternalLeveler`]),
+    /// if it is one.
+    fn as_external(&mut self) -> Option<&mut leveler_external::ExternalLeveler> {
         None
     }
     /// Warnings about the block made when it was built (a scenario's feature the model cannot

@@ -337,6 +337,14 @@ pub enum SignalMap {
 }
 
 impl SignalMap {
+    /// The named unit, if one is given.
+    pub fn unit(&self) -> Option<&str> {
+        match self {
+            SignalMap::Name(_) => None,
+            SignalMap::Converted { unit, .. } => unit.as_deref(),
+        }
+    }
+
     /// The FMU's name, scale and offset; `Err` names a unit it does not know.
     pub fn resolve(&self) -> Result<(String, f64, f64), String> {
         match self {

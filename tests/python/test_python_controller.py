@@ -51,9 +51,9 @@ mode = "law"
 def py_leveler(tmp_path_factory):
     d = tmp_path_factory.mktemp("pyleveler")
     exe = pathlib.Path(sys.executable).with_name("pythonfmu")
-    src = ROOT / "tests" / "fmus" / "python-leveler" / "leveler.py"
-    subprocess.run([str(exe), "build", "-f", str(src), "-d", str(d)], check=True,
-                   capture_output=True)
+    src = ROOT / "tests" / "fmus" / "python-leveler"
+    subprocess.run([str(exe), "build", "-f", str(src / "leveler.py"), str(src / "paper_law.py"),
+                    "-d", str(d)], check=True, capture_output=True)
     return d / "PyLeveler.fmu"
 
 

@@ -150,6 +150,7 @@ pub fn exec(args: Args) -> Result<(), Error> {
             motion,
             step_timeout,
             isolate: (isolate || no_isolate).then_some(isolate),
+            external_controller: false,
         },
     };
     let m = levelsim::run::run(sc, &opts)?;
