@@ -152,7 +152,7 @@ pub const CONTRACT: [Signal; 33] = [
         VarType::Real,
         "m",
         false,
-        "NaN in run.csv and the plots",
+        "the measured piston_length (run.csv and the plots then show no tracking error)",
     ),
     sig(
         names::SATURATED,
