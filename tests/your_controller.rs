@@ -13,6 +13,11 @@ use std::process::Command;
 /// tool's controller would be: `roll`, `pitch`, `z` (the piston length), `F` (the force), in
 /// `dir/MyLeveler.fmu`.
 fn renamed_leveler(dir: &Path) -> std::path::PathBuf {
+    renamed_leveler_with(dir, &[])
+}
+
+/// [`renamed_leveler`] with `more` renamed too (levelsim's name, the FMU's).
+fn renamed_leveler_with(dir: &Path, more: &[(&str, &str)]) -> std::path::PathBuf {
     let mut md = fmu::describe::<payload_leveler::PayloadLeveler>(&()).unwrap();
     md.model_name = "MyLeveler".into();
     for v in &mut md.model_variables.variables {
@@ -21,7 +26,10 @@ fn renamed_leveler(dir: &Path) -> std::path::PathBuf {
             "payload_pitch" => "pitch",
             "piston_length" => "z",
             "piston_force" => "F",
-            _ => continue,
+            n => match more.iter().find(|m| m.0 == n) {
+                Some(m) => m.1,
+                None => continue,
+            },
         };
         v.name = new.into();
     }
@@ -177,4 +185,41 @@ fn an_unused_fmu_in_the_folder_is_named_and_the_controller_that_ran_with_it() {
         c.starts_with("PayloadLeveler.fmu exported by levelsim"),
         "{c}"
     );
+}
+
+/// A controller without the optional outputs runs on their fallbacks: no `piston_target` is
+/// the measured length the controller was given (a finite value: the run does not stop
+/// `non_finite_output`), no
+/// `leveling_active` is start-up done at once (the team still waits for a level payload).
+#[test]
+fn a_controller_without_the_optional_outputs_runs_on_their_fallbacks() {
+    let d = tempfile::tempdir().unwrap();
+    let fmu = renamed_leveler_with(
+        d.path(),
+        &[
+            ("piston_target", "internal_target"),
+            ("leveling_active", "internal_active"),
+        ],
+    );
+    let fmu_set = format!("controller.fmu=\"{}\"", fmu.display());
+    let mut args = vec!["--set", fmu_set.as_str()];
+    args.extend(MAP);
+    let (ok, text, m) = run(&args, &d.path().join("out"));
+    assert!(ok, "{text}");
+    assert!(
+        text.contains("has no leveling_active output: the team takes start-up as done at once"),
+        "{text}"
+    );
+    assert_eq!(m.unwrap()["startup_s"], 0.002);
+    let csv = std::fs::read_to_string(d.path().join("out").join("run.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    // the length the controller was given for the step: the row before's
+    let (t, l) = (col("r1_target"), col("r1_length"));
+    let rows: Vec<Vec<&str>> = lines.map(|x| x.split(',').collect()).collect();
+    assert!(rows.len() > 1000);
+    for w in rows.windows(2) {
+        assert_eq!(w[1][t], w[0][l], "{:?}", w[1]);
+    }
 }
