@@ -595,3 +595,43 @@ fn argument_errors_carry_the_one_error_prefix() {
     assert!(o.status.success());
     assert!(String::from_utf8_lossy(&o.stdout).contains("Usage: levelsim run"));
 }
+
+/// Overrides nested past any scenario's depth are refused before anything is built (a key of
+/// 64,000 parts or a value 100,000 arrays deep overflowed the stack: SIGABRT), through the
+/// CLI as through the library, naming the bound.
+#[test]
+fn override_keys_and_values_are_bounded_in_depth() {
+    let load = |k: String, v: String| Scenario::load_with("tilt-5-0", &[(k, v)]);
+    let e = load(vec!["a"; 64_000].join("."), "1".into())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("64000 parts") && e.contains("at most 16 parts"),
+        "{e}"
+    );
+    let e = load(
+        "duration".into(),
+        format!("{}1{}", "[".repeat(100_000), "]".repeat(100_000)),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("nests 100000") && e.contains("at most 16"),
+        "{e}"
+    );
+    // brackets inside a string do not count
+    let s = load("description".into(), format!("\"{}\"", "[".repeat(100))).unwrap();
+    assert_eq!(s.description.len(), 100);
+    // the CLI: a clear error, not a signal
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_levelsim"))
+        .args(["run", "tilt-5-0", "--no-plots", "--set"])
+        .arg(format!("{}=1", vec!["k"; 64_000].join(".")))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.starts_with("levelsim: error:") && err.contains("at most 16 parts"),
+        "{err}"
+    );
+}

@@ -44,6 +44,18 @@ fn py_err(e: Error) -> PyErr {
 
 /// A Python value as a TOML value (bool, int, float, str, and lists of them).
 fn toml_value(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    toml_value_at(v, 0)
+}
+
+/// [`toml_value`] of a value `depth` lists deep (bounded: a list nested thousands deep would
+/// overflow the stack here and in TOML's own code).
+fn toml_value_at(v: &Bound<'_, PyAny>, depth: usize) -> PyResult<toml::Value> {
+    let max = levelsim::scenario::file::MAX_VALUE_DEPTH;
+    if depth > max {
+        return Err(PyValueError::new_err(format!(
+            "override value nested more than {max} lists deep"
+        )));
+    }
     // bool before int: a Python bool is an int
     if v.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(v.extract()?));
@@ -60,7 +72,10 @@ fn toml_value(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
         let items: Vec<Bound<'_, PyAny>> = v.extract()?;
         return Ok(toml::Value::Array(
-            items.iter().map(toml_value).collect::<PyResult<_>>()?,
+            items
+                .iter()
+                .map(|x| toml_value_at(x, depth + 1))
+                .collect::<PyResult<_>>()?,
         ));
     }
     // numpy scalars and other numbers

@@ -56,3 +56,13 @@ def test_scenarios_points_to_a_command_that_exists(cli):
     p = subprocess.run([str(cli), cmd], capture_output=True, text=True)
     assert p.returncode == 0 and "heightmap" in p.stdout
     assert set(levelsim.scenarios()) <= set(p.stdout.split())
+
+
+def test_overrides_nested_too_deep_are_a_value_error_not_a_crash():
+    nested = 1.0
+    for _ in range(10_000):
+        nested = [nested]
+    with pytest.raises(ValueError, match="nested more than 16"):
+        levelsim.run("tilt-5-0", {"duration": nested})
+    with pytest.raises(ValueError, match="at most 16 parts"):
+        levelsim.run("tilt-5-0", {".".join(["k"] * 100_000): 1.0})

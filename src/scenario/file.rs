@@ -321,12 +321,54 @@ fn default_settle_tol() -> f64 {
     0.25
 }
 
+/// The most parts a dotted override key may have (`--set`, Python's overrides).
+pub const MAX_KEY_PARTS: usize = 16;
+/// The longest override key \[characters\].
+pub const MAX_KEY_LEN: usize = 256;
+/// The deepest an override value may nest arrays and inline tables.
+pub const MAX_VALUE_DEPTH: usize = 16;
+
+/// How deep `value` (TOML text) nests `[` and `{`, outside strings (an upper bound: quotes
+/// are not unescaped, so a bracket in an odd string may count).
+fn nesting(value: &str) -> usize {
+    let (mut depth, mut most, mut quote) = (0usize, 0usize, None::<char>);
+    for c in value.chars() {
+        match (quote, c) {
+            (Some(q), c) if c == q => quote = None,
+            (Some(_), _) => {}
+            (None, '"' | '\'') => quote = Some(c),
+            (None, '[' | '{') => {
+                depth += 1;
+                most = most.max(depth);
+            }
+            (None, ']' | '}') => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    most
+}
+
 /// Set the dotted `key` (`controller.gain`, `terrain.kind`) of `table` to the TOML value in
 /// `value` (`0.4`, `true`, `[1.0, 2.0]`; anything else is taken as a string). Tables on the way
 /// are created; a key whose parent is not a table is an error.
 pub fn set_dotted(table: &mut toml::Table, key: &str, value: &str) -> Result<(), String> {
     if key.is_empty() || key.split('.').any(str::is_empty) {
         return Err("the key must be dotted names, like controller.gain".into());
+    }
+    // bounded before anything is built: a key of thousands of parts (or a value nested
+    // thousands deep) would build tables that deep, and dropping them overflows the stack
+    let parts = key.split('.').count();
+    if parts > MAX_KEY_PARTS || key.len() > MAX_KEY_LEN {
+        return Err(format!(
+            "the key has {parts} parts and {} characters: at most {MAX_KEY_PARTS} parts and {MAX_KEY_LEN} characters (scenario keys are at most 4 deep)",
+            key.len()
+        ));
+    }
+    let depth = nesting(value);
+    if depth > MAX_VALUE_DEPTH {
+        return Err(format!(
+            "the value nests {depth} arrays or tables deep: at most {MAX_VALUE_DEPTH}"
+        ));
     }
     let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
         .ok()
