@@ -42,7 +42,8 @@ def test_run_equals_the_cli(cli, tmp_path, scenario, overrides, fidelity, flags)
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-12, err_msg=name)
     # run.csv holds shortest round-trip numbers: the columns are in fact the same doubles
     assert all(np.array_equal(r.columns[n], cols[n], equal_nan=True) for n in cols)
-    assert r.ok and r.fault is None and len(r) == metrics["steps"]
+    # `ok` as the CLI's exit code: s-bend's 12 s end before its route does
+    assert r.ok == (metrics["status"] == "ok") and r.fault is None and len(r) == metrics["steps"]
 
 
 def test_output_interval_and_pandas(cli, tmp_path):
@@ -215,4 +216,4 @@ def test_the_wheel_carries_its_libraries():
         assert (pkg / lib).is_file(), lib
     # the plant from the package too, as TransportPlant.fmu (it ships libode itself)
     r = levelsim.run("s-bend", {"duration": 2.0, "plant": "fmu"})
-    assert r.ok and r.metrics["sim_s"] == pytest.approx(2.0)
+    assert r.fault is None and r.metrics["sim_s"] == pytest.approx(2.0)
