@@ -45,6 +45,7 @@ __all__ = [
     "FaultError",
     "LevelsimWarning",
     "METRIC_COLUMNS",
+    "ScenarioNotFoundError",
     "Run",
     "Simulation",
     "run",
@@ -74,12 +75,17 @@ def _scenario_arg(scenario: Scenario) -> str:
     if not isinstance(s, str):
         raise TypeError(f"scenario must be a name or a path, not {type(scenario).__name__}")
     if s not in _levelsim.scenarios() and not os.path.exists(s):
-        raise FileNotFoundError(
+        raise ScenarioNotFoundError(
             2,
             "neither a built-in scenario (levelsim.scenarios()) nor a file",
             s,
         )
     return s
+
+
+class ScenarioNotFoundError(FileNotFoundError, ValueError):
+    """The scenario is neither a built-in name nor a file: a ``FileNotFoundError`` (and, as
+    before it existed, a ``ValueError``)."""
 
 
 def _pairs(overrides: Overrides | None) -> list[tuple[str, Any]]:
