@@ -364,6 +364,11 @@ fn finish(
         fault,
     );
     m.controller = sim.controller().to_string();
+    m.terrain = sim
+        .scenario
+        .plant
+        .terrain
+        .describe(sim.scenario.base_dir.as_deref());
     m
 }
 

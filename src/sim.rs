@@ -482,6 +482,12 @@ pub struct Simulation {
 impl Simulation {
     /// Build all blocks for `scenario` and wire them ([`wiring::closed_loop`]).
     pub fn new(scenario: Scenario, opts: &Options) -> Result<Self, Error> {
+        scenario
+            .check_route_on_ground()
+            .map_err(|message| Error::Scenario {
+                source_name: format!("{}: terrain", scenario.name),
+                message,
+            })?;
         let plant_impl = opts.plant.unwrap_or(scenario.plant_impl);
         let ctrl_impl = opts.controller.unwrap_or(scenario.controller_impl);
         let exchange = opts.exchange.unwrap_or(scenario.exchange);

@@ -3,8 +3,8 @@
 //! ModelTiepoint (33922), nodata from GDAL's GDAL_NODATA tag (42113), the raster type
 //! (pixel-is-area, the default, or pixel-is-point) from the GeoKeyDirectory (34735).
 //!
-//! Frames: the file's map coordinates (x east, y north, metres: a projected CRS; geographic
-//! degrees are not converted and must be given as `pixel_size` in metres) and its raster
+//! Frames: the file's map coordinates (x east, y north, in the CRS's units: metres or feet of a
+//! projected CRS, degrees of longitude and latitude of a geographic one; see [`Crs`]) and its raster
 //! (column right, row down, row 0 the northern edge). Sample (column c, row r) lies at
 //! `x = X0 + (c - I + o) sx`, `y = Y0 - (r - J + o) sy` with the tiepoint (I, J) -> (X0, Y0),
 //! the pixel scale (sx, sy) and o = 0.5 for pixel-is-area (the tiepoint is a pixel's corner,
@@ -23,6 +23,157 @@ pub const MODEL_TIEPOINT: u16 = 33922;
 pub const GEO_KEY_DIRECTORY: u16 = 34735;
 /// GDAL's nodata tag (ASCII).
 pub const GDAL_NODATA: u16 = 42113;
+/// GeoDoubleParamsTag (the GeoKeys' double values).
+pub const GEO_DOUBLE_PARAMS: u16 = 34736;
+
+/// WGS 84's semi-major axis \[m\] and flattening: the ellipsoid a geographic raster's degrees
+/// are converted on.
+pub const WGS84_A: f64 = 6_378_137.0;
+/// WGS 84's flattening \[1\].
+pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
+
+/// The coordinate reference system a file's GeoKeyDirectory names, and how its units become
+/// metres. A projected CRS's linear unit (ProjLinearUnitsGeoKey: metre, foot, US survey foot,
+/// kilometre, or ProjLinearUnitSizeGeoKey) scales x and y; a geographic CRS in degrees is
+/// converted at the raster's central latitude `phi` on WGS 84 (one degree north is
+/// `pi / 180 M(phi)`, one degree east `pi / 180 N(phi) cos(phi)`, M and N the meridional and
+/// prime-vertical radii: a local equirectangular frame, whose scale drifts by `tan(phi)` times
+/// the window's extent in radians, 2e-4 over a kilometre at 45 deg); VerticalUnitsGeoKey scales
+/// the heights. A file without a GeoKeyDirectory, or whose keys name no model type, is taken
+/// to be in metres (and said so in [`Crs::name`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Crs {
+    /// What the keys say, for reports: `EPSG:4326, geographic (degree), converted at latitude
+    /// 47.3712 deg: 1 deg = 75,378 m east, 111,227 m north`.
+    pub name: String,
+    /// Metres per map unit along x (east) and y (north).
+    pub metres_per_unit: [f64; 2],
+    /// Metres per height unit.
+    pub vertical: f64,
+}
+
+/// A linear unit's size \[m\] from its EPSG code, with its name.
+fn linear_unit(code: u64) -> Option<(f64, &'static str)> {
+    Some(match code {
+        9001 => (1.0, "metre"),
+        9002 => (0.3048, "foot"),
+        9003 => (1200.0 / 3937.0, "US survey foot"),
+        9036 => (1000.0, "kilometre"),
+        _ => return None,
+    })
+}
+
+/// The GeoKeys of a directory as (key, value) pairs: inline values, and doubles read from
+/// `doubles` (GeoDoubleParamsTag) by their index.
+fn geo_keys(keys: &[u64], doubles: &[f64]) -> Vec<(u64, f64)> {
+    keys.get(4..)
+        .unwrap_or(&[])
+        .chunks_exact(4)
+        .filter_map(|k| match k[1] {
+            0 => Some((k[0], k[3] as f64)),
+            l if l == u64::from(GEO_DOUBLE_PARAMS) => {
+                doubles.get(k[3] as usize).map(|&v| (k[0], v))
+            }
+            _ => None,
+        })
+        .collect()
+}
+
+/// The CRS of a raster whose keys are `keys` and whose samples span the map rows `lat` (the
+/// northern and southern rows' y, in the file's units: latitudes for a geographic CRS).
+fn crs_of(keys: &[(u64, f64)], lat: [f64; 2]) -> Result<Crs, String> {
+    let key = |id: u64| keys.iter().find(|k| k.0 == id).map(|k| k.1);
+    let epsg = |id: u64| {
+        key(id)
+            .filter(|&c| c > 0.0 && c < 32767.0)
+            .map(|c| format!("EPSG:{c:.0}, "))
+            .unwrap_or_default()
+    };
+    let vertical = match key(4099) {
+        None => 1.0,
+        Some(c) => match linear_unit(c as u64) {
+            Some((m, _)) => m,
+            None => {
+                return Err(format!(
+                    "VerticalUnitsGeoKey {c:.0} is not a unit levelsim knows (metre 9001, foot 9002, US survey foot 9003, kilometre 9036); convert the heights to metres, or give terrain.vertical_scale and strip the key"
+                ));
+            }
+        },
+    };
+    let vname = match key(4099) {
+        Some(c) if c as u64 != 9001 => format!(
+            ", heights in {}",
+            linear_unit(c as u64).map_or("?", |u| u.1)
+        ),
+        _ => String::new(),
+    };
+    let model = key(1024)
+        .or_else(|| key(3072).map(|_| 1.0))
+        .or_else(|| key(2048).map(|_| 2.0));
+    match model.map(|m| m as u64) {
+        None => Ok(Crs {
+            name: format!("no CRS in the file's GeoKeys: map units taken as metres{vname}"),
+            metres_per_unit: [1.0, 1.0],
+            vertical,
+        }),
+        Some(1) => {
+            let (m, unit) = match (key(3076), key(3077)) {
+                (_, Some(size)) if size > 0.0 && size.is_finite() => {
+                    (size, "user unit".to_string())
+                }
+                (None, _) => (1.0, "metre".to_string()),
+                (Some(c), _) => match linear_unit(c as u64) {
+                    Some((m, n)) => (m, n.to_string()),
+                    None => {
+                        return Err(format!(
+                            "{}a projected CRS in linear unit {c:.0} (ProjLinearUnitsGeoKey), which levelsim does not know (metre 9001, foot 9002, US survey foot 9003, kilometre 9036); reproject it to metres (gdalwarp -t_srs EPSG:<a metric CRS>)",
+                            epsg(3072)
+                        ));
+                    }
+                },
+            };
+            Ok(Crs {
+                name: format!("{}projected ({unit}){vname}", epsg(3072)),
+                metres_per_unit: [m, m],
+                vertical,
+            })
+        }
+        Some(2) => {
+            if let Some(u) = key(2054).filter(|&u| u as u64 != 9102) {
+                return Err(format!(
+                    "{}a geographic CRS in angular unit {u:.0} (GeogAngularUnitsGeoKey), not degrees (9102); reproject it (gdalwarp -t_srs EPSG:4326, or to a metric CRS)",
+                    epsg(2048)
+                ));
+            }
+            let phi = (lat[0] + lat[1]) / 2.0;
+            if !(lat[0].abs() <= 90.0 && lat[1].abs() <= 90.0 && phi.abs() <= 85.0) {
+                return Err(format!(
+                    "{}a geographic CRS, but its rows span y {:.6} to {:.6}, which are no latitudes within 85 deg of the equator; check the tie point, or reproject the file to a metric CRS",
+                    epsg(2048),
+                    lat[1],
+                    lat[0]
+                ));
+            }
+            let e2 = WGS84_F * (2.0 - WGS84_F);
+            let sin = phi.to_radians().sin();
+            let w = 1.0 - e2 * sin * sin;
+            let (m_r, n_r) = (WGS84_A * (1.0 - e2) / w.powf(1.5), WGS84_A / w.sqrt());
+            let per_deg = std::f64::consts::PI / 180.0;
+            let (east, north) = (per_deg * n_r * phi.to_radians().cos(), per_deg * m_r);
+            Ok(Crs {
+                name: format!(
+                    "{}geographic (degree), converted at latitude {phi:.4} deg on WGS 84: 1 deg = {east:.0} m east, {north:.0} m north{vname}",
+                    epsg(2048)
+                ),
+                metres_per_unit: [east, north],
+                vertical,
+            })
+        }
+        Some(m) => Err(format!(
+            "GTModelTypeGeoKey {m} (3 is geocentric) names no map levelsim can lay ground on; reproject it to a projected CRS in metres"
+        )),
+    }
+}
 
 /// One band of heights with its georeferencing.
 #[derive(Debug, Clone, PartialEq)]
@@ -43,6 +194,8 @@ pub struct Raster {
     pub dy: f64,
     /// Samples that were nodata (or not finite).
     pub nodata_count: usize,
+    /// The file's CRS and its units in metres.
+    pub crs: Crs,
 }
 
 /// Read `path` (at most `max_pixels` samples, checked from the header before decoding). The
@@ -93,6 +246,8 @@ pub fn read(
         Ok(Some(v)) => v.into_u64_vec().unwrap_or_default(),
         _ => Vec::new(),
     };
+    let doubles = f64s(&mut dec, GEO_DOUBLE_PARAMS)?.unwrap_or_default();
+    let geo = geo_keys(&keys, &doubles);
     // GTRasterTypeGeoKey (1025): 1 = pixel is area (default), 2 = pixel is point
     let point = keys
         .get(4..)
@@ -132,6 +287,7 @@ pub fn read(
         (None, Some(t)) if t.len() >= 6 => (t[3] + (o - t[0]) * sx, t[4] - (o - t[1]) * sy),
         _ => (o * sx, -o * sy),
     };
+    let crs = crs_of(&geo, [y0, y0 - (h - 1) as f64 * sy]).map_err(err)?;
     let data = dec
         .read_image()
         .map_err(|e| err(format!("cannot decode the samples ({e})")))?;
@@ -170,6 +326,7 @@ pub fn read(
         dx: sx,
         dy: sy,
         nodata_count,
+        crs,
     })
 }
 

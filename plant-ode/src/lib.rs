@@ -19,7 +19,9 @@ pub use config::{
     PlantConfig, RobotSpec, SlowPiston, StuckPiston, WheelContact, check_range,
 };
 pub use state::PlantState;
-pub use terrain::{Ground, Nodata, Plank, Terrain};
+pub use terrain::{
+    Ground, ISO8608_N0, IsoClass, Nodata, Plank, Terrain, iso8608_components, iso8608_rms,
+};
 pub use world::{Fault, GRID_TOLERANCE, Plant, RobotSensors, physics_steps};
 
 /// Raw ODE bindings (bindgen over `ode/ode.h`, `d*` only).

@@ -121,35 +121,102 @@ pub enum Terrain {
     },
     /// Elevation data as a GeoTIFF (one band; 8-32-bit integer or 32/64-bit float samples;
     /// see [`crate::geotiff`] for the tags and frames). The world origin is the map point
-    /// `start` (default: the window's centre), at height 0: world `x = X - start[0]`,
-    /// `y = Y - start[1]`, `z = vertical_scale (h - h(start))`, with X east and Y north in the
-    /// file's map metres.
+    /// `start` (default: the window's centre), at height 0: world `x = mx (X - start[0])`,
+    /// `y = my (Y - start[1])`, `z = vertical_scale v (h - h(start))`, with X east and Y north
+    /// in the file's map units and `mx`, `my`, `v` the metres per unit of its CRS
+    /// ([`crate::geotiff::Crs`]: 1 for metres, 0.3048 for feet, degrees converted at the
+    /// raster's latitude). `x_range`, `y_range`, `pixel_size`, `origin` and `start` are in the
+    /// file's map units.
     Geotiff {
         /// The file (relative to the scenario file).
         path: PathBuf,
-        /// Window along the map x \[m\] (default: the whole file); samples whose centres lie in it.
+        /// Window along the map x (the file's units; default: the whole file); samples whose
+        /// centres lie in it.
         #[serde(default)]
         x_range: Option<[f64; 2]>,
-        /// Window along the map y \[m\].
+        /// Window along the map y (the file's units).
         #[serde(default)]
         y_range: Option<[f64; 2]>,
-        /// Sample spacing x, y \[m\], overriding the file's ModelPixelScale.
+        /// Sample spacing x, y (the file's units), overriding the file's ModelPixelScale.
         #[serde(default)]
         pixel_size: Option<[f64; 2]>,
-        /// Map coordinates \[m\] of the tiepoint pixel's corner (pixel-is-area) or of sample
+        /// Map coordinates (the file's units) of the tiepoint pixel's corner (pixel-is-area) or of sample
         /// (0, 0) (pixel-is-point), overriding the file's ModelTiepoint.
         #[serde(default)]
         origin: Option<[f64; 2]>,
         /// Heights are multiplied by this \[1\] (1: the file's units are metres).
         #[serde(default = "default_vertical_scale")]
         vertical_scale: f64,
-        /// Map point \[m\] where the team starts (the world origin).
+        /// Map point (the file's units) where the team starts (the world origin).
         #[serde(default)]
         start: Option<[f64; 2]>,
         /// What to do with nodata samples: `refuse` the file (the default) or `fill` them from
         /// their valid neighbours.
         #[serde(default)]
         nodata: Nodata,
+    },
+    /// A plane rising at `grade_deg` toward the heading `direction_deg` (0 = +x, 90 = +y):
+    /// `z = tan(grade) (x cos(direction) + y sin(direction))`. A route along `direction_deg`
+    /// drives uphill, against it downhill, across it along the contour (cross slope).
+    Slope {
+        /// Grade \[deg\] (the angle of steepest ascent; negative falls toward `direction_deg`).
+        grade_deg: f64,
+        /// Heading of steepest ascent \[deg\] (world frame, counter-clockwise from +x).
+        #[serde(default)]
+        direction_deg: f64,
+    },
+    /// Rough ground of an ISO 8608 road class: an isotropic surface whose straight profiles
+    /// have the displacement PSD `Gd(n) = Gd(n0) (n / n0)^-waviness` (one-sided, `n` in
+    /// cycles/m, `n0 = 0.1` cycles/m) between `wavelength_min` and `wavelength_max`. Give
+    /// either `class` (A-H: Gd(n0) at the class's geometric mean, 16e-6 m^3 for A, four times
+    /// more each class) or `gd_n0` \[m^3\]. Made as `waves` cosines in seeded directions at
+    /// log-spaced spatial frequencies; each cosine's power is its frequency slice's integral of
+    /// the radial spectrum that projects onto the class PSD along every straight line
+    /// (see [`iso8608_components`]).
+    Iso8608 {
+        /// Size along x \[m\].
+        size_x: f64,
+        /// Size along y \[m\].
+        size_y: f64,
+        /// Centre x \[m\].
+        #[serde(default)]
+        center_x: f64,
+        /// Centre y \[m\].
+        #[serde(default)]
+        center_y: f64,
+        /// Grid spacing \[m\].
+        #[serde(default = "default_cell")]
+        cell: f64,
+        /// The ISO 8608 class (A-H).
+        #[serde(default)]
+        class: Option<IsoClass>,
+        /// Gd(n0) \[m^3\] (instead of `class`).
+        #[serde(default)]
+        gd_n0: Option<f64>,
+        /// The PSD's exponent w \[1\] (ISO 8608: 2).
+        #[serde(default = "default_waviness")]
+        waviness: f64,
+        /// Shortest wavelength \[m\] (default: four grid cells).
+        #[serde(default)]
+        wavelength_min: Option<f64>,
+        /// Longest wavelength \[m\] (default: the larger size).
+        #[serde(default)]
+        wavelength_max: Option<f64>,
+        /// Number of cosines.
+        #[serde(default = "default_fractal_waves")]
+        waves: usize,
+        /// Seed.
+        #[serde(default)]
+        seed: u64,
+        /// Flat start pad radius \[m\] (0 = none).
+        #[serde(default)]
+        flat_radius: f64,
+        /// Blend width \[m\].
+        #[serde(default = "default_blend")]
+        flat_blend: f64,
+        /// Centre of the pad (x, y) \[m\].
+        #[serde(default)]
+        flat_center: [f64; 2],
     },
     /// Rough ground with a physical spectrum: an isotropic self-affine surface (von Karman
     /// spectrum, `S(k) ~ (1 + (k correlation_length)^2)^-(hurst + 1)`) of RMS height `rms`, by
@@ -204,6 +271,67 @@ pub enum Nodata {
     Refuse,
     /// Filled from the valid neighbours, ring by ring.
     Fill,
+}
+
+/// The ISO 8608 road classes, A (very good) to H (very poor).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum IsoClass {
+    /// Gd(n0) = 16e-6 m^3.
+    #[serde(alias = "a")]
+    A,
+    /// 64e-6 m^3.
+    #[serde(alias = "b")]
+    B,
+    /// 256e-6 m^3.
+    #[serde(alias = "c")]
+    C,
+    /// 1024e-6 m^3.
+    #[serde(alias = "d")]
+    D,
+    /// 4096e-6 m^3.
+    #[serde(alias = "e")]
+    E,
+    /// 16384e-6 m^3.
+    #[serde(alias = "f")]
+    F,
+    /// 65536e-6 m^3.
+    #[serde(alias = "g")]
+    G,
+    /// 262144e-6 m^3.
+    #[serde(alias = "h")]
+    H,
+}
+
+impl IsoClass {
+    /// Every class, A to H.
+    pub const ALL: [IsoClass; 8] = [
+        IsoClass::A,
+        IsoClass::B,
+        IsoClass::C,
+        IsoClass::D,
+        IsoClass::E,
+        IsoClass::F,
+        IsoClass::G,
+        IsoClass::H,
+    ];
+
+    /// Gd(n0) \[m^3\] at the class's geometric mean (ISO 8608 Table 1: 16e-6 m^3 for A, each
+    /// class four times the one before; the class's bounds are half and twice this).
+    pub fn gd_n0(self) -> f64 {
+        16e-6 * 4f64.powi(self as i32)
+    }
+
+    /// The class's letter.
+    pub fn letter(self) -> char {
+        (b'A' + self as u8) as char
+    }
+}
+
+/// ISO 8608's reference spatial frequency n0 \[cycles/m\].
+pub const ISO8608_N0: f64 = 0.1;
+
+fn default_waviness() -> f64 {
+    2.0
 }
 
 fn default_vertical_scale() -> f64 {
@@ -580,8 +708,8 @@ impl Terrain {
                     }
                 }
                 if let Some(p) = pixel_size {
-                    r("pixel_size[0]", p[0], 1e-4, 1e5, "m")?;
-                    r("pixel_size[1]", p[1], 1e-4, 1e5, "m")?;
+                    r("pixel_size[0]", p[0], 1e-7, 1e5, "(the file's map units)")?;
+                    r("pixel_size[1]", p[1], 1e-7, 1e5, "(the file's map units)")?;
                 }
                 if let Some(p) = origin {
                     r("origin[0]", p[0], -1e8, 1e8, "m")?;
@@ -592,6 +720,74 @@ impl Terrain {
                     r("start[1]", p[1], -1e8, 1e8, "m")?;
                 }
                 r("vertical_scale", *vertical_scale, 0.0, 1e3, "")
+            }
+            Terrain::Slope {
+                grade_deg,
+                direction_deg,
+            } => {
+                r("grade_deg", *grade_deg, -80.0, 80.0, "deg")?;
+                r("direction_deg", *direction_deg, -360.0, 360.0, "deg")
+            }
+            Terrain::Iso8608 {
+                size_x,
+                size_y,
+                center_x,
+                center_y,
+                cell,
+                class,
+                gd_n0,
+                waviness,
+                wavelength_min,
+                wavelength_max,
+                waves,
+                flat_radius,
+                flat_blend,
+                flat_center,
+                ..
+            } => {
+                r("cell", *cell, 0.005, 10.0, "m")?;
+                r("size_x", *size_x, 2.0 * cell, 1e5, "m (at least two cells)")?;
+                r("size_y", *size_y, 2.0 * cell, 1e5, "m (at least two cells)")?;
+                cells(size_x / cell + 1.0, size_y / cell + 1.0)?;
+                r("center_x", *center_x, -1e6, 1e6, "m")?;
+                r("center_y", *center_y, -1e6, 1e6, "m")?;
+                match (class, gd_n0) {
+                    (Some(_), Some(_)) => {
+                        return Err("class: give either class or gd_n0, not both".into());
+                    }
+                    (None, None) => {
+                        return Err(
+                            "class: missing: give the ISO 8608 class (\"A\" to \"H\") or gd_n0 [m^3]"
+                                .into(),
+                        );
+                    }
+                    (None, Some(g)) => r("gd_n0", *g, 0.0, 1.0, "m^3")?,
+                    (Some(_), None) => {}
+                }
+                r("waviness", *waviness, 1.0, 3.0, "")?;
+                let lmin = wavelength_min.unwrap_or(4.0 * cell);
+                r(
+                    "wavelength_min",
+                    lmin,
+                    2.0 * cell,
+                    1e5,
+                    "m (a wave shorter than two grid cells cannot be represented)",
+                )?;
+                let lmax = wavelength_max.unwrap_or(size_x.max(*size_y));
+                r(
+                    "wavelength_max",
+                    lmax,
+                    lmin * 1.001,
+                    1e6,
+                    "m (longer than wavelength_min)",
+                )?;
+                if !(1..=1000).contains(waves) {
+                    return Err(format!("waves: {waves} must be in [1, 1000]"));
+                }
+                r("flat_radius", *flat_radius, 0.0, 1e5, "m")?;
+                r("flat_blend", *flat_blend, 0.0, 1e5, "m")?;
+                r("flat_center[0]", flat_center[0], -1e6, 1e6, "m")?;
+                r("flat_center[1]", flat_center[1], -1e6, 1e6, "m")
             }
             Terrain::Fractal {
                 size_x,
@@ -630,6 +826,140 @@ impl Terrain {
                 r("flat_blend", *flat_blend, 0.0, 1e5, "m")?;
                 r("flat_center[0]", flat_center[0], -1e6, 1e6, "m")?;
                 r("flat_center[1]", flat_center[1], -1e6, 1e6, "m")
+            }
+        }
+    }
+
+    /// The rectangle `[x_min, x_max, y_min, y_max]` \[m\] (world frame) the ground covers, or
+    /// `None` for ground without an edge (planes; planks lie on a plane). Off a sampled ground
+    /// there is nothing to stand on: a robot driving off it falls.
+    pub fn extent(
+        &self,
+        base: Option<&std::path::Path>,
+        limits: &crate::limits::Limits,
+    ) -> Result<Option<[f64; 4]>, PlantError> {
+        let around = |size_x: f64, size_y: f64, cx: f64, cy: f64| {
+            Some([
+                cx - size_x / 2.0,
+                cx + size_x / 2.0,
+                cy - size_y / 2.0,
+                cy + size_y / 2.0,
+            ])
+        };
+        Ok(match self {
+            Terrain::Flat
+            | Terrain::Tilted { .. }
+            | Terrain::Slope { .. }
+            | Terrain::Planks { .. } => None,
+            Terrain::Procedural {
+                size_x,
+                size_y,
+                center_x,
+                center_y,
+                ..
+            }
+            | Terrain::Png {
+                size_x,
+                size_y,
+                center_x,
+                center_y,
+                ..
+            }
+            | Terrain::Fractal {
+                size_x,
+                size_y,
+                center_x,
+                center_y,
+                ..
+            }
+            | Terrain::Iso8608 {
+                size_x,
+                size_y,
+                center_x,
+                center_y,
+                ..
+            } => around(*size_x, *size_y, *center_x, *center_y),
+            Terrain::Geotiff { .. } => match self.ground_limited(base, limits)? {
+                Ground::Grid(g) => Some([
+                    g.x0,
+                    g.x0 + (g.nx - 1) as f64 * g.dx,
+                    g.y0,
+                    g.y0 + (g.ny - 1) as f64 * g.dy,
+                ]),
+                _ => None,
+            },
+        })
+    }
+
+    /// The ground in a line, for reports (`metrics.json`'s `terrain`): its kind and what
+    /// defines it; an ISO 8608 ground with its profiles' RMS height over its band, a GeoTIFF
+    /// with its CRS (read from the file) and how its units became metres.
+    pub fn describe(&self, base: Option<&std::path::Path>) -> String {
+        match self {
+            Terrain::Flat => "flat".into(),
+            Terrain::Tilted {
+                roll_deg,
+                pitch_deg,
+            } => format!("tilted plane: roll {roll_deg} deg, pitch {pitch_deg} deg"),
+            Terrain::Slope {
+                grade_deg,
+                direction_deg,
+            } => format!("slope: {grade_deg} deg rising toward {direction_deg} deg"),
+            Terrain::Planks { planks } => format!("{} plank(s) on flat ground", planks.len()),
+            Terrain::Procedural {
+                amplitude,
+                wavelength,
+                seed,
+                ..
+            } => format!(
+                "procedural: {amplitude} m waves of {wavelength}-{} m, seed {seed}",
+                2.0 * wavelength
+            ),
+            Terrain::Png { path, height, .. } => {
+                format!("png heightmap {} (white = {height} m)", path.display())
+            }
+            Terrain::Geotiff { path, .. } => {
+                let full = match base {
+                    Some(b) if path.is_relative() => b.join(path),
+                    _ => path.clone(),
+                };
+                match crate::geotiff::read(&full, u64::MAX, None, None) {
+                    Ok(r) => format!("geotiff {}: {}", path.display(), r.crs.name),
+                    Err(e) => format!("geotiff {}: {e}", path.display()),
+                }
+            }
+            Terrain::Fractal {
+                rms,
+                correlation_length,
+                hurst,
+                seed,
+                ..
+            } => format!(
+                "fractal: RMS {rms} m, correlation length {correlation_length} m, Hurst {hurst}, seed {seed}"
+            ),
+            Terrain::Iso8608 {
+                size_x,
+                size_y,
+                cell,
+                class,
+                gd_n0,
+                waviness,
+                wavelength_min,
+                wavelength_max,
+                seed,
+                ..
+            } => {
+                let gd = class.map_or(gd_n0.unwrap_or(0.0), IsoClass::gd_n0);
+                let lmin = wavelength_min.unwrap_or(4.0 * cell);
+                let lmax = wavelength_max.unwrap_or(size_x.max(*size_y));
+                let which = class.map_or("Gd(n0) given".to_string(), |c| {
+                    format!("class {}", c.letter())
+                });
+                format!(
+                    "iso8608: {which} (Gd(n0) {:.0}e-6 m^3, w {waviness}), wavelengths {lmin}-{lmax} m: profile RMS {:.1} mm, seed {seed}",
+                    gd * 1e6,
+                    1e3 * iso8608_rms(gd, *waviness, [1.0 / lmax, 1.0 / lmin])
+                )
             }
         }
     }
@@ -777,6 +1107,66 @@ impl Terrain {
                     *nodata,
                 )?
             }
+            Terrain::Slope {
+                grade_deg,
+                direction_deg,
+            } => {
+                let (g, d) = (grade_deg.to_radians(), direction_deg.to_radians());
+                Ground::Plane {
+                    n: Vector3::new(-g.tan() * d.cos(), -g.tan() * d.sin(), 1.0).normalize(),
+                }
+            }
+            Terrain::Iso8608 {
+                size_x,
+                size_y,
+                center_x,
+                center_y,
+                cell,
+                class,
+                gd_n0,
+                waviness,
+                wavelength_min,
+                wavelength_max,
+                waves,
+                seed,
+                flat_radius,
+                flat_blend,
+                flat_center,
+            } => {
+                if !(*cell > 0.0 && *size_x > 2.0 * cell && *size_y > 2.0 * cell) {
+                    return Err(PlantError::Config(format!(
+                        "terrain.iso8608: size {size_x} x {size_y} m must span at least two cells of {cell} m"
+                    )));
+                }
+                let gd = match (class, gd_n0) {
+                    (Some(c), None) => c.gd_n0(),
+                    (None, Some(g)) => *g,
+                    _ => {
+                        return Err(PlantError::Config(
+                            "terrain.class: give either the ISO 8608 class or gd_n0".into(),
+                        ));
+                    }
+                };
+                let lmin = wavelength_min.unwrap_or(4.0 * cell);
+                let lmax = wavelength_max.unwrap_or(size_x.max(*size_y));
+                let comps =
+                    iso8608_components(gd, *waviness, [1.0 / lmax, 1.0 / lmin], *waves, *seed);
+                let nx = (size_x / cell).round() as usize + 1;
+                let ny = (size_y / cell).round() as usize + 1;
+                Ground::Grid(Grid::sample(
+                    nx,
+                    ny,
+                    [*size_x, *size_y],
+                    [*center_x, *center_y],
+                    |_, _, x, y| {
+                        let h = comps
+                            .iter()
+                            .map(|&(kx, ky, p, a)| a * (kx * x + ky * y + p).cos())
+                            .sum::<f64>();
+                        pad_weight(x, y, *flat_radius, *flat_blend, *flat_center) * h
+                    },
+                ))
+            }
             Terrain::Fractal {
                 size_x,
                 size_y,
@@ -871,6 +1261,87 @@ fn fractal_components(
     comps
 }
 
+/// The RMS height \[m\] of ISO 8608 profiles over the spatial frequencies `band`
+/// \[cycles/m\]: `sqrt(int Gd(n0) (n / n0)^-w dn)`.
+pub fn iso8608_rms(gd_n0: f64, w: f64, [n1, n2]: [f64; 2]) -> f64 {
+    let integral = if (w - 1.0).abs() < 1e-12 {
+        (n2 / n1).ln()
+    } else {
+        (n2.powf(1.0 - w) - n1.powf(1.0 - w)) / (1.0 - w)
+    };
+    (gd_n0 * ISO8608_N0.powf(w) * integral).sqrt()
+}
+
+/// The ISO 8608 surface's cosines `(kx, ky [rad/m], phase [rad], amplitude [m])` for
+/// `Gd(n) = gd_n0 (n / n0)^-w` over the spatial frequencies `band` \[cycles/m\].
+///
+/// A cosine of spatial frequency `m` in a uniformly random direction `theta` shows a straight
+/// profile the frequency `m |cos theta|`, so an isotropic surface whose radial power density
+/// is `P(m)` has profiles of PSD `G(n) = (2 / pi) int_n^inf P(m) / sqrt(m^2 - n^2) dm`. For
+/// `P(m) = c m^-w` that is `G(n) = (2 / pi) c I(w) n^-w`, with `I(w) = int_0^(pi/2)
+/// cos^(w-1)(t) dt` (1 for w = 2), so `c = pi gd_n0 n0^w / (2 I(w))` gives the profiles the
+/// class's PSD inside the band, short of it near the band's top, where the cosines above the
+/// band that a profile would see obliquely are missing (by `1 - sqrt(1 - (n / n_top)^2)`: 3 %
+/// at a quarter of the top frequency, 13 % at half of it). Each
+/// cosine takes one equal slice of `ln n` (jittered inside it) and the slice's integral of
+/// `P` as its power `a^2 / 2`.
+pub fn iso8608_components(
+    gd_n0: f64,
+    w: f64,
+    band: [f64; 2],
+    waves: usize,
+    seed: u64,
+) -> Vec<(f64, f64, f64, f64)> {
+    let mut rng = Rng(seed ^ 0x6973_6f38_3630_3800);
+    // I(w) by Simpson's rule: the integrand is smooth for w >= 1
+    let steps = 256;
+    let h = std::f64::consts::FRAC_PI_2 / steps as f64;
+    let i_w = (0..=steps)
+        .map(|j| {
+            let c = if j == 0 || j == steps {
+                1.0
+            } else if j % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            c * (j as f64 * h).cos().powf(w - 1.0)
+        })
+        .sum::<f64>()
+        * h
+        / 3.0;
+    let c = std::f64::consts::PI * gd_n0 * ISO8608_N0.powf(w) / (2.0 * i_w);
+    // the integral of m^-w from a to b
+    let integral = |a: f64, b: f64| {
+        if (w - 1.0).abs() < 1e-12 {
+            (b / a).ln()
+        } else {
+            (b.powf(1.0 - w) - a.powf(1.0 - w)) / (1.0 - w)
+        }
+    };
+    let [n1, n2] = band;
+    let ratio = n2 / n1;
+    (0..waves)
+        .map(|j| {
+            let (a, b) = (
+                n1 * ratio.powf(j as f64 / waves as f64),
+                n1 * ratio.powf((j + 1) as f64 / waves as f64),
+            );
+            let m = a * (b / a).powf(rng.uniform());
+            let dir = rng.uniform() * std::f64::consts::TAU;
+            let phase = rng.uniform() * std::f64::consts::TAU;
+            let k = std::f64::consts::TAU * m;
+            let amp = (2.0 * c * integral(a, b)).sqrt();
+            (k * dir.cos(), k * dir.sin(), phase, amp)
+        })
+        .collect()
+}
+
+/// The pixel sizes \[m\] a GeoTIFF may have once in metres: finer than a millimetre the
+/// heightfield's cells are below ODE's contact scale, coarser than 10 km a robot stands on one
+/// plane.
+pub const GEOTIFF_PIXEL_M: [f64; 2] = [1e-3, 1e4];
+
 /// A GeoTIFF's window as a grid in the world frame (see [`Terrain::Geotiff`]).
 fn geotiff_grid(
     path: &std::path::Path,
@@ -932,18 +1403,30 @@ fn geotiff_grid(
         map_x0 + (nx - 1) as f64 * r.dx / 2.0,
         map_y0 + (ny - 1) as f64 * r.dy / 2.0,
     ]);
+    // map units to metres (the file's CRS)
+    let [mx, my] = r.crs.metres_per_unit;
+    let (dxm, dym) = (r.dx * mx, r.dy * my);
+    let ok = GEOTIFF_PIXEL_M[0]..=GEOTIFF_PIXEL_M[1];
+    // NaN is in no range
+    if !(ok.contains(&dxm) && ok.contains(&dym)) {
+        return Err(err(format!(
+            "pixels of {dxm:.3e} x {dym:.3e} m ({}) must be in [{}, {}] m: check the file's ModelPixelScale and CRS, or give terrain.pixel_size in its units",
+            r.crs.name, GEOTIFF_PIXEL_M[0], GEOTIFF_PIXEL_M[1]
+        )));
+    }
     let mut grid = Grid {
         nx,
         ny,
-        x0: map_x0 - sx,
-        y0: map_y0 - sy,
-        dx: r.dx,
-        dy: r.dy,
+        x0: (map_x0 - sx) * mx,
+        y0: (map_y0 - sy) * my,
+        dx: r.dx * mx,
+        dy: r.dy * my,
         h,
     };
     let h0 = grid.height(0.0, 0.0);
+    let scale = vertical_scale * r.crs.vertical;
     for v in &mut grid.h {
-        *v = vertical_scale * (*v - h0);
+        *v = scale * (*v - h0);
     }
     Ok(Ground::Grid(grid))
 }
@@ -1027,7 +1510,147 @@ fn read_gray_png(
 
 #[cfg(test)]
 mod tests {
-    use super::{Grid, Ground, HeightBound, Terrain};
+    use super::{Grid, Ground, HeightBound, ISO8608_N0, IsoClass, Terrain};
+
+    fn iso(class: IsoClass, size: f64, cell: f64, seed: u64) -> Grid {
+        let t = Terrain::Iso8608 {
+            size_x: size,
+            size_y: size,
+            center_x: 0.0,
+            center_y: 0.0,
+            cell,
+            class: Some(class),
+            gd_n0: None,
+            waviness: 2.0,
+            wavelength_min: None,
+            wavelength_max: None,
+            waves: 300,
+            seed,
+            flat_radius: 0.0,
+            flat_blend: 1.0,
+            flat_center: [0.0, 0.0],
+        };
+        t.check(&Default::default()).unwrap();
+        match t.ground(None).unwrap() {
+            Ground::Grid(g) => g,
+            _ => unreachable!(),
+        }
+    }
+
+    /// The one-sided PSD \[m^3\] of straight profiles (each `dx` apart), averaged over the
+    /// profiles: Hann-windowed periodograms at the frequencies `m / (N dx)` \[cycles/m\].
+    fn profile_psd(profiles: &[Vec<f64>], dx: f64) -> Vec<(f64, f64)> {
+        let n = profiles[0].len();
+        let win: Vec<f64> = (0..n)
+            .map(|k| 0.5 - 0.5 * (std::f64::consts::TAU * k as f64 / (n - 1) as f64).cos())
+            .collect();
+        let u = win.iter().map(|w| w * w).sum::<f64>() / n as f64;
+        (1..n / 2)
+            .map(|m| {
+                let g = profiles
+                    .iter()
+                    .map(|p| {
+                        let mean = p.iter().sum::<f64>() / n as f64;
+                        let (mut re, mut im) = (0.0, 0.0);
+                        for (k, (h, w)) in p.iter().zip(&win).enumerate() {
+                            let a = std::f64::consts::TAU * (m * k) as f64 / n as f64;
+                            re += (h - mean) * w * a.cos();
+                            im -= (h - mean) * w * a.sin();
+                        }
+                        2.0 * (re * re + im * im) * dx / (n as f64 * u)
+                    })
+                    .sum::<f64>()
+                    / profiles.len() as f64;
+                (m as f64 / (n as f64 * dx), g)
+            })
+            .collect()
+    }
+
+    /// A slope rises at its grade toward its direction: 5 deg toward +x is the plane tilted
+    /// by pitch -5 deg (REP-103: positive pitch lowers the +x end), toward +y roll 5 deg; across
+    /// its direction it is level.
+    #[test]
+    fn a_slope_rises_toward_its_direction() {
+        let slope = |g: f64, d: f64| {
+            Terrain::Slope {
+                grade_deg: g,
+                direction_deg: d,
+            }
+            .ground(None)
+            .unwrap()
+        };
+        let tilted = |r: f64, p: f64| {
+            Terrain::Tilted {
+                roll_deg: r,
+                pitch_deg: p,
+            }
+            .ground(None)
+            .unwrap()
+        };
+        let t5 = 5f64.to_radians().tan();
+        for (x, y) in [(1.0, 0.0), (0.0, 1.0), (-2.0, 3.0)] {
+            let up_x = slope(5.0, 0.0).height(x, y);
+            assert!((up_x - t5 * x).abs() < 1e-12, "{up_x}");
+            assert!((up_x - tilted(0.0, -5.0).height(x, y)).abs() < 1e-12);
+            let up_y = slope(5.0, 90.0).height(x, y);
+            assert!((up_y - t5 * y).abs() < 1e-12, "{up_y}");
+            assert!((up_y - tilted(5.0, 0.0).height(x, y)).abs() < 1e-12);
+        }
+        let diagonal = slope(10.0, 45.0);
+        assert!(diagonal.height(1.0, -1.0).abs() < 1e-12, "level across");
+    }
+
+    /// ISO 8608 ground has its class's PSD: estimated back from the generated heights (every
+    /// 8th row along x and column along y of six 16 x 16 m class-D grids, seeds 1-6, cell
+    /// 0.04 m: the band reaches 6.25 cycles/m), each octave band from 0.25 to 2 cycles/m
+    /// (wavelengths 0.5-4 m) holds `Gd(n0) (n / n0)^-2` within 15 % along both axes (measured:
+    /// 0.92-1.05); the classes are four times apart in power (twice in RMS).
+    #[test]
+    fn iso8608_ground_has_its_class_psd() {
+        const SEEDS: u64 = 6;
+        let gd = IsoClass::D.gd_n0();
+        assert!((gd - 1024e-6).abs() < 1e-12);
+        let (mut rows, mut cols) = (Vec::new(), Vec::new());
+        let mut dx = 0.0;
+        for seed in 1..=SEEDS {
+            let g = iso(IsoClass::D, 16.0, 0.04, seed);
+            dx = g.dx;
+            rows.extend(
+                (0..g.ny)
+                    .step_by(8)
+                    .map(|j| g.h[j * g.nx..(j + 1) * g.nx].to_vec()),
+            );
+            cols.extend(
+                (0..g.nx)
+                    .step_by(8)
+                    .map(|i| (0..g.ny).map(|j| g.h[j * g.nx + i]).collect::<Vec<_>>()),
+            );
+        }
+        for (axis, profiles) in [("x", rows), ("y", cols)] {
+            let psd = profile_psd(&profiles, dx);
+            let mut lo = 0.25;
+            while lo < 2.0 {
+                let band: Vec<f64> = psd
+                    .iter()
+                    .filter(|(n, _)| *n >= lo && *n < 2.0 * lo)
+                    .map(|(n, est)| est / (gd * (n / ISO8608_N0).powi(-2)))
+                    .collect();
+                let ratio = band.iter().sum::<f64>() / band.len() as f64;
+                assert!(
+                    (ratio - 1.0).abs() < 0.15,
+                    "along {axis}: the PSD over {lo}-{} cycles/m is {ratio:.3} of the class's",
+                    2.0 * lo
+                );
+                lo *= 2.0;
+            }
+        }
+        let rms = |g: &Grid| rms_of(g.h.iter().copied());
+        let (c, d) = (
+            rms(&iso(IsoClass::C, 16.0, 0.05, 1)),
+            rms(&iso(IsoClass::D, 16.0, 0.05, 1)),
+        );
+        assert!((d / c - 2.0).abs() < 1e-9, "rms D {d} / C {c}");
+    }
 
     fn fractal(rms: f64, hurst: f64, seed: u64) -> Grid {
         let t = Terrain::Fractal {

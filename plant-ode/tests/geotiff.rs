@@ -23,6 +23,8 @@ struct Geo {
     point: bool,
     /// The tiepoint's raster coordinates (I, J): the pixel corner (or sample) at (x0, y0).
     ij: [f64; 2],
+    /// More GeoKeys (key, value), inline.
+    keys: &'static [(u16, u16)],
 }
 
 fn write_u16(path: &Path, w: u32, h: u32, data: &[u16], g: &Geo) {
@@ -52,13 +54,14 @@ fn tags<W: std::io::Write + std::io::Seek, K: tiff::encoder::TiffKind>(
         &[g.ij[0], g.ij[1], 0.0, g.x0, g.y0, 0.0][..],
     )
     .unwrap();
-    // GeoKeyDirectory: version 1.1.0, one key: GTRasterTypeGeoKey = 1 (area) or 2 (point)
+    // GeoKeyDirectory: version 1.1.0, GTRasterTypeGeoKey = 1 (area) or 2 (point), then the
+    // test's keys
     let raster = if g.point { 2u16 } else { 1 };
-    e.write_tag(
-        Tag::Unknown(34735),
-        &[1u16, 1, 0, 1, 1025, 0, 1, raster][..],
-    )
-    .unwrap();
+    let mut dir = vec![1u16, 1, 0, 1 + g.keys.len() as u16, 1025, 0, 1, raster];
+    for &(k, v) in g.keys {
+        dir.extend([k, 0, 1, v]);
+    }
+    e.write_tag(Tag::Unknown(34735), &dir[..]).unwrap();
     if let Some(n) = g.nodata {
         e.write_tag(Tag::Unknown(42113), n).unwrap();
     }
@@ -132,6 +135,7 @@ fn integer_samples_land_where_the_tags_put_them() {
         nodata: None,
         point: false,
         ij: [0.0, 0.0],
+        keys: &[],
     };
     write_u16(&d.join("dem.tif"), w, h, &data, &g);
     // start at the centre of pixel (10, 20): map (500000 + 10.5 * 0.5, 4100000 - 20.5 * 0.25)
@@ -182,6 +186,7 @@ fn float_samples_a_window_and_pixel_is_point() {
         nodata: None,
         point: true,
         ij: [0.0, 0.0],
+        keys: &[],
     };
     write_f32(&d.join("dem.tif"), w, h, &data, &g);
     let t = geotiff(
@@ -232,6 +237,7 @@ fn nodata_is_refused_or_filled() {
         nodata: Some("-9999"),
         point: false,
         ij: [0.0, 0.0],
+        keys: &[],
     };
     write_f32(&d.join("holes.tif"), w, h, &data, &g);
     let e = terrain("holes.tif")
@@ -272,6 +278,7 @@ fn a_tiepoint_off_the_first_pixel_places_the_raster_by_it() {
         nodata: None,
         point: false,
         ij: [4.0, 2.0],
+        keys: &[],
     };
     write_u16(&d.join("tie.tif"), w, h, &data, &g);
     // pixel (c, r)'s centre: x = 300 + (c - 4 + 0.5) 2, y = 700 - (r - 2 + 0.5) 1
@@ -321,6 +328,7 @@ fn nodata_is_filled_from_its_neighbours() {
         nodata: Some("-9999"),
         point: false,
         ij: [0.0, 0.0],
+        keys: &[],
     };
     write_f32(&d.join("plane.tif"), w, h, &data, &g);
     // start at pixel (0, 0)'s centre, height 0
@@ -355,6 +363,7 @@ fn a_file_too_large_for_the_limits_is_refused() {
         nodata: None,
         point: false,
         ij: [0.0, 0.0],
+        keys: &[],
     };
     write_u16(&d.join("big.tif"), w, h, &data, &g);
     let limits = Limits {
@@ -400,6 +409,7 @@ fn a_team_stands_on_the_files_heights() {
         nodata: None,
         point: false,
         ij: [0.0, 0.0],
+        keys: &[],
     };
     write_u16(&d.join("ramp.tif"), w, h, &data, &g);
     let t = geotiff(
@@ -477,6 +487,7 @@ fn the_origin_key_overrides_the_tiepoint() {
         nodata: None,
         point: false,
         ij: [0.0, 0.0],
+        keys: &[],
     };
     write_f32(&d.join("o.tif"), w, h, &data, &g);
     // pixel (5, 3)'s centre is at (100 + 5.5, 200 - 3.5) by the origin
@@ -517,6 +528,7 @@ fn nan_samples_all_nodata_a_bad_nodata_tag_and_a_missing_pixel_scale() {
         nodata,
         point: false,
         ij: [0.0, 0.0],
+        keys: &[],
     };
     let refused = |name: &str, k: Keys| {
         geotiff(name, k)
@@ -609,5 +621,152 @@ fn nan_samples_all_nodata_a_bad_nodata_tag_and_a_missing_pixel_scale() {
             (got - want).abs() < 1e-6,
             "pixel ({c}, {r}): {got} vs {want}"
         );
+    }
+}
+
+/// A plane `h = 100 + 3 c + 7 r` (file units) of 40 x 30 pixels with these tags.
+fn plane_file(name: &str, g: &Geo) -> PathBuf {
+    let d = dir(name);
+    let data: Vec<u16> = (0..30u32)
+        .flat_map(|r| (0..40u32).map(move |c| (100 + 3 * c + 7 * r) as u16))
+        .collect();
+    write_u16(&d.join("dem.tif"), 40, 30, &data, g);
+    d
+}
+
+/// A geographic file (EPSG:4326, degrees) is converted to metres at its latitude: one degree
+/// east and north as the standard series for WGS 84 give them (east: 111412.84 cos phi - 93.5
+/// cos 3phi + 0.118 cos 5phi m; north: 111132.92 - 559.82 cos 2phi + 1.175 cos 4phi - 0.0023
+/// cos 6phi m; within 1e-5), the CRS named; before, the degrees ran as metres (1e-5 m cells).
+#[test]
+fn geographic_degrees_are_converted_at_the_rasters_latitude() {
+    let g = Geo {
+        x0: 8.5,
+        y0: 47.4,
+        sx: 1e-5,
+        sy: 1e-5,
+        nodata: None,
+        point: false,
+        ij: [0.0, 0.0],
+        keys: &[(1024, 2), (2048, 4326), (2054, 9102)],
+    };
+    let d = plane_file("wgs84", &g);
+    let t = terrain("dem.tif");
+    let ground = t.ground(Some(&d)).unwrap();
+    let gr = grid(&ground);
+    // the centre row's latitude: rows' centres from 47.4 - 0.5e-5 down 29 rows
+    let phi = (47.4 - 0.5e-5 - 14.5e-5_f64).to_radians();
+    let east = 111_412.84 * phi.cos() - 93.5 * (3.0 * phi).cos() + 0.118 * (5.0 * phi).cos();
+    let north = 111_132.92 - 559.82 * (2.0 * phi).cos() + 1.175 * (4.0 * phi).cos()
+        - 0.0023 * (6.0 * phi).cos();
+    assert!(
+        (gr.dx / (1e-5 * east) - 1.0).abs() < 1e-5,
+        "dx {} vs {}",
+        gr.dx,
+        1e-5 * east
+    );
+    assert!(
+        (gr.dy / (1e-5 * north) - 1.0).abs() < 1e-5,
+        "dy {} vs {}",
+        gr.dy,
+        1e-5 * north
+    );
+    // the heights are metres already: 3 per column over dx
+    let slope = (ground.height(gr.dx, 0.0) - ground.height(0.0, 0.0)) / gr.dx;
+    assert!((slope - 3.0 / gr.dx).abs() < 1e-6, "{slope}");
+    let crs = plant_ode::geotiff::read(&d.join("dem.tif"), 1 << 20, None, None)
+        .unwrap()
+        .crs;
+    assert!(
+        crs.name
+            .starts_with("EPSG:4326, geographic (degree), converted at latitude 47.3999 deg"),
+        "{}",
+        crs.name
+    );
+}
+
+/// A projected CRS in US survey feet, heights in feet: both scaled to metres.
+#[test]
+fn projected_feet_are_scaled_to_metres() {
+    let g = Geo {
+        x0: 980_000.0,
+        y0: 200_000.0,
+        sx: 3.0,
+        sy: 3.0,
+        nodata: None,
+        point: false,
+        ij: [0.0, 0.0],
+        keys: &[(1024, 1), (3072, 2263), (3076, 9003), (4099, 9003)],
+    };
+    let d = plane_file("feet", &g);
+    let ground = terrain("dem.tif").ground(Some(&d)).unwrap();
+    let gr = grid(&ground);
+    let ft = 1200.0 / 3937.0;
+    assert!((gr.dx - 3.0 * ft).abs() < 1e-12 && (gr.dy - 3.0 * ft).abs() < 1e-12);
+    // 3 ft of height per column
+    let rise = ground.height(gr.dx, 0.0) - ground.height(0.0, 0.0);
+    assert!((rise - 3.0 * ft).abs() < 1e-9, "{rise}");
+    let crs = plant_ode::geotiff::read(&d.join("dem.tif"), 1 << 20, None, None)
+        .unwrap()
+        .crs;
+    assert_eq!(
+        crs.name,
+        "EPSG:2263, projected (US survey foot), heights in US survey foot"
+    );
+}
+
+/// What cannot be laid out in metres is refused, naming the key and the fix: a geocentric
+/// model, angles in radians, latitudes beyond 85 deg, an unknown linear unit, and pixels that
+/// are too small or too large once in metres.
+#[test]
+fn crs_that_cannot_become_metres_are_refused_by_name() {
+    type Case = (&'static str, f64, f64, &'static [(u16, u16)], &'static str);
+    let cases: [Case; 6] = [
+        ("geocentric", 0.0, 0.0, &[(1024, 3)], "GTModelTypeGeoKey 3"),
+        (
+            "radians",
+            0.1,
+            0.8,
+            &[(1024, 2), (2054, 9101)],
+            "angular unit 9101",
+        ),
+        (
+            "pole",
+            8.0,
+            88.0,
+            &[(1024, 2)],
+            "no latitudes within 85 deg",
+        ),
+        ("utm", 500_000.0, 4e6, &[(1024, 2)], "no latitudes"),
+        (
+            "chains",
+            0.0,
+            0.0,
+            &[(1024, 1), (3076, 9033)],
+            "linear unit 9033",
+        ),
+        (
+            "tiny",
+            0.0,
+            0.0,
+            &[(1024, 1), (3076, 9001)],
+            "must be in [0.001, 10000] m",
+        ),
+    ];
+    for (name, x0, y0, keys, want) in cases {
+        let sx = if name == "tiny" { 1e-6 } else { 1e-4 };
+        let g = Geo {
+            x0,
+            y0,
+            sx,
+            sy: sx,
+            nodata: None,
+            point: false,
+            ij: [0.0, 0.0],
+            keys,
+        };
+        let d = plane_file(name, &g);
+        let e = terrain("dem.tif").ground(Some(&d)).unwrap_err().to_string();
+        assert!(e.contains(want), "{name}: {e}");
     }
 }

@@ -90,6 +90,10 @@ pub struct Metrics {
     /// whether it ran isolated in a host process.
     #[serde(default)]
     pub controller: String,
+    /// The ground, in a line (`Terrain::describe`): its kind and what defines it (an ISO 8608
+    /// class with its profiles' RMS height, a GeoTIFF's CRS).
+    #[serde(default)]
+    pub terrain: String,
 }
 
 /// Slip angles use the chassis' displacement over this long \[s\].
@@ -364,6 +368,7 @@ impl MetricsAccumulator {
             .to_string(),
             fault,
             controller: String::new(),
+            terrain: String::new(),
         }
     }
 }

@@ -675,6 +675,70 @@ impl Scenario {
         controller::shares(self.robots(), [0.0, 0.0], w, floor)
     }
 
+    /// A start or a route that leaves the ground, refused before the run: on sampled ground
+    /// (grids: `procedural`, `fractal`, `iso8608`, `png`, `geotiff`) every robot's footprint
+    /// (a circle of half the chassis' diagonal plus a wheel radius around its joint) must stay
+    /// on the grid at the start pose and along the route (every 5 cm, the formation turned with
+    /// the payload); off it there is nothing to stand on. The message names the first pose that
+    /// leaves, the robot, and the ground's extent (world frame, and the map's for a GeoTIFF).
+    pub fn check_route_on_ground(&self) -> Result<(), String> {
+        let Some([x0, x1, y0, y1]) = self
+            .plant
+            .terrain
+            .extent(self.base_dir.as_deref(), &self.plant.limits)
+            .map_err(|e| e.to_string())?
+        else {
+            return Ok(());
+        };
+        let rb = &self.plant.robot;
+        let r = 0.5 * rb.chassis[0].hypot(rb.chassis[1]) + rb.wheel_radius;
+        let start = (
+            self.plant.start[0],
+            self.plant.start[1],
+            self.plant.start[2].to_radians(),
+        );
+        let route = self.route().map_err(|e| format!("path: {e}"))?;
+        let every = (0.05 / controller::path::DU).round().max(1.0) as usize;
+        let poses = std::iter::once((None, start)).chain(
+            route
+                .samples()
+                .iter()
+                .enumerate()
+                .step_by(every)
+                .map(|(k, s)| (Some(k as f64 * controller::path::DU), (s.c.x, s.c.y, s.yaw))),
+        );
+        let map = match &self.plant.terrain {
+            plant_ode::Terrain::Geotiff { start, .. } => match start {
+                Some([sx, sy]) => format!(
+                    " (map x {:.3} to {:.3}, y {:.3} to {:.3}: the world origin is the map point terrain.start)",
+                    x0 + sx,
+                    x1 + sx,
+                    y0 + sy,
+                    y1 + sy
+                ),
+                None => " (the world origin is the window's centre)".to_string(),
+            },
+            _ => String::new(),
+        };
+        for (at, (x, y, yaw)) in poses {
+            let (c, s) = (yaw.cos(), yaw.sin());
+            for (i, p) in self.plant.robots.iter().enumerate() {
+                let (px, py) = (x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]);
+                if !(px - r >= x0 && px + r <= x1 && py - r >= y0 && py + r <= y1) {
+                    let when = match at {
+                        None => "at the start pose".to_string(),
+                        Some(u) => format!("{u:.2} m along the route"),
+                    };
+                    return Err(format!(
+                        "the team leaves the ground {when}: robot {} (its footprint {r:.2} m around x = {px:.2}, y = {py:.2} m) is off the terrain, which spans x {x0:.2} to {x1:.2} m, y {y0:.2} to {y1:.2} m{map}; move `start` or the route inside it, or enlarge the terrain",
+                        i + 1
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Whether the terrain asks more of the pistons than the formation can give: with a level
     /// payload robot i needs `L_i = c - h_i` (h = ground height under it), so along the route
     /// (every 5 cm, formation turned with the payload; and at the start pose) the spread

@@ -121,6 +121,10 @@ pub const PLANKS: &str = "[terrain]\nkind = \"planks\"\nplanks = [{ x = 2.6, y =
 pub const PNG: &str = "[terrain]\nkind = \"png\"\npath = \"ground.png\"\nsize_x = 12.0\nsize_y = 5.0\nheight = 0.1\ncenter_x = 0.0\ncenter_y = 0.0\n";
 pub const GEOTIFF: &str = "[terrain]\nkind = \"geotiff\"\npath = \"ground.tif\"\nx_range = [-10.0, 10.0]\ny_range = [-10.0, 10.0]\npixel_size = [0.5, 0.5]\norigin = [0.0, 0.0]\nstart = [0.0, 0.0]\nvertical_scale = 1.0\n";
 pub const FRACTAL: &str = "[terrain]\nkind = \"fractal\"\nsize_x = 12.0\nsize_y = 5.0\ncell = 0.05\nrms = 0.02\ncorrelation_length = 1.0\nhurst = 0.8\n";
+pub const SLOPE: &str = "[terrain]\nkind = \"slope\"\ngrade_deg = 5.0\ndirection_deg = 0.0\n";
+pub const ISO: &str = "[terrain]\nkind = \"iso8608\"\nsize_x = 12.0\nsize_y = 5.0\ncell = 0.05\nclass = \"C\"\nwaviness = 2.0\nwavelength_min = 0.2\nwavelength_max = 12.0\nflat_radius = 1.0\n";
+pub const ISO_GD: &str =
+    "[terrain]\nkind = \"iso8608\"\nsize_x = 12.0\nsize_y = 5.0\ngd_n0 = 1e-4\n";
 pub const LEGS: &str = "[path]\nlegs = [{ line = 1.0 }, { arc = 2.5, angle_deg = 90.0 }, { turn_deg = 90.0 }, { turn_to_deg = 0.0 }]\n";
 
 /// The fields [`base`] does not have: (the tables for [`base_with`], TOML path, valid range).
@@ -143,8 +147,8 @@ pub const VARIANT_FIELDS: &[(&str, &str, f64, f64)] = &[
     (GEOTIFF, "terrain.x_range[1]", -1e8, 1e8),
     (GEOTIFF, "terrain.y_range[0]", -1e8, 1e8),
     (GEOTIFF, "terrain.y_range[1]", -1e8, 1e8),
-    (GEOTIFF, "terrain.pixel_size[0]", 1e-4, 1e5),
-    (GEOTIFF, "terrain.pixel_size[1]", 1e-4, 1e5),
+    (GEOTIFF, "terrain.pixel_size[0]", 1e-7, 1e5),
+    (GEOTIFF, "terrain.pixel_size[1]", 1e-7, 1e5),
     (GEOTIFF, "terrain.origin[0]", -1e8, 1e8),
     (GEOTIFF, "terrain.origin[1]", -1e8, 1e8),
     (GEOTIFF, "terrain.start[0]", -1e8, 1e8),
@@ -153,6 +157,13 @@ pub const VARIANT_FIELDS: &[(&str, &str, f64, f64)] = &[
     (FRACTAL, "terrain.rms", 0.0, 100.0),
     (FRACTAL, "terrain.correlation_length", 0.1, 1e5),
     (FRACTAL, "terrain.hurst", 0.0, 1.0),
+    (SLOPE, "terrain.grade_deg", -80.0, 80.0),
+    (SLOPE, "terrain.direction_deg", -360.0, 360.0),
+    (ISO, "terrain.waviness", 1.0, 3.0),
+    (ISO, "terrain.wavelength_min", 0.1, 1e5),
+    (ISO, "terrain.wavelength_max", 0.2002, 1e6),
+    (ISO, "terrain.flat_radius", 0.0, 1e5),
+    (ISO_GD, "terrain.gd_n0", 0.0, 1.0),
     (LEGS, "path.legs[0].line", 1e-3, 1e5),
     (LEGS, "path.legs[1].arc", 1e-2, 1e5),
     (LEGS, "path.legs[1].angle_deg", -3600.0, 3600.0),

@@ -1,0 +1,93 @@
+//! Ground an engineer names (ISO 8608 classes, slopes) in whole runs, and ground that a route
+//! leaves, refused before the run with the ground's extent.
+
+use levelsim::scenario::Scenario;
+use levelsim::sim::{Options, Simulation};
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn fractal_with(overrides: &[(&str, &str)]) -> Scenario {
+    let o: Vec<(String, String)> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    Scenario::load_with(&format!("{ROOT}/bench/fractal.toml"), &o).unwrap()
+}
+
+/// A route or a start off the sampled ground is refused by `Simulation::new` (every entry
+/// point: `run`, sweeps, Python) naming where the team leaves, the robot and the extent; before,
+/// the run drove off the edge and ended `physics blew up` or `tipped over`. The route that stays
+/// on the ground builds.
+#[test]
+fn a_route_or_start_off_the_ground_is_refused_before_the_run() {
+    let cases = [
+        (
+            ("path.waypoints", "[[0.0, 0.0], [12.0, 0.0]]"),
+            "the team leaves the ground 9.30 m along the route: robot 3",
+        ),
+        (
+            ("start", "[-2.5, 0.0, 0.0]"),
+            "the team leaves the ground at the start pose: robot 1",
+        ),
+    ];
+    for ((k, v), want) in cases {
+        let e = match Simulation::new(fractal_with(&[(k, v)]), &Options::default()) {
+            Ok(_) => panic!("{k} = {v} was accepted"),
+            Err(e) => e.to_string(),
+        };
+        assert!(e.contains(want), "{k}: {e}");
+        assert!(
+            e.contains("which spans x -2.00 to 10.00 m, y -2.50 to 2.50 m"),
+            "{k}: {e}"
+        );
+    }
+    Simulation::new(fractal_with(&[]), &Options::default()).expect("on the ground");
+}
+
+/// The CLI says the same with exit 1 and writes nothing.
+#[test]
+fn the_cli_refuses_a_route_off_the_ground_without_writing() {
+    let out = std::env::temp_dir().join(format!("levelsim-ground-cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_levelsim"))
+        .args(["run", &format!("{ROOT}/bench/fractal.toml"), "--set"])
+        .arg("path.waypoints=[[0.0, 0.0], [12.0, 0.0]]")
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("levelsim: error: fractal: terrain: the team leaves the ground"),
+        "{err}"
+    );
+    assert!(!out.join("run.csv").exists() && !out.join("metrics.json").exists());
+}
+
+/// ISO 8608 class D ground under the fractal bench's team and route: the run completes, and
+/// metrics.json names the ground with its class and its profiles' RMS height over the band
+/// (`sqrt(Gd(n0) n0^2 (1/n1 - 1/n2))` = 11.0 mm for 0.2-12 m).
+#[test]
+fn an_iso8608_run_completes_and_names_its_class() {
+    let out = std::env::temp_dir().join(format!("levelsim-ground-iso-{}", std::process::id()));
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_levelsim"))
+        .args(["run", &format!("{ROOT}/bench/fractal.toml")])
+        .args(["--set", "terrain={kind = \"iso8608\", size_x = 12.0, size_y = 5.0, center_x = 4.0, class = \"D\", seed = 1, flat_radius = 1.3, flat_blend = 0.5}"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["status"], "ok");
+    let t = m["terrain"].as_str().unwrap();
+    assert!(
+        t.starts_with("iso8608: class D (Gd(n0) 1024e-6 m^3, w 2), wavelengths 0.2-12 m: profile RMS 11.0 mm"),
+        "{t}"
+    );
+    let tilt = m["tilt_driving_max_deg"].as_f64().unwrap();
+    assert!(tilt < 0.2, "class D tilt max while driving {tilt} deg");
+}
