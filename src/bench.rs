@@ -150,7 +150,7 @@ pub fn scaled(n: usize) -> Result<Scenario, Error> {
         size_y,
         flat_radius,
         ..
-    } = &mut s.plant.terrain
+    } = &mut s.plant.terrain.kind
     {
         *size_x = (*size_x).max(sx + 10.0);
         *size_y = (*size_y).max(sy + 4.0);

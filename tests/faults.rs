@@ -304,8 +304,9 @@ fn a_payload_the_pistons_cannot_lift_ends_startup_failed() {
 /// A step the wheels cannot climb (20 cm high, wheels of 5 cm radius) across the route. With
 /// the governor off the team stops against it, the reference waits, and after `stall_s`
 /// without progress the run stops `stalled` with where and how long. With the governor on (the
-/// default) the look-ahead sees that the step needs more stroke than the pistons have: the team
-/// slows and stops in front of it, nothing saturates, and the run stops `governor_stopped`.
+/// default) the look-ahead's profile sees a rise higher than the wheels climb (and more stroke
+/// than the pistons have): the team slows and stops in front of it, nothing saturates, and the
+/// run stops `impassable` (before the climb limit existed: `governor_stopped`, for the stroke).
 /// Both: complete files and (CLI) a non-zero exit. Without the governor the front robot's
 /// push against the step makes the light robot 1's plate slide: with ray wheels (the default)
 /// its admittance keeps backing it off and the slide reaches half the plate at 35.9 s
@@ -333,7 +334,10 @@ stall_s = 15.0
             false,
             "stalled: the team made no progress for 3.0 s while commanded to move",
         ),
-        (true, "governor_stopped: the ground ahead needs more stroke"),
+        (
+            true,
+            "impassable: a 0.200 m rise 0.21 m ahead of robot 3 (at x = 2.40 m",
+        ),
     ] {
         let out = d.path().join(format!("out-{governor}"));
         let o = std::process::Command::new(env!("CARGO_BIN_EXE_levelsim"))

@@ -85,9 +85,61 @@ fn an_iso8608_run_completes_and_names_its_class() {
     assert_eq!(m["status"], "ok");
     let t = m["terrain"].as_str().unwrap();
     assert!(
-        t.starts_with("iso8608: class D (Gd(n0) 1024e-6 m^3, w 2), wavelengths 0.2-12 m: profile RMS 11.0 mm"),
+        t.starts_with(
+            "iso8608: class D (Gd(n0) 1024e-6 m^3, w 2), wavelengths 0.2-12 m: profile RMS 11.0 mm"
+        ),
         "{t}"
     );
     let tilt = m["tilt_driving_max_deg"].as_f64().unwrap();
     assert!(tilt < 0.2, "class D tilt max while driving {tilt} deg");
+}
+
+/// The fractal bench's team and route on flat ground with a step of `height` [m] across the
+/// route at x = 1.5 m, sampled over its area; `extra` more `--set` overrides. Returns the exit
+/// code and metrics.json.
+fn step_run(name: &str, height: f64, extra: &[&str]) -> (Option<i32>, serde_json::Value) {
+    let out = std::env::temp_dir().join(format!("levelsim-ground-{name}-{}", std::process::id()));
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_levelsim"));
+    c.args(["run", &format!("{ROOT}/bench/fractal.toml")])
+        .arg("--set")
+        .arg(format!(
+            "terrain={{kind = \"flat\", features = [{{kind = \"step\", at = [1.5, 0.0], height = {height}, direction_deg = 0.0}}], features_area = {{x = [-2.0, 6.0], y = [-2.5, 2.5], cell = 0.02}}}}"
+        ))
+        .args(["--set", "path.waypoints=[[0.0, 0.0], [3.0, 0.0]]"])
+        .args(["--set", "duration=70.0"]);
+    for e in extra {
+        c.args(["--set", e]);
+    }
+    let o = c.arg("--out").arg(&out).output().unwrap();
+    let m = serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap())
+        .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&o.stderr)));
+    (o.status.code(), m)
+}
+
+/// A step 1.5x what the wheels climb (6 cm; `robot.climb_height` defaults to 0.8 of the 5 cm
+/// wheel radius) stops the team in front of it with `impassable` naming the rise, where it is
+/// and the limit, the payload level (no sliding, no tipping); 0.5x (2 cm) is driven over. With
+/// the limit lifted (`robot.climb_height = 1`, the behaviour before it existed) the same 6 cm
+/// step ends `payload_sliding` in the climb.
+#[test]
+fn a_step_the_wheels_cannot_climb_stops_the_team_in_front_of_it() {
+    let (code, m) = step_run("high", 0.06, &[]);
+    let fault = m["fault"].as_str().unwrap_or_default();
+    assert_eq!(code, Some(1), "{m}");
+    assert!(
+        fault.starts_with("impassable: a 0.060 m rise")
+            && fault.contains("(at x = 1.50 m")
+            && fault.contains("the wheels climb 0.040 m (robot.climb_height)"),
+        "{fault}"
+    );
+    assert!(
+        m["tilt_driving_max_deg"].as_f64().unwrap() < 0.05,
+        "the payload stayed level: {m}"
+    );
+    let (code, m) = step_run("low", 0.02, &[]);
+    assert_eq!(code, Some(0), "{m}");
+    assert_eq!(m["status"], "ok");
+    let (_, m) = step_run("unlimited", 0.06, &["robot.climb_height=1.0"]);
+    let fault = m["fault"].as_str().unwrap_or_default();
+    assert!(fault.starts_with("payload_sliding"), "{fault}");
 }

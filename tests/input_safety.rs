@@ -182,6 +182,12 @@ fn the_bad_number_list_has_every_field_the_checks_range_check() {
         &body[..body.find("\n    }\n").unwrap()],
         "terrain.",
     ));
+    let features = read("plant-ode/src/features.rs");
+    let body = &features[features.find("pub fn check(").unwrap()..];
+    checked.extend(checked_fields(
+        &body[..body.find("\n    }\n").unwrap()],
+        "terrain.",
+    ));
     checked.extend(checked_fields(&read("src/scenario/check.rs"), ""));
     // the reader saw them all: every `check_range(` is one of the three aliases above
     assert!(checked.len() > 100, "{} calls read", checked.len());

@@ -451,12 +451,13 @@ fn compare(what: &str, declared: &Deps, measured: &Deps) -> Vec<String> {
 
 /// Plant configurations that differ from the exported one in where the team starts, the
 /// piston lengths, the payload, the IMU's bias, the plate and the look-ahead: every output
-/// that depends on the plant's configuration moves under one of them.
+/// that depends on the plant's configuration moves under one of them (the last turns the team
+/// round on the rough part, so that every robot's look-ahead profile rises).
 fn plant_scenarios(plant_fmu: &Path, dir: &Path) -> Vec<String> {
     let base = fmi2_import::read_entry(plant_fmu, "resources/plant.toml", 1 << 20)
         .unwrap()
         .unwrap();
-    let edits: [&[(&str, &str)]; 3] = [
+    let edits: [&[(&str, &str)]; 4] = [
         &[
             ("start = [0.0, 0.0, 0.0]", "start = [3.0, 0.7, 25.0]"),
             ("initial_length = 0.0", "initial_length = 0.1"),
@@ -469,6 +470,9 @@ fn plant_scenarios(plant_fmu: &Path, dir: &Path) -> Vec<String> {
             ("bias = [0.0, 0.0]", "bias = [0.01, 0.02]"),
             ("plate_mass = 0.2", "plate_mass = 0.3"),
         ],
+        // (the look-ahead profile's rise is 0 where the ground ahead falls: turned round, every
+        // robot looks up a slope)
+        &[("start = [0.0, 0.0, 0.0]", "start = [5.0, -0.5, 200.0]")],
     ];
     std::fs::create_dir_all(dir).unwrap();
     edits

@@ -96,7 +96,7 @@ fn extends_heightmap_with_a_png_terrain_replaces_the_terrain_table_and_runs() {
     )
     .unwrap();
     let s = Scenario::load(file.to_str().unwrap()).unwrap();
-    match &s.plant.terrain {
+    match &s.plant.terrain.kind {
         plant_ode::Terrain::Png { height, .. } => assert_eq!(*height, 0.05),
         t => panic!("terrain not replaced: {t:?}"),
     }
@@ -112,7 +112,7 @@ fn extends_heightmap_with_a_png_terrain_replaces_the_terrain_table_and_runs() {
         "x.toml",
     )
     .unwrap();
-    match (&t.plant.terrain, &base.plant.terrain) {
+    match (&t.plant.terrain.kind, &base.plant.terrain.kind) {
         (
             plant_ode::Terrain::Procedural {
                 amplitude: a,

@@ -41,7 +41,7 @@ fn static_tilts_at(fidelity: Option<&str>) {
             .collect();
         let s = Scenario::load_with(name, &overrides).unwrap();
         let name = format!("{name} at {}", fidelity.unwrap_or("the scenario's physics"));
-        let (roll, pitch) = match &s.plant.terrain {
+        let (roll, pitch) = match &s.plant.terrain.kind {
             plant_ode::Terrain::Tilted {
                 roll_deg,
                 pitch_deg,
@@ -83,7 +83,7 @@ fn static_tilts_at(fidelity: Option<&str>) {
 #[test]
 fn plank_settles_level_in_pitch_at_the_plank_geometry() {
     let s = Scenario::load("plank").unwrap();
-    let pitch = match &s.plant.terrain {
+    let pitch = match &s.plant.terrain.kind {
         plant_ode::Terrain::Planks { planks } => planks[0].pitch_deg.to_radians(),
         _ => unreachable!(),
     };

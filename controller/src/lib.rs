@@ -38,7 +38,7 @@ pub use kinematics::SkidSteer;
 pub use leveling::{Leveler, LevelerConfig, LevelingMode, Phase};
 pub use path::{Leg, Route, RouteSpec};
 pub use pid::Pid;
-pub use preview::{GovernorConfig, Limit, PlaneFit, Preview};
+pub use preview::{GovernorConfig, Limit, PlaneFit, Preview, govern_climb};
 pub use route::{LeaderFollower, PurePursuit};
 pub use sharing::{ShareError, shares};
 pub use team::{Hold, Team, TeamConfig, TeamStatus};

@@ -127,6 +127,15 @@ pub enum Limit {
         /// Start of the look-ahead segment [m ahead].
         at_m: f64,
     },
+    /// A rise ahead higher than the wheels climb (robot, where it tops out, its height \[m\]).
+    Impassable {
+        /// Robot (0-based).
+        robot: usize,
+        /// Distance ahead of its chassis centre \[m\].
+        at_m: f64,
+        /// The rise \[m\].
+        rise_m: f64,
+    },
     /// A piston would leave its stroke there (robot, where, the length it would need \[m\]).
     Stroke {
         /// Robot (0-based).
@@ -139,12 +148,14 @@ pub enum Limit {
 }
 
 impl Limit {
-    /// Code for an FMU output: 0 none, 1 piston rate, 2 stroke.
+    /// Code for an FMU output: 0 none, 1 piston rate, 2 stroke, 3 a rise the wheels cannot
+    /// climb.
     pub fn code(&self) -> f64 {
         match self {
             Limit::None => 0.0,
             Limit::PistonRate { .. } => 1.0,
             Limit::Stroke { .. } => 2.0,
+            Limit::Impassable { .. } => 3.0,
         }
     }
 }
@@ -160,6 +171,11 @@ pub struct GovernorConfig {
     pub stroke: f64,
     /// Lengths within this of either end count as out of the stroke \[m\].
     pub stroke_margin: f64,
+    /// The highest rise the wheels climb \[m\] (infinite: no limit).
+    pub climb_height: f64,
+    /// How far ahead of a chassis centre a rise the wheels cannot climb stops the team \[m\]
+    /// (its front wheels short of it).
+    pub stop_distance: f64,
 }
 
 impl Default for GovernorConfig {
@@ -169,6 +185,8 @@ impl Default for GovernorConfig {
             margin: 0.6,
             stroke: 0.25,
             stroke_margin: 0.01,
+            climb_height: f64::INFINITY,
+            stop_distance: 0.2,
         }
     }
 }
@@ -273,6 +291,36 @@ impl Preview {
         }
         (cap, limit)
     }
+}
+
+/// The cap [m/s] for ground the wheels cannot climb: `rises[i]` is robot `i`'s look-ahead
+/// profile (the largest rise within a wheel radius ahead, and where it tops out \[m\]); a rise
+/// above `cfg.climb_height` slows the team in proportion to the distance left to
+/// `cfg.stop_distance` over `reach` (the profile's length) and stops it there
+/// ([`Limit::Impassable`]); `speed` is the route speed.
+pub fn govern_climb(
+    rises: &[[f64; 2]],
+    speed: f64,
+    reach: f64,
+    cfg: &GovernorConfig,
+) -> (f64, Limit) {
+    let mut cap = f64::INFINITY;
+    let mut limit = Limit::None;
+    for (i, &[rise, at]) in rises.iter().enumerate() {
+        if rise > cfg.climb_height {
+            let span = (reach - cfg.stop_distance).max(1e-9);
+            let c = speed * ((at - cfg.stop_distance) / span).clamp(0.0, 1.0);
+            if c <= cap {
+                cap = c;
+                limit = Limit::Impassable {
+                    robot: i,
+                    at_m: at,
+                    rise_m: rise,
+                };
+            }
+        }
+    }
+    (cap, limit)
 }
 
 #[cfg(test)]

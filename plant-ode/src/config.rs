@@ -2,7 +2,7 @@
 //! solver, injected faults, and the checks of their values.
 
 use crate::PlantError;
-use crate::terrain::Terrain;
+use crate::features::TerrainSpec;
 use serde::{Deserialize, Serialize};
 
 /// One robot's geometry and actuators (paper Table 1 defaults, plus the compliant stage the
@@ -42,6 +42,10 @@ pub struct RobotSpec {
     pub rod_mass: f64,
     /// Piston top speed [m/s] (a real linear actuator's limit).
     pub piston_max_speed: f64,
+    /// The highest step the wheels climb \[m\] (the look-ahead's limit: the team stops in front
+    /// of a higher rise, `impassable`); default 0.8 of `wheel_radius` (measured: the default
+    /// robot, r = 5 cm, crossed a 4 cm step and slid its payload on 6 cm).
+    pub climb_height: Option<f64>,
     /// Plate side \[m\] (square) and thickness.
     pub plate: [f64; 2],
     /// Plate mass \[kg\].
@@ -65,6 +69,12 @@ pub struct RobotSpec {
 }
 
 impl RobotSpec {
+    /// The highest step the wheels climb \[m\]: `climb_height`, or 0.8 of the wheel radius.
+    pub fn climb_height(&self) -> f64 {
+        self.climb_height
+            .unwrap_or(CLIMB_FRACTION * self.wheel_radius)
+    }
+
     /// Height of the chassis centre above flat ground under it \[m\] (the wheel centres' height
     /// plus half the chassis: the chassis' bottom is at the wheel centres, as `Plant` builds it).
     pub fn chassis_centre_height(&self) -> f64 {
@@ -103,6 +113,7 @@ impl Default for RobotSpec {
             stroke: 0.25,
             rod_mass: 0.3,
             piston_max_speed: 0.03,
+            climb_height: None,
             plate: [0.16, 0.01],
             plate_mass: 0.2,
             stage_travel: [STAGE_TRAVEL, STAGE_TRAVEL],
@@ -171,6 +182,9 @@ pub const LOOKAHEAD_POINTS: usize = 4;
 /// relief scales (24 runs, `bench/real_dem.py`), rigid rods completed 14, the stage (with its
 /// brake and the law's seats) 22.
 pub const STAGE_TRAVEL: f64 = 0.05;
+
+/// A wheel climbs a step of this fraction of its radius (the default `robot.climb_height`).
+pub const CLIMB_FRACTION: f64 = 0.8;
 
 /// The look-ahead terrain sensor every robot carries: rays cast straight down at points ahead
 /// of the chassis centre, along its heading (behind it while it reverses), giving the ground
@@ -336,8 +350,8 @@ pub struct FaultSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantConfig {
-    /// Ground.
-    pub terrain: Terrain,
+    /// Ground (with its features).
+    pub terrain: TerrainSpec,
     /// Robot positions (x, y) \[m\] in the payload frame: where each piston meets the payload.
     pub robots: Vec<[f64; 2]>,
     /// Robot geometry.
@@ -429,6 +443,9 @@ impl PlantConfig {
             "",
         )?;
         r("robot.stroke", rb.stroke, 0.001, 10.0, "m")?;
+        if let Some(c) = rb.climb_height {
+            r("robot.climb_height", c, 0.0, 1.0, "m")?;
+        }
         r("robot.rod_mass", rb.rod_mass, 0.001, 1e3, "kg")?;
         r(
             "robot.piston_max_speed",

@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 pub mod config;
+pub mod features;
 pub mod geotiff;
 pub mod limits;
 pub mod ode;
@@ -18,6 +19,7 @@ pub use config::{
     FaultSpec, ImuSpec, LOOKAHEAD_POINTS, Limits, LookaheadSpec, PayloadSpec, PhysicsSpec,
     PlantConfig, RobotSpec, SlowPiston, StuckPiston, WheelContact, check_range,
 };
+pub use features::{Feature, FeatureKind, FeaturesArea, TerrainSpec};
 pub use state::PlantState;
 pub use terrain::{
     Ground, ISO8608_N0, IsoClass, Nodata, Plank, Terrain, iso8608_components, iso8608_rms,

@@ -28,6 +28,8 @@ pub struct PlantState {
     pub coupling: Vec<[f64; 3]>,
     /// Per robot: the look-ahead sensor's held heights \[m\] and whether the last sample was good.
     pub lookahead: Vec<([f64; crate::config::LOOKAHEAD_POINTS], bool)>,
+    /// Per robot: the look-ahead profile's held rise and where it tops out \[m\].
+    pub lookahead_rise: Vec<[f64; 2]>,
     /// Look-ahead noise and dropout generator state.
     pub lookahead_rng: u64,
     /// Surface pairs in contact at the last step.

@@ -54,6 +54,12 @@ pub struct RobotSensors {
     pub lookahead: [f64; LOOKAHEAD_POINTS],
     /// The last look-ahead sample was good (false: no sensor, a dropout, or a ray missed).
     pub lookahead_ok: bool,
+    /// Look-ahead profile: the largest rise of the ground \[m\] within one wheel radius along
+    /// the look-ahead line (from the chassis centre to the farthest look-ahead distance, every
+    /// [`PROBE_SPACING`]), what a wheel would have to climb there; held like the heights.
+    pub lookahead_rise: f64,
+    /// Where that rise tops out \[m\] ahead of the chassis centre.
+    pub lookahead_rise_at: f64,
     /// The payload's load on this robot's piston \[N\], along the piston's axis (the chassis'
     /// z): the ball joint's force on the plate over the last physics step, less the plate's
     /// own weight. Positive pushes the piston in; 0 when the payload has lifted off the plate.
@@ -179,6 +185,8 @@ struct Robot {
     home: [f64; 2],
     /// Held look-ahead heights \[m\] and whether the last sample was good.
     lookahead: ([f64; LOOKAHEAD_POINTS], bool),
+    /// Held look-ahead rise and where it tops out \[m\].
+    rise: [f64; 2],
 }
 
 /// Robot `rb`'s stage guides' stops: where its brake holds them, else the `travel` \[m\].
@@ -191,6 +199,10 @@ fn set_stage_stops(ode: &mut Ode, rb: &Robot, travel: [f64; 2]) {
         }
     }
 }
+
+/// Spacing of the look-ahead profile's samples \[m\] (the ground's own heights along the
+/// look-ahead line, noise-free: what a profile sensor would see).
+pub const PROBE_SPACING: f64 = 0.01;
 
 /// Look-ahead rays start this far above the chassis centre \[m\] and reach this far down.
 const RAY_RISE: f64 = 1.0;
@@ -463,6 +475,7 @@ impl Plant {
                 stage,
                 home: *p,
                 lookahead: ([0.0; LOOKAHEAD_POINTS], false),
+                rise: [0.0; 2],
             });
         }
         let pz = plate_top_max + 0.002 + cfg.payload.size[2] / 2.0;
@@ -708,13 +721,42 @@ impl Plant {
                     None => ok = false,
                 }
             }
-            let held = &mut self.robots[i].lookahead;
+            let rise = self.rise_ahead(p, ahead, distances[LOOKAHEAD_POINTS - 1]);
+            let rb = &mut self.robots[i];
             if ok {
-                *held = (h, true);
+                rb.lookahead = (h, true);
+                rb.rise = rise;
             } else {
-                held.1 = false;
+                rb.lookahead.1 = false;
             }
         }
+    }
+
+    /// The look-ahead profile from `p` along `ahead` (horizontal, unit) out to `reach` \[m\]:
+    /// the ground's height every [`PROBE_SPACING`]; the largest rise over one wheel radius
+    /// (a sample less the lowest within a wheel radius before it) and where it tops out.
+    fn rise_ahead(&self, p: Vector3<f64>, ahead: Vector3<f64>, reach: f64) -> [f64; 2] {
+        let n = (reach / PROBE_SPACING).round().max(1.0) as usize;
+        let w = (self.cfg.robot.wheel_radius / PROBE_SPACING)
+            .round()
+            .max(1.0) as usize;
+        let h: Vec<f64> = (0..=n)
+            .map(|k| {
+                let s = k as f64 * PROBE_SPACING;
+                self.ground.height(p.x + ahead.x * s, p.y + ahead.y * s)
+            })
+            .collect();
+        let mut best = [0.0, 0.0];
+        for b in 1..=n {
+            let low = h[b.saturating_sub(w)..b]
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min);
+            if h[b] - low > best[0] {
+                best = [h[b] - low, b as f64 * PROBE_SPACING];
+            }
+        }
+        best
     }
 
     /// Advance by `dt` \[s\] (a whole number of internal steps); stops early on a fault.
@@ -894,6 +936,8 @@ impl Plant {
             plate_slide: self.plate_slide(i),
             lookahead: rb.lookahead.0,
             lookahead_ok: rb.lookahead.1,
+            lookahead_rise: rb.rise[0],
+            lookahead_rise_at: rb.rise[1],
             piston_load: {
                 let up = r * Vector3::z();
                 // the plate's weight and the stage's carriages' (0 without a stage)
@@ -985,6 +1029,7 @@ impl Plant {
                 .map(|r| self.ode.joint_force(r.ball).into())
                 .collect(),
             lookahead: self.robots.iter().map(|r| r.lookahead).collect(),
+            lookahead_rise: self.robots.iter().map(|r| r.rise).collect(),
             lookahead_rng: self.lookahead_rng.0,
             touching: self.ode.touching.clone(),
         }
@@ -1045,8 +1090,21 @@ impl Plant {
                 self.robots.len()
             )));
         }
-        for (rb, l) in self.robots.iter_mut().zip(&st.lookahead) {
+        if st.lookahead_rise.len() != self.robots.len() {
+            return Err(PlantError::State(format!(
+                "{} look-ahead rises, this plant has {} robots",
+                st.lookahead_rise.len(),
+                self.robots.len()
+            )));
+        }
+        for ((rb, l), r) in self
+            .robots
+            .iter_mut()
+            .zip(&st.lookahead)
+            .zip(&st.lookahead_rise)
+        {
             rb.lookahead = *l;
+            rb.rise = *r;
         }
         self.lookahead_rng = Rng(st.lookahead_rng);
         for (rb, f) in self.robots.iter().zip(&st.coupling) {

@@ -420,7 +420,7 @@ fn a_team_stands_on_the_files_heights() {
         },
     );
     let cfg = PlantConfig {
-        terrain: t,
+        terrain: t.into(),
         robots: vec![[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]],
         robot: Default::default(),
         payload: Default::default(),

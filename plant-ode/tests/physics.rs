@@ -9,7 +9,7 @@ const PAPER: [[f64; 2]; 3] = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]];
 /// stage lets the payload lag a chassis that starts off, 1 cm after 1 s at 0.08 m/s).
 fn config(terrain: Terrain) -> PlantConfig {
     let mut cfg = PlantConfig {
-        terrain,
+        terrain: terrain.into(),
         robots: PAPER.to_vec(),
         robot: Default::default(),
         payload: Default::default(),

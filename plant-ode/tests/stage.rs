@@ -15,7 +15,7 @@ fn config(travel: [f64; 2], k: f64) -> PlantConfig {
         .find(|p| p.0 == "default")
         .unwrap();
     let mut cfg = PlantConfig {
-        terrain: Terrain::Flat,
+        terrain: Terrain::Flat.into(),
         robots: PAPER.to_vec(),
         robot: Default::default(),
         payload: Default::default(),

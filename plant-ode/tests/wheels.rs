@@ -51,7 +51,7 @@ fn ramp(name: &str, slope_deg: f64, size: f64) -> (std::path::PathBuf, Terrain) 
 
 fn config(terrain: Terrain, yaw_deg: f64, wheels: WheelContact) -> PlantConfig {
     let mut cfg = PlantConfig {
-        terrain,
+        terrain: terrain.into(),
         robots: PAPER.to_vec(),
         robot: Default::default(),
         payload: Default::default(),

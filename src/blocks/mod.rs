@@ -164,6 +164,8 @@ impl PlantOutputs {
                 lookahead_ok: b[robot_out::LOOKAHEAD_OK] != 0.0,
                 piston_load: b[robot_out::PISTON_LOAD],
                 stage: [b[robot_out::STAGE_X], b[robot_out::STAGE_X + 1]],
+                lookahead_rise: b[robot_out::LOOKAHEAD_RISE],
+                lookahead_rise_at: b[robot_out::LOOKAHEAD_RISE + 1],
             };
         }
     }

@@ -11,7 +11,7 @@ use super::{BUILTIN, ControllerImpl, ControllerSpec, Exchange, PathSpec, PlantIm
 use crate::Error;
 use plant_ode::{
     FaultSpec, ImuSpec, Limits, LookaheadSpec, PayloadSpec, PhysicsSpec, PlantConfig, RobotSpec,
-    Terrain,
+    TerrainSpec,
 };
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -34,7 +34,7 @@ pub struct File {
     controller_impl: ControllerImpl,
     #[serde(default = "default_seed")]
     seed: u64,
-    terrain: Terrain,
+    terrain: TerrainSpec,
     robots: Vec<[f64; 2]>,
     #[serde(default)]
     robot: RobotSpec,

@@ -651,6 +651,10 @@ impl Scenario {
                 self.controller.target_roll_deg,
                 self.controller.target_pitch_deg,
             ],
+            climb: [
+                rb.climb_height(),
+                rb.wheelbase / 2.0 + rb.wheel_radius + 0.05,
+            ],
         }
     }
 
@@ -707,7 +711,7 @@ impl Scenario {
                 .step_by(every)
                 .map(|(k, s)| (Some(k as f64 * controller::path::DU), (s.c.x, s.c.y, s.yaw))),
         );
-        let map = match &self.plant.terrain {
+        let map = match &self.plant.terrain.kind {
             plant_ode::Terrain::Geotiff { start, .. } => match start {
                 Some([sx, sy]) => format!(
                     " (map x {:.3} to {:.3}, y {:.3} to {:.3}: the world origin is the map point terrain.start)",

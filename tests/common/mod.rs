@@ -15,6 +15,7 @@ pub const FIELDS: &[(&str, f64, f64)] = &[
     ("physics.sor", 0.1, 2.0),
     // at least the mean length (0.125 m) and initial length
     ("robot.stroke", 0.125, 10.0),
+    ("robot.climb_height", 0.0, 1.0),
     ("payload.mass", 1e-3, 1e5),
     // two cells fit in size_y (5 m) and in the wavelength (3 m)
     ("terrain.cell", 1e-3, 1.5),
@@ -125,6 +126,8 @@ pub const SLOPE: &str = "[terrain]\nkind = \"slope\"\ngrade_deg = 5.0\ndirection
 pub const ISO: &str = "[terrain]\nkind = \"iso8608\"\nsize_x = 12.0\nsize_y = 5.0\ncell = 0.05\nclass = \"C\"\nwaviness = 2.0\nwavelength_min = 0.2\nwavelength_max = 12.0\nflat_radius = 1.0\n";
 pub const ISO_GD: &str =
     "[terrain]\nkind = \"iso8608\"\nsize_x = 12.0\nsize_y = 5.0\ngd_n0 = 1e-4\n";
+pub const FEATURES: &str = "[terrain]\nfeatures = [{ kind = \"step\", at = [1.0, 0.0], height = 0.02, direction_deg = 0.0, across = 0.15, length = 2.0 }]\n";
+pub const FEATURES_AREA: &str = "[terrain]\nkind = \"flat\"\nfeatures = [{ kind = \"curb\", at = [1.0, 0.0], height = 0.02 }]\nfeatures_area = { x = [-2.0, 4.0], y = [-2.0, 2.0], cell = 0.05 }\n";
 pub const LEGS: &str = "[path]\nlegs = [{ line = 1.0 }, { arc = 2.5, angle_deg = 90.0 }, { turn_deg = 90.0 }, { turn_to_deg = 0.0 }]\n";
 
 /// The fields [`base`] does not have: (the tables for [`base_with`], TOML path, valid range).
@@ -164,6 +167,17 @@ pub const VARIANT_FIELDS: &[(&str, &str, f64, f64)] = &[
     (ISO, "terrain.wavelength_max", 0.2002, 1e6),
     (ISO, "terrain.flat_radius", 0.0, 1e5),
     (ISO_GD, "terrain.gd_n0", 0.0, 1.0),
+    (FEATURES, "terrain.features[0].at[0]", -1e6, 1e6),
+    (FEATURES, "terrain.features[0].at[1]", -1e6, 1e6),
+    (FEATURES, "terrain.features[0].height", -10.0, 10.0),
+    (FEATURES, "terrain.features[0].direction_deg", -360.0, 360.0),
+    (FEATURES, "terrain.features[0].across", 1e-3, 1e4),
+    (FEATURES, "terrain.features[0].length", 1e-3, 1e6),
+    (FEATURES_AREA, "terrain.features_area.cell", 0.005, 10.0),
+    (FEATURES_AREA, "terrain.features_area.x[0]", -1e6, 1e6),
+    (FEATURES_AREA, "terrain.features_area.x[1]", -1.9, 1e6),
+    (FEATURES_AREA, "terrain.features_area.y[0]", -1e6, 1e6),
+    (FEATURES_AREA, "terrain.features_area.y[1]", -1.9, 1e6),
     (LEGS, "path.legs[0].line", 1e-3, 1e5),
     (LEGS, "path.legs[1].arc", 1e-2, 1e5),
     (LEGS, "path.legs[1].angle_deg", -3600.0, 3600.0),

@@ -82,6 +82,11 @@ const INPUT_DOCS: [(&str, &str); input::ACTIVE] = [
         "Compliant stage deflection x, world frame: where the plate holds the payload less the ball joint (the plant's robot[i].stage_x; 0 without a stage)",
     ),
     ("m", "Compliant stage deflection y, world frame"),
+    (
+        "m",
+        "Look-ahead profile: the largest rise within a wheel radius ahead (the plant's robot[i].lookahead_rise); above climb_height the governor stops the team in front of it",
+    ),
+    ("m", "Where that rise tops out, ahead of the chassis centre"),
 ];
 
 fn build(t: &mut VarTable, c: &MotionConfig) -> Result<Vars, Error> {

@@ -30,7 +30,7 @@ pub use fmu_model::TeamMotionFmu;
 
 /// Per-robot input ports `robot[i].<name>`, in order (all Real but the last, Boolean
 /// `leveling_active`; the look-ahead names are the plant's outputs).
-pub const INPUTS: [&str; 18] = [
+pub const INPUTS: [&str; 20] = [
     "x",
     "y",
     "yaw",
@@ -48,6 +48,8 @@ pub const INPUTS: [&str; 18] = [
     "lookahead_ok",
     "stage_x",
     "stage_y",
+    "lookahead_rise",
+    "lookahead_rise_at",
     "leveling_active",
 ];
 
@@ -70,8 +72,11 @@ pub mod input {
     /// Compliant stage deflection x \[m\], world frame (y follows): the plate less the ball
     /// joint (0 without a stage).
     pub const STAGE_X: usize = 15;
+    /// Look-ahead profile: the largest rise within a wheel radius ahead \[m\] (where it tops out
+    /// follows).
+    pub const RISE: usize = 17;
     /// Leveler start-up done (0/1; the one Boolean, last).
-    pub const ACTIVE: usize = 17;
+    pub const ACTIVE: usize = 19;
     /// Look-ahead heights per robot.
     pub const LOOKAHEAD: usize = 4;
 }
@@ -348,6 +353,15 @@ pub struct MotionConfig {
     /// `target_pitch_deg`).
     #[serde(default)]
     pub target_deg: [f64; 2],
+    /// The highest step the wheels climb \[m\] (`robot.climb_height`; infinite: no limit) and
+    /// how far ahead of a chassis centre the team stops in front of a higher one \[m\] (half
+    /// the wheelbase, a wheel radius and 5 cm).
+    #[serde(default = "default_climb")]
+    pub climb: [f64; 2],
+}
+
+fn default_climb() -> [f64; 2] {
+    [f64::INFINITY, 0.2]
 }
 
 fn default_settle_tolerance() -> f64 {
@@ -471,6 +485,8 @@ pub struct TeamMotion {
     /// The last time \[s\] the governor held the team for the stroke ahead, and why.
     stroke_held: Option<(f64, controller::Limit)>,
     heights: Vec<f64>,
+    /// Per robot: the look-ahead profile's rise and where it tops out \[m\].
+    rises: Vec<[f64; 2]>,
     lengths: Vec<f64>,
     speeds: Vec<f64>,
 }
@@ -519,6 +535,8 @@ impl TeamMotion {
             piston_max_speed: cfg.piston[0],
             stroke: cfg.piston[1],
             margin: cfg.path.governor_margin,
+            climb_height: cfg.climb[0],
+            stop_distance: cfg.climb[1],
             ..Default::default()
         };
         Ok(Self {
@@ -539,6 +557,7 @@ impl TeamMotion {
             },
             stroke_held: None,
             heights: vec![0.0; n * input::LOOKAHEAD],
+            rises: vec![[0.0; 2]; n],
             lengths: vec![0.0; n],
             speeds: vec![0.0; n],
             cfg,
@@ -640,6 +659,7 @@ impl TeamMotion {
             self.heights[i * nk..(i + 1) * nk]
                 .copy_from_slice(&u[input::LOOKAHEAD_H..input::LOOKAHEAD_H + nk]);
             self.lengths[i] = u[input::PISTON_LENGTH];
+            self.rises[i] = [u[input::RISE], u[input::RISE + 1]];
             // the speed it moves at along its heading (a robot held back by an obstacle asks
             // nothing of its piston, whatever it was told)
             self.speeds[i] = u[input::VX] * yaw.cos() + u[input::VX + 1] * yaw.sin();
@@ -659,14 +679,28 @@ impl TeamMotion {
         if let (Some(p), true, true, true) =
             (&self.preview, seen, self.cfg.path.governor, all_active)
         {
-            let (cap, limit) = p.govern(
+            let (mut cap, mut limit) = p.govern(
                 &self.heights,
                 &self.lengths,
                 self.cfg.path.speed,
                 &self.governor,
             );
+            // a rise the wheels cannot climb: stop in front of it
+            let (c, l) = controller::govern_climb(
+                &self.rises,
+                self.cfg.path.speed,
+                self.cfg.lookahead[input::LOOKAHEAD - 1],
+                &self.governor,
+            );
+            if c <= cap && l != controller::Limit::None {
+                (cap, limit) = (c, l);
+            }
             self.governed = Governed { cap, limit };
-            if matches!(limit, controller::Limit::Stroke { .. }) && cap < self.cfg.path.speed {
+            if matches!(
+                limit,
+                controller::Limit::Stroke { .. } | controller::Limit::Impassable { .. }
+            ) && cap < self.cfg.path.speed
+            {
                 self.stroke_held = Some((t, limit));
             }
         }
@@ -757,7 +791,26 @@ impl TeamMotion {
                 .filter(|(at, _)| t - at < self.cfg.path.stall_s)
                 .map(|(_, l)| l);
             stop = Some(
-                if let Some(controller::Limit::Stroke {
+                if let Some(controller::Limit::Impassable {
+                    robot,
+                    at_m,
+                    rise_m,
+                }) = held
+                {
+                    let p = &self.poses[robot];
+                    format!(
+                        "impassable: a {rise_m:.3} m rise {at_m:.2} m ahead of robot {} (at x = {:.2} m, y = {:.2} m), and the wheels climb {:.3} m (robot.climb_height); the team stopped in front of it at x = {:.2} m, y = {:.2} m ({:.2} of {:.2} m along the route), held {:.1} s, at t = {t:.2} s",
+                        robot + 1,
+                        p.x + at_m * p.yaw.cos(),
+                        p.y + at_m * p.yaw.sin(),
+                        self.governor.climb_height,
+                        e.x,
+                        e.y,
+                        status.progress_m,
+                        self.team.route().length(),
+                        self.team.stalled_for(t),
+                    )
+                } else if let Some(controller::Limit::Stroke {
                     robot,
                     at_m,
                     length_m,
@@ -856,6 +909,7 @@ mod tests {
             settle_tolerance_deg: 0.25,
             wait_level: true,
             target_deg: [0.0, 0.0],
+            climb: default_climb(),
         }
     }
 

@@ -40,7 +40,7 @@ const ROBOT_INPUTS: [(&str, &str, &str); 3] = [
 ];
 
 /// Per-robot outputs: `robot[i].<name>`, unit, description (order of [`output_values`]).
-pub const ROBOT_OUTPUTS: [(&str, &str, &str); 24] = [
+pub const ROBOT_OUTPUTS: [(&str, &str, &str); 26] = [
     ("piston_length", "m", "Piston length"),
     (
         "piston_velocity",
@@ -124,6 +124,16 @@ pub const ROBOT_OUTPUTS: [(&str, &str, &str); 24] = [
         "stage_y",
         "m",
         "Compliant stage deflection y, world frame (0 without travel)",
+    ),
+    (
+        "lookahead_rise",
+        "m",
+        "Look-ahead profile: the largest rise of the ground within one wheel radius along the look-ahead line (chassis centre to the farthest look-ahead distance, every 1 cm, noise-free): what a wheel would climb there; held like the heights",
+    ),
+    (
+        "lookahead_rise_at",
+        "m",
+        "Where that rise tops out, ahead of the chassis centre along the look-ahead line",
     ),
 ];
 
@@ -262,6 +272,8 @@ pub mod robot_out {
     pub const PISTON_LOAD: usize = 21;
     /// Stage deflection x \[m\], world frame (y follows).
     pub const STAGE_X: usize = 22;
+    /// Look-ahead profile's rise \[m\] (where it tops out follows).
+    pub const LOOKAHEAD_RISE: usize = 24;
 }
 
 /// Per-robot input names, `robot[i].<name>` (order of the FMU's inputs).
@@ -314,6 +326,8 @@ pub fn output_values(p: &Plant, out: &mut Vec<f64>) {
         out.push(if s.lookahead_ok { 1.0 } else { 0.0 });
         out.push(s.piston_load);
         out.extend(s.stage);
+        out.push(s.lookahead_rise);
+        out.push(s.lookahead_rise_at);
     }
 }
 
@@ -621,6 +635,10 @@ fn write_state(st: &PlantState, w: &mut Writer) {
         }
         w.bool(*ok);
     }
+    for r in &st.lookahead_rise {
+        w.f64(r[0]);
+        w.f64(r[1]);
+    }
     w.u64(st.lookahead_rng);
     w.u64(st.touching.len() as u64);
     for &(a, b) in &st.touching {
@@ -684,6 +702,10 @@ fn read_state(r: &mut Reader<'_>, robots: usize, bodies: usize) -> Result<PlantS
         }
         lookahead.push((h, r.bool()?));
     }
+    let mut lookahead_rise = Vec::with_capacity(robots);
+    for _ in 0..robots {
+        lookahead_rise.push([r.f64()?, r.f64()?]);
+    }
     let lookahead_rng = r.u64()?;
     let nt = r.u64()? as usize;
     let mut touching = Vec::new();
@@ -702,6 +724,7 @@ fn read_state(r: &mut Reader<'_>, robots: usize, bodies: usize) -> Result<PlantS
         stage_lock,
         coupling,
         lookahead,
+        lookahead_rise,
         lookahead_rng,
         touching,
     })
@@ -720,7 +743,7 @@ mod tests {
             .find(|p| p.0 == "default")
             .unwrap();
         PlantConfig {
-            terrain: Terrain::Flat,
+            terrain: Terrain::Flat.into(),
             robots: vec![[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]],
             robot: Default::default(),
             payload: Default::default(),
