@@ -342,6 +342,17 @@ def main():
         import campaign
         res["campaign"] = campaign.summary(list(_csv.DictReader(open(cdir / "sweep.csv"))))
 
+    # the standard suite (bench/suite.py): its quick subset (27 runs) always, the whole of it
+    # (306 runs) on full runs; runs per core-hour from its wall time on 2 local workers
+    sdir = out / "suite"
+    r = subprocess.run([sys.executable, "bench/suite.py", "--out", str(sdir), "--jobs", "2"]
+                       + (["--quick"] if q else []), capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(r.stderr)
+    suite = json.loads(r.stdout)
+    res["suite"] = suite
+    res["suite_runs_per_core_hour"] = suite["runs_per_core_hour"]
+
     (out / "bench.json").write_text(json.dumps(res, indent=2) + "\n")
     md = ["| case | median | spread (min-max) |", "|---|---|---|"]
     def row(name, s, unit):
@@ -360,7 +371,7 @@ def main():
               "fmpy_vs_levelsim", "libcosim_vs_levelsim", "scaling_exponent", "max_rss_mb",
               "sweep_speedup_2_jobs", "output_cost", "rtf_default", "default_max_tilt_dev_deg",
               "rtf_fast", "fast_max_tilt_dev_deg", "python_overhead", "python_process_overhead",
-              "rtf_main", "ladder_last_change_deg", "isolate_overhead"]:
+              "rtf_main", "ladder_last_change_deg", "isolate_overhead", "suite_runs_per_core_hour"]:
         md.append(f"| `{k}` | {res[k]:.3f} |")
     i = res["isolate"]
     md.append(f"| `isolate_overhead`: us per communication step, {i['robots']} host processes against direct calls "

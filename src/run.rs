@@ -364,7 +364,7 @@ fn finish(
         fault,
     );
     m.controller = sim.controller().to_string();
-    m.terrain = sim
+    m.ground = sim
         .scenario
         .plant
         .terrain

@@ -19,15 +19,15 @@ fn assert_complete(dir: &Path) -> usize {
 
 const FALLING: &str = r#"
 name = "falling"
-description = "payload on slippery plates on a 30 deg slope: it must slide (off)"
+description = "payload on slippery plates on a 5 deg slope (tan 5 deg = 0.087 > mu), not leveled: it must slide (off)"
 duration = 30.0
 robots = [[-0.5, 1.0], [-0.5, -1.0], [0.5, 0.5]]
 [terrain]
 kind = "tilted"
-roll_deg = 30.0
+roll_deg = 5.0
 pitch_deg = 0.0
 [payload]
-mu = 0.15
+mu = 0.05
 [controller]
 leveling = false
 "#;

@@ -83,7 +83,7 @@ fn an_iso8608_run_completes_and_names_its_class() {
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
     assert_eq!(m["status"], "ok");
-    let t = m["terrain"].as_str().unwrap();
+    let t = m["ground"].as_str().unwrap();
     assert!(
         t.starts_with(
             "iso8608: class D (Gd(n0) 1024e-6 m^3, w 2), wavelengths 0.2-12 m: profile RMS 11.0 mm"
@@ -116,27 +116,27 @@ fn step_run(name: &str, height: f64, extra: &[&str]) -> (Option<i32>, serde_json
     (o.status.code(), m)
 }
 
-/// A step 1.5x what the wheels climb (6 cm; `robot.climb_height` defaults to 0.8 of the 5 cm
-/// wheel radius) stops the team in front of it with `impassable` naming the rise, where it is
-/// and the limit, the payload level (no sliding, no tipping); 0.5x (2 cm) is driven over. With
-/// the limit lifted (`robot.climb_height = 1`, the behaviour before it existed) the same 6 cm
-/// step ends `payload_sliding` in the climb.
+/// A step 1.5x what the wheels climb (5.25 cm; `robot.climb_height` defaults to 0.7 of the 5 cm
+/// wheel radius, 3.5 cm) stops the team in front of it with `impassable` naming the rise, where
+/// it is and the limit, the payload level (no sliding, no tipping); 0.5x (1.75 cm) is driven
+/// over. With the limit lifted (`robot.climb_height = 1`, the behaviour before it existed) a 6
+/// cm step ends `payload_sliding` in the climb.
 #[test]
 fn a_step_the_wheels_cannot_climb_stops_the_team_in_front_of_it() {
-    let (code, m) = step_run("high", 0.06, &[]);
+    let (code, m) = step_run("high", 0.0525, &[]);
     let fault = m["fault"].as_str().unwrap_or_default();
     assert_eq!(code, Some(1), "{m}");
     assert!(
-        fault.starts_with("impassable: a 0.060 m rise")
+        fault.starts_with("impassable: a 0.052 m rise")
             && fault.contains("(at x = 1.50 m")
-            && fault.contains("the wheels climb 0.040 m (robot.climb_height)"),
+            && fault.contains("the wheels climb 0.035 m (robot.climb_height)"),
         "{fault}"
     );
     assert!(
         m["tilt_driving_max_deg"].as_f64().unwrap() < 0.05,
         "the payload stayed level: {m}"
     );
-    let (code, m) = step_run("low", 0.02, &[]);
+    let (code, m) = step_run("low", 0.0175, &[]);
     assert_eq!(code, Some(0), "{m}");
     assert_eq!(m["status"], "ok");
     let (_, m) = step_run("unlimited", 0.06, &["robot.climb_height=1.0"]);

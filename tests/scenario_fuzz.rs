@@ -192,6 +192,7 @@ fn run_case(fields: &[(usize, f64)], duration: f64) -> Result<End, TestCaseError
                     | "formation_error_max_m"
                     | "tilt_driving_p95_deg"
                     | "tilt_driving_max_deg"
+                    | "piston_energy_j"
                     | "load_share_error_p95"
                     | "min_load_fraction" => true,
                     _ => false,

@@ -43,8 +43,9 @@ pub struct RobotSpec {
     /// Piston top speed [m/s] (a real linear actuator's limit).
     pub piston_max_speed: f64,
     /// The highest step the wheels climb \[m\] (the look-ahead's limit: the team stops in front
-    /// of a higher rise, `impassable`); default 0.8 of `wheel_radius` (measured: the default
-    /// robot, r = 5 cm, crossed a 4 cm step and slid its payload on 6 cm).
+    /// of a higher rise, `impassable`); default 0.7 of `wheel_radius` (measured with the default
+    /// robot, r = 5 cm: a 4 cm step crossed at 0.08 m/s but stalled the team at 0.04 m/s, 6 cm
+    /// slid the payload off a plate in the climb).
     pub climb_height: Option<f64>,
     /// Plate side \[m\] (square) and thickness.
     pub plate: [f64; 2],
@@ -69,7 +70,7 @@ pub struct RobotSpec {
 }
 
 impl RobotSpec {
-    /// The highest step the wheels climb \[m\]: `climb_height`, or 0.8 of the wheel radius.
+    /// The highest step the wheels climb \[m\]: `climb_height`, or 0.7 of the wheel radius.
     pub fn climb_height(&self) -> f64 {
         self.climb_height
             .unwrap_or(CLIMB_FRACTION * self.wheel_radius)
@@ -184,7 +185,7 @@ pub const LOOKAHEAD_POINTS: usize = 4;
 pub const STAGE_TRAVEL: f64 = 0.05;
 
 /// A wheel climbs a step of this fraction of its radius (the default `robot.climb_height`).
-pub const CLIMB_FRACTION: f64 = 0.8;
+pub const CLIMB_FRACTION: f64 = 0.7;
 
 /// The look-ahead terrain sensor every robot carries: rays cast straight down at points ahead
 /// of the chassis centre, along its heading (behind it while it reverses), giving the ground

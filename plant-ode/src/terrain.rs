@@ -891,7 +891,7 @@ impl Terrain {
         })
     }
 
-    /// The ground in a line, for reports (`metrics.json`'s `terrain`): its kind and what
+    /// The ground in a line, for reports (`metrics.json`'s `ground`): its kind and what
     /// defines it; an ISO 8608 ground with its profiles' RMS height over its band, a GeoTIFF
     /// with its CRS (read from the file) and how its units became metres.
     pub fn describe(&self, base: Option<&std::path::Path>) -> String {

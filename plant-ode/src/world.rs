@@ -9,7 +9,7 @@ use crate::state::PlantState;
 use crate::terrain::Ground;
 use controller::frame::{euler_rotation, roll_pitch, yaw};
 use controller::kinematics::SkidSteer;
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 /// Per-robot sensor readings.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -189,6 +189,67 @@ struct Robot {
     rise: [f64; 2],
 }
 
+/// Refuse a start no run can begin from: ground under the team whose heights differ by more than
+/// the stroke (`stands`: the highest ground under each robot's wheels; no piston lengths level
+/// the payload, which rests tilted on the highest plates and slides), or ground under the
+/// payload that reaches its underside `underside` \[m\] (the payload would rest on it before
+/// start-up lifts it: the run ended `payload fell` within 0.2 s).
+fn check_start(
+    cfg: &PlantConfig,
+    ground: &Ground,
+    r0: &Rotation3<f64>,
+    stands: &[f64],
+    underside: f64,
+) -> Result<(), PlantError> {
+    let (lo, hi) = stands.iter().enumerate().fold(
+        ((0, f64::INFINITY), (0, f64::NEG_INFINITY)),
+        |(lo, hi), (i, &h)| {
+            (
+                if h < lo.1 { (i, h) } else { lo },
+                if h > hi.1 { (i, h) } else { hi },
+            )
+        },
+    );
+    if hi.1 - lo.1 > cfg.robot.stroke {
+        return Err(PlantError::Config(format!(
+            "start: the ground under the team at its start pose differs by {:.3} m (robot {} stands at {:.3} m, robot {} at {:.3} m), more than the stroke {} m: no piston lengths level the payload there (it would rest tilted on the highest plates and slide); start on gentler ground or give the pistons more stroke",
+            hi.1 - lo.1,
+            hi.0 + 1,
+            hi.1,
+            lo.0 + 1,
+            lo.1,
+            cfg.robot.stroke
+        )));
+    }
+    let [sx, sy, _] = cfg.payload.size;
+    let (nx, ny) = (
+        (sx / 0.02).ceil().max(1.0) as usize,
+        (sy / 0.02).ceil().max(1.0) as usize,
+    );
+    let mut top = (f64::NEG_INFINITY, 0.0, 0.0);
+    for j in 0..=ny {
+        for i in 0..=nx {
+            let local = Vector3::new(
+                -sx / 2.0 + sx * i as f64 / nx as f64,
+                -sy / 2.0 + sy * j as f64 / ny as f64,
+                0.0,
+            );
+            let q = Vector3::new(cfg.start[0], cfg.start[1], 0.0) + r0 * local;
+            let h = ground.height(q.x, q.y);
+            if h > top.0 {
+                top = (h, q.x, q.y);
+            }
+        }
+    }
+    if top.0 >= underside {
+        return Err(PlantError::Config(format!(
+            "start: the ground under the payload at its start pose rises to {:.3} m (at x = {:.2}, y = {:.2} m), above its underside at {:.3} m with the pistons at initial_length = {} m: the payload would rest on the ground; raise initial_length or start elsewhere",
+            top.0, top.1, top.2, underside, cfg.initial_length
+        )));
+    }
+    Ok(())
+}
+
 /// Robot `rb`'s stage guides' stops: where its brake holds them, else the `travel` \[m\].
 fn set_stage_stops(ode: &mut Ode, rb: &Robot, travel: [f64; 2]) {
     for (k, j) in rb.stage.into_iter().enumerate() {
@@ -338,6 +399,8 @@ impl Plant {
         let rod_len = 0.05;
         let mut robots = Vec::new();
         let mut plate_top_max: f64 = f64::NEG_INFINITY;
+        // the highest ground under each robot's wheels at the start pose
+        let mut stands: Vec<f64> = Vec::with_capacity(cfg.robots.len());
         for p in &cfg.robots {
             let c_xy =
                 Vector3::new(cfg.start[0], cfg.start[1], 0.0) + r0 * Vector3::new(p[0], p[1], 0.0);
@@ -349,6 +412,7 @@ impl Plant {
                     ground.height(q.x, q.y)
                 })
                 .fold(f64::NEG_INFINITY, f64::max);
+            stands.push(ground_max);
             // chassis bottom at the wheel centres, wheels 5 mm above the highest ground under them
             let cz = ground_max + spec.wheel_radius + 0.005 + chh / 2.0;
             let cpos = Vector3::new(c_xy.x, c_xy.y, cz);
@@ -479,6 +543,7 @@ impl Plant {
             });
         }
         let pz = plate_top_max + 0.002 + cfg.payload.size[2] / 2.0;
+        check_start(&cfg, &ground, &r0, &stands, pz - cfg.payload.size[2] / 2.0)?;
         let ppos = Vector3::new(cfg.start[0], cfg.start[1], pz);
         let payload = ode
             .add_body_box(cfg.payload.mass, cfg.payload.size, ppos, &r0)

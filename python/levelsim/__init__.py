@@ -180,7 +180,8 @@ def run(
         ValueError: the scenario or an override is wrong (the CLI's message; line and column for
             errors in a file).
         TypeError: ``scenario`` is not a str or path, ``overrides`` not a dict of str keys, or a
-            value not a bool, int, float, str or list of them.
+            value not a bool, int, float, str or list or dict of them (a dict replaces a whole
+            table: ``{"terrain": {"kind": "slope", "grade_deg": 5.0}}``).
         FileNotFoundError: the scenario is neither a built-in nor a file, or a file it names
             is missing.
         KeyboardInterrupt: Ctrl-C (the run stops within a step).
@@ -346,10 +347,19 @@ def _sweep_base(scenario: Scenario) -> str:
 
 
 def _cases(
-    axes: Mapping[str, Sequence[Any]], fixed: Overrides | None
+    axes: Mapping[str, Sequence[Any]] | None,
+    fixed: Overrides | None,
+    explicit: Sequence[Overrides] | None = None,
 ) -> tuple[list[str], list[list[tuple[str, Any]]]]:
-    if not isinstance(axes, Mapping) or not axes:
-        raise ValueError("sweep: axes must be a non-empty dict of dotted keys to lists of values")
+    if axes is None:
+        axes = {}
+    if not isinstance(axes, Mapping):
+        raise ValueError("sweep: axes must be a dict of dotted keys to lists of values")
+    if not axes and not explicit:
+        raise ValueError(
+            "sweep: nothing to run: give axes (a non-empty dict of dotted keys to lists of values) "
+            "or cases (a list of dicts of overrides)"
+        )
     names = sorted(axes)  # as `levelsim sweep` reads [axes]: keys sorted, the last varies fastest
     lists = []
     for k in names:
@@ -361,7 +371,17 @@ def _cases(
             raise ValueError(f"sweep: axes[{k!r}] is empty")
         lists.append(v)
     base = _pairs(fixed)
-    return names, [base + list(zip(names, point)) for point in itertools.product(*lists)]
+    runs = [base + list(zip(names, point)) for point in itertools.product(*lists)] if names else []
+    # explicit runs after the product, as a sweep file's [[cases]]; their keys are columns too
+    for k, c in enumerate(explicit or []):
+        if not isinstance(c, Mapping):
+            raise ValueError(f"sweep: cases[{k}] must be a dict of dotted keys to values")
+        pairs = _pairs(c)
+        for key, _ in pairs:
+            if key not in names:
+                names.append(key)
+        runs.append(base + pairs)
+    return names, runs
 
 
 def _frame(
@@ -373,7 +393,7 @@ def _frame(
     rows = []
     for k, (case, (status, payload)) in enumerate(zip(cases, outcomes)):
         point = dict(case)
-        row: dict[str, Any] = {"run": k, **{n: point[n] for n in names}}
+        row: dict[str, Any] = {"run": k, **{n: point.get(n) for n in names}}
         if status == "ran":
             m = json.loads(payload)
             row["status"] = "fault" if m.get("fault") is not None else "ok"
@@ -402,10 +422,11 @@ def _frame(
 
 def sweep(
     scenario: Scenario,
-    axes: Mapping[str, Sequence[Any]],
+    axes: Mapping[str, Sequence[Any]] | None = None,
     client: Any = None,
     *,
     set: Overrides | None = None,
+    cases: Sequence[Overrides] | None = None,
     jobs: int | None = None,
     retries: int = 2,
 ) -> "pandas.DataFrame":
@@ -419,6 +440,8 @@ def sweep(
         client: a ``dask.distributed.Client``: one task per run on its cluster. ``None``: local
             worker processes (``jobs`` of them, default one per core).
         set: overrides for every run (a sweep file's ``[set]``).
+        cases: explicit runs after the product, each a dict of overrides (a sweep file's
+            ``[[cases]]``; their keys become columns too, empty where a run does not set them).
         jobs: local worker processes (ignored with a client).
         retries: Dask retries of a task that raised (a worker that died is rescheduled by the
             scheduler, up to ``distributed.scheduler.allowed-failures`` times).
@@ -430,7 +453,7 @@ def sweep(
         ``real_time_factor``, which differ between runs of the same case). No run is left out:
         one that could not run (a bad value, a task Dask gave up on) is a row with its error.
     """
-    names, cases = _cases(axes, set)
+    names, cases = _cases(axes, set, cases)
     base = _sweep_base(scenario)
     if client is None:
         n = jobs or len(os.sched_getaffinity(0))

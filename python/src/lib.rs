@@ -42,18 +42,19 @@ fn py_err(e: Error) -> PyErr {
     }
 }
 
-/// A Python value as a TOML value (bool, int, float, str, and lists of them).
+/// A Python value as a TOML value (bool, int, float, str, and lists and dicts of them: a dict
+/// replaces a whole table, `{"kind": "slope", "grade_deg": 5.0}` for `terrain`).
 fn toml_value(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     toml_value_at(v, 0)
 }
 
-/// [`toml_value`] of a value `depth` lists deep (bounded: a list nested thousands deep would
-/// overflow the stack here and in TOML's own code).
+/// [`toml_value`] of a value `depth` lists or dicts deep (bounded: a list nested thousands deep
+/// would overflow the stack here and in TOML's own code).
 fn toml_value_at(v: &Bound<'_, PyAny>, depth: usize) -> PyResult<toml::Value> {
     let max = levelsim::scenario::file::MAX_VALUE_DEPTH;
     if depth > max {
         return Err(PyValueError::new_err(format!(
-            "override value nested more than {max} lists deep"
+            "override value nested more than {max} lists or dicts deep"
         )));
     }
     // bool before int: a Python bool is an int
@@ -78,12 +79,22 @@ fn toml_value_at(v: &Bound<'_, PyAny>, depth: usize) -> PyResult<toml::Value> {
                 .collect::<PyResult<_>>()?,
         ));
     }
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut t = toml::Table::new();
+        for (k, x) in d.iter() {
+            let key: String = k.extract().map_err(|_| {
+                PyTypeError::new_err(format!("override table key {k} is not a str"))
+            })?;
+            t.insert(key, toml_value_at(&x, depth + 1)?);
+        }
+        return Ok(toml::Value::Table(t));
+    }
     // numpy scalars and other numbers
     if let Ok(f) = v.extract::<f64>() {
         return Ok(toml::Value::Float(f));
     }
     Err(PyTypeError::new_err(format!(
-        "override value {} ({}) is not a bool, int, float, str or list of them",
+        "override value {} ({}) is not a bool, int, float, str or list or dict of them",
         v.repr()?,
         v.get_type().name()?
     )))

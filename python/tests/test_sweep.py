@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 import levelsim
-from cli_util import cli  # noqa: F401 (a fixture)
+from cli_util import cli, dask_processes  # noqa: F401 (a fixture)
 
 distributed = pytest.importorskip("distributed")
 
@@ -288,37 +288,31 @@ def test_ctrl_c_stops_a_local_sweep_and_its_workers():
 def test_a_cluster_started_the_way_the_readme_says(tmp_path, local):
     """`dask scheduler` and `dask worker` as separate processes (what a real cluster runs), a
     Client by scheduler file, and a scenario file sent by its absolute path."""
-    import shutil
-    import subprocess
-    import sys
-
     from distributed import Client
 
-    dask_cli = shutil.which("dask", path=str(Path(sys.executable).parent))
-    assert dask_cli, "the dask command (distributed) is not in the venv"
     scenario = tmp_path / "tilted.toml"
     scenario.write_text('extends = "tilt-5-0"\n')
-    sched_file = tmp_path / "scheduler.json"
-    procs = [subprocess.Popen([dask_cli, "scheduler", "--host", "127.0.0.1", "--port", "0",
-                               "--no-dashboard", "--scheduler-file", str(sched_file)],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
-    try:
-        deadline = time.time() + 60
-        while not sched_file.exists() and time.time() < deadline:
-            time.sleep(0.1)
-        procs.append(subprocess.Popen(
-            [dask_cli, "worker", "--scheduler-file", str(sched_file), "--nworkers", "2",
-             "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd="/"))
-        with Client(scheduler_file=str(sched_file)) as client:
-            client.wait_for_workers(2, timeout=60)
-            d = levelsim.sweep(scenario, AXES, client=client, set=SET)
-    finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            p.wait(timeout=30)
+    with dask_processes(tmp_path) as sched_file, Client(scheduler_file=str(sched_file)) as client:
+        client.wait_for_workers(2, timeout=60)
+        d = levelsim.sweep(scenario, AXES, client=client, set=SET)
     assert (d["status"] == "ok").all(), d[["status", "error"]]
     # the same runs (the file extends tilt-5-0), every metric but the scenario's name
     metrics = [c for c in levelsim.METRIC_COLUMNS if c != "scenario"]
     same(d, local, ["run", "controller.kp", "terrain.roll_deg", *metrics])
+
+
+def test_explicit_cases_with_whole_tables():
+    """`cases=`: explicit runs after the product (a sweep file's [[cases]]), whose keys become
+    columns (empty where a run does not set them); a dict replaces a whole table: a slope of 5
+    deg rising toward -x is tilt-5-0's plane (pitch 5 deg lowers the +x end), to rounding."""
+    slope = {"kind": "slope", "grade_deg": 5.0, "direction_deg": 180.0}
+    d = levelsim.sweep(BASE, cases=[{"terrain": slope}, {"controller.kp": 2500.0}],
+                       set={"duration": 8.0}, jobs=2)
+    assert list(d.columns[:5]) == ["run", "terrain", "controller.kp", "status", "error"]
+    assert (d["status"] == "ok").all(), d[["status", "error"]]
+    assert d["terrain"][0] == slope and d["terrain"][1] is None
+    assert np.isnan(d["controller.kp"][0]) and d["controller.kp"][1] == 2500.0
+    plane = levelsim.run(BASE, {"duration": 8.0}).metrics
+    assert abs(d["tilt_max_deg"][0] - plane["tilt_max_deg"]) < 1e-6, (d["tilt_max_deg"][0], plane)
+    with pytest.raises(ValueError, match="nothing to run"):
+        levelsim.sweep(BASE)

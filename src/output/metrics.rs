@@ -70,6 +70,11 @@ pub struct Metrics {
     /// Largest payload tilt while the team drives \[deg\]; null if it never drove.
     #[serde(default)]
     pub tilt_driving_max_deg: Option<f64>,
+    /// The pistons' mechanical work while the team drives, `sum_i |F_i v_i|` integrated over
+    /// the driving time \[J\] (absolute: a motor's drive spends energy whether it pushes or
+    /// holds back); null if it never drove.
+    #[serde(default)]
+    pub piston_energy_j: Option<f64>,
     /// Largest over robots of the 95th percentile, while the team drives, of
     /// `|piston_load - share| / share` (the load's error relative to the robot's static share
     /// of the payload's weight) \[1\], to 0.001; null if it never drove.
@@ -93,7 +98,7 @@ pub struct Metrics {
     /// The ground, in a line (`Terrain::describe`): its kind and what defines it (an ISO 8608
     /// class with its profiles' RMS height, a GeoTIFF's CRS).
     #[serde(default)]
-    pub terrain: String,
+    pub ground: String,
 }
 
 /// Slip angles use the chassis' displacement over this long \[s\].
@@ -176,6 +181,8 @@ pub struct MetricsAccumulator {
     preview_fallback_s: f64,
     governor_limited_s: f64,
     tilt_driving: Histogram,
+    /// `sum |F v| dt` while driving \[J\].
+    piston_energy: f64,
     /// Each robot's static share of the payload's weight \[N\] (none: no load metrics).
     shares: Vec<f64>,
     /// Per robot, `|load - share| / share` while driving.
@@ -217,6 +224,7 @@ impl MetricsAccumulator {
             preview_fallback_s: 0.0,
             governor_limited_s: 0.0,
             tilt_driving: Histogram::new(1e-4, 180.0),
+            piston_energy: 0.0,
             shares: Vec::new(),
             load_error: Vec::new(),
             min_load_fraction: None,
@@ -286,6 +294,13 @@ impl MetricsAccumulator {
                 self.governor_limited_s += self.h;
             }
             self.tilt_driving.push(tilt);
+            self.piston_energy += row
+                .ctrl
+                .iter()
+                .zip(&row.plant.robots)
+                .map(|(c, rb)| (c.force * rb.piston_velocity).abs())
+                .sum::<f64>()
+                * self.h;
             for ((rb, share), hist) in row
                 .plant
                 .robots
@@ -350,6 +365,9 @@ impl MetricsAccumulator {
             governor_limited_s: self.drives.then_some(self.governor_limited_s),
             tilt_driving_p95_deg: self.tilt_driving.quantile(0.95),
             tilt_driving_max_deg: self.tilt_driving.max(),
+            piston_energy_j: self
+                .go_time
+                .map(|_| (self.piston_energy * 1e3).round() / 1e3),
             load_share_error_p95: self
                 .load_error
                 .iter()
@@ -368,7 +386,7 @@ impl MetricsAccumulator {
             .to_string(),
             fault,
             controller: String::new(),
-            terrain: String::new(),
+            ground: String::new(),
         }
     }
 }
