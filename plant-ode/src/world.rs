@@ -189,17 +189,24 @@ struct Robot {
     rise: [f64; 2],
 }
 
+/// Ground under the payload at the start must stay this far below its underside \[m\]: the
+/// robots are built 5 mm above the ground under their wheels and settle onto it, the contacts
+/// give a few millimetres more.
+pub const START_CLEARANCE: f64 = 0.01;
+
 /// Refuse a start no run can begin from: ground under the team whose heights differ by more than
 /// the stroke (`stands`: the highest ground under each robot's wheels; no piston lengths level
 /// the payload, which rests tilted on the highest plates and slides), or ground under the
-/// payload that reaches its underside `underside` \[m\] (the payload would rest on it before
-/// start-up lifts it: the run ended `payload fell` within 0.2 s).
+/// payload that reaches within [`START_CLEARANCE`] of its underside once it rests on the plates
+/// (`plate_tops`, world z \[m\]: the payload comes to rest on the plane through them, fitted by
+/// least squares over the robots' slots, exact for three), before start-up lifts it: the run
+/// ended `payload fell` within 0.2 s.
 fn check_start(
     cfg: &PlantConfig,
     ground: &Ground,
     r0: &Rotation3<f64>,
     stands: &[f64],
-    underside: f64,
+    plate_tops: &[f64],
 ) -> Result<(), PlantError> {
     let (lo, hi) = stands.iter().enumerate().fold(
         ((0, f64::INFINITY), (0, f64::NEG_INFINITY)),
@@ -221,30 +228,41 @@ fn check_start(
             cfg.robot.stroke
         )));
     }
+    // the plane through the plate tops, payload frame: z = z0 + g . (r - r_c)
+    let slots: Vec<(f64, f64)> = cfg.robots.iter().map(|p| (p[0], p[1])).collect();
+    let n = slots.len() as f64;
+    let (cx, cy) = slots
+        .iter()
+        .fold((0.0, 0.0), |a, s| (a.0 + s.0 / n, a.1 + s.1 / n));
+    let z0 = plate_tops.iter().sum::<f64>() / n;
+    let g = controller::PlaneFit::new(&slots)
+        .map(|fit| fit.gradient(|i| plate_tops[i]))
+        .unwrap_or_default();
+    let underside = |x: f64, y: f64| z0 + g.x * (x - cx) + g.y * (y - cy);
     let [sx, sy, _] = cfg.payload.size;
     let (nx, ny) = (
         (sx / 0.02).ceil().max(1.0) as usize,
         (sy / 0.02).ceil().max(1.0) as usize,
     );
-    let mut top = (f64::NEG_INFINITY, 0.0, 0.0);
+    // (clearance, ground height, where, underside there): the least clearance
+    let mut worst = (f64::INFINITY, 0.0, 0.0, 0.0, 0.0);
     for j in 0..=ny {
         for i in 0..=nx {
-            let local = Vector3::new(
+            let (lx, ly) = (
                 -sx / 2.0 + sx * i as f64 / nx as f64,
                 -sy / 2.0 + sy * j as f64 / ny as f64,
-                0.0,
             );
-            let q = Vector3::new(cfg.start[0], cfg.start[1], 0.0) + r0 * local;
-            let h = ground.height(q.x, q.y);
-            if h > top.0 {
-                top = (h, q.x, q.y);
+            let q = Vector3::new(cfg.start[0], cfg.start[1], 0.0) + r0 * Vector3::new(lx, ly, 0.0);
+            let (h, u) = (ground.height(q.x, q.y), underside(lx, ly));
+            if u - h < worst.0 {
+                worst = (u - h, h, q.x, q.y, u);
             }
         }
     }
-    if top.0 >= underside {
+    if worst.0 <= START_CLEARANCE {
         return Err(PlantError::Config(format!(
-            "start: the ground under the payload at its start pose rises to {:.3} m (at x = {:.2}, y = {:.2} m), above its underside at {:.3} m with the pistons at initial_length = {} m: the payload would rest on the ground; raise initial_length or start elsewhere",
-            top.0, top.1, top.2, underside, cfg.initial_length
+            "start: the ground under the payload at its start pose rises to {:.3} m (at x = {:.2}, y = {:.2} m), within {START_CLEARANCE} m of its underside there ({:.3} m) once it rests on the plates with the pistons at initial_length = {} m (the robots settle onto their wheels from 5 mm above the ground): the payload would rest on the ground; raise initial_length or start elsewhere",
+            worst.1, worst.2, worst.3, worst.4, cfg.initial_length
         )));
     }
     Ok(())
@@ -401,6 +419,8 @@ impl Plant {
         let mut plate_top_max: f64 = f64::NEG_INFINITY;
         // the highest ground under each robot's wheels at the start pose
         let mut stands: Vec<f64> = Vec::with_capacity(cfg.robots.len());
+        // each plate's top (world z) at the start: the plane the payload comes to rest on
+        let mut plate_tops: Vec<f64> = Vec::with_capacity(cfg.robots.len());
         for p in &cfg.robots {
             let c_xy =
                 Vector3::new(cfg.start[0], cfg.start[1], 0.0) + r0 * Vector3::new(p[0], p[1], 0.0);
@@ -524,6 +544,7 @@ impl Plant {
             let ball = ode.add_ball(on_ball, rod, Vector3::new(cpos.x, cpos.y, rod_top));
             ode.enable_feedback(ball);
             plate_top_max = plate_top_max.max(rod_top + spec.plate[1]);
+            plate_tops.push(rod_top + spec.plate[1]);
             robots.push(Robot {
                 chassis,
                 rod,
@@ -543,7 +564,7 @@ impl Plant {
             });
         }
         let pz = plate_top_max + 0.002 + cfg.payload.size[2] / 2.0;
-        check_start(&cfg, &ground, &r0, &stands, pz - cfg.payload.size[2] / 2.0)?;
+        check_start(&cfg, &ground, &r0, &stands, &plate_tops)?;
         let ppos = Vector3::new(cfg.start[0], cfg.start[1], pz);
         let payload = ode
             .add_body_box(cfg.payload.mass, cfg.payload.size, ppos, &r0)
