@@ -26,6 +26,10 @@ pub const GDAL_NODATA: u16 = 42113;
 /// GeoDoubleParamsTag (the GeoKeys' double values).
 pub const GEO_DOUBLE_PARAMS: u16 = 34736;
 
+/// Map coordinates of the raster's first sample must lie within this of the map's origin (in the
+/// file's units: 1e8 m is 15 times the Earth's radius).
+pub const MAX_MAP_COORDINATE: f64 = 1e8;
+
 /// WGS 84's semi-major axis \[m\] and flattening: the ellipsoid a geographic raster's degrees
 /// are converted on.
 pub const WGS84_A: f64 = 6_378_137.0;
@@ -287,6 +291,34 @@ pub fn read(
         (None, Some(t)) if t.len() >= 6 => (t[3] + (o - t[0]) * sx, t[4] - (o - t[1]) * sy),
         _ => (o * sx, -o * sy),
     };
+    // NaN fails this too
+    if !(x0.abs() <= MAX_MAP_COORDINATE && y0.abs() <= MAX_MAP_COORDINATE) {
+        return Err(err(format!(
+            "the raster's first sample lies at map ({x0}, {y0}) (from ModelTiepoint, or terrain.origin): both must be finite and within +-{MAX_MAP_COORDINATE:e} of the map's origin"
+        )));
+    }
+    // one band: a second one, interleaved or in planes of its own, would be read as heights or
+    // left out without a word
+    if let Ok(Some(v)) = dec.find_tag(Tag::SamplesPerPixel) {
+        let n = v.into_u64().unwrap_or(1);
+        if n != 1 {
+            let planar = matches!(
+                dec.find_tag(Tag::PlanarConfiguration)
+                    .ok()
+                    .flatten()
+                    .and_then(|v| v.into_u64().ok()),
+                Some(2)
+            );
+            return Err(err(format!(
+                "{n} bands ({}): one band of heights is supported; extract the elevation band (gdal_translate -b 1)",
+                if planar {
+                    "stored in planes of their own"
+                } else {
+                    "interleaved"
+                }
+            )));
+        }
+    }
     let crs = crs_of(&geo, [y0, y0 - (h - 1) as f64 * sy]).map_err(err)?;
     let data = dec
         .read_image()
@@ -331,50 +363,61 @@ pub fn read(
 }
 
 /// Fill nodata (NaN) samples of a `w` x `h` grid from their valid 4-neighbours, ring by ring
-/// (each pass gives every missing sample next to a valid one the mean of those neighbours).
-/// False if nothing is valid.
+/// (each ring: every missing sample next to a valid or already filled one gets the mean of those
+/// neighbours, all from the rings before it). Linear in the grid's size: each ring is found
+/// from the one before (a breadth-first search from the valid samples), not by a scan of the
+/// grid per ring. False if nothing is valid.
 pub fn fill_nodata(samples: &mut [f64], w: usize, h: usize) -> bool {
     if samples.iter().all(|v| v.is_nan()) {
         return false;
     }
-    loop {
-        let mut next = samples.to_vec();
-        let mut missing = 0;
-        for r in 0..h {
-            for c in 0..w {
-                if !samples[r * w + c].is_nan() {
-                    continue;
-                }
+    let neighbours = |k: usize| {
+        let (r, c) = (k / w, k % w);
+        [
+            (r > 0).then(|| k - w),
+            (r + 1 < h).then(|| k + w),
+            (c > 0).then(|| k - 1),
+            (c + 1 < w).then(|| k + 1),
+        ]
+        .into_iter()
+        .flatten()
+    };
+    // the first ring: missing samples next to a valid one
+    let mut ring: Vec<usize> = (0..samples.len())
+        .filter(|&k| samples[k].is_nan() && neighbours(k).any(|n| !samples[n].is_nan()))
+        .collect();
+    let mut queued: Vec<bool> = samples.iter().map(|v| !v.is_nan()).collect();
+    for &k in &ring {
+        queued[k] = true;
+    }
+    while !ring.is_empty() {
+        // values from the rings before this one only (NaN still marks this ring and later)
+        let values: Vec<f64> = ring
+            .iter()
+            .map(|&k| {
                 let (mut sum, mut n) = (0.0, 0);
-                let mut add = |rr: usize, cc: usize| {
-                    let v = samples[rr * w + cc];
-                    if !v.is_nan() {
-                        sum += v;
+                for m in neighbours(k) {
+                    if !samples[m].is_nan() {
+                        sum += samples[m];
                         n += 1;
                     }
-                };
-                if r > 0 {
-                    add(r - 1, c);
                 }
-                if r + 1 < h {
-                    add(r + 1, c);
-                }
-                if c > 0 {
-                    add(r, c - 1);
-                }
-                if c + 1 < w {
-                    add(r, c + 1);
-                }
-                if n > 0 {
-                    next[r * w + c] = sum / n as f64;
-                } else {
-                    missing += 1;
+                sum / n as f64
+            })
+            .collect();
+        for (&k, v) in ring.iter().zip(values) {
+            samples[k] = v;
+        }
+        let mut next = Vec::new();
+        for &k in &ring {
+            for m in neighbours(k) {
+                if !queued[m] {
+                    queued[m] = true;
+                    next.push(m);
                 }
             }
         }
-        samples.copy_from_slice(&next);
-        if missing == 0 {
-            return true;
-        }
+        ring = next;
     }
+    true
 }

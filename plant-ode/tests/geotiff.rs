@@ -770,3 +770,207 @@ fn crs_that_cannot_become_metres_are_refused_by_name() {
         assert!(e.contains(want), "{name}: {e}");
     }
 }
+
+/// The nodata fill as it was (a scan of the whole grid per ring: quadratic in a hole's width),
+/// the reference the linear fill must equal sample for sample.
+fn fill_by_scans(samples: &mut [f64], w: usize, h: usize) {
+    loop {
+        let mut next = samples.to_vec();
+        let mut missing = 0;
+        for r in 0..h {
+            for c in 0..w {
+                if !samples[r * w + c].is_nan() {
+                    continue;
+                }
+                let mut got = Vec::new();
+                for (rr, cc) in [
+                    (r.wrapping_sub(1), c),
+                    (r + 1, c),
+                    (r, c.wrapping_sub(1)),
+                    (r, c + 1),
+                ] {
+                    if rr < h && cc < w && !samples[rr * w + cc].is_nan() {
+                        got.push(samples[rr * w + cc]);
+                    }
+                }
+                if got.is_empty() {
+                    missing += 1;
+                } else {
+                    next[r * w + c] = got.iter().sum::<f64>() / got.len() as f64;
+                }
+            }
+        }
+        samples.copy_from_slice(&next);
+        if missing == 0 {
+            return;
+        }
+    }
+}
+
+/// The linear fill (a breadth-first search from the valid samples) gives the same bits as the
+/// ring-by-ring scans it replaced, on a grid with a large hole, scattered holes and a hole at
+/// the edge; an all-nodata grid is refused. (The scans took more than 60 s on a hole of a
+/// million samples: issue 41's row.)
+#[test]
+fn the_nodata_fill_is_the_ring_by_ring_fill() {
+    let (w, h) = (120, 90);
+    let mut v: Vec<f64> = (0..w * h)
+        .map(|k| ((k % w) as f64 * 0.37).sin() + ((k / w) as f64 * 0.21).cos())
+        .collect();
+    for r in 20..70 {
+        for c in 30..100 {
+            v[r * w + c] = f64::NAN;
+        }
+    }
+    for k in (0..w * h).step_by(97) {
+        v[k] = f64::NAN;
+    }
+    for x in &mut v[..w] {
+        *x = f64::NAN;
+    }
+    let mut want = v.clone();
+    fill_by_scans(&mut want, w, h);
+    assert!(plant_ode::geotiff::fill_nodata(&mut v, w, h));
+    assert_eq!(
+        v.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+        want.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+    );
+    let mut none = vec![f64::NAN; 12];
+    assert!(!plant_ode::geotiff::fill_nodata(&mut none, 4, 3));
+}
+
+/// A tie point that is NaN or absurdly far (the file's, or `origin`) is refused naming it
+/// (before: a NaN world grid reached ODE's heightfield and aborted in `dCollideHeightfield`).
+#[test]
+fn a_tie_point_that_is_not_a_place_is_refused() {
+    for (name, x0) in [("nan", f64::NAN), ("far", 1e300)] {
+        let g = Geo {
+            x0,
+            y0: 100.0,
+            sx: 0.5,
+            sy: 0.5,
+            nodata: None,
+            point: false,
+            ij: [0.0, 0.0],
+            keys: &[],
+        };
+        let d = plane_file(&format!("tie-{name}"), &g);
+        let e = terrain("dem.tif").ground(Some(&d)).unwrap_err().to_string();
+        assert!(e.contains("must be finite and within +-1e8"), "{name}: {e}");
+    }
+}
+
+/// A minimal float32 TIFF with `bands` samples per pixel stored `planar` (one strip per band)
+/// or interleaved, north-up, 1 m pixels: what the tiff encoder does not write.
+fn write_bands(path: &Path, w: u32, h: u32, bands: u16, planar: bool) {
+    let n = (w * h) as usize;
+    let data: Vec<u8> = (0..n * bands as usize)
+        .flat_map(|k| (k as f32 * 0.01).to_le_bytes())
+        .collect();
+    let plane = (n * 4) as u32;
+    // (tag, type, values): 3 SHORT, 4 LONG, 12 DOUBLE
+    let strips: Vec<u32> = if planar {
+        (0..u32::from(bands)).map(|b| 8 + b * plane).collect()
+    } else {
+        vec![8]
+    };
+    let counts: Vec<u32> = if planar {
+        vec![plane; bands as usize]
+    } else {
+        vec![plane * u32::from(bands)]
+    };
+    enum V {
+        S(Vec<u16>),
+        L(Vec<u32>),
+        D(Vec<f64>),
+    }
+    let tags: Vec<(u16, V)> = vec![
+        (256, V::L(vec![w])),
+        (257, V::L(vec![h])),
+        (258, V::S(vec![32; bands as usize])),
+        (259, V::S(vec![1])),
+        (262, V::S(vec![1])),
+        (273, V::L(strips)),
+        (277, V::S(vec![bands])),
+        (278, V::L(vec![h])),
+        (279, V::L(counts)),
+        (284, V::S(vec![if planar { 2 } else { 1 }])),
+        (339, V::S(vec![3; bands as usize])),
+        (33550, V::D(vec![1.0, 1.0, 0.0])),
+        (33922, V::D(vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0])),
+    ];
+    let mut out = b"II*\0".to_vec();
+    let ifd = 8 + data.len() as u32;
+    out.extend(ifd.to_le_bytes());
+    out.extend(&data);
+    let mut extra = Vec::new();
+    let extra_at = ifd + 2 + 12 * tags.len() as u32 + 4;
+    let mut entries = Vec::new();
+    for (tag, v) in &tags {
+        let (typ, count, bytes): (u16, u32, Vec<u8>) = match v {
+            V::S(x) => (
+                3,
+                x.len() as u32,
+                x.iter().flat_map(|y| y.to_le_bytes()).collect(),
+            ),
+            V::L(x) => (
+                4,
+                x.len() as u32,
+                x.iter().flat_map(|y| y.to_le_bytes()).collect(),
+            ),
+            V::D(x) => (
+                12,
+                x.len() as u32,
+                x.iter().flat_map(|y| y.to_le_bytes()).collect(),
+            ),
+        };
+        entries.extend(tag.to_le_bytes());
+        entries.extend(typ.to_le_bytes());
+        entries.extend(count.to_le_bytes());
+        if bytes.len() <= 4 {
+            let mut b = bytes.clone();
+            b.resize(4, 0);
+            entries.extend(b);
+        } else {
+            entries.extend((extra_at + extra.len() as u32).to_le_bytes());
+            extra.extend(bytes);
+        }
+    }
+    out.extend((tags.len() as u16).to_le_bytes());
+    out.extend(entries);
+    out.extend(0u32.to_le_bytes());
+    out.extend(extra);
+    std::fs::write(path, out).unwrap();
+}
+
+/// Two bands are refused whether interleaved or in planes of their own (before: the planar
+/// file ran on its first band, the second ignored without a word); the one-band file of the
+/// same writer reads.
+#[test]
+fn a_second_band_is_refused_however_it_is_stored() {
+    let d = dir("bands");
+    for (name, bands, planar, want) in [
+        (
+            "planar",
+            2,
+            true,
+            Some("2 bands (stored in planes of their own)"),
+        ),
+        ("interleaved", 2, false, Some("2 bands (interleaved)")),
+        ("one", 1, false, None),
+    ] {
+        let f = d.join(format!("{name}.tif"));
+        write_bands(&f, 6, 4, bands, planar);
+        let r = terrain(f.to_str().unwrap()).ground(None);
+        match want {
+            Some(w) => {
+                let e = r.unwrap_err().to_string();
+                assert!(e.contains(w), "{name}: {e}");
+            }
+            None => {
+                let g = r.unwrap_or_else(|e| panic!("{name}: {e}"));
+                assert_eq!((grid(&g).nx, grid(&g).ny), (6, 4));
+            }
+        }
+    }
+}
