@@ -373,9 +373,9 @@ def _cases(
     base = _pairs(fixed)
     runs = [base + list(zip(names, point)) for point in itertools.product(*lists)] if names else []
     # explicit runs after the product, as a sweep file's [[cases]]; their keys are columns too
-    for k, c in enumerate(explicit or []):
+    for j, c in enumerate(explicit or []):
         if not isinstance(c, Mapping):
-            raise ValueError(f"sweep: cases[{k}] must be a dict of dotted keys to values")
+            raise ValueError(f"sweep: cases[{j}] must be a dict of dotted keys to values")
         pairs = _pairs(c)
         for key, _ in pairs:
             if key not in names:
@@ -453,20 +453,20 @@ def sweep(
         ``real_time_factor``, which differ between runs of the same case). No run is left out:
         one that could not run (a bad value, a task Dask gave up on) is a row with its error.
     """
-    names, cases = _cases(axes, set, cases)
+    names, runs = _cases(axes, set, cases)
     base = _sweep_base(scenario)
     if client is None:
         n = jobs or len(os.sched_getaffinity(0))
         results, failure = _levelsim.run_cases(
-            base, cases, max(1, n), sys.executable, ["-m", "levelsim._worker"]
+            base, runs, max(1, n), sys.executable, ["-m", "levelsim._worker"]
         )
         outcomes = [
             r if r is not None else ("failed", f"not run: {failure or 'its worker stopped'}")
             for r in results
         ]
     else:
-        outcomes = _dask_outcomes(client, base, cases, retries)
-    return _frame(names, cases, outcomes)
+        outcomes = _dask_outcomes(client, base, runs, retries)
+    return _frame(names, runs, outcomes)
 
 
 def _dask_outcomes(

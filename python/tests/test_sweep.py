@@ -304,8 +304,8 @@ def test_a_cluster_started_the_way_the_readme_says(tmp_path, local):
 def test_explicit_cases_with_whole_tables():
     """`cases=`: explicit runs after the product (a sweep file's [[cases]]), whose keys become
     columns (empty where a run does not set them); a dict replaces a whole table: a slope of 5
-    deg rising toward -x is tilt-5-0's plane (pitch 5 deg lowers the +x end), to rounding."""
-    slope = {"kind": "slope", "grade_deg": 5.0, "direction_deg": 180.0}
+    deg rising toward +y is tilt-5-0's plane (roll 5 deg), to rounding."""
+    slope = {"kind": "slope", "grade_deg": 5.0, "direction_deg": 90.0}
     d = levelsim.sweep(BASE, cases=[{"terrain": slope}, {"controller.kp": 2500.0}],
                        set={"duration": 8.0}, jobs=2)
     assert list(d.columns[:5]) == ["run", "terrain", "controller.kp", "status", "error"]
