@@ -245,13 +245,21 @@ fn drive(
     mut on_row: impl FnMut(&crate::sim::Row<'_>, bool, u64) -> Result<(), Error>,
 ) -> Result<Option<String>, Error> {
     let startup_bound = sim.scenario.startup_bound();
-    while sim.time() < duration - 1e-9 {
+    // `end_after_goal`: the time the run ends once the team has reached its goal
+    let mut end_at = f64::INFINITY;
+    while sim.time() < duration - 1e-9 && sim.time() < end_at - 1e-9 {
         let f = match sim.step() {
             Ok(f) => f,
             Err(e) => return Ok(Some(format!("t = {:.3} s: {e}", sim.time()))),
         };
+        if let Some(after) = sim.scenario.end_after_goal
+            && end_at.is_infinite()
+            && sim.motion_outputs().done
+        {
+            end_at = sim.time() + after;
+        }
         let row = sim.row();
-        let last = f.is_some() || sim.time() >= duration - 1e-9;
+        let last = f.is_some() || sim.time() >= duration - 1e-9 || sim.time() >= end_at - 1e-9;
         on_row(&row, last, sim.steps())?;
         acc.push(&row, sim.startup_done);
         if f.is_some() {

@@ -143,3 +143,43 @@ fn a_step_the_wheels_cannot_climb_stops_the_team_in_front_of_it() {
     let fault = m["fault"].as_str().unwrap_or_default();
     assert!(fault.starts_with("payload_sliding"), "{fault}");
 }
+
+/// `end_after_goal` ends a run that long after the team reaches its goal: the same drive, bit
+/// for bit (time to goal, tilt while driving, speed ratio), `status = ok`, and a shorter run;
+/// without it the run goes on to `duration`.
+#[test]
+fn end_after_goal_ends_the_run_once_the_team_has_arrived() {
+    let run = |name: &str, extra: &[&str]| -> serde_json::Value {
+        let out =
+            std::env::temp_dir().join(format!("levelsim-ground-{name}-{}", std::process::id()));
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_levelsim"));
+        c.args(["run", &format!("{ROOT}/bench/suite.toml"), "--no-plots"])
+            .args(["--set", "terrain={kind = \"flat\"}"])
+            .args(["--set", "path.waypoints=[[0.0, 0.0], [2.0, 0.0]]"])
+            .args(["--set", "duration=60.0"]);
+        for e in extra {
+            c.args(["--set", e]);
+        }
+        let o = c.arg("--out").arg(&out).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap()
+    };
+    let short = run("end-short", &["end_after_goal=2.0"]);
+    let long = run("end-long", &["end_after_goal=1e6"]);
+    assert_eq!(long["sim_s"], 60.0);
+    let s = short["sim_s"].as_f64().unwrap();
+    assert!(s < 50.0, "ended at {s} s");
+    for k in [
+        "time_to_goal_s",
+        "tilt_driving_p95_deg",
+        "tilt_driving_max_deg",
+        "mean_speed_ratio",
+        "piston_energy_j",
+    ] {
+        assert_eq!(short[k], long[k], "{k}");
+    }
+    assert_eq!(short["status"], "ok");
+    // it ended 2 s (to the step) after the goal: start-up, settle and the drive before it
+    let goal = s - 2.0;
+    assert!(goal > short["time_to_goal_s"].as_f64().unwrap(), "{short}");
+}

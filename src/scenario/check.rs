@@ -126,6 +126,9 @@ impl Scenario {
             ));
         }
         r("settle", self.settle, 0.0, 1e6, "s")?;
+        if let Some(e) = self.end_after_goal {
+            r("end_after_goal", e, 0.0, 1e6, "s")?;
+        }
         r(
             "settle_tolerance_deg",
             self.settle_tolerance_deg,

@@ -61,6 +61,8 @@ pub struct File {
     #[serde(default = "default_settle_tol")]
     settle_tolerance_deg: f64,
     #[serde(default)]
+    end_after_goal: Option<f64>,
+    #[serde(default)]
     limits: Limits,
 }
 
@@ -119,6 +121,7 @@ impl File {
             path,
             settle,
             settle_tolerance_deg,
+            end_after_goal,
             limits,
         } = self;
         if !seeds.physics {
@@ -156,6 +159,7 @@ impl File {
             path,
             settle,
             settle_tolerance_deg,
+            end_after_goal,
             base_dir: None,
         }
     }

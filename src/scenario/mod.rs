@@ -460,6 +460,10 @@ pub struct Scenario {
     pub settle: f64,
     /// Tilt below which the payload counts as settled \[deg\].
     pub settle_tolerance_deg: f64,
+    /// End the run this long after the team reaches the end of its route \[s\] (`None`, the
+    /// default: run to `duration`). Sweeps and the suite save the time a finished team would
+    /// stand.
+    pub end_after_goal: Option<f64>,
     /// Folder of the file (for relative paths); not part of the file.
     pub base_dir: Option<PathBuf>,
 }

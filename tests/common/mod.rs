@@ -44,6 +44,7 @@ pub const FIELDS: &[(&str, f64, f64)] = &[
     ("lookahead.dropout[0][1]", 1.0, 1e9),
     ("faults.imu_dropout[0][0]", 0.0, 2.0),
     ("settle", 0.0, 1e6),
+    ("end_after_goal", 0.0, 1e6),
     ("settle_tolerance_deg", 1e-6, 90.0),
     ("initial_length", 0.0, 0.25),
     ("start[0]", -1e6, 1e6),
