@@ -74,7 +74,8 @@ STOPPED = ("impassable", "governor_stopped", "startup_not_level")
 
 
 def duration(route, speed):
-    """Start-up and settling (about 10 s), the route at half again its time, 10 s to spare."""
+    """Start-up and settling (about 10 s), the route at half again its time, 10 s to spare: the
+    upper bound (suite.toml's `end_after_goal` ends a run 5 s after its team arrives)."""
     return round(20.0 + 1.5 * route / speed, 1)
 
 
