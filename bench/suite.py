@@ -202,14 +202,14 @@ def run(out, quick, jobs, scheduler, sets, limit=None):
         row = {**desc, **{k: clean(v) for k, v in m.items()}}
         row["outcome"] = outcome(row)
         rows.append(row)
-    write(out, rows)
+    s = write(out, rows)
     cores = jobs or (len(os.sched_getaffinity(0)) if client is None else None)
     timing = {"runs": len(rows), "wall_s": round(wall, 1), "workers": cores,
               "scheduler": scheduler}
     if cores:
         timing["runs_per_core_hour"] = round(len(rows) / (wall * cores / 3600.0))
     (out / "timing.json").write_text(json.dumps(timing, indent=2) + "\n")
-    return rows, timing
+    return s, timing
 
 
 def levelsim_value(text):
@@ -238,7 +238,8 @@ def write(out, rows):
         w.writeheader()
         for r in rows:
             w.writerow({k: fmt(r.get(k)) for k in COLUMNS})
-    report(out, rows)
+    # the scorecard from the file as written (what --report reads)
+    return report(out, read(out))
 
 
 def fmt(v):
@@ -437,8 +438,7 @@ def main():
     if not a.out:
         ap.error("--out DIR is required")
     a.out.mkdir(parents=True, exist_ok=True)
-    rows, timing = run(a.out, a.quick, a.jobs, a.scheduler, a.set, a.limit)
-    s = summary(read(a.out))
+    s, timing = run(a.out, a.quick, a.jobs, a.scheduler, a.set, a.limit)
     print(json.dumps({**s, **timing}, indent=2))
 
 

@@ -376,7 +376,7 @@ fn finish(
         .scenario
         .plant
         .terrain
-        .describe(sim.scenario.base_dir.as_deref());
+        .describe(sim.scenario.base_dir.as_deref(), &sim.scenario.plant.limits);
     m
 }
 

@@ -265,8 +265,12 @@ impl TerrainSpec {
     }
 
     /// [`Terrain::describe`], with the features counted by kind.
-    pub fn describe(&self, base: Option<&std::path::Path>) -> String {
-        let mut s = self.kind.describe(base);
+    pub fn describe(
+        &self,
+        base: Option<&std::path::Path>,
+        limits: &crate::limits::Limits,
+    ) -> String {
+        let mut s = self.kind.describe(base, limits);
         for f in &self.features {
             s.push_str(
                 &format!(

@@ -42,7 +42,7 @@ pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
 /// converted at the raster's central latitude `phi` on WGS 84 (one degree north is
 /// `pi / 180 M(phi)`, one degree east `pi / 180 N(phi) cos(phi)`, M and N the meridional and
 /// prime-vertical radii: a local equirectangular frame, whose scale drifts by `tan(phi)` times
-/// the window's extent in radians, 2e-4 over a kilometre at 45 deg); VerticalUnitsGeoKey scales
+/// the window's extent in radians, 1.6e-4 over a kilometre at 45 deg); VerticalUnitsGeoKey scales
 /// the heights. A file without a GeoKeyDirectory, or whose keys name no model type, is taken
 /// to be in metres (and said so in [`Crs::name`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -93,23 +93,16 @@ fn crs_of(keys: &[(u64, f64)], lat: [f64; 2]) -> Result<Crs, String> {
             .map(|c| format!("EPSG:{c:.0}, "))
             .unwrap_or_default()
     };
-    let vertical = match key(4099) {
-        None => 1.0,
-        Some(c) => match linear_unit(c as u64) {
-            Some((m, _)) => m,
-            None => {
-                return Err(format!(
-                    "VerticalUnitsGeoKey {c:.0} is not a unit levelsim knows (metre 9001, foot 9002, US survey foot 9003, kilometre 9036); convert the heights to metres, or give terrain.vertical_scale and strip the key"
-                ));
-            }
-        },
-    };
-    let vname = match key(4099) {
-        Some(c) if c as u64 != 9001 => format!(
-            ", heights in {}",
-            linear_unit(c as u64).map_or("?", |u| u.1)
-        ),
-        _ => String::new(),
+    // heights: VerticalUnitsGeoKey (metres when absent), named in the CRS unless metres
+    let (vertical, vname) = match key(4099).map(|c| (c, linear_unit(c as u64))) {
+        None => (1.0, String::new()),
+        Some((_, Some((m, _)))) if m == 1.0 => (m, String::new()),
+        Some((_, Some((m, name)))) => (m, format!(", heights in {name}")),
+        Some((c, None)) => {
+            return Err(format!(
+                "VerticalUnitsGeoKey {c:.0} is not a unit levelsim knows (metre 9001, foot 9002, US survey foot 9003, kilometre 9036); convert the heights to metres, or give terrain.vertical_scale and strip the key"
+            ));
+        }
     };
     let model = key(1024)
         .or_else(|| key(3072).map(|_| 1.0))

@@ -602,6 +602,22 @@ impl Terrain {
             }
             Ok(())
         };
+        // a sampled grid of cosines (fractal, ISO 8608): its cell, size and centre
+        let sampled = |cell: f64, size_x: f64, size_y: f64, cx: f64, cy: f64| {
+            r("cell", cell, 0.005, 10.0, "m")?;
+            r("size_x", size_x, 2.0 * cell, 1e5, "m (at least two cells)")?;
+            r("size_y", size_y, 2.0 * cell, 1e5, "m (at least two cells)")?;
+            cells(size_x / cell + 1.0, size_y / cell + 1.0)?;
+            r("center_x", cx, -1e6, 1e6, "m")?;
+            r("center_y", cy, -1e6, 1e6, "m")
+        };
+        // the flat start pad (procedural, fractal, ISO 8608)
+        let pad = |radius: f64, blend: f64, center: [f64; 2]| {
+            r("flat_radius", radius, 0.0, 1e5, "m")?;
+            r("flat_blend", blend, 0.0, 1e5, "m")?;
+            r("flat_center[0]", center[0], -1e6, 1e6, "m")?;
+            r("flat_center[1]", center[1], -1e6, 1e6, "m")
+        };
         match self {
             Terrain::Flat => Ok(()),
             Terrain::Tilted {
@@ -665,10 +681,7 @@ impl Terrain {
                 if *waves > 1000 {
                     return Err(format!("waves: {waves} must be in [0, 1000]"));
                 }
-                r("flat_radius", *flat_radius, 0.0, 1e5, "m")?;
-                r("flat_blend", *flat_blend, 0.0, 1e5, "m")?;
-                r("flat_center[0]", flat_center[0], -1e6, 1e6, "m")?;
-                r("flat_center[1]", flat_center[1], -1e6, 1e6, "m")
+                pad(*flat_radius, *flat_blend, *flat_center)
             }
             Terrain::Png {
                 size_x,
@@ -745,12 +758,7 @@ impl Terrain {
                 flat_center,
                 ..
             } => {
-                r("cell", *cell, 0.005, 10.0, "m")?;
-                r("size_x", *size_x, 2.0 * cell, 1e5, "m (at least two cells)")?;
-                r("size_y", *size_y, 2.0 * cell, 1e5, "m (at least two cells)")?;
-                cells(size_x / cell + 1.0, size_y / cell + 1.0)?;
-                r("center_x", *center_x, -1e6, 1e6, "m")?;
-                r("center_y", *center_y, -1e6, 1e6, "m")?;
+                sampled(*cell, *size_x, *size_y, *center_x, *center_y)?;
                 match (class, gd_n0) {
                     (Some(_), Some(_)) => {
                         return Err("class: give either class or gd_n0, not both".into());
@@ -784,10 +792,7 @@ impl Terrain {
                 if !(1..=1000).contains(waves) {
                     return Err(format!("waves: {waves} must be in [1, 1000]"));
                 }
-                r("flat_radius", *flat_radius, 0.0, 1e5, "m")?;
-                r("flat_blend", *flat_blend, 0.0, 1e5, "m")?;
-                r("flat_center[0]", flat_center[0], -1e6, 1e6, "m")?;
-                r("flat_center[1]", flat_center[1], -1e6, 1e6, "m")
+                pad(*flat_radius, *flat_blend, *flat_center)
             }
             Terrain::Fractal {
                 size_x,
@@ -804,12 +809,7 @@ impl Terrain {
                 flat_center,
                 ..
             } => {
-                r("cell", *cell, 0.005, 10.0, "m")?;
-                r("size_x", *size_x, 2.0 * cell, 1e5, "m (at least two cells)")?;
-                r("size_y", *size_y, 2.0 * cell, 1e5, "m (at least two cells)")?;
-                cells(size_x / cell + 1.0, size_y / cell + 1.0)?;
-                r("center_x", *center_x, -1e6, 1e6, "m")?;
-                r("center_y", *center_y, -1e6, 1e6, "m")?;
+                sampled(*cell, *size_x, *size_y, *center_x, *center_y)?;
                 r("rms", *rms, 0.0, 100.0, "m")?;
                 r(
                     "correlation_length",
@@ -822,10 +822,7 @@ impl Terrain {
                 if !(1..=1000).contains(waves) {
                     return Err(format!("waves: {waves} must be in [1, 1000]"));
                 }
-                r("flat_radius", *flat_radius, 0.0, 1e5, "m")?;
-                r("flat_blend", *flat_blend, 0.0, 1e5, "m")?;
-                r("flat_center[0]", flat_center[0], -1e6, 1e6, "m")?;
-                r("flat_center[1]", flat_center[1], -1e6, 1e6, "m")
+                pad(*flat_radius, *flat_blend, *flat_center)
             }
         }
     }
@@ -893,8 +890,13 @@ impl Terrain {
 
     /// The ground in a line, for reports (`metrics.json`'s `ground`): its kind and what
     /// defines it; an ISO 8608 ground with its profiles' RMS height over its band, a GeoTIFF
-    /// with its CRS (read from the file) and how its units became metres.
-    pub fn describe(&self, base: Option<&std::path::Path>) -> String {
+    /// with its CRS (read from the file, within `limits` as the plant read it) and how its
+    /// units became metres.
+    pub fn describe(
+        &self,
+        base: Option<&std::path::Path>,
+        limits: &crate::limits::Limits,
+    ) -> String {
         match self {
             Terrain::Flat => "flat".into(),
             Terrain::Tilted {
@@ -923,7 +925,7 @@ impl Terrain {
                     Some(b) if path.is_relative() => b.join(path),
                     _ => path.clone(),
                 };
-                match crate::geotiff::read(&full, u64::MAX, None, None) {
+                match crate::geotiff::read(&full, limits.terrain_cells, None, None) {
                     Ok(r) => format!("geotiff {}: {}", path.display(), r.crs.name),
                     Err(e) => format!("geotiff {}: {e}", path.display()),
                 }
@@ -1151,20 +1153,12 @@ impl Terrain {
                 let lmax = wavelength_max.unwrap_or(size_x.max(*size_y));
                 let comps =
                     iso8608_components(gd, *waviness, [1.0 / lmax, 1.0 / lmin], *waves, *seed);
-                let nx = (size_x / cell).round() as usize + 1;
-                let ny = (size_y / cell).round() as usize + 1;
-                Ground::Grid(Grid::sample(
-                    nx,
-                    ny,
+                Ground::Grid(cosine_grid(
                     [*size_x, *size_y],
                     [*center_x, *center_y],
-                    |_, _, x, y| {
-                        let h = comps
-                            .iter()
-                            .map(|&(kx, ky, p, a)| a * (kx * x + ky * y + p).cos())
-                            .sum::<f64>();
-                        pad_weight(x, y, *flat_radius, *flat_blend, *flat_center) * h
-                    },
+                    *cell,
+                    &comps,
+                    (*flat_radius, *flat_blend, *flat_center),
                 ))
             }
             Terrain::Fractal {
@@ -1187,8 +1181,6 @@ impl Terrain {
                         "terrain.fractal: size {size_x} x {size_y} m must span at least two cells of {cell} m"
                     )));
                 }
-                let nx = (size_x / cell).round() as usize + 1;
-                let ny = (size_y / cell).round() as usize + 1;
                 let comps = fractal_components(
                     *rms,
                     *correlation_length,
@@ -1198,22 +1190,37 @@ impl Terrain {
                     size_x.max(*size_y),
                     *cell,
                 );
-                Ground::Grid(Grid::sample(
-                    nx,
-                    ny,
+                Ground::Grid(cosine_grid(
                     [*size_x, *size_y],
                     [*center_x, *center_y],
-                    |_, _, x, y| {
-                        let h = comps
-                            .iter()
-                            .map(|&(kx, ky, p, a)| a * (kx * x + ky * y + p).cos())
-                            .sum::<f64>();
-                        pad_weight(x, y, *flat_radius, *flat_blend, *flat_center) * h
-                    },
+                    *cell,
+                    &comps,
+                    (*flat_radius, *flat_blend, *flat_center),
                 ))
             }
         })
     }
+}
+
+/// A grid of `size` \[m\] around `center` at `cell` whose heights are the sum of the cosines
+/// `comps` (`(kx, ky [rad/m], phase [rad], amplitude [m])`), weighted by the start pad
+/// `(radius, blend, center)` (see [`pad_weight`]): the fractal and ISO 8608 grounds.
+fn cosine_grid(
+    size: [f64; 2],
+    center: [f64; 2],
+    cell: f64,
+    comps: &[(f64, f64, f64, f64)],
+    (radius, blend, pad): (f64, f64, [f64; 2]),
+) -> Grid {
+    let nx = (size[0] / cell).round() as usize + 1;
+    let ny = (size[1] / cell).round() as usize + 1;
+    Grid::sample(nx, ny, size, center, |_, _, x, y| {
+        let h = comps
+            .iter()
+            .map(|&(kx, ky, p, a)| a * (kx * x + ky * y + p).cos())
+            .sum::<f64>();
+        pad_weight(x, y, radius, blend, pad) * h
+    })
 }
 
 /// The start pad's weight: 0 inside `radius` of `center`, smoothstep to 1 over `blend`.
@@ -1264,12 +1271,16 @@ fn fractal_components(
 /// The RMS height \[m\] of ISO 8608 profiles over the spatial frequencies `band`
 /// \[cycles/m\]: `sqrt(int Gd(n0) (n / n0)^-w dn)`.
 pub fn iso8608_rms(gd_n0: f64, w: f64, [n1, n2]: [f64; 2]) -> f64 {
-    let integral = if (w - 1.0).abs() < 1e-12 {
-        (n2 / n1).ln()
+    (gd_n0 * ISO8608_N0.powf(w) * power_integral(w, n1, n2)).sqrt()
+}
+
+/// `int_a^b n^-w dn`.
+fn power_integral(w: f64, a: f64, b: f64) -> f64 {
+    if (w - 1.0).abs() < 1e-12 {
+        (b / a).ln()
     } else {
-        (n2.powf(1.0 - w) - n1.powf(1.0 - w)) / (1.0 - w)
-    };
-    (gd_n0 * ISO8608_N0.powf(w) * integral).sqrt()
+        (b.powf(1.0 - w) - a.powf(1.0 - w)) / (1.0 - w)
+    }
 }
 
 /// The ISO 8608 surface's cosines `(kx, ky [rad/m], phase [rad], amplitude [m])` for
@@ -1311,14 +1322,6 @@ pub fn iso8608_components(
         * h
         / 3.0;
     let c = std::f64::consts::PI * gd_n0 * ISO8608_N0.powf(w) / (2.0 * i_w);
-    // the integral of m^-w from a to b
-    let integral = |a: f64, b: f64| {
-        if (w - 1.0).abs() < 1e-12 {
-            (b / a).ln()
-        } else {
-            (b.powf(1.0 - w) - a.powf(1.0 - w)) / (1.0 - w)
-        }
-    };
     let [n1, n2] = band;
     let ratio = n2 / n1;
     (0..waves)
@@ -1331,7 +1334,7 @@ pub fn iso8608_components(
             let dir = rng.uniform() * std::f64::consts::TAU;
             let phase = rng.uniform() * std::f64::consts::TAU;
             let k = std::f64::consts::TAU * m;
-            let amp = (2.0 * c * integral(a, b)).sqrt();
+            let amp = (2.0 * c * power_integral(w, a, b)).sqrt();
             (k * dir.cos(), k * dir.sin(), phase, amp)
         })
         .collect()

@@ -807,13 +807,13 @@ impl Plant {
                     None => ok = false,
                 }
             }
-            let rise = self.rise_ahead(p, ahead, distances[LOOKAHEAD_POINTS - 1]);
-            let rb = &mut self.robots[i];
             if ok {
+                let rise = self.rise_ahead(p, ahead, distances[LOOKAHEAD_POINTS - 1]);
+                let rb = &mut self.robots[i];
                 rb.lookahead = (h, true);
                 rb.rise = rise;
             } else {
-                rb.lookahead.1 = false;
+                self.robots[i].lookahead.1 = false;
             }
         }
     }

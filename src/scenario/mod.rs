@@ -706,15 +706,8 @@ impl Scenario {
             self.plant.start[2].to_radians(),
         );
         let route = self.route().map_err(|e| format!("path: {e}"))?;
-        let every = (0.05 / controller::path::DU).round().max(1.0) as usize;
-        let poses = std::iter::once((None, start)).chain(
-            route
-                .samples()
-                .iter()
-                .enumerate()
-                .step_by(every)
-                .map(|(k, s)| (Some(k as f64 * controller::path::DU), (s.c.x, s.c.y, s.yaw))),
-        );
+        let poses = std::iter::once((None, start))
+            .chain(route_poses(&route).map(|(u, pose)| (Some(u), pose)));
         let map = match &self.plant.terrain.kind {
             plant_ode::Terrain::Geotiff { start, .. } => match start {
                 Some([sx, sy]) => format!(
@@ -762,14 +755,7 @@ impl Scenario {
         )];
         // along the route every 5 cm, the formation turned with the payload
         if let Ok(route) = self.route() {
-            let every = (0.05 / controller::path::DU).round().max(1.0) as usize;
-            poses.extend(
-                route
-                    .samples()
-                    .iter()
-                    .step_by(every)
-                    .map(|s| (s.c.x, s.c.y, s.yaw)),
-            );
+            poses.extend(route_poses(&route).map(|(_, pose)| pose));
         }
         let mut worst = (0.0f64, 0.0, 0.0);
         for &(x, y, yaw) in &poses {
@@ -800,6 +786,18 @@ impl Scenario {
             )
         })
     }
+}
+
+/// The payload's poses along `route` every 5 cm: (how far along \[m\], (x, y \[m\], yaw
+/// \[rad\])); what the ground checks before a run look at.
+fn route_poses(route: &controller::Route) -> impl Iterator<Item = (f64, (f64, f64, f64))> + '_ {
+    let every = (0.05 / controller::path::DU).round().max(1.0) as usize;
+    route
+        .samples()
+        .iter()
+        .enumerate()
+        .step_by(every)
+        .map(|(k, s)| (k as f64 * controller::path::DU, (s.c.x, s.c.y, s.yaw)))
 }
 
 #[cfg(test)]
