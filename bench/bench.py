@@ -353,6 +353,14 @@ def main():
     res["suite"] = suite
     res["suite_runs_per_core_hour"] = suite["runs_per_core_hour"]
 
+    # the vectorised Gymnasium environment (bench/gym_vector.py): N worlds on N cores against one
+    r = subprocess.run([sys.executable, "bench/gym_vector.py", "--steps", "500" if q else "2000"],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(r.stderr)
+    res["gym_vector"] = json.loads(r.stdout)
+    res["gym_vector_worlds_per_core"] = res["gym_vector"]["worlds_per_core"]
+
     (out / "bench.json").write_text(json.dumps(res, indent=2) + "\n")
     md = ["| case | median | spread (min-max) |", "|---|---|---|"]
     def row(name, s, unit):

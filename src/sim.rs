@@ -20,6 +20,7 @@
 //! ```
 
 use crate::Error;
+use crate::blocks::contract::Serves;
 use crate::blocks::factory::Factory;
 use crate::blocks::{Block, Status};
 use crate::scenario::{ControllerImpl, Exchange, MotionImpl, PlantImpl, Scenario};
@@ -424,6 +425,10 @@ fn non_finite(p: &crate::blocks::Ports, t: f64) -> Option<String> {
     ))
 }
 
+/// A controller's outputs per robot (`piston_force`, `piston_target`, `saturated`,
+/// `leveling_active`).
+const LEVELER_OUTPUTS: usize = 4;
+
 /// The desired orientation \[rad\] of a leveler: constant inputs, not connected to any block.
 fn set_leveler_target(b: &mut dyn Block, roll_rad: f64, pitch_rad: f64) {
     let p = b.ports_mut();
@@ -459,7 +464,8 @@ pub struct Simulation {
     diagram: Diagram,
     plant: usize,
     motion: usize,
-    levelers: Vec<usize>,
+    /// Per robot: the block of its controller and the first of its four outputs there.
+    levelers: Vec<(usize, usize)>,
     exchange: Exchange,
     time: f64,
     steps: u64,
@@ -494,29 +500,54 @@ impl Simulation {
         let mut factory = Factory::new(opts.fmu_dir.as_deref(), opts.step_timeout.unwrap_or(60.0))?
             .with_isolation(opts.isolate);
         let n = scenario.robots().len();
+        let (tr, tp) = (
+            scenario.controller.target_roll_deg.to_radians(),
+            scenario.controller.target_pitch_deg.to_radians(),
+        );
+        // one controller for the team (`controller.topology = "team"`), or one per robot
+        let team = scenario.controller.topology == crate::scenario::Topology::Team
+            && !opts.external_controller;
         let mut blocks = vec![factory.motion(&scenario, opts.motion.unwrap_or_default())?];
-        for i in 0..n {
-            let mut b: Box<dyn crate::blocks::Block> = if opts.external_controller {
-                Box::new(crate::blocks::leveler_external::ExternalLeveler::new(i))
-            } else {
-                factory.leveler(&scenario, i, ctrl_impl)?
-            };
-            let (tr, tp) = (
-                scenario.controller.target_roll_deg.to_radians(),
-                scenario.controller.target_pitch_deg.to_radians(),
-            );
+        if team {
+            let mut b = factory.leveler(&scenario, 0, Serves::Team(n), ctrl_impl)?;
             set_leveler_target(b.as_mut(), tr, tp);
             blocks.push(b);
+        } else {
+            for i in 0..n {
+                let mut b: Box<dyn crate::blocks::Block> = if opts.external_controller {
+                    Box::new(crate::blocks::leveler_external::ExternalLeveler::new(i))
+                } else {
+                    factory.leveler(&scenario, i, Serves::Robot, ctrl_impl)?
+                };
+                set_leveler_target(b.as_mut(), tr, tp);
+                blocks.push(b);
+            }
         }
         blocks.push(factory.plant(&scenario, plant_impl)?);
         let controller = blocks[1].describe().unwrap_or_default();
         let mut warnings: Vec<String> = blocks.iter().flat_map(|b| b.warnings()).collect();
         warnings.extend(factory.unused_warning());
-        let diagram = Diagram::new(blocks, &wiring::closed_loop(n, true))?;
+        let table = if team {
+            wiring::closed_loop_team(n, true)
+        } else {
+            wiring::closed_loop(n, true)
+        };
+        let diagram = Diagram::new(blocks, &table)?;
         let plant = diagram.index("plant").expect("plant block");
         let motion = diagram.index("motion").expect("motion block");
+        // where robot i's four controller outputs are: its block, and the first port there
         let levelers = (1..=n)
-            .map(|i| diagram.index(&wiring::leveler_block(i)).expect("leveler"))
+            .map(|i| {
+                if team {
+                    let b = diagram
+                        .index(wiring::TEAM_CONTROLLER)
+                        .expect("team controller");
+                    (b, LEVELER_OUTPUTS * (i - 1))
+                } else {
+                    let b = diagram.index(&wiring::leveler_block(i)).expect("leveler");
+                    (b, 0)
+                }
+            })
             .collect();
         let mut sim = Self {
             last_ctrl: vec![LevelerOutputs::default(); n],
@@ -546,8 +577,8 @@ impl Simulation {
             .decode(&self.diagram.blocks[self.plant].ports().outputs);
         self.last_motion
             .decode(&self.diagram.blocks[self.motion].ports().outputs);
-        for (c, &b) in self.last_ctrl.iter_mut().zip(&self.levelers) {
-            *c = LevelerOutputs::decode(&self.diagram.blocks[b].ports().outputs);
+        for (c, &(b, k)) in self.last_ctrl.iter_mut().zip(&self.levelers) {
+            *c = LevelerOutputs::decode(&self.diagram.blocks[b].ports().outputs[k..]);
         }
     }
 
@@ -577,7 +608,7 @@ impl Simulation {
     ) -> Result<(), Error> {
         let n = self.levelers.len();
         let measured = self.last_out.robots.get(i).map_or(0.0, |r| r.piston_length);
-        let b = self.levelers.get(i).copied().ok_or_else(|| {
+        let (b, _) = self.levelers.get(i).copied().ok_or_else(|| {
             Error::Invalid(format!(
                 "robot index {i}: the team has {n} robots (0 to {})",
                 n - 1
@@ -598,7 +629,7 @@ impl Simulation {
     /// [m/s], the set-points, the preview rates [rad/s] (the motion block stepped once, for
     /// the coming step) and `piston_load` \[N\]). Errors are the motion block's.
     pub fn leveler_inputs(&mut self, i: usize) -> Result<Option<Vec<(String, f64)>>, Error> {
-        let Some(&b) = self.levelers.get(i) else {
+        let Some(&(b, _)) = self.levelers.get(i) else {
             return Ok(None);
         };
         if self.prepared.is_none() {
@@ -680,18 +711,30 @@ impl Simulation {
                 "set_target: roll {roll_rad} rad and pitch {pitch_rad} rad must be within [-pi/2, pi/2]"
             )));
         }
-        for &b in &self.levelers {
-            set_leveler_target(self.diagram.blocks[b].as_mut(), roll_rad, pitch_rad);
+        let mut done = Vec::new();
+        for &(b, _) in &self.levelers {
+            if !done.contains(&b) {
+                set_leveler_target(self.diagram.blocks[b].as_mut(), roll_rad, pitch_rad);
+                done.push(b);
+            }
         }
         Ok(())
     }
 
-    /// The levelers' blocks, robot 1 first.
-    pub fn leveler_blocks(&self) -> Vec<&dyn crate::blocks::Block> {
-        self.levelers
-            .iter()
-            .map(|&b| self.diagram.blocks[b].as_ref())
-            .collect()
+    /// Robot `i`'s (0-based) controller outputs by the contract's names (`piston_force`,
+    /// `piston_target`, `saturated`, `leveling_active`; Booleans as 0 / 1), whatever the
+    /// topology; `None` past the team.
+    pub fn leveler_outputs_named(&self, i: usize) -> Option<Vec<(&'static str, f64)>> {
+        let &(b, k) = self.levelers.get(i)?;
+        let o = &self.diagram.blocks[b].ports().outputs[k..k + LEVELER_OUTPUTS];
+        Some(
+            payload_leveler::REAL_OUTPUTS
+                .iter()
+                .chain(&payload_leveler::BOOLEAN_OUTPUTS)
+                .copied()
+                .zip(o.iter().copied())
+                .collect(),
+        )
     }
 
     /// The plant's block (its port names and values).

@@ -3,8 +3,9 @@
 //! master ([`crate::sim`]) steps exactly these; the SSP writer ([`crate::ssp`]) writes exactly
 //! these (those between FMU components).
 //!
-//! Blocks: `plant` (TransportPlant), `robot1..N` (PayloadLeveler, one per robot), `motion`
-//! (route following + formation; present when the scenario drives).
+//! Blocks: `plant` (TransportPlant), `robot1..N` (PayloadLeveler, one per robot) or, with
+//! `controller.topology = "team"`, one `controller` for the team, `motion` (route following +
+//! formation; present when the scenario drives).
 
 use payload_leveler::names as lev;
 use transport_plant::robot_var;
@@ -40,9 +41,18 @@ fn c(fb: &str, fp: &str, tb: &str, tp: &str) -> Connection {
     }
 }
 
-/// The block name of robot `i`'s leveler (1-based).
-pub fn leveler_block(i: usize) -> String {
-    format!("robot{i}")
+pub use crate::blocks::contract::{TEAM_CONTROLLER, leveler_block};
+
+/// Robot `i`'s (1-based) controller port `port`: its own leveler's, or the team controller's
+/// (`robot[i].port` for the contract's per-robot signals, `port` for the shared ones).
+fn controller_port(i: usize, port: &str, team: bool) -> (String, String) {
+    if !team {
+        (leveler_block(i), port.to_string())
+    } else if crate::blocks::contract::is_per_robot(port) {
+        (TEAM_CONTROLLER.to_string(), robot_var(i, port))
+    } else {
+        (TEAM_CONTROLLER.to_string(), port.to_string())
+    }
 }
 
 /// The closed loop of `n` robots: per robot i, the IMU's held roll and pitch and the piston's
@@ -50,21 +60,34 @@ pub fn leveler_block(i: usize) -> String {
 /// poses, look-ahead and start-up flags and the payload's tilt into the motion block, its speed
 /// commands into the plant and its preview (tilt rates the ground ahead will cause) into every leveler.
 pub fn closed_loop(n: usize, motion: bool) -> Vec<Connection> {
+    closed_loop_of(n, motion, false)
+}
+
+/// The same loop with one controller for the team ([`TEAM_CONTROLLER`]): each shared input
+/// (the IMU's tilt, the preview) fed once, each robot's signals through its `robot[i].` ports.
+pub fn closed_loop_team(n: usize, motion: bool) -> Vec<Connection> {
+    closed_loop_of(n, motion, true)
+}
+
+fn closed_loop_of(n: usize, motion: bool, team: bool) -> Vec<Connection> {
     let mut v = Vec::new();
+    // a shared input of the team controller has one source, however many robots
+    let once = |i: usize, k: &str| !team || i == 1 || crate::blocks::contract::is_per_robot(k);
+    let to_ctrl = |from: &str, fp: &str, i: usize, k: &str| {
+        let (b, p) = controller_port(i, k, team);
+        c(from, fp, &b, &p)
+    };
     for i in 1..=n {
-        let r = leveler_block(i);
         for k in [lev::PAYLOAD_ROLL, lev::PAYLOAD_PITCH] {
-            v.push(c("plant", k, &r, k));
+            if once(i, k) {
+                v.push(to_ctrl("plant", k, i, k));
+            }
         }
         for k in [lev::PISTON_LENGTH, lev::PISTON_VELOCITY, lev::PISTON_LOAD] {
-            v.push(c("plant", &robot_var(i, k), &r, k));
+            v.push(to_ctrl("plant", &robot_var(i, k), i, k));
         }
-        v.push(c(
-            &r,
-            lev::PISTON_FORCE,
-            "plant",
-            &robot_var(i, lev::PISTON_FORCE),
-        ));
+        let (b, p) = controller_port(i, lev::PISTON_FORCE, team);
+        v.push(c(&b, &p, "plant", &robot_var(i, lev::PISTON_FORCE)));
     }
     if motion {
         for i in 1..=n {
@@ -76,19 +99,17 @@ pub fn closed_loop(n: usize, motion: bool) -> Vec<Connection> {
                 let p = robot_var(i, k);
                 v.push(c("plant", &p, "motion", &p));
             }
-            v.push(c(
-                &leveler_block(i),
-                lev::LEVELING_ACTIVE,
-                "motion",
-                &robot_var(i, lev::LEVELING_ACTIVE),
-            ));
+            let (b, p) = controller_port(i, lev::LEVELING_ACTIVE, team);
+            v.push(c(&b, &p, "motion", &robot_var(i, lev::LEVELING_ACTIVE)));
             for k in team_motion::OUTPUTS {
                 let p = robot_var(i, k);
                 v.push(c("motion", &p, "plant", &p));
             }
             // the team's preview (from every robot's look-ahead) into each leveler
             for k in [lev::PREVIEW_ROLL_RATE, lev::PREVIEW_PITCH_RATE] {
-                v.push(c("motion", k, &leveler_block(i), k));
+                if once(i, k) {
+                    v.push(to_ctrl("motion", k, i, k));
+                }
             }
         }
         // the payload's tilt: the team drives off only once it is level
@@ -194,6 +215,51 @@ mod tests {
                     assert!(outputs.contains(&conn.from), "{conn:?}: no such output");
                 }
             }
+        }
+    }
+
+    /// The team controller's loop: its inputs (but the set-points) each fed exactly once, from
+    /// outputs the blocks declare; every robot's force and start-up flag from its own port.
+    #[test]
+    fn a_team_controllers_inputs_have_exactly_one_source() {
+        use crate::blocks::contract::{Layout, Serves};
+        for n in [3, 5] {
+            let t = closed_loop_team(n, true);
+            let mut seen = HashSet::new();
+            for conn in &t {
+                assert!(
+                    seen.insert(conn.to.clone()),
+                    "two sources for {:?}",
+                    conn.to
+                );
+            }
+            let layout = Layout::new(Serves::Team(n));
+            for p in &layout.inputs {
+                let set_point = [lev::TARGET_ROLL, lev::TARGET_PITCH].contains(&p.signal.name);
+                assert_eq!(
+                    seen.contains(&ep(TEAM_CONTROLLER, &p.name)),
+                    !set_point,
+                    "{}",
+                    p.name
+                );
+            }
+            let outputs: HashSet<String> = Layout::names(&layout.outputs).into_iter().collect();
+            for conn in t.iter().filter(|c| c.from.block == TEAM_CONTROLLER) {
+                assert!(outputs.contains(&conn.from.port), "{conn:?}");
+            }
+            // the plant's inputs are the robot loop's, robot by robot
+            let plant = |t: &[Connection]| -> HashSet<Endpoint> {
+                t.iter()
+                    .filter(|c| c.to.block != TEAM_CONTROLLER && !c.to.block.starts_with("robot"))
+                    .map(|c| c.to.clone())
+                    .collect()
+            };
+            assert_eq!(plant(&t), plant(&closed_loop(n, true)));
+            assert!(seen.contains(&ep("plant", &robot_var(n, lev::PISTON_FORCE))));
+            assert!(
+                t.iter()
+                    .any(|c| c.from == ep(TEAM_CONTROLLER, &robot_var(n, lev::PISTON_FORCE)))
+            );
         }
     }
 }

@@ -691,6 +691,7 @@ fn debug_logging_reports_events_through_the_environment() {
 
 #[test]
 fn binaries_export_exactly_the_34_fmi2_and_75_fmi3_functions() {
+    // (TransportPlant: and `dRand`, see below)
     // one library serves the FMI 2.0 and the FMI 3.0 FMU (`export_fmi2!` + `export_fmi3!`)
     for id in ["PayloadLeveler", "TransportPlant", "TeamMotion"] {
         let lib = levelsim::export::find_library(id, None).expect("build the workspace first");
@@ -710,6 +711,11 @@ fn binaries_export_exactly_the_34_fmi2_and_75_fmi3_functions() {
             .chain(fmu::fmi3::types::FMI3_FUNCTIONS.iter())
             .map(|s| s.to_string())
             .collect();
+        // and the plant's ODE generator (plant-ode/src/ode.rs): ODE binds QuickStep's draws to
+        // it, so that instances step on a master's threads at once, each with its own seed
+        if id == "TransportPlant" {
+            want.push("dRand".into());
+        }
         want.sort();
         assert_eq!(syms, want, "{id}: exported symbols");
     }

@@ -13,15 +13,81 @@ use std::mem::ManuallyDrop;
 use std::os::raw::{c_int, c_void};
 use std::sync::Mutex;
 
-/// The random seed QuickStep reorders constraints with is global in ODE; each world keeps its
-/// own and installs it around its steps under this lock, so our worlds in one process (and their
-/// threads) do not disturb each other. (Another copy of this crate in the same process, e.g.
-/// TransportPlant.so loaded by levelsim, has its own lock: worlds of the two copies stepping at
-/// the same moment on two threads stay correct but lose bit-determinism.)
+/// ODE's process-wide state (`dInitODE2`/`dCloseODE` pairs) is changed under this lock; so is
+/// its global random seed, where a world's steps use it (see `STEP_SEED`: where ODE draws from
+/// this crate's `dRand`, each world's seed lives on its stepping thread and steps take no lock;
+/// elsewhere each world installs its own seed around its steps under this lock).
 static ODE_LOCK: Mutex<()> = Mutex::new(());
 
 fn lock() -> std::sync::MutexGuard<'static, ()> {
     ODE_LOCK.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+// A seed per thread, so that worlds step in parallel. QuickStep draws its constraint order
+// from `dRandInt`, which draws from `dRand`, which steps one process-wide seed: worlds on two
+// threads at once would draw from each other's. This crate defines `dRand` itself (the same
+// generator, `seed = 1664525 seed + 1013904223` mod 2^32, as ODE 0.16's): while a world steps,
+// its seed is this thread's `STEP_SEED` and `dRand` steps that; otherwise (`None`) it is ODE's
+// own `dRand` (found with `RTLD_NEXT`). Where the dynamic linker binds ODE's call to this
+// definition (a shared library that exports it: TransportPlant.so, the Python extension), no
+// lock is needed; where it does not (an executable, which exports no symbol, or a second copy
+// of this crate in the process, whose definition ODE did not bind to), `seed_per_thread`
+// finds it out once and the steps keep the lock and ODE's global seed. The two give the same
+// numbers, bit for bit.
+thread_local! {
+    static STEP_SEED: std::cell::Cell<Option<u32>> = const { std::cell::Cell::new(None) };
+}
+
+/// ODE's `dRand` when no world of this crate is stepping on this thread.
+fn ode_drand() -> std::os::raw::c_ulong {
+    static REAL: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    let f = *REAL.get_or_init(|| {
+        // SAFETY: dlsym with RTLD_NEXT and a NUL-terminated name; the address (or 0) is kept.
+        unsafe { dlsym(RTLD_NEXT, c"dRand".as_ptr()) as usize }
+    });
+    if f == 0 {
+        return 0;
+    }
+    // SAFETY: `f` is ODE's `unsigned long dRand(void)`, the next definition after this one.
+    let f: extern "C" fn() -> std::os::raw::c_ulong = unsafe { std::mem::transmute(f) };
+    f()
+}
+
+unsafe extern "C" {
+    fn dlsym(handle: *mut c_void, symbol: *const std::os::raw::c_char) -> *mut c_void;
+}
+/// glibc's `RTLD_NEXT`.
+const RTLD_NEXT: *mut c_void = -1isize as *mut c_void;
+
+/// ODE's `dRand`, per thread while a world of this crate steps (see `STEP_SEED`).
+#[unsafe(no_mangle)]
+pub extern "C" fn dRand() -> std::os::raw::c_ulong {
+    let mine = STEP_SEED
+        .try_with(|s| {
+            s.get().map(|x| {
+                let n = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                s.set(Some(n));
+                n
+            })
+        })
+        .ok()
+        .flatten();
+    match mine {
+        Some(n) => std::os::raw::c_ulong::from(n),
+        None => ode_drand(),
+    }
+}
+
+/// True if ODE's `dRandInt` draws from this crate's `dRand` (checked once per process): then
+/// each world's seed lives on its stepping thread and the steps need no lock.
+fn seed_per_thread() -> bool {
+    static YES: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *YES.get_or_init(|| {
+        STEP_SEED.with(|s| s.set(Some(12_345)));
+        // SAFETY: dRandInt(n > 0) draws one number from `dRand`.
+        unsafe { sys::dRandInt(1000) };
+        STEP_SEED.with(|s| s.replace(None)) != Some(12_345)
+    })
 }
 
 /// Index of a body in its [`Ode`].
@@ -1027,22 +1093,32 @@ impl Ode {
             panicked: false,
         };
         ctx.touching.clear();
-        let guard = lock();
+        // the world's seed: this thread's while it steps, or (under the lock) ODE's global one
+        let per_thread = seed_per_thread();
+        let guard = (!per_thread).then(lock);
+        if per_thread {
+            STEP_SEED.with(|s| s.set(Some(self.seed as u32)));
+        }
         // SAFETY: `ctx` outlives the call; the callback only reads it through the data pointer
-        // and creates contact joints in our group. The global seed is installed under the lock
-        // and read back after the step, so it is this world's alone.
+        // and creates contact joints in our group. The seed is installed (per thread, or the
+        // global one under the lock) and read back after the step, so it is this world's alone.
         unsafe {
             sys::dSpaceCollide(
                 self.space.0,
                 &mut ctx as *mut CollideCtx as *mut c_void,
                 Some(near_callback),
             );
-            sys::dRandSetSeed(self.seed);
+            if !per_thread {
+                sys::dRandSetSeed(self.seed);
+            }
             let mut msg = [0 as std::os::raw::c_char; 512];
             if levelsim_ode_quickstep(self.world.0, self.step_size, msg.as_mut_ptr(), msg.len())
                 != 0
             {
                 drop(guard);
+                if per_thread {
+                    STEP_SEED.with(|s| s.set(None));
+                }
                 let mut m = message(&msg);
                 if let Some(w) = take_message() {
                     m = format!("{m} (after {w})");
@@ -1050,7 +1126,11 @@ impl Ode {
                 self.poisoned = Some(m.clone());
                 return Err(m);
             }
-            self.seed = sys::dRandGetSeed();
+            self.seed = if per_thread {
+                std::os::raw::c_ulong::from(STEP_SEED.with(|s| s.replace(None)).unwrap_or(0))
+            } else {
+                sys::dRandGetSeed()
+            };
             sys::dJointGroupEmpty(self.contacts.0);
         }
         drop(guard);
@@ -1329,6 +1409,40 @@ pub fn has_configuration(token: &str) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// This crate's `dRand` is ODE's generator (the same numbers from the same seed), and in a
+    /// binary that exports it (this test's) ODE's `dRandInt` draws from it: the steps need no
+    /// lock.
+    #[test]
+    fn the_per_thread_generator_is_odes_and_ode_draws_from_it() {
+        for seed in [0u32, 1, 12_345, 0x8000_0000, u32::MAX - 1] {
+            // SAFETY: ODE's global seed, set and read on this thread only.
+            unsafe { sys::dRandSetSeed(std::os::raw::c_ulong::from(seed)) };
+            let mut x = seed;
+            for _ in 0..1000 {
+                x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                assert_eq!(ode_drand(), std::os::raw::c_ulong::from(x), "seed {seed}");
+            }
+            // SAFETY: as above.
+            assert_eq!(
+                unsafe { sys::dRandGetSeed() },
+                std::os::raw::c_ulong::from(x)
+            );
+        }
+        assert!(seed_per_thread());
+        // while a world steps, dRandInt draws from this thread's seed and leaves ODE's alone
+        // SAFETY: as above.
+        unsafe { sys::dRandSetSeed(7) };
+        STEP_SEED.with(|s| s.set(Some(99)));
+        // SAFETY: dRandInt(n > 0) draws one number.
+        unsafe { sys::dRandInt(10) };
+        assert_eq!(
+            STEP_SEED.with(|s| s.replace(None)),
+            Some(99u32.wrapping_mul(1_664_525).wrapping_add(1_013_904_223))
+        );
+        // SAFETY: as above.
+        assert_eq!(unsafe { sys::dRandGetSeed() }, 7);
+    }
 
     #[test]
     fn a_ray_wheels_rolling_friction_is_capped_at_its_motors_force() {

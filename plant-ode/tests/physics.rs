@@ -646,3 +646,45 @@ fn robot_geometry_heights_match_the_world() {
         }
     }
 }
+
+/// Worlds step on threads at once (each its own QuickStep seed, per thread, no lock) exactly as
+/// each alone: the payload's pose after 2 s of driving over rough ground, bit for bit.
+#[test]
+fn worlds_on_two_threads_at_once_step_as_each_alone() {
+    fn run(seed: u64) -> Vec<[u64; 6]> {
+        let mut cfg = config(procedural());
+        cfg.physics.seed = seed;
+        let mut plant = Plant::new(cfg, None).unwrap();
+        let mut pid = pids(plant.robot_count());
+        let mut poses = Vec::new();
+        for _ in 0..1000 {
+            for (i, p) in pid.iter_mut().enumerate() {
+                let s = plant.robot(i);
+                let f = p.update(0.125, s.piston_length, s.piston_velocity, 0.002);
+                plant.set_inputs(i, f, 0.15, 0.0);
+            }
+            plant.step(0.002).unwrap();
+            let p = plant.payload_pose();
+            let (r, q, y) = plant.payload_orientation();
+            let t = p.translation.vector;
+            poses.push([t.x, t.y, t.z, r, q, y].map(f64::to_bits));
+        }
+        poses
+    }
+    let alone = [run(3), run(4)];
+    for _ in 0..3 {
+        let both = std::thread::scope(|s| {
+            let a = s.spawn(|| run(3));
+            let b = s.spawn(|| run(4));
+            [a.join().unwrap(), b.join().unwrap()]
+        });
+        assert!(
+            both == alone,
+            "a world on a thread beside another stepped differently"
+        );
+    }
+    assert!(
+        alone[0] != alone[1],
+        "two seeds, one trajectory: the seed is not used"
+    );
+}

@@ -107,3 +107,24 @@ class Simulation:
         """The run.csv row of now, by column."""
     def set_target(self, roll: float, pitch: float) -> None:
         """Set every leveler's desired payload roll and pitch [rad]."""
+
+# One world's observation: (obs, tilt_deg, fault or None, done, time [s]).
+_WorldObs = tuple[list[float], float, Optional[str], bool, float]
+
+@final
+class Worlds:
+    """Many simulations of one scenario, each on a thread of its own (levelsim.gym)."""
+
+    def __new__(cls, count: int) -> "Worlds": ...
+    def __len__(self) -> int: ...
+    def reset(
+        self,
+        worlds: Sequence[int],
+        scenario: str,
+        overrides: Sequence[tuple[str, Any]],
+        seeds: Sequence[Optional[int]],
+    ) -> list[_WorldObs]: ...
+    def step(
+        self, forces: Sequence[Sequence[float]], worlds: Optional[Sequence[int]] = None
+    ) -> list[_WorldObs]: ...
+    def metrics_json(self, i: int) -> str: ...

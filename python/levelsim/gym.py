@@ -5,7 +5,10 @@ end are levelsim's; the policy sets the pistons' forces each communication step.
 - :class:`LevelingEnv`: a Gymnasium environment for the whole team (one policy, the centralised
   view);
 - :class:`LevelingParallelEnv`: a PettingZoo parallel environment where each robot is an agent
-  (the paper's decentralised scheme), each seeing the IMU and its own piston.
+  (the paper's decentralised scheme), each seeing the IMU and its own piston;
+- :class:`LevelingVectorEnv`: many :class:`LevelingEnv` worlds as one Gymnasium vector
+  environment, each world on a Rust thread of its own, stepped together with the GIL released
+  (autoreset on the next step, Gymnasium's default).
 
 Observations: the IMU's payload roll and pitch [rad], then the piston lengths [m] and velocities
 [m/s] (all robots for :class:`LevelingEnv`, its own for an agent). Actions: piston forces as a
@@ -26,9 +29,9 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from . import FaultError, Simulation
+from . import FaultError, Simulation, _levelsim, _pairs, _scenario_arg
 
-__all__ = ["LevelingEnv", "LevelingParallelEnv"]
+__all__ = ["LevelingEnv", "LevelingParallelEnv", "LevelingVectorEnv"]
 
 
 def _low(n):
@@ -171,3 +174,93 @@ class LevelingParallelEnv(ParallelEnv):
     def metrics(self) -> dict[str, Any]:
         """The episode's metrics so far (metrics.json's keys)."""
         return self._w.sim.metrics()
+
+
+class LevelingVectorEnv(gymnasium.vector.VectorEnv):
+    """``num_envs`` worlds of :class:`LevelingEnv` (the same observations, actions, rewards and
+    episode ends, world by world bit for bit), each a levelsim simulation on a Rust thread of
+    its own: one ``step`` steps them all at once with the GIL released, so N worlds on N cores
+    take about the time of one. ``reset(seed=k)`` seeds world i with ``k + i``. A world whose
+    episode ended is reset by the next ``step`` (its action ignored; reward 0), as Gymnasium's
+    ``AutoresetMode.NEXT_STEP``; its new seed is the last one plus ``num_envs``.
+
+    Args:
+        num_envs: worlds (1 to 1024).
+        scenario, overrides, fault_penalty: as :class:`LevelingEnv`'s.
+    """
+
+    metadata = {"render_modes": [], "autoreset_mode": gymnasium.vector.AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs=2, scenario="tilt-5-0", overrides=None, fault_penalty=100.0):
+        self.num_envs = int(num_envs)
+        self._scenario = _scenario_arg(scenario)
+        self._overrides = _pairs(overrides)
+        self._penalty = float(fault_penalty)
+        probe = _World(scenario, overrides, fault_penalty)
+        n = probe.n
+        self._force_max = probe.force_max
+        del probe
+        self.single_observation_space = spaces.Box(_low(n), -_low(n), (2 + 2 * n,), np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, (n,), np.float32)
+        self.observation_space = gymnasium.vector.utils.batch_space(
+            self.single_observation_space, self.num_envs)
+        self.action_space = gymnasium.vector.utils.batch_space(
+            self.single_action_space, self.num_envs)
+        self._worlds = _levelsim.Worlds(self.num_envs)
+        self._seeds = [None] * self.num_envs
+        self._ended = np.zeros(self.num_envs, dtype=bool)
+
+    def _reset_worlds(self, worlds):
+        return self._worlds.reset(list(worlds), self._scenario, self._overrides,
+                                  [self._seeds[i] for i in worlds])
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        if isinstance(seed, int):
+            self._seeds = [seed + i for i in range(self.num_envs)]
+        elif seed is not None:
+            self._seeds = list(seed)
+        got = self._reset_worlds(range(self.num_envs))
+        self._ended[:] = False
+        obs = np.stack([np.asarray(o[0], dtype=np.float32) for o in got])
+        return obs, {"time": np.array([o[4] for o in got])}
+
+    def step(self, actions):
+        a = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0) * self._force_max
+        ended = np.flatnonzero(self._ended)
+        # the worlds that ended last step start again (their seeds move on by num_envs)
+        fresh = {}
+        if len(ended):
+            for i in ended:
+                if self._seeds[i] is not None:
+                    self._seeds[i] += self.num_envs
+            fresh = dict(zip(ended, self._reset_worlds(ended)))
+        # the others step (a fresh world's reset is its step)
+        going = [i for i in range(self.num_envs) if i not in fresh]
+        stepped = dict(zip(going, self._worlds.step([[float(x) for x in a[i]] for i in going],
+                                                    going))) if going else {}
+        obs = np.zeros((self.num_envs,) + self.single_observation_space.shape, np.float32)
+        rewards = np.zeros(self.num_envs)
+        terms = np.zeros(self.num_envs, dtype=bool)
+        truncs = np.zeros(self.num_envs, dtype=bool)
+        faults = [""] * self.num_envs
+        for i in range(self.num_envs):
+            if i in fresh:
+                obs[i] = fresh[i][0]
+                continue
+            o, tilt, fault, done, _ = stepped[i]
+            obs[i] = o
+            terms[i] = fault is not None
+            truncs[i] = not terms[i] and done
+            rewards[i] = -tilt - (self._penalty if terms[i] else 0.0)
+            faults[i] = fault or ""
+        self._ended = terms | truncs
+        return obs, rewards, terms, truncs, {"fault": np.array(faults, dtype=object)}
+
+    def metrics(self, i: int) -> dict[str, Any]:
+        """World ``i``'s episode metrics so far (metrics.json's keys)."""
+        import json
+        return json.loads(self._worlds.metrics_json(int(i)))
+
+    def close(self, **kwargs):
+        self._worlds = None

@@ -377,7 +377,12 @@ impl Simulation {
     /// fault.
     #[getter]
     fn done(&self) -> bool {
-        if self.fault.lock().unwrap_or_else(|p| p.into_inner()).is_some() {
+        if self
+            .fault
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .is_some()
+        {
             return true;
         }
         let sim = self.lock();
@@ -517,9 +522,14 @@ impl Simulation {
     /// Each robot's leveler outputs (robot 1 first), by FMU variable name.
     fn controller_outputs<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         let sim = self.lock();
-        sim.leveler_blocks()
-            .into_iter()
-            .map(|b| outputs(py, b))
+        (0..sim.scenario.robots().len())
+            .map(|i| {
+                let d = PyDict::new(py);
+                for (k, v) in sim.leveler_outputs_named(i).unwrap_or_default() {
+                    d.set_item(k, v)?;
+                }
+                Ok(d)
+            })
             .collect()
     }
 
@@ -542,6 +552,439 @@ impl Simulation {
     }
 }
 
+/// What a world's thread is asked to do.
+enum WorldCmd {
+    /// Build a new simulation of this scenario (an episode's start).
+    Reset(Box<Scenario>),
+    /// Set every piston's force [N] (and start-up done), step once.
+    Step(Vec<f64>),
+    /// The episode's metrics so far, as JSON.
+    Metrics,
+}
+
+/// A world's answer: its observation after the command, or its metrics.
+enum WorldReply {
+    Obs(WorldObs),
+    Metrics(String),
+    Failed(String),
+}
+
+/// One world's observation: `[roll, pitch, lengths.., velocities..]`, the tilt from the
+/// set-point [deg], the fault that ended it (if any), whether the run is over, its time [s].
+struct WorldObs {
+    obs: Vec<f64>,
+    tilt_deg: f64,
+    fault: Option<String>,
+    done: bool,
+    time: f64,
+}
+
+/// One world on its thread: its simulation (built by the first `Reset`) and its metrics.
+struct World {
+    sim: Option<levelsim::sim::Simulation>,
+    acc: Option<levelsim::run::MetricsAccumulator>,
+    fault: Option<String>,
+    wall: Instant,
+}
+
+impl World {
+    fn new() -> Self {
+        Self {
+            sim: None,
+            acc: None,
+            fault: None,
+            wall: Instant::now(),
+        }
+    }
+
+    fn observe(&mut self) -> Result<WorldObs, String> {
+        let sim = self.sim.as_mut().ok_or("reset the world first")?;
+        let n = sim.scenario.robots().len();
+        let mut obs = vec![0.0; 2 + 2 * n];
+        let mut tilt = 0.0;
+        for i in 0..n {
+            let x = sim
+                .leveler_inputs(i)
+                .map_err(|e| e.to_string())?
+                .unwrap_or_default();
+            let get = |k: &str| x.iter().find(|(n, _)| n == k).map_or(0.0, |p| p.1);
+            if i == 0 {
+                obs[0] = get("payload_roll");
+                obs[1] = get("payload_pitch");
+                tilt = (get("payload_roll") - get("target_roll"))
+                    .hypot(get("payload_pitch") - get("target_pitch"))
+                    .to_degrees();
+            }
+            obs[2 + i] = get("piston_length");
+            obs[2 + n + i] = get("piston_velocity");
+        }
+        let done = self.fault.is_some()
+            || sim.time() >= sim.scenario.duration - 1e-9
+            || sim.motion_outputs().done;
+        Ok(WorldObs {
+            obs,
+            tilt_deg: tilt,
+            fault: self.fault.clone(),
+            done,
+            time: sim.time(),
+        })
+    }
+
+    fn serve(&mut self, cmd: WorldCmd) -> WorldReply {
+        let r = match cmd {
+            WorldCmd::Reset(sc) => levelsim::sim::Simulation::new(
+                *sc,
+                &levelsim::sim::Options {
+                    external_controller: true,
+                    ..Default::default()
+                },
+            )
+            .map_err(|e| e.to_string())
+            .and_then(|sim| {
+                self.acc = Some(levelsim::run::accumulator(&sim));
+                self.sim = Some(sim);
+                self.fault = None;
+                self.wall = Instant::now();
+                self.observe()
+            }),
+            WorldCmd::Step(forces) => self.step(&forces),
+            WorldCmd::Metrics => {
+                return match (&self.sim, &self.acc) {
+                    (Some(sim), Some(acc)) => {
+                        let m = levelsim::run::metrics_of(acc, sim, self.wall, self.fault.clone());
+                        match serde_json::to_string(&m) {
+                            Ok(j) => WorldReply::Metrics(j),
+                            Err(e) => WorldReply::Failed(e.to_string()),
+                        }
+                    }
+                    _ => WorldReply::Failed("reset the world first".into()),
+                };
+            }
+        };
+        match r {
+            Ok(o) => WorldReply::Obs(o),
+            Err(e) => WorldReply::Failed(e),
+        }
+    }
+
+    fn step(&mut self, forces: &[f64]) -> Result<WorldObs, String> {
+        let sim = self.sim.as_mut().ok_or("reset the world first")?;
+        if self.fault.is_some() || sim.time() >= sim.scenario.duration - 1e-9 {
+            return Err("the episode is over: reset the world".into());
+        }
+        for (i, f) in forces.iter().enumerate() {
+            sim.set_leveler_outputs(i, *f, None, false, true)
+                .map_err(|e| e.to_string())?;
+        }
+        let r = sim.step();
+        if let Some(acc) = &mut self.acc {
+            acc.push(&sim.row(), sim.startup_done);
+        }
+        match r {
+            Ok(None) => {}
+            Ok(Some(f)) => self.fault = Some(f),
+            Err(e) => self.fault = Some(e.to_string()),
+        }
+        self.observe()
+    }
+}
+
+/// Many simulations of one scenario, each on a thread of its own, stepped together with the
+/// GIL released (see `levelsim.gym.LevelingVectorEnv`).
+#[pyclass(module = "levelsim._levelsim")]
+struct Worlds {
+    /// World 0, served by the calling thread itself (while the others run on theirs).
+    first: Mutex<World>,
+    /// Worlds 1.. : where their threads take commands and leave answers.
+    slots: Vec<std::sync::Arc<Slot>>,
+    /// One caller at a time.
+    calls: Mutex<()>,
+    threads: Vec<std::thread::JoinHandle<()>>,
+}
+
+/// A world's thread's mailbox. A step of a world takes tens of microseconds, about what a
+/// thread's wake-up costs on a virtual machine: both sides spin for a while (yielding now and
+/// then) before they sleep, so that stepping N worlds on N cores costs about one world's time.
+struct Slot {
+    cmd: Mutex<Option<WorldCmd>>,
+    reply: Mutex<Option<WorldReply>>,
+    /// A command waits (the thread's side), an answer waits (the caller's).
+    has_cmd: std::sync::atomic::AtomicBool,
+    has_reply: std::sync::atomic::AtomicBool,
+    /// The thread sleeps on `wake` after spinning `SPIN` without a command.
+    wake: Condvar,
+    /// Closed: the thread ends.
+    closed: std::sync::atomic::AtomicBool,
+}
+
+/// How long a side spins before it sleeps.
+const SPIN: Duration = Duration::from_millis(2);
+
+impl Slot {
+    fn new() -> Self {
+        Self {
+            cmd: Mutex::new(None),
+            reply: Mutex::new(None),
+            has_cmd: AtomicBool::new(false),
+            has_reply: AtomicBool::new(false),
+            wake: Condvar::new(),
+            closed: AtomicBool::new(false),
+        }
+    }
+
+    /// The caller: hand over a command.
+    fn send(&self, c: WorldCmd) {
+        *self.cmd.lock().unwrap_or_else(|p| p.into_inner()) = Some(c);
+        self.has_cmd.store(true, Ordering::Release);
+        self.wake.notify_one();
+    }
+
+    /// The caller: wait for the answer (spinning, then yielding).
+    fn recv(&self) -> WorldReply {
+        let t0 = Instant::now();
+        let mut k = 0u32;
+        while !self.has_reply.load(Ordering::Acquire) {
+            k += 1;
+            if k.is_multiple_of(64) || t0.elapsed() > SPIN {
+                std::thread::yield_now();
+            } else {
+                std::hint::spin_loop();
+            }
+        }
+        self.has_reply.store(false, Ordering::Relaxed);
+        self.reply
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .take()
+            .unwrap_or_else(|| WorldReply::Failed("no answer".into()))
+    }
+
+    /// The thread: the next command, `None` once closed.
+    fn next(&self) -> Option<WorldCmd> {
+        let t0 = Instant::now();
+        let mut k = 0u32;
+        loop {
+            if self.has_cmd.swap(false, Ordering::Acquire) {
+                return self.cmd.lock().unwrap_or_else(|p| p.into_inner()).take();
+            }
+            if self.closed.load(Ordering::Acquire) {
+                return None;
+            }
+            k += 1;
+            if t0.elapsed() < SPIN {
+                if k.is_multiple_of(64) {
+                    std::thread::yield_now();
+                } else {
+                    std::hint::spin_loop();
+                }
+                continue;
+            }
+            // sleep until a command (or the close) is handed over
+            let g = self.cmd.lock().unwrap_or_else(|p| p.into_inner());
+            let _g = self
+                .wake
+                .wait_while(g, |c| c.is_none() && !self.closed.load(Ordering::Acquire))
+                .unwrap_or_else(|p| p.into_inner());
+        }
+    }
+
+    /// The thread: leave the answer.
+    fn answer(&self, r: WorldReply) {
+        *self.reply.lock().unwrap_or_else(|p| p.into_inner()) = Some(r);
+        self.has_reply.store(true, Ordering::Release);
+    }
+}
+
+/// One world's observation as Python values: `(obs, tilt_deg, fault, done, time)`.
+type ObsTuple = (Vec<f64>, f64, Option<String>, bool, f64);
+
+impl Worlds {
+    /// Send `cmds` (world index, command) and wait for each answer, GIL released.
+    fn ask(&self, py: Python<'_>, cmds: Vec<(usize, WorldCmd)>) -> PyResult<Vec<WorldReply>> {
+        let n = self.slots.len() + 1;
+        for (i, _) in &cmds {
+            if *i >= n {
+                return Err(PyValueError::new_err(format!(
+                    "world {i}: there are {n} worlds (0 to {})",
+                    n - 1
+                )));
+            }
+        }
+        let mut seen = vec![false; n];
+        for (i, _) in &cmds {
+            if std::mem::replace(&mut seen[*i], true) {
+                return Err(PyValueError::new_err(format!(
+                    "world {i} named twice in one call"
+                )));
+            }
+        }
+        Ok(py.detach(|| {
+            let _one = self.calls.lock().unwrap_or_else(|p| p.into_inner());
+            let order: Vec<usize> = cmds.iter().map(|c| c.0).collect();
+            let mut own = None;
+            for (i, c) in cmds {
+                if i == 0 {
+                    own = Some(c);
+                } else {
+                    self.slots[i - 1].send(c);
+                }
+            }
+            // world 0 here, meanwhile the others on their threads
+            let mut own = own.map(|c| {
+                self.first
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .serve(c)
+            });
+            order
+                .into_iter()
+                .map(|i| match i {
+                    0 => own
+                        .take()
+                        .unwrap_or_else(|| WorldReply::Failed("world 0: no answer".into())),
+                    i => self.slots[i - 1].recv(),
+                })
+                .collect()
+        }))
+    }
+
+    fn obs(replies: Vec<WorldReply>) -> PyResult<Vec<ObsTuple>> {
+        replies
+            .into_iter()
+            .map(|r| match r {
+                WorldReply::Obs(o) => Ok((o.obs, o.tilt_deg, o.fault, o.done, o.time)),
+                WorldReply::Failed(e) => Err(PyValueError::new_err(e)),
+                WorldReply::Metrics(_) => Err(PyRuntimeError::new_err("unexpected metrics")),
+            })
+            .collect()
+    }
+}
+
+#[pymethods]
+impl Worlds {
+    /// `count` worlds, none built yet (`reset` builds them).
+    #[new]
+    fn new(count: usize) -> PyResult<Self> {
+        if !(1..=1024).contains(&count) {
+            return Err(PyValueError::new_err(format!(
+                "count = {count}: 1 to 1024 worlds"
+            )));
+        }
+        let (mut slots, mut threads) = (Vec::new(), Vec::new());
+        for k in 1..count {
+            let slot = std::sync::Arc::new(Slot::new());
+            let mine = std::sync::Arc::clone(&slot);
+            let t = std::thread::Builder::new()
+                .name(format!("world-{k}"))
+                .spawn(move || {
+                    let mut w = World::new();
+                    while let Some(cmd) = mine.next() {
+                        // a panic is an answer too (the caller waits for one)
+                        let r =
+                            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| w.serve(cmd)))
+                                .unwrap_or_else(|_| {
+                                    WorldReply::Failed(format!("world {k}: it panicked"))
+                                });
+                        mine.answer(r);
+                    }
+                })
+                .map_err(|e| {
+                    PyRuntimeError::new_err(format!("cannot start a world's thread: {e}"))
+                })?;
+            slots.push(slot);
+            threads.push(t);
+        }
+        Ok(Self {
+            first: Mutex::new(World::new()),
+            slots,
+            calls: Mutex::new(()),
+            threads,
+        })
+    }
+
+    /// Number of worlds.
+    fn __len__(&self) -> usize {
+        self.slots.len() + 1
+    }
+
+    /// Start a new episode in each world of `worlds` (indices), from `scenario` with
+    /// `overrides` and that world's `seed`: their observations.
+    fn reset(
+        &self,
+        py: Python<'_>,
+        worlds: Vec<usize>,
+        scenario: &str,
+        overrides: Vec<(String, Bound<'_, PyAny>)>,
+        seeds: Vec<Option<u64>>,
+    ) -> PyResult<Vec<ObsTuple>> {
+        if seeds.len() != worlds.len() {
+            return Err(PyValueError::new_err(format!(
+                "{} worlds but {} seeds",
+                worlds.len(),
+                seeds.len()
+            )));
+        }
+        let mut cmds = Vec::new();
+        for (&i, seed) in worlds.iter().zip(seeds) {
+            let mut case = case_of(&overrides)?;
+            if let Some(s) = seed {
+                case.push(("seed".to_string(), s.to_string()));
+            }
+            let sc = Scenario::load_with(scenario, &case).map_err(py_err)?;
+            cmds.push((i, WorldCmd::Reset(Box::new(sc))));
+        }
+        Self::obs(self.ask(py, cmds)?)
+    }
+
+    /// Step the worlds once with their pistons' forces [N] (`forces[k]`: robot 1 first), every
+    /// world in order or those of `worlds` (indices): their observations, in that order.
+    #[pyo3(signature = (forces, worlds=None))]
+    fn step(
+        &self,
+        py: Python<'_>,
+        forces: Vec<Vec<f64>>,
+        worlds: Option<Vec<usize>>,
+    ) -> PyResult<Vec<ObsTuple>> {
+        let worlds = worlds.unwrap_or_else(|| (0..=self.slots.len()).collect());
+        if forces.len() != worlds.len() {
+            return Err(PyValueError::new_err(format!(
+                "{} force lists for {} worlds",
+                forces.len(),
+                worlds.len()
+            )));
+        }
+        let cmds = worlds
+            .into_iter()
+            .zip(forces)
+            .map(|(i, f)| (i, WorldCmd::Step(f)))
+            .collect();
+        Self::obs(self.ask(py, cmds)?)
+    }
+
+    /// World `i`'s episode metrics so far (metrics.json's keys), as JSON.
+    fn metrics_json(&self, py: Python<'_>, i: usize) -> PyResult<String> {
+        match self.ask(py, vec![(i, WorldCmd::Metrics)])?.pop() {
+            Some(WorldReply::Metrics(j)) => Ok(j),
+            Some(WorldReply::Failed(e)) => Err(PyValueError::new_err(e)),
+            _ => Err(PyRuntimeError::new_err("unexpected answer")),
+        }
+    }
+}
+
+impl Drop for Worlds {
+    fn drop(&mut self) {
+        for s in &self.slots {
+            s.closed.store(true, Ordering::Release);
+            // under the lock its sleep checks, so the close cannot slip between check and wait
+            let _g = s.cmd.lock().unwrap_or_else(|p| p.into_inner());
+            s.wake.notify_one();
+        }
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+    }
+}
+
 #[pymodule]
 fn _levelsim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenarios, m)?)?;
@@ -551,6 +994,7 @@ fn _levelsim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_cases, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_worker, m)?)?;
     m.add_class::<Simulation>()?;
+    m.add_class::<Worlds>()?;
     m.add("FaultError", m.py().get_type::<FaultError>())?;
     m.add("METRIC_COLUMNS", levelsim::sweep::METRIC_COLUMNS.to_vec())?;
     Ok(())

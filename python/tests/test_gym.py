@@ -48,3 +48,47 @@ def test_episodes_are_reproducible_and_end_at_the_duration_or_a_fault():
             break
     assert term and "fault" in info and r < -50, (term, trunc, info)
     assert env.metrics()["status"] == "failed"
+
+
+def test_the_vector_env_steps_each_world_as_its_single_env_would():
+    from levelsim.gym import LevelingVectorEnv
+
+    over = {"duration": 0.3}
+    venv = LevelingVectorEnv(3, "tilt-5-0", over)
+    assert venv.observation_space.shape == (3, 8) and venv.action_space.shape == (3, 3)
+    obs, info = venv.reset(seed=11)
+    singles = [LevelingEnv("tilt-5-0", over) for _ in range(3)]
+    want = [e.reset(seed=11 + i)[0] for i, e in enumerate(singles)]
+    assert np.array_equal(obs, np.stack(want))
+    rng = np.random.default_rng(3)
+    steps = 0
+    while True:
+        a = rng.uniform(-0.3, 0.3, (3, 3)).astype(np.float32)
+        obs, rew, term, trunc, info = venv.step(a)
+        for i, e in enumerate(singles):
+            o, r, t, u, _ = e.step(a[i])
+            # world by world bit for bit: observations, rewards, episode ends
+            assert np.array_equal(obs[i], o) and rew[i] == r and term[i] == t and trunc[i] == u, \
+                (steps, i)
+        steps += 1
+        if trunc.all():
+            break
+    assert steps == 150 and not term.any()
+    # the next step starts every world again (NEXT_STEP autoreset): its reset observation,
+    # reward 0, the seeds moved on by num_envs
+    obs, rew, term, trunc, info = venv.step(np.zeros((3, 3), np.float32))
+    again = [LevelingEnv("tilt-5-0", over).reset(seed=11 + 3 + i)[0] for i in range(3)]
+    assert np.array_equal(obs, np.stack(again)) and not rew.any() and not (term | trunc).any()
+    assert venv.metrics(0)["steps"] == 0
+    venv.close()
+
+
+def test_the_vector_env_refuses_what_does_not_fit():
+    from levelsim.gym import LevelingVectorEnv
+
+    with pytest.raises(ValueError, match="1 to 1024"):
+        LevelingVectorEnv(0)
+    venv = LevelingVectorEnv(2, "tilt-5-0", {"duration": 0.1})
+    venv.reset(seed=0)
+    with pytest.raises(ValueError, match="force lists for 2 worlds"):
+        venv._worlds.step([[0.0, 0.0, 0.0]])

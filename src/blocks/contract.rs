@@ -70,7 +70,7 @@ const fn param(name: &'static str, unit: &'static str) -> Signal {
 
 /// The whole contract, in the order of the leveler block's ports (inputs, Real outputs,
 /// Boolean outputs), then the parameters levelsim sets from the scenario.
-pub const CONTRACT: [Signal; 33] = [
+pub static CONTRACT: [Signal; 33] = [
     sig(
         names::PAYLOAD_ROLL,
         Role::Input,
@@ -204,17 +204,140 @@ pub const CONTRACT: [Signal; 33] = [
     ),
 ];
 
-/// Inputs, Real outputs and Boolean outputs of the block, as in [`CONTRACT`].
-const N_IN: usize = payload_leveler::INPUTS.len();
+/// The signals each robot has its own of when one controller instance serves the whole team
+/// (`topology = "team"`): its piston's, its outputs, its place and its share. The others
+/// (the IMU's roll and pitch, the set-points, the preview, the gains) are the team's, one
+/// variable for all.
+pub const PER_ROBOT: [&str; 11] = [
+    names::PISTON_LENGTH,
+    names::PISTON_VELOCITY,
+    names::PISTON_LOAD,
+    names::PISTON_FORCE,
+    names::PISTON_TARGET,
+    names::SATURATED,
+    names::LEVELING_ACTIVE,
+    "robot_x",
+    "robot_y",
+    "force_bias",
+    "load_share",
+];
+
+/// The block name of robot `i`'s (1-based) controller, one instance per robot.
+pub fn leveler_block(i: usize) -> String {
+    format!("robot{i}")
+}
+
+/// The block name of a team controller (`controller.topology = "team"`): its per-robot ports
+/// are `robot[i].NAME` ([`PER_ROBOT`]), the shared ones the contract's names.
+pub const TEAM_CONTROLLER: &str = "controller";
+
+/// `topology = "team"` only: an optional Integer parameter levelsim sets to the team's size.
+pub const ROBOTS: &str = "robots";
+
+/// In a team controller's variable name, the robot's number (1-based): `F{i}` is `F1`, `F2`, ...
+pub const ROBOT_NUMBER: &str = "{i}";
 
 /// True if `name` is one of the contract's signals (a key `controller.map` may have).
 pub fn is_signal(name: &str) -> bool {
     CONTRACT.iter().any(|s| s.name == name)
 }
 
+/// True if each robot has its own `name` under `topology = "team"` ([`PER_ROBOT`]).
+pub fn is_per_robot(name: &str) -> bool {
+    PER_ROBOT.contains(&name)
+}
+
 /// The contract's names, for messages.
 pub fn signal_names() -> Vec<&'static str> {
     CONTRACT.iter().map(|s| s.name).collect()
+}
+
+/// How many robots one controller instance serves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Serves {
+    /// One robot (`topology = "robot"`): ports by the contract's names.
+    Robot,
+    /// The whole team of this many (`topology = "team"`): the shared signals once, the
+    /// [`PER_ROBOT`] ones as `robot[i].NAME` (1-based).
+    Team(usize),
+}
+
+/// One port of a controller block: the contract's signal, whose robot (`None`: the
+/// instance's own robot, or the team's shared signal) and the port's name.
+#[derive(Debug, Clone)]
+pub struct Port {
+    /// The contract's signal.
+    pub signal: &'static Signal,
+    /// 0-based robot within the team (`Serves::Team`); `None` otherwise.
+    pub robot: Option<usize>,
+    /// The block's port name (`piston_force`, or `robot[2].piston_force` for a team).
+    pub name: String,
+}
+
+/// A controller block's ports: inputs, then outputs (per robot: Real outputs, then Boolean ones).
+#[derive(Debug, Clone)]
+pub struct Layout {
+    /// Input ports.
+    pub inputs: Vec<Port>,
+    /// Output ports; robot `k`'s four are `outputs[4 k .. 4 k + 4]`.
+    pub outputs: Vec<Port>,
+}
+
+impl Layout {
+    /// The ports of an instance that serves `serves`. For one robot they are
+    /// [`super::leveler_ports`]'s; for a team the shared inputs come first, then each
+    /// robot's, and each robot's four outputs in the same order as one robot's.
+    pub fn new(serves: Serves) -> Self {
+        let of = |role: Role| CONTRACT.iter().filter(move |s| s.role == role);
+        match serves {
+            Serves::Robot => Self {
+                inputs: of(Role::Input)
+                    .map(|s| Port {
+                        signal: s,
+                        robot: None,
+                        name: s.name.into(),
+                    })
+                    .collect(),
+                outputs: of(Role::Output)
+                    .map(|s| Port {
+                        signal: s,
+                        robot: None,
+                        name: s.name.into(),
+                    })
+                    .collect(),
+            },
+            Serves::Team(n) => {
+                let port = |s: &'static Signal, k: usize| Port {
+                    signal: s,
+                    robot: Some(k),
+                    name: transport_plant::robot_var(k + 1, s.name),
+                };
+                let mut inputs: Vec<Port> = of(Role::Input)
+                    .filter(|s| !is_per_robot(s.name))
+                    .map(|s| Port {
+                        signal: s,
+                        robot: None,
+                        name: s.name.into(),
+                    })
+                    .collect();
+                let mut outputs = Vec::new();
+                for k in 0..n {
+                    inputs.extend(
+                        of(Role::Input)
+                            .filter(|s| is_per_robot(s.name))
+                            .map(|s| port(s, k)),
+                    );
+                    outputs.extend(of(Role::Output).map(|s| port(s, k)));
+                }
+                Self { inputs, outputs }
+            }
+        }
+    }
+
+    /// Port names.
+    pub fn names(ports: &[Port]) -> Vec<String> {
+        ports.iter().map(|p| p.name.clone()).collect()
+    }
 }
 
 /// A signal bound to one of the FMU's variables: FMU value = levelsim's x `scale` + `offset`.
@@ -246,21 +369,47 @@ impl Bound {
     }
 }
 
-/// An FMU's description bound to the contract.
+/// A parameter levelsim sets: its name, whose value (`None`: the instance's robot's, or for a
+/// team robot 1's, the same for every robot) and the variable.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundParameter {
+    /// levelsim's name (as [`super::params::leveler_parameters`] gives it; `mode`; [`ROBOTS`]).
+    pub name: &'static str,
+    /// 0-based robot within the team.
+    pub robot: Option<usize>,
+    /// The FMU's variable.
+    pub bound: Bound,
+}
+
+/// An FMU's description bound to the contract, port by port of a [`Layout`].
 #[derive(Debug, Clone)]
 pub struct Binding {
-    /// Per block input ([`payload_leveler::INPUTS`]): its variable, if the FMU has it.
-    pub inputs: [Option<Bound>; N_IN],
-    /// `piston_force`, `piston_target`.
-    pub reals: [Option<Bound>; 2],
-    /// `saturated`, `leveling_active`.
-    pub flags: [Option<u32>; 2],
-    /// levelsim's parameters the FMU has, by levelsim's name.
-    pub parameters: BTreeMap<&'static str, Bound>,
+    /// The ports.
+    pub layout: Layout,
+    /// Per input port: its variable, if the FMU has it.
+    pub inputs: Vec<Option<Bound>>,
+    /// Per output port: its variable, if the FMU has it (a Boolean's scale is 1, offset 0).
+    pub outputs: Vec<Option<Bound>>,
+    /// Per input and output port: the FMU's variable name (`None`: the FMU lacks it).
+    pub input_names: Vec<Option<String>>,
+    /// See `input_names`.
+    pub output_names: Vec<Option<String>>,
+    /// levelsim's parameters the FMU has.
+    pub parameters: Vec<BoundParameter>,
     /// `controller.parameters`: the FMU's own, resolved (value reference, type).
     pub own: Vec<(u32, VarType, f64)>,
-    /// Optional signals the FMU lacks (levelsim's names).
+    /// Optional signals the FMU lacks (levelsim's names, each once).
     pub missing: Vec<&'static str>,
+}
+
+impl Binding {
+    /// The input port of `name` for `robot` (as [`Port::robot`]), if the block has it.
+    pub fn input_port(&self, name: &str, robot: Option<usize>) -> Option<usize> {
+        self.layout
+            .inputs
+            .iter()
+            .position(|p| p.signal.name == name && p.robot == robot)
+    }
 }
 
 /// An FMU variable, for the check and the message.
@@ -306,42 +455,124 @@ fn role_causality(r: Role) -> Causality {
     }
 }
 
+/// The `robots` parameter of a team controller, as a signal (for [`bind`]'s checks).
+static ROBOTS_SIGNAL: Signal = sig(
+    ROBOTS,
+    Role::Parameter,
+    VarType::Integer,
+    "",
+    false,
+    NOT_SET,
+);
+
+/// A signal the instance has: the contract's, whose robot, and its port (input or output,
+/// index; `None`: a parameter).
+type Wanted = (&'static Signal, Option<usize>, Option<(bool, usize)>);
+
 /// Bind `md` (the FMU at `file`) to the contract through `map`, with the FMU's own
-/// `parameters`: every FMU alike, levelsim's own PayloadLeveler too (which has every signal).
-/// `Err` lists every missing required signal, every mistyped one, every conversion that does
-/// not fit its signal and every map entry or parameter that names nothing, beside the FMU's
-/// variables.
+/// `parameters`, for an instance that serves `serves`: every FMU alike, levelsim's own
+/// PayloadLeveler too (which has every signal). `Err` lists every missing required signal
+/// (for a team: of every robot), every mistyped one, every conversion that does not fit its
+/// signal, every map entry or parameter that names nothing and every name template that does
+/// not fit the topology, beside the FMU's variables.
 pub fn bind(
     md: &Description,
     file: &Path,
     map: &BTreeMap<String, SignalMap>,
     parameters: &BTreeMap<String, f64>,
+    serves: Serves,
 ) -> Result<Binding, Error> {
+    let team = matches!(serves, Serves::Team(_));
     for ours in map.keys() {
-        if !is_signal(ours) {
+        if !(is_signal(ours) || (team && ours == ROBOTS)) {
             return Err(Error::Invalid(format!(
-                "controller.map.{ours}: not one of levelsim's controller signals ({})",
-                signal_names().join(", ")
+                "controller.map.{ours}: not one of levelsim's controller signals ({}{})",
+                signal_names().join(", "),
+                if team { ", robots" } else { "" }
             )));
         }
     }
     let vars = md.variables_list();
     let find = |n: &str| vars.iter().find(|v| v.name == n);
     let mut problems = Vec::new();
+    let layout = Layout::new(serves);
     let mut binding = Binding {
-        inputs: [None; N_IN],
-        reals: [None; 2],
-        flags: [None; 2],
-        parameters: BTreeMap::new(),
+        inputs: vec![None; layout.inputs.len()],
+        outputs: vec![None; layout.outputs.len()],
+        input_names: vec![None; layout.inputs.len()],
+        output_names: vec![None; layout.outputs.len()],
+        parameters: Vec::new(),
         own: Vec::new(),
         missing: Vec::new(),
+        layout: layout.clone(),
     };
-    for (k, s) in CONTRACT.iter().enumerate() {
-        let (fmu_name, scale, offset) = match map.get(s.name) {
+    // every signal the instance has, with its robot (the ports, then the parameters)
+    let mut wanted: Vec<Wanted> = Vec::new();
+    for (k, p) in layout.inputs.iter().enumerate() {
+        wanted.push((p.signal, p.robot, Some((true, k))));
+    }
+    for (k, p) in layout.outputs.iter().enumerate() {
+        wanted.push((p.signal, p.robot, Some((false, k))));
+    }
+    for s in CONTRACT.iter().filter(|s| s.role == Role::Parameter) {
+        match serves {
+            Serves::Team(n) if is_per_robot(s.name) => {
+                wanted.extend((0..n).map(|k| (s, Some(k), None)));
+            }
+            _ => wanted.push((s, None, None)),
+        }
+    }
+    if team {
+        wanted.push((&ROBOTS_SIGNAL, None, None));
+    }
+    let mut template_checked: Vec<&str> = Vec::new();
+    // signals whose template does not fit: reported once, their ports not looked up
+    let mut misfit: Vec<&str> = Vec::new();
+    for (s, robot, port) in wanted {
+        let (template, scale, offset) = match map.get(s.name) {
             Some(m) => m
                 .resolve()
                 .map_err(|e| Error::Invalid(format!("controller.map.{}: {e}", s.name)))?,
+            None if team && is_per_robot(s.name) => {
+                (format!("robot[{ROBOT_NUMBER}].{}", s.name), 1.0, 0.0)
+            }
             None => (s.name.to_string(), 1.0, 0.0),
+        };
+        // the name template fits the topology (checked once per signal)
+        if !template_checked.contains(&s.name) {
+            template_checked.push(s.name);
+            let numbered = template.contains(ROBOT_NUMBER);
+            let problem = match serves {
+                Serves::Robot if numbered => Some(format!(
+                    "controller.map.{}: `{template}` has the robot's number {ROBOT_NUMBER}, which only topology = \"team\" fills in",
+                    s.name
+                )),
+                Serves::Team(_) if !is_per_robot(s.name) && numbered => Some(format!(
+                    "controller.map.{}: `{template}` has the robot's number {ROBOT_NUMBER}, but `{}` is the team's one signal, not each robot's",
+                    s.name, s.name
+                )),
+                // several robots may read one output (a team-wide flag), never write one input
+                Serves::Team(n)
+                    if n > 1 && is_per_robot(s.name) && s.role != Role::Output && !numbered =>
+                {
+                    Some(format!(
+                        "controller.map.{}: `{template}` has no robot's number {ROBOT_NUMBER}: every robot would set the FMU's one variable (e.g. `{}{ROBOT_NUMBER}`)",
+                        s.name, template
+                    ))
+                }
+                _ => None,
+            };
+            if let Some(p) = problem {
+                problems.push(p);
+                misfit.push(s.name);
+            }
+        }
+        if misfit.contains(&s.name) {
+            continue;
+        }
+        let fmu_name = match robot {
+            Some(k) => template.replace(ROBOT_NUMBER, &(k + 1).to_string()),
+            None => template.clone(),
         };
         let mapped = if fmu_name == s.name {
             String::new()
@@ -349,7 +580,7 @@ pub fn bind(
             format!(" (mapped to `{fmu_name}`)")
         };
         let want = format!(
-            "{} {} `{}`{mapped}{}",
+            "{} {} `{}`{}{mapped}{}",
             if s.required { "required" } else { "optional" },
             match s.role {
                 Role::Input => "input",
@@ -357,6 +588,7 @@ pub fn bind(
                 Role::Parameter => "parameter",
             },
             s.name,
+            robot.map_or(String::new(), |k| format!(" of robot {}", k + 1)),
             if s.unit.is_empty() {
                 format!(", {}", type_word(Some(s.ty)))
             } else {
@@ -366,7 +598,7 @@ pub fn bind(
         let Some(v) = find(&fmu_name) else {
             if s.required || map.contains_key(s.name) {
                 problems.push(format!("{want}: no such variable"));
-            } else {
+            } else if !binding.missing.contains(&s.name) {
                 binding.missing.push(s.name);
             }
             continue;
@@ -413,13 +645,20 @@ pub fn bind(
             scale,
             offset,
         };
-        match (s.role, k) {
-            (Role::Input, k) => binding.inputs[k] = Some(b),
-            (Role::Output, k) if k < N_IN + 2 => binding.reals[k - N_IN] = Some(b),
-            (Role::Output, k) => binding.flags[k - N_IN - 2] = Some(v.vr),
-            (Role::Parameter, _) => {
-                binding.parameters.insert(s.name, b);
+        match port {
+            Some((true, k)) => {
+                binding.inputs[k] = Some(b);
+                binding.input_names[k] = Some(fmu_name);
             }
+            Some((false, k)) => {
+                binding.outputs[k] = Some(b);
+                binding.output_names[k] = Some(fmu_name);
+            }
+            None => binding.parameters.push(BoundParameter {
+                name: s.name,
+                robot,
+                bound: b,
+            }),
         }
     }
     for (name, value) in parameters {
@@ -457,20 +696,31 @@ pub fn bind(
         }
     };
     Err(Error::Invalid(format!(
-        "{} ({}): {} does not meet levelsim's controller contract (docs/controller.md):\n  - {}\n  its inputs: {}\n  its outputs: {}\n  its parameters: {}\n  map levelsim's names to the FMU's with controller.map (`[controller.map]`, e.g. payload_roll = \"roll\" or payload_roll = {{ name = \"roll_deg\", unit = \"deg\" }})",
+        "{} ({}): {} does not meet levelsim's controller contract (docs/controller.md{}):\n  - {}\n  its inputs: {}\n  its outputs: {}\n  its parameters: {}\n  map levelsim's names to the FMU's with controller.map (`[controller.map]`, e.g. payload_roll = \"roll\" or payload_roll = {{ name = \"roll_deg\", unit = \"deg\" }}{})",
         crate::blocks::calls::file_label(file),
         md.standard(),
         md.identifier(),
+        match serves {
+            Serves::Robot => String::new(),
+            Serves::Team(n) => format!("; topology = \"team\", {n} robots"),
+        },
         problems.join("\n  - "),
         list(&[Causality::Input]),
         list(&[Causality::Output]),
         list(&[Causality::Parameter, Causality::CalculatedParameter]),
+        if team {
+            "; for a team, each robot's signals by a name with its number, piston_force = \"F{i}\""
+        } else {
+            ""
+        }
     )))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const N_IN: usize = payload_leveler::INPUTS.len();
 
     #[test]
     fn the_contract_is_the_leveler_blocks_ports_then_its_parameters() {

@@ -16,6 +16,7 @@
 
 use super::Block;
 use super::calls::OpenFmu;
+use super::contract::Serves;
 use super::leveler_fmu::FmuLeveler;
 use super::leveler_lib::LibLeveler;
 use super::motion::Motion;
@@ -260,47 +261,55 @@ impl Factory {
         })
     }
 
-    /// Robot `i`'s leveler block.
+    /// Robot `i`'s leveler block, or with `serves = Serves::Team(n)` the team's one
+    /// controller (`i` = 0; `controller.topology = "team"`).
     pub fn leveler(
         &mut self,
         s: &Scenario,
         i: usize,
+        serves: Serves,
         which: ControllerImpl,
     ) -> Result<Box<dyn Block>, Error> {
+        let topology = match serves {
+            Serves::Robot => "per robot".to_string(),
+            Serves::Team(n) => format!("one for the team of {n}"),
+        };
         Ok(match which {
             ControllerImpl::Fmu => {
                 if let Some(h) = self.hosted_leveler(s)? {
                     let what = if self.external {
                         format!(
-                            "{} from {}, {}, per robot, isolated",
+                            "{} from {}, {}, {topology}, isolated",
                             h.identifier(),
                             h.path.display(),
                             h.description.standard()
                         )
                     } else {
                         format!(
-                            "PayloadLeveler.fmu exported by levelsim, {}, per robot, isolated",
+                            "PayloadLeveler.fmu exported by levelsim, {}, {topology}, isolated",
                             h.description.standard()
                         )
                     };
-                    return Ok(Box::new(FmuLeveler::isolated(&h, s, i)?.described(what)));
+                    return Ok(Box::new(
+                        FmuLeveler::isolated(&h, s, i, serves)?.described(what),
+                    ));
                 }
                 let fmu = self.payload_leveler(s)?;
                 let watch = self.external.then_some(self.step_timeout);
                 let what = if self.external {
                     format!(
-                        "{} from {}, {}, per robot, in process",
+                        "{} from {}, {}, {topology}, in process",
                         fmu.description().identifier(),
                         fmu.path().display(),
                         fmu.standard()
                     )
                 } else {
                     format!(
-                        "PayloadLeveler.fmu exported by levelsim, {}, per robot, in process",
+                        "PayloadLeveler.fmu exported by levelsim, {}, {topology}, in process",
                         fmu.standard()
                     )
                 };
-                Box::new(FmuLeveler::new(&fmu, s, i, watch)?.described(what))
+                Box::new(FmuLeveler::new(&fmu, s, i, serves, watch)?.described(what))
             }
             ControllerImpl::Library => {
                 if let Some(f) = &s.controller.fmu {

@@ -1,10 +1,12 @@
-//! PayloadLeveler.fmu (one instance per robot) through the importer, as a block: in this
+//! A controller FMU through the importer, as a block: PayloadLeveler.fmu or a foreign one
+//! bound by the contract ([`contract`]), one instance per robot (block `robot{i}`) or one for
+//! the whole team (block [`contract::TEAM_CONTROLLER`], `topology = "team"`); in this
 //! process, or in a host process of its own ([`FmuLeveler::isolated`]), FMI 2.0 or FMI 3.0; the
 //! block talks to any of them through [`FmuCalls`].
 
 use super::calls::{Description, FmuCalls, OpenFmu, StepIo};
-use super::contract::{self, Binding, Bound};
-use super::{Block, Ports, Status, leveler_ports};
+use super::contract::{self, Binding, Layout, Serves};
+use super::{Block, Ports, Status};
 use crate::Error;
 use crate::blocks::isolate::{HostedFmu, Remote};
 use crate::scenario::Scenario;
@@ -46,7 +48,7 @@ impl LevelerVrs {
     }
 }
 
-/// Robot `i`'s PayloadLeveler.fmu instance.
+/// Robot `i`'s controller instance, or the team's.
 pub struct FmuLeveler {
     backend: Backend,
     ports: Ports,
@@ -75,8 +77,8 @@ enum Backend {
     /// that does not return within `timeout` stops the run; the hung thread is abandoned.
     Watched {
         /// `None` once dropped (which ends the thread's loop).
-        to: Option<mpsc::Sender<(f64, f64, [f64; N_IN])>>,
-        from: mpsc::Receiver<Result<[f64; 4], String>>,
+        to: Option<mpsc::Sender<(f64, f64, Vec<f64>)>>,
+        from: mpsc::Receiver<Result<Vec<f64>, String>>,
         timeout: Duration,
         hung: bool,
         /// Joined on drop, so that the instance is freed and the FMU's unpack folder removed
@@ -112,15 +114,18 @@ impl Drop for FmuLeveler {
 /// The instance and what one step does with it.
 struct Stepper {
     inst: Box<dyn FmuCalls>,
-    /// The FMU's variables for levelsim's signals, with their conversions.
+    /// The FMU's variables for the block's ports, with their conversions.
     binding: Binding,
     io: StepIo,
     /// The present inputs in the FMU's units (scratch).
     sent: Vec<f64>,
     reals: Vec<f64>,
     flags: Vec<bool>,
-    /// The last `piston_length` given \[m\] (the fallback of a missing `piston_target`).
-    length: f64,
+    /// Per output port: the input port of the same robot's `piston_length` (the fallback of
+    /// a missing `piston_target`).
+    length_port: Vec<Option<usize>>,
+    /// The last inputs given, levelsim's units.
+    given: Vec<f64>,
     name: String,
     t: f64,
     h: f64,
@@ -128,17 +133,31 @@ struct Stepper {
 
 impl Stepper {
     fn new(inst: Box<dyn FmuCalls>, binding: Binding, name: String) -> Self {
+        let is_flag = |k: usize| binding.layout.outputs[k].signal.ty == VarType::Boolean;
         let io = StepIo {
             inputs: binding.inputs.iter().flatten().map(|b| b.vr).collect(),
-            reals: binding.reals.iter().flatten().map(|b| b.vr).collect(),
-            flags: binding.flags.iter().flatten().copied().collect(),
+            reals: (0..binding.outputs.len())
+                .filter(|&k| !is_flag(k))
+                .filter_map(|k| binding.outputs[k].map(|b| b.vr))
+                .collect(),
+            flags: (0..binding.outputs.len())
+                .filter(|&k| is_flag(k))
+                .filter_map(|k| binding.outputs[k].map(|b| b.vr))
+                .collect(),
         };
+        let length_port = binding
+            .layout
+            .outputs
+            .iter()
+            .map(|p| binding.input_port(payload_leveler::names::PISTON_LENGTH, p.robot))
+            .collect();
         Self {
             inst,
             sent: Vec::with_capacity(io.inputs.len()),
             reals: vec![0.0; io.reals.len()],
             flags: vec![false; io.flags.len()],
-            length: 0.0,
+            given: vec![0.0; binding.inputs.len()],
+            length_port,
             io,
             binding,
             name,
@@ -148,8 +167,8 @@ impl Stepper {
     }
 
     /// The inputs the FMU has, in its units.
-    fn convert_inputs(&mut self, inputs: &[f64; N_IN]) {
-        self.length = inputs[2];
+    fn convert_inputs(&mut self, inputs: &[f64]) {
+        self.given.copy_from_slice(inputs);
         self.sent.clear();
         for (b, x) in self.binding.inputs.iter().zip(inputs) {
             if let Some(b) = b {
@@ -160,26 +179,35 @@ impl Stepper {
 
     /// The block's outputs from what the FMU answered (`self.reals`, `self.flags`), in
     /// levelsim's units, the missing ones by the contract's fallbacks.
-    fn outputs(&self) -> [f64; 4] {
-        let mut r = self.reals.iter();
-        let mut real = |b: &Option<Bound>, without: f64| match b {
-            Some(b) => b.from_fmu(*r.next().expect("one value per bound output")),
-            None => without,
-        };
-        let force = real(&self.binding.reals[0], 0.0);
-        // no target: the measured length (finite, as every output must be)
-        let target = real(&self.binding.reals[1], self.length);
-        let mut f = self.flags.iter();
-        let mut flag = |b: &Option<u32>, without: bool| match b {
-            Some(_) => *f.next().expect("one value per bound flag"),
-            None => without,
-        };
-        let saturated = flag(&self.binding.flags[0], false);
-        let active = flag(&self.binding.flags[1], true);
-        [force, target, saturated as u8 as f64, active as u8 as f64]
+    fn outputs(&self, out: &mut [f64]) {
+        let (mut r, mut f) = (self.reals.iter(), self.flags.iter());
+        for (k, (port, b)) in self
+            .binding
+            .layout
+            .outputs
+            .iter()
+            .zip(&self.binding.outputs)
+            .enumerate()
+        {
+            out[k] = match (port.signal.ty, b) {
+                (VarType::Boolean, Some(_)) => {
+                    f64::from(u8::from(*f.next().expect("one value per bound flag")))
+                }
+                (_, Some(b)) => b.from_fmu(*r.next().expect("one value per bound output")),
+                // the fallbacks: no force; no target: the measured length (finite, as every
+                // output must be); not saturated; start-up done
+                (_, None) => match port.signal.name {
+                    payload_leveler::names::PISTON_TARGET => {
+                        self.length_port[k].map_or(0.0, |p| self.given[p])
+                    }
+                    payload_leveler::names::LEVELING_ACTIVE => 1.0,
+                    _ => 0.0,
+                },
+            };
+        }
     }
 
-    fn step(&mut self, inputs: &[f64; N_IN]) -> Result<[f64; 4], Error> {
+    fn step(&mut self, inputs: &[f64], out: &mut [f64]) -> Result<(), Error> {
         let (t, h) = (self.t, self.h);
         self.convert_inputs(inputs);
         if !self
@@ -196,31 +224,23 @@ impl Stepper {
                 self.name
             )));
         }
-        Ok(self.outputs())
+        self.outputs(out);
+        Ok(())
     }
 
-    fn read(&mut self) -> Result<[f64; 4], Error> {
+    fn read(&mut self, out: &mut [f64]) -> Result<(), Error> {
         self.inst.get_real(&self.io.reals, &mut self.reals)?;
         self.inst.get_boolean(&self.io.flags, &mut self.flags)?;
-        Ok(self.outputs())
+        self.outputs(out);
+        Ok(())
     }
 
     /// Set the present inputs (Initialization Mode).
     fn set_inputs(&mut self, inputs: &[f64]) -> Result<(), Error> {
-        let mut a = [0.0; N_IN];
-        a.copy_from_slice(inputs);
-        self.convert_inputs(&a);
+        self.convert_inputs(inputs);
         let vrs = self.io.inputs.clone();
         self.inst.set_real(&vrs, &self.sent)
     }
-}
-
-/// The contract's `&'static` name for a port name (the ports are the contract's first names).
-fn payload_leveler_name(n: &str) -> &'static str {
-    contract::CONTRACT
-        .iter()
-        .find(|s| s.name == n)
-        .map_or("", |s| s.name)
 }
 
 impl FmuLeveler {
@@ -230,24 +250,40 @@ impl FmuLeveler {
         self
     }
 
-    /// Instantiate and initialise robot `i`'s controller (0-based; named `robot{i+1}`).
-    /// `timeout`: run its calls on a watched thread (see `Backend`).
+    /// Instantiate and initialise the controller of robot `i` (0-based; block `robot{i+1}`),
+    /// or with `Serves::Team` the team's (block [`contract::TEAM_CONTROLLER`]; `i` is
+    /// then 0). `timeout`: run its calls on a watched thread (see `Backend`).
     pub fn new(
         fmu: &OpenFmu,
         s: &Scenario,
         i: usize,
+        serves: Serves,
         timeout: Option<Duration>,
     ) -> Result<Self, Error> {
-        let name = format!("robot{}", i + 1);
+        let name = block_name(i, serves);
         let inst = fmu.instantiate(&name)?;
         let watch = timeout.map(|t| (t, fmu.unpacked_dir()));
-        Self::init(inst, &fmu.description(), fmu.path(), name, s, i, watch)
+        Self::init(
+            inst,
+            &fmu.description(),
+            fmu.path(),
+            name,
+            s,
+            i,
+            serves,
+            watch,
+        )
     }
 
-    /// Robot `i`'s controller in a host process of its own (see [`crate::blocks::isolate`]): an exit,
+    /// The same in a host process of its own (see [`crate::blocks::isolate`]): an exit,
     /// crash or hang of the FMU is a fault of the run, not the end of levelsim.
-    pub fn isolated(fmu: &HostedFmu, s: &Scenario, i: usize) -> Result<Self, Error> {
-        let name = format!("robot{}", i + 1);
+    pub fn isolated(
+        fmu: &HostedFmu,
+        s: &Scenario,
+        i: usize,
+        serves: Serves,
+    ) -> Result<Self, Error> {
+        let name = block_name(i, serves);
         let inst = Remote::start(fmu, &name)?;
         Self::init(
             Box::new(inst),
@@ -256,12 +292,15 @@ impl FmuLeveler {
             name,
             s,
             i,
+            serves,
             None,
         )
     }
 
-    /// Initialise `inst` (described by `md`, from `file`) as robot `i`'s controller `name`; `watch` (the
-    /// limit and the FMU's unpack folder): step it on a watched thread.
+    /// Initialise `inst` (described by `md`, from `file`) as robot `i`'s controller (or the
+    /// team's) `name`; `watch` (the limit and the FMU's unpack folder): step it on a watched
+    /// thread.
+    #[allow(clippy::too_many_arguments)]
     fn init(
         mut inst: Box<dyn FmuCalls>,
         md: &Description,
@@ -269,14 +308,20 @@ impl FmuLeveler {
         name: String,
         s: &Scenario,
         i: usize,
+        serves: Serves,
         watch: Option<(Duration, std::path::PathBuf)>,
     ) -> Result<Self, Error> {
+        use payload_leveler::names as lev;
         let c = &s.controller;
-        let binding = contract::bind(md, file, &c.map, &c.parameters)?;
+        let binding = contract::bind(md, file, &c.map, &c.parameters, serves)?;
         let step_call = format!("{}DoStep", inst.standard().prefix());
         // a set-point other than level needs the FMU's target inputs
         if (c.target_roll_deg != 0.0 || c.target_pitch_deg != 0.0)
-            && (binding.inputs[4].is_none() || binding.inputs[5].is_none())
+            && [lev::TARGET_ROLL, lev::TARGET_PITCH].iter().any(|n| {
+                binding
+                    .input_port(n, None)
+                    .is_none_or(|k| binding.inputs[k].is_none())
+            })
         {
             return Err(Error::Invalid(format!(
                 "{}: controller.target_roll_deg / target_pitch_deg ask for a set-point other than level, but {} has no target_roll and target_pitch inputs (map them with controller.map)",
@@ -286,14 +331,24 @@ impl FmuLeveler {
         }
         inst.setup_experiment(0.0, None)?;
         inst.enter_initialization_mode()?;
-        let (params, mode) = super::params::leveler_parameters(s, i);
-        for (p, value) in params {
-            if let Some(b) = binding.parameters.get(p) {
+        // robot k's parameters (a shared one: this instance's robot's, or robot 1's for a team)
+        let robots = s.robots().len();
+        let per_robot: Vec<(Vec<(&'static str, f64)>, i32)> = match serves {
+            Serves::Robot => vec![super::params::leveler_parameters(s, i)],
+            Serves::Team(n) => (0..n)
+                .map(|k| super::params::leveler_parameters(s, k))
+                .collect(),
+        };
+        for p in &binding.parameters {
+            let (values, mode) = &per_robot[p.robot.unwrap_or(0)];
+            let b = &p.bound;
+            if p.name == "mode" {
+                inst.set_integer(&[b.vr], &[(b.to_fmu(f64::from(*mode))).round() as i32])?;
+            } else if p.name == contract::ROBOTS {
+                inst.set_integer(&[b.vr], &[robots as i32])?;
+            } else if let Some(&(_, value)) = values.iter().find(|(n, _)| *n == p.name) {
                 inst.set_real(&[b.vr], &[b.to_fmu(value)])?;
             }
-        }
-        if let Some(b) = binding.parameters.get("mode") {
-            inst.set_integer(&[b.vr], &[(b.to_fmu(f64::from(mode))).round() as i32])?;
         }
         for &(vr, ty, value) in &binding.own {
             match ty {
@@ -303,33 +358,31 @@ impl FmuLeveler {
             }
         }
         let missing = binding.missing.clone();
-        let mut stepper = Stepper::new(inst, binding, name.clone());
-        stepper.inst.prepare(&stepper.io)?;
-        let mut ports = leveler_ports(&name);
-        // in Initialization Mode: the initial state's values
-        ports.outputs.copy_from_slice(&stepper.read()?);
+        let layout: &Layout = &binding.layout;
+        let mut ports = Ports::new(
+            &name,
+            Layout::names(&layout.inputs),
+            Layout::names(&layout.outputs),
+        );
         // the FMU's names of the ports (a missing input matches nothing; a missing output
         // is its fallback, a constant)
-        let fmu_name = |ours: &str| -> Option<String> {
-            match c.map.get(ours) {
-                Some(m) => m.resolve().ok().map(|r| r.0),
-                None => Some(ours.to_string()),
-            }
-            .filter(|_| !missing.contains(&payload_leveler_name(ours)))
-        };
-        let fmu_inputs: Vec<String> = ports
+        let fmu_inputs: Vec<String> = binding
             .input_names
             .iter()
-            .map(|n| fmu_name(n).unwrap_or_default())
+            .map(|n| n.clone().unwrap_or_default())
             .collect();
-        let initial = ports
+        let initial = binding
             .output_names
             .iter()
-            .map(|o| match fmu_name(o) {
-                Some(f) => md.initial_dependencies(&f, &fmu_inputs),
+            .map(|o| match o {
+                Some(f) => md.initial_dependencies(f, &fmu_inputs),
                 None => Some(Vec::new()),
             })
             .collect();
+        let mut stepper = Stepper::new(inst, binding, name.clone());
+        stepper.inst.prepare(&stepper.io)?;
+        // in Initialization Mode: the initial state's values
+        stepper.read(&mut ports.outputs)?;
         let mut warnings = Vec::new();
         let id = md.identifier();
         let lacks = |n: &str| missing.contains(&n);
@@ -337,21 +390,18 @@ impl FmuLeveler {
             if c.leveling
                 && c.preview
                 && s.plant.lookahead.enabled
-                && (lacks(payload_leveler::names::PREVIEW_ROLL_RATE)
-                    || lacks(payload_leveler::names::PREVIEW_PITCH_RATE))
+                && (lacks(lev::PREVIEW_ROLL_RATE) || lacks(lev::PREVIEW_PITCH_RATE))
             {
                 warnings.push(format!(
                     "controller.preview is on, but {id} has no preview_roll_rate and preview_pitch_rate inputs: it runs on feedback alone"
                 ));
             }
-            if c.load_gain_for(s.robots().len()) > 0.0 && lacks(payload_leveler::names::PISTON_LOAD)
-            {
+            if c.load_gain_for(robots) > 0.0 && lacks(lev::PISTON_LOAD) {
                 warnings.push(format!(
-                    "load sharing is on for {} robots (controller.load_gain), but {id} has no piston_load input: its pistons will not carry their shares",
-                    s.robots().len()
+                    "load sharing is on for {robots} robots (controller.load_gain), but {id} has no piston_load input: its pistons will not carry their shares"
                 ));
             }
-            if lacks(payload_leveler::names::LEVELING_ACTIVE) {
+            if lacks(lev::LEVELING_ACTIVE) {
                 warnings.push(format!(
                     "{id} has no leveling_active output: the team takes start-up as done at once, and drives after `settle` seconds once the payload is level within settle_tolerance_deg"
                 ));
@@ -368,14 +418,27 @@ impl FmuLeveler {
     }
 }
 
+/// The block's name: `robot{i+1}`, or the team controller's.
+fn block_name(i: usize, serves: Serves) -> String {
+    match serves {
+        Serves::Robot => contract::leveler_block(i + 1),
+        Serves::Team(_) => contract::TEAM_CONTROLLER.to_string(),
+    }
+}
+
 /// Where a leveler's calls run after initialisation: in the master's thread, or (`watch`: the
 /// limit and the FMU's unpack folder) on a watched thread of its own.
-fn running(stepper: Box<Stepper>, name: &str, watch: Watch) -> Result<Backend, Error> {
+fn running(
+    stepper: Box<Stepper>,
+    name: &str,
+    watch: Watch,
+    outputs: usize,
+) -> Result<Backend, Error> {
     let mut stepper = stepper;
     Ok(match watch {
         None => Backend::Direct(stepper),
         Some((timeout, unpacked)) => {
-            let (to, rx) = mpsc::channel::<(f64, f64, [f64; N_IN])>();
+            let (to, rx) = mpsc::channel::<(f64, f64, Vec<f64>)>();
             let (tx, from) = mpsc::channel();
             let thread = std::thread::Builder::new()
                 .name(format!("fmu-{name}"))
@@ -383,7 +446,11 @@ fn running(stepper: Box<Stepper>, name: &str, watch: Watch) -> Result<Backend, E
                     while let Ok((t, h, inputs)) = rx.recv() {
                         stepper.t = t;
                         stepper.h = h;
-                        let r = stepper.step(&inputs).map_err(|e| e.to_string());
+                        let mut out = vec![0.0; outputs];
+                        let r = stepper
+                            .step(&inputs, &mut out)
+                            .map(|()| out)
+                            .map_err(|e| e.to_string());
                         let failed = r.is_err();
                         if tx.send(r).is_err() || failed {
                             break;
@@ -421,7 +488,7 @@ impl Block for FmuLeveler {
             )));
         };
         st.set_inputs(&self.ports.inputs)?;
-        self.ports.outputs.copy_from_slice(&st.read()?);
+        st.read(&mut self.ports.outputs)?;
         Ok(())
     }
     fn describe(&self) -> Option<String> {
@@ -444,24 +511,27 @@ impl Block for FmuLeveler {
             )));
         };
         st.inst.exit_initialization_mode()?;
-        self.ports.outputs.copy_from_slice(&st.read()?);
-        self.backend = running(st, &self.ports.name, watch)?;
+        st.read(&mut self.ports.outputs)?;
+        self.backend = running(st, &self.ports.name, watch, self.ports.outputs.len())?;
         Ok(())
     }
     fn step(&mut self, t: f64, h: f64) -> Result<Status, Error> {
-        let mut inputs = [0.0; N_IN];
-        inputs.copy_from_slice(&self.ports.inputs);
-        let out = match &mut self.backend {
+        let Ports {
+            name,
+            inputs,
+            outputs,
+            ..
+        } = &mut self.ports;
+        match &mut self.backend {
             Backend::Initializing(_) => {
                 return Err(Error::Invalid(format!(
-                    "{}: stepped before initialisation ended",
-                    self.ports.name
+                    "{name}: stepped before initialisation ended"
                 )));
             }
             Backend::Direct(s) => {
                 s.t = t;
                 s.h = h;
-                s.step(&inputs)?
+                s.step(inputs, outputs)?;
             }
             Backend::Watched {
                 to,
@@ -470,18 +540,17 @@ impl Block for FmuLeveler {
                 hung,
                 ..
             } => {
-                let name = &self.ports.name;
                 if *hung {
                     return Err(Error::Invalid(format!("{name}: the FMU hung earlier")));
                 }
                 if to
                     .as_ref()
-                    .is_none_or(|to| to.send((t, h, inputs)).is_err())
+                    .is_none_or(|to| to.send((t, h, inputs.clone())).is_err())
                 {
                     return Err(Error::Invalid(format!("{name}: the FMU's thread ended")));
                 }
                 match from.recv_timeout(*timeout) {
-                    Ok(r) => r.map_err(Error::Invalid)?,
+                    Ok(r) => outputs.copy_from_slice(&r.map_err(Error::Invalid)?),
                     Err(mpsc::RecvTimeoutError::Timeout) => {
                         *hung = true;
                         return Err(Error::Invalid(format!(
@@ -495,8 +564,7 @@ impl Block for FmuLeveler {
                     }
                 }
             }
-        };
-        self.ports.outputs.copy_from_slice(&out);
+        }
         Ok(Status::Continue)
     }
 }

@@ -203,9 +203,9 @@ impl Scenario {
         // a controller FMU of one's own: its map and parameters (the map's keys and the
         // contract itself are checked against the FMU's description when it is opened,
         // `blocks::contract::bind`)
-        if c.topology == super::Topology::Team {
+        if c.topology == super::Topology::Team && c.fmu.is_none() {
             return Err(
-                "controller.topology = \"team\" (one controller instance for the whole team) is not built yet; use \"robot\" (one instance per robot), or wire a team controller by hand in an SSP for `levelsim simulate`".into(),
+                "controller.topology = \"team\" (one controller instance for the whole team) needs a team controller FMU of your own, controller.fmu = \"FILE\" (levelsim's PayloadLeveler serves one robot; docs/controller.md)".into(),
             );
         }
         if let Some(f) = &c.fmu

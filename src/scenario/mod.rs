@@ -292,7 +292,8 @@ pub struct ControllerSpec {
     /// contract: [`crate::blocks::contract`]).
     pub fmu: Option<String>,
     /// How the controller FMU is instantiated: `robot` (one instance per robot, the paper's
-    /// decentralised scheme; the only one today).
+    /// decentralised scheme) or `team` (one instance for the whole team: a centralised
+    /// controller; its per-robot signals by names with the robot's number, `F{i}`).
     pub topology: Topology,
     /// levelsim's signal names (the PayloadLeveler variables) to the FMU's own, each with an
     /// optional linear conversion: the FMU's value = levelsim's (SI) x `scale` + `offset`.
@@ -309,7 +310,7 @@ pub enum Topology {
     /// One instance per robot.
     #[default]
     Robot,
-    /// One instance for the whole team (not built yet: refused by name).
+    /// One instance for the whole team (a controller FMU of one's own: `controller.fmu`).
     Team,
 }
 
