@@ -8,6 +8,7 @@ __all__ = [
     "FaultError",
     "METRIC_COLUMNS",
     "Simulation",
+    "Worlds",
     "run",
     "run_case",
     "run_cases",
