@@ -122,27 +122,37 @@ fn a_team_controller_fmu_drives_three_robots_over_the_heightmap() {
     // takes no preview)
     let tilt = m["tilt_max_deg"].as_f64().unwrap();
     assert!(tilt < 0.05, "tilt after start-up {tilt} deg: {text}");
-    // the team's one FMU set every robot's piston: run.csv has each robot's target, in metres
+    // the team's one FMU set every robot's piston: run.csv has each robot's own target, in
+    // metres, which its piston tracks (and the robots' differ: the ground under them does)
     let csv = std::fs::read_to_string(out.join("run.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let last: Vec<f64> = csv
-        .lines()
-        .last()
-        .unwrap()
-        .split(',')
-        .map(|x| x.parse().unwrap())
-        .collect();
-    for i in 1..=3 {
-        let k = header
+    let col = |name: String| {
+        header
             .iter()
-            .position(|h| *h == format!("r{i}_target"))
-            .unwrap_or_else(|| panic!("no r{i}_target in {header:?}"));
-        assert!(
-            (0.02..0.23).contains(&last[k]),
-            "robot {i}'s target {} m",
-            last[k]
-        );
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no {name} in {header:?}"))
+    };
+    let mut targets = Vec::new();
+    for line in csv.lines().skip(1).step_by(500).skip(20) {
+        let row: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        for i in 1..=3 {
+            let (target, length) = (
+                row[col(format!("r{i}_target"))],
+                row[col(format!("r{i}_length"))],
+            );
+            assert!(
+                (0.02..0.23).contains(&target) && (target - length).abs() < 0.005,
+                "robot {i}: target {target} m, length {length} m"
+            );
+            targets.push(target);
+        }
     }
+    assert!(
+        targets
+            .chunks(3)
+            .any(|t| (t[0] - t[1]).abs() > 0.005 || (t[1] - t[2]).abs() > 0.005),
+        "every robot's target the same: {targets:?}"
+    );
 }
 
 #[test]
