@@ -23,8 +23,8 @@ pub struct RunData {
 const MAX_ROWS: usize = 20_000;
 
 impl RunData {
-    /// Read `dir/run.csv` and `dir/metrics.json`.
-    pub fn read(dir: &Path) -> Result<Self, Error> {
+    /// Read `dir/run.csv` and `dir/metrics.json` (for the command `what`, named in a refusal).
+    pub fn read(dir: &Path, what: &str) -> Result<Self, Error> {
         let mpath = dir.join("metrics.json");
         let text = std::fs::read_to_string(&mpath).map_err(|e| Error::io(&mpath, e))?;
         let metrics: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&text)
@@ -32,7 +32,7 @@ impl RunData {
         let cpath = dir.join("run.csv");
         if !cpath.exists() && dir.join("run.arrow").exists() {
             return Err(Error::Invalid(format!(
-                "{}: compare reads run.csv; this run wrote run.arrow (run it again without --format arrow)",
+                "{}: levelsim {what} reads run.csv; this run wrote run.arrow only (run it again with --format csv, the default, or read run.arrow with pandas.read_feather or polars.read_ipc: docs/outputs.md)",
                 dir.display()
             )));
         }
@@ -128,7 +128,7 @@ pub fn metrics_table(a: &RunData, b: &RunData) -> String {
 /// Compare the runs in `a` and `b`: writes `compare_tilt.png`, `compare_pistons.png` and
 /// `compare.md` into `out`; returns the metrics table.
 pub fn compare(a: &Path, b: &Path, out: &Path) -> Result<String, Error> {
-    let (ra, rb) = (RunData::read(a)?, RunData::read(b)?);
+    let (ra, rb) = (RunData::read(a, "compare")?, RunData::read(b, "compare")?);
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let label = |r: &RunData, tag: &str| format!("{tag} {}", r.name);
     let mut tilt = Vec::new();

@@ -377,6 +377,15 @@ fn finish(
         .plant
         .terrain
         .describe(sim.scenario.base_dir.as_deref(), &sim.scenario.plant.limits);
+    m.robot = sim.scenario.robot_model();
+    m.notes = sim.scenario.notes.clone();
+    m.scenario_source = sim.scenario.source.clone();
+    m.overrides = sim
+        .scenario
+        .overrides
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect();
     m
 }
 

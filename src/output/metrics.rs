@@ -14,6 +14,9 @@ pub struct Metrics {
     pub tilt_rms_deg: Option<f64>,
     /// Max payload tilt after start-up \[deg\]; null if start-up did not end within the run.
     pub tilt_max_deg: Option<f64>,
+    /// Payload tilt from its set-point at the run's end \[deg\] (a standing run's result).
+    #[serde(default)]
+    pub tilt_final_deg: Option<f64>,
     /// Time with at least one piston target clamped \[s\].
     pub saturated_s: f64,
     /// Time from the end of start-up until the tilt stays below the tolerance \[s\]; null if it
@@ -99,6 +102,22 @@ pub struct Metrics {
     /// class with its profiles' RMS height, a GeoTIFF's CRS).
     #[serde(default)]
     pub ground: String,
+    /// The robot model under the payload: `rigid rods` (the piston's rod holds the plate on
+    /// its ball joint: the paper's, and every built-in's) or `compliant stage` (an XY stage under
+    /// each plate: the default of a scenario file of one's own), with the key that chose it.
+    #[serde(default)]
+    pub robot: String,
+    /// What levelsim chose where the scenario was silent or could not be followed as written
+    /// (a communication step raised to a multiple of the preset's physics step), in words.
+    #[serde(default)]
+    pub notes: Vec<String>,
+    /// The scenario's source: a built-in's name or the file's absolute path (`levelsim replay`
+    /// loads it again from there, with `overrides`).
+    #[serde(default)]
+    pub scenario_source: String,
+    /// The `--set` overrides of the run, `KEY=VALUE`, in order.
+    #[serde(default)]
+    pub overrides: Vec<String>,
 }
 
 /// Slip angles use the chassis' displacement over this long \[s\].
@@ -164,6 +183,7 @@ pub struct MetricsAccumulator {
     sum2: f64,
     count: u64,
     max_tilt: f64,
+    last_tilt: Option<f64>,
     saturated_s: f64,
     last_violation: Option<f64>,
     start_pos: [f64; 3],
@@ -208,6 +228,7 @@ impl MetricsAccumulator {
             sum2: 0.0,
             count: 0,
             max_tilt: 0.0,
+            last_tilt: None,
             saturated_s: 0.0,
             last_violation: None,
             start_pos,
@@ -247,6 +268,7 @@ impl MetricsAccumulator {
         let (tr, tp) = self.target_deg;
         let tilt = (row.plant.payload_rpy.0.to_degrees() - tr)
             .hypot(row.plant.payload_rpy.1.to_degrees() - tp);
+        self.last_tilt = Some(tilt);
         if let Some(ts) = startup_done
             && row.time > ts
         {
@@ -272,7 +294,9 @@ impl MetricsAccumulator {
             if hist.len() > window {
                 let (x0, y0) = hist.pop_front().expect("non-empty");
                 let (dx, dy) = (rb.x - x0, rb.y - y0);
-                if dx.hypot(dy) > 0.01 * SLIP_WINDOW_S {
+                // a driving figure: a standing robot's creep (a plate settling, a chassis
+                // pushed) is no slip of its wheels' rolling
+                if row.motion.driving && dx.hypot(dy) > 0.01 * SLIP_WINDOW_S {
                     let a = controller::path::wrap(dy.atan2(dx) - rb.yaw).abs();
                     self.slip.push(a.min(std::f64::consts::PI - a).to_degrees());
                 }
@@ -343,6 +367,7 @@ impl MetricsAccumulator {
             scenario,
             tilt_rms_deg: (self.count > 0).then(|| (self.sum2 / self.count as f64).sqrt()),
             tilt_max_deg: (self.count > 0).then_some(self.max_tilt),
+            tilt_final_deg: self.last_tilt,
             saturated_s: self.saturated_s,
             settling_s,
             startup_s: startup_done,
@@ -387,6 +412,10 @@ impl MetricsAccumulator {
             fault,
             controller: String::new(),
             ground: String::new(),
+            robot: String::new(),
+            notes: Vec::new(),
+            scenario_source: String::new(),
+            overrides: Vec::new(),
         }
     }
 }
@@ -395,6 +424,15 @@ impl MetricsAccumulator {
 pub fn summary(m: &Metrics) -> String {
     let settle = m.settling_s.map_or("never".into(), |s| format!("{s:.2} s"));
     let tilt = match (m.tilt_rms_deg, m.tilt_max_deg) {
+        // a standing run: how fast it leveled and how level it ended (its largest tilt after
+        // start-up is the one it stood at when leveling began)
+        (Some(r), Some(x)) if m.route_completed.is_none() => format!(
+            "payload leveled {} after start-up (within {} deg), final tilt {} deg; tilt after start-up: rms {r:.3} deg, max {x:.3} deg (where leveling began)",
+            m.settling_s
+                .map_or("never".into(), |s| format!("in {s:.2} s")),
+            m.settle_tolerance_deg,
+            m.tilt_final_deg.map_or("-".into(), |t| format!("{t:.4}"))
+        ),
         (Some(r), Some(x)) => {
             format!("payload tilt after start-up: rms {r:.3} deg, max {x:.3} deg")
         }
@@ -449,6 +487,12 @@ pub fn summary(m: &Metrics) -> String {
     }
     if !m.controller.is_empty() {
         s.push_str(&format!("; controller: {}", m.controller));
+    }
+    if !m.robot.is_empty() {
+        s.push_str(&format!("; robot: {}", m.robot));
+    }
+    for n in &m.notes {
+        s.push_str(&format!("; note: {n}"));
     }
     if let Some(f) = &m.fault {
         s.push_str(&format!("; STOPPED: {f}"));

@@ -134,6 +134,7 @@ impl File {
             lookahead.seed = derived_imu_seed(seed) ^ 0x4c41;
         }
         Scenario {
+            notes: Vec::new(),
             name,
             description,
             duration,
@@ -161,6 +162,8 @@ impl File {
             settle_tolerance_deg,
             end_after_goal,
             base_dir: None,
+            source: String::new(),
+            overrides: Vec::new(),
         }
     }
 }
@@ -269,6 +272,13 @@ impl PhysicsGiven {
             && s.step <= super::check::STEP_RANGE.1
             && (k * h - s.step).abs() > 1e-9 * s.step.max(1.0)
         {
+            if self.comm_step {
+                s.notes.push(format!(
+                    "step = {} s runs as {} s: the communication step is raised to a multiple of the physics step {h} s (physics.fidelity = \"{DEFAULT_FIDELITY}\", which the scenario names no physics.step to replace); set physics.step to keep it",
+                    s.step,
+                    k * h
+                ));
+            }
             s.step = k * h;
         }
         s

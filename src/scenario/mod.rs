@@ -465,6 +465,16 @@ pub struct Scenario {
     /// default: run to `duration`). Sweeps and the suite save the time a finished team would
     /// stand.
     pub end_after_goal: Option<f64>,
+    /// What the loader chose where the file was silent or could not be followed as written
+    /// (the communication step raised to a multiple of the physics step), in words: the run's
+    /// summary and metrics.json (`notes`) say them.
+    pub notes: Vec<String>,
+    /// Where it was loaded from: a built-in's name or the file's absolute path ("" when built
+    /// from text); with `overrides`, what `levelsim replay` loads the run's scenario again from
+    /// (metrics.json `scenario_source`, `overrides`).
+    pub source: String,
+    /// The `--set` overrides it was loaded with (`KEY`, `VALUE` as TOML text), in order.
+    pub overrides: Vec<(String, String)>,
     /// Folder of the file (for relative paths); not part of the file.
     pub base_dir: Option<PathBuf>,
 }
@@ -539,7 +549,11 @@ impl Scenario {
     /// As [`Scenario::load`], with `--set` overrides (see [`Scenario::from_toml_with`]).
     pub fn load_with(name_or_path: &str, overrides: &[(String, String)]) -> Result<Self, Error> {
         if let Some((name, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
-            return Self::from_toml_with(text, &format!("scenarios/{name}.toml"), None, overrides);
+            let mut s =
+                Self::from_toml_with(text, &format!("scenarios/{name}.toml"), None, overrides)?;
+            s.source = name.to_string();
+            s.overrides = overrides.to_vec();
+            return Ok(s);
         }
         let path = Path::new(name_or_path);
         if !path.exists() {
@@ -552,6 +566,11 @@ impl Scenario {
         let mut s =
             Self::from_toml_with(&text, &path.display().to_string(), path.parent(), overrides)?;
         s.base_dir = path.parent().map(Path::to_path_buf);
+        s.source = std::fs::canonicalize(path)
+            .unwrap_or_else(|_| path.to_path_buf())
+            .display()
+            .to_string();
+        s.overrides = overrides.to_vec();
         Ok(s)
     }
 
@@ -739,6 +758,18 @@ impl Scenario {
             }
         }
         Ok(())
+    }
+
+    /// The robot model under the payload, with the key that chose it (metrics.json `robot`).
+    pub fn robot_model(&self) -> String {
+        let [x, y] = self.plant.robot.stage_travel;
+        if x > 0.0 || y > 0.0 {
+            format!(
+                "compliant stage (robot.stage_travel = [{x}, {y}] m: the default of a scenario file of one's own; [0, 0] gives the paper's rigid rods)"
+            )
+        } else {
+            "rigid rods (robot.stage_travel = [0, 0]: the paper's, as every built-in sets it; a file that extends one keeps them)".to_string()
+        }
     }
 
     /// Whether the terrain asks more of the pistons than the formation can give: with a level

@@ -40,7 +40,8 @@ enum Command {
     /// solid, B dashed) and their metrics in one table (printed and DIR/compare.md).
     Compare(commands::compare::Args),
     /// Accuracy against speed: a converged reference (physics step halved and iterations
-    /// doubled until the payload-tilt trace moves by less than 0.005 deg), then a grid of
+    /// doubled until the differences shrink and the last pair is within 0.01 deg of payload tilt,
+    /// 0.5 mm of piston length and 5 mm of position), then a grid of
     /// physics settings (step, iterations, over-relaxation, communication step), each compared
     /// with it; writes DIR/frontier.csv and DIR/frontier.png.
     Frontier(commands::frontier::Args),

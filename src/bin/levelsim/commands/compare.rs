@@ -23,7 +23,7 @@ pub fn exec(args: Args) -> Result<(), Error> {
     // the names come from the runs' metrics.json: one plain folder name each, or no
     // default folder
     let name = |d: &PathBuf| {
-        let n = levelsim::compare::RunData::read(d)?.name;
+        let n = levelsim::compare::RunData::read(d, "compare")?.name;
         levelsim::scenario::check_name(&n).map(|()| n).map_err(|e| {
             Error::Invalid(format!(
                 "{}: metrics.json: scenario: {e}; give --out",

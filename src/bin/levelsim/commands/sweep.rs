@@ -11,7 +11,7 @@ use std::path::PathBuf;
 pub struct Args {
     /// The sweep file (TOML: `scenario`, `[set]`, `[axes]`, `[[cases]]`).
     pub file: PathBuf,
-    /// Worker threads (default: every core).
+    /// Worker processes, each running one run at a time (default: one per core).
     #[arg(long)]
     pub jobs: Option<usize>,
     /// Output folder (default: out/sweep).
@@ -45,7 +45,7 @@ pub fn exec(args: Args) -> Result<(), Error> {
     let runner = levelsim::sweep::Runner::cli(exe);
     let (done, total) = levelsim::sweep::sweep(&file, &runner, jobs, &out, true)?;
     super::print_out(&format!(
-        "sweep: {done} of {total} runs on {jobs} thread(s); wrote {}\n",
+        "sweep: {done} of {total} runs on {jobs} worker process(es); wrote {}\n",
         out.join("sweep.csv").display()
     ));
     if done < total {
