@@ -17,7 +17,7 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// One scenario file, as written.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct File {
     name: String,
@@ -199,15 +199,63 @@ pub(super) fn parse_with(
         let given = PhysicsGiven::of(&merged);
         let f: File = toml::Value::Table(merged)
             .try_into()
-            .map_err(|e: toml::de::Error| err(format!("{e} (after applying {what})")))?;
+            .map_err(|e: toml::de::Error| {
+                err(format!("{e} (after applying {what}){}", elements(&e, None)))
+            })?;
         Ok(given.fill(f.into_scenario(seeds)))
     } else {
         let seeds = SubSeeds::of(&table);
         let given = PhysicsGiven::of(&table);
         // from the text (not the table): serde's errors then carry line and column
-        let f: File = toml::from_str(text).map_err(|e| err(e.to_string()))?;
+        let f: File =
+            toml::from_str(text).map_err(|e| err(format!("{e}{}", elements(&e, Some(text)))))?;
         Ok(given.fill(f.into_scenario(seeds)))
     }
+}
+
+/// For an array of the wrong length, what its elements are: the key's row of the key reference
+/// (docs/scenario-keys.md), found from the error's `in KEY` or, in the file's own `text`, from
+/// the line and table the error points at. Empty otherwise.
+fn elements(e: &toml::de::Error, text: Option<&str>) -> String {
+    let msg = e.message();
+    if !msg.contains("expected an array of length") && !msg.contains("expected an array") {
+        return String::new();
+    }
+    let full = e.to_string();
+    let key = match (full.split_once("\nin `"), text, e.span()) {
+        (Some((_, rest)), _, _) => rest.split('`').next().map(str::to_string),
+        (None, Some(t), Some(span)) => {
+            let before = &t[..span.start.min(t.len())];
+            let line = before.rsplit('\n').next().unwrap_or("");
+            let name = line.split('=').next().unwrap_or("").trim();
+            let table = before
+                .lines()
+                .rev()
+                .map(str::trim)
+                .find(|l| l.starts_with('[') && !l.starts_with("[["))
+                .map(|l| l.trim_matches(|c| c == '[' || c == ']').to_string());
+            (!name.is_empty()).then(|| match table {
+                Some(t) => format!("{t}.{name}"),
+                None => name.to_string(),
+            })
+        }
+        _ => None,
+    };
+    let Some(key) = key else {
+        return String::new();
+    };
+    let row = format!("| `{key}` |");
+    include_str!("../../docs/scenario-keys.md")
+        .lines()
+        .find(|l| l.starts_with(&row))
+        .and_then(|l| l.rsplit(" | ").next())
+        .map(|m| {
+            format!(
+                " (`{key}`: {})",
+                m.trim_end_matches(" |").trim_end_matches('|').trim()
+            )
+        })
+        .unwrap_or_default()
 }
 
 /// The physics presets of `[physics] fidelity` (and `levelsim run --fidelity`): name, physics
@@ -501,4 +549,57 @@ pub(crate) fn locate(text: &str, field: &str) -> Option<(usize, usize)> {
     text.lines()
         .position(|l| l.trim() == format!("[{table}]"))
         .map(|i| (i + 1, 1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The key reference's top level ([`super::super::reference::TOP_LEVEL`]) is `File`'s
+    /// fields but the tables, and its defaults are `File`'s.
+    #[test]
+    fn the_key_references_top_level_is_the_files() {
+        let f: File = toml::from_str(
+            "name = \"x\"\nduration = 1.0\nrobots = []\n[terrain]\nkind = \"flat\"\n",
+        )
+        .unwrap();
+        let v = serde_json::to_value(&f).unwrap();
+        let tables = [
+            "terrain",
+            "robot",
+            "payload",
+            "imu",
+            "lookahead",
+            "physics",
+            "controller",
+            "faults",
+            "path",
+            "limits",
+        ];
+        let fields: Vec<&str> = v
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(String::as_str)
+            .filter(|k| !tables.contains(k))
+            .collect();
+        let mut want: Vec<&str> = super::super::reference::TOP_LEVEL
+            .iter()
+            .map(|k| k.0)
+            .collect();
+        let mut got = fields.clone();
+        want.sort();
+        got.sort();
+        assert_eq!(got, want, "File's top-level fields");
+        for (k, d) in super::super::reference::TOP_LEVEL {
+            if let Some(d) = d {
+                assert_eq!(
+                    &super::super::reference::compact(&v[k]),
+                    d,
+                    "the default of `{k}`"
+                );
+            }
+        }
+        assert_eq!(v.as_object().unwrap().len(), fields.len() + tables.len());
+    }
 }

@@ -8,6 +8,7 @@ use crate::Error;
 mod check;
 pub use check::{MAX_NAME_LEN, check_name};
 pub mod file;
+pub mod reference;
 
 use plant_ode::PlantConfig;
 use serde::{Deserialize, Serialize};

@@ -20,8 +20,8 @@ enum Command {
     /// Run a scenario (built-in name or .toml file): writes DIR/run.csv, DIR/metrics.json and
     /// PNG plots, prints a one-line summary. Exits non-zero if the run stopped on a fault or ended before the route did.
     Run(commands::run::Args),
-    /// List the built-in scenarios.
-    Scenarios,
+    /// List the built-in scenarios (`--keys`: every key a scenario file takes, with its default).
+    Scenarios(commands::scenarios::Args),
     /// An FMU host process (`--isolate`): serves one FMU's calls on stdin/stdout.
     #[command(hide = true)]
     FmuHost(commands::fmu_host::Args),
@@ -111,7 +111,7 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<(), levelsim::Error> {
     match cli.command {
         Command::Run(a) => commands::run::exec(a),
-        Command::Scenarios => commands::scenarios::exec(),
+        Command::Scenarios(a) => commands::scenarios::exec(a),
         Command::FmuHost(a) => commands::fmu_host::exec(a),
         Command::SweepWorker(a) => commands::sweep_worker::exec(a),
         Command::Sweep(a) => commands::sweep::exec(a),
