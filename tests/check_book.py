@@ -10,7 +10,14 @@
    `levelsim ...` command in their prose, names a real subcommand and only options that
    subcommand defines (the options listed by `levelsim <command> --help`, not any text of it;
    needs --cli), and every `bash FILE` line names a file that exists. Blocks marked
-   ```sh,ignore are not checked (the page says why: a tool the project does not install).
+   ```sh,ignore are not checked (the page says why: a tool the project does not install);
+5. with --run, every `levelsim` command of the ```sh blocks runs, page by page in a fresh
+   folder of its own, in the page's order (a later command reads what an earlier wrote;
+   `bash scripts/main` stands for its `levelsim run heightmap`): `run` with its duration cut to
+   8 s (`--set duration=8`, or less if the page sets less) and `frontier` with `--duration` cut
+   to 7 s; a run that ends with its outcome (exit 1: `route_not_completed`,
+   `startup_not_done`, a ladder that did not converge) counts as working, any other failure
+   (an option that does not parse, a default that no longer works) is a problem.
 
 The Python blocks are run elsewhere: docs/python.md's example by python/tests/test_readme.py,
 every other ```python block by tests/python/test_book_examples.py.
@@ -203,10 +210,66 @@ def check_commands(pages: list[Path], cli: Path | None) -> tuple[list[str], int]
     return problems, checked
 
 
+#: exit-1 outcomes of a shortened run that are not a broken command
+OUTCOMES = ("route_not_completed", "startup_not_done", "did not converge", "not converged")
+
+
+def shortened(words: list[str]) -> list[str]:
+    """A block's levelsim command with its run cut short where it takes an override."""
+    sub = words[1] if len(words) > 1 else ""
+    w = list(words)
+    if sub == "run":
+        given = [i for i, x in enumerate(w) if x == "--set" and i + 1 < len(w)
+                 and w[i + 1].startswith("duration=")]
+        if given:
+            i = given[0] + 1
+            w[i] = f"duration={min(float(w[i].split('=', 1)[1]), 8.0):g}"
+        else:
+            w += ["--set", "duration=8"]
+    if sub == "frontier":
+        if "--duration" in w:
+            i = w.index("--duration") + 1
+            w[i] = f"{min(float(w[i]), 7.0):g}"
+        else:
+            w += ["--duration", "7"]
+    return w
+
+
+def run_blocks(pages: list[Path], cli: Path) -> tuple[list[str], int]:
+    """Run every levelsim command of the pages' sh blocks (see the module's text)."""
+    import shlex
+    import tempfile
+    problems, ran = [], 0
+    for md in pages:
+        cmds = list(shell_blocks(md))
+        if not any(Path(c.split()[0]).name == "levelsim" for _, c in cmds):
+            continue
+        with tempfile.TemporaryDirectory(prefix="check_book-") as work:
+            for number, cmd in cmds:
+                words = shlex.split(cmd)
+                if words[:2] == ["bash", "scripts/main"]:
+                    words = ["levelsim", "run", "heightmap"]
+                if Path(words[0]).name != "levelsim":
+                    continue
+                if any(re.fullmatch(r"[A-Z][A-Z0-9_]*(\.\w+)?|\[.*|.*\]|\.\.\.", x) for x in words[1:]):
+                    continue  # a synopsis with placeholders (FILE.fmu [--input in.csv] ...)
+                words = [str(cli)] + shortened(words)[1:]
+                ran += 1
+                r = subprocess.run(words, cwd=work, capture_output=True, text=True, timeout=600)
+                out = r.stdout + r.stderr
+                if r.returncode == 0 or (r.returncode == 1 and any(o in out for o in OUTCOMES)):
+                    continue
+                last = [l for l in out.splitlines() if l.strip()][-1:] or ["(no output)"]
+                problems.append(f"{md.relative_to(ROOT)}:{number}: {cmd!r} failed "
+                                f"(exit {r.returncode}): {last[0][:300]}")
+    return problems, ran
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--book", type=Path, default=ROOT / "target" / "book")
     ap.add_argument("--cli", type=Path, default=None, help="the levelsim binary, for the sh blocks")
+    ap.add_argument("--run", action="store_true", help="run the sh blocks' levelsim commands (needs --cli)")
     a = ap.parse_args()
     if not (a.book / "index.html").is_file():
         print(f"check_book: {a.book}/index.html missing: run `mdbook build docs` first")
@@ -216,11 +279,16 @@ def main() -> int:
     problems += check_markdown_links(ROOT / "README.md")
     cmd_problems, commands = check_commands(pages + [ROOT / "README.md"], a.cli)
     problems += cmd_problems
+    ran = 0
+    if a.run and a.cli:
+        run_problems, ran = run_blocks(pages + [ROOT / "README.md"], a.cli.resolve())
+        problems += run_problems
     n_html = len(list(a.book.rglob("*.html")))
     for p in problems:
         print(p)
     print(f"check_book: {n_html} HTML pages, README.md, {commands} commands (blocks and inline) checked"
-          f"{'' if a.cli else ' (levelsim lines skipped: no --cli)'}; {len(problems)} problems")
+          f"{'' if a.cli else ' (levelsim lines skipped: no --cli)'}"
+          f"{f', {ran} run' if a.run else ''}; {len(problems)} problems")
     return 1 if problems else 0
 
 
