@@ -129,6 +129,13 @@ pub fn metrics_table(a: &RunData, b: &RunData) -> String {
 /// `compare.md` into `out`; returns the metrics table.
 pub fn compare(a: &Path, b: &Path, out: &Path) -> Result<String, Error> {
     let (ra, rb) = (RunData::read(a, "compare")?, RunData::read(b, "compare")?);
+    // run A's end of start-up (metrics.json `startup_s`)
+    let marks = crate::output::plots::Marks {
+        startup_s: ra
+            .metrics
+            .get("startup_s")
+            .and_then(serde_json::Value::as_f64),
+    };
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let label = |r: &RunData, tag: &str| format!("{tag} {}", r.name);
     let mut tilt = Vec::new();
@@ -147,6 +154,7 @@ pub fn compare(a: &Path, b: &Path, out: &Path) -> Result<String, Error> {
         ),
         "angle [deg]",
         &tilt,
+        marks,
     )?;
     let mut pistons = Vec::new();
     for (r, tag) in [(&ra, "A"), (&rb, "B")] {
@@ -161,6 +169,7 @@ pub fn compare(a: &Path, b: &Path, out: &Path) -> Result<String, Error> {
         &format!("Piston lengths: A {} against B {}", ra.name, rb.name),
         "length [m]",
         &pistons,
+        marks,
     )?;
     let table = metrics_table(&ra, &rb);
     let md = out.join("compare.md");

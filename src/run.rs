@@ -193,7 +193,14 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
     if opts.plots {
         let sc = &sim.scenario;
         let ground = sc.plant.terrain.ground(sc.base_dir.as_deref()).ok();
-        crate::output::plots::write_all(&opts.out, &series, n, ground.as_ref())?;
+        let marks = crate::output::plots::Marks {
+            startup_s: sim.startup_done,
+        };
+        let extras = crate::output::plots::PathExtras {
+            route: sc.route_points(),
+            payload_size: (sc.plant.payload.size[0], sc.plant.payload.size[1]),
+        };
+        crate::output::plots::write_all(&opts.out, &series, n, ground.as_ref(), marks, &extras)?;
     }
     Ok(metrics)
 }

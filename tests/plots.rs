@@ -54,14 +54,37 @@ fn path_plot_shows_the_terrain_and_marks_saturation() {
         String::from_utf8_lossy(&o.stderr)
     );
     let (w, h, px) = pixels(&rough.join("path.png"));
+    // the chart: left of the legend strip (LEGEND_W = 300 px), where the terrain is drawn
+    let chart_w = w - 300;
+    let in_chart = |k: usize| (k as u32 % w) < chart_w;
     let terrain = px
         .iter()
-        .filter(|p| p[0] != 255 || p[1] != 255 || p[2] != 255)
+        .enumerate()
+        .filter(|(k, p)| in_chart(*k) && (p[0] != 255 || p[1] != 255 || p[2] != 255))
         .count();
     assert!(
-        terrain as f64 > 0.6 * (w * h) as f64,
+        terrain as f64 > 0.6 * (chart_w * h) as f64,
         "terrain covers {terrain} of {} pixels",
-        w * h
+        chart_w * h
+    );
+    // the legend beside the chart, not on it: each robot's colour in the strip, and the
+    // colour bar's terrain colours there too
+    let strip: std::collections::HashSet<[u8; 3]> = px
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| !in_chart(*k))
+        .map(|(_, p)| *p)
+        .collect();
+    for c in [[31u8, 119, 180], [255, 127, 14], [44, 160, 44]] {
+        assert!(
+            strip.contains(&c),
+            "robot colour {c:?} not in the legend strip"
+        );
+    }
+    assert!(
+        strip.len() > 100,
+        "no colour bar in the strip: {} colours",
+        strip.len()
     );
     // shading: many different colours, not a flat fill
     let distinct: std::collections::HashSet<[u8; 3]> = px.iter().copied().collect();
@@ -134,6 +157,26 @@ fn compare_overlays_two_runs_and_tables_their_metrics() {
             .count();
         assert!(coloured > 1000, "{f}: {coloured} coloured pixels");
     }
+    // the legend in its strip right of the chart (not over the curves), and the end of
+    // start-up (6.25 s, of the 8 s) marked in the chart by a grey dashed line
+    let (w, h, px) = pixels(&out.join("compare_tilt.png"));
+    let chart_w = w - 300;
+    let at = |x: u32, y: u32| px[(y * w + x) as usize];
+    let grey = [90u8, 90, 90];
+    let strip_has = |c: [u8; 3]| (chart_w..w).any(|x| (0..h).any(|y| at(x, y) == c));
+    for c in [[31u8, 119, 180], [255, 127, 14], grey] {
+        assert!(
+            strip_has(c),
+            "compare_tilt.png: {c:?} not in the legend strip"
+        );
+    }
+    let marker_cols: Vec<u32> = (0..chart_w)
+        .filter(|&x| (0..h).filter(|&y| at(x, y) == grey).count() > 100)
+        .collect();
+    assert!(
+        !marker_cols.is_empty() && marker_cols.iter().all(|&x| x > chart_w * 6 / 10),
+        "the start-up marker's columns: {marker_cols:?} of {chart_w}"
+    );
     // a folder that is not a run: a clear error
     let o = levelsim(&["compare", a.to_str().unwrap(), d.path().to_str().unwrap()]);
     assert!(!o.status.success());

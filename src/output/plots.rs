@@ -28,14 +28,78 @@ pub(crate) fn ensure_font() -> Result<(), Error> {
     .map_err(Error::Invalid)
 }
 
-pub(crate) const COLORS: [RGBColor; 6] = [
+/// The robots' colours (robot i: `COLORS[i % 8]`): none of them red, the colour that marks a
+/// clamped piston target, and none a grey of the start-up marker.
+pub(crate) const COLORS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
+    RGBColor(23, 190, 207),
+    RGBColor(188, 189, 34),
+    RGBColor(227, 119, 194),
 ];
+
+/// A clamped piston target's mark.
+pub(crate) const CLAMPED: RGBColor = RGBColor(220, 20, 20);
+
+/// The start-up marker's colour.
+const MARKER: RGBColor = RGBColor(90, 90, 90);
+
+/// Width of the legend strip right of a chart \[px\]: legends never cover the data.
+pub(crate) const LEGEND_W: u32 = 300;
+
+/// What a plot marks beside its curves: the time start-up ended \[s\] (a vertical line).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Marks {
+    /// When every leveler's start-up was done \[s\].
+    pub startup_s: Option<f64>,
+}
+
+/// A legend entry: its text, colour, and how its sample is drawn.
+enum Sample {
+    Line { dashed: bool },
+    Dot,
+    Box,
+}
+
+/// Draw `entries` as a legend in `area` (the strip right of a chart).
+fn legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    entries: &[(String, RGBColor, Sample)],
+) -> Result<(), String> {
+    let font = ("sans-serif", 15).into_font();
+    for (k, (text, c, sample)) in entries.iter().enumerate() {
+        let y = 50 + 21 * k as i32;
+        match sample {
+            Sample::Line { dashed: false } => area
+                .draw(&PathElement::new(vec![(8, y), (36, y)], c.stroke_width(3)))
+                .map_err(|e| e.to_string())?,
+            Sample::Line { dashed: true } => {
+                for x in [8, 20, 32] {
+                    area.draw(&PathElement::new(
+                        vec![(x, y), (x + 6, y)],
+                        c.stroke_width(3),
+                    ))
+                    .map_err(|e| e.to_string())?;
+                }
+            }
+            Sample::Dot => area
+                .draw(&Circle::new((22, y), 4, c.filled()))
+                .map_err(|e| e.to_string())?,
+            Sample::Box => area
+                .draw(&Rectangle::new(
+                    [(14, y - 6), (30, y + 6)],
+                    c.stroke_width(2),
+                ))
+                .map_err(|e| e.to_string())?,
+        }
+        area.draw(&Text::new(text.clone(), (44, y - 8), font.clone()))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
 
 fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
@@ -56,6 +120,7 @@ fn line_plot(
     x_label: &str,
     y_label: &str,
     curves: &[Curve<'_>],
+    marks: Marks,
 ) -> Result<(), Error> {
     lines_plot(
         path,
@@ -65,11 +130,13 @@ fn line_plot(
         y_label,
         curves,
         |k, _| (COLORS[k % COLORS.len()], false),
+        marks,
     )
 }
 
-/// Curves on one chart of `size` pixels; `style(k, name)` gives curve k its colour and
-/// whether it is dashed.
+/// Curves on one chart of `size` pixels (and the legend strip right of it); `style(k, name)`
+/// gives curve k its colour and whether it is dashed; `marks` are drawn as vertical lines.
+#[allow(clippy::too_many_arguments)]
 fn lines_plot(
     path: &Path,
     size: (u32, u32),
@@ -78,13 +145,15 @@ fn lines_plot(
     y_label: &str,
     curves: &[Curve<'_>],
     style: impl Fn(usize, &str) -> (RGBColor, bool),
+    marks: Marks,
 ) -> Result<(), Error> {
     let err = |e: String| Error::Invalid(format!("{}: {e}", path.display()));
-    let root = BitMapBackend::new(path, size).into_drawing_area();
+    let root = BitMapBackend::new(path, (size.0 + LEGEND_W, size.1)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let (left, right) = root.split_horizontally(size.0);
     let (x0, x1) = range(curves.iter().flat_map(|c| c.1.iter().map(|p| p.0)));
     let (y0, y1) = range(curves.iter().flat_map(|c| c.1.iter().map(|p| p.1)));
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(&left)
         .caption(title, ("sans-serif", 24))
         .margin(12)
         .x_label_area_size(44)
@@ -98,38 +167,58 @@ fn lines_plot(
         .label_style(("sans-serif", 16))
         .draw()
         .map_err(|e| err(e.to_string()))?;
+    let mut entries = Vec::new();
     for (k, (name, pts)) in curves.iter().enumerate() {
         let (c, dashed) = style(k, name);
         let st = c.stroke_width(2);
-        let series = if dashed {
+        if dashed {
             chart.draw_series(DashedLineSeries::new(pts.iter().copied(), 8, 5, st))
         } else {
             chart.draw_series(LineSeries::new(pts.iter().copied(), st))
-        };
-        let seg = if dashed { 8 } else { 20 };
-        series
-            .map_err(|e| err(e.to_string()))?
-            .label(name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + seg, y)], st));
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .draw()
+        }
         .map_err(|e| err(e.to_string()))?;
+        entries.push((name.clone(), c, Sample::Line { dashed }));
+    }
+    if let Some(t) = marks.startup_s.filter(|t| *t > x0 && *t < x1) {
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(t, y0), (t, y1)],
+                6,
+                4,
+                MARKER.stroke_width(2),
+            ))
+            .map_err(|e| err(e.to_string()))?;
+        entries.push((
+            format!("start-up done ({t:.2} s)"),
+            MARKER,
+            Sample::Line { dashed: true },
+        ));
+    }
+    legend(&right, &entries).map_err(err)?;
     root.present().map_err(|e| err(e.to_string()))?;
     Ok(())
 }
 
+/// What `path.png` draws besides the robots' tracks: the route of the payload centre and the
+/// payload's footprint (x and y size \[m\]) at the start and the end.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PathExtras {
+    /// The route, x, y \[m\] (empty: a standing team).
+    pub route: Vec<(f64, f64)>,
+    /// The payload's size along its x and y \[m\].
+    pub payload_size: (f64, f64),
+}
+
 /// Write `payload_tilt.png`, `pistons.png`, `robot_tilt.png`, `path.png` into `out`; `ground`
-/// (the terrain) is drawn under the paths when given.
+/// (the terrain) is drawn under the paths when given; `marks` (the end of start-up) on the
+/// time plots.
 pub fn write_all(
     out: &Path,
     s: &Series,
     n: usize,
     ground: Option<&plant_ode::Ground>,
+    marks: Marks,
+    extras: &PathExtras,
 ) -> Result<(), Error> {
     ensure_font()?;
     let t = &s.t;
@@ -148,6 +237,7 @@ pub fn write_all(
                 t.iter().zip(&s.payload).map(|(&t, p)| (t, p.1)).collect(),
             ),
         ],
+        marks,
     )?;
     let lengths: Vec<Curve> = (0..n)
         .map(|i| {
@@ -163,6 +253,7 @@ pub fn write_all(
         "time [s]",
         "length [m]",
         &lengths,
+        marks,
     )?;
     let mut tilt: Vec<Curve> = Vec::new();
     for i in 0..n {
@@ -181,14 +272,18 @@ pub fn write_all(
                 .collect(),
         ));
     }
-    line_plot(
+    // a robot's colour, its roll solid and its pitch dashed
+    lines_plot(
         &out.join("robot_tilt.png"),
+        (1000, 560),
         "Robot roll and pitch (the terrain)",
         "time [s]",
         "angle [deg]",
         &tilt,
+        |k, _| (COLORS[(k / 2) % COLORS.len()], k % 2 == 1),
+        marks,
     )?;
-    path_plot(&out.join("path.png"), s, n, ground)
+    path_plot(&out.join("path.png"), s, n, ground, extras)
 }
 
 /// Colour of a terrain height `u` in [0, 1] (low: deep green, high: light sand), shaded by
@@ -223,10 +318,11 @@ pub fn path_plot(
     s: &Series,
     n: usize,
     ground: Option<&plant_ode::Ground>,
+    extras: &PathExtras,
 ) -> Result<(), Error> {
     ensure_font()?;
     let err = |e: String| Error::Invalid(format!("{}: {e}", path.display()));
-    let pts = || s.xy.iter().flatten();
+    let pts = || s.xy.iter().flatten().chain(extras.route.iter());
     let (mut x0, mut x1) = range(pts().map(|p| p.0));
     let (mut y0, mut y1) = range(pts().map(|p| p.1));
     // a margin around the tracks, and one scale for x and y
@@ -244,8 +340,9 @@ pub fn path_plot(
         ph = 250.0;
     }
     let (w, h) = (pw as u32 + 110, ph as u32 + 100);
-    let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
+    let root = BitMapBackend::new(path, (w + LEGEND_W, h.max(420))).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let (root, strip) = root.split_horizontally(w);
     // the terrain on a grid of 4-pixel cells
     let cells_x = (pw / 4.0) as usize;
     let cells_y = (ph / 4.0).max(1.0) as usize;
@@ -269,12 +366,9 @@ pub fn path_plot(
         }
     }
     let caption = if ground.is_some() {
-        format!(
-            "Paths over the terrain (height {:.3} to {:.3} m; red: piston target clamped)",
-            span.0, span.1
-        )
+        "Paths over the terrain".to_string()
     } else {
-        "Paths from above (red: piston target clamped)".to_string()
+        "Paths from above".to_string()
     };
     let mut chart = ChartBuilder::on(&root)
         .caption(caption, ("sans-serif", 20))
@@ -306,14 +400,69 @@ pub fn path_plot(
             )
         }))
         .map_err(|e| err(e.to_string()))?;
-    let red = RGBColor(220, 20, 20);
+    let mut entries = Vec::new();
+    // the route of the payload centre, and the payload's footprint at the start and the end
+    if !extras.route.is_empty() {
+        chart
+            .draw_series(DashedLineSeries::new(
+                extras.route.iter().copied(),
+                10,
+                6,
+                BLACK.stroke_width(2),
+            ))
+            .map_err(|e| err(e.to_string()))?;
+        entries.push((
+            "route (payload centre)".to_string(),
+            BLACK,
+            Sample::Line { dashed: true },
+        ));
+    }
+    let (sx, sy) = extras.payload_size;
+    let outline = |&(x, y, yaw): &(f64, f64, f64)| {
+        let (c, sn) = (yaw.cos(), yaw.sin());
+        let mut v: Vec<(f64, f64)> = [
+            (1.0, 1.0),
+            (-1.0, 1.0),
+            (-1.0, -1.0),
+            (1.0, -1.0),
+            (1.0, 1.0),
+        ]
+        .iter()
+        .map(|(a, b)| {
+            let (px, py) = (a * sx / 2.0, b * sy / 2.0);
+            (x + c * px - sn * py, y + sn * px + c * py)
+        })
+        .collect();
+        v.shrink_to_fit();
+        v
+    };
+    if sx > 0.0 && sy > 0.0 {
+        let grey = RGBColor(60, 60, 60);
+        for pose in [s.payload_pose.first(), s.payload_pose.last()]
+            .into_iter()
+            .flatten()
+        {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    outline(pose),
+                    grey.stroke_width(2),
+                )))
+                .map_err(|e| err(e.to_string()))?;
+        }
+        if !s.payload_pose.is_empty() {
+            entries.push(("payload at start and end".to_string(), grey, Sample::Box));
+        }
+    }
     for i in 0..n {
         let c = COLORS[i % COLORS.len()];
         chart
             .draw_series(LineSeries::new(s.xy[i].iter().copied(), c.stroke_width(3)))
-            .map_err(|e| err(e.to_string()))?
-            .label(format!("robot {}", i + 1))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
+            .map_err(|e| err(e.to_string()))?;
+        entries.push((
+            format!("robot {}", i + 1),
+            c,
+            Sample::Line { dashed: false },
+        ));
     }
     let marks: Vec<(f64, f64)> = (0..n)
         .flat_map(|i| {
@@ -326,18 +475,44 @@ pub fn path_plot(
         .collect();
     if !marks.is_empty() {
         chart
-            .draw_series(marks.iter().map(|&p| Circle::new(p, 4, red.filled())))
-            .map_err(|e| err(e.to_string()))?
-            .label("piston target clamped")
-            .legend(move |(x, y)| Circle::new((x + 10, y), 4, red.filled()));
+            .draw_series(marks.iter().map(|&p| Circle::new(p, 4, CLAMPED.filled())))
+            .map_err(|e| err(e.to_string()))?;
+        entries.push(("piston target clamped".to_string(), CLAMPED, Sample::Dot));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
+    legend(&strip, &entries).map_err(err)?;
+    // the terrain's colour bar under the legend: low (bottom) to high (top)
+    if ground.is_some() {
+        let (top, bottom) = (80 + 21 * entries.len() as i32, h as i32 - 60);
+        if bottom - top > 60 {
+            let steps = (bottom - top) as usize;
+            for k in 0..steps {
+                let u = 1.0 - k as f64 / (steps - 1) as f64;
+                let c = terrain_colour(if flat { 0.5 } else { u }, 0.85);
+                strip
+                    .draw(&Rectangle::new(
+                        [(14, top + k as i32), (40, top + k as i32 + 1)],
+                        c.filled(),
+                    ))
+                    .map_err(|e| err(e.to_string()))?;
+            }
+            strip
+                .draw(&Rectangle::new(
+                    [(14, top), (40, bottom)],
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(|e| err(e.to_string()))?;
+            let font = ("sans-serif", 15).into_font();
+            for (y, text) in [
+                (top - 2, format!("{:.3} m", span.1)),
+                (bottom - 14, format!("{:.3} m", span.0)),
+                ((top + bottom) / 2 - 8, "ground height".to_string()),
+            ] {
+                strip
+                    .draw(&Text::new(text, (48, y), font.clone()))
+                    .map_err(|e| err(e.to_string()))?;
+            }
+        }
+    }
     root.present().map_err(|e| err(e.to_string()))?;
     Ok(())
 }
@@ -349,6 +524,7 @@ pub fn overlay_plot(
     title: &str,
     y_label: &str,
     curves: &[(String, Vec<(f64, f64)>)],
+    marks: Marks,
 ) -> Result<(), Error> {
     ensure_font()?;
     let half = curves
@@ -364,5 +540,6 @@ pub fn overlay_plot(
         y_label,
         curves,
         |k, name| (COLORS[(k % half) % COLORS.len()], !name.starts_with("A ")),
+        marks,
     )
 }

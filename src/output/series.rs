@@ -21,6 +21,8 @@ pub struct Series {
     pub robot_tilt: Vec<Vec<(f64, f64)>>,
     /// Robot x, y \[m\].
     pub xy: Vec<Vec<(f64, f64)>>,
+    /// The payload centre x, y \[m\] and yaw \[rad\].
+    pub payload_pose: Vec<(f64, f64, f64)>,
     /// Per robot: its target was clamped at some step since the previous kept point.
     pub saturated: Vec<Vec<bool>>,
     /// Saturation seen since the last kept point, per robot.
@@ -50,6 +52,11 @@ impl Series {
             self.saturated = vec![Vec::new(); n];
         }
         self.t.push(r.time);
+        self.payload_pose.push((
+            r.plant.payload_pos[0],
+            r.plant.payload_pos[1],
+            r.plant.payload_rpy.2,
+        ));
         self.payload.push((
             r.plant.payload_rpy.0.to_degrees(),
             r.plant.payload_rpy.1.to_degrees(),
@@ -81,6 +88,7 @@ impl Series {
         }
         apply(&mut self.t, &keep);
         apply(&mut self.payload, &keep);
+        apply(&mut self.payload_pose, &keep);
         for v in &mut self.lengths {
             apply(v, &keep);
         }

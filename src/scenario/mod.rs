@@ -652,6 +652,15 @@ impl Scenario {
         );
     }
 
+    /// The route of the payload centre, a point every 5 cm \[m\] (empty for a standing
+    /// team, or a route that cannot be built): what `path.png` draws.
+    pub fn route_points(&self) -> Vec<(f64, f64)> {
+        match self.route() {
+            Ok(r) if self.path.drives() => route_poses(&r).map(|(_, (x, y, _))| (x, y)).collect(),
+            _ => Vec::new(),
+        }
+    }
+
     /// The route of the payload centre ([`controller::path`]); `Err` names the leg.
     pub fn route(&self) -> Result<controller::Route, String> {
         self.motion_config().route()
