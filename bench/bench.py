@@ -320,6 +320,11 @@ def main():
         m = json.loads((out / "main" / "metrics.json").read_text())
         mains.append(m["sim_s"] / wall)
     res["rtf_main"] = statistics.median(mains)
+    # the main job's steps per second (the whole process: run.csv every step, metrics, plots)
+    # over the bare plant's (issue 37's goal: >= 0.8)
+    main_steps = json.loads((out / "main" / "metrics.json").read_text())["steps"]
+    main_sps = main_steps * statistics.median(mains) / json.loads((out / "main" / "metrics.json").read_text())["sim_s"]
+    res["main_vs_bare_plant"] = main_sps / res["bare_plant"]["steps_per_s"]["median"]
 
     # the s-bend reference ladder (2 -> 0.25 ms), its last pair's tilt difference after start-up
     lsecs = 20.0 if q else 60.0
