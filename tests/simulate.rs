@@ -610,6 +610,18 @@ fn an_ssp_it_cannot_run_is_refused_by_name() {
     };
     let same = |s: String| s;
     refused(
+        "two-names.ssp",
+        &|s| {
+            s.replace(
+                r#"<ssd:Component name="count""#,
+                r#"<ssd:Component name="lag""#,
+            )
+        },
+        "",
+        &[],
+        &["two components are named `lag`; each needs a name of its own"],
+    );
+    refused(
         "missing-source.ssp",
         &same,
         "resources/Lag3.fmu",
@@ -754,4 +766,96 @@ fn an_ssp_it_cannot_run_is_refused_by_name() {
     let (o, _, _) = simulate(&fmus().join("Lag.fmu"), &["--exchange", "jacobi"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--exchange applies to an SSP"));
+}
+
+/// Issue 41's rows for `levelsim simulate FILE.fmu`: `--output` a folder or the model itself
+/// is refused (the model untouched); a stop time or step beyond the bounds is refused naming
+/// them (no panic, no hang); a name with a comma is a quoted CSV field (RFC 4180); the CSV
+/// lands where asked whatever the working folder is.
+#[test]
+fn simulate_refuses_what_it_cannot_write_and_bounds_its_steps() {
+    let d = tempfile::tempdir().unwrap();
+    let lag = d.path().join("Lag.fmu");
+    std::fs::copy(fmus().join("Lag.fmu"), &lag).unwrap();
+    let before = std::fs::read(&lag).unwrap();
+    let run = |args: &[&str]| {
+        let o = Command::new(exe())
+            .current_dir(d.path())
+            .arg("simulate")
+            .arg(&lag)
+            .args(args)
+            .output()
+            .unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (code, err) = run(&["--output", d.path().to_str().unwrap()]);
+    assert!(
+        code == Some(1) && err.contains("a folder; give the CSV file's path"),
+        "{err}"
+    );
+    let (code, err) = run(&["--output", "Lag.fmu"]);
+    assert!(
+        code == Some(1) && err.contains("that is the model"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(&lag).unwrap(),
+        before,
+        "the model was overwritten"
+    );
+    for (args, want) in [
+        (
+            &["--step", "1e-300"][..],
+            "in steps of 1e-300 s is 2.000e300 steps: at most 2e9",
+        ),
+        (&["--stop-time", "1e300"][..], "stop time 1e300 s"),
+        (
+            &["--stop-time", "1e6", "--step", "0.01"][..],
+            "CSV rows: at most 5e7",
+        ),
+    ] {
+        let (code, err) = run(args);
+        assert!(code == Some(1) && err.contains(want), "{args:?}: {err}");
+    }
+    // a name with a comma: one quoted field, the rows as wide as the header
+    let comma = edited("Lag.fmu", "Comma.fmu", |s| {
+        s.replace("name=\"x\"", "name=\"x,1\"")
+    });
+    let out = d.path().join("comma.csv");
+    let o = Command::new(exe())
+        .arg("simulate")
+        .arg(&comma)
+        .args(["--output", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let header = text.lines().next().unwrap();
+    assert!(header.contains("\"x,1\""), "{header}");
+}
+
+/// A component whose output is not finite stops an SSP's run as a fault: exit 1 naming
+/// `non_finite_output`, the rows so far written (before, the same run exited 0).
+#[test]
+fn a_non_finite_component_output_fails_the_ssp_run_and_keeps_its_rows() {
+    // lag follows src's real_in, -1.7e308; lag3 starts at +1.7e308 and follows lag: its
+    // x - u overflows, and its output is not finite within a step
+    let ssp = test_ssp(
+        "nan.ssp",
+        |s| {
+            s.replace(
+                r#"name="real_in"><ssv:Real value="1"/>"#,
+                r#"name="real_in"><ssv:Real value="-1.7e308"/>"#,
+            )
+        },
+        "",
+    );
+    let (o, header, rows) = simulate(&ssp, &["--start-value", "lag3.x0=1.7e308"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("non_finite_output"), "{err}");
+    assert!(!header.is_empty() && !rows.is_empty(), "{err}");
 }

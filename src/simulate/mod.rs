@@ -49,6 +49,51 @@ pub struct Outcome {
     pub terminated: Option<(f64, String)>,
 }
 
+/// A CSV header field as RFC 4180 writes it: quoted (and its quotes doubled) when it holds a
+/// comma, a quote or a line break (`y[1,2]`, a name with a newline), as it is otherwise.
+pub fn csv_field(name: &str) -> std::borrow::Cow<'_, str> {
+    if name.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", name.replace('"', "\"\"")).into()
+    } else {
+        name.into()
+    }
+}
+
+/// The most communication steps and CSV rows one `levelsim simulate` takes (the `[limits]`
+/// of a run: `physics_steps`, `output_rows`); a stop time and step beyond them are refused
+/// before anything runs.
+pub const MAX_STEPS: f64 = 2e9;
+/// See [`MAX_STEPS`].
+pub const MAX_ROWS: f64 = 5e7;
+
+/// The stop time, step and output interval checked against [`MAX_STEPS`] and [`MAX_ROWS`].
+pub fn check_bounds(start: f64, stop: f64, step: f64, every: u64) -> Result<(), Error> {
+    // a number as written, or with an exponent when it is very large or small
+    let num = |x: f64| {
+        if x == 0.0 || (1e-4..=1e9).contains(&x.abs()) {
+            format!("{x}")
+        } else {
+            format!("{x:e}")
+        }
+    };
+    let steps = (stop - start) / step;
+    if !(steps <= MAX_STEPS) {
+        return Err(Error::Invalid(format!(
+            "from {} s to the stop time {} s in steps of {} s is {steps:.3e} steps: at most {MAX_STEPS:e} (raise the step or lower the stop time)",
+            num(start),
+            num(stop),
+            num(step)
+        )));
+    }
+    let rows = steps / every as f64;
+    if !(rows <= MAX_ROWS) {
+        return Err(Error::Invalid(format!(
+            "{steps:.3e} steps with a row every {every} of them is {rows:.3e} CSV rows: at most {MAX_ROWS:e} (give --output-interval)"
+        )));
+    }
+    Ok(())
+}
+
 /// Open `file` (an `.fmu`) as the slave of its FMI version.
 pub fn open(file: &Path) -> Result<Box<dyn Slave + Send>, Error> {
     open_as(file, "levelsim-simulate")
@@ -222,6 +267,7 @@ pub fn simulate(s: &mut dyn Slave, opts: &Options) -> Result<Outcome, Error> {
             .or(ex.step)
             .unwrap_or_else(|| auto_interval(stop - start)),
     )?;
+    check_bounds(start, stop, step, every)?;
     let input = match &opts.input {
         Some(p) => Input::read(p, s.vars())?,
         None => Input::default(),
@@ -235,7 +281,7 @@ pub fn simulate(s: &mut dyn Slave, opts: &Options) -> Result<Outcome, Error> {
     let mut csv = String::from("time");
     for &i in &outputs {
         csv.push(',');
-        csv.push_str(&s.vars()[i].name);
+        csv.push_str(&csv_field(&s.vars()[i].name));
     }
     csv.push('\n');
     let mut values = Vec::new();
@@ -314,6 +360,33 @@ pub fn run_file(file: &Path, opts: &Options, output: Option<&Path>) -> Result<St
         file.with_file_name(format!("{stem}_out.csv"))
     };
     let path = output.map(Path::to_path_buf).unwrap_or_else(default_output);
+    // where the CSV goes, resolved before any FMU runs (one that changes the working folder
+    // does not move it); never a folder, never one of the inputs
+    let path = std::path::absolute(&path).map_err(|e| Error::io(&path, e))?;
+    if path.is_dir() {
+        return Err(Error::Invalid(format!(
+            "--output {}: a folder; give the CSV file's path",
+            path.display()
+        )));
+    }
+    let same = |p: &Path| match (std::fs::canonicalize(p), std::fs::canonicalize(&path)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    for (what, p) in [
+        ("the model", Some(file)),
+        ("--input", opts.input.as_deref()),
+    ] {
+        if let Some(p) = p
+            && same(p)
+        {
+            return Err(Error::Invalid(format!(
+                "--output {}: that is {what} ({}); the CSV would overwrite it",
+                path.display(),
+                p.display()
+            )));
+        }
+    }
     let (out, what) = if is("ssp") {
         system::simulate_ssp(file, opts)?
     } else {
@@ -330,6 +403,12 @@ pub fn run_file(file: &Path, opts: &Options, output: Option<&Path>) -> Result<St
     std::fs::write(&path, &out.csv).map_err(|e| Error::io(&path, e))?;
     let mut line = format!("{what}: {} rows; wrote {}", out.rows, path.display());
     if let Some((t, why)) = &out.terminated {
+        // a component's non-finite output stopped it: a fault, the rows so far kept
+        if why.starts_with("non_finite_output") {
+            return Err(Error::Invalid(format!(
+                "{line}; the run stopped at {t} s: {why}"
+            )));
+        }
         let _ = write!(line, " (the run ended at {t} s: {why})");
     }
     Ok(line)

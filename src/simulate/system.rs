@@ -213,6 +213,17 @@ pub fn simulate_ssp(file: &Path, opts: &Options) -> Result<(Outcome, String), Er
             }
         }
     }
+    // one name, one component (the CSV's columns and the connections name them)
+    let mut seen = std::collections::HashSet::new();
+    for c in &ssd.components {
+        if !seen.insert(c.name.as_str()) {
+            return Err(Error::Invalid(format!(
+                "{}: two components are named `{}`; each needs a name of its own",
+                file.display(),
+                c.name
+            )));
+        }
+    }
     if ssd.components.is_empty() {
         return Err(Error::Invalid(format!(
             "{}: the system `{}` has no components",
@@ -342,6 +353,7 @@ pub fn simulate_ssp(file: &Path, opts: &Options) -> Result<(Outcome, String), Er
         })
         .unwrap_or_else(|| auto_interval(stop - start));
     let (step, every) = output_every(opts, step)?;
+    super::check_bounds(start, stop, step, every)?;
 
     // start values: the parameter bindings, then --start-value COMPONENT.NAME=VALUE
     let mut starts: Vec<Vec<(usize, Value)>> = vec![Vec::new(); slaves.len()];
@@ -477,7 +489,7 @@ pub fn simulate_ssp(file: &Path, opts: &Options) -> Result<(Outcome, String), Er
     let mut csv = String::from("time");
     for (n, ..) in &cols {
         csv.push(',');
-        csv.push_str(n);
+        csv.push_str(&super::csv_field(n));
     }
     csv.push('\n');
     let mut rows = 0;
