@@ -77,7 +77,7 @@ pub fn check_bounds(start: f64, stop: f64, step: f64, every: u64) -> Result<(), 
         }
     };
     let steps = (stop - start) / step;
-    if !(steps <= MAX_STEPS) {
+    if steps.is_nan() || steps > MAX_STEPS {
         return Err(Error::Invalid(format!(
             "from {} s to the stop time {} s in steps of {} s is {steps:.3e} steps: at most {MAX_STEPS:e} (raise the step or lower the stop time)",
             num(start),
@@ -86,7 +86,7 @@ pub fn check_bounds(start: f64, stop: f64, step: f64, every: u64) -> Result<(), 
         )));
     }
     let rows = steps / every as f64;
-    if !(rows <= MAX_ROWS) {
+    if rows.is_nan() || rows > MAX_ROWS {
         return Err(Error::Invalid(format!(
             "{steps:.3e} steps with a row every {every} of them is {rows:.3e} CSV rows: at most {MAX_ROWS:e} (give --output-interval)"
         )));
