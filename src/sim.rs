@@ -640,7 +640,19 @@ impl Simulation {
         }
         let values = self.diagram.fresh_inputs(b);
         let p = self.diagram.blocks[b].ports();
-        Ok(Some(p.input_names.iter().cloned().zip(values).collect()))
+        // a team controller's ports: the team's, and robot i's own without their prefix
+        let own = format!("robot[{}].", i + 1);
+        Ok(Some(
+            p.input_names
+                .iter()
+                .zip(values)
+                .filter_map(|(n, v)| match n.strip_prefix(&own) {
+                    Some(name) => Some((name.to_string(), v)),
+                    None if n.starts_with("robot[") => None,
+                    None => Some((n.clone(), v)),
+                })
+                .collect(),
+        ))
     }
 
     /// The diagram (blocks and wiring).

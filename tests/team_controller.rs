@@ -214,6 +214,17 @@ fn a_team_map_that_does_not_fit_or_a_missing_robot_signal_is_refused_whole() {
     }
     // a template that does not fit is one problem, not one per robot
     assert!(!text.contains("mapped to `z`"), "{text}");
+    // one force for every robot: refused too (a Boolean may be the team's, a force may not)
+    let file = scenario(
+        d.path(),
+        "name = \"team-one-force\"\nextends = \"heightmap\"",
+        &MAP.replace("piston_force = \"F{i}\"", "piston_force = \"F1\""),
+    );
+    let (ok, text) = run(&file, &d.path().join("out1"), &[]);
+    assert!(
+        !ok && text.contains("controller.map.piston_force: `F1` has no robot's number {i}"),
+        "{text}"
+    );
     // a team without a map: every robot's required signals by their default names
     let file = scenario(
         d.path(),

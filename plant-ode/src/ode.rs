@@ -27,37 +27,42 @@ fn lock() -> std::sync::MutexGuard<'static, ()> {
 // from `dRandInt`, which draws from `dRand`, which steps one process-wide seed: worlds on two
 // threads at once would draw from each other's. This crate defines `dRand` itself (the same
 // generator, `seed = 1664525 seed + 1013904223` mod 2^32, as ODE 0.16's): while a world steps,
-// its seed is this thread's `STEP_SEED` and `dRand` steps that; otherwise (`None`) it is ODE's
-// own `dRand` (found with `RTLD_NEXT`). Where the dynamic linker binds ODE's call to this
-// definition (a shared library that exports it: TransportPlant.so, the Python extension), no
-// lock is needed; where it does not (an executable, which exports no symbol, or a second copy
-// of this crate in the process, whose definition ODE did not bind to), `seed_per_thread`
-// finds it out once and the steps keep the lock and ODE's global seed. The two give the same
-// numbers, bit for bit.
+// its seed is this thread's `STEP_SEED` and `dRand` steps that; otherwise (`None`) it steps
+// ODE's global seed through `dRandGetSeed`/`dRandSetSeed`, exactly as ODE's own `dRand` (its
+// callers then hold the lock). Where the dynamic linker binds ODE's call to this definition
+// (every object here that links it exports it: the levelsim executable, TransportPlant.so,
+// the Python extension; `nm -D` shows `dRand`), no lock is needed; where it does not (a
+// second copy of this crate in the process, e.g. TransportPlant.so loaded by levelsim, whose
+// definition ODE did not bind to), `seed_per_thread` finds it out once and that copy's steps
+// keep the lock and ODE's global seed. Either way the numbers are the same, bit for bit; but
+// two copies that both fall back share ODE's global seed under two locks, and worlds of both
+// stepping at the same moment on two threads lose bit-determinism (as before this change).
 thread_local! {
     static STEP_SEED: std::cell::Cell<Option<u32>> = const { std::cell::Cell::new(None) };
 }
 
-/// ODE's `dRand` when no world of this crate is stepping on this thread.
+/// ODE's `dRand` on ODE's global seed (when no world of this crate steps on this thread):
+/// the same generator on the same state as ODE's own.
 fn ode_drand() -> std::os::raw::c_ulong {
-    static REAL: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
-    let f = *REAL.get_or_init(|| {
-        // SAFETY: dlsym with RTLD_NEXT and a NUL-terminated name; the address (or 0) is kept.
-        unsafe { dlsym(RTLD_NEXT, c"dRand".as_ptr()) as usize }
-    });
-    if f == 0 {
-        return 0;
+    // SAFETY: ODE's seed accessors (plain loads and stores of one global); callers that step
+    // a world on the global seed hold the lock.
+    unsafe {
+        let n = (sys::dRandGetSeed() as u32)
+            .wrapping_mul(1_664_525)
+            .wrapping_add(1_013_904_223);
+        sys::dRandSetSeed(std::os::raw::c_ulong::from(n));
+        std::os::raw::c_ulong::from(n)
     }
-    // SAFETY: `f` is ODE's `unsigned long dRand(void)`, the next definition after this one.
-    let f: extern "C" fn() -> std::os::raw::c_ulong = unsafe { std::mem::transmute(f) };
-    f()
 }
 
-unsafe extern "C" {
-    fn dlsym(handle: *mut c_void, symbol: *const std::os::raw::c_char) -> *mut c_void;
+/// Clears this thread's step seed when dropped (a step that returns early, or unwinds, never
+/// leaves its seed installed for the next draw).
+struct StepSeed;
+impl Drop for StepSeed {
+    fn drop(&mut self) {
+        let _ = STEP_SEED.try_with(|s| s.set(None));
+    }
 }
-/// glibc's `RTLD_NEXT`.
-const RTLD_NEXT: *mut c_void = -1isize as *mut c_void;
 
 /// ODE's `dRand`, per thread while a world of this crate steps (see `STEP_SEED`).
 #[unsafe(no_mangle)]
@@ -372,7 +377,8 @@ impl Drop for Ode {
 
 // SAFETY: the ODE objects are owned exclusively by this value and used only through `&mut self`
 // (or `&self` reads); ODE per-thread data is allocated on first use by each thread
-// (`dAllocateODEDataForThread`), and the global seed is guarded by ODE_LOCK.
+// (`dAllocateODEDataForThread`), and the seed QuickStep draws is this thread's (`STEP_SEED`) or,
+// where ODE does not bind to this crate's `dRand`, the global one under ODE_LOCK.
 unsafe impl Send for Ode {}
 
 fn ensure_thread_data() {
@@ -1096,6 +1102,7 @@ impl Ode {
         // the world's seed: this thread's while it steps, or (under the lock) ODE's global one
         let per_thread = seed_per_thread();
         let guard = (!per_thread).then(lock);
+        let _clear = StepSeed;
         if per_thread {
             STEP_SEED.with(|s| s.set(Some(self.seed as u32)));
         }
@@ -1415,13 +1422,33 @@ mod tests {
     /// lock.
     #[test]
     fn the_per_thread_generator_is_odes_and_ode_draws_from_it() {
+        unsafe extern "C" {
+            fn dlsym(handle: *mut c_void, symbol: *const std::os::raw::c_char) -> *mut c_void;
+        }
+        // ODE's own dRand: the definition after this crate's (glibc's RTLD_NEXT)
+        // SAFETY: dlsym with a NUL-terminated name; ODE is linked, so the symbol is there.
+        let real = unsafe { dlsym(-1isize as *mut c_void, c"dRand".as_ptr()) };
+        assert!(!real.is_null(), "ODE's dRand not found");
+        // SAFETY: it is `unsigned long dRand(void)`.
+        let real: extern "C" fn() -> std::os::raw::c_ulong = unsafe { std::mem::transmute(real) };
         for seed in [0u32, 1, 12_345, 0x8000_0000, u32::MAX - 1] {
             // SAFETY: ODE's global seed, set and read on this thread only.
             unsafe { sys::dRandSetSeed(std::os::raw::c_ulong::from(seed)) };
             let mut x = seed;
             for _ in 0..1000 {
                 x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-                assert_eq!(ode_drand(), std::os::raw::c_ulong::from(x), "seed {seed}");
+                assert_eq!(real(), std::os::raw::c_ulong::from(x), "ODE's, seed {seed}");
+            }
+            // SAFETY: as above.
+            unsafe { sys::dRandSetSeed(std::os::raw::c_ulong::from(seed)) };
+            let mut x = seed;
+            for _ in 0..1000 {
+                x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                assert_eq!(
+                    ode_drand(),
+                    std::os::raw::c_ulong::from(x),
+                    "ours, seed {seed}"
+                );
             }
             // SAFETY: as above.
             assert_eq!(

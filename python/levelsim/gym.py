@@ -215,11 +215,17 @@ class LevelingVectorEnv(gymnasium.vector.VectorEnv):
                                   [self._seeds[i] for i in worlds])
 
     def reset(self, *, seed=None, options=None):
-        super().reset(seed=seed)
-        if isinstance(seed, int):
-            self._seeds = [seed + i for i in range(self.num_envs)]
+        # Gymnasium's own RNG takes an int (a list of seeds is each world's, ours)
+        if isinstance(seed, (int, np.integer)):
+            super().reset(seed=int(seed))
+            self._seeds = [int(seed) + i for i in range(self.num_envs)]
         elif seed is not None:
-            self._seeds = list(seed)
+            super().reset(seed=None)
+            self._seeds = [None if x is None else int(x) for x in seed]
+            if len(self._seeds) != self.num_envs:
+                raise ValueError(f"{len(self._seeds)} seeds for {self.num_envs} worlds")
+        else:
+            super().reset(seed=None)
         got = self._reset_worlds(range(self.num_envs))
         self._ended[:] = False
         obs = np.stack([np.asarray(o[0], dtype=np.float32) for o in got])

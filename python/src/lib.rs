@@ -713,6 +713,8 @@ struct Slot {
     has_reply: std::sync::atomic::AtomicBool,
     /// The thread sleeps on `wake` after spinning `SPIN` without a command.
     wake: Condvar,
+    /// The caller sleeps on `answered` after spinning `SPIN` without an answer.
+    answered: Condvar,
     /// Closed: the thread ends.
     closed: std::sync::atomic::AtomicBool,
 }
@@ -728,6 +730,7 @@ impl Slot {
             has_cmd: AtomicBool::new(false),
             has_reply: AtomicBool::new(false),
             wake: Condvar::new(),
+            answered: Condvar::new(),
             closed: AtomicBool::new(false),
         }
     }
@@ -739,23 +742,26 @@ impl Slot {
         self.wake.notify_one();
     }
 
-    /// The caller: wait for the answer (spinning, then yielding).
+    /// The caller: wait for the answer (spinning for `SPIN`, yielding now and then, then
+    /// sleeping until it is left).
     fn recv(&self) -> WorldReply {
         let t0 = Instant::now();
         let mut k = 0u32;
-        while !self.has_reply.load(Ordering::Acquire) {
+        while !self.has_reply.load(Ordering::Acquire) && t0.elapsed() < SPIN {
             k += 1;
-            if k.is_multiple_of(64) || t0.elapsed() > SPIN {
+            if k.is_multiple_of(64) {
                 std::thread::yield_now();
             } else {
                 std::hint::spin_loop();
             }
         }
+        let g = self.reply.lock().unwrap_or_else(|p| p.into_inner());
+        let mut g = self
+            .answered
+            .wait_while(g, |r| r.is_none())
+            .unwrap_or_else(|p| p.into_inner());
         self.has_reply.store(false, Ordering::Relaxed);
-        self.reply
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .take()
+        g.take()
             .unwrap_or_else(|| WorldReply::Failed("no answer".into()))
     }
 
@@ -788,10 +794,13 @@ impl Slot {
         }
     }
 
-    /// The thread: leave the answer.
+    /// The thread: leave the answer (under the lock the caller's sleep checks).
     fn answer(&self, r: WorldReply) {
-        *self.reply.lock().unwrap_or_else(|p| p.into_inner()) = Some(r);
+        let mut g = self.reply.lock().unwrap_or_else(|p| p.into_inner());
+        *g = Some(r);
         self.has_reply.store(true, Ordering::Release);
+        drop(g);
+        self.answered.notify_one();
     }
 }
 
@@ -830,11 +839,12 @@ impl Worlds {
                 }
             }
             // world 0 here, meanwhile the others on their threads
+            // (a panic is an answer, as on the worlds' threads: the others' answers are still
+            // collected below, so no call is left one answer behind)
             let mut own = own.map(|c| {
-                self.first
-                    .lock()
-                    .unwrap_or_else(|p| p.into_inner())
-                    .serve(c)
+                let mut w = self.first.lock().unwrap_or_else(|p| p.into_inner());
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| w.serve(c)))
+                    .unwrap_or_else(|_| WorldReply::Failed("world 0: it panicked".into()))
             });
             order
                 .into_iter()

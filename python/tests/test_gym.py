@@ -80,6 +80,12 @@ def test_the_vector_env_steps_each_world_as_its_single_env_would():
     again = [LevelingEnv("tilt-5-0", over).reset(seed=11 + 3 + i)[0] for i in range(3)]
     assert np.array_equal(obs, np.stack(again)) and not rew.any() and not (term | trunc).any()
     assert venv.metrics(0)["steps"] == 0
+    # a numpy integer seed is an int; a list gives each world its own
+    o1, _ = venv.reset(seed=np.int64(11))
+    o2, _ = venv.reset(seed=[11, 12, 13])
+    assert np.array_equal(o1, np.stack(want)) and np.array_equal(o2, o1)
+    with pytest.raises(ValueError, match="2 seeds for 3 worlds"):
+        venv.reset(seed=[1, 2])
     venv.close()
 
 

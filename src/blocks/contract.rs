@@ -551,9 +551,13 @@ pub fn bind(
                     "controller.map.{}: `{template}` has the robot's number {ROBOT_NUMBER}, but `{}` is the team's one signal, not each robot's",
                     s.name, s.name
                 )),
-                // several robots may read one output (a team-wide flag), never write one input
+                // several robots may read one Boolean output (a team-wide flag), never write one input or
+                // take one force or target
                 Serves::Team(n)
-                    if n > 1 && is_per_robot(s.name) && s.role != Role::Output && !numbered =>
+                    if n > 1
+                        && is_per_robot(s.name)
+                        && !(s.role == Role::Output && s.ty == VarType::Boolean)
+                        && !numbered =>
                 {
                     Some(format!(
                         "controller.map.{}: `{template}` has no robot's number {ROBOT_NUMBER}: every robot would set the FMU's one variable (e.g. `{}{ROBOT_NUMBER}`)",

@@ -424,13 +424,19 @@ impl MetricsAccumulator {
 pub fn summary(m: &Metrics) -> String {
     let settle = m.settling_s.map_or("never".into(), |s| format!("{s:.2} s"));
     let tilt = match (m.tilt_rms_deg, m.tilt_max_deg) {
-        // a standing run: how fast it leveled and how level it ended (its largest tilt after
-        // start-up is the one it stood at when leveling began)
+        // a standing run: how fast it leveled (or that it did not) and how level it ended
         (Some(r), Some(x)) if m.route_completed.is_none() => format!(
-            "payload leveled {} after start-up (within {} deg), final tilt {} deg; tilt after start-up: rms {r:.3} deg, max {x:.3} deg (where leveling began)",
-            m.settling_s
-                .map_or("never".into(), |s| format!("in {s:.2} s")),
-            m.settle_tolerance_deg,
+            "{}, final tilt {} deg; tilt after start-up: rms {r:.3} deg, max {x:.3} deg",
+            match m.settling_s {
+                Some(s) => format!(
+                    "payload leveled in {s:.2} s after start-up (within {} deg)",
+                    m.settle_tolerance_deg
+                ),
+                None => format!(
+                    "payload did not level within {} deg",
+                    m.settle_tolerance_deg
+                ),
+            },
             m.tilt_final_deg.map_or("-".into(), |t| format!("{t:.4}"))
         ),
         (Some(r), Some(x)) => {
