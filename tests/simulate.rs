@@ -5,8 +5,7 @@
 //! (`cargo build --release --workspace`).
 
 mod common;
-use common::exe;
-use std::io::Write;
+use common::{exe, write_zip};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
@@ -42,18 +41,6 @@ fn fmus() -> &'static Path {
         );
         dir
     })
-}
-
-fn write_zip(path: &Path, entries: &[(&str, &[u8])]) {
-    let mut z = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
-    let opts = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated)
-        .unix_permissions(0o755);
-    for (name, data) in entries {
-        z.start_file(*name, opts).unwrap();
-        z.write_all(data).unwrap();
-    }
-    z.finish().unwrap();
 }
 
 /// A copy of `fmu` with its modelDescription.xml passed through `edit`.

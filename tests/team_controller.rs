@@ -15,17 +15,13 @@ fn team_fmu(dir: &Path) -> PathBuf {
     let path = dir.join("TeamPlane.fmu");
     let so = std::fs::read(lag3_c::TEAMPLANE_LIBRARY).unwrap();
     let md = lag3_c::teamplane_model_description();
-    let mut z = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
-    let opts = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated);
-    for (name, bytes) in [
-        ("modelDescription.xml", md.as_bytes()),
-        ("binaries/x86_64-linux/TeamPlane.so", &so[..]),
-    ] {
-        z.start_file(name, opts).unwrap();
-        std::io::Write::write_all(&mut z, bytes).unwrap();
-    }
-    z.finish().unwrap();
+    common::write_zip(
+        &path,
+        &[
+            ("modelDescription.xml", md.as_bytes()),
+            ("binaries/x86_64-linux/TeamPlane.so", &so),
+        ],
+    );
     path
 }
 

@@ -420,7 +420,7 @@ pub fn path_plot(
     let (sx, sy) = extras.payload_size;
     let outline = |&(x, y, yaw): &(f64, f64, f64)| {
         let (c, sn) = (yaw.cos(), yaw.sin());
-        let mut v: Vec<(f64, f64)> = [
+        [
             (1.0, 1.0),
             (-1.0, 1.0),
             (-1.0, -1.0),
@@ -432,9 +432,7 @@ pub fn path_plot(
             let (px, py) = (a * sx / 2.0, b * sy / 2.0);
             (x + c * px - sn * py, y + sn * px + c * py)
         })
-        .collect();
-        v.shrink_to_fit();
-        v
+        .collect::<Vec<(f64, f64)>>()
     };
     if sx > 0.0 && sy > 0.0 {
         let grey = RGBColor(60, 60, 60);

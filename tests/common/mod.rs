@@ -375,3 +375,17 @@ pub fn watch(
     };
     Some((status, reader.join().unwrap_or_default()))
 }
+
+/// Write a zip (an FMU, an SSP) at `path` with `entries` (name, bytes), deflated, 0o755.
+pub fn write_zip(path: &std::path::Path, entries: &[(&str, &[u8])]) {
+    use std::io::Write as _;
+    let mut z = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .unix_permissions(0o755);
+    for (name, data) in entries {
+        z.start_file(*name, opts).unwrap();
+        z.write_all(data).unwrap();
+    }
+    z.finish().unwrap();
+}

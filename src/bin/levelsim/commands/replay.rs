@@ -71,10 +71,8 @@ fn run_scenario(
             dir.display()
         ))
     })?;
-    // the run's robots (run.csv's r{i}_x columns) and ground (metrics.json) are the scenario's
-    let robots = (1..)
-        .take_while(|i| data.columns.iter().any(|c| *c == format!("r{i}_x")))
-        .count();
+    // the run's robots (run.csv's columns) and ground (metrics.json) are the scenario's
+    let robots = data.robots();
     let ground = text("ground");
     let sc_ground = sc
         .plant
