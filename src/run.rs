@@ -183,6 +183,9 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
             ground.as_ref(),
             frames,
             metrics.fault.as_deref(),
+            crate::output::plots::Marks {
+                startup_s: sim.startup_done,
+            },
         )?;
         html.commit()?;
     }

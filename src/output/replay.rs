@@ -238,6 +238,7 @@ pub fn write_html(
     ground: Option<&Ground>,
     frames: &Frames,
     fault: Option<&str>,
+    marks: crate::output::plots::Marks,
 ) -> Result<u64, Error> {
     let dir = viewer_dir()?;
     let read = |p: &str| {
@@ -272,9 +273,10 @@ pub fn write_html(
     data.push_str("],");
     let _ = write!(
         data,
-        "\"name\":{},\"fault\":{},\"chassis\":[{},{},{}],\"wheel_radius\":{},\"plate\":[{},{}],\"stroke\":{},\"plate_z0\":{},\"payload\":[{},{},{}],",
+        "\"name\":{},\"fault\":{},\"startup_s\":{},\"chassis\":[{},{},{}],\"wheel_radius\":{},\"plate\":[{},{}],\"stroke\":{},\"plate_z0\":{},\"payload\":[{},{},{}],",
         json_str(&scenario.name),
         fault.map_or("null".to_string(), json_str),
+        marks.startup_s.map_or("null".to_string(), num),
         rb.chassis[0],
         rb.chassis[1],
         rb.chassis[2],

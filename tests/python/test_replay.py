@@ -57,3 +57,13 @@ def test_replay_draws_terrain_and_payload_and_moves(tmp_path):
     assert moved > 0.01, f"only {moved:.4f} of the scene changed between t = 2 s and 38 s"
     # the time cursor moved in the plots too
     assert (np.abs(a[scene_rows:] - b[scene_rows:]).sum(axis=2) > 30).sum() > 100
+    # the end of start-up (metrics.json's startup_s) is a dashed grey line in both plots: a
+    # column of the plots' strip with a hundred and more neutral mid-grey pixels (without the
+    # line the tallest such column has about 20: the axes' text and ticks)
+    plots = a[scene_rows:]
+    v = plots[..., 0]
+    grey = (plots.max(axis=2) - plots.min(axis=2) <= 3) & (v >= 60) & (v <= 145)
+    half = plots.shape[1] // 2
+    for cols, name in ((grey[:, :half], "tilt"), (grey[:, half:], "pistons")):
+        tallest = cols.sum(axis=0).max()
+        assert tallest > 80, f"no start-up line in the {name} plot: {tallest} grey pixels in a column"

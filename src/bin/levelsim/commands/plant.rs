@@ -20,7 +20,7 @@ pub struct Args {
     /// scenario's own `step`).
     #[arg(long)]
     pub step: Option<f64>,
-    /// Output CSV.
+    /// Output CSV (required).
     #[arg(long)]
     pub out: PathBuf,
 }

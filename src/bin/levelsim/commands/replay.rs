@@ -9,8 +9,9 @@ use std::path::PathBuf;
 pub struct Args {
     /// The run's folder.
     pub dir: PathBuf,
-    /// The scenario the run was made from (default: metrics.json's `scenario`, a
-    /// built-in name); needed for the terrain and the robots' geometry.
+    /// The scenario the run was made from (default: the one metrics.json names, its
+    /// `scenario_source` with its `overrides`, else the built-in `scenario`); needed for the
+    /// terrain and the robots' geometry.
     #[arg(long)]
     pub scenario: Option<String>,
 }
@@ -24,7 +25,15 @@ pub fn exec(args: Args) -> Result<(), Error> {
     let ground = sc.plant.terrain.ground(sc.base_dir.as_deref()).ok();
     let fault = data.metrics.get("fault").and_then(|v| v.as_str());
     let path = dir.join("replay.html");
-    let bytes = levelsim::output::replay::write_html(&path, &sc, ground.as_ref(), &frames, fault)?;
+    // the run's end of start-up (metrics.json `startup_s`), marked on the plots
+    let marks = levelsim::output::plots::Marks {
+        startup_s: data
+            .metrics
+            .get("startup_s")
+            .and_then(serde_json::Value::as_f64),
+    };
+    let bytes =
+        levelsim::output::replay::write_html(&path, &sc, ground.as_ref(), &frames, fault, marks)?;
     super::print_out(&format!(
         "wrote {} ({} frames, {:.1} MB)\n",
         path.display(),

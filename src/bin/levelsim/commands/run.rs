@@ -28,8 +28,9 @@ pub struct Args {
     /// The team's motion: the model as a Rust library (default), or TeamMotion.fmu.
     #[arg(long, value_enum)]
     pub motion: Option<MotionImpl>,
-    /// Physics preset (`[physics] fidelity`): reference | default | fast; a physics step
-    /// or iteration count the scenario gives itself still wins.
+    /// Physics preset (`[physics] fidelity`): reference | default | fast (default: the
+    /// scenario's `physics.fidelity`, else `default`); a physics step or iteration count the scenario
+    /// gives itself still wins.
     #[arg(long, value_parser = ["reference", "default", "fast"])]
     pub fidelity: Option<String>,
     /// Skip the PNG plots.
@@ -60,8 +61,8 @@ pub struct Args {
     /// `[limits]` above the defaults; this file (or `--set limits.KEY=...`) can.
     #[arg(long, value_name = "FILE")]
     pub limits: Option<PathBuf>,
-    /// Write a CSV row every S seconds (a multiple of the step) instead of every step; the
-    /// metrics still see every step.
+    /// Write a CSV row every S seconds (a multiple of the step) instead of every step
+    /// (default: every step); the metrics still see every step.
     #[arg(long, value_name = "S")]
     pub output_interval: Option<f64>,
     /// The per-step table: `csv` (run.csv) or `arrow` (run.arrow, an Arrow IPC file that
@@ -78,7 +79,8 @@ pub struct Args {
     pub replay: bool,
     /// Override a scenario key (dotted, as in the file), e.g. `--set controller.gain=0.4`
     /// or `--set duration=30`; repeatable. The value is TOML (a number, true/false, an
-    /// array) or else a string; it goes through the same checks as the file.
+    /// array) or else a string; it goes through the same checks as the file (default: none,
+    /// the scenario as written).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
 }

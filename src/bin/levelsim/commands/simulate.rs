@@ -14,12 +14,14 @@ pub struct Args {
     /// The .fmu (FMI 2.0 or 3.0 Co-Simulation) or .ssp (a system of such FMUs).
     pub file: PathBuf,
     /// Input CSV: first column the time [s], then one column per input (or tunable
-    /// parameter) by name; a repeated time is a step change.
+    /// parameter) by name; a repeated time is a step change (default: none, the inputs keep
+    /// their start values).
     #[arg(long)]
     pub input: Option<PathBuf>,
     /// Set a variable before initialisation, parsed by its type (Booleans true/false/1/0);
     /// repeatable; in an SSP, COMPONENT.NAME=VALUE (after the SSP's parameter bindings). An
-    /// unknown name, a constant or a calculated variable is refused.
+    /// unknown name, a constant or a calculated variable is refused (default: none, the
+    /// model's own start values).
     #[arg(long = "start-value", value_name = "NAME=VALUE")]
     pub start_value: Vec<String>,
     /// Stop time [s] (default: the DefaultExperiment's stopTime, else start + 1 s).
@@ -38,7 +40,7 @@ pub struct Args {
     /// An SSP's exchange order: jacobi (default: every component steps on the outputs at t,
     /// as fmpy's simulate_ssp and libcosim do) or gauss-seidel (the components in the order of
     /// the SSD's Elements, each on the newest outputs).
-    #[arg(long, value_enum, value_name = "ORDER")]
+    #[arg(long, value_enum, value_name = "ORDER", hide_possible_values = true)]
     pub exchange: Option<levelsim::scenario::Exchange>,
 }
 

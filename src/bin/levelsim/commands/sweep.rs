@@ -14,7 +14,7 @@ pub struct Args {
     /// Worker processes, each running one run at a time (default: one per core).
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Output folder (default: out/sweep).
+    /// Output folder.
     #[arg(long, default_value = "out/sweep")]
     pub out: PathBuf,
 }
