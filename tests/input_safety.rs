@@ -189,6 +189,7 @@ fn the_bad_number_list_has_every_field_the_checks_range_check() {
         "terrain.",
     ));
     checked.extend(checked_fields(&read("src/scenario/check.rs"), ""));
+    checked.extend(checked_fields(&read("plant-ode/src/drive.rs"), ""));
     // the reader saw them all: every `check_range(` is one of the three aliases above
     assert!(checked.len() > 100, "{} calls read", checked.len());
     for want in [

@@ -72,3 +72,32 @@ fn team_motion_fmu_and_library_give_the_same_csv_under_gauss_seidel() {
     }
     assert!(csv[0] == csv[1], "library and FMU motion differ");
 }
+
+/// The robot as built (issue 38: the MEMS IMU with its filter, the DC-screw drives) rides in
+/// TransportPlant.fmu too: its `[imu]` and `[actuator]` travel in the FMU's plant.toml, and
+/// the run through the FMU is the linked-in run byte for byte.
+#[test]
+fn the_device_models_run_the_same_through_the_plant_fmu() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let over: Vec<(String, String)> = [
+        ("imu.model", "\"mems\""),
+        ("imu.rate", "200"),
+        ("imu.latency", "0.02"),
+        ("actuator.model", "\"dc-screw\""),
+        ("duration", "8"),
+    ]
+    .iter()
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .collect();
+    let s = Scenario::load_with("heightmap", &over).unwrap();
+    let d = tempfile::tempdir().unwrap();
+    run(s.clone(), &opts(&d.path().join("n"), PlantImpl::Native)).unwrap();
+    run(s, &opts(&d.path().join("f"), PlantImpl::Fmu)).unwrap();
+    let a = std::fs::read(d.path().join("n/run.csv")).unwrap();
+    let b = std::fs::read(d.path().join("f/run.csv")).unwrap();
+    assert!(a == b, "the plant FMU's run differs from the linked-in one");
+    // and the models made a difference (the ideal robot's run is another)
+    let ideal = Scenario::load_with("heightmap", &over[4..]).unwrap();
+    run(ideal, &opts(&d.path().join("i"), PlantImpl::Native)).unwrap();
+    assert!(std::fs::read(d.path().join("i/run.csv")).unwrap() != a);
+}

@@ -20,6 +20,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod attitude;
 pub mod envelope;
 pub mod formation;
 pub mod frame;

@@ -67,6 +67,12 @@ pub struct RobotSpec {
     /// to stand (both speeds exactly 0) and releases them while it drives (default true). A
     /// free stage under a standing team lets the payload swing down a tilted start.
     pub stage_brake: bool,
+    /// Delay of the radio link that carries the team's motion commands (speed, yaw rate) to
+    /// each robot \[s\] (a whole number of physics steps; 0: none, the paper's).
+    pub command_delay: f64,
+    /// Probability that a motion command is lost on that link \[1\] (the robot keeps the last
+    /// one it received; seeded from `imu.seed`, independent per robot).
+    pub command_loss: f64,
 }
 
 impl RobotSpec {
@@ -122,6 +128,8 @@ impl Default for RobotSpec {
             stage_damping: 5.0,
             stage_mass: 0.1,
             stage_brake: true,
+            command_delay: 0.0,
+            command_loss: 0.0,
         }
     }
 }
@@ -148,27 +156,143 @@ impl Default for PayloadSpec {
     }
 }
 
-/// The IMU on the payload.
+/// Which IMU the payload carries (`imu.model`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ImuModel {
+    /// The paper's attitude sensor: the payload's true roll and pitch plus white noise
+    /// (`noise`) and a constant bias (`bias`), held at `rate` (every built-in keeps it).
+    #[default]
+    Ideal,
+    /// A MEMS IMU as built: an accelerometer (specific force) and a gyro (body rates), each
+    /// with noise density, bias random walk, bias instability and scale error, sampled at
+    /// `rate`, and an on-board attitude filter (`filter`) whose roll and pitch are the output.
+    Mems,
+}
+
+/// The on-board attitude filter of a MEMS IMU (`imu.filter`), from `controller::attitude`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ImuFilter {
+    /// First-order complementary filter of time constant `filter_time_constant`.
+    #[default]
+    Complementary,
+    /// Mahony's explicit complementary filter, gains `mahony_kp`, `mahony_ki`.
+    Mahony,
+}
+
+/// The IMU on the payload. `model = "ideal"` reads `rate`, `noise`, `bias`, `seed` (and the
+/// delays); `model = "mems"` reads `rate`, `seed`, the `accel_*`, `gyro_*`, `bias_*` and
+/// filter keys (and the delays): their defaults are a consumer MEMS IMU class (orders of
+/// magnitude of current 6-axis MEMS datasheets: 150 ug/sqrt(Hz), 0.005 deg/s/sqrt(Hz), a
+/// few deg/h of gyro bias instability), calibrated to a residual bias of 0.5 mg and 0.05 deg/s.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ImuSpec {
+    /// Which sensor: `"ideal"` (the paper's, default) or `"mems"`.
+    pub model: ImuModel,
     /// Sample rate \[Hz\]; outputs are held between samples.
     pub rate: f64,
-    /// Standard deviation of white noise on roll and pitch \[rad\].
+    /// Ideal model: standard deviation of white noise on roll and pitch \[rad\].
     pub noise: f64,
-    /// Constant bias on roll and pitch \[rad\].
+    /// Ideal model: constant bias on roll and pitch \[rad\].
     pub bias: [f64; 2],
     /// Noise seed.
     pub seed: u64,
+    /// Latency from sampling to output \[s\] (either model; a whole number of physics steps):
+    /// the output at t is the sample taken at t - latency - link_delay.
+    pub latency: f64,
+    /// Delay of the radio link that carries the payload's IMU reading to the robots \[s\]
+    /// (adds to `latency`).
+    pub link_delay: f64,
+    /// Probability that a sample is lost on the link \[1\] (the robots hold the last one
+    /// received; seeded by `seed`).
+    pub link_loss: f64,
+    /// MEMS: the on-board attitude filter, `"complementary"` (default) or `"mahony"`.
+    pub filter: ImuFilter,
+    /// MEMS, complementary filter: crossover time constant \[s\].
+    pub filter_time_constant: f64,
+    /// MEMS, Mahony filter: proportional gain \[1/s\].
+    pub mahony_kp: f64,
+    /// MEMS, Mahony filter: integral gain \[1/s2\] (its gyro-bias estimate).
+    pub mahony_ki: f64,
+    /// MEMS accelerometer: white-noise density \[m/s2/sqrt(Hz)\] (per-sample sigma:
+    /// density * sqrt(rate)).
+    pub accel_noise_density: f64,
+    /// MEMS accelerometer: bias random walk \[m/s2/sqrt(s)\] (the bias' sigma grows as
+    /// this * sqrt(t)).
+    pub accel_random_walk: f64,
+    /// MEMS accelerometer: bias instability \[m/s2\], a first-order Gauss-Markov bias of this
+    /// standard deviation and correlation time `bias_correlation_time` (the usual stand-in for
+    /// the Allan deviation's flicker floor).
+    pub accel_bias_instability: f64,
+    /// MEMS accelerometer: turn-on bias per axis x, y, z \[m/s2\].
+    pub accel_bias: [f64; 3],
+    /// MEMS accelerometer: scale error per axis x, y, z \[1\] (reading = (1 + e) * true).
+    pub accel_scale_error: [f64; 3],
+    /// MEMS gyro: white-noise density (angle random walk) \[rad/s/sqrt(Hz)\].
+    pub gyro_noise_density: f64,
+    /// MEMS gyro: bias random walk (rate random walk) \[rad/s/sqrt(s)\]; its Allan deviation
+    /// at an averaging time T is this * sqrt(T / 3).
+    pub gyro_random_walk: f64,
+    /// MEMS gyro: bias instability \[rad/s\] (a Gauss-Markov bias, as for the accelerometer).
+    pub gyro_bias_instability: f64,
+    /// MEMS gyro: turn-on bias per axis x, y, z \[rad/s\].
+    pub gyro_bias: [f64; 3],
+    /// MEMS gyro: scale error per axis x, y, z \[1\].
+    pub gyro_scale_error: [f64; 3],
+    /// MEMS: correlation time of the Gauss-Markov bias-instability processes \[s\].
+    pub bias_correlation_time: f64,
 }
 
 impl Default for ImuSpec {
     fn default() -> Self {
         Self {
+            model: ImuModel::Ideal,
             rate: 50.0,
             noise: 0.0,
             bias: [0.0, 0.0],
             seed: 1,
+            latency: 0.0,
+            link_delay: 0.0,
+            link_loss: 0.0,
+            filter: ImuFilter::Complementary,
+            filter_time_constant: 1.0,
+            mahony_kp: 1.0,
+            mahony_ki: 0.02,
+            accel_noise_density: 1.5e-3,
+            accel_random_walk: 1e-4,
+            accel_bias_instability: 4e-4,
+            accel_bias: [0.005, -0.004, 0.003],
+            accel_scale_error: [0.003, -0.002, 0.001],
+            gyro_noise_density: 8.7e-5,
+            gyro_random_walk: 2e-5,
+            gyro_bias_instability: 2.5e-5,
+            gyro_bias: [8.7e-4, -6e-4, 4e-4],
+            gyro_scale_error: [0.003, -0.003, 0.002],
+            bias_correlation_time: 100.0,
+        }
+    }
+}
+
+impl ImuSpec {
+    /// A MEMS IMU at `rate` \[Hz\] without sensor errors (no noise, bias, drift or scale error):
+    /// its filter and delays alone, what tests and error budgets start from.
+    pub fn error_free_mems(rate: f64) -> Self {
+        Self {
+            model: ImuModel::Mems,
+            rate,
+            accel_noise_density: 0.0,
+            accel_random_walk: 0.0,
+            accel_bias_instability: 0.0,
+            accel_bias: [0.0; 3],
+            accel_scale_error: [0.0; 3],
+            gyro_noise_density: 0.0,
+            gyro_random_walk: 0.0,
+            gyro_bias_instability: 0.0,
+            gyro_bias: [0.0; 3],
+            gyro_scale_error: [0.0; 3],
+            ..Default::default()
         }
     }
 }
@@ -364,6 +488,9 @@ pub struct PlantConfig {
     /// IMU.
     #[serde(default)]
     pub imu: ImuSpec,
+    /// The piston drives (every robot's the same).
+    #[serde(default)]
+    pub actuator: crate::drive::ActuatorSpec,
     /// The look-ahead terrain sensor on every robot.
     #[serde(default)]
     pub lookahead: LookaheadSpec,
@@ -444,6 +571,21 @@ impl PlantConfig {
             "",
         )?;
         r("robot.stroke", rb.stroke, 0.001, 10.0, "m")?;
+        r("robot.command_delay", rb.command_delay, 0.0, 1.0, "s")?;
+        r(
+            "robot.command_loss",
+            rb.command_loss,
+            0.0,
+            0.99,
+            "(a probability)",
+        )?;
+        let steps = rb.command_delay / self.physics.step;
+        if (steps - steps.round()).abs() > 1e-6 {
+            return Err(format!(
+                "robot.command_delay: {} s is not a whole number of physics steps ({} s)",
+                rb.command_delay, self.physics.step
+            ));
+        }
         if let Some(c) = rb.climb_height {
             r("robot.climb_height", c, 0.0, 1.0, "m")?;
         }
@@ -559,6 +701,106 @@ impl PlantConfig {
         for (k, b) in imu.bias.iter().enumerate() {
             r(&format!("imu.bias[{k}]"), *b, -1.0, 1.0, "rad")?;
         }
+        if imu.model == ImuModel::Mems {
+            r(
+                "imu.rate",
+                imu.rate,
+                50.0,
+                1000.0,
+                "Hz (a MEMS IMU's output rates)",
+            )?;
+        }
+        // the delays are held in a queue of one entry per physics step: bounded
+        r("imu.latency", imu.latency, 0.0, 1.0, "s")?;
+        r("imu.link_delay", imu.link_delay, 0.0, 1.0, "s")?;
+        r("imu.link_loss", imu.link_loss, 0.0, 0.99, "(a probability)")?;
+        let steps = (imu.latency + imu.link_delay) / ph.step;
+        if (steps - steps.round()).abs() > 1e-6 {
+            return Err(format!(
+                "imu.latency + imu.link_delay: {} s is not a whole number of physics steps ({} s)",
+                imu.latency + imu.link_delay,
+                ph.step
+            ));
+        }
+        r(
+            "imu.filter_time_constant",
+            imu.filter_time_constant,
+            1e-3,
+            1e3,
+            "s",
+        )?;
+        r("imu.mahony_kp", imu.mahony_kp, 0.0, 100.0, "1/s")?;
+        r("imu.mahony_ki", imu.mahony_ki, 0.0, 100.0, "1/s2")?;
+        r(
+            "imu.accel_noise_density",
+            imu.accel_noise_density,
+            0.0,
+            1.0,
+            "m/s2/sqrt(Hz)",
+        )?;
+        r(
+            "imu.accel_random_walk",
+            imu.accel_random_walk,
+            0.0,
+            1.0,
+            "m/s2/sqrt(s)",
+        )?;
+        r(
+            "imu.accel_bias_instability",
+            imu.accel_bias_instability,
+            0.0,
+            1.0,
+            "m/s2",
+        )?;
+        r(
+            "imu.gyro_noise_density",
+            imu.gyro_noise_density,
+            0.0,
+            0.1,
+            "rad/s/sqrt(Hz)",
+        )?;
+        r(
+            "imu.gyro_random_walk",
+            imu.gyro_random_walk,
+            0.0,
+            0.1,
+            "rad/s/sqrt(s)",
+        )?;
+        r(
+            "imu.gyro_bias_instability",
+            imu.gyro_bias_instability,
+            0.0,
+            0.1,
+            "rad/s",
+        )?;
+        r(
+            "imu.bias_correlation_time",
+            imu.bias_correlation_time,
+            1e-3,
+            1e6,
+            "s",
+        )?;
+        for k in 0..3 {
+            r(
+                &format!("imu.accel_bias[{k}]"),
+                imu.accel_bias[k],
+                -2.0,
+                2.0,
+                "m/s2",
+            )?;
+            r(
+                &format!("imu.gyro_bias[{k}]"),
+                imu.gyro_bias[k],
+                -0.2,
+                0.2,
+                "rad/s",
+            )?;
+            let e = imu.accel_scale_error[k];
+            r(&format!("imu.accel_scale_error[{k}]"), e, -0.2, 0.2, "")?;
+            let e = imu.gyro_scale_error[k];
+            r(&format!("imu.gyro_scale_error[{k}]"), e, -0.2, 0.2, "")?;
+        }
+        self.actuator.check(ph.step)?;
         let la = &self.lookahead;
         for (k, d) in la.distances.iter().enumerate() {
             let lo = if k == 0 { 0.0 } else { la.distances[k - 1] };

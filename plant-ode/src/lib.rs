@@ -6,8 +6,10 @@
 #![warn(missing_docs)]
 
 pub mod config;
+pub mod drive;
 pub mod features;
 pub mod geotiff;
+pub mod imu;
 pub mod limits;
 pub mod ode;
 pub mod rng;
@@ -16,9 +18,10 @@ pub mod terrain;
 pub mod world;
 
 pub use config::{
-    FaultSpec, ImuSpec, LOOKAHEAD_POINTS, Limits, LookaheadSpec, PayloadSpec, PhysicsSpec,
-    PlantConfig, RobotSpec, SlowPiston, StuckPiston, WheelContact, check_range,
+    FaultSpec, ImuFilter, ImuModel, ImuSpec, LOOKAHEAD_POINTS, Limits, LookaheadSpec, PayloadSpec,
+    PhysicsSpec, PlantConfig, RobotSpec, SlowPiston, StuckPiston, WheelContact, check_range,
 };
+pub use drive::{ActuatorModel, ActuatorSpec};
 pub use features::{Feature, FeatureKind, FeaturesArea, TerrainSpec};
 pub use state::PlantState;
 pub use terrain::{

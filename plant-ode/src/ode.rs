@@ -909,6 +909,13 @@ impl Ode {
         }
     }
 
+    /// Slider motor's constraint force mixing [m/s per N] (the motor row's compliance: with
+    /// a target speed `v_t` the motor's force is `(v_t - v) / cfm`, up to its max force).
+    pub fn set_slider_cfm(&mut self, j: JointId, cfm: f64) {
+        // SAFETY: joint alive and a slider.
+        unsafe { sys::dJointSetSliderParam(self.joints[j.0].0, sys::dParamCFM as c_int, cfm) };
+    }
+
     /// Add a force \[N\] (world frame) at body `b`'s centre for the next step.
     pub fn add_force(&mut self, b: BodyId, f: Vector3<f64>) {
         // SAFETY: body alive (our own construction); the force is accumulated on it and

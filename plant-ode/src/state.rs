@@ -34,4 +34,11 @@ pub struct PlantState {
     pub lookahead_rng: u64,
     /// Surface pairs in contact at the last step.
     pub touching: Vec<(usize, usize)>,
+    /// The IMU device's, the piston drives' and the command link's states (`imu::Imu::state`,
+    /// each `drive::Drive::state`, the link's), each section preceded by its length.
+    pub devices: Vec<f64>,
+    /// The IMU link's loss generator state.
+    pub link_rng: u64,
+    /// The motion commands' link loss generator state (0 without a link).
+    pub command_rng: u64,
 }

@@ -308,6 +308,12 @@ pub struct Plant {
     /// Held IMU yaw \[rad\] and body rates about the payload's x, y, z [rad/s].
     imu_extra: [f64; 4],
     imu_rng: Rng,
+    /// The IMU device beyond the paper's sensor (its MEMS model, delays, link).
+    imu_dev: crate::imu::Imu,
+    /// Every robot's drive (`actuator.model = "dc-screw"`; empty for the ideal drive).
+    drives: Vec<crate::drive::Drive>,
+    /// The motion commands' radio link (`robot.command_delay`, `robot.command_loss`), if any.
+    link: Option<CommandLink>,
     surf_terrain: usize,
     surf_payload: usize,
     /// The terrain's geoms (what look-ahead rays hit) and the ray they are cast with.
@@ -599,6 +605,24 @@ impl Plant {
             imu_held: (0.0, 0.0),
             imu_extra: [0.0; 4],
             imu_rng,
+            imu_dev: crate::imu::Imu::new(&cfg.imu),
+            drives: if cfg.actuator.model == crate::drive::ActuatorModel::DcScrew {
+                (0..cfg.robots.len())
+                    .map(|_| crate::drive::Drive::new(&cfg.actuator, ph.step))
+                    .collect()
+            } else {
+                Vec::new()
+            },
+            link: (cfg.robot.command_delay > 0.0 || cfg.robot.command_loss > 0.0).then(|| {
+                let n = (cfg.robot.command_delay / ph.step).round() as usize;
+                CommandLink {
+                    sent: vec![[0.0; 2]; cfg.robots.len()],
+                    queue: (0..cfg.robots.len())
+                        .map(|_| std::iter::repeat_n([0.0; 2], n).collect())
+                        .collect(),
+                    rng: Rng(cfg.imu.seed ^ 0x434d_4453),
+                }
+            }),
             surf_terrain,
             surf_payload,
             terrain_geoms,
@@ -608,6 +632,9 @@ impl Plant {
             cfg,
         };
         plant.sample_imu();
+        if !crate::imu::Imu::is_plain(&plant.cfg.imu) {
+            plant.receive_imu();
+        }
         plant.sample_lookahead();
         Ok(plant)
     }
@@ -645,11 +672,39 @@ impl Plant {
         } else {
             0.0
         };
-        r.v = if v.is_finite() { v } else { 0.0 };
-        r.omega = if omega.is_finite() { omega } else { 0.0 };
+        let v = if v.is_finite() { v } else { 0.0 };
+        let omega = if omega.is_finite() { omega } else { 0.0 };
+        match &mut self.link {
+            None => {
+                r.v = v;
+                r.omega = omega;
+            }
+            Some(link) => {
+                // sent over the radio: lost with the link's probability (the robot keeps the
+                // last it received), else on its way
+                let p = self.cfg.robot.command_loss;
+                if !(p > 0.0 && link.rng.uniform() < p) {
+                    link.sent[i] = [v, omega];
+                }
+            }
+        }
     }
 
     fn apply_inputs(&mut self) {
+        if let Some(link) = &mut self.link {
+            // one physics step of the link's delay: what was sent `command_delay` ago arrives
+            for (i, r) in self.robots.iter_mut().enumerate() {
+                let q = &mut link.queue[i];
+                let [v, w] = if q.is_empty() {
+                    link.sent[i]
+                } else {
+                    q.push_back(link.sent[i]);
+                    q.pop_front().unwrap_or([0.0; 2])
+                };
+                r.v = v;
+                r.omega = w;
+            }
+        }
         let stroke = self.cfg.robot.stroke;
         let faults = &self.cfg.faults;
         let torque = self.cfg.robot.wheel_torque;
@@ -680,6 +735,15 @@ impl Plant {
                     self.ode.set_slider_stops(slider, len, len);
                 }
                 self.ode.set_slider_motor(slider, 0.0, 1e5);
+            } else if !self.drives.is_empty() {
+                let load = self.axial_load(i);
+                let h = self.cfg.physics.step;
+                let m = self.drives[i].step(&self.cfg.actuator, h, force, load);
+                // at an end stop, driving further only holds (the end switch, as below)
+                let at_end = (len >= stroke - 1e-4 && m.vel > 0.0) || (len <= 1e-4 && m.vel < 0.0);
+                let (vel, cfm) = if at_end { (0.0, 0.0) } else { (m.vel, m.cfm) };
+                self.ode.set_slider_cfm(slider, cfm);
+                self.ode.set_slider_motor(slider, vel, m.fmax);
             } else {
                 let at_end = (len >= stroke - 1e-4 && force > 0.0) || (len <= 1e-4 && force < 0.0);
                 let vel = if at_end { 0.0 } else { vmax * force.signum() };
@@ -744,17 +808,57 @@ impl Plant {
             return; // dropout: hold the last sample
         }
         let rot = self.ode.rotation(self.payload);
-        let (r, p) = roll_pitch(&rot);
         let imu = &self.cfg.imu;
+        if imu.model == crate::config::ImuModel::Mems {
+            let dt = self.imu_every as f64 * self.cfg.physics.step;
+            let (v, omega) = (
+                self.ode.linear_velocity(self.payload),
+                self.ode.angular_velocity(self.payload),
+            );
+            let g = self.cfg.physics.gravity;
+            let (r, p, w) = self
+                .imu_dev
+                .sample_mems(imu, &rot, v, omega, g, dt, &mut self.imu_rng);
+            // yaw is not estimated (no magnetometer): the true heading, as odometry gives it
+            let reading = [r, p, yaw(&rot), w[0], w[1], w[2]];
+            self.imu_dev.send(imu, self.time, reading);
+            return;
+        }
+        let (r, p) = roll_pitch(&rot);
         let (mut nr, mut np) = (0.0, 0.0);
         if imu.noise > 0.0 {
             nr = imu.noise * self.imu_rng.normal();
             np = imu.noise * self.imu_rng.normal();
         }
-        self.imu_held = (r + imu.bias[0] + nr, p + imu.bias[1] + np);
+        let held = (r + imu.bias[0] + nr, p + imu.bias[1] + np);
         // yaw and the angular rates in the payload's own frame (a gyro): R^T w
         let w = rot.inverse() * self.ode.angular_velocity(self.payload);
-        self.imu_extra = [yaw(&rot), w.x, w.y, w.z];
+        let extra = [yaw(&rot), w.x, w.y, w.z];
+        if crate::imu::Imu::is_plain(imu) {
+            self.imu_held = held;
+            self.imu_extra = extra;
+        } else {
+            let reading = [held.0, held.1, extra[0], extra[1], extra[2], extra[3]];
+            self.imu_dev.send(imu, self.time, reading);
+        }
+    }
+
+    /// Deliver the IMU reading that came due (a device with a delay, a link or the MEMS model).
+    fn receive_imu(&mut self) {
+        if let Some(r) = self.imu_dev.receive(&self.cfg.imu, self.time) {
+            self.imu_held = (r[0], r[1]);
+            self.imu_extra = [r[2], r[3], r[4], r[5]];
+        }
+    }
+
+    /// Robot `i`'s piston's axial load \[N\], compressive positive: the ball joint's force on
+    /// the plate along the chassis' z (the payload's share, the plate, the stage) and the
+    /// rod's weight, as of the last physics step.
+    fn axial_load(&self, i: usize) -> f64 {
+        let rb = &self.robots[i];
+        let up = self.ode.rotation(rb.chassis) * Vector3::z();
+        let f = self.ode.joint_force(rb.ball);
+        f.dot(&up) + self.cfg.robot.rod_mass * self.cfg.physics.gravity * up.z
     }
 
     /// One look-ahead sample for every robot: a ray cast straight down from `RAY_RISE` above
@@ -861,6 +965,9 @@ impl Plant {
             if self.steps.is_multiple_of(self.imu_every) {
                 self.sample_imu();
             }
+            if !crate::imu::Imu::is_plain(&self.cfg.imu) {
+                self.receive_imu();
+            }
             if self.steps.is_multiple_of(self.lookahead_every) {
                 self.sample_lookahead();
             }
@@ -949,6 +1056,12 @@ impl Plant {
         self.imu_held
     }
 
+    /// A MEMS IMU's last accelerometer reading: the specific force in the payload frame
+    /// [m/s2] (`None` for the ideal sensor).
+    pub fn imu_specific_force(&self) -> Option<[f64; 3]> {
+        self.imu_dev.mems.as_ref().map(|m| m.last_f)
+    }
+
     /// The IMU's held yaw \[rad\] and body rates about the payload's x, y, z axes [rad/s]
     /// (noise and bias apply to roll and pitch only).
     pub fn imu_yaw_and_rates(&self) -> [f64; 4] {
@@ -984,6 +1097,11 @@ impl Plant {
         )
     }
 
+    /// Robot `i`'s piston length as it is \[m\] (`robot(i).piston_length` is the encoder's).
+    pub fn true_piston_length(&self, i: usize) -> f64 {
+        self.ode.slider(self.robots[i].slider).0
+    }
+
     /// Robot `i`'s sensors.
     pub fn robot(&self, i: usize) -> RobotSensors {
         let rb = &self.robots[i];
@@ -1004,7 +1122,11 @@ impl Plant {
         let f = self.ode.joint_force(rb.ball);
         let ball = self.ode.ball_anchor(rb.ball);
         RobotSensors {
-            piston_length: len,
+            piston_length: if self.drives.is_empty() {
+                len
+            } else {
+                crate::drive::Drive::encoder(&self.cfg.actuator, len)
+            },
             piston_velocity: vel,
             x: p.x,
             y: p.y,
@@ -1118,6 +1240,25 @@ impl Plant {
             lookahead_rise: self.robots.iter().map(|r| r.rise).collect(),
             lookahead_rng: self.lookahead_rng.0,
             touching: self.ode.touching.clone(),
+            devices: {
+                let mut d = self.imu_dev.state();
+                let imu_len = d.len();
+                let mut out = vec![imu_len as f64];
+                out.append(&mut d);
+                for dr in &self.drives {
+                    let s = dr.state();
+                    out.push(s.len() as f64);
+                    out.extend(s);
+                }
+                if let Some(l) = &self.link {
+                    let s = l.state();
+                    out.push(s.len() as f64);
+                    out.extend(s);
+                }
+                out
+            },
+            link_rng: self.imu_dev.link_rng.0,
+            command_rng: self.link.as_ref().map_or(0, |l| l.rng.0),
         }
     }
 
@@ -1214,8 +1355,80 @@ impl Plant {
         self.imu_held = (st.imu_held[0], st.imu_held[1]);
         self.imu_extra = st.imu_extra;
         self.imu_rng = Rng(st.imu_rng);
+        self.restore_devices(&st.devices)?;
+        self.imu_dev.link_rng = Rng(st.link_rng);
+        if let Some(l) = &mut self.link {
+            l.rng = Rng(st.command_rng);
+        }
         self.ode.set_seed(st.ode_seed);
         self.ode.touching = st.touching.clone();
+        Ok(())
+    }
+}
+
+/// The radio link of the team's motion commands: per robot the last command that got through
+/// and the commands in flight (one per physics step of the delay).
+struct CommandLink {
+    sent: Vec<[f64; 2]>,
+    queue: Vec<std::collections::VecDeque<[f64; 2]>>,
+    rng: Rng,
+}
+
+impl CommandLink {
+    /// Per robot: sent v, omega, then its queue.
+    fn state(&self) -> Vec<f64> {
+        let mut s = Vec::new();
+        for (sent, q) in self.sent.iter().zip(&self.queue) {
+            s.extend(sent);
+            s.extend(q.iter().flatten());
+        }
+        s
+    }
+
+    fn restore(&mut self, s: &[f64]) -> bool {
+        let per = 2 + 2 * self.queue.first().map_or(0, |q| q.len());
+        if s.len() != per * self.sent.len() {
+            return false;
+        }
+        for (i, c) in s.chunks(per).enumerate() {
+            self.sent[i] = [c[0], c[1]];
+            self.queue[i] = c[2..].chunks(2).map(|p| [p[0], p[1]]).collect();
+        }
+        true
+    }
+}
+
+impl Plant {
+    /// Restore the IMU device's and the drives' numbers ([`PlantState::devices`]).
+    fn restore_devices(&mut self, d: &[f64]) -> Result<(), PlantError> {
+        let bad = |m: &str| PlantError::State(format!("devices: {m}"));
+        let mut at = 0usize;
+        let take = |at: &mut usize| -> Result<&[f64], PlantError> {
+            let n = *d.get(*at).ok_or_else(|| bad("short"))?;
+            if !(n >= 0.0 && n <= (d.len() - *at - 1) as f64) {
+                return Err(bad(&format!("a section of {n} numbers")));
+            }
+            let s = &d[*at + 1..*at + 1 + n as usize];
+            *at += 1 + n as usize;
+            Ok(s)
+        };
+        let imu = take(&mut at)?;
+        self.imu_dev.restore(imu).map_err(|m| bad(&m))?;
+        for i in 0..self.drives.len() {
+            let s = take(&mut at)?.to_vec();
+            if !self.drives[i].restore(&s) {
+                return Err(bad(&format!("robot {}'s drive state does not fit", i + 1)));
+            }
+        }
+        if let Some(l) = &mut self.link {
+            let s = take(&mut at)?.to_vec();
+            if !l.restore(&s) {
+                return Err(bad("the command link's state does not fit"));
+            }
+        }
+        if at != d.len() {
+            return Err(bad("numbers left over"));
+        }
         Ok(())
     }
 }

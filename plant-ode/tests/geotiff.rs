@@ -425,6 +425,7 @@ fn a_team_stands_on_the_files_heights() {
         robot: Default::default(),
         payload: Default::default(),
         imu: Default::default(),
+        actuator: Default::default(),
         lookahead: Default::default(),
         physics: Default::default(),
         start: [0.0, 0.0, 0.0],

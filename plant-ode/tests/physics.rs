@@ -14,6 +14,7 @@ fn config(terrain: Terrain) -> PlantConfig {
         robot: Default::default(),
         payload: Default::default(),
         imu: Default::default(),
+        actuator: Default::default(),
         lookahead: Default::default(),
         physics: Default::default(),
         start: [0.0, 0.0, 0.0],
@@ -686,5 +687,44 @@ fn worlds_on_two_threads_at_once_step_as_each_alone() {
     assert!(
         alone[0] != alone[1],
         "two seeds, one trajectory: the seed is not used"
+    );
+}
+
+/// The MEMS IMU (Mahony, a latency and a lossy link), the DC-screw drives (lag, latency,
+/// backlash) and the motion commands' lossy, delayed link restore bit for bit too: their queues, filters and bias processes are in the
+/// state.
+#[test]
+fn plant_state_with_the_device_models_restores_bit_for_bit() {
+    let mut cfg = config(procedural());
+    cfg.imu.model = plant_ode::ImuModel::Mems;
+    cfg.imu.filter = plant_ode::ImuFilter::Mahony;
+    cfg.imu.rate = 200.0;
+    cfg.imu.latency = 0.02;
+    cfg.imu.link_loss = 0.1;
+    cfg.actuator.model = plant_ode::ActuatorModel::DcScrew;
+    cfg.robot.command_delay = 0.01;
+    cfg.robot.command_loss = 0.2;
+    restores_bit_for_bit(cfg.clone());
+    // and the IMU's readings continue the same way
+    let mut plant = Plant::new(cfg, None).unwrap();
+    let run = |p: &mut Plant| -> Vec<u64> {
+        (0..400)
+            .flat_map(|_| {
+                for i in 0..3 {
+                    p.set_inputs(i, 30.0, 0.05, 0.0);
+                }
+                p.step(0.001).unwrap();
+                let (r, q) = p.imu();
+                [r.to_bits(), q.to_bits(), p.robot(0).piston_length.to_bits()]
+            })
+            .collect()
+    };
+    run(&mut plant);
+    let saved = plant.save();
+    let a = run(&mut plant);
+    plant.restore(&saved).unwrap();
+    assert!(
+        a == run(&mut plant),
+        "the IMU or a drive continued otherwise"
     );
 }

@@ -20,6 +20,7 @@ fn config(travel: [f64; 2], k: f64) -> PlantConfig {
         robot: Default::default(),
         payload: Default::default(),
         imu: Default::default(),
+        actuator: Default::default(),
         lookahead: Default::default(),
         physics: plant_ode::PhysicsSpec {
             step,

@@ -56,6 +56,7 @@ fn config(terrain: Terrain, yaw_deg: f64, wheels: WheelContact) -> PlantConfig {
         robot: Default::default(),
         payload: Default::default(),
         imu: Default::default(),
+        actuator: Default::default(),
         lookahead: Default::default(),
         physics: preset("default"),
         start: [0.0, 0.0, yaw_deg],

@@ -10,8 +10,8 @@
 use super::{BUILTIN, ControllerImpl, ControllerSpec, Exchange, PathSpec, PlantImpl, Scenario};
 use crate::Error;
 use plant_ode::{
-    FaultSpec, ImuSpec, Limits, LookaheadSpec, PayloadSpec, PhysicsSpec, PlantConfig, RobotSpec,
-    TerrainSpec,
+    ActuatorSpec, FaultSpec, ImuSpec, Limits, LookaheadSpec, PayloadSpec, PhysicsSpec, PlantConfig,
+    RobotSpec, TerrainSpec,
 };
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -42,6 +42,8 @@ pub struct File {
     payload: PayloadSpec,
     #[serde(default)]
     imu: ImuSpec,
+    #[serde(default)]
+    actuator: ActuatorSpec,
     #[serde(default)]
     lookahead: LookaheadSpec,
     #[serde(default)]
@@ -112,6 +114,7 @@ impl File {
             robot,
             payload,
             mut imu,
+            actuator,
             mut lookahead,
             mut physics,
             start,
@@ -149,6 +152,7 @@ impl File {
                 robot,
                 payload,
                 imu,
+                actuator,
                 lookahead,
                 physics,
                 start,
@@ -569,6 +573,7 @@ mod tests {
             "robot",
             "payload",
             "imu",
+            "actuator",
             "lookahead",
             "physics",
             "controller",

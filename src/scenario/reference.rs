@@ -45,6 +45,10 @@ fn tables() -> Vec<(&'static str, Value)> {
         ("payload", v(serde_json::to_value(PayloadSpec::default()))),
         ("imu", v(serde_json::to_value(ImuSpec::default()))),
         (
+            "actuator",
+            v(serde_json::to_value(plant_ode::ActuatorSpec::default())),
+        ),
+        (
             "lookahead",
             v(serde_json::to_value(LookaheadSpec::default())),
         ),

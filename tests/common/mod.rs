@@ -78,6 +78,34 @@ pub const FIELDS: &[(&str, f64, f64)] = &[
     ("imu.rate", 1e-3, 1000.0),
     ("imu.noise", 0.0, 1.0),
     ("imu.bias[0]", -1.0, 1.0),
+    ("imu.latency", 0.0, 1.0),
+    ("imu.link_delay", 0.0, 1.0),
+    ("imu.link_loss", 0.0, 0.99),
+    ("imu.filter_time_constant", 1e-3, 1e3),
+    ("imu.mahony_kp", 0.0, 100.0),
+    ("imu.mahony_ki", 0.0, 100.0),
+    ("imu.accel_noise_density", 0.0, 1.0),
+    ("imu.accel_random_walk", 0.0, 1.0),
+    ("imu.accel_bias_instability", 0.0, 1.0),
+    ("imu.gyro_noise_density", 0.0, 0.1),
+    ("imu.gyro_random_walk", 0.0, 0.1),
+    ("imu.gyro_bias_instability", 0.0, 0.1),
+    ("imu.bias_correlation_time", 1e-3, 1e6),
+    ("imu.accel_bias[2]", -2.0, 2.0),
+    ("imu.gyro_bias[0]", -0.2, 0.2),
+    ("imu.accel_scale_error[1]", -0.2, 0.2),
+    ("imu.gyro_scale_error[2]", -0.2, 0.2),
+    ("robot.command_delay", 0.0, 1.0),
+    ("robot.command_loss", 0.0, 0.99),
+    ("actuator.stall_force", 1.0, 1e5),
+    ("actuator.no_load_speed", 1e-4, 1.0),
+    ("actuator.current_limit_force", 0.0, 1e5),
+    ("actuator.time_constant", 0.0, 10.0),
+    ("actuator.efficiency", 0.01, 1.0),
+    ("actuator.holding_force", 0.0, 1e6),
+    ("actuator.backlash", 0.0, 0.05),
+    ("actuator.latency", 0.0, 1.0),
+    ("actuator.encoder_resolution", 0.0, 0.01),
     ("physics.contact_kp", 1.0, 1e12),
     ("physics.erp", 0.01, 1.0),
     ("physics.cfm", 0.0, 1.0),
@@ -220,7 +248,7 @@ pub fn base() -> toml::Table {
     t.insert("faults".into(), toml::Value::Table(faults));
     // the arrays the field list indexes, at their defaults
     let extra: toml::Table = toml::from_str(
-        "start = [0.0, 0.0, 0.0]\n[terrain]\nflat_center = [0.0, 0.0]\n[robot]\nchassis = [0.3, 0.2, 0.1]\nplate = [0.16, 0.01]\nstage_travel = [0.0, 0.0]\n[payload]\nsize = [1.6, 2.6, 0.02]\n[imu]\nbias = [0.0, 0.0]\n[lookahead]\ndistances = [0.0, 0.15, 0.3, 0.45]\ndropout = [[1.0, 2.0]]\n[path]\nwaypoints = [[0.0, 0.0], [0.3, 0.0]]\n",
+        "start = [0.0, 0.0, 0.0]\n[terrain]\nflat_center = [0.0, 0.0]\n[robot]\nchassis = [0.3, 0.2, 0.1]\nplate = [0.16, 0.01]\nstage_travel = [0.0, 0.0]\n[payload]\nsize = [1.6, 2.6, 0.02]\n[imu]\nbias = [0.0, 0.0]\naccel_bias = [0.0, 0.0, 0.0]\ngyro_bias = [0.0, 0.0, 0.0]\naccel_scale_error = [0.0, 0.0, 0.0]\ngyro_scale_error = [0.0, 0.0, 0.0]\n[lookahead]\ndistances = [0.0, 0.15, 0.3, 0.45]\ndropout = [[1.0, 2.0]]\n[path]\nwaypoints = [[0.0, 0.0], [0.3, 0.0]]\n",
     )
     .unwrap();
     for (k, v) in extra {

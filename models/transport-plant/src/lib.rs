@@ -645,6 +645,12 @@ fn write_state(st: &PlantState, w: &mut Writer) {
         w.u64(a as u64);
         w.u64(b as u64);
     }
+    w.u64(st.devices.len() as u64);
+    for x in &st.devices {
+        w.f64(*x);
+    }
+    w.u64(st.link_rng);
+    w.u64(st.command_rng);
 }
 
 /// Read what [`write_state`] wrote for a plant of `robots` robots and `bodies` bodies.
@@ -712,6 +718,21 @@ fn read_state(r: &mut Reader<'_>, robots: usize, bodies: usize) -> Result<PlantS
     for _ in 0..nt.min(1 << 16) {
         touching.push((r.u64()? as usize, r.u64()? as usize));
     }
+    // the IMU device's and the drives' numbers (bounded: queues of up to two seconds at
+    // 4 kHz per robot and the IMU's)
+    let nd = r.u64()? as usize;
+    if nd > (robots + 1) * 32768 {
+        return Err(Error::State(format!(
+            "{nd} device numbers; at most {} for {robots} robots",
+            (robots + 1) * 32768
+        )));
+    }
+    let mut devices = Vec::with_capacity(nd);
+    for _ in 0..nd {
+        devices.push(r.f64()?);
+    }
+    let link_rng = r.u64()?;
+    let command_rng = r.u64()?;
     Ok(PlantState {
         steps,
         imu_held,
@@ -727,6 +748,9 @@ fn read_state(r: &mut Reader<'_>, robots: usize, bodies: usize) -> Result<PlantS
         lookahead_rise,
         lookahead_rng,
         touching,
+        devices,
+        link_rng,
+        command_rng,
     })
 }
 
@@ -748,6 +772,7 @@ mod tests {
             robot: Default::default(),
             payload: Default::default(),
             imu: Default::default(),
+            actuator: Default::default(),
             lookahead: Default::default(),
             physics: plant_ode::PhysicsSpec {
                 step,
