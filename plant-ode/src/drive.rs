@@ -119,8 +119,9 @@ impl ActuatorSpec {
             0.01,
             "m",
         )?;
+        // (the ideal drive has no latency: its default figure does not have to fit the step)
         let n = self.latency / step;
-        if (n - n.round()).abs() > 1e-6 {
+        if self.model == ActuatorModel::DcScrew && (n - n.round()).abs() > 1e-6 {
             return Err(format!(
                 "actuator.latency: {} s is not a whole number of physics steps ({} s)",
                 self.latency, step
@@ -319,6 +320,9 @@ mod tests {
             "{e}"
         );
         assert!(spec().check(0.002).is_ok());
+        // the ideal drive's default latency need not fit a coarse step (the frontier's 4 ms)
+        assert!(ActuatorSpec::default().check(0.004).is_ok());
+        assert!(spec().check(0.004).is_err());
     }
 
     #[test]
