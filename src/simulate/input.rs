@@ -17,6 +17,19 @@ pub fn isclose(a: f64, b: f64) -> bool {
     a == b || (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
 }
 
+/// The largest input CSV `levelsim simulate` reads \[bytes\].
+pub const MAX_INPUT_BYTES: u64 = 256 << 20;
+
+/// `cell` as an error message shows it: at most 60 characters, the rest counted (a 100 MB
+/// cell made a 100 MB message).
+fn shown(cell: &str) -> String {
+    const KEEP: usize = 60;
+    match cell.char_indices().nth(KEEP) {
+        None => cell.to_string(),
+        Some((at, _)) => format!("{}... ({} bytes)", &cell[..at], cell.len()),
+    }
+}
+
 /// One input column.
 #[derive(Debug, Clone)]
 struct Column {
@@ -66,6 +79,15 @@ fn split_csv(line: &str) -> Vec<String> {
 impl Input {
     /// Read `path` for the variables `vars`.
     pub fn read(path: &Path, vars: &[Var]) -> Result<Self, Error> {
+        let size = std::fs::metadata(path)
+            .map_err(|e| Error::io(path, e))?
+            .len();
+        if size > MAX_INPUT_BYTES {
+            return Err(Error::Invalid(format!(
+                "{}: {size} bytes; an input CSV may have at most {MAX_INPUT_BYTES}",
+                path.display()
+            )));
+        }
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         Self::parse(&text, &path.display().to_string(), vars)
     }
@@ -82,20 +104,21 @@ impl Input {
         let mut columns = Vec::new();
         for h in &header[1..] {
             let h = h.trim();
+            let hs = shown(h);
             let i = vars.iter().position(|v| v.name == h).ok_or_else(|| {
                 bad(format!(
-                    "column `{h}`: the FMU has no variable `{h}` (input columns name inputs or tunable parameters)"
+                    "column `{hs}`: the FMU has no variable `{hs}` (input columns name inputs or tunable parameters)"
                 ))
             })?;
             let v = &vars[i];
             if v.causality != Causality::Input && v.variability != Variability::Tunable {
                 let what = format!("{:?} {:?}", v.variability, v.causality).to_lowercase();
                 return Err(bad(format!(
-                    "column `{h}`: `{h}` is a {what} variable; only inputs and tunable parameters can be set during a run"
+                    "column `{hs}`: `{hs}` is a {what} variable; only inputs and tunable parameters can be set during a run"
                 )));
             }
             if columns.iter().any(|c: &Column| c.var == i) {
-                return Err(bad(format!("column `{h}` appears twice")));
+                return Err(bad(format!("column `{hs}` appears twice")));
             }
             columns.push(Column {
                 var: i,
@@ -118,7 +141,7 @@ impl Input {
                 bad(format!(
                     "line {}: time `{}` is not a number",
                     ln + 1,
-                    cells[0]
+                    shown(&cells[0])
                 ))
             })?;
             if !time.is_finite() || t.last().is_some_and(|&p| time < p) {
@@ -132,17 +155,19 @@ impl Input {
                 let v = &vars[c.var];
                 let val = Value::parse(v.kind, cell).ok_or_else(|| {
                     bad(format!(
-                        "line {}: column `{}`: `{cell}` is not a {} value",
+                        "line {}: column `{}`: `{}` is not a {} value",
                         ln + 1,
                         v.name,
+                        shown(cell),
                         v.kind
                     ))
                 })?;
                 if v.kind.is_float() && !val.as_f64().is_finite() {
                     return Err(bad(format!(
-                        "line {}: column `{}`: {cell} is not finite",
+                        "line {}: column `{}`: {} is not finite",
                         ln + 1,
-                        v.name
+                        v.name,
+                        shown(cell)
                     )));
                 }
                 c.values.push(val);
@@ -173,12 +198,14 @@ impl Input {
         Ok(Self { t, columns, events })
     }
 
-    /// The next input event after `time` (not close to it), or infinity.
+    /// The next input event after `time` (not close to it), or infinity: a binary search in
+    /// the sorted events (a scan from the first one each step made 10^6 events hang).
     pub fn next_event(&self, time: f64) -> f64 {
-        self.events
+        let from = self.events.partition_point(|&e| e <= time);
+        self.events[from..]
             .iter()
             .copied()
-            .find(|&e| e > time && !isclose(e, time))
+            .find(|&e| !isclose(e, time))
             .unwrap_or(f64::INFINITY)
     }
 
@@ -286,5 +313,63 @@ mod tests {
         assert!(e.to_string().contains("line 3"), "{e}");
         let e = Input::parse("time,u\n0,nan\n", "in.csv", &vars()).unwrap_err();
         assert!(e.to_string().contains("not finite"), "{e}");
+    }
+
+    #[test]
+    fn a_huge_cell_is_shown_short_and_many_events_are_found_fast() {
+        let cell = "x".repeat(100 << 20);
+        let e = Input::parse(&format!("time,u\n0,{cell}\n"), "in.csv", &vars())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.len() < 300 && e.contains("(104857600 bytes)"),
+            "{}",
+            &e[..e.len().min(300)]
+        );
+        let e = Input::parse(&format!("time,{cell}\n0,1\n"), "in.csv", &vars())
+            .unwrap_err()
+            .to_string();
+        assert!(e.len() < 400, "{}", e.len());
+        // 10^6 rows of discrete changes: every next event found by bisection (a scan from the
+        // first event each step took 3.6 s at 10^5 rows)
+        let n = 1_000_000;
+        let mut text = String::from("time,n\n");
+        for k in 0..n {
+            text.push_str(&format!("{},{}\n", k as f64 * 1e-3, k % 2));
+        }
+        let inp = Input::parse(&text, "in.csv", &vars()).unwrap();
+        let t0 = std::time::Instant::now();
+        let mut t: f64 = 0.0;
+        let mut found = 0;
+        while t.is_finite() {
+            t = inp.next_event(t);
+            found += 1;
+        }
+        assert_eq!(found, n); // n - 1 events, then infinity
+        assert!(t0.elapsed().as_secs_f64() < 5.0, "{:?}", t0.elapsed());
+        // the same answers as the scan
+        let scan = |time: f64| {
+            inp.events
+                .iter()
+                .copied()
+                .find(|&e| e > time && !isclose(e, time))
+                .unwrap_or(f64::INFINITY)
+        };
+        for time in [
+            -1.0,
+            0.0,
+            0.0005,
+            0.001,
+            0.0010000000001,
+            500.0,
+            999.999,
+            1e9,
+        ] {
+            assert_eq!(
+                inp.next_event(time).to_bits(),
+                scan(time).to_bits(),
+                "{time}"
+            );
+        }
     }
 }

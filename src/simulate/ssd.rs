@@ -8,6 +8,16 @@
 
 use crate::Error;
 
+/// The deepest nesting of elements an SSD or SSV may have: SSP's own schema nests about ten
+/// deep (a system's elements' connectors' types); a file nested 10^6 deep overflowed the stack.
+pub const MAX_XML_DEPTH: usize = 64;
+/// The most elements an SSD or SSV may hold (its 64 MB bound allows some 10^6).
+pub const MAX_XML_ELEMENTS: usize = 1_000_000;
+/// The most components a system may have: each is an FMU instance unpacked and loaded.
+pub const MAX_COMPONENTS: usize = 1_000;
+/// The most connections a system may have.
+pub const MAX_CONNECTIONS: usize = 100_000;
+
 /// An XML element: local name, attributes (local names), children.
 #[derive(Debug, Clone, Default)]
 struct Node {
@@ -55,9 +65,28 @@ fn parse(xml: &str, what: &str) -> Result<Node, Error> {
     };
     let mut reader = quick_xml::Reader::from_str(xml);
     let mut stack: Vec<Node> = Vec::new();
+    let mut elements = 0usize;
     loop {
-        match reader.read_event().map_err(|e| bad(&e))? {
-            Event::Start(e) => stack.push(node(&e)?),
+        let ev = reader.read_event().map_err(|e| bad(&e))?;
+        if matches!(ev, Event::Start(_) | Event::Empty(_)) {
+            elements += 1;
+            if elements > MAX_XML_ELEMENTS {
+                return Err(Error::Invalid(format!(
+                    "{what}: more than {MAX_XML_ELEMENTS} elements; at most {MAX_XML_ELEMENTS}"
+                )));
+            }
+        }
+        match ev {
+            Event::Start(e) => {
+                if stack.len() >= MAX_XML_DEPTH {
+                    return Err(Error::Invalid(format!(
+                        "{what}: elements nested more than {MAX_XML_DEPTH} deep (at `{}`, byte {}); at most {MAX_XML_DEPTH}",
+                        e.local_name().as_ref(),
+                        reader.buffer_position()
+                    )));
+                }
+                stack.push(node(&e)?)
+            }
             Event::Empty(e) => {
                 let n = node(&e)?;
                 match stack.last_mut() {
@@ -325,6 +354,25 @@ impl Ssd {
             Error::Invalid("SystemStructure.ssd: no ssd:System element".to_string())
         })?;
         let sys_name = sys.attr("name").unwrap_or_default().to_string();
+        // bounded before anything is built: each component is an FMU unpacked and loaded
+        let count = |list: &str, item: &str| {
+            sys.child(list)
+                .map_or(0, |l| l.children.iter().filter(|c| c.name == item).count())
+        };
+        let (nc, nk) = (
+            count("Elements", "Component"),
+            count("Connections", "Connection"),
+        );
+        if nc > MAX_COMPONENTS {
+            return Err(Error::Invalid(format!(
+                "SystemStructure.ssd: the system `{sys_name}` has {nc} components; at most {MAX_COMPONENTS}"
+            )));
+        }
+        if nk > MAX_CONNECTIONS {
+            return Err(Error::Invalid(format!(
+                "SystemStructure.ssd: the system `{sys_name}` has {nk} connections; at most {MAX_CONNECTIONS}"
+            )));
+        }
         let ex = root.child("DefaultExperiment");
         let start = ex.map(|e| time(e, "startTime")).transpose()?.flatten();
         let stop = ex.map(|e| time(e, "stopTime")).transpose()?.flatten();
@@ -637,5 +685,52 @@ mod tests {
         // a missing .ssv is the reader's error
         let e = Ssd::parse(SSD, &mut none).unwrap_err().to_string();
         assert!(e.contains("no resources/a.ssv"), "{e}");
+    }
+
+    /// Hostile sizes are refused by name before anything is built: nesting 10^6 deep (in the
+    /// system and inside DefaultExperiment: a stack overflow, SIGABRT, before), more components
+    /// or connections than the bounds (20,000 components hung past 60 s before).
+    #[test]
+    fn nesting_and_counts_are_bounded() {
+        let head = r#"<ssd:SystemStructureDescription xmlns:ssd="x" version="1.0" name="s">"#;
+        let deep = |inside: &str| {
+            format!(
+                "{head}{inside}{}{}</ssd:SystemStructureDescription>",
+                "<a>".repeat(1_000_000),
+                "</a>".repeat(1_000_000)
+            )
+        };
+        for xml in [deep(""), deep("<ssd:DefaultExperiment>")] {
+            let e = Ssd::parse(&xml, &mut none).unwrap_err().to_string();
+            assert!(
+                e.contains("nested more than 64 deep") && e.contains("at most 64"),
+                "{e}"
+            );
+        }
+        let system = |elements: &str, connections: &str| {
+            format!(
+                "{head}<ssd:System name=\"sys\"><ssd:Elements>{elements}</ssd:Elements><ssd:Connections>{connections}</ssd:Connections></ssd:System></ssd:SystemStructureDescription>"
+            )
+        };
+        let comps: String = (0..=MAX_COMPONENTS)
+            .map(|i| format!("<ssd:Component name=\"c{i}\" source=\"a.fmu\"/>"))
+            .collect();
+        let e = Ssd::parse(&system(&comps, ""), &mut none)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("1001 components; at most 1000"), "{e}");
+        let conns: String = (0..=MAX_CONNECTIONS)
+            .map(|i| format!("<ssd:Connection startElement=\"a\" startConnector=\"y{i}\" endElement=\"b\" endConnector=\"u{i}\"/>"))
+            .collect();
+        let e = Ssd::parse(&system("", &conns), &mut none)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("100001 connections; at most 100000"), "{e}");
+        let many = format!(
+            "{head}{}</ssd:SystemStructureDescription>",
+            "<b/>".repeat(MAX_XML_ELEMENTS)
+        );
+        let e = Ssd::parse(&many, &mut none).unwrap_err().to_string();
+        assert!(e.contains("more than 1000000 elements"), "{e}");
     }
 }

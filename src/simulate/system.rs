@@ -256,18 +256,35 @@ pub fn simulate_ssp(file: &Path, opts: &Options) -> Result<(Outcome, String), Er
         kinds.push(k);
         slaves.push(s);
     }
-    let comp = |name: &str| ssd.components.iter().position(|c| c.name == name);
+    // looked up by name (a system of many connections: a linear search per end was quadratic)
+    let by_name: std::collections::HashMap<&str, usize> = ssd
+        .components
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (c.name.as_str(), i))
+        .collect();
+    let connector_index: Vec<std::collections::HashMap<&str, usize>> = ssd
+        .components
+        .iter()
+        .map(|c| {
+            let mut m = std::collections::HashMap::new();
+            for (k, x) in c.connectors.iter().enumerate() {
+                // the first of a name, as a linear search finds it
+                m.entry(x.name.as_str()).or_insert(k);
+            }
+            m
+        })
+        .collect();
     // (component, connector index) of one end of a connection
     let end = |(e, k): &(String, String), text: &str| -> Result<(usize, usize), Error> {
-        let ci = comp(e).ok_or_else(|| {
+        let ci = *by_name.get(e.as_str()).ok_or_else(|| {
             Error::Invalid(format!(
                 "SystemStructure.ssd: connection {text}: no component `{e}`"
             ))
         })?;
-        let ki = ssd.components[ci]
-            .connectors
-            .iter()
-            .position(|c| &c.name == k)
+        let ki = connector_index[ci]
+            .get(k.as_str())
+            .copied()
             .ok_or_else(|| {
                 Error::Invalid(format!(
                     "SystemStructure.ssd: connection {text}: component `{e}` has no connector `{k}`"
