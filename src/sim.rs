@@ -73,6 +73,8 @@ pub struct Diagram {
     /// A stop a feed-through block asked for in [`Diagram::step_feedthrough`], for
     /// [`Diagram::step_rest`] to report.
     pending_stop: Option<String>,
+    /// The largest magnitude an output may have, if bounded ([`Diagram::bound_outputs`]).
+    output_bound: Option<f64>,
 }
 
 impl Diagram {
@@ -121,6 +123,7 @@ impl Diagram {
             links_in,
             snapshot,
             pending_stop: None,
+            output_bound: None,
         };
         d.initialize()?;
         Ok(d)
@@ -289,6 +292,28 @@ impl Diagram {
         }
     }
 
+    /// Stop the run, as for a non-finite value, on an output of magnitude above `bound` (a
+    /// closed loop whose quantities are all physical: `levelsim run` bounds them at
+    /// [`PLAUSIBLE_OUTPUT`]; `levelsim simulate` runs any FMU's and bounds nothing).
+    pub fn bound_outputs(&mut self, bound: f64) {
+        self.output_bound = Some(bound);
+    }
+
+    /// `Some(fault)` for block `b`'s first non-finite or out-of-bound output at `t`.
+    fn bad_output(&self, b: usize, t: f64) -> Option<String> {
+        let p = self.blocks[b].ports();
+        non_finite(p, t).or_else(|| {
+            let bound = self.output_bound?;
+            let k = p.outputs.iter().position(|v| v.abs() > bound)?;
+            Some(format!(
+                "implausible_output: {}: output `{}` = {:e} at t = {t:.3} s (above {bound:e} in magnitude: no quantity of this closed loop is that large; the run stops before any other block reads it)",
+                p.name,
+                p.output_names.get(k).map_or("?", String::as_str),
+                p.outputs[k]
+            ))
+        })
+    }
+
     /// One step `[t, t + h]`; `Some(reason)` if a block stopped the run. A block whose
     /// outputs are not all finite after its step (an FMU answering NaN or infinity) stops it
     /// at once, naming the block and the variable, before any other block reads the value.
@@ -312,7 +337,7 @@ impl Diagram {
                         self.pending_stop.get_or_insert(r);
                     }
                     Status::Continue => {
-                        if let Some(r) = non_finite(self.blocks[b].ports(), t) {
+                        if let Some(r) = self.bad_output(b, t) {
                             return Ok(Some(r));
                         }
                     }
@@ -345,7 +370,7 @@ impl Diagram {
                         stop.get_or_insert(r);
                     }
                     Status::Continue => {
-                        if let Some(r) = non_finite(self.blocks[b].ports(), t + h) {
+                        if let Some(r) = self.bad_output(b, t + h) {
                             return Ok(Some(r));
                         }
                     }
@@ -355,6 +380,12 @@ impl Diagram {
         Ok(stop)
     }
 }
+
+/// The largest magnitude of any signal in `levelsim run`'s closed loop (forces in N, lengths
+/// and positions in m, angles in rad, speeds): far above anything physical here (a force is
+/// bounded at 1e7 N, the ground at 1e6 m), far below what a broken FMU gives (a plant that
+/// answered 1e300 ran to the end with `"status": "ok"` and a tilt of 8.1e301 deg).
+pub const PLAUSIBLE_OUTPUT: f64 = 1e12;
 
 /// How often [`Diagram`]'s initialisation iterates an algebraic loop before it gives up.
 pub const MAX_LOOP_ITERATIONS: usize = 100;
@@ -532,7 +563,8 @@ impl Simulation {
         } else {
             wiring::closed_loop(n, true)
         };
-        let diagram = Diagram::new(blocks, &table)?;
+        let mut diagram = Diagram::new(blocks, &table)?;
+        diagram.bound_outputs(PLAUSIBLE_OUTPUT);
         let plant = diagram.index("plant").expect("plant block");
         let motion = diagram.index("motion").expect("motion block");
         // where robot i's four controller outputs are: its block, and the first port there
@@ -843,6 +875,44 @@ mod tests {
                 port: "u".into(),
             },
         }
+    }
+
+    /// A closed loop's bound on output magnitudes: a block answering 1e300 stops `levelsim
+    /// run`'s loop as a fault naming it (before, a plant FMU that did ran on to `"status":
+    /// "ok"` with a tilt of 8.1e301 deg); a diagram without the bound (`levelsim simulate`)
+    /// takes it.
+    #[test]
+    fn an_implausible_output_stops_a_bounded_diagram() {
+        let log = Arc::new(Mutex::new(Vec::new()));
+        let make = || {
+            vec![
+                Affine::boxed("a", 0.0, 1.0, &log),
+                Affine::boxed("b", 0.0, 1e300, &log),
+            ]
+        };
+        let mut d = Diagram::new(make(), &[link("a", "b")]).unwrap();
+        assert_eq!(d.step(0.0, 0.1, Exchange::Jacobi).unwrap(), None);
+        let mut d = Diagram::new(make(), &[link("a", "b")]).unwrap();
+        d.bound_outputs(PLAUSIBLE_OUTPUT);
+        let r = d
+            .step(0.0, 0.1, Exchange::Jacobi)
+            .unwrap()
+            .expect("a fault");
+        assert!(
+            r.starts_with("implausible_output: b: output `y` = 1e300 at t = 0.100 s"),
+            "{r}"
+        );
+        // and 1e12 itself passes
+        let mut d = Diagram::new(
+            vec![
+                Affine::boxed("a", 0.0, 1.0, &log),
+                Affine::boxed("b", 0.0, -PLAUSIBLE_OUTPUT, &log),
+            ],
+            &[link("a", "b")],
+        )
+        .unwrap();
+        d.bound_outputs(PLAUSIBLE_OUTPUT);
+        assert_eq!(d.step(0.0, 0.1, Exchange::Jacobi).unwrap(), None);
     }
 
     #[test]
