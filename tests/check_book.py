@@ -253,6 +253,10 @@ def run_blocks(pages: list[Path], cli: Path) -> tuple[list[str], int]:
                     continue
                 if any(re.fullmatch(r"[A-Z][A-Z0-9_]*(\.\w+)?|\[.*|.*\]|\.\.\.", x) for x in words[1:]):
                     continue  # a synopsis with placeholders (FILE.fmu [--input in.csv] ...)
+                # a file of the repository the block names (examples/real-robot.toml) is
+                # given as it is in the checkout: the commands run in a folder of their own
+                words = [w if w.startswith("-") or "/" not in w or not (ROOT / w).is_file()
+                         else str(ROOT / w) for w in words]
                 words = [str(cli)] + shortened(words)[1:]
                 ran += 1
                 r = subprocess.run(words, cwd=work, capture_output=True, text=True, timeout=600)
