@@ -77,7 +77,27 @@ pub struct RunOptions {
 /// (or `run.arrow`), `run.mcap`, `replay.html` and `metrics.json` are written under temporary
 /// names ([`Staged`]) and renamed into place at the end, `metrics.json` last. A write that
 /// fails mid-run (a full disk) still puts the table's complete rows under its name.
-pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
+pub fn run(mut scenario: Scenario, opts: &RunOptions) -> Result<Metrics, Error> {
+    // every path made absolute before any FMU is loaded: an FMU that calls chdir() must not
+    // move where the run's files go (run.csv and metrics.json landed in its new folder)
+    let abs = |p: &Path| {
+        // (a file's parent folder is "" for a bare file name: the working directory)
+        let p = if p.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            p
+        };
+        std::path::absolute(p).map_err(|e| Error::io(p, e))
+    };
+    let mut opts = opts.clone();
+    opts.out = abs(&opts.out)?;
+    if let Some(d) = &opts.sim.fmu_dir {
+        opts.sim.fmu_dir = Some(abs(d)?);
+    }
+    if let Some(d) = &scenario.base_dir {
+        scenario.base_dir = Some(abs(d)?);
+    }
+    let opts = &opts;
     let every = row_stride(opts.output_interval, scenario.step)?;
     let n = scenario.robots().len();
     let columns = crate::output::csv::columns(n);

@@ -450,3 +450,42 @@ fn the_fmu_host_refuses_malformed_and_oversized_frames() {
         "{err}"
     );
 }
+
+/// An FMU that calls chdir() inside levelsim's process (`--no-isolate`): run.csv, metrics.json
+/// and the plots still go to the `--out` folder given relative to where levelsim started
+/// (before, they were written under the FMU's new working directory).
+#[test]
+fn an_fmu_that_changes_directory_does_not_move_the_runs_files() {
+    let d = tempfile::tempdir().unwrap();
+    let fmus = d.path().join("fmus");
+    std::fs::create_dir_all(&fmus).unwrap();
+    faulty_fmu(&fmus);
+    let elsewhere = d.path().join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    let start = d.path().join("start");
+    std::fs::create_dir_all(&start).unwrap();
+    let src =
+        include_str!("../scenarios/tilt-5-0.toml").replace("duration = 20.0", "duration = 7.0");
+    std::fs::write(start.join("short.toml"), src).unwrap();
+    let r = Command::new(exe())
+        .current_dir(&start)
+        .args(["run", "short.toml", "--controller", "fmu", "--no-isolate"])
+        .args(["--fmu-dir", fmus.to_str().unwrap(), "--out", "out/rel"])
+        .env("LEVELSIM_FAULTY_MODE", "chdir")
+        .env("LEVELSIM_FAULTY_AT", "0.5")
+        .env("LEVELSIM_FAULTY_DIR", &elsewhere)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    for f in ["run.csv", "metrics.json", "payload_tilt.png"] {
+        assert!(
+            start.join("out/rel").join(f).is_file(),
+            "{f} not in out/rel: {err}"
+        );
+    }
+    assert!(
+        !elsewhere.join("out").exists(),
+        "files went to the FMU's directory"
+    );
+}

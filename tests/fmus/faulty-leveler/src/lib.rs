@@ -36,6 +36,9 @@ pub enum Mode {
     Segv,
     /// `fmi2DoStep` calls `abort()`: the process gets SIGABRT.
     Abort,
+    /// `fmi2DoStep` changes the process' working directory (to `LEVELSIM_FAULTY_DIR`) and
+    /// goes on as usual: relative paths of the master's must not follow it.
+    Chdir,
 }
 
 /// Crash the process the way a buggy C FMU does: a write into the never-mapped first page.
@@ -89,6 +92,7 @@ impl Model for FaultyLeveler {
             Ok("exit") => Mode::Exit,
             Ok("segv") => Mode::Segv,
             Ok("abort") => Mode::Abort,
+            Ok("chdir") => Mode::Chdir,
             _ => Mode::None,
         };
         let at = std::env::var("LEVELSIM_FAULTY_AT")
@@ -135,6 +139,12 @@ impl Model for FaultyLeveler {
                 Mode::Exit => std::process::exit(0),
                 Mode::Segv => segfault(),
                 Mode::Abort => std::process::abort(),
+                Mode::Chdir => {
+                    if let Ok(d) = std::env::var("LEVELSIM_FAULTY_DIR") {
+                        // (a test FMU's misbehaviour: failure is not reported)
+                        let _ = std::env::set_current_dir(d);
+                    }
+                }
             }
         }
         self.inner.do_step(s, t, h, log)
