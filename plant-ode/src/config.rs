@@ -579,13 +579,11 @@ impl PlantConfig {
             0.99,
             "(a probability)",
         )?;
-        let steps = rb.command_delay / self.physics.step;
-        if (steps - steps.round()).abs() > 1e-6 {
-            return Err(format!(
-                "robot.command_delay: {} s is not a whole number of physics steps ({} s)",
-                rb.command_delay, self.physics.step
-            ));
-        }
+        crate::limits::check_whole_steps(
+            "robot.command_delay",
+            rb.command_delay,
+            self.physics.step,
+        )?;
         if let Some(c) = rb.climb_height {
             r("robot.climb_height", c, 0.0, 1.0, "m")?;
         }
@@ -714,14 +712,11 @@ impl PlantConfig {
         r("imu.latency", imu.latency, 0.0, 1.0, "s")?;
         r("imu.link_delay", imu.link_delay, 0.0, 1.0, "s")?;
         r("imu.link_loss", imu.link_loss, 0.0, 0.99, "(a probability)")?;
-        let steps = (imu.latency + imu.link_delay) / ph.step;
-        if (steps - steps.round()).abs() > 1e-6 {
-            return Err(format!(
-                "imu.latency + imu.link_delay: {} s is not a whole number of physics steps ({} s)",
-                imu.latency + imu.link_delay,
-                ph.step
-            ));
-        }
+        crate::limits::check_whole_steps(
+            "imu.latency + imu.link_delay",
+            imu.latency + imu.link_delay,
+            ph.step,
+        )?;
         r(
             "imu.filter_time_constant",
             imu.filter_time_constant,

@@ -120,12 +120,8 @@ impl ActuatorSpec {
             "m",
         )?;
         // (the ideal drive has no latency: its default figure does not have to fit the step)
-        let n = self.latency / step;
-        if self.model == ActuatorModel::DcScrew && (n - n.round()).abs() > 1e-6 {
-            return Err(format!(
-                "actuator.latency: {} s is not a whole number of physics steps ({} s)",
-                self.latency, step
-            ));
+        if self.model == ActuatorModel::DcScrew {
+            crate::limits::check_whole_steps("actuator.latency", self.latency, step)?;
         }
         Ok(())
     }

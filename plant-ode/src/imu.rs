@@ -283,27 +283,25 @@ mod tests {
 
     #[test]
     fn a_gyro_bias_random_walk_has_its_allan_deviation_at_one_second() {
-        let k = 2e-4;
-        let spec = mems_only(|s| s.gyro_random_walk = k);
-        let mut imu = Imu::new(&spec);
-        let mut rng = Rng(7);
         let dt = 0.01;
-        let rot = Rotation3::identity();
-        let rates: Vec<f64> = (0..200_000)
-            .map(|_| {
-                imu.sample_mems(
-                    &spec,
-                    &rot,
-                    Vector3::zeros(),
-                    Vector3::zeros(),
-                    9.81,
-                    dt,
-                    &mut rng,
-                )
-                .2[0]
-            })
-            .collect();
-        let got = allan(&rates, 100, dt);
+        let mut rng = Rng(7);
+        // `n` gyro samples (axis `axis`) of a level IMU at rest
+        let mut rates = |spec: &ImuSpec, n: usize, axis: usize| -> Vec<f64> {
+            let mut imu = Imu::new(spec);
+            let (rot, zero) = (Rotation3::identity(), Vector3::zeros());
+            (0..n)
+                .map(|_| {
+                    imu.sample_mems(spec, &rot, zero, zero, 9.81, dt, &mut rng)
+                        .2[axis]
+                })
+                .collect()
+        };
+        let k = 2e-4;
+        let got = allan(
+            &rates(&mems_only(|s| s.gyro_random_walk = k), 200_000, 0),
+            100,
+            dt,
+        );
         let want = k * (1.0f64 / 3.0).sqrt();
         assert!(
             (got / want - 1.0).abs() < 0.2,
@@ -311,23 +309,11 @@ mod tests {
         );
         // and white noise of density N: N / sqrt(tau) at tau = 1 s
         let n = 1e-3;
-        let spec = mems_only(|s| s.gyro_noise_density = n);
-        let mut imu = Imu::new(&spec);
-        let rates: Vec<f64> = (0..100_000)
-            .map(|_| {
-                imu.sample_mems(
-                    &spec,
-                    &rot,
-                    Vector3::zeros(),
-                    Vector3::zeros(),
-                    9.81,
-                    dt,
-                    &mut rng,
-                )
-                .2[1]
-            })
-            .collect();
-        let got = allan(&rates, 100, dt);
+        let got = allan(
+            &rates(&mems_only(|s| s.gyro_noise_density = n), 100_000, 1),
+            100,
+            dt,
+        );
         assert!((got / n - 1.0).abs() < 0.2, "white noise: {got} vs {n}");
     }
 

@@ -40,6 +40,18 @@ fn short(x: f64) -> String {
     }
 }
 
+/// `seconds` must be a whole number of physics steps of `step` (a delay held as a queue of
+/// one entry per step); the message starts with `field: `, as [`check_range`]'s.
+pub fn check_whole_steps(field: &str, seconds: f64, step: f64) -> Result<(), String> {
+    let n = seconds / step;
+    if (n - n.round()).abs() > 1e-6 {
+        return Err(format!(
+            "{field}: {seconds} s is not a whole number of physics steps ({step} s)"
+        ));
+    }
+    Ok(())
+}
+
 /// `value` [unit] must lie in `[min, max]`, written so that NaN fails; a non-zero subnormal
 /// is refused too (it means 0, or a typo). The message names the field, the value and the
 /// range, and starts with `field: ` (the scenario reader finds the line from that).
