@@ -241,6 +241,14 @@ def main():
         raise RuntimeError(f"isolated and in-process runs differ: {iso}")
     res["isolate"] = iso
     res["isolate_overhead"] = (iso["isolate_wall_s"] - iso["direct_wall_s"]) / iso["steps"] * 1e6
+    # the same for TransportPlant.fmu and TeamMotion.fmu (one host each; a TransportPlant.fmu or
+    # TeamMotion.fmu from --fmu-dir runs so): the isolated run's extra wall time per step [us]
+    for model in ["plant", "motion"]:
+        r = levelsim(f"isolate-{model}", "--seconds", str(5.0 if q else 20.0))
+        if not r["same_outputs"]:
+            raise RuntimeError(f"isolated and in-process {model} runs differ: {r}")
+        res[f"isolate_{model}"] = r
+        res[f"isolate_overhead_{model}"] = r["isolate_overhead_us_per_step"]
 
     res["ssp_closed_loop"] = ssp_cases(out, 8.0 if q else 10.0)  # past the 6.25 s start-up: a shorter run exits 1
 

@@ -2,7 +2,7 @@
 //! prints one JSON object with its wall time; the script repeats them and takes medians.
 
 use crate::Error;
-use crate::scenario::{ControllerImpl, PlantImpl, Scenario};
+use crate::scenario::{ControllerImpl, MotionImpl, PlantImpl, Scenario};
 use crate::sim::{Options, Simulation};
 use fmi2_import::Fmu;
 use modeldescription::VarType;
@@ -159,6 +159,84 @@ pub fn scaled(n: usize) -> Result<Scenario, Error> {
     Ok(s)
 }
 
+/// What isolation costs for the plant (`plant` = true: TransportPlant.fmu) or the motion model
+/// (TeamMotion.fmu): `scenario`'s closed loop (the controller levelsim's library, the other
+/// model too) for `seconds`, with levelsim's own export of that FMU in process and in a host
+/// process (`--isolate`, as a TransportPlant.fmu or TeamMotion.fmu from `--fmu-dir` runs), 3
+/// runs each, alternating. Reports the medians, the isolated run's extra wall time per
+/// communication step \[us\] (`isolate_overhead_us_per_step`), the wall ratio, and whether both
+/// end in the bit-identical payload pose.
+pub fn isolate_overhead_model(
+    plant: bool,
+    scenario: Scenario,
+    seconds: f64,
+) -> Result<serde_json::Value, Error> {
+    let run = |isolate: Option<bool>| {
+        let opts = Options {
+            controller: Some(ControllerImpl::Library),
+            plant: Some(if plant {
+                PlantImpl::Fmu
+            } else {
+                PlantImpl::Native
+            }),
+            motion: Some(if plant {
+                MotionImpl::Library
+            } else {
+                MotionImpl::Fmu
+            }),
+            isolate,
+            ..Default::default()
+        };
+        timed_run(&scenario, &opts, seconds)
+    };
+    let (mut direct, mut iso) = (Vec::new(), Vec::new());
+    let (mut same, mut steps) = (true, 0);
+    for _ in 0..3 {
+        let a = run(None)?;
+        let c = run(Some(true))?;
+        same &= a.2 == c.2;
+        steps = c.1;
+        direct.push(a.0);
+        iso.push(c.0);
+    }
+    let (d, c) = (median(&mut direct), median(&mut iso));
+    Ok(serde_json::json!({
+        "case": if plant { "isolate_overhead_plant" } else { "isolate_overhead_motion" },
+        "scenario": scenario.name, "robots": scenario.robots().len(),
+        "sim_s": seconds, "steps": steps,
+        "direct_wall_s": d, "isolate_wall_s": c,
+        "isolate_overhead_us_per_step": (c - d) / steps as f64 * 1e6,
+        "isolate_vs_direct": c / d,
+        "same_outputs": same,
+    }))
+}
+
+/// The median of `v` (sorted in place).
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// `scenario` with `opts` for `seconds`: the wall time of the stepping, the steps and the
+/// payload's final roll, pitch and yaw; a run that stops early is an error.
+fn timed_run(
+    scenario: &Scenario,
+    opts: &Options,
+    seconds: f64,
+) -> Result<(f64, u64, [f64; 3]), Error> {
+    let mut sim = Simulation::new(scenario.clone(), opts)?;
+    let t0 = Instant::now();
+    let fault = sim.run_until(seconds)?;
+    let wall = t0.elapsed().as_secs_f64();
+    if let Some(f) = fault {
+        return Err(Error::Invalid(format!(
+            "isolate bench: the run stopped: {f}"
+        )));
+    }
+    let p = sim.plant_outputs().payload_rpy;
+    Ok((wall, sim.steps(), [p.0, p.1, p.2]))
+}
+
 /// What isolation (`--isolate`) costs: `scenario`'s closed loop (native plant, one
 /// PayloadLeveler.fmu instance per robot) for `seconds`, with `fmu` called directly in
 /// levelsim's thread (as levelsim's own export is), taken from a `--fmu-dir` (so treated as
@@ -183,17 +261,7 @@ pub fn isolate_overhead(
             isolate,
             ..Default::default()
         };
-        let mut sim = Simulation::new(scenario.clone(), &opts)?;
-        let t0 = Instant::now();
-        let fault = sim.run_until(seconds)?;
-        let wall = t0.elapsed().as_secs_f64();
-        if let Some(f) = fault {
-            return Err(Error::Invalid(format!(
-                "isolate bench: the run stopped: {f}"
-            )));
-        }
-        let p = sim.plant_outputs().payload_rpy;
-        Ok::<_, Error>((wall, sim.steps(), [p.0, p.1, p.2]))
+        timed_run(&scenario, &opts, seconds)
     };
     let (mut direct, mut inproc, mut iso) = (Vec::new(), Vec::new(), Vec::new());
     let mut same = true;
@@ -208,10 +276,6 @@ pub fn isolate_overhead(
         inproc.push(b.0);
         iso.push(c.0);
     }
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
     let (d, b, c) = (median(&mut direct), median(&mut inproc), median(&mut iso));
     Ok(serde_json::json!({
         "case": "isolate_overhead", "scenario": scenario.name, "robots": scenario.robots().len(),

@@ -402,6 +402,8 @@ fn finish(
         fault,
     );
     m.controller = sim.controller().to_string();
+    m.plant = sim.plant_description();
+    m.motion = sim.motion_description();
     m.ground = sim
         .scenario
         .plant

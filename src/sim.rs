@@ -516,6 +516,9 @@ pub struct Simulation {
     _factory: Factory,
 }
 
+/// A block that runs levelsim's own code directly, as metrics.json names it.
+const LIBRARY_IN_PROCESS: &str = "levelsim's library, in process";
+
 impl Simulation {
     /// Build all blocks for `scenario` and wire them ([`wiring::closed_loop`]).
     pub fn new(scenario: Scenario, opts: &Options) -> Result<Self, Error> {
@@ -618,6 +621,21 @@ impl Simulation {
     /// metrics.json's `controller` says).
     pub fn controller(&self) -> &str {
         &self.controller
+    }
+
+    /// What the plant block runs (metrics.json's `plant`): TransportPlant.fmu's file,
+    /// isolation and standard, or the library.
+    pub fn plant_description(&self) -> String {
+        self.diagram.blocks[self.plant]
+            .describe()
+            .unwrap_or_else(|| LIBRARY_IN_PROCESS.into())
+    }
+
+    /// What the motion block runs (metrics.json's `motion`), as [`Simulation::plant_description`].
+    pub fn motion_description(&self) -> String {
+        self.diagram.blocks[self.motion]
+            .describe()
+            .unwrap_or_else(|| LIBRARY_IN_PROCESS.into())
     }
 
     /// Warnings made while the blocks were built: a scenario's feature the controller FMU

@@ -298,7 +298,7 @@ fn an_isolated_fmu_gives_the_same_bytes_as_in_process() {
             child,
             Duration::from_secs(300),
             Duration::from_millis(20),
-            |pid| seen.extend(fmu_hosts_of(pid)),
+            |pid| seen.extend(common::fmu_hosts_of(pid)),
         )
         .expect("the run ended");
         assert!(status.success(), "{name}: {err}");
@@ -310,24 +310,6 @@ fn an_isolated_fmu_gives_the_same_bytes_as_in_process() {
         csv[0] == csv[1],
         "run.csv differs between in-process and isolated"
     );
-}
-
-/// The pids of the `levelsim fmu-host` processes whose parent is `parent` (from /proc).
-fn fmu_hosts_of(parent: u32) -> Vec<u32> {
-    let Ok(dir) = std::fs::read_dir("/proc") else {
-        return Vec::new();
-    };
-    dir.filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
-        .filter(|pid| {
-            let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
-            // pid (comm) state ppid ...: the fields after the last ')'
-            let ppid = stat
-                .rsplit_once(')')
-                .and_then(|(_, rest)| rest.split_whitespace().nth(1)?.parse::<u32>().ok());
-            let cmd = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
-            ppid == Some(parent) && cmd.split(|&b| b == 0).any(|a| a == b"fmu-host")
-        })
-        .collect()
 }
 
 /// The FMU unpack folders left in `tmp`.

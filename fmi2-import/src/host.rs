@@ -10,6 +10,7 @@ use std::os::raw::{c_int, c_ulong};
 unsafe extern "C" {
     fn dup2(old: c_int, new: c_int) -> c_int;
     fn prctl(option: c_int, arg2: c_ulong, arg3: c_ulong, arg4: c_ulong, arg5: c_ulong) -> c_int;
+    fn kill(pid: c_int, sig: c_int) -> c_int;
 }
 
 /// Linux `PR_SET_PDEATHSIG`.
@@ -38,6 +39,22 @@ pub fn die_with_parent() -> std::io::Result<()> {
     // SAFETY: prctl(PR_SET_PDEATHSIG, signal) takes plain integers and only sets this
     // process's parent-death signal.
     if unsafe { prctl(PR_SET_PDEATHSIG, SIGKILL, 0, 0, 0) } != 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    Ok(())
+}
+
+/// Send SIGKILL to every process in the process group `group` (a host started as the leader
+/// of a group of its own: the group's id is the host's pid). Refused for 0 and 1 (the caller's
+/// own group and init's); an error (ESRCH) if no process is left in the group.
+pub fn kill_group(group: u32) -> std::io::Result<()> {
+    let g = match c_int::try_from(group) {
+        Ok(g) if g > 1 => g,
+        _ => return Err(std::io::Error::from(std::io::ErrorKind::InvalidInput)),
+    };
+    // SAFETY: kill(2) takes plain integers; with -g, g > 1, it signals one process group
+    // only (never -1, every process, or 0, the caller's own group).
+    if unsafe { kill(-g, SIGKILL as c_int) } != 0 {
         return Err(std::io::Error::last_os_error());
     }
     Ok(())

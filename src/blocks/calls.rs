@@ -75,6 +75,8 @@ impl fmt::Display for Standard {
 pub struct StepIo {
     /// Real (Float64) inputs set before the step.
     pub inputs: Vec<u32>,
+    /// Boolean inputs set before the step.
+    pub switches: Vec<u32>,
     /// Real (Float64) outputs read after it.
     pub reals: Vec<u32>,
     /// Boolean outputs read after it.
@@ -114,19 +116,24 @@ pub trait FmuCalls: Send {
     fn prepare(&mut self, _io: &StepIo) -> Result<(), Error> {
         Ok(())
     }
-    /// One communication step: set `io.inputs` to `inputs`, step `(t, h)`, then read
-    /// `io.reals` and `io.flags`; `Ok(false)` (nothing read) if the FMU did not go on. A
-    /// remote instance makes it one request and one answer.
+    /// One communication step: set `io.inputs` to `inputs` and `io.switches` to `switches`,
+    /// step `(t, h)`, then read `io.reals` and `io.flags`; `Ok(false)` (nothing read) if the
+    /// FMU did not go on. A remote instance makes it one request and one answer.
+    #[allow(clippy::too_many_arguments)]
     fn exchange(
         &mut self,
         io: &StepIo,
         t: f64,
         h: f64,
         inputs: &[f64],
+        switches: &[bool],
         reals: &mut [f64],
         flags: &mut [bool],
     ) -> Result<bool, Error> {
         self.set_real(&io.inputs, inputs)?;
+        if !io.switches.is_empty() {
+            self.set_boolean(&io.switches, switches)?;
+        }
         if !self.do_step(t, h)? {
             return Ok(false);
         }

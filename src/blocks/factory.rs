@@ -15,7 +15,7 @@
 //! `fmiVersion`); what levelsim exports itself is FMI 2.0.
 
 use super::Block;
-use super::calls::OpenFmu;
+use super::calls::{Description, FmuCalls, OpenFmu};
 use super::contract::Serves;
 use super::leveler_fmu::FmuLeveler;
 use super::leveler_lib::LibLeveler;
@@ -24,7 +24,7 @@ use super::motion_fmu::FmuMotion;
 use super::plant_fmu::FmuPlant;
 use super::plant_native::NativePlant;
 use crate::Error;
-use crate::blocks::isolate::HostedFmu;
+use crate::blocks::isolate::{HostedFmu, Remote};
 use crate::scenario::{ControllerImpl, MotionImpl, PlantImpl, Scenario};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -50,6 +50,8 @@ pub struct Factory {
     isolate: Option<bool>,
     /// PayloadLeveler.fmu, to run isolated (set up once).
     hosted: Option<Arc<HostedFmu>>,
+    /// The plant's and the motion's FMUs when isolated (their unpack folders live as long).
+    hosts: Vec<HostedFmu>,
     /// The folder was given (not a temporary one): files in it that no block used are named
     /// in a warning.
     given: bool,
@@ -93,13 +95,15 @@ impl Factory {
             step_timeout: Duration::from_secs_f64(step_timeout),
             isolate: None,
             hosted: None,
+            hosts: Vec::new(),
             given: dir_given,
             used: Default::default(),
         })
     }
 
-    /// Which PayloadLeveler.fmu instances run in host processes: `None` the ones found in the
-    /// folder (not exported by us; the default), `Some(true)` all, `Some(false)` none.
+    /// Which FMU instances (PayloadLeveler.fmu, TransportPlant.fmu, TeamMotion.fmu) run in
+    /// host processes: `None` the ones found in the folder (not exported for this run; the
+    /// default), `Some(true)` all, `Some(false)` none.
     pub fn with_isolation(mut self, isolate: Option<bool>) -> Self {
         self.isolate = isolate;
         self
@@ -207,14 +211,14 @@ impl Factory {
     }
 
     /// `<fmu_dir>/<file>` if it is there, after checking that its `resources/<resource>` (if
-    /// it has one: an FMU levelsim exported) is `want`.
+    /// it has one: an FMU levelsim exported) is `want` (nothing of it is loaded here).
     fn found(
         &self,
         file: &str,
         resource: &str,
         want: &str,
         s: &Scenario,
-    ) -> Result<Option<OpenFmu>, Error> {
+    ) -> Result<Option<PathBuf>, Error> {
         let path = self.dir.join(file);
         if !path.exists() {
             return Ok(None);
@@ -232,19 +236,49 @@ impl Factory {
                 self.dir.display()
             )));
         }
-        Ok(Some(OpenFmu::open(&path)?))
+        Ok(Some(path))
     }
 
-    /// TransportPlant.fmu: the one in the folder, or exported for `s`.
-    pub fn transport_plant(&mut self, s: &Scenario) -> Result<OpenFmu, Error> {
+    /// TransportPlant.fmu: the one in the folder (foreign: `true`), or exported for `s`.
+    fn transport_plant(&mut self, s: &Scenario) -> Result<(PathBuf, bool), Error> {
         let want = crate::export::transport_plant_toml(s)?;
-        if let Some(f) = self.found("TransportPlant.fmu", "plant.toml", &want, s)? {
+        if let Some(p) = self.found("TransportPlant.fmu", "plant.toml", &want, s)? {
             self.used.insert("TransportPlant.fmu".into());
-            return Ok(f);
+            return Ok((p, true));
         }
         let dir = self.dir.join(s.file_name()?);
-        let path = crate::export::export_transport_plant(&dir, s, None)?;
-        OpenFmu::open(&path)
+        Ok((crate::export::export_transport_plant(&dir, s, None)?, false))
+    }
+
+    /// An instance `name` of the plant or motion FMU at `path` and its description: in a host
+    /// process of its own if the FMU is `foreign` (found in the folder, not exported for this
+    /// run) or every FMU is to be isolated, unless isolation is off; else in this process.
+    fn instance(
+        &mut self,
+        path: &Path,
+        foreign: bool,
+        name: &str,
+    ) -> Result<(Box<dyn FmuCalls>, Description, String), Error> {
+        let label = |isolated: bool| {
+            format!(
+                "{}, {}",
+                if foreign {
+                    format!("from {}", path.display())
+                } else {
+                    "exported by levelsim".into()
+                },
+                if isolated { "isolated" } else { "in process" }
+            )
+        };
+        if self.isolate.unwrap_or(foreign) {
+            let h = HostedFmu::new(path, None, self.step_timeout)?;
+            let inst = Remote::start(&h, name)?;
+            let md = h.description.clone();
+            self.hosts.push(h);
+            return Ok((Box::new(inst), md, label(true)));
+        }
+        let fmu = OpenFmu::open(path)?;
+        Ok((fmu.instantiate(name)?, fmu.description(), label(false)))
     }
 
     /// The plant block.
@@ -255,8 +289,12 @@ impl Factory {
                     .map_err(|e| Error::Invalid(e.to_string()))?,
             )),
             PlantImpl::Fmu => {
-                let fmu = self.transport_plant(s)?;
-                Box::new(FmuPlant::new(&fmu, s.robots().len())?)
+                let (path, foreign) = self.transport_plant(s)?;
+                let (inst, md, what) = self.instance(&path, foreign, "plant")?;
+                let std = md.standard();
+                let b = FmuPlant::new(inst, &md, s.robots().len())
+                    .map_err(|e| super::calls::named(&path, std, e))?;
+                Box::new(b.described(format!("TransportPlant.fmu {what}, {std}")))
             }
         })
     }
@@ -322,16 +360,15 @@ impl Factory {
         })
     }
 
-    /// TeamMotion.fmu: the one in the folder, or exported for `s`.
-    pub fn team_motion(&mut self, s: &Scenario) -> Result<OpenFmu, Error> {
+    /// TeamMotion.fmu: the one in the folder (foreign: `true`), or exported for `s`.
+    fn team_motion(&mut self, s: &Scenario) -> Result<(PathBuf, bool), Error> {
         let want = crate::export::team_motion_toml(s)?;
-        if let Some(f) = self.found("TeamMotion.fmu", "motion.toml", &want, s)? {
+        if let Some(p) = self.found("TeamMotion.fmu", "motion.toml", &want, s)? {
             self.used.insert("TeamMotion.fmu".into());
-            return Ok(f);
+            return Ok((p, true));
         }
         let dir = self.dir.join(s.file_name()?);
-        let path = crate::export::export_team_motion(&dir, s, None)?;
-        OpenFmu::open(&path)
+        Ok((crate::export::export_team_motion(&dir, s, None)?, false))
     }
 
     /// The motion block.
@@ -339,8 +376,12 @@ impl Factory {
         Ok(match which {
             MotionImpl::Library => Box::new(Motion::new(s)?),
             MotionImpl::Fmu => {
-                let fmu = self.team_motion(s)?;
-                Box::new(FmuMotion::new(&fmu, s.robots().len())?)
+                let (path, foreign) = self.team_motion(s)?;
+                let (inst, md, what) = self.instance(&path, foreign, "motion")?;
+                let std = md.standard();
+                let b = FmuMotion::new(inst, &md, s.robots().len())
+                    .map_err(|e| super::calls::named(&path, std, e))?;
+                Box::new(b.described(format!("TeamMotion.fmu {what}, {std}")))
             }
         })
     }

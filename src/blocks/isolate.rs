@@ -53,10 +53,11 @@ pub mod op {
     pub const GET_BOOLEAN: u8 = 8;
     /// `fmi2DoStep(t, h)`: answers 1, or 0 if discarded.
     pub const DO_STEP: u8 = 9;
-    /// The value references of [`EXCHANGE`]: inputs, Real outputs, Boolean outputs.
-    pub const PREPARE: u8 = 10;
-    /// One step: `t`, `h`, the input values; answers 1 (or 0 if discarded), the Real and the
+    /// The value references of [`EXCHANGE`]: Real inputs, Boolean inputs, Real outputs,
     /// Boolean outputs.
+    pub const PREPARE: u8 = 10;
+    /// One step: `t`, `h`, the Real and the Boolean input values; answers 1 (or 0 if
+    /// discarded), the Real and the Boolean outputs.
     pub const EXCHANGE: u8 = 11;
     /// `fmi2SetBoolean(vrs, values)`.
     pub const SET_BOOLEAN: u8 = 12;
@@ -385,6 +386,7 @@ impl HostState {
             op::PREPARE => {
                 self.io = StepIo {
                     inputs: d.u32s()?,
+                    switches: d.u32s()?,
                     reals: d.u32s()?,
                     flags: d.u32s()?,
                 };
@@ -396,8 +398,10 @@ impl HostState {
                 let (t, h) = (d.f64()?, d.f64()?);
                 let v = d.f64s()?;
                 check_len(self.io.inputs.len(), v.len())?;
+                let b = d.bools()?;
+                check_len(self.io.switches.len(), b.len())?;
                 let ok = inst
-                    .exchange(&self.io, t, h, &v, &mut self.reals, &mut self.flags)
+                    .exchange(&self.io, t, h, &v, &b, &mut self.reals, &mut self.flags)
                     .map_err(e)?;
                 enc.start(0)
                     .u8(ok as u8)
@@ -487,6 +491,11 @@ fn python_path() -> Option<std::ffi::OsString> {
 /// What the master and a host's watchdog share.
 struct Watch {
     child: Mutex<Child>,
+    /// The host's pid, also its process group's id (it leads a group of its own, with the
+    /// processes its FMU forks).
+    group: u32,
+    /// How the host ended, once seen (by the watchdog or a reader).
+    status: Mutex<Option<std::process::ExitStatus>>,
     /// Nanoseconds since `base` (+ 1) at which the pending request was sent; 0 = none pending.
     busy_since: AtomicU64,
     base: Instant,
@@ -510,8 +519,8 @@ pub struct Remote {
     enc: Enc,
     buf: Vec<u8>,
     dead: Option<String>,
-    /// The Real inputs and outputs and the Boolean outputs [`op::PREPARE`] announced.
-    prepared: (usize, usize, usize),
+    /// The Real and Boolean inputs, the Real and Boolean outputs [`op::PREPARE`] announced.
+    prepared: (usize, usize, usize, usize),
 }
 
 impl Remote {
@@ -544,6 +553,8 @@ impl Remote {
         let to = child.stdin.take();
         let from = BufReader::new(child.stdout.take().expect("piped stdout"));
         let watch = Arc::new(Watch {
+            group: child.id(),
+            status: Mutex::new(None),
             child: Mutex::new(child),
             busy_since: AtomicU64::new(0),
             base: Instant::now(),
@@ -577,7 +588,7 @@ impl Remote {
             enc: Enc::default(),
             buf: Vec::new(),
             dead: None,
-            prepared: (0, 0, 0),
+            prepared: (0, 0, 0, 0),
         };
         // the host's unasked first frame: the FMU loaded (or why not)
         r.round_trip("loading the FMU", false)?;
@@ -646,9 +657,7 @@ impl Remote {
         let f = format!("{} ({}): {call}: {why}", self.name, self.what);
         self.dead = Some(f.clone());
         // a host that is still there (a malformed answer) is not talked to again
-        if let Ok(mut c) = self.watch.child.lock() {
-            let _ = c.kill();
-        }
+        self.watch.end_group();
         Error::Invalid(f)
     }
 
@@ -660,12 +669,13 @@ impl Remote {
                 self.timeout.as_secs_f64()
             );
         }
-        // the host closed the pipe as it ended: wait (briefly) for its status
+        // the host closed the pipe as it ended (or the watchdog saw it end): wait (briefly)
+        // for its status
         let deadline = Instant::now() + Duration::from_secs(2);
         loop {
-            let st = match self.watch.child.lock() {
-                Ok(mut c) => c.try_wait(),
-                Err(_) => return format!("the pipe to its host failed: {e}"),
+            let st = match self.watch.exited() {
+                Some(st) => st,
+                None => return format!("the pipe to its host failed: {e}"),
             };
             match st {
                 Ok(Some(s)) => return describe_exit(s),
@@ -713,7 +723,35 @@ fn describe_exit(s: std::process::ExitStatus) -> String {
     }
 }
 
-/// Kill the host if a request is pending for longer than `limit` (checked every `period`).
+impl Watch {
+    /// The host's exit status if it has ended (`Ok(None)`: it runs); `None` if the lock is
+    /// poisoned.
+    fn exited(&self) -> Option<std::io::Result<Option<std::process::ExitStatus>>> {
+        let mut status = self.status.lock().ok()?;
+        if let Some(s) = *status {
+            return Some(Ok(Some(s)));
+        }
+        let r = self.child.lock().ok()?.try_wait();
+        if let Ok(Some(s)) = r {
+            *status = Some(s);
+        }
+        Some(r)
+    }
+
+    /// Kill the host and every process in its group (what its FMU forked).
+    fn end_group(&self) {
+        if let Ok(mut c) = self.child.lock() {
+            let _ = c.kill();
+        }
+        // (none left in the group is no error)
+        let _ = fmi2_import::host::kill_group(self.group);
+    }
+}
+
+/// While a request is pending (checked every `period`): if it has been for longer than
+/// `limit`, kill the host's process group (the host and what its FMU forked); if the host has
+/// ended (a crash), kill the rest of its group, whose processes hold its pipe open, so that the
+/// master's read ends at once.
 fn watchdog(w: &Watch, limit: Duration, period: Duration) {
     let limit_ns = limit.as_nanos() as u64;
     while !w.stop.load(Ordering::SeqCst) {
@@ -722,9 +760,11 @@ fn watchdog(w: &Watch, limit: Duration, period: Duration) {
             let now = w.base.elapsed().as_nanos() as u64 + 1;
             if now.saturating_sub(since) > limit_ns {
                 w.killed.store(true, Ordering::SeqCst);
-                if let Ok(mut c) = w.child.lock() {
-                    let _ = c.kill();
-                }
+                w.end_group();
+                return;
+            }
+            if let Some(Ok(Some(_))) = w.exited() {
+                w.end_group();
                 return;
             }
         }
@@ -737,21 +777,23 @@ impl Drop for Remote {
         // closing stdin ends the host's loop: it frees the instance and exits
         drop(self.to.take());
         let deadline = Instant::now() + self.timeout.min(Duration::from_secs(5));
-        if let Ok(mut c) = self.watch.child.lock() {
-            loop {
-                match c.try_wait() {
-                    Ok(Some(_)) | Err(_) => break,
-                    Ok(None) if Instant::now() < deadline => {
-                        std::thread::sleep(Duration::from_millis(1))
-                    }
-                    Ok(None) => {
-                        let _ = c.kill();
-                        let _ = c.wait();
-                        break;
-                    }
+        loop {
+            match self.watch.exited() {
+                Some(Ok(None)) if Instant::now() < deadline => {
+                    std::thread::sleep(Duration::from_millis(1))
                 }
+                Some(Ok(None)) => {
+                    self.watch.end_group();
+                    if let Ok(mut c) = self.watch.child.lock() {
+                        let _ = c.wait();
+                    }
+                    break;
+                }
+                _ => break,
             }
         }
+        // no process the FMU forked outlives its host
+        let _ = fmi2_import::host::kill_group(self.watch.group);
         self.watch.stop.store(true, Ordering::SeqCst);
         if let Some(d) = self.dog.take() {
             d.thread().unpark();
@@ -824,10 +866,16 @@ impl FmuCalls for Remote {
         self.enc
             .start(op::PREPARE)
             .u32s(&io.inputs)
+            .u32s(&io.switches)
             .u32s(&io.reals)
             .u32s(&io.flags);
         self.call_op(op::PREPARE)?;
-        self.prepared = (io.inputs.len(), io.reals.len(), io.flags.len());
+        self.prepared = (
+            io.inputs.len(),
+            io.switches.len(),
+            io.reals.len(),
+            io.flags.len(),
+        );
         Ok(())
     }
     fn exchange(
@@ -836,21 +884,32 @@ impl FmuCalls for Remote {
         t: f64,
         h: f64,
         inputs: &[f64],
+        switches: &[bool],
         reals: &mut [f64],
         flags: &mut [bool],
     ) -> Result<bool, Error> {
         assert_eq!(
             self.prepared,
-            (io.inputs.len(), io.reals.len(), io.flags.len()),
+            (
+                io.inputs.len(),
+                io.switches.len(),
+                io.reals.len(),
+                io.flags.len()
+            ),
             "exchange: prepare the step's value references first"
         );
-        self.enc.start(op::EXCHANGE).f64(t).f64(h).f64s(inputs);
-        // the step's calls: fmi2SetReal, fmi2DoStep, fmi2GetReal, fmi2GetBoolean
+        self.enc
+            .start(op::EXCHANGE)
+            .f64(t)
+            .f64(h)
+            .f64s(inputs)
+            .bools(switches);
+        // the step's calls: fmi2SetReal, fmi2SetBoolean, fmi2DoStep, fmi2GetReal,
+        // fmi2GetBoolean
         let p = self.standard.prefix();
         let call = format!(
-            "{} at t = {t} (one request with its {} and {p}Get*)",
+            "{} at t = {t} (one request with its {p}Set* and {p}Get*)",
             call_name(op::DO_STEP, self.standard),
-            call_name(op::SET_REAL, self.standard)
         );
         self.call(&call)?;
         let mut d = self.ok_payload();

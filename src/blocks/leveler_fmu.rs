@@ -136,6 +136,7 @@ impl Stepper {
         let is_flag = |k: usize| binding.layout.outputs[k].signal.ty == VarType::Boolean;
         let io = StepIo {
             inputs: binding.inputs.iter().flatten().map(|b| b.vr).collect(),
+            switches: Vec::new(),
             reals: (0..binding.outputs.len())
                 .filter(|&k| !is_flag(k))
                 .filter_map(|k| binding.outputs[k].map(|b| b.vr))
@@ -210,10 +211,15 @@ impl Stepper {
     fn step(&mut self, inputs: &[f64], out: &mut [f64]) -> Result<(), Error> {
         let (t, h) = (self.t, self.h);
         self.convert_inputs(inputs);
-        if !self
-            .inst
-            .exchange(&self.io, t, h, &self.sent, &mut self.reals, &mut self.flags)?
-        {
+        if !self.inst.exchange(
+            &self.io,
+            t,
+            h,
+            &self.sent,
+            &[],
+            &mut self.reals,
+            &mut self.flags,
+        )? {
             let p = self.inst.standard().prefix();
             let why = self
                 .inst

@@ -98,6 +98,13 @@ pub struct Metrics {
     /// whether it ran isolated in a host process.
     #[serde(default)]
     pub controller: String,
+    /// The plant that ran: `levelsim's library, in process`, or TransportPlant.fmu's file (or
+    /// `exported by levelsim`), in process or isolated in a host process, and its standard.
+    #[serde(default)]
+    pub plant: String,
+    /// The motion model that ran, as `plant` says it (TeamMotion.fmu).
+    #[serde(default)]
+    pub motion: String,
     /// The ground, in a line (`Terrain::describe`): its kind and what defines it (an ISO 8608
     /// class with its profiles' RMS height, a GeoTIFF's CRS).
     #[serde(default)]
@@ -411,6 +418,8 @@ impl MetricsAccumulator {
             .to_string(),
             fault,
             controller: String::new(),
+            plant: String::new(),
+            motion: String::new(),
             ground: String::new(),
             robot: String::new(),
             notes: Vec::new(),

@@ -417,3 +417,21 @@ pub fn write_zip(path: &std::path::Path, entries: &[(&str, &[u8])]) {
     }
     z.finish().unwrap();
 }
+
+/// The pids of the `levelsim fmu-host` processes whose parent is `parent` (from /proc).
+pub fn fmu_hosts_of(parent: u32) -> Vec<u32> {
+    let Ok(dir) = std::fs::read_dir("/proc") else {
+        return Vec::new();
+    };
+    dir.filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
+        .filter(|pid| {
+            let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+            // pid (comm) state ppid ...: the fields after the last ')'
+            let ppid = stat
+                .rsplit_once(')')
+                .and_then(|(_, rest)| rest.split_whitespace().nth(1)?.parse::<u32>().ok());
+            let cmd = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+            ppid == Some(parent) && cmd.split(|&b| b == 0).any(|a| a == b"fmu-host")
+        })
+        .collect()
+}

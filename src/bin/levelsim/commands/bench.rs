@@ -7,7 +7,8 @@ use std::path::PathBuf;
 /// `levelsim bench`'s arguments.
 #[derive(clap::Args)]
 pub struct Args {
-    /// bare | closed | controllers | scaling | isolate (the --isolate cost; --fmu)
+    /// bare | closed | controllers | scaling | isolate (the --isolate cost; --fmu) |
+    /// isolate-plant | isolate-motion (the same for TransportPlant.fmu, TeamMotion.fmu)
     pub case: String,
     /// Scenario (bare, closed).
     #[arg(long, default_value = "heightmap")]
@@ -55,6 +56,11 @@ pub fn exec(args: Args) -> Result<(), Error> {
         }
         "isolate" => levelsim::bench::isolate_overhead(
             &fmu.ok_or_else(|| Error::Invalid("--fmu is required".into()))?,
+            Scenario::load(&scenario)?,
+            seconds,
+        )?,
+        "isolate-plant" | "isolate-motion" => levelsim::bench::isolate_overhead_model(
+            case == "isolate-plant",
             Scenario::load(&scenario)?,
             seconds,
         )?,

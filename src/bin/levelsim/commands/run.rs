@@ -47,13 +47,14 @@ pub struct Args {
     /// stops the run with its instance name (default 60).
     #[arg(long)]
     pub step_timeout: Option<f64>,
-    /// Run every PayloadLeveler.fmu instance in a host process of its own, also the one
-    /// levelsim exports itself (the default for a PayloadLeveler.fmu found in --fmu-dir): an
-    /// exit(), crash or hang inside the FMU stops the run with a named fault.
+    /// Run every FMU instance (PayloadLeveler.fmu, TransportPlant.fmu, TeamMotion.fmu) in a
+    /// host process of its own, also the ones levelsim exports itself (the default for an FMU
+    /// found in --fmu-dir): an exit(), crash or hang inside the FMU stops the run with a named
+    /// fault.
     #[arg(long, conflicts_with = "no_isolate")]
     pub isolate: bool,
-    /// Run a PayloadLeveler.fmu found in --fmu-dir in levelsim's own process (faster; an
-    /// exit() inside it still exits 1, a crash takes levelsim with it).
+    /// Run the FMUs found in --fmu-dir in levelsim's own process (faster; an exit() inside
+    /// one still exits 1, a crash takes levelsim with it).
     #[arg(long)]
     pub no_isolate: bool,
     /// A TOML file with a `[limits]` table (terrain_cells, robots, physics_steps,
