@@ -63,6 +63,31 @@ pub mod op {
     pub const SET_BOOLEAN: u8 = 12;
     /// Why the FMU stopped (after a step that did not complete): answers 0, or 1 and the text.
     pub const TERMINATED: u8 = 13;
+    /// The first operation a host hands to its [`super::Extra`] (`levelsim simulate`'s).
+    pub const EXTRA: u8 = 64;
+}
+
+/// Requests a host serves beyond [`FmuCalls`]' (operations from [`op::EXTRA`] on): given the
+/// loaded FMU, the operation and its arguments, write the answer into `enc` (`enc.start(0)`
+/// first) or return the failed call's message.
+pub trait Extra {
+    /// Serve one request.
+    fn serve(
+        &mut self,
+        fmu: &OpenFmu,
+        op: u8,
+        req: &mut Dec<'_>,
+        enc: &mut Enc,
+    ) -> Result<(), String>;
+}
+
+/// A host with no requests beyond [`FmuCalls`]'.
+pub struct NoExtra;
+
+impl Extra for NoExtra {
+    fn serve(&mut self, _: &OpenFmu, op: u8, _: &mut Dec<'_>, _: &mut Enc) -> Result<(), String> {
+        Err(format!("unknown request {op}"))
+    }
 }
 
 /// The call a request stands for, in messages, in the words of standard `s`.
@@ -90,53 +115,80 @@ fn call_name(op: u8, s: Standard) -> String {
 
 /// Append-only encoder of a frame's payload.
 #[derive(Default)]
-struct Enc(Vec<u8>);
+pub struct Enc(Vec<u8>);
 
 impl Enc {
-    fn start(&mut self, op: u8) -> &mut Self {
+    /// A new frame: the request's or the answer's first byte `op`.
+    pub fn start(&mut self, op: u8) -> &mut Self {
         self.0.clear();
         self.0.extend_from_slice(&[0; 4]);
         self.0.push(op);
         self
     }
-    fn u8(&mut self, v: u8) -> &mut Self {
+    /// A byte.
+    pub fn u8(&mut self, v: u8) -> &mut Self {
         self.0.push(v);
         self
     }
-    fn f64(&mut self, v: f64) -> &mut Self {
+    /// A float.
+    pub fn f64(&mut self, v: f64) -> &mut Self {
         self.0.extend_from_slice(&v.to_le_bytes());
         self
     }
-    fn u32s(&mut self, v: &[u32]) -> &mut Self {
+    /// An integer.
+    pub fn u32(&mut self, v: u32) -> &mut Self {
+        self.0.extend_from_slice(&v.to_le_bytes());
+        self
+    }
+    /// A signed 64-bit integer.
+    pub fn i64(&mut self, v: i64) -> &mut Self {
+        self.0.extend_from_slice(&v.to_le_bytes());
+        self
+    }
+    /// An unsigned 64-bit integer.
+    pub fn u64(&mut self, v: u64) -> &mut Self {
+        self.0.extend_from_slice(&v.to_le_bytes());
+        self
+    }
+    /// A list of integers.
+    pub fn u32s(&mut self, v: &[u32]) -> &mut Self {
         self.0.extend_from_slice(&(v.len() as u32).to_le_bytes());
         for x in v {
             self.0.extend_from_slice(&x.to_le_bytes());
         }
         self
     }
-    fn i32s(&mut self, v: &[i32]) -> &mut Self {
+    /// A list of signed integers.
+    pub fn i32s(&mut self, v: &[i32]) -> &mut Self {
         self.0.extend_from_slice(&(v.len() as u32).to_le_bytes());
         for x in v {
             self.0.extend_from_slice(&x.to_le_bytes());
         }
         self
     }
-    fn f64s(&mut self, v: &[f64]) -> &mut Self {
+    /// A list of floats.
+    pub fn f64s(&mut self, v: &[f64]) -> &mut Self {
         self.0.extend_from_slice(&(v.len() as u32).to_le_bytes());
         for x in v {
             self.0.extend_from_slice(&x.to_le_bytes());
         }
         self
     }
-    fn bools(&mut self, v: &[bool]) -> &mut Self {
+    /// A list of Booleans.
+    pub fn bools(&mut self, v: &[bool]) -> &mut Self {
         self.0.extend_from_slice(&(v.len() as u32).to_le_bytes());
         self.0.extend(v.iter().map(|&b| b as u8));
         self
     }
-    fn str(&mut self, s: &str) -> &mut Self {
+    /// A string.
+    pub fn str(&mut self, s: &str) -> &mut Self {
         self.0.extend_from_slice(&(s.len() as u32).to_le_bytes());
         self.0.extend_from_slice(s.as_bytes());
         self
+    }
+    /// What follows the operation byte (a test's view of the arguments).
+    pub fn payload(&self) -> &[u8] {
+        &self.0[5.min(self.0.len())..]
     }
     /// The frame: its length filled in.
     fn frame(&mut self) -> &[u8] {
@@ -147,9 +199,13 @@ impl Enc {
 }
 
 /// Bounds-checked decoder of a frame's payload.
-struct Dec<'a>(&'a [u8]);
+pub struct Dec<'a>(&'a [u8]);
 
 impl<'a> Dec<'a> {
+    /// Decode `bytes`.
+    pub fn new(bytes: &'a [u8]) -> Self {
+        Dec(bytes)
+    }
     fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
         if self.0.len() < n {
             return Err(format!(
@@ -161,35 +217,54 @@ impl<'a> Dec<'a> {
         self.0 = b;
         Ok(a)
     }
-    fn u8(&mut self) -> Result<u8, String> {
+    /// A byte.
+    pub fn u8(&mut self) -> Result<u8, String> {
         Ok(self.take(1)?[0])
     }
-    fn u32(&mut self) -> Result<u32, String> {
+    /// An integer.
+    pub fn u32(&mut self) -> Result<u32, String> {
         Ok(u32::from_le_bytes(
             self.take(4)?.try_into().expect("4 bytes"),
         ))
     }
-    fn f64(&mut self) -> Result<f64, String> {
+    /// A float.
+    pub fn f64(&mut self) -> Result<f64, String> {
         Ok(f64::from_le_bytes(
             self.take(8)?.try_into().expect("8 bytes"),
         ))
     }
-    fn count(&mut self, item: usize) -> Result<usize, String> {
+    /// A signed 64-bit integer.
+    pub fn i64(&mut self) -> Result<i64, String> {
+        Ok(i64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
+    }
+    /// An unsigned 64-bit integer.
+    pub fn u64(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
+    }
+    /// A list's length, checked against what is left for items of `item` bytes.
+    pub fn count(&mut self, item: usize) -> Result<usize, String> {
         let n = self.u32()? as usize;
         if n.saturating_mul(item) > self.0.len() {
             return Err(format!("a list of {n} items is longer than its frame"));
         }
         Ok(n)
     }
-    fn u32s(&mut self) -> Result<Vec<u32>, String> {
+    /// A list of integers.
+    pub fn u32s(&mut self) -> Result<Vec<u32>, String> {
         let n = self.count(4)?;
         (0..n).map(|_| self.u32()).collect()
     }
-    fn i32s(&mut self) -> Result<Vec<i32>, String> {
+    /// A list of signed integers.
+    pub fn i32s(&mut self) -> Result<Vec<i32>, String> {
         let n = self.count(4)?;
         (0..n).map(|_| self.u32().map(|v| v as i32)).collect()
     }
-    fn f64s_into(&mut self, out: &mut [f64]) -> Result<(), String> {
+    /// A list of floats into `out` (as long).
+    pub fn f64s_into(&mut self, out: &mut [f64]) -> Result<(), String> {
         let n = self.count(8)?;
         if n != out.len() {
             return Err(format!("{n} values where {} were asked for", out.len()));
@@ -199,11 +274,13 @@ impl<'a> Dec<'a> {
         }
         Ok(())
     }
-    fn f64s(&mut self) -> Result<Vec<f64>, String> {
+    /// A list of floats.
+    pub fn f64s(&mut self) -> Result<Vec<f64>, String> {
         let n = self.count(8)?;
         (0..n).map(|_| self.f64()).collect()
     }
-    fn bools_into(&mut self, out: &mut [bool]) -> Result<(), String> {
+    /// A list of Booleans into `out` (as long).
+    pub fn bools_into(&mut self, out: &mut [bool]) -> Result<(), String> {
         let n = self.count(1)?;
         if n != out.len() {
             return Err(format!("{n} flags where {} were asked for", out.len()));
@@ -213,11 +290,13 @@ impl<'a> Dec<'a> {
         }
         Ok(())
     }
-    fn bools(&mut self) -> Result<Vec<bool>, String> {
+    /// A list of Booleans.
+    pub fn bools(&mut self) -> Result<Vec<bool>, String> {
         let n = self.count(1)?;
         Ok(self.take(n)?.iter().map(|b| *b != 0).collect())
     }
-    fn str(&mut self) -> Result<String, String> {
+    /// A string (invalid UTF-8 replaced).
+    pub fn str(&mut self) -> Result<String, String> {
         let n = self.count(1)?;
         Ok(String::from_utf8_lossy(self.take(n)?).into_owned())
     }
@@ -249,7 +328,7 @@ fn read_frame(r: &mut impl Read, buf: &mut Vec<u8>) -> std::io::Result<bool> {
 /// Serve one FMU (the `.fmu` at `fmu`, unpacked by the parent in `unpacked`) on stdin and
 /// stdout until stdin closes. What the FMU prints goes to stderr; an `exit()` from it ends the
 /// host with [`EXIT_CALLED_STATUS`]; the host dies with its parent.
-pub fn host(fmu: &Path, unpacked: &Path) -> Result<(), Error> {
+pub fn host(fmu: &Path, unpacked: &Path, extra: &mut dyn Extra) -> Result<(), Error> {
     let _guard = fmi2_import::ExitGuard::arm_with(EXIT_CALLED_STATUS);
     // best effort: only Linux has a parent-death signal
     let _ = fmi2_import::host::die_with_parent();
@@ -281,7 +360,11 @@ pub fn host(fmu: &Path, unpacked: &Path) -> Result<(), Error> {
     };
     let mut req = Vec::new();
     while read_frame(&mut input, &mut req).map_err(|e| Error::io(Path::new("<stdin>"), e))? {
-        if let Err(msg) = state.serve(&req, &mut enc) {
+        let served = match req.first() {
+            Some(&o) if o >= op::EXTRA => extra.serve(&state.fmu, o, &mut Dec(&req[1..]), &mut enc),
+            _ => state.serve(&req, &mut enc),
+        };
+        if let Err(msg) = served {
             enc.start(1).str(&msg);
         }
         send(&mut enc, &mut out).map_err(io_err)?;
@@ -524,8 +607,9 @@ pub struct Remote {
 }
 
 impl Remote {
-    /// Start a host for `fmu` and instantiate it there as `name`.
-    pub fn start(fmu: &HostedFmu, name: &str) -> Result<Self, Error> {
+    /// Start a host for `fmu` (the instance to be named `name`) and wait for it to load the
+    /// FMU; nothing is instantiated yet.
+    pub fn connect(fmu: &HostedFmu, name: &str) -> Result<Self, Error> {
         use std::os::unix::process::CommandExt;
         let mut cmd = Command::new(&fmu.exe);
         if let Some(p) = python_path() {
@@ -592,9 +676,33 @@ impl Remote {
         };
         // the host's unasked first frame: the FMU loaded (or why not)
         r.round_trip("loading the FMU", false)?;
+        Ok(r)
+    }
+
+    /// Start a host for `fmu` and instantiate it there as `name`.
+    pub fn start(fmu: &HostedFmu, name: &str) -> Result<Self, Error> {
+        let mut r = Self::connect(fmu, name)?;
         r.enc.start(op::INSTANTIATE).str(name);
         r.call_op(op::INSTANTIATE)?;
         Ok(r)
+    }
+
+    /// One request of an [`Extra`] (`op` >= [`op::EXTRA`]), its arguments written by `args`,
+    /// named `call` in a fault: the answer's payload.
+    pub fn request(
+        &mut self,
+        op: u8,
+        call: &str,
+        args: impl FnOnce(&mut Enc),
+    ) -> Result<Dec<'_>, Error> {
+        args(self.enc.start(op));
+        self.call(call)?;
+        Ok(self.ok_payload())
+    }
+
+    /// A malformed answer to `call` (an [`Extra`]'s): the host is ended, the fault returned.
+    pub fn malformed(&mut self, call: &str, e: String) -> Error {
+        self.bad(call, e)
     }
 
     /// Send the request in `enc` and read the answer into `buf`; `Ok(())` if the call

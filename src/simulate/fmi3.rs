@@ -40,7 +40,12 @@ fn kind(t: Fmi3Type) -> Option<Kind> {
 impl Fmi3Slave {
     /// Open `path` and instantiate it as `instance` (the FMU's messages echoed to stderr).
     pub fn open(path: &Path, instance: &str) -> Result<Self, Error> {
-        let fmu = fmi3_import::Fmu::open(path)?;
+        Self::new(&fmi3_import::Fmu::open(path)?, instance)
+    }
+
+    /// Instantiate the loaded `fmu` as `instance` (the FMU's messages echoed to stderr).
+    pub fn new(fmu: &std::sync::Arc<fmi3_import::Fmu>, instance: &str) -> Result<Self, Error> {
+        let path = fmu.path.as_path();
         let md = &fmu.description;
         let all = md.variables();
         let sizing: Vec<u32> = all

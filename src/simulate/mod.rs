@@ -9,6 +9,7 @@
 
 pub mod fmi3;
 pub mod input;
+pub mod isolated;
 pub mod slave;
 pub mod ssd;
 pub mod system;
@@ -36,17 +37,162 @@ pub struct Options {
     pub output_interval: Option<f64>,
     /// An SSP's exchange order (default: Jacobi); refused for an FMU.
     pub exchange: Option<crate::scenario::Exchange>,
+    /// Load the FMUs in this process (`--no-isolate`); default: each FMU (each SSP
+    /// component) in a host process of its own ([`isolated`]).
+    pub no_isolate: bool,
+    /// Longest one call into an isolated FMU may take \[s\] (`--step-timeout`; default 60).
+    pub step_timeout: Option<f64>,
 }
 
-/// The result: the CSV text, and whether the FMU ended the run early (with its reason).
+impl Options {
+    /// The watchdog's limit on one call, checked.
+    fn timeout(&self) -> Result<std::time::Duration, Error> {
+        let t = self.step_timeout.unwrap_or(60.0);
+        use crate::blocks::factory::{MAX_STEP_TIMEOUT, MIN_STEP_TIMEOUT};
+        plant_ode::check_range("--step-timeout", t, MIN_STEP_TIMEOUT, MAX_STEP_TIMEOUT, "s")
+            .map_err(Error::Invalid)?;
+        Ok(std::time::Duration::from_secs_f64(t))
+    }
+}
+
+/// FMUs a run opens, each unpacked once (an SSP's components of one source share it) for the
+/// host processes of its instances; in process (`--no-isolate`) each instance as before.
+pub struct Opener {
+    isolate: bool,
+    timeout: std::time::Duration,
+    hosted: std::collections::HashMap<PathBuf, crate::blocks::isolate::HostedFmu>,
+}
+
+impl Opener {
+    /// As `opts` says (`--no-isolate`, `--step-timeout`).
+    pub fn new(opts: &Options) -> Result<Self, Error> {
+        Ok(Self {
+            isolate: !opts.no_isolate,
+            timeout: opts.timeout()?,
+            hosted: Default::default(),
+        })
+    }
+
+    /// `file` (an `.fmu`) instantiated as `instance`: in a host process of its own, or here.
+    pub fn open(&mut self, file: &Path, instance: &str) -> Result<Box<dyn Slave + Send>, Error> {
+        if !self.isolate {
+            return open_as(file, instance);
+        }
+        let key = std::fs::canonicalize(file).unwrap_or_else(|_| file.to_path_buf());
+        let h = match self.hosted.entry(key) {
+            std::collections::hash_map::Entry::Occupied(o) => o.into_mut(),
+            std::collections::hash_map::Entry::Vacant(v) => v.insert(
+                crate::blocks::isolate::HostedFmu::new(file, None, self.timeout)?,
+            ),
+        };
+        Ok(Box::new(isolated::RemoteSlave::start(h, instance)?))
+    }
+}
+
+/// The result: the rows written, and whether the FMU ended the run early (with its reason).
 #[derive(Debug, Clone)]
 pub struct Outcome {
-    /// `time,<outputs...>` and the rows.
-    pub csv: String,
     /// Rows written.
     pub rows: usize,
     /// The FMU asked to stop at this time, saying why.
     pub terminated: Option<(f64, String)>,
+}
+
+/// The CSV as a run makes it: `time,<columns...>` and each row streamed to a staged file
+/// (`.NAME.partial` beside the output, [`crate::output::Staged`]), renamed into place when the
+/// run ends, also when it ends on a fault or Ctrl-C (then it holds the rows so far). Memory
+/// does not grow with the rows.
+pub struct Table {
+    staged: crate::output::Staged,
+    out: std::io::BufWriter<std::fs::File>,
+    rows: usize,
+    /// The time of the last row \[s\].
+    last: f64,
+    line: String,
+}
+
+impl Table {
+    /// Start the CSV at `path` with the header `time` and `columns` (quoted as
+    /// [`csv_field`] says).
+    pub fn create<'a>(
+        path: &Path,
+        columns: impl IntoIterator<Item = &'a str>,
+    ) -> Result<Self, Error> {
+        let staged = crate::output::Staged::new(path);
+        let f = std::fs::File::create(staged.tmp()).map_err(|e| Error::io(path, e))?;
+        let mut t = Self {
+            staged,
+            out: std::io::BufWriter::with_capacity(1 << 16, f),
+            rows: 0,
+            last: f64::NAN,
+            line: String::from("time"),
+        };
+        for c in columns {
+            t.line.push(',');
+            t.line.push_str(&csv_field(c));
+        }
+        t.line.push('\n');
+        t.flush_line()?;
+        Ok(t)
+    }
+
+    fn flush_line(&mut self) -> Result<(), Error> {
+        use std::io::Write as _;
+        self.out
+            .write_all(self.line.as_bytes())
+            .map_err(|e| Error::io(self.staged.path(), e))?;
+        self.line.clear();
+        Ok(())
+    }
+
+    /// One row: the time \[s\] and the values.
+    pub fn row<V: std::fmt::Display>(
+        &mut self,
+        t: f64,
+        values: impl IntoIterator<Item = V>,
+    ) -> Result<(), Error> {
+        let _ = write!(self.line, "{t}");
+        for v in values {
+            let _ = write!(self.line, ",{v}");
+        }
+        self.line.push('\n');
+        self.flush_line()?;
+        self.rows += 1;
+        self.last = t;
+        Ok(())
+    }
+
+    /// Rows written so far.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// End the table after the run's `result`: the file renamed into place either way; an
+    /// error of the run says where its rows so far are.
+    pub fn close<T>(mut self, result: Result<T, Error>) -> Result<(T, usize), Error> {
+        use std::io::Write as _;
+        let path = self.staged.path().to_path_buf();
+        self.out.flush().map_err(|e| Error::io(&path, e))?;
+        self.staged.commit()?;
+        match result {
+            Ok(v) => Ok((v, self.rows)),
+            Err(e) => Err(Error::Invalid(format!(
+                "{e}; the {} rows up to t = {} s are in {}",
+                self.rows,
+                self.last,
+                path.display()
+            ))),
+        }
+    }
+}
+
+/// The fault of a run that Ctrl-C stopped at `t` \[s\], if it did (the CLI's handler sets
+/// [`crate::interrupt_flag`]).
+fn interrupted(t: f64) -> Result<(), Error> {
+    if crate::interrupt_flag().load(std::sync::atomic::Ordering::Relaxed) {
+        return Err(Error::Invalid(format!("interrupted (Ctrl-C) at t = {t} s")));
+    }
+    Ok(())
 }
 
 /// A CSV header field as RFC 4180 writes it: quoted (and its quotes doubled) when it holds a
@@ -251,8 +397,8 @@ fn output_every(opts: &Options, step: f64) -> Result<(f64, u64), Error> {
     Ok((step, every))
 }
 
-/// Run `slave` as `opts` says.
-pub fn simulate(s: &mut dyn Slave, opts: &Options) -> Result<Outcome, Error> {
+/// Run `slave` as `opts` says, its CSV to `path` ([`Table`]).
+pub fn simulate(s: &mut dyn Slave, opts: &Options, path: &Path) -> Result<Outcome, Error> {
     let ex = s.experiment();
     let start = ex.start.unwrap_or(0.0);
     let stop = opts.stop_time.or(ex.stop).unwrap_or(start + 1.0);
@@ -278,74 +424,63 @@ pub fn simulate(s: &mut dyn Slave, opts: &Options) -> Result<Outcome, Error> {
         .collect();
     initialise(s, start, stop, starts, input.values_at(start))?;
 
-    let mut csv = String::from("time");
-    for &i in &outputs {
-        csv.push(',');
-        csv.push_str(&csv_field(&s.vars()[i].name));
-    }
-    csv.push('\n');
+    let names: Vec<String> = outputs.iter().map(|&i| s.vars()[i].name.clone()).collect();
+    let mut table = Table::create(path, names.iter().map(String::as_str))?;
     let mut values = Vec::new();
-    let mut rows = 0;
-    let mut row = |s: &mut dyn Slave, t: f64, csv: &mut String| -> Result<(), Error> {
+    let mut row = |s: &mut dyn Slave, t: f64, table: &mut Table| -> Result<(), Error> {
         s.get(&outputs, &mut values)?;
-        let _ = write!(csv, "{t}");
-        for v in &values {
-            let _ = write!(csv, ",{v}");
-        }
-        csv.push('\n');
-        rows += 1;
-        Ok(())
+        table.row(t, &values)
     };
-    row(s, start, &mut csv)?;
-    let variable = s.variable_step();
-    let mut time = start;
-    let mut n: u64 = 0;
-    let mut terminated = None;
-    // the loop of fmpy's simulateCS: communication points start + n * step (shortened to an
-    // input event when the FMU can vary its step), the last one at the stop time
-    loop {
-        if time > stop || isclose(time, stop) {
-            break;
-        }
-        let regular = start + (n + 1) as f64 * step;
-        let mut next = regular;
-        let event = input.next_event(time);
-        if variable && next > event && !isclose(next, event) {
-            next = event;
-        }
-        if next > stop && !isclose(next, stop) {
-            if variable {
-                next = stop;
+    let result = (|| {
+        row(s, start, &mut table)?;
+        let variable = s.variable_step();
+        let mut time = start;
+        let mut n: u64 = 0;
+        // the loop of fmpy's simulateCS: communication points start + n * step (shortened to
+        // an input event when the FMU can vary its step), the last one at the stop time
+        loop {
+            if time > stop || isclose(time, stop) {
+                break;
+            }
+            interrupted(time)?;
+            let regular = start + (n + 1) as f64 * step;
+            let mut next = regular;
+            let event = input.next_event(time);
+            if variable && next > event && !isclose(next, event) {
+                next = event;
+            }
+            if next > stop && !isclose(next, stop) {
+                if variable {
+                    next = stop;
+                } else {
+                    break;
+                }
+            }
+            for (i, v) in input.values_at(time) {
+                s.set(i, &v)?;
+            }
+            match s.do_step(time, next - time)? {
+                StepEnd::Done => time = next,
+                StepEnd::Terminated(at, why) => {
+                    row(s, at, &mut table)?;
+                    s.terminate()?;
+                    return Ok(Some((at, why)));
+                }
+            }
+            if isclose(time, regular) {
+                n += 1;
+                if n.is_multiple_of(every) {
+                    row(s, time, &mut table)?;
+                }
             } else {
-                break;
+                row(s, time, &mut table)?;
             }
         }
-        for (i, v) in input.values_at(time) {
-            s.set(i, &v)?;
-        }
-        match s.do_step(time, next - time)? {
-            StepEnd::Done => time = next,
-            StepEnd::Terminated(at, why) => {
-                row(s, at, &mut csv)?;
-                terminated = Some((at, why));
-                break;
-            }
-        }
-        if isclose(time, regular) {
-            n += 1;
-            if n.is_multiple_of(every) {
-                row(s, time, &mut csv)?;
-            }
-        } else {
-            row(s, time, &mut csv)?;
-        }
-    }
-    s.terminate()?;
-    Ok(Outcome {
-        csv,
-        rows,
-        terminated,
-    })
+        s.terminate()?;
+        Ok(None)
+    })();
+    let (terminated, rows) = table.close(result)?;
+    Ok(Outcome { rows, terminated })
 }
 
 /// The CLI: run `file` and write the CSV to `output` (default: `<file stem>_out.csv` beside
@@ -388,7 +523,7 @@ pub fn run_file(file: &Path, opts: &Options, output: Option<&Path>) -> Result<St
         }
     }
     let (out, what) = if is("ssp") {
-        system::simulate_ssp(file, opts)?
+        system::simulate_ssp(file, opts, &path)?
     } else {
         if opts.exchange.is_some() {
             return Err(Error::Invalid(format!(
@@ -396,11 +531,11 @@ pub fn run_file(file: &Path, opts: &Options, output: Option<&Path>) -> Result<St
                 file.display()
             )));
         }
-        let mut s = open(file)?;
-        let out = simulate(s.as_mut(), opts)?;
+        let mut opener = Opener::new(opts)?;
+        let mut s = opener.open(file, "levelsim-simulate")?;
+        let out = simulate(s.as_mut(), opts, &path)?;
         (out, s.identifier().to_string())
     };
-    std::fs::write(&path, &out.csv).map_err(|e| Error::io(&path, e))?;
     let mut line = format!("{what}: {} rows; wrote {}", out.rows, path.display());
     if let Some((t, why)) = &out.terminated {
         // a component's non-finite output stopped it: a fault, the rows so far kept

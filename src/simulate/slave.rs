@@ -8,7 +8,7 @@ use std::fmt;
 use std::path::Path;
 
 /// The type of a variable, as the C API reads and writes it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[allow(missing_docs)]
 pub enum Kind {
     Float64,
@@ -41,7 +41,7 @@ impl fmt::Display for Kind {
 }
 
 /// A variable of the FMU.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Var {
     /// Its name.
     pub name: String,
@@ -158,7 +158,7 @@ pub enum StepEnd {
 }
 
 /// Default experiment: start, stop, step \[s\].
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Experiment {
     /// `startTime`.
     pub start: Option<f64>,
@@ -215,7 +215,11 @@ pub struct Fmi2Slave {
 impl Fmi2Slave {
     /// Open `path` and instantiate it as `instance` (the FMU's messages echoed to stderr).
     pub fn open(path: &Path, instance: &str) -> Result<Self, Error> {
-        let fmu = fmi2_import::Fmu::open(path)?;
+        Self::new(&fmi2_import::Fmu::open(path)?, instance)
+    }
+
+    /// Instantiate the loaded `fmu` as `instance` (the FMU's messages echoed to stderr).
+    pub fn new(fmu: &std::sync::Arc<fmi2_import::Fmu>, instance: &str) -> Result<Self, Error> {
         let all = fmu.description.variables();
         let vars = all
             .iter()

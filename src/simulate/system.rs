@@ -16,7 +16,6 @@ use crate::scenario::Exchange;
 use crate::sim::Diagram;
 use crate::wiring::{Connection, Endpoint};
 use modeldescription::Causality;
-use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::{Arc, Mutex};
 
@@ -172,8 +171,8 @@ fn inside(dir: &Path, source: &str) -> Option<std::path::PathBuf> {
     (!bad).then(|| dir.join(rel))
 }
 
-/// Run the SSP `file` as `opts` says.
-pub fn simulate_ssp(file: &Path, opts: &Options) -> Result<(Outcome, String), Error> {
+/// Run the SSP `file` as `opts` says, its CSV to `path` ([`super::Table`]).
+pub fn simulate_ssp(file: &Path, opts: &Options, path: &Path) -> Result<(Outcome, String), Error> {
     if opts.input.is_some() {
         return Err(Error::Invalid(format!(
             "{}: --input applies to an FMU; an SSP's components take their inputs from its connections",
@@ -235,6 +234,7 @@ pub fn simulate_ssp(file: &Path, opts: &Options) -> Result<(Outcome, String), Er
     fmi2_import::unpack(file, dir.path())?;
 
     // the FMUs, and every connector checked against its variable
+    let mut opener = super::Opener::new(opts)?;
     let mut slaves: Vec<Box<dyn Slave + Send>> = Vec::new();
     let mut kinds: Vec<Vec<Option<(usize, Kind)>>> = Vec::new();
     for c in &ssd.components {
@@ -248,7 +248,7 @@ pub fn simulate_ssp(file: &Path, opts: &Options) -> Result<(Outcome, String), Er
                     c.source
                 ))
             })?;
-        let s = super::open_as(&path, &c.name).map_err(|e| named(&c.name, e))?;
+        let s = opener.open(&path, &c.name).map_err(|e| named(&c.name, e))?;
         let mut k = Vec::new();
         for con in &c.connectors {
             k.push(check_connector(s.as_ref(), &c.name, con)?);
@@ -503,61 +503,54 @@ pub fn simulate_ssp(file: &Path, opts: &Options) -> Result<(Outcome, String), Er
         }
     }
     let names: Vec<&str> = ssd.components.iter().map(|c| c.name.as_str()).collect();
-    let mut csv = String::from("time");
-    for (n, ..) in &cols {
-        csv.push(',');
-        csv.push_str(&super::csv_field(n));
-    }
-    csv.push('\n');
-    let mut rows = 0;
-    let mut row = |d: &Diagram, t: f64, csv: &mut String| {
-        let _ = write!(csv, "{t}");
-        for &(_, ci, p, kind) in &cols {
-            let x = d
-                .block(names[ci])
-                .map_or(f64::NAN, |b| b.ports().outputs[p]);
-            let _ = write!(csv, ",{}", value_of(kind, x));
-        }
-        csv.push('\n');
-        rows += 1;
+    let mut table = super::Table::create(path, cols.iter().map(|c| c.0.as_str()))?;
+    let row = |d: &Diagram, t: f64, table: &mut super::Table| {
+        table.row(
+            t,
+            cols.iter().map(|&(_, ci, p, kind)| {
+                let x = d
+                    .block(names[ci])
+                    .map_or(f64::NAN, |b| b.ports().outputs[p]);
+                value_of(kind, x)
+            }),
+        )
     };
-    row(&diagram, start, &mut csv);
     let exchange = opts.exchange.unwrap_or(Exchange::Jacobi);
-    let mut terminated = None;
-    let mut n: u64 = 0;
-    loop {
-        let time = start + n as f64 * step;
-        if time > stop || super::input::isclose(time, stop) {
-            break;
+    let result = (|| {
+        row(&diagram, start, &mut table)?;
+        let mut n: u64 = 0;
+        loop {
+            let time = start + n as f64 * step;
+            if time > stop || super::input::isclose(time, stop) {
+                break;
+            }
+            super::interrupted(time)?;
+            let next = start + (n + 1) as f64 * step;
+            if next > stop && !super::input::isclose(next, stop) {
+                break;
+            }
+            let fault = diagram.step(time, step, exchange)?;
+            n += 1;
+            if let Some(why) = fault {
+                row(&diagram, next, &mut table)?;
+                return Ok(Some((next, why)));
+            }
+            if n.is_multiple_of(every) {
+                row(&diagram, next, &mut table)?;
+            }
         }
-        let next = start + (n + 1) as f64 * step;
-        if next > stop && !super::input::isclose(next, stop) {
-            break;
-        }
-        let fault = diagram.step(time, step, exchange)?;
-        n += 1;
-        if let Some(why) = fault {
-            row(&diagram, next, &mut csv);
-            terminated = Some((next, why));
-            break;
-        }
-        if n.is_multiple_of(every) {
-            row(&diagram, next, &mut csv);
-        }
-    }
+        Ok(None)
+    })();
     drop(diagram);
-    for (s, c) in shared.iter().zip(&ssd.components) {
-        lock(s).terminate().map_err(|e| named(&c.name, e))?;
-    }
+    let result = result.and_then(|t| {
+        for (s, c) in shared.iter().zip(&ssd.components) {
+            lock(s).terminate().map_err(|e| named(&c.name, e))?;
+        }
+        Ok(t)
+    });
+    let (terminated, rows) = table.close(result)?;
     let summary = format!("{} ({} components)", ssd.name, shared.len());
-    Ok((
-        Outcome {
-            csv,
-            rows,
-            terminated,
-        },
-        summary,
-    ))
+    Ok((Outcome { rows, terminated }, summary))
 }
 
 /// Check connector `con` of component `comp` against the FMU `s`: the variable's index and

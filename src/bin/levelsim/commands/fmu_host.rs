@@ -15,5 +15,10 @@ pub struct Args {
 /// Run the command.
 pub fn exec(args: Args) -> Result<(), Error> {
     let Args { fmu, dir } = args;
-    levelsim::blocks::isolate::host(&fmu, &dir)
+    // the FMU calls of `levelsim run`'s blocks, and the slave of `levelsim simulate`
+    levelsim::blocks::isolate::host(
+        &fmu,
+        &dir,
+        &mut levelsim::simulate::isolated::SlaveServer::default(),
+    )
 }

@@ -42,10 +42,25 @@ pub struct Args {
     /// the SSD's Elements, each on the newest outputs).
     #[arg(long, value_enum, value_name = "ORDER", hide_possible_values = true)]
     pub exchange: Option<levelsim::scenario::Exchange>,
+    /// Load the FMUs into levelsim's own process (faster; a crash inside one takes levelsim
+    /// with it, a hang is not caught). Default: each FMU, each SSP component, in a host
+    /// process of its own: its exit(), crash or hang is a named fault, exit 1, the rows so far
+    /// kept.
+    #[arg(long)]
+    pub no_isolate: bool,
+    /// Longest one call into an isolated FMU may take [s] (default 60).
+    #[arg(long, value_name = "S")]
+    pub step_timeout: Option<f64>,
 }
 
 /// Run the command.
 pub fn exec(a: Args) -> Result<(), Error> {
+    // Ctrl-C ends the run between steps: the rows so far kept, the unpack folders and the
+    // FMU hosts (in process groups of their own, which the terminal's signal does not reach)
+    // ended as after any fault
+    let _ = ctrlc::set_handler(|| {
+        levelsim::interrupt_flag().store(true, std::sync::atomic::Ordering::Relaxed)
+    });
     let opts = Options {
         input: a.input,
         start_values: a.start_value,
@@ -53,6 +68,8 @@ pub fn exec(a: Args) -> Result<(), Error> {
         step: a.step,
         output_interval: a.output_interval,
         exchange: a.exchange,
+        no_isolate: a.no_isolate,
+        step_timeout: a.step_timeout,
     };
     super::print_out(&format!(
         "{}\n",
