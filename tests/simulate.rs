@@ -846,3 +846,88 @@ fn a_non_finite_component_output_fails_the_ssp_run_and_keeps_its_rows() {
     assert!(err.contains("non_finite_output"), "{err}");
     assert!(!header.is_empty() && !rows.is_empty(), "{err}");
 }
+
+#[test]
+fn an_int64_beyond_2_pow_53_crosses_the_pipe_and_the_ssp_connections_exactly() {
+    // Relay64 (tests/fmus/lag3-c/relay64.c): y = u, yy = uu after each step
+    let d = tempfile::tempdir().unwrap();
+    let so = std::fs::read(lag3_c::RELAY64_LIBRARY).unwrap();
+    let fmu = d.path().join("Relay64.fmu");
+    write_zip(
+        &fmu,
+        &[
+            (
+                "modelDescription.xml",
+                lag3_c::RELAY64_MODEL_DESCRIPTION.as_bytes(),
+            ),
+            ("binaries/x86_64-linux/Relay64.so", &so),
+        ],
+    );
+    // 2^53 + 1 (an f64 holds 2^53), and the largest UInt64
+    let (big, top) = ("9007199254740993", "18446744073709551615");
+    let (o, header, rows) = simulate(
+        &fmu,
+        &[
+            "--start-value",
+            &format!("u={big}"),
+            "--start-value",
+            &format!("uu={top}"),
+        ],
+    );
+    ok(&o);
+    let last = rows.last().unwrap();
+    assert_eq!(last[col(&header, "y")], big, "the FMU alone, isolated");
+    assert_eq!(last[col(&header, "yy")], top);
+    // a -> b -> c through the SSP's connections, in either exchange
+    let comp = |n: &str| {
+        format!(
+            r#"<ssd:Component name="{n}" source="resources/Relay64.fmu"><ssd:Connectors><ssd:Connector name="u" kind="input"><ssc:Int64/></ssd:Connector><ssd:Connector name="y" kind="output"><ssc:Int64/></ssd:Connector><ssd:Connector name="uu" kind="input"><ssc:UInt64/></ssd:Connector><ssd:Connector name="yy" kind="output"><ssc:UInt64/></ssd:Connector></ssd:Connectors></ssd:Component>"#
+        )
+    };
+    let link = |a: &str, x: &str, b: &str, u: &str| {
+        format!(
+            r#"<ssd:Connection startElement="{a}" startConnector="{x}" endElement="{b}" endConnector="{u}"/>"#
+        )
+    };
+    let ssd = format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="chain">
+  <ssd:System name="chain"><ssd:Elements>{}{}{}</ssd:Elements><ssd:Connections>{}{}{}{}</ssd:Connections></ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="0.5"/>
+</ssd:SystemStructureDescription>
+"#,
+        comp("a"),
+        comp("b"),
+        comp("c"),
+        link("a", "y", "b", "u"),
+        link("b", "y", "c", "u"),
+        link("a", "yy", "b", "uu"),
+        link("b", "yy", "c", "uu"),
+    );
+    let ssp = d.path().join("chain.ssp");
+    let bytes = std::fs::read(&fmu).unwrap();
+    write_zip(
+        &ssp,
+        &[
+            ("SystemStructure.ssd", ssd.as_bytes()),
+            ("resources/Relay64.fmu", &bytes),
+        ],
+    );
+    for (exchange, isolation) in [
+        ("jacobi", None),
+        ("gauss-seidel", None),
+        ("jacobi", Some("--no-isolate")),
+    ] {
+        let mut args = vec!["--exchange", exchange, "--step", "0.1", "--start-value"];
+        let (u, uu) = (format!("a.u={big}"), format!("a.uu={top}"));
+        args.extend([u.as_str(), "--start-value", uu.as_str()]);
+        args.extend(isolation);
+        let (o, header, rows) = simulate(&ssp, &args);
+        ok(&o);
+        let last = rows.last().unwrap();
+        for c in ["a.y", "b.y", "c.y", "c.u"] {
+            assert_eq!(last[col(&header, c)], big, "{exchange} {isolation:?}: {c}");
+        }
+        assert_eq!(last[col(&header, "c.yy")], top, "{exchange} {isolation:?}");
+    }
+}

@@ -27,6 +27,19 @@ const MAX_XML_BYTES: u64 = 64 << 20;
 
 type Shared = Arc<Mutex<Box<dyn Slave + Send>>>;
 
+/// A component's output values as read (exact: an Int64 as itself), after its latest step
+/// and before it: the master's ports carry `f64`s, which hold an integer exactly only up to
+/// 2^53, so an integer input takes its value from here, the one its port's `f64` stands for.
+#[derive(Default)]
+struct Exact {
+    now: Vec<Value>,
+    before: Vec<Value>,
+    /// Steps done.
+    steps: u64,
+}
+
+type SharedExact = Arc<Mutex<Exact>>;
+
 /// One SSP component as a block of the master: input ports are its connected input
 /// connectors, output ports all its other connectors (read from the FMU after every step).
 struct Component {
@@ -36,27 +49,63 @@ struct Component {
     inputs: Vec<usize>,
     /// Per output port, the variable's index in the slave.
     outputs: Vec<usize>,
-    values: Vec<Value>,
+    /// Its outputs, exact.
+    exact: SharedExact,
+    /// Per input port, its source's exact outputs and port.
+    sources: Vec<Option<(SharedExact, usize)>>,
+    /// Jacobi exchange (every input the outputs at `t`), else Gauss-Seidel (the newest).
+    jacobi: bool,
 }
 
 impl Component {
     fn write_inputs(&mut self) -> Result<(), Error> {
+        let mine = lock_exact(&self.exact).steps;
         let mut s = lock(&self.slave);
-        for (&i, &x) in self.inputs.iter().zip(&self.ports.inputs) {
+        for ((&i, &x), src) in self
+            .inputs
+            .iter()
+            .zip(&self.ports.inputs)
+            .zip(&self.sources)
+        {
             let k = s.vars()[i].kind;
-            s.set(i, &value_of(k, x))?;
+            let mut v = value_of(k, x);
+            if matches!(v, Value::I64(_) | Value::U64(_))
+                && let Some((src, p)) = src
+            {
+                let e = lock_exact(src);
+                // Jacobi: a source that has already stepped this round gave its port the
+                // value from before that step
+                let from = if self.jacobi && e.steps > mine {
+                    &e.before
+                } else {
+                    &e.now
+                };
+                if let Some(exact) = from.get(*p)
+                    && matches!(exact, Value::I64(_) | Value::U64(_))
+                    && exact.as_f64() == x
+                {
+                    v = exact.clone();
+                }
+            }
+            s.set(i, &v)?;
         }
         Ok(())
     }
 
     fn read(&mut self) -> Result<(), Error> {
         let mut s = lock(&self.slave);
-        s.get(&self.outputs, &mut self.values)?;
-        for (o, v) in self.ports.outputs.iter_mut().zip(&self.values) {
+        let mut e = lock_exact(&self.exact);
+        let e = &mut *e;
+        s.get(&self.outputs, &mut e.now)?;
+        for (o, v) in self.ports.outputs.iter_mut().zip(&e.now) {
             *o = v.as_f64();
         }
         Ok(())
     }
+}
+
+fn lock_exact(e: &SharedExact) -> std::sync::MutexGuard<'_, Exact> {
+    e.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 fn lock(s: &Shared) -> std::sync::MutexGuard<'_, Box<dyn Slave + Send>> {
@@ -124,6 +173,11 @@ impl Component {
     fn step_inner(&mut self, t: f64, h: f64) -> Result<Status, Error> {
         self.write_inputs()?;
         let end = lock(&self.slave).do_step(t, h)?;
+        {
+            let mut e = lock_exact(&self.exact);
+            e.before = std::mem::take(&mut e.now);
+            e.steps += 1;
+        }
         self.read()?;
         Ok(match end {
             super::slave::StepEnd::Done => Status::Continue,
@@ -428,36 +482,63 @@ pub fn simulate_ssp(file: &Path, opts: &Options, path: &Path) -> Result<(Outcome
         .map(|s| Arc::new(Mutex::new(s)))
         .collect();
     let mut blocks: Vec<Box<dyn Block>> = Vec::new();
-    // per component, per connector: Some(output port) for the ones read from the FMU
+    // per component, per connector: Some(output port) for the ones read from the FMU, and
+    // Some(input port) for the connected inputs
     let mut out_port: Vec<Vec<Option<usize>>> = Vec::new();
+    let mut in_port: Vec<Vec<Option<usize>>> = Vec::new();
+    let exacts: Vec<SharedExact> = (0..ssd.components.len())
+        .map(|_| Default::default())
+        .collect();
+    let mut layouts = Vec::new();
     for (ci, c) in ssd.components.iter().enumerate() {
         let (mut inames, mut onames, mut inputs, mut outputs) = (vec![], vec![], vec![], vec![]);
-        let mut ports_of = Vec::new();
+        let (mut outs_of, mut ins_of) = (Vec::new(), Vec::new());
         for (ki, con) in c.connectors.iter().enumerate() {
             match kinds[ci][ki] {
                 Some((i, _)) if fed[ci][ki] => {
+                    ins_of.push(Some(inames.len()));
                     inames.push(con.name.clone());
                     inputs.push(i);
-                    ports_of.push(None);
+                    outs_of.push(None);
                 }
                 Some((i, _)) => {
-                    ports_of.push(Some(onames.len()));
+                    outs_of.push(Some(onames.len()));
                     onames.push(con.name.clone());
                     outputs.push(i);
+                    ins_of.push(None);
                 }
-                None => ports_of.push(None),
+                None => {
+                    outs_of.push(None);
+                    ins_of.push(None);
+                }
             }
         }
+        layouts.push((inames, onames, inputs, outputs));
+        out_port.push(outs_of);
+        in_port.push(ins_of);
+    }
+    let mut sources: Vec<Vec<Option<(SharedExact, usize)>>> =
+        layouts.iter().map(|l| vec![None; l.0.len()]).collect();
+    for &((a, ka), (b, kb)) in &links {
+        if let (Some(p), Some(q)) = (out_port[a][ka], in_port[b][kb]) {
+            sources[b][q] = Some((exacts[a].clone(), p));
+        }
+    }
+    let jacobi = opts.exchange.unwrap_or(Exchange::Jacobi) == Exchange::Jacobi;
+    for (ci, ((c, (inames, onames, inputs, outputs)), srcs)) in
+        ssd.components.iter().zip(layouts).zip(sources).enumerate()
+    {
         let mut b = Component {
             slave: shared[ci].clone(),
             ports: Ports::new(&c.name, inames, onames),
             inputs,
             outputs,
-            values: Vec::new(),
+            exact: exacts[ci].clone(),
+            sources: srcs,
+            jacobi,
         };
         b.read()?;
         blocks.push(Box::new(b));
-        out_port.push(ports_of);
     }
     let table: Vec<Connection> = ssd
         .connections
@@ -511,7 +592,14 @@ pub fn simulate_ssp(file: &Path, opts: &Options, path: &Path) -> Result<(Outcome
                 let x = d
                     .block(names[ci])
                     .map_or(f64::NAN, |b| b.ports().outputs[p]);
-                value_of(kind, x)
+                let v = value_of(kind, x);
+                // an integer column as the FMU gave it (beyond 2^53 an f64 would round it)
+                match (&v, lock_exact(&exacts[ci]).now.get(p)) {
+                    (Value::I64(_) | Value::U64(_), Some(e @ (Value::I64(_) | Value::U64(_)))) => {
+                        e.clone()
+                    }
+                    _ => v,
+                }
             }),
         )
     };

@@ -1,12 +1,18 @@
-//! Compile `lag3.c` into `$OUT_DIR/Lag3.so`, `ramp3.c` into `$OUT_DIR/Ramp3.so` and
-//! `teamplane.c` into `$OUT_DIR/TeamPlane.so` with the C
+//! Compile `lag3.c` into `$OUT_DIR/Lag3.so`, `ramp3.c` into `$OUT_DIR/Ramp3.so`,
+//! `relay64.c` into `$OUT_DIR/Relay64.so` and `teamplane.c` into `$OUT_DIR/TeamPlane.so` with the C
 //! compiler the `cc` crate finds (shared libraries, not static ones: they are FMU binaries,
 //! loaded by `dlopen`).
 use std::path::PathBuf;
 use std::process::Command;
 
 fn main() {
-    for f in ["lag3.c", "ramp3.c", "teamplane.c", "fmi3_min.h"] {
+    for f in [
+        "lag3.c",
+        "ramp3.c",
+        "relay64.c",
+        "teamplane.c",
+        "fmi3_min.h",
+    ] {
         println!("cargo:rerun-if-changed={f}");
     }
     let out = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
@@ -14,6 +20,7 @@ fn main() {
     for (src, name, var) in [
         ("lag3.c", "Lag3.so", "LAG3_SO"),
         ("ramp3.c", "Ramp3.so", "RAMP3_SO"),
+        ("relay64.c", "Relay64.so", "RELAY64_SO"),
         ("teamplane.c", "TeamPlane.so", "TEAMPLANE_SO"),
     ] {
         let so = out.join(name);

@@ -19,6 +19,11 @@ pub const RAMP3_LIBRARY: &str = env!("RAMP3_SO");
 
 /// Ramp3's `modelDescription.xml`.
 pub const RAMP3_MODEL_DESCRIPTION: &str = include_str!("../ramp3.xml");
+/// Relay64 (`relay64.c`): `y = u` (Int64) and `yy = uu` (UInt64) after each step, for
+/// integers a double cannot hold.
+pub const RELAY64_LIBRARY: &str = env!("RELAY64_SO");
+/// Relay64's `modelDescription.xml`.
+pub const RELAY64_MODEL_DESCRIPTION: &str = include_str!("../relay64.xml");
 
 /// TeamPlane (`teamplane.c`): a centralised team leveler for up to 8 robots (the paper's plane
 /// law with the team's centroid computed inside, one start-up for all, a load term and a PID
