@@ -392,7 +392,8 @@ def main():
               "fmpy_vs_levelsim", "libcosim_vs_levelsim", "scaling_exponent", "max_rss_mb",
               "sweep_speedup_2_jobs", "output_cost", "rtf_default", "default_max_tilt_dev_deg",
               "rtf_fast", "fast_max_tilt_dev_deg", "python_overhead", "python_process_overhead",
-              "rtf_main", "ladder_last_change_deg", "isolate_overhead", "suite_runs_per_core_hour"]:
+              "rtf_main", "ladder_last_change_deg", "isolate_overhead", "isolate_overhead_plant",
+              "isolate_overhead_motion", "suite_runs_per_core_hour"]:
         md.append(f"| `{k}` | {res[k]:.3f} |")
     i = res["isolate"]
     md.append(f"| `isolate_overhead`: us per communication step, {i['robots']} host processes against direct calls "

@@ -29,6 +29,85 @@ mod req {
     pub const STEP: u8 = EXTRA + 6;
     /// Terminate.
     pub const TERMINATE: u8 = EXTRA + 7;
+    /// `set_many(values)`: a count, then (index, value) pairs.
+    pub const SET_MANY: u8 = EXTRA + 8;
+    /// `step_with`: [`SET_MANY`]'s values, `t`, `h`, the output indices; answers as [`STEP`]
+    /// does, then the outputs as [`GET`] does.
+    pub const STEP_WITH: u8 = EXTRA + 9;
+}
+
+/// (index, value) pairs: a count, then each.
+fn put_pairs(enc: &mut Enc, values: &[(usize, Value)]) {
+    enc.u32(values.len() as u32);
+    for (i, v) in values {
+        put(enc.u32(*i as u32), v);
+    }
+}
+
+/// What [`put_pairs`] wrote, each index below `n`.
+fn take_pairs(d: &mut Dec<'_>, n: usize) -> Result<Vec<(usize, Value)>, String> {
+    let k = d.count(6)?;
+    (0..k)
+        .map(|_| {
+            let i = d.u32()? as usize;
+            if i >= n {
+                return Err(format!("variable index {i} of {n}"));
+            }
+            Ok((i, take(d, false)?))
+        })
+        .collect()
+}
+
+/// Output indices, each below `n`.
+fn take_indices(d: &mut Dec<'_>, n: usize) -> Result<Vec<usize>, String> {
+    d.u32s()?
+        .into_iter()
+        .map(|i| {
+            let i = i as usize;
+            if i < n {
+                Ok(i)
+            } else {
+                Err(format!("variable index {i} of {n}"))
+            }
+        })
+        .collect()
+}
+
+/// A step's end on the wire: 0, or 1, the time and the reason.
+fn put_end(enc: &mut Enc, end: &StepEnd) {
+    match end {
+        StepEnd::Done => enc.u8(0),
+        StepEnd::Terminated(at, why) => enc.u8(1).f64(*at).str(why),
+    };
+}
+
+/// What [`put_end`] wrote.
+fn take_end(d: &mut Dec<'_>) -> Result<StepEnd, String> {
+    Ok(match d.u8()? {
+        0 => StepEnd::Done,
+        _ => StepEnd::Terminated(d.f64()?, d.str()?),
+    })
+}
+
+/// Values: a count, then each.
+fn put_values(enc: &mut Enc, values: &[Value]) {
+    enc.u32(values.len() as u32);
+    for v in values {
+        put(enc, v);
+    }
+}
+
+/// What [`put_values`] wrote, `want` of them, into `out`.
+fn take_values(d: &mut Dec<'_>, want: usize, out: &mut Vec<Value>) -> Result<(), String> {
+    out.clear();
+    let n = d.count(2)?;
+    if n != want {
+        return Err(format!("{n} values where {want} were asked for"));
+    }
+    for _ in 0..n {
+        out.push(take(d, false)?);
+    }
+    Ok(())
 }
 
 /// What a slave is, sent once by its host.
@@ -130,6 +209,7 @@ impl Extra for SlaveServer {
                 Err(format!("variable index {i} of {n}"))
             }
         };
+        let values = &mut self.values;
         match op {
             req::SETUP => {
                 let (start, stop) = (d.f64()?, d.f64()?);
@@ -150,31 +230,28 @@ impl Extra for SlaveServer {
                 s.set(i, &v).map_err(e)?;
                 enc.start(0);
             }
+            req::SET_MANY => {
+                let pairs = take_pairs(d, n)?;
+                s.set_many(&pairs).map_err(e)?;
+                enc.start(0);
+            }
             req::GET => {
-                let idx = d
-                    .u32s()?
-                    .into_iter()
-                    .map(|i| {
-                        let i = i as usize;
-                        if i < n {
-                            Ok(i)
-                        } else {
-                            Err(format!("variable index {i} of {n}"))
-                        }
-                    })
-                    .collect::<Result<Vec<_>, _>>()?;
-                s.get(&idx, &mut self.values).map_err(e)?;
-                enc.start(0).u32(self.values.len() as u32);
-                for v in &self.values {
-                    put(enc, v);
-                }
+                let idx = take_indices(d, n)?;
+                s.get(&idx, values).map_err(e)?;
+                put_values(enc.start(0), values);
             }
             req::STEP => {
                 let (t, h) = (d.f64()?, d.f64()?);
-                match s.do_step(t, h).map_err(e)? {
-                    StepEnd::Done => enc.start(0).u8(0),
-                    StepEnd::Terminated(at, why) => enc.start(0).u8(1).f64(at).str(&why),
-                };
+                let end = s.do_step(t, h).map_err(e)?;
+                put_end(enc.start(0), &end);
+            }
+            req::STEP_WITH => {
+                let pairs = take_pairs(d, n)?;
+                let (t, h) = (d.f64()?, d.f64()?);
+                let idx = take_indices(d, n)?;
+                let end = s.step_with(&pairs, t, h, &idx, values).map_err(e)?;
+                put_end(enc.start(0), &end);
+                put_values(enc, values);
             }
             req::TERMINATE => {
                 s.terminate().map_err(e)?;
@@ -261,17 +338,7 @@ impl Slave for RemoteSlave {
         let mut d = self.remote.request(req::GET, call, |e| {
             e.u32s(&ids);
         })?;
-        out.clear();
-        let r = (|| {
-            let n = d.count(2)?;
-            if n != idx.len() {
-                return Err(format!("{n} values where {} were asked for", idx.len()));
-            }
-            for _ in 0..n {
-                out.push(take(&mut d, false)?);
-            }
-            Ok(())
-        })();
+        let r = take_values(&mut d, idx.len(), out);
         r.map_err(|e| self.remote.malformed(call, e))
     }
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepEnd, Error> {
@@ -279,13 +346,35 @@ impl Slave for RemoteSlave {
         let mut d = self.remote.request(req::STEP, &call, |e| {
             e.f64(t).f64(h);
         })?;
-        let r = (|| {
-            Ok(match d.u8()? {
-                0 => StepEnd::Done,
-                _ => StepEnd::Terminated(d.f64()?, d.str()?),
-            })
-        })();
-        r.map_err(|e: String| self.remote.malformed(&call, e))
+        let r = take_end(&mut d);
+        r.map_err(|e| self.remote.malformed(&call, e))
+    }
+    fn set_many(&mut self, values: &[(usize, Value)]) -> Result<(), Error> {
+        let call = format!("setting {} inputs", values.len());
+        self.plain(req::SET_MANY, &call, |e| put_pairs(e, values))
+    }
+    fn step_with(
+        &mut self,
+        inputs: &[(usize, Value)],
+        t: f64,
+        h: f64,
+        outputs: &[usize],
+        out: &mut Vec<Value>,
+    ) -> Result<StepEnd, Error> {
+        let call = format!(
+            "{} at t = {t} (one request with its inputs and outputs)",
+            self.fmi("DoStep")
+        );
+        let ids: Vec<u32> = outputs.iter().map(|&i| i as u32).collect();
+        let mut d = self.remote.request(req::STEP_WITH, &call, |e| {
+            put_pairs(e, inputs);
+            e.f64(t).f64(h).u32s(&ids);
+        })?;
+        let r = take_end(&mut d).and_then(|end| {
+            take_values(&mut d, outputs.len(), out)?;
+            Ok(end)
+        });
+        r.map_err(|e| self.remote.malformed(&call, e))
     }
     fn terminate(&mut self) -> Result<(), Error> {
         let call = self.fmi("Terminate");

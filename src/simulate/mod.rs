@@ -356,16 +356,10 @@ fn enter_initialisation(
         let v = &s.vars()[*i];
         v.causality == Causality::Input || (v.initial != Some(Initial::Calculated) && v.has_start)
     });
-    for (i, v) in &early {
-        s.set(*i, v)?;
-    }
+    s.set_many(&early)?;
     s.enter_initialization()?;
-    for (i, v) in &late {
-        s.set(*i, v)?;
-    }
-    for (i, v) in &inputs {
-        s.set(*i, v)?;
-    }
+    s.set_many(&late)?;
+    s.set_many(&inputs)?;
     Ok(())
 }
 
@@ -456,9 +450,7 @@ pub fn simulate(s: &mut dyn Slave, opts: &Options, path: &Path) -> Result<Outcom
                     break;
                 }
             }
-            for (i, v) in input.values_at(time) {
-                s.set(i, &v)?;
-            }
+            s.set_many(&input.values_at(time))?;
             match s.do_step(time, next - time)? {
                 StepEnd::Done => time = next,
                 StepEnd::Terminated(at, why) => {

@@ -202,6 +202,29 @@ pub trait Slave {
     fn get(&mut self, idx: &[usize], out: &mut Vec<Value>) -> Result<(), Error>;
     /// One communication step.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepEnd, Error>;
+    /// Set `inputs` (index, value), step `(t, h)`, then read `outputs` into `out` (also after
+    /// a step that ended the run): an SSP component's step. A remote slave makes it one
+    /// request and one answer.
+    fn step_with(
+        &mut self,
+        inputs: &[(usize, Value)],
+        t: f64,
+        h: f64,
+        outputs: &[usize],
+        out: &mut Vec<Value>,
+    ) -> Result<StepEnd, Error> {
+        self.set_many(inputs)?;
+        let end = self.do_step(t, h)?;
+        self.get(outputs, out)?;
+        Ok(end)
+    }
+    /// Set each of `values` (index, value), in order (a remote slave: one request).
+    fn set_many(&mut self, values: &[(usize, Value)]) -> Result<(), Error> {
+        for (i, v) in values {
+            self.set(*i, v)?;
+        }
+        Ok(())
+    }
     /// Terminate.
     fn terminate(&mut self) -> Result<(), Error>;
 }

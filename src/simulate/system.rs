@@ -59,8 +59,15 @@ struct Component {
 
 impl Component {
     fn write_inputs(&mut self) -> Result<(), Error> {
-        let mine = lock_exact(&self.exact).steps;
         let mut s = lock(&self.slave);
+        let values = self.input_values(s.as_ref());
+        s.set_many(&values)
+    }
+
+    /// The input ports' values as the slave's variables take them (an integer exact).
+    fn input_values(&self, s: &dyn Slave) -> Vec<(usize, Value)> {
+        let mine = lock_exact(&self.exact).steps;
+        let mut out = Vec::with_capacity(self.inputs.len());
         for ((&i, &x), src) in self
             .inputs
             .iter()
@@ -87,9 +94,9 @@ impl Component {
                     v = exact.clone();
                 }
             }
-            s.set(i, &v)?;
+            out.push((i, v));
         }
-        Ok(())
+        out
     }
 
     fn read(&mut self) -> Result<(), Error> {
@@ -171,14 +178,20 @@ fn named(name: &str, e: Error) -> Error {
 
 impl Component {
     fn step_inner(&mut self, t: f64, h: f64) -> Result<Status, Error> {
-        self.write_inputs()?;
-        let end = lock(&self.slave).do_step(t, h)?;
-        {
+        let end = {
+            let mut s = lock(&self.slave);
+            let inputs = self.input_values(s.as_ref());
             let mut e = lock_exact(&self.exact);
+            let e = &mut *e;
             e.before = std::mem::take(&mut e.now);
             e.steps += 1;
-        }
-        self.read()?;
+            // one request to an isolated component: inputs, the step, the outputs
+            let end = s.step_with(&inputs, t, h, &self.outputs, &mut e.now)?;
+            for (o, v) in self.ports.outputs.iter_mut().zip(&e.now) {
+                *o = v.as_f64();
+            }
+            end
+        };
         Ok(match end {
             super::slave::StepEnd::Done => Status::Continue,
             super::slave::StepEnd::Terminated(at, why) => Status::Stop(format!(
