@@ -406,8 +406,10 @@ fn the_fmu_host_refuses_malformed_and_oversized_frames() {
     setup.extend(0f64.to_le_bytes());
     send(&mut to, &setup);
     assert_eq!(frame(&mut from), [0u8]);
-    // a frame of 1 MiB + 1 byte, announced and never sent: refused from its length
-    to.write_all(&((1u32 << 20) + 1).to_le_bytes()).unwrap();
+    // a frame one byte above the bound (64 MiB), announced and never sent: refused from its
+    // length
+    let max = levelsim::blocks::isolate::MAX_FRAME;
+    to.write_all(&(max as u32 + 1).to_le_bytes()).unwrap();
     to.flush().unwrap();
     let t0 = Instant::now();
     let status = loop {
@@ -428,7 +430,7 @@ fn the_fmu_host_refuses_malformed_and_oversized_frames() {
         .unwrap();
     assert!(!status.success(), "{status:?}");
     assert!(
-        err.contains("a frame of 1048577 bytes (at most 1048576)"),
+        err.contains(&format!("a frame of {} bytes (at most {max})", max + 1)),
         "{err}"
     );
 }

@@ -165,7 +165,8 @@ fn failing_run(
     let out = dir.join(format!("{}-{mode}", w.instance));
     let (status, err, wall, hosts) = run(fmus, scen, &out, w, mode, &["--step-timeout", timeout]);
     assert_eq!(status.code(), Some(1), "{what}: {err}");
-    assert_eq!(hosts, 1, "{what}: one host process");
+    // (a host that lives 0.1 s may fall between two looks at /proc; the fault names it)
+    assert!(hosts <= 1, "{what}: {hosts} host processes");
     (failed_with(&out, &what), wall, out)
 }
 

@@ -849,7 +849,7 @@ fn a_non_finite_component_output_fails_the_ssp_run_and_keeps_its_rows() {
 
 #[test]
 fn an_int64_beyond_2_pow_53_crosses_the_pipe_and_the_ssp_connections_exactly() {
-    // Relay64 (tests/fmus/lag3-c/relay64.c): y = u, yy = uu after each step
+    // Relay64 (tests/fmus/lag3-c/relay64.c): y = u + k after step k, yy = uu
     let d = tempfile::tempdir().unwrap();
     let so = std::fs::read(lag3_c::RELAY64_LIBRARY).unwrap();
     let fmu = d.path().join("Relay64.fmu");
@@ -875,9 +875,15 @@ fn an_int64_beyond_2_pow_53_crosses_the_pipe_and_the_ssp_connections_exactly() {
         ],
     );
     ok(&o);
-    let last = rows.last().unwrap();
-    assert_eq!(last[col(&header, "y")], big, "the FMU alone, isolated");
-    assert_eq!(last[col(&header, "yy")], top);
+    let b: i128 = big.parse().unwrap();
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(
+            r[col(&header, "y")],
+            (b + k as i128).to_string(),
+            "alone, row {k}"
+        );
+        assert_eq!(r[col(&header, "yy")], top);
+    }
     // a -> b -> c through the SSP's connections, in either exchange
     let comp = |n: &str| {
         format!(
@@ -924,10 +930,29 @@ fn an_int64_beyond_2_pow_53_crosses_the_pipe_and_the_ssp_connections_exactly() {
         args.extend(isolation);
         let (o, header, rows) = simulate(&ssp, &args);
         ok(&o);
-        let last = rows.last().unwrap();
-        for c in ["a.y", "b.y", "c.y", "c.u"] {
-            assert_eq!(last[col(&header, c)], big, "{exchange} {isolation:?}: {c}");
+        // the chain's outputs row by row: Gauss-Seidel (a, b, c in order) passes each new value
+        // on within the step, Jacobi the values from before it
+        let (mut ay, mut by, mut cy) = (b, b, b);
+        assert_eq!(rows.len(), 6, "{exchange}");
+        for (k, r) in rows.iter().enumerate() {
+            if k > 0 {
+                let k = k as i128;
+                if exchange == "gauss-seidel" {
+                    ay = b + k;
+                    by = ay + k;
+                    cy = by + k;
+                } else {
+                    (ay, by, cy) = (b + k, ay + k, by + k);
+                }
+            }
+            for (c, want) in [("a.y", ay), ("b.y", by), ("c.y", cy)] {
+                assert_eq!(
+                    r[col(&header, c)],
+                    want.to_string(),
+                    "{exchange} {isolation:?}: {c} in row {k}"
+                );
+            }
+            assert_eq!(r[col(&header, "c.yy")], top, "{exchange} {isolation:?}");
         }
-        assert_eq!(last[col(&header, "c.yy")], top, "{exchange} {isolation:?}");
     }
 }

@@ -4,7 +4,7 @@
 //! renamed into place); Ctrl-C does the same; the FMU of several SSP components is unpacked
 //! once; nothing is left in the temporary folder and no process outlives the run. The FMU is
 //! `tests/fmus/faulty-leveler`'s FaultyLeveler (PayloadLeveler's law, failing on demand at
-//! t = 0.5 s; its default experiment: 10 s in steps of 1 ms).
+//! t = 0.5 s; its default experiment, PayloadLeveler's: 60 s in steps of 1 ms).
 
 mod common;
 use common::exe;
@@ -167,7 +167,8 @@ fn an_fmu_that_exits_crashes_aborts_hangs_or_forks_is_a_named_fault_with_its_row
             "{mode}: {}",
             r.err
         );
-        assert_eq!(r.hosts, 1, "{mode}");
+        // (a host that lives 0.1 s may fall between two looks at /proc; the fault names it)
+        assert!(r.hosts <= 1 && r.err.contains("isolated"), "{mode}");
         assert_eq!(r.left, 0, "{mode}: unpack folders left");
         assert!(r.wall < Duration::from_secs(20), "{mode}: {:?}", r.wall);
         if mode.starts_with("fork") {
@@ -192,13 +193,13 @@ fn an_fmu_that_exits_crashes_aborts_hangs_or_forks_is_a_named_fault_with_its_row
 fn ctrl_c_keeps_the_rows_and_leaves_nothing_behind() {
     let d = tempfile::tempdir().unwrap();
     let fmu = faulty_fmu(d.path());
-    // 1e4 s in steps of 1 ms: far longer than the second it is given
+    // 1e4 s in steps of 1 ms: far longer than the two seconds it is given
     let r = simulate(
         d.path(),
         &fmu,
         "none",
         &["--stop-time", "10000", "--output-interval", "0.01"],
-        Some(Duration::from_secs(1)),
+        Some(Duration::from_secs(2)),
     );
     assert_eq!(r.code, Some(1), "{}", r.err);
     assert!(r.err.contains("interrupted (Ctrl-C) at t = "), "{}", r.err);

@@ -11,7 +11,22 @@ unsafe extern "C" {
     fn dup2(old: c_int, new: c_int) -> c_int;
     fn prctl(option: c_int, arg2: c_ulong, arg3: c_ulong, arg4: c_ulong, arg5: c_ulong) -> c_int;
     fn kill(pid: c_int, sig: c_int) -> c_int;
+    fn waitid(idtype: c_int, id: u32, info: *mut SigInfo, options: c_int) -> c_int;
 }
+
+/// `siginfo_t` (128 bytes on Linux): only its first field, `si_signo`, is read.
+#[repr(C, align(8))]
+struct SigInfo {
+    signo: c_int,
+    rest: [u8; 124],
+}
+
+/// `P_PID`, `WEXITED`, `WNOHANG`, `WNOWAIT` (Linux), `SIGCHLD`.
+const P_PID: c_int = 1;
+const WEXITED: c_int = 4;
+const WNOHANG: c_int = 1;
+const WNOWAIT: c_int = 0x0100_0000;
+const SIGCHLD: c_int = 17;
 
 /// Linux `PR_SET_PDEATHSIG`.
 const PR_SET_PDEATHSIG: c_int = 1;
@@ -58,4 +73,19 @@ pub fn kill_group(group: u32) -> std::io::Result<()> {
         return Err(std::io::Error::last_os_error());
     }
     Ok(())
+}
+
+/// Whether the child `pid` of this process has ended, without collecting it (it stays a
+/// zombie: its pid, and the id of the process group it leads, are not reused until it is
+/// collected, so [`kill_group`] may still name its group).
+pub fn has_ended(pid: u32) -> bool {
+    let mut info = SigInfo {
+        signo: 0,
+        rest: [0; 124],
+    };
+    // SAFETY: waitid writes at most one siginfo_t (128 bytes, 8-aligned) into `info`, which is
+    // that size and alignment and lives across the call; WNOHANG makes it return at once and
+    // WNOWAIT leaves the child to be collected later (by `Child::try_wait`).
+    let r = unsafe { waitid(P_PID, pid, &mut info, WEXITED | WNOHANG | WNOWAIT) };
+    r == 0 && info.signo == SIGCHLD
 }

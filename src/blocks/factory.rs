@@ -278,7 +278,8 @@ impl Factory {
             return Ok((Box::new(inst), md, label(true)));
         }
         let fmu = OpenFmu::open(path)?;
-        Ok((fmu.instantiate(name)?, fmu.description(), label(false)))
+        // (raw: the block's errors are prefixed with the file once, by the caller)
+        Ok((fmu.instantiate_raw(name)?, fmu.description(), label(false)))
     }
 
     /// The plant block.

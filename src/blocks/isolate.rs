@@ -30,8 +30,9 @@ use std::time::{Duration, Instant};
 pub const EXIT_CALLED_STATUS: i32 = 117;
 
 /// Longest frame either side accepts [bytes] (a broken or hostile host cannot make the master
-/// allocate more).
-const MAX_FRAME: usize = 1 << 20;
+/// allocate more): room for the variables of an FMU of 10^5 and more (`levelsim simulate`'s
+/// slave description); a host whose answer would be longer answers with an error instead.
+pub const MAX_FRAME: usize = 64 << 20;
 
 /// The operations of a request.
 pub mod op {
@@ -337,6 +338,12 @@ pub fn host(fmu: &Path, unpacked: &Path, extra: &mut dyn Extra) -> Result<(), Er
     let mut input = BufReader::new(std::io::stdin().lock());
     let mut enc = Enc::default();
     fn send(enc: &mut Enc, out: &mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()> {
+        if enc.0.len() - 4 > MAX_FRAME {
+            let n = enc.0.len() - 4;
+            enc.start(1).str(&format!(
+                "the answer is {n} bytes, above the {MAX_FRAME} a frame may have (load the FMU in process: --no-isolate)"
+            ));
+        }
         out.write_all(enc.frame())?;
         out.flush()
     }
@@ -833,26 +840,39 @@ fn describe_exit(s: std::process::ExitStatus) -> String {
 
 impl Watch {
     /// The host's exit status if it has ended (`Ok(None)`: it runs); `None` if the lock is
-    /// poisoned.
+    /// poisoned. A host seen ended is collected only after the rest of its group (what its
+    /// FMU forked) was killed: until then its pid, the group's id, cannot be reused.
     fn exited(&self) -> Option<std::io::Result<Option<std::process::ExitStatus>>> {
         let mut status = self.status.lock().ok()?;
         if let Some(s) = *status {
             return Some(Ok(Some(s)));
         }
-        let r = self.child.lock().ok()?.try_wait();
+        let mut child = self.child.lock().ok()?;
+        if fmi2_import::host::has_ended(self.group) {
+            // (none left in the group is no error)
+            let _ = fmi2_import::host::kill_group(self.group);
+        }
+        let r = child.try_wait();
         if let Ok(Some(s)) = r {
             *status = Some(s);
         }
         Some(r)
     }
 
-    /// Kill the host and every process in its group (what its FMU forked).
+    /// Kill the host and every process in its group (what its FMU forked), unless the host
+    /// was collected already (its group was ended then).
     fn end_group(&self) {
+        let Ok(status) = self.status.lock() else {
+            return;
+        };
+        if status.is_some() {
+            return;
+        }
         if let Ok(mut c) = self.child.lock() {
+            // the group first, while the host (alive or a zombie) keeps its id reserved
+            let _ = fmi2_import::host::kill_group(self.group);
             let _ = c.kill();
         }
-        // (none left in the group is no error)
-        let _ = fmi2_import::host::kill_group(self.group);
     }
 }
 
@@ -900,8 +920,8 @@ impl Drop for Remote {
                 _ => break,
             }
         }
-        // no process the FMU forked outlives its host
-        let _ = fmi2_import::host::kill_group(self.watch.group);
+        // no process the FMU forked outlives its host (`exited` ended the group before it
+        // collected the host)
         self.watch.stop.store(true, Ordering::SeqCst);
         if let Some(d) = self.dog.take() {
             d.thread().unpark();

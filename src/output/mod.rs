@@ -15,7 +15,8 @@ use std::path::{Path, PathBuf};
 /// A result file written under a temporary name beside its final one (`.run.csv.partial` for
 /// `run.csv`) and renamed into place by [`Staged::commit`], so that a run that fails to start,
 /// or dies, never leaves a half-written file under the final name (nor truncates an older
-/// run's). Dropped uncommitted, the temporary file is removed.
+/// run's). Dropped uncommitted, the temporary file is removed. (A run that stops on a fault
+/// commits its complete rows so far: they then replace an older file of that name.)
 #[derive(Debug)]
 pub struct Staged {
     tmp: PathBuf,

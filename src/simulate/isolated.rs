@@ -140,11 +140,11 @@ fn put(enc: &mut Enc, v: &Value) {
         Value::Bool(b) => enc.u8(3).u8(*b as u8),
         Value::Str(s) => enc.u8(4).str(s),
         Value::Array(items) => {
-            enc.u8(5).u32(items.len() as u32);
-            for x in items {
-                if !matches!(x, Value::Array(_)) {
-                    put(enc, x);
-                }
+            // scalars only (an FMI 3 array holds no array): the count is what is written
+            let scalars = || items.iter().filter(|x| !matches!(x, Value::Array(_)));
+            enc.u8(5).u32(scalars().count() as u32);
+            for x in scalars() {
+                put(enc, x);
             }
             enc
         }
@@ -273,7 +273,10 @@ impl RemoteSlave {
     /// Start a host for `fmu` and instantiate the slave there as `instance`.
     pub fn start(fmu: &HostedFmu, instance: &str) -> Result<Self, Error> {
         let mut remote = Remote::connect(fmu, instance)?;
-        let call = "Instantiate (levelsim simulate's slave)";
+        let call = match fmu.description.standard() {
+            crate::blocks::calls::Standard::Fmi2 => "fmi2Instantiate",
+            crate::blocks::calls::Standard::Fmi3 => "fmi3InstantiateCoSimulation",
+        };
         let json = remote
             .request(req::OPEN, call, |e| {
                 e.str(instance);
@@ -350,6 +353,9 @@ impl Slave for RemoteSlave {
         r.map_err(|e| self.remote.malformed(&call, e))
     }
     fn set_many(&mut self, values: &[(usize, Value)]) -> Result<(), Error> {
+        if values.is_empty() {
+            return Ok(());
+        }
         let call = format!("setting {} inputs", values.len());
         self.plain(req::SET_MANY, &call, |e| put_pairs(e, values))
     }

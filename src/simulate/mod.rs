@@ -100,8 +100,8 @@ pub struct Outcome {
 
 /// The CSV as a run makes it: `time,<columns...>` and each row streamed to a staged file
 /// (`.NAME.partial` beside the output, [`crate::output::Staged`]), renamed into place when the
-/// run ends, also when it ends on a fault or Ctrl-C (then it holds the rows so far). Memory
-/// does not grow with the rows.
+/// run ends, also when it ends on a fault or Ctrl-C (then it holds the rows so far and replaces
+/// an older file of that name, as a finished run would). Memory does not grow with the rows.
 pub struct Table {
     staged: crate::output::Staged,
     out: std::io::BufWriter<std::fs::File>,
@@ -172,15 +172,26 @@ impl Table {
     pub fn close<T>(mut self, result: Result<T, Error>) -> Result<(T, usize), Error> {
         use std::io::Write as _;
         let path = self.staged.path().to_path_buf();
-        self.out.flush().map_err(|e| Error::io(&path, e))?;
-        self.staged.commit()?;
-        match result {
-            Ok(v) => Ok((v, self.rows)),
-            Err(e) => Err(Error::Invalid(format!(
+        let kept = self
+            .out
+            .flush()
+            .map_err(|e| Error::io(&path, e))
+            .and_then(|()| self.staged.commit());
+        match (result, kept) {
+            (Ok(v), Ok(())) => Ok((v, self.rows)),
+            (Ok(_), Err(e)) => Err(e),
+            (Err(e), Ok(())) if self.rows == 0 => Err(Error::Invalid(format!(
+                "{e}; no row was written ({} has the header)",
+                path.display()
+            ))),
+            (Err(e), Ok(())) => Err(Error::Invalid(format!(
                 "{e}; the {} rows up to t = {} s are in {}",
                 self.rows,
                 self.last,
                 path.display()
+            ))),
+            (Err(e), Err(w)) => Err(Error::Invalid(format!(
+                "{e}; and its rows could not be kept: {w}"
             ))),
         }
     }

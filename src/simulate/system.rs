@@ -87,11 +87,20 @@ impl Component {
                 } else {
                     &e.now
                 };
+                // the source's value as this input's type takes it (an Int64 into a UInt64
+                // input when it is not negative, ...), if it is the one the port stands for
+                let as_mine = |e: &Value| match (e, &v) {
+                    (Value::I64(a), Value::I64(_)) => Some(Value::I64(*a)),
+                    (Value::U64(a), Value::U64(_)) => Some(Value::U64(*a)),
+                    (Value::I64(a), Value::U64(_)) => u64::try_from(*a).ok().map(Value::U64),
+                    (Value::U64(a), Value::I64(_)) => i64::try_from(*a).ok().map(Value::I64),
+                    _ => None,
+                };
                 if let Some(exact) = from.get(*p)
-                    && matches!(exact, Value::I64(_) | Value::U64(_))
                     && exact.as_f64() == x
+                    && let Some(e) = as_mine(exact)
                 {
-                    v = exact.clone();
+                    v = e;
                 }
             }
             out.push((i, v));

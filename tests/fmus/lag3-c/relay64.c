@@ -1,7 +1,8 @@
 /* Relay64: an FMI 3.0 Co-Simulation test FMU (levelsim tests/fmus/lag3-c) for integers that a
- * double cannot hold: after each step its outputs are its inputs,
- *   y = u (Int64), yy = uu (UInt64),
- * so a chain of them through an SSP's connections shows whether 2^53 + 1 arrives as itself.
+ * double cannot hold: after step k its outputs are
+ *   y = u + k (Int64; y = u in initialisation), yy = uu (UInt64; also in initialisation),
+ * so a chain of them through an SSP's connections shows whether 2^53 + 1 + k arrives as itself,
+ * step by step, in either exchange order.
  * It defines only the functions levelsim's importer resolves. */
 #include <stdlib.h>
 #include <string.h>
@@ -15,7 +16,7 @@ typedef struct {
     fmi3LogMessageCallback log;
     int state; /* 0 instantiated, 1 initialisation, 2 step, 3 terminated */
     double time;
-    int64_t u, y;
+    int64_t u, y, steps;
     uint64_t uu, yy;
 } Relay64;
 
@@ -75,7 +76,8 @@ EXPORT fmi3Status fmi3DoStep(fmi3Instance i, double t, double h, fmi3Boolean noS
     (void)noSetPrior;
     if (m->state != 2) return fail(m, "fmi3DoStep: not in step mode");
     m->time = t + h;
-    m->y = m->u;
+    m->steps += 1;
+    m->y = m->u + m->steps;
     m->yy = m->uu;
     *eventNeeded = false;
     *early = false;
@@ -101,7 +103,7 @@ EXPORT fmi3Status fmi3GetInt64(fmi3Instance i, const fmi3ValueReference vr[], si
     if (nv != nValues) return fail(m, "fmi3GetInt64: nValues != nValueReferences");
     for (size_t k = 0; k < nv; k++) {
         if (vr[k] == VR_U) values[k] = m->u;
-        else if (vr[k] == VR_Y) values[k] = m->y;
+        else if (vr[k] == VR_Y) values[k] = m->state == 1 ? m->u : m->y;
         else return fail(m, "fmi3GetInt64: only u and y");
     }
     return fmi3OK;
@@ -124,7 +126,7 @@ EXPORT fmi3Status fmi3GetUInt64(fmi3Instance i, const fmi3ValueReference vr[], s
     if (nv != nValues) return fail(m, "fmi3GetUInt64: nValues != nValueReferences");
     for (size_t k = 0; k < nv; k++) {
         if (vr[k] == VR_UU) values[k] = m->uu;
-        else if (vr[k] == VR_YY) values[k] = m->yy;
+        else if (vr[k] == VR_YY) values[k] = m->state == 1 ? m->uu : m->yy;
         else return fail(m, "fmi3GetUInt64: only uu and yy");
     }
     return fmi3OK;

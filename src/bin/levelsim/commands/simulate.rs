@@ -58,8 +58,12 @@ pub fn exec(a: Args) -> Result<(), Error> {
     // Ctrl-C ends the run between steps: the rows so far kept, the unpack folders and the
     // FMU hosts (in process groups of their own, which the terminal's signal does not reach)
     // ended as after any fault
+    // ended as after any fault; a second Ctrl-C (an FMU hung in process, or a host within its
+    // --step-timeout) exits at once with 130
     let _ = ctrlc::set_handler(|| {
-        levelsim::interrupt_flag().store(true, std::sync::atomic::Ordering::Relaxed)
+        if levelsim::interrupt_flag().swap(true, std::sync::atomic::Ordering::Relaxed) {
+            std::process::exit(130);
+        }
     });
     let opts = Options {
         input: a.input,

@@ -148,6 +148,7 @@ impl<M: Target> Model for Faulty<M> {
     fn meta(c: &M::Config) -> ModelMeta {
         let m = M::meta(c);
         ModelMeta {
+            model_name: M::FAULTY_IDENTIFIER.into(),
             description: format!("{} that fails on demand (a test FMU)", M::IDENTIFIER),
             ..m
         }

@@ -19,7 +19,7 @@ pub const RAMP3_LIBRARY: &str = env!("RAMP3_SO");
 
 /// Ramp3's `modelDescription.xml`.
 pub const RAMP3_MODEL_DESCRIPTION: &str = include_str!("../ramp3.xml");
-/// Relay64 (`relay64.c`): `y = u` (Int64) and `yy = uu` (UInt64) after each step, for
+/// Relay64 (`relay64.c`): `y = u + k` after step `k` (Int64) and `yy = uu` (UInt64), for
 /// integers a double cannot hold.
 pub const RELAY64_LIBRARY: &str = env!("RELAY64_SO");
 /// Relay64's `modelDescription.xml`.
