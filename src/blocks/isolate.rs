@@ -29,7 +29,7 @@ use std::time::{Duration, Instant};
 /// returns it otherwise.
 pub const EXIT_CALLED_STATUS: i32 = 117;
 
-/// Longest frame either side accepts [bytes] (a broken or hostile host cannot make the master
+/// Longest frame either side accepts \[bytes\] (a broken or hostile host cannot make the master
 /// allocate more): room for the variables of an FMU of 10^5 and more (`levelsim simulate`'s
 /// slave description); a host whose answer would be longer answers with an error instead.
 pub const MAX_FRAME: usize = 64 << 20;

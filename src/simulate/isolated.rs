@@ -167,7 +167,7 @@ fn take(d: &mut Dec<'_>, nested: bool) -> Result<Value, String> {
     })
 }
 
-/// The host's side: one slave, made by [`req::OPEN`].
+/// The host's side: one slave, made by the first request (`OPEN`).
 #[derive(Default)]
 pub struct SlaveServer {
     slave: Option<Box<dyn Slave + Send>>,
