@@ -170,24 +170,6 @@ fn failing_run(
     (failed_with(&out, &what), wall, out)
 }
 
-/// Whether process `pid` is gone (or a zombie), waiting up to 2 s for it.
-fn gone(pid: u32) -> bool {
-    let t0 = Instant::now();
-    loop {
-        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
-        let state = stat
-            .rsplit_once(')')
-            .and_then(|(_, rest)| rest.split_whitespace().next());
-        if matches!(state, None | Some("Z")) {
-            return true;
-        }
-        if t0.elapsed() > Duration::from_secs(2) {
-            return false;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
 #[test]
 fn a_foreign_plant_or_motion_fmu_that_crashes_exits_or_hangs_is_a_named_fault() {
     let d = tempfile::tempdir().unwrap();
@@ -244,7 +226,10 @@ fn a_host_whose_fmu_forked_is_seen_at_once_and_no_child_outlives_the_run() {
                 .trim()
                 .parse()
                 .unwrap();
-            assert!(gone(pid), "{what}: the FMU's child {pid} outlived the run");
+            assert!(
+                common::gone(pid),
+                "{what}: the FMU's child {pid} outlived the run"
+            );
             eprintln!("{what}: exit 1 in {wall:.2?}, child {pid} gone: {fault}");
         }
     }

@@ -173,16 +173,14 @@ fn an_fmu_that_exits_crashes_aborts_hangs_or_forks_is_a_named_fault_with_its_row
         assert!(r.wall < Duration::from_secs(20), "{mode}: {:?}", r.wall);
         if mode.starts_with("fork") {
             let tmp = d.path().join(format!("tmp-{mode}"));
-            let pid = std::fs::read_to_string(tmp.join("child.pid")).unwrap();
-            let stat = format!("/proc/{}/stat", pid.trim());
-            let t0 = Instant::now();
-            while Path::new(&stat).exists() && t0.elapsed() < Duration::from_secs(2) {
-                std::thread::sleep(Duration::from_millis(20));
-            }
-            let state = std::fs::read_to_string(&stat).unwrap_or_default();
+            let pid: u32 = std::fs::read_to_string(tmp.join("child.pid"))
+                .unwrap()
+                .trim()
+                .parse()
+                .unwrap();
             assert!(
-                state.is_empty() || state.contains(") Z"),
-                "{mode}: the FMU's child outlived the run: {state}"
+                common::gone(pid),
+                "{mode}: the FMU's child {pid} outlived the run"
             );
         }
         eprintln!("{mode}: exit 1 in {:.2?}: {}", r.wall, r.err.trim());

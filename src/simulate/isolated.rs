@@ -44,33 +44,27 @@ fn put_pairs(enc: &mut Enc, values: &[(usize, Value)]) {
     }
 }
 
+/// A variable index from a request, checked against the slave's `n` variables.
+fn below(i: u32, n: usize) -> Result<usize, String> {
+    let i = i as usize;
+    if i < n {
+        Ok(i)
+    } else {
+        Err(format!("variable index {i} of {n}"))
+    }
+}
+
 /// What [`put_pairs`] wrote, each index below `n`.
 fn take_pairs(d: &mut Dec<'_>, n: usize) -> Result<Vec<(usize, Value)>, String> {
     let k = d.count(6)?;
     (0..k)
-        .map(|_| {
-            let i = d.u32()? as usize;
-            if i >= n {
-                return Err(format!("variable index {i} of {n}"));
-            }
-            Ok((i, take(d, false)?))
-        })
+        .map(|_| Ok((below(d.u32()?, n)?, take(d, false)?)))
         .collect()
 }
 
 /// Output indices, each below `n`.
 fn take_indices(d: &mut Dec<'_>, n: usize) -> Result<Vec<usize>, String> {
-    d.u32s()?
-        .into_iter()
-        .map(|i| {
-            let i = i as usize;
-            if i < n {
-                Ok(i)
-            } else {
-                Err(format!("variable index {i} of {n}"))
-            }
-        })
-        .collect()
+    d.u32s()?.into_iter().map(|i| below(i, n)).collect()
 }
 
 /// A step's end on the wire: 0, or 1, the time and the reason.
@@ -201,14 +195,6 @@ impl Extra for SlaveServer {
             .as_mut()
             .ok_or_else(|| format!("request {op} before the slave was opened"))?;
         let n = s.vars().len();
-        let index = |d: &mut Dec<'_>| -> Result<usize, String> {
-            let i = d.u32()? as usize;
-            if i < n {
-                Ok(i)
-            } else {
-                Err(format!("variable index {i} of {n}"))
-            }
-        };
         let values = &mut self.values;
         match op {
             req::SETUP => {
@@ -225,7 +211,7 @@ impl Extra for SlaveServer {
                 enc.start(0);
             }
             req::SET => {
-                let i = index(d)?;
+                let i = below(d.u32()?, n)?;
                 let v = take(d, false)?;
                 s.set(i, &v).map_err(e)?;
                 enc.start(0);

@@ -435,3 +435,21 @@ pub fn fmu_hosts_of(parent: u32) -> Vec<u32> {
         })
         .collect()
 }
+
+/// Whether process `pid` is gone (or a zombie), waiting up to 2 s for it.
+pub fn gone(pid: u32) -> bool {
+    let t0 = std::time::Instant::now();
+    loop {
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+        let state = stat
+            .rsplit_once(')')
+            .and_then(|(_, rest)| rest.split_whitespace().next());
+        if matches!(state, None | Some("Z")) {
+            return true;
+        }
+        if t0.elapsed() > std::time::Duration::from_secs(2) {
+            return false;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
