@@ -263,6 +263,22 @@ pub fn export_payload_leveler_as(
     write_fmu_of(out_dir, &md, &lib, &[], &[])
 }
 
+/// Export `TeamLeveler.fmu` (FMI 2.0) into `out_dir`.
+pub fn export_team_leveler(out_dir: &Path, lib_dir: Option<&Path>) -> Result<PathBuf, Error> {
+    export_team_leveler_as(out_dir, lib_dir, FmiVersion::Fmi2)
+}
+
+/// Export `TeamLeveler.fmu` in `version` into `out_dir`.
+pub fn export_team_leveler_as(
+    out_dir: &Path,
+    lib_dir: Option<&Path>,
+    version: FmiVersion,
+) -> Result<PathBuf, Error> {
+    let md = Description::of::<team_leveler::TeamLevelerModel>(&(), version)?;
+    let lib = find_library("TeamLeveler", lib_dir)?;
+    write_fmu_of(out_dir, &md, &lib, &[], &[])
+}
+
 /// The shared libraries `library` loads from outside the system's base (here: ODE and libccd),
 /// found with `ldd`, as (file name, bytes) to ship beside it.
 fn bundled_dependencies(library: &Path, names: &[&str]) -> Result<Vec<(String, Vec<u8>)>, Error> {

@@ -539,8 +539,7 @@ impl Simulation {
             scenario.controller.target_pitch_deg.to_radians(),
         );
         // one controller for the team (`controller.topology = "team"`), or one per robot
-        let team = scenario.controller.topology == crate::scenario::Topology::Team
-            && !opts.external_controller;
+        let team = scenario.controller.serves_team() && !opts.external_controller;
         let mut blocks = vec![factory.motion(&scenario, opts.motion.unwrap_or_default())?];
         if team {
             let mut b = factory.leveler(&scenario, 0, Serves::Team(n), ctrl_impl)?;

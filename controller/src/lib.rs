@@ -32,6 +32,7 @@ pub mod preview;
 pub mod route;
 pub mod sharing;
 pub mod team;
+pub mod team_leveler;
 
 pub use envelope::Envelope;
 pub use formation::{FormationLaw, Pose};

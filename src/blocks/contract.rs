@@ -70,7 +70,7 @@ const fn param(name: &'static str, unit: &'static str) -> Signal {
 
 /// The whole contract, in the order of the leveler block's ports (inputs, Real outputs,
 /// Boolean outputs), then the parameters levelsim sets from the scenario.
-pub static CONTRACT: [Signal; 33] = [
+pub static CONTRACT: [Signal; 34] = [
     sig(
         names::PAYLOAD_ROLL,
         Role::Input,
@@ -202,6 +202,9 @@ pub static CONTRACT: [Signal; 33] = [
         false,
         NOT_SET,
     ),
+    // the pistons' speed limit (the plant's `robot.piston_max_speed`): for a controller that
+    // plans with it (TeamLeveler); PayloadLeveler has no such parameter
+    param("piston_max_speed", "m/s"),
 ];
 
 /// The signals each robot has its own of when one controller instance serves the whole team
@@ -738,7 +741,13 @@ mod tests {
         // the parameters levelsim sets are the contract's
         let s = crate::scenario::Scenario::load("heightmap").unwrap();
         let (params, _) = crate::blocks::params::leveler_parameters(&s, 0);
-        let want: Vec<&str> = params.iter().map(|p| p.0).chain(["mode"]).collect();
+        let extra = crate::blocks::params::plant_limits(&s);
+        let want: Vec<&str> = params
+            .iter()
+            .map(|p| p.0)
+            .chain(["mode"])
+            .chain(extra.iter().map(|p| p.0))
+            .collect();
         assert_eq!(&names[N_IN + 4..], &want[..]);
         for s in &CONTRACT {
             assert_eq!(s.required, s.without == "-", "{}", s.name);

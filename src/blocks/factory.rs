@@ -25,10 +25,27 @@ use super::plant_fmu::FmuPlant;
 use super::plant_native::NativePlant;
 use crate::Error;
 use crate::blocks::isolate::{HostedFmu, Remote};
-use crate::scenario::{ControllerImpl, MotionImpl, PlantImpl, Scenario};
+use crate::scenario::{ControllerImpl, LevelerKind, MotionImpl, PlantImpl, Scenario};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Duration;
+
+/// The file name of levelsim's leveler a scenario runs: `PayloadLeveler.fmu`, or
+/// `TeamLeveler.fmu` with `controller.leveler = "team"`.
+pub fn own_leveler(s: &Scenario) -> &'static str {
+    match s.controller.leveler {
+        LevelerKind::Paper => "PayloadLeveler.fmu",
+        LevelerKind::Team => "TeamLeveler.fmu",
+    }
+}
+
+/// Export the leveler `s` runs into `dir`.
+fn export_own_leveler(dir: &Path, s: &Scenario) -> Result<PathBuf, Error> {
+    match s.controller.leveler {
+        LevelerKind::Paper => crate::export::export_payload_leveler(dir, None),
+        LevelerKind::Team => crate::export::export_team_leveler(dir, None),
+    }
+}
 
 /// Shortest watchdog limit on one `fmi2DoStep` \[s\] (`--step-timeout`).
 pub const MIN_STEP_TIMEOUT: f64 = 0.01;
@@ -123,7 +140,7 @@ impl Factory {
                 (p, true)
             }
             None => {
-                let p = self.dir.join("PayloadLeveler.fmu");
+                let p = self.dir.join(own_leveler(s));
                 let there = p.exists();
                 (p, there)
             }
@@ -144,7 +161,7 @@ impl Factory {
             return Ok(None);
         }
         if !external {
-            crate::export::export_payload_leveler(&self.dir, None)?;
+            export_own_leveler(&self.dir, s)?;
         }
         self.external = external;
         self.note_used(&path);
@@ -202,7 +219,7 @@ impl Factory {
         if external {
             self.external = true;
         } else {
-            crate::export::export_payload_leveler(&self.dir, None)?;
+            export_own_leveler(&self.dir, s)?;
         }
         self.note_used(&path);
         let f = OpenFmu::open(&path)?;
@@ -325,7 +342,8 @@ impl Factory {
                         )
                     } else {
                         format!(
-                            "PayloadLeveler.fmu exported by levelsim, {}, {topology}, isolated",
+                            "{} exported by levelsim, {}, {topology}, isolated",
+                            own_leveler(s),
                             h.description.standard()
                         )
                     };
@@ -344,13 +362,19 @@ impl Factory {
                     )
                 } else {
                     format!(
-                        "PayloadLeveler.fmu exported by levelsim, {}, {topology}, in process",
+                        "{} exported by levelsim, {}, {topology}, in process",
+                        own_leveler(s),
                         fmu.standard()
                     )
                 };
                 Box::new(FmuLeveler::new(&fmu, s, i, serves, watch)?.described(what))
             }
             ControllerImpl::Library => {
+                if s.controller.leveler == LevelerKind::Team {
+                    return Err(Error::Invalid(
+                        "controller.leveler = \"team\" runs as TeamLeveler.fmu, but the controller implementation is `library` (the paper's law called directly, from --controller library or the scenario's controller_impl): drop that, or controller.leveler".into(),
+                    ));
+                }
                 if let Some(f) = &s.controller.fmu {
                     return Err(Error::Invalid(format!(
                         "controller.fmu = \"{f}\" names a controller FMU, but the controller implementation is `library` (levelsim's own law called directly, from --controller library or the scenario's controller_impl): drop that, or controller.fmu"

@@ -345,6 +345,7 @@ impl FmuLeveler {
                 .map(|k| super::params::leveler_parameters(s, k))
                 .collect(),
         };
+        let limits = super::params::plant_limits(s);
         for p in &binding.parameters {
             let (values, mode) = &per_robot[p.robot.unwrap_or(0)];
             let b = &p.bound;
@@ -352,7 +353,9 @@ impl FmuLeveler {
                 inst.set_integer(&[b.vr], &[(b.to_fmu(f64::from(*mode))).round() as i32])?;
             } else if p.name == contract::ROBOTS {
                 inst.set_integer(&[b.vr], &[robots as i32])?;
-            } else if let Some(&(_, value)) = values.iter().find(|(n, _)| *n == p.name) {
+            } else if let Some(&(_, value)) =
+                values.iter().chain(&limits).find(|(n, _)| *n == p.name)
+            {
                 inst.set_real(&[b.vr], &[b.to_fmu(value)])?;
             }
         }

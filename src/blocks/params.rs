@@ -81,3 +81,9 @@ pub fn leveler_parameters(s: &Scenario, i: usize) -> (Vec<(&'static str, f64)>, 
         mode,
     )
 }
+
+/// The plant's limits a controller may plan with, by variable name (set when the FMU has the
+/// variable; not PayloadLeveler's): the pistons' speed limit [m/s].
+pub fn plant_limits(s: &Scenario) -> Vec<(&'static str, f64)> {
+    vec![("piston_max_speed", s.plant.robot.piston_max_speed)]
+}

@@ -203,9 +203,19 @@ impl Scenario {
         // a controller FMU of one's own: its map and parameters (the map's keys and the
         // contract itself are checked against the FMU's description when it is opened,
         // `blocks::contract::bind`)
-        if c.topology == super::Topology::Team && c.fmu.is_none() {
+        if c.leveler == super::LevelerKind::Team
+            && let Some(f) = &c.fmu
+        {
+            return Err(format!(
+                "controller.leveler = \"team\" is levelsim's TeamLeveler.fmu, and controller.fmu = \"{f}\" names another controller: keep one of them"
+            ));
+        }
+        if c.topology == super::Topology::Team
+            && c.fmu.is_none()
+            && c.leveler != super::LevelerKind::Team
+        {
             return Err(
-                "controller.topology = \"team\" (one controller instance for the whole team) needs a team controller FMU of your own, controller.fmu = \"FILE\" (levelsim's PayloadLeveler serves one robot; docs/controller.md)".into(),
+                "controller.topology = \"team\" (one controller instance for the whole team) needs a team controller: levelsim's, controller.leveler = \"team\" (TeamLeveler.fmu), or one of your own, controller.fmu = \"FILE\" (levelsim's PayloadLeveler serves one robot; docs/controller.md)".into(),
             );
         }
         if let Some(f) = &c.fmu

@@ -296,12 +296,37 @@ pub struct ControllerSpec {
     /// decentralised scheme) or `team` (one instance for the whole team: a centralised
     /// controller; its per-robot signals by names with the robot's number, `F{i}`).
     pub topology: Topology,
+    /// levelsim's own leveler: `paper` (PayloadLeveler.fmu, the paper's plane law per robot)
+    /// or `team` (TeamLeveler.fmu, one constrained model-predictive leveler for the team;
+    /// implies `topology = "team"`). Not with `fmu`.
+    pub leveler: LevelerKind,
     /// levelsim's signal names (the PayloadLeveler variables) to the FMU's own, each with an
     /// optional linear conversion: the FMU's value = levelsim's (SI) x `scale` + `offset`.
     pub map: std::collections::BTreeMap<String, SignalMap>,
     /// The FMU's own parameters (Real, Integer or Boolean, by its names), set before
     /// initialisation after levelsim's.
     pub parameters: std::collections::BTreeMap<String, f64>,
+}
+
+/// Which of levelsim's levelers runs (`controller.leveler`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum LevelerKind {
+    /// PayloadLeveler.fmu: the paper's plane law with the preview and the load term, one per
+    /// robot.
+    #[default]
+    Paper,
+    /// TeamLeveler.fmu: one model-predictive leveler for the team (a QP per update over the
+    /// stroke and speed limits and the preview).
+    Team,
+}
+
+impl ControllerSpec {
+    /// One controller instance serves the whole team: `topology = "team"` or levelsim's
+    /// TeamLeveler.
+    pub fn serves_team(&self) -> bool {
+        self.topology == Topology::Team || self.leveler == LevelerKind::Team
+    }
 }
 
 /// How a controller FMU is instantiated (`controller.topology`).
@@ -420,6 +445,7 @@ impl Default for ControllerSpec {
             load_floor: 0.25,
             fmu: None,
             topology: Topology::Robot,
+            leveler: LevelerKind::Paper,
             map: Default::default(),
             parameters: Default::default(),
         }

@@ -1,4 +1,4 @@
-//! Write PayloadLeveler.fmu, TransportPlant.fmu and TeamMotion.fmu (FMI 2.0 CS, linux64; with
+//! Write PayloadLeveler.fmu, TeamLeveler.fmu, TransportPlant.fmu and TeamMotion.fmu (FMI 2.0 CS, linux64; with
 //! `--fmi-version 3`: FMI 3.0 CS, x86_64-linux) into DIR.
 
 use levelsim::Error;
@@ -11,7 +11,7 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "target/fmu")]
     pub out: PathBuf,
-    /// Folder holding libPayloadLeveler.so / libTransportPlant.so / libTeamMotion.so (default: next to this
+    /// Folder holding libPayloadLeveler.so / libTeamLeveler.so / libTransportPlant.so / libTeamMotion.so (default: next to this
     /// executable).
     #[arg(long)]
     pub lib_dir: Option<PathBuf>,
@@ -34,6 +34,8 @@ pub fn exec(args: Args) -> Result<(), Error> {
     } = args;
     let v = FmiVersion::from_number(fmi_version)?;
     let p = ex::export_payload_leveler_as(&out, lib_dir.as_deref(), v)?;
+    println!("{}", p.display());
+    let p = ex::export_team_leveler_as(&out, lib_dir.as_deref(), v)?;
     println!("{}", p.display());
     let sc = levelsim::scenario::Scenario::load(&scenario)?;
     let p = ex::export_transport_plant_as(&out, &sc, lib_dir.as_deref(), v)?;
