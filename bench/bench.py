@@ -250,6 +250,14 @@ def main():
         res[f"isolate_{model}"] = r
         res[f"isolate_overhead_{model}"] = r["isolate_overhead_us_per_step"]
 
+    # TeamLeveler's QP per update (OSQP's own solve time), in the closed loop over the 4 cm
+    # campaign ground (bench/fractal.toml, seed 1)
+    tl = levelsim("team-leveler", "--scenario", str(ROOT / "bench" / "fractal.toml"),
+                  "--set", "terrain.rms=0.04", "--set", "terrain.seed=1",
+                  "--seconds", str(20.0 if q else 60.0))
+    res["team_leveler_solve"] = tl
+    res["team_leveler_solve_p99_us"] = tl["solve_p99_us"]
+
     res["ssp_closed_loop"] = ssp_cases(out, 8.0 if q else 10.0)  # past the 6.25 s start-up: a shorter run exits 1
 
     counts = [3, 6, 12, 24, 48]
@@ -393,7 +401,7 @@ def main():
               "sweep_speedup_2_jobs", "output_cost", "rtf_default", "default_max_tilt_dev_deg",
               "rtf_fast", "fast_max_tilt_dev_deg", "python_overhead", "python_process_overhead",
               "rtf_main", "ladder_last_change_deg", "isolate_overhead", "isolate_overhead_plant",
-              "isolate_overhead_motion", "suite_runs_per_core_hour"]:
+              "isolate_overhead_motion", "suite_runs_per_core_hour", "team_leveler_solve_p99_us"]:
         md.append(f"| `{k}` | {res[k]:.3f} |")
     i = res["isolate"]
     md.append(f"| `isolate_overhead`: us per communication step, {i['robots']} host processes against direct calls "

@@ -1,19 +1,20 @@
 //! Makes the wheel self-contained, the way TransportPlant.fmu is:
 //! - the extension gets the run path `$ORIGIN` (as DT_RPATH, which also serves libode's own
 //!   dependency on libccd), so it loads the `libode.so.8` and `libccd.so.2` shipped beside it;
-//! - the models' shared libraries (`libPayloadLeveler.so`, `libTransportPlant.so`,
-//!   `libTeamMotion.so`: what levelsim packs into FMUs at run time) and the two ODE libraries
+//! - the models' shared libraries (`libPayloadLeveler.so`, `libTeamLeveler.so`,
+//!   `libTransportPlant.so`, `libTeamMotion.so`: what levelsim packs into FMUs at run time) and the two ODE libraries
 //!   are copied into `levelsim/`, the package folder maturin puts into the wheel.
 //!
 //! The model libraries come from `$LEVELSIM_FMU_LIB_DIR` when it is set (a workspace's
-//! `target/release`, already built), otherwise from a `cargo build --release` of the three
+//! `target/release`, already built), otherwise from a `cargo build --release` of the four
 //! model crates into `../target/python-models` (a folder of its own: this build may hold the
 //! lock of the usual one).
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const MODELS: [(&str, &str); 3] = [
+const MODELS: [(&str, &str); 4] = [
     ("payload-leveler-fmu", "PayloadLeveler"),
+    ("team-leveler-fmu", "TeamLeveler"),
     ("transport-plant-fmu", "TransportPlant"),
     ("team-motion-fmu", "TeamMotion"),
 ];
@@ -51,7 +52,7 @@ fn main() {
     }
 }
 
-/// `cargo build --release -p <the three model crates>` in the root workspace, into a target
+/// `cargo build --release -p <the model crates>` in the root workspace, into a target
 /// folder of its own; returns the folder the libraries are in.
 fn build_models(root: &Path) -> PathBuf {
     for d in [

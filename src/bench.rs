@@ -288,3 +288,141 @@ pub fn isolate_overhead(
         "same_outputs": same,
     }))
 }
+
+/// TeamLeveler's QP per update in a closed loop: `scenario` (its plant and motion levelsim's
+/// library) for `seconds`, the team controller the TeamLeveler model itself (the code of
+/// TeamLeveler.fmu, called in process with the parameters levelsim gives the FMU) through the
+/// step API's external controller. Reports OSQP's own solve times per update (p50, p99, max
+/// \[us\]), the iterations, the updates not solved to tolerance and the run's tilt.
+pub fn team_leveler_solves(scenario: &Scenario, seconds: f64) -> Result<serde_json::Value, Error> {
+    use fmu::Model;
+    use team_leveler::{TeamLevelerModel, robot_var};
+    let e = |x: fmu::ModelError| Error::Invalid(x.to_string());
+    let table = TeamLevelerModel::table(&()).map_err(|x| Error::Invalid(x.to_string()))?;
+    let mut store = table.start_store();
+    let vr = |n: &str| {
+        table
+            .by_name(n)
+            .map(|v| (v.vr as usize, v.var_type()))
+            .ok_or_else(|| Error::Invalid(format!("TeamLeveler has no variable {n}")))
+    };
+    let n = scenario.robots().len();
+    let per_robot = ["robot_x", "robot_y", "force_bias", "load_share"];
+    for k in 0..n {
+        let (params, _) = crate::blocks::params::leveler_parameters(scenario, k);
+        for (name, value) in params {
+            let name = if per_robot.contains(&name) {
+                robot_var(k + 1, name)
+            } else if k == 0 {
+                name.to_string()
+            } else {
+                continue;
+            };
+            if let Ok((i, modeldescription::VarType::Real)) = vr(&name) {
+                store.reals[i] = value;
+            }
+        }
+    }
+    for (name, value) in crate::blocks::params::plant_limits(scenario) {
+        store.reals[vr(name)?.0] = value;
+    }
+    store.integers[vr("robots")?.0] = n as i32;
+    let mut model = TeamLevelerModel::new(&(), &table).map_err(e)?;
+    struct Quiet;
+    impl fmu::Log for Quiet {
+        fn warning(&mut self, _: &str) {}
+        fn event(&mut self, _: &str) {}
+    }
+    model.initialize(&mut store, 0.0, &mut Quiet).map_err(e)?;
+    let mut sim = Simulation::new(
+        scenario.clone(),
+        &Options {
+            external_controller: true,
+            ..Default::default()
+        },
+    )?;
+    let h = scenario.step;
+    let mut times = Vec::new();
+    let (mut iterations, mut updates) = (Vec::new(), 0);
+    let mut acc = crate::run::accumulator(&sim);
+    let mut fault = None;
+    let inputs = ["piston_length", "piston_velocity", "piston_load"];
+    let team = [
+        "payload_roll",
+        "payload_pitch",
+        "target_roll",
+        "target_pitch",
+        "preview_roll_rate",
+        "preview_pitch_rate",
+    ];
+    while sim.time() < seconds - 1e-9 {
+        for k in 0..n {
+            let ins = sim.leveler_inputs(k)?.unwrap_or_default();
+            for (name, value) in ins {
+                let target = if inputs.contains(&name.as_str()) {
+                    robot_var(k + 1, &name)
+                } else if k == 0 && team.contains(&name.as_str()) {
+                    name
+                } else {
+                    continue;
+                };
+                store.reals[vr(&target)?.0] = value;
+            }
+        }
+        let t = sim.time();
+        model.do_step(&mut store, t, h, &mut Quiet).map_err(e)?;
+        let lev = model.leveler().expect("initialised");
+        if lev.updates > updates {
+            updates = lev.updates;
+            if lev.phase == controller::team_leveler::TeamPhase::Leveling
+                && scenario.controller.leveling
+            {
+                times.push(lev.last.time.as_secs_f64() * 1e6);
+                iterations.push(f64::from(lev.last.iterations));
+            }
+        }
+        for k in 0..n {
+            let get = |name: &str| vr(&robot_var(k + 1, name)).map(|(i, _)| i);
+            let force = store.reals[get("piston_force")?];
+            let target = store.reals[get("piston_target")?];
+            let sat = store.booleans[get("saturated")?];
+            let active = store.booleans[get("leveling_active")?];
+            sim.set_leveler_outputs(k, force, Some(target), sat, active)?;
+        }
+        if let Some(f) = sim.step()? {
+            fault = Some(f);
+            break;
+        }
+        acc.push(&sim.row(), sim.startup_done);
+    }
+    let failures = model.leveler().map_or(0, |l| l.failures);
+    let metrics = acc.finish(
+        scenario.name.clone(),
+        sim.startup_done,
+        sim.time(),
+        sim.plant_outputs().payload_pos,
+        0.0,
+        fault.clone(),
+    );
+    let pct = |v: &mut Vec<f64>, p: f64| {
+        v.sort_by(f64::total_cmp);
+        v.get(((v.len() as f64 - 1.0) * p).round() as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
+    Ok(serde_json::json!({
+        "case": "team_leveler_solve",
+        "scenario": scenario.name, "robots": n, "sim_s": sim.time(),
+        "horizon": store.integers[vr("horizon")?.0],
+        "update_period_s": 1.0 / scenario.plant.imu.rate,
+        "updates": times.len(),
+        "solve_p50_us": pct(&mut times, 0.5),
+        "solve_p99_us": pct(&mut times, 0.99),
+        "solve_max_us": pct(&mut times, 1.0),
+        "iterations_p99": pct(&mut iterations, 0.99),
+        "not_solved_to_tolerance": failures,
+        "fault": fault,
+        "tilt_driving_p95_deg": metrics.tilt_driving_p95_deg,
+        "tilt_driving_max_deg": metrics.tilt_driving_max_deg,
+    }))
+}

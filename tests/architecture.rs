@@ -51,6 +51,7 @@ fn control_laws_and_models_forbid_unsafe() {
         "models/payload-leveler/src/lib.rs",
         "models/transport-plant/src/lib.rs",
         "models/team-motion/src/lib.rs",
+        "models/team-leveler/src/lib.rs",
     ] {
         let text =
             std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(lib)).unwrap();

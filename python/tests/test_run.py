@@ -212,7 +212,7 @@ def test_the_wheel_carries_its_libraries():
     for lib in ("libode.so.8", "libccd.so.2"):
         line = next(l for l in ldd.splitlines() if l.strip().startswith(lib))
         assert str(pkg) in line, line  # the copy in the package, not the system's
-    for lib in ("libPayloadLeveler.so", "libTransportPlant.so", "libTeamMotion.so"):
+    for lib in ("libPayloadLeveler.so", "libTeamLeveler.so", "libTransportPlant.so", "libTeamMotion.so"):
         assert (pkg / lib).is_file(), lib
     # the plant from the package too, as TransportPlant.fmu (it ships libode itself)
     r = levelsim.run("s-bend", {"duration": 2.0, "plant": "fmu"})

@@ -20,7 +20,7 @@ from fmpy.validation import validate_fmu
 
 from conftest import ROOT
 
-MODELS = ["PayloadLeveler", "TransportPlant", "TeamMotion"]
+MODELS = ["PayloadLeveler", "TransportPlant", "TeamMotion", "TeamLeveler"]
 
 
 def pair(fmu_dir, fmu3_dir, model):

@@ -259,6 +259,11 @@ pub struct TeamLevelerModel {
 }
 
 impl TeamLevelerModel {
+    /// The controller, once initialised.
+    pub fn leveler(&self) -> Option<&TeamLeveler> {
+        self.lev.as_ref()
+    }
+
     /// The configuration, PID and force biases from the store.
     fn read(&self, s: &Store) -> Result<(TeamLevelerConfig, Pid, Vec<f64>), ModelError> {
         let v = &self.v;

@@ -8,7 +8,8 @@ use std::path::PathBuf;
 #[derive(clap::Args)]
 pub struct Args {
     /// bare | closed | controllers | scaling | isolate (the --isolate cost; --fmu) |
-    /// isolate-plant | isolate-motion (the same for TransportPlant.fmu, TeamMotion.fmu)
+    /// isolate-plant | isolate-motion (the same for TransportPlant.fmu, TeamMotion.fmu) |
+    /// team-leveler (TeamLeveler's QP solve times per update in a closed loop)
     pub case: String,
     /// Scenario (bare, closed).
     #[arg(long, default_value = "heightmap")]
@@ -31,6 +32,9 @@ pub struct Args {
     /// Steps (controllers).
     #[arg(long, default_value_t = 10000)]
     pub steps: usize,
+    /// Override a scenario key, KEY=VALUE (repeatable; default: none).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
 /// Run the command.
@@ -44,6 +48,7 @@ pub fn exec(args: Args) -> Result<(), Error> {
         fmu,
         n,
         steps,
+        set,
     } = args;
     use levelsim::scenario::Scenario;
     let (ci, pi) = (controller, plant);
@@ -70,6 +75,20 @@ pub fn exec(args: Args) -> Result<(), Error> {
             ci,
             PlantImpl::Native,
         )?,
+        "team-leveler" => {
+            let overrides = set
+                .iter()
+                .map(|kv| {
+                    kv.split_once('=')
+                        .map(|(k, v)| (k.to_string(), v.to_string()))
+                        .ok_or_else(|| Error::Invalid(format!("--set {kv}: expected KEY=VALUE")))
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            levelsim::bench::team_leveler_solves(
+                &Scenario::load_with(&scenario, &overrides)?,
+                seconds,
+            )?
+        }
         "scaling-bare" => levelsim::bench::bare_plant(&levelsim::bench::scaled(n)?, seconds)?,
         other => {
             return Err(Error::Invalid(format!("unknown bench case `{other}`")));
