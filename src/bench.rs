@@ -323,10 +323,19 @@ pub fn team_leveler_solves(scenario: &Scenario, seconds: f64) -> Result<serde_js
             }
         }
     }
-    for (name, value) in crate::blocks::params::plant_limits(scenario) {
+    for (name, value) in crate::blocks::params::planning_parameters(scenario) {
         store.reals[vr(name)?.0] = value;
     }
     store.integers[vr("robots")?.0] = n as i32;
+    // the scenario's `[controller.parameters]`, by the model's names (as the FMU gets them)
+    for (name, value) in &scenario.controller.parameters {
+        match vr(name)? {
+            (i, modeldescription::VarType::Real) => store.reals[i] = *value,
+            (i, modeldescription::VarType::Integer) => store.integers[i] = value.round() as i32,
+            (i, modeldescription::VarType::Boolean) => store.booleans[i] = *value != 0.0,
+            _ => {}
+        }
+    }
     let mut model = TeamLevelerModel::new(&(), &table).map_err(e)?;
     struct Quiet;
     impl fmu::Log for Quiet {

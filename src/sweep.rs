@@ -417,7 +417,7 @@ fn field(s: &str) -> String {
 }
 
 /// The metrics columns of sweep.csv (the metrics.json keys without the wall clock).
-pub const METRIC_COLUMNS: [&str; 25] = [
+pub const METRIC_COLUMNS: [&str; 26] = [
     "tilt_rms_deg",
     "tilt_max_deg",
     "saturated_s",
@@ -443,6 +443,7 @@ pub const METRIC_COLUMNS: [&str; 25] = [
     "tilt_driving_max_deg",
     "load_share_error_p95",
     "min_load_fraction",
+    "piston_energy_j",
 ];
 
 /// `sweep.csv` (and `timing.csv`) text for the finished runs.
@@ -507,6 +508,7 @@ pub fn tables(axes: &[String], cases: &[Case], results: &[Option<Outcome>]) -> (
                     num(m.tilt_driving_max_deg),
                     num(m.load_share_error_p95),
                     num(m.min_load_fraction),
+                    num(m.piston_energy_j),
                 ]);
                 timing.push_str(&format!("{k},{},{}\n", m.wall_s, m.real_time_factor));
             }

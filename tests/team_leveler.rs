@@ -43,7 +43,7 @@ fn the_team_leveler_drives_the_heightmap_route_level() {
         ctrl,
         "TeamLeveler.fmu exported by levelsim, FMI 2.0, one for the team of 3, in process"
     );
-    // the bound on heightmap (measured: max 0.0054 deg, the paper law's 0.0064)
+    // the bound on heightmap (measured: max 0.0015 deg, p95 0.0007; the paper law: 0.0064, 0.0042)
     let max = m["tilt_driving_max_deg"].as_f64().unwrap();
     assert!(max <= 0.006, "tilt driving max {max} deg: {text}");
     let csv = std::fs::read_to_string(out.join("run.csv")).unwrap();

@@ -70,7 +70,7 @@ const fn param(name: &'static str, unit: &'static str) -> Signal {
 
 /// The whole contract, in the order of the leveler block's ports (inputs, Real outputs,
 /// Boolean outputs), then the parameters levelsim sets from the scenario.
-pub static CONTRACT: [Signal; 34] = [
+pub static CONTRACT: [Signal; 35] = [
     sig(
         names::PAYLOAD_ROLL,
         Role::Input,
@@ -205,6 +205,9 @@ pub static CONTRACT: [Signal; 34] = [
     // the pistons' speed limit (the plant's `robot.piston_max_speed`): for a controller that
     // plans with it (TeamLeveler); PayloadLeveler has no such parameter
     param("piston_max_speed", "m/s"),
+    // how far ahead in time the preview rate is (`controller.preview_lead`): for a controller
+    // that keeps the announcements until they are due (TeamLeveler)
+    param("preview_lead", "s"),
 ];
 
 /// The signals each robot has its own of when one controller instance serves the whole team
@@ -741,7 +744,7 @@ mod tests {
         // the parameters levelsim sets are the contract's
         let s = crate::scenario::Scenario::load("heightmap").unwrap();
         let (params, _) = crate::blocks::params::leveler_parameters(&s, 0);
-        let extra = crate::blocks::params::plant_limits(&s);
+        let extra = crate::blocks::params::planning_parameters(&s);
         let want: Vec<&str> = params
             .iter()
             .map(|p| p.0)

@@ -345,7 +345,7 @@ impl FmuLeveler {
                 .map(|k| super::params::leveler_parameters(s, k))
                 .collect(),
         };
-        let limits = super::params::plant_limits(s);
+        let limits = super::params::planning_parameters(s);
         for p in &binding.parameters {
             let (values, mode) = &per_robot[p.robot.unwrap_or(0)];
             let b = &p.bound;

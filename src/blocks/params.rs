@@ -82,8 +82,12 @@ pub fn leveler_parameters(s: &Scenario, i: usize) -> (Vec<(&'static str, f64)>, 
     )
 }
 
-/// The plant's limits a controller may plan with, by variable name (set when the FMU has the
-/// variable; not PayloadLeveler's): the pistons' speed limit [m/s].
-pub fn plant_limits(s: &Scenario) -> Vec<(&'static str, f64)> {
-    vec![("piston_max_speed", s.plant.robot.piston_max_speed)]
+/// What a controller may plan with beyond PayloadLeveler's parameters, by variable name (set
+/// when the FMU has the variable): the pistons' speed limit [m/s] and how far ahead in time
+/// the preview rate is \[s\] (`controller.preview_lead`).
+pub fn planning_parameters(s: &Scenario) -> Vec<(&'static str, f64)> {
+    vec![
+        ("piston_max_speed", s.plant.robot.piston_max_speed),
+        ("preview_lead", s.controller.preview_lead),
+    ]
 }

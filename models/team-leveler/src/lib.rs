@@ -24,6 +24,12 @@ use std::path::Path;
 
 pub use controller::team_leveler::MAX_ROBOTS;
 
+/// The default of `preview_weight`: the share of the look-ahead's announced tilt rate the
+/// plan expects to reach the payload. At 1 the plan did worse than on feedback alone (tilt p95
+/// while driving on ISO class E, square team: 0.0208 deg against 0.0064); 0.15-0.3 did best
+/// (0.0063-0.0074; on heightmap 0.3 gave 0.0007 against 0.0013 without the preview).
+pub const PREVIEW_WEIGHT: f64 = 0.3;
+
 /// Robot `i`'s (1-based) variable `name`: `robot[i].name`.
 pub fn robot_var(i: usize, name: &str) -> String {
     format!("robot[{i}].{name}")
@@ -69,6 +75,8 @@ struct Vars {
     startup_rate: RealVar,
     startup_tolerance: RealVar,
     preview_gain: RealVar,
+    preview_lead: RealVar,
+    preview_weight: RealVar,
     load_gain: RealVar,
     load_offset_max: RealVar,
     piston_max_speed: RealVar,
@@ -124,6 +132,8 @@ fn build(t: &mut VarTable) -> Result<Vars, Error> {
         startup_rate: t.real("startup_rate", p, d.startup_rate, Some("m/s"), (Some(1e-6), None), "Speed of the start-up ramp of every target to mean_length")?,
         startup_tolerance: t.real("startup_tolerance", p, d.startup_tolerance, Some("m"), pos, "Leveling starts when every piston is this close to mean_length")?,
         preview_gain: t.real("preview_gain", p, d.preview_gain, None, pos, "Gain on the preview rates over the horizon (0: feedback alone)")?,
+        preview_weight: t.real("preview_weight", p, PREVIEW_WEIGHT, None, (Some(0.0), Some(10.0)), "The plan's weight on the preview (times preview_gain, levelsim's on/off): measured best near 0.3 on the campaign's and the suite's ground (docs/team-leveler.md)")?,
+        preview_lead: t.real("preview_lead", p, d.preview_lead, Some("s"), (Some(0.0), Some(5.0)), "How far ahead in time the preview rate is (the look-ahead's lead): each step of the horizon takes the rate announced for it")?,
         load_gain: t.real("load_gain", p, d.load_gain, Some("m/(s.N)"), pos, "Admittance gain of the load term (teams of more than three: each target's offset moves at load_gain * (load_share - piston_load)); 0: off")?,
         load_offset_max: t.real("load_offset_max", p, d.load_offset_max, Some("m"), pos, "Largest offset the load term may give a target")?,
         piston_max_speed: t.real("piston_max_speed", p, d.piston_max_speed, Some("m/s"), (Some(1e-6), None), "The pistons' speed limit (a constraint of the plan)")?,
@@ -293,7 +303,8 @@ impl TeamLevelerModel {
             centre_weight: s.real(v.centre_weight),
             move_weight: s.real(v.move_weight),
             stroke_margin: s.real(v.stroke_margin),
-            preview_gain: s.real(v.preview_gain),
+            preview_gain: s.real(v.preview_gain) * s.real(v.preview_weight),
+            preview_lead: s.real(v.preview_lead),
             leveling: s.real(v.leveling_gain) != 0.0,
             load_share: rv.iter().map(|r| s.real(r.load_share)).collect(),
             load_gain: s.real(v.load_gain),
@@ -447,6 +458,7 @@ impl Model for TeamLevelerModel {
             c.preview_gain,
             c.load_gain,
             c.load_offset_max,
+            c.preview_lead,
         ] {
             w.f64(x);
         }
@@ -465,6 +477,11 @@ impl Model for TeamLevelerModel {
         w.u64(l.failures);
         w.f64s(&l.plan);
         w.f64s(&l.duals);
+        w.u64(l.previews.len() as u64);
+        for p in &l.previews {
+            w.f64(p[0]);
+            w.f64(p[1]);
+        }
         for p in &l.pid {
             for x in [p.kp, p.ki, p.kd, p.force_max, p.force_bias, p.integral] {
                 w.f64(x);
@@ -490,7 +507,7 @@ impl Model for TeamLevelerModel {
         for _ in 0..n {
             robots.push([r.f64()?, r.f64()?]);
         }
-        let mut f = [0.0; 14];
+        let mut f = [0.0; 15];
         for x in &mut f {
             *x = r.f64()?;
         }
@@ -513,6 +530,7 @@ impl Model for TeamLevelerModel {
             preview_gain: f[11],
             load_gain: f[12],
             load_offset_max: f[13],
+            preview_lead: f[14],
             horizon,
             leveling,
             load_share,
@@ -532,6 +550,13 @@ impl Model for TeamLevelerModel {
         let nv = n * horizon;
         l.plan = r.f64s_exact(nv, "plan")?;
         l.duals = r.f64s_exact(2 * nv, "multipliers")?;
+        let kept = r.u64()? as usize;
+        if kept > l.config().lead_updates() + 1 {
+            return Err(bad(format!("{kept} preview announcements in the state")));
+        }
+        l.previews = (0..kept)
+            .map(|_| Ok([r.f64()?, r.f64()?]))
+            .collect::<Result<_, Error>>()?;
         for p in &mut l.pid {
             let mut g = [0.0; 6];
             for x in &mut g {
