@@ -157,6 +157,12 @@ pub fn export(s: &Scenario, out: &Path) -> Result<PathBuf, Error> {
             s.name
         )));
     }
+    if s.controller.serves_team() {
+        return Err(Error::Invalid(format!(
+            "{}: one controller for the team (controller.leveler = \"team\" or topology = \"team\"): the SSP is written with one PayloadLeveler.fmu per robot; an SSP with a team controller is not written yet (run it with levelsim run, or wire TeamLeveler.fmu in the SSD by hand)",
+            s.name
+        )));
+    }
     let name = s.file_name()?;
     let fmus = tempfile::tempdir().map_err(|e| Error::io(&std::env::temp_dir(), e))?;
     let lev = crate::export::export_payload_leveler(fmus.path(), None)?;

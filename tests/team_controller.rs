@@ -242,7 +242,7 @@ fn a_team_map_that_does_not_fit_or_a_missing_robot_signal_is_refused_whole() {
         &["--set", "controller.topology=team"],
     );
     assert!(
-        !ok && text.contains("needs a team controller FMU of your own"),
+        !ok && text.contains("needs a team controller: levelsim's, controller.leveler = \"team\""),
         "{text}"
     );
 }

@@ -119,6 +119,41 @@ fn a_scenario_cannot_ask_for_the_team_leveler_and_another_controller() {
     );
     assert!(!ok);
     assert!(text.contains("runs as TeamLeveler.fmu"), "{text}");
+    // a communication step longer than the plan's update period (the IMU's)
+    let (ok, text) = run(
+        &[
+            "heightmap",
+            "--set",
+            "controller.leveler=team",
+            "--set",
+            "step=0.04",
+        ],
+        &d.path().join("c"),
+    );
+    assert!(!ok);
+    assert!(
+        text.contains("is shorter than the communication step 0.04 s"),
+        "{text}"
+    );
+    // the SSP is written with one PayloadLeveler per robot: refused, not written wrong
+    let file = d.path().join("team.toml");
+    std::fs::write(
+        &file,
+        "name = \"team-ssp\"\nextends = \"heightmap\"\n\n[controller]\nleveler = \"team\"\n",
+    )
+    .unwrap();
+    let o = Command::new(exe())
+        .args(["ssp", file.to_str().unwrap(), "--out"])
+        .arg(d.path().join("ssp"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        text.contains("an SSP with a team controller is not written yet"),
+        "{text}"
+    );
+    assert!(!d.path().join("ssp").join("team-ssp.ssp").exists());
 }
 
 fn fmu_path() -> PathBuf {

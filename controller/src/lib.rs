@@ -1,5 +1,8 @@
 //! The payload-leveling controller of Yadav, Agrawal & Karlapalem (ICRA 2020 workshop), as plain
-//! data and pure functions: no IO, no FFI, no allocation in the update paths.
+//! data and pure functions: no IO, no FFI of its own, no allocation in the update paths but
+//! [`team_leveler`]'s. That one (the team's model-predictive leveler) solves its QP with OSQP,
+//! C code bundled by the `osqp` crate (built with cmake): quiet (`verbose` off), it reads the
+//! clock for its own timings (the report's solve time) and nothing else of the outside.
 //!
 //! Data flow for one robot: payload IMU (roll, pitch) -> [`leveling::Leveler`] (piston length
 //! target from this robot's row of the plane law) -> [`pid::Pid`] (piston force) -> plant.
@@ -7,7 +10,8 @@
 //! follows its own attachment point) or, as in the paper, [`route`] (the leader's pure pursuit)
 //! and [`formation`] (the followers' slot-keeping law), over [`kinematics`] (skid steer).
 //! [`envelope`] tells which payload tilts a formation can cancel at all; [`preview`] turns a
-//! look-ahead of the ground into a feed-forward tilt rate and a speed cap.
+//! look-ahead of the ground into a feed-forward tilt rate and a speed cap; [`team_leveler`] is
+//! one leveler for the whole team (a QP per update over the plane model and the limits).
 //!
 //! # Frame convention (REP-103)
 //! x forward, y left, z up. Roll `phi` about x, pitch `theta` about y, yaw `psi` about z, all

@@ -228,6 +228,11 @@ pub const PER_ROBOT: [&str; 11] = [
     "load_share",
 ];
 
+/// The parameters a controller may plan with beyond PayloadLeveler's
+/// ([`super::params::planning_parameters`]): set when the FMU has a Real parameter by the name
+/// (or the map's); a variable of the name that is not one is left alone.
+pub const PLANNING: [&str; 2] = ["piston_max_speed", "preview_lead"];
+
 /// The block name of robot `i`'s (1-based) controller, one instance per robot.
 pub fn leveler_block(i: usize) -> String {
     format!("robot{i}")
@@ -615,6 +620,18 @@ pub fn bind(
         };
         let causality_ok = v.causality == role_causality(s.role)
             || (s.role == Role::Parameter && v.causality == Causality::Input);
+        // a variable of a planning parameter's name that is something else (an FMU's own
+        // Integer or output of that name, from before these were levelsim's): not set, no
+        // refusal, unless the map names it
+        if (!causality_ok || v.ty != Some(s.ty))
+            && PLANNING.contains(&s.name)
+            && !map.contains_key(s.name)
+        {
+            if !binding.missing.contains(&s.name) {
+                binding.missing.push(s.name);
+            }
+            continue;
+        }
         if !causality_ok || v.ty != Some(s.ty) {
             problems.push(format!(
                 "{want}: `{}` is a {} {}",

@@ -198,7 +198,7 @@ impl Factory {
         }
         unused.sort();
         Some(format!(
-            "{} in --fmu-dir {} {} not used by this run: levelsim takes PayloadLeveler.fmu, TransportPlant.fmu and TeamMotion.fmu from it by those names (when the run uses FMUs: --controller, --plant, --motion); a controller FMU of your own is `controller.fmu = \"FILE\"` in the scenario (or --set controller.fmu=FILE; docs/controller.md)",
+            "{} in --fmu-dir {} {} not used by this run: levelsim takes PayloadLeveler.fmu (TeamLeveler.fmu with controller.leveler = \"team\"), TransportPlant.fmu and TeamMotion.fmu from it by those names (when the run uses FMUs: --controller, --plant, --motion); a controller FMU of your own is `controller.fmu = \"FILE\"` in the scenario (or --set controller.fmu=FILE; docs/controller.md)",
             unused.join(", "),
             self.dir.display(),
             if unused.len() == 1 { "is" } else { "are" }

@@ -210,6 +210,36 @@ impl Scenario {
                 "controller.leveler = \"team\" is levelsim's TeamLeveler.fmu, and controller.fmu = \"{f}\" names another controller: keep one of them"
             ));
         }
+        if c.leveler == super::LevelerKind::Team {
+            use controller::team_leveler::{MAX_LEAD, MAX_ROBOTS};
+            let n = self.robots().len();
+            if n > MAX_ROBOTS {
+                return Err(format!(
+                    "controller.leveler = \"team\": TeamLeveler serves 3 to {MAX_ROBOTS} robots; the scenario has {n}"
+                ));
+            }
+            let period = 1.0 / self.plant.imu.rate;
+            if period < self.step * (1.0 - 1e-9) {
+                return Err(format!(
+                    "controller.leveler = \"team\": the IMU's period 1 / imu.rate = {period} s is shorter than the communication step {} s; TeamLeveler plans once per IMU period and needs a step of at most that (raise imu.rate's period or lower step)",
+                    self.step
+                ));
+            }
+            r(
+                "controller.preview_lead",
+                c.preview_lead,
+                0.0,
+                5.0,
+                "s (TeamLeveler)",
+            )?;
+            if c.preview_lead / period > MAX_LEAD as f64 {
+                return Err(format!(
+                    "controller.preview_lead = {} s is {} IMU periods; TeamLeveler keeps at most {MAX_LEAD}",
+                    c.preview_lead,
+                    (c.preview_lead / period).round()
+                ));
+            }
+        }
         if c.topology == super::Topology::Team
             && c.fmu.is_none()
             && c.leveler != super::LevelerKind::Team

@@ -488,7 +488,7 @@ impl Model for TeamLevelerModel {
             }
             w.bool(p.saturated);
         }
-        w.u64(l.last.time.as_nanos().min(u64::MAX as u128) as u64);
+        // (the last solve's wall time is not state: identical runs save identical bytes)
         w.u64(u64::from(l.last.iterations));
         w.bool(l.last.solved);
     }
@@ -573,7 +573,7 @@ impl Model for TeamLevelerModel {
             };
         }
         l.last = SolveReport {
-            time: std::time::Duration::from_nanos(r.u64()?),
+            time: std::time::Duration::ZERO,
             iterations: r.u64()?.min(u64::from(u32::MAX)) as u32,
             solved: r.bool()?,
         };

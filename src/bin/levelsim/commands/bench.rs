@@ -32,7 +32,7 @@ pub struct Args {
     /// Steps (controllers).
     #[arg(long, default_value_t = 10000)]
     pub steps: usize,
-    /// Override a scenario key, KEY=VALUE (repeatable; default: none).
+    /// Override a scenario key, KEY=VALUE (repeatable; team-leveler only; default: none).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
 }
