@@ -60,6 +60,33 @@ impl Pid {
         force
     }
 
+    /// The gains, limits and integral as numbers, in field order (`kp`, `ki`, `kd`,
+    /// `force_max`, `force_bias`, `integral`), for a model's saved state; with
+    /// [`Pid::from_numbers`] the state round-trips bit for bit.
+    pub fn numbers(&self) -> [f64; 6] {
+        [
+            self.kp,
+            self.ki,
+            self.kd,
+            self.force_max,
+            self.force_bias,
+            self.integral,
+        ]
+    }
+
+    /// A PID from [`Pid::numbers`] and its `saturated` flag.
+    pub fn from_numbers(g: [f64; 6], saturated: bool) -> Self {
+        Self {
+            kp: g[0],
+            ki: g[1],
+            kd: g[2],
+            force_max: g[3],
+            force_bias: g[4],
+            integral: g[5],
+            saturated,
+        }
+    }
+
     /// Forget the integral.
     pub fn reset(&mut self) {
         self.integral = 0.0;

@@ -451,32 +451,8 @@ struct Qp {
     solver: osqp::Problem,
 }
 
-fn upper_csc(p: &DMatrix<f64>) -> osqp::CscMatrix<'static> {
-    let n = p.nrows();
-    let mut indptr = Vec::with_capacity(n + 1);
-    let mut indices = Vec::new();
-    let mut data = Vec::new();
-    indptr.push(0);
-    for j in 0..n {
-        for i in 0..=j {
-            let v = p[(i, j)];
-            if v != 0.0 {
-                indices.push(i);
-                data.push(v);
-            }
-        }
-        indptr.push(indices.len());
-    }
-    osqp::CscMatrix {
-        nrows: n,
-        ncols: n,
-        indptr: indptr.into(),
-        indices: indices.into(),
-        data: data.into(),
-    }
-}
-
-fn csc(a: &DMatrix<f64>) -> osqp::CscMatrix<'static> {
+/// `a` as OSQP's compressed columns, its entries where `keep(row, column)` (and not zero).
+fn csc_of(a: &DMatrix<f64>, keep: impl Fn(usize, usize) -> bool) -> osqp::CscMatrix<'static> {
     let (m, n) = a.shape();
     let mut indptr = Vec::with_capacity(n + 1);
     let mut indices = Vec::new();
@@ -485,7 +461,7 @@ fn csc(a: &DMatrix<f64>) -> osqp::CscMatrix<'static> {
     for j in 0..n {
         for i in 0..m {
             let v = a[(i, j)];
-            if v != 0.0 {
+            if v != 0.0 && keep(i, j) {
                 indices.push(i);
                 data.push(v);
             }
@@ -596,9 +572,9 @@ impl Qp {
             u[k] = gap_mm;
         }
         let solver = osqp::Problem::new(
-            upper_csc(&p),
+            csc_of(&p, |i, j| i <= j),
             &vec![0.0; nv],
-            csc(&amat),
+            csc_of(&amat, |_, _| true),
             &l,
             &u,
             &settings(),
@@ -1203,27 +1179,16 @@ mod tests {
         (input, now)
     }
 
-    fn upper(p: &DMatrix<f64>) -> clarabel::algebra::CscMatrix<f64> {
-        let n = p.nrows();
-        let (mut colptr, mut rowval, mut nzval) = (vec![0], vec![], vec![]);
-        for j in 0..n {
-            for i in 0..=j {
-                if p[(i, j)] != 0.0 {
-                    rowval.push(i);
-                    nzval.push(p[(i, j)]);
-                }
-            }
-            colptr.push(rowval.len());
-        }
-        clarabel::algebra::CscMatrix::new(n, n, colptr, rowval, nzval)
-    }
-
-    fn dense_csc(a: &DMatrix<f64>) -> clarabel::algebra::CscMatrix<f64> {
+    /// `a` as Clarabel's compressed columns, its entries where `keep(row, column)`.
+    fn clarabel_csc(
+        a: &DMatrix<f64>,
+        keep: impl Fn(usize, usize) -> bool,
+    ) -> clarabel::algebra::CscMatrix<f64> {
         let (m, n) = a.shape();
         let (mut colptr, mut rowval, mut nzval) = (vec![0], vec![], vec![]);
         for j in 0..n {
             for i in 0..m {
-                if a[(i, j)] != 0.0 {
+                if a[(i, j)] != 0.0 && keep(i, j) {
                     rowval.push(i);
                     nzval.push(a[(i, j)]);
                 }
@@ -1257,9 +1222,15 @@ mod tests {
             .build()
             .unwrap();
         let cones = [NonnegativeConeT(b.len())];
-        let mut solver =
-            DefaultSolver::new(&upper(&qp.p), &qp.q, &dense_csc(&a2), &b, &cones, settings)
-                .unwrap();
+        let mut solver = DefaultSolver::new(
+            &clarabel_csc(&qp.p, |i, j| i <= j),
+            &qp.q,
+            &clarabel_csc(&a2, |_, _| true),
+            &b,
+            &cones,
+            settings,
+        )
+        .unwrap();
         solver.solve();
         assert_eq!(solver.solution.status, SolverStatus::Solved);
         let x = solver.solution.x.clone();

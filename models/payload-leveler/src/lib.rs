@@ -356,7 +356,7 @@ impl Model for PayloadLeveler {
         w.f64(l.leveling_since);
         w.u64(l.updates);
         let p = &self.pid;
-        for x in [p.kp, p.ki, p.kd, p.force_max, p.force_bias, p.integral] {
+        for x in p.numbers() {
             w.f64(x);
         }
         w.bool(p.saturated);
@@ -403,15 +403,7 @@ impl Model for PayloadLeveler {
         for x in &mut g {
             *x = r.f64()?;
         }
-        self.pid = Pid {
-            kp: g[0],
-            ki: g[1],
-            kd: g[2],
-            force_max: g[3],
-            force_bias: g[4],
-            integral: g[5],
-            saturated: r.bool()?,
-        };
+        self.pid = Pid::from_numbers(g, r.bool()?);
         Ok(())
     }
 }

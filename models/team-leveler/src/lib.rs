@@ -483,7 +483,7 @@ impl Model for TeamLevelerModel {
             w.f64(p[1]);
         }
         for p in &l.pid {
-            for x in [p.kp, p.ki, p.kd, p.force_max, p.force_bias, p.integral] {
+            for x in p.numbers() {
                 w.f64(x);
             }
             w.bool(p.saturated);
@@ -562,15 +562,7 @@ impl Model for TeamLevelerModel {
             for x in &mut g {
                 *x = r.f64()?;
             }
-            *p = Pid {
-                kp: g[0],
-                ki: g[1],
-                kd: g[2],
-                force_max: g[3],
-                force_bias: g[4],
-                integral: g[5],
-                saturated: r.bool()?,
-            };
+            *p = Pid::from_numbers(g, r.bool()?);
         }
         l.last = SolveReport {
             time: std::time::Duration::ZERO,
