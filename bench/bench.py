@@ -374,6 +374,18 @@ def main():
     res["suite"] = suite
     res["suite_runs_per_core_hour"] = suite["runs_per_core_hour"]
 
+    # the MuJoCo twin of the bare plant (bench/mujoco_twin.py): levelsim's bare plant steps/s
+    # over MuJoCo's, pinned, with the closest structure (ray wheels against wheel bodies) and
+    # the matched one (wheel bodies in both)
+    for structure, key in [("closest", "plant_vs_mujoco"), ("matched", "plant_vs_mujoco_matched")]:
+        r = subprocess.run([sys.executable, "bench/mujoco_twin.py", "--pin", "--structure", structure,
+                            "--repeat", "3" if q else "5", "--seconds", "5" if q else "20", "--exe", EXE],
+                           capture_output=True, text=True)
+        if r.returncode != 0:
+            raise RuntimeError(r.stderr)
+        res[f"mujoco_twin_{structure}"] = json.loads(r.stdout.strip().splitlines()[-1])
+        res[key] = res[f"mujoco_twin_{structure}"]["plant_vs_mujoco"]
+
     # the vectorised Gymnasium environment (bench/gym_vector.py): N worlds on N cores against one
     r = subprocess.run([sys.executable, "bench/gym_vector.py", "--steps", "500" if q else "2000"],
                        capture_output=True, text=True)
@@ -401,7 +413,8 @@ def main():
               "sweep_speedup_2_jobs", "output_cost", "rtf_default", "default_max_tilt_dev_deg",
               "rtf_fast", "fast_max_tilt_dev_deg", "python_overhead", "python_process_overhead",
               "rtf_main", "ladder_last_change_deg", "isolate_overhead", "isolate_overhead_plant",
-              "isolate_overhead_motion", "suite_runs_per_core_hour", "team_leveler_solve_p99_us"]:
+              "isolate_overhead_motion", "suite_runs_per_core_hour", "team_leveler_solve_p99_us",
+              "main_vs_bare_plant", "plant_vs_mujoco", "plant_vs_mujoco_matched"]:
         md.append(f"| `{k}` | {res[k]:.3f} |")
     i = res["isolate"]
     md.append(f"| `isolate_overhead`: us per communication step, {i['robots']} host processes against direct calls "

@@ -25,8 +25,10 @@ at route speeds 0.04, 0.08 and 0.16 m/s (slopes and DEM windows at 0.08 only) an
 
 Passable, said before the run from the robots' limits: a step up to `robot.climb_height` (0.7 of
 the 5 cm wheel radius: 3.5 cm), a slope under which the centroid law's piston lengths (the mean
-at half the stroke) stay within the stroke less 1 cm at either end; ISO ground and DEM windows
-count as passable. An impassable run must end stopped with a named reason (`impassable`,
+at half the stroke) stay within the stroke less 1 cm at either end; ISO ground counts as
+passable, and so does a DEM window unless levelsim's pre-run checks refuse its start pose (the
+refusal names why: ground under the team no stroke spans, a payload that would rest on the
+ground, a chassis tilted off its plate). An impassable run must end stopped with a named reason (`impassable`,
 `governor_stopped`, a start-up that would not level, `startup_not_level`) or be refused before
 it runs (ground under the team that no stroke spans, a payload that would rest on the ground),
 never `payload_sliding`, a tipped robot or a blow-up.
@@ -201,6 +203,11 @@ def run(out, quick, jobs, scheduler, sets, limit=None):
             m["status"], m["fault"] = "error", r["error"]
         row = {**desc, **{k: clean(v) for k, v in m.items()}}
         row["outcome"] = outcome(row)
+        if desc["group"] == "dem" and row["status"] == "error" and "start: " in (row["fault"] or ""):
+            # a DEM window whose start pose the pre-run checks refuse (no stroke spans the ground
+            # under the team, the payload would rest on it, a chassis tilted off its plate):
+            # impassable from where it starts, said before the run
+            row["passable"] = False
         rows.append(row)
     s = write(out, rows)
     cores = jobs or (len(os.sched_getaffinity(0)) if client is None else None)

@@ -183,3 +183,34 @@ fn end_after_goal_ends_the_run_once_the_team_has_arrived() {
     let goal = s - 2.0;
     assert!(goal > short["time_to_goal_s"].as_f64().unwrap(), "{short}");
 }
+
+/// A start pose whose ground tilts one robot's chassis so far that its ball joint would settle
+/// more than a quarter of the plate from where the others put it (a curb under robot 3's front
+/// wheels only: 8 cm over its 0.2 m wheelbase) is refused before the run, naming the robot, how
+/// far and the limit: on the suite's DEM windows such starts ended `payload_sliding` within 3 s
+/// (the ball 0.059-0.066 m off by the same estimate; none that completed was above 0.040). A
+/// 3 cm curb there is accepted, and so is a uniform slope (every chassis tilts alike).
+#[test]
+fn a_start_that_tilts_one_chassis_off_its_plate_is_refused_before_the_run() {
+    let curb = |h: f64| {
+        format!(
+            "{{kind = \"flat\", features = [{{kind = \"curb\", at = [0.55, 0.5], height = {h}, direction_deg = 0.0, across = 0.2, length = 0.4}}], features_area = {{x = [-2.0, 9.0], y = [-2.5, 2.5], cell = 0.01}}}}"
+        )
+    };
+    let high = curb(0.08);
+    let e = match Simulation::new(fractal_with(&[("terrain", &high)]), &Options::default()) {
+        Ok(_) => panic!("an 8 cm curb under one robot's front wheels was accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains("start: the ground under robot 3's wheels at its start pose tilts its chassis")
+            && e.contains("more than 0.040 m (0.5 of half the 0.16 m plate"),
+        "{e}"
+    );
+    let low = curb(0.03);
+    Simulation::new(fractal_with(&[("terrain", &low)]), &Options::default())
+        .unwrap_or_else(|e| panic!("a 3 cm curb: {e}"));
+    let slope = "{kind = \"slope\", grade_deg = 5.0, direction_deg = 45.0}";
+    Simulation::new(fractal_with(&[("terrain", slope)]), &Options::default())
+        .unwrap_or_else(|e| panic!("a uniform 5 deg slope: {e}"));
+}

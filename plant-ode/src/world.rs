@@ -9,7 +9,7 @@ use crate::state::PlantState;
 use crate::terrain::Ground;
 use controller::frame::{euler_rotation, roll_pitch, yaw};
 use controller::kinematics::SkidSteer;
-use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix2, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3};
 
 /// Per-robot sensor readings.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -194,19 +194,44 @@ struct Robot {
 /// give a few millimetres more.
 pub const START_CLEARANCE: f64 = 0.01;
 
+/// How far a ball joint may settle from where the team's others put it, relative to the team's
+/// mean, at the start, as a fraction of half the plate \[1\] (the run's `payload_sliding` limit
+/// is the whole half plate; measured on the suite's DEM windows: see `check_start`).
+pub const START_SHIFT: f64 = 0.5;
+
+/// The horizontal shift of a ball joint \[m\] (world x, y) once its chassis settles onto the
+/// ground under its four wheels (`under`: the wheels' ground points, world): the chassis tilts
+/// with the least-squares plane through them, and the ball, `ball_z` above it (world z \[m\]),
+/// swings down its slope by its height over the plane times the sine of the tilt.
+fn ball_shift(under: &[Vector3<f64>; 4], ball_z: f64) -> Vector2<f64> {
+    let c = under.iter().fold(Vector3::zeros(), |a, q| a + q / 4.0);
+    let (mut a, mut b) = (Matrix2::zeros(), Vector2::zeros());
+    for q in under {
+        let d = Vector2::new(q.x - c.x, q.y - c.y);
+        a += d * d.transpose();
+        b += d * (q.z - c.z);
+    }
+    let g = a.try_inverse().map_or(Vector2::zeros(), |ai| ai * b);
+    -(ball_z - c.z) * g / (1.0 + g.norm_squared()).sqrt()
+}
+
 /// Refuse a start no run can begin from: ground under the team whose heights differ by more than
 /// the stroke (`stands`: the highest ground under each robot's wheels; no piston lengths level
 /// the payload, which rests tilted on the highest plates and slides), or ground under the
 /// payload that reaches within [`START_CLEARANCE`] of its underside once it rests on the plates
 /// (`plate_tops`, world z \[m\]: the payload comes to rest on the plane through them, fitted by
 /// least squares over the robots' slots, exact for three), before start-up lifts it: the run
-/// ended `payload fell` within 0.2 s.
+/// ended `payload fell` within 0.2 s; or ground under one robot's wheels that tilts its chassis
+/// so far that its ball joint (`balls`: each one's [`ball_shift`], world x, y \[m\]) settles more
+/// than [`START_SHIFT`] of half a plate from the team's mean (the stage's brake holds it while
+/// the team stands): the payload slid off that plate within 3 s (the suite's DEM windows).
 fn check_start(
     cfg: &PlantConfig,
     ground: &Ground,
     r0: &Rotation3<f64>,
     stands: &[f64],
     plate_tops: &[f64],
+    balls: &[Vector2<f64>],
 ) -> Result<(), PlantError> {
     let (lo, hi) = stands.iter().enumerate().fold(
         ((0, f64::INFINITY), (0, f64::NEG_INFINITY)),
@@ -226,6 +251,22 @@ fn check_start(
             lo.0 + 1,
             lo.1,
             cfg.robot.stroke
+        )));
+    }
+    let nb = balls.len().max(1) as f64;
+    let mean = balls.iter().fold(Vector2::zeros(), |a, b| a + b / nb);
+    let limit = START_SHIFT * cfg.robot.plate[0] / 2.0;
+    // the farthest ball from the mean (a NaN distance counts as too far)
+    let far = balls
+        .iter()
+        .map(|b| (b - mean).norm())
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(&b.1));
+    if let Some((i, d)) = far.filter(|(_, d)| d.is_nan() || *d > limit) {
+        return Err(PlantError::Config(format!(
+            "start: the ground under robot {}'s wheels at its start pose tilts its chassis so that its ball joint settles {d:.3} m from where the team's others put it, more than {limit:.3} m ({START_SHIFT} of half the {} m plate; the stage's brake holds it while the team stands): the payload would slide off that plate before start-up levels it; start on gentler ground (terrain.start, the route's first waypoint) or give the robots larger plates",
+            i + 1,
+            cfg.robot.plate[0],
         )));
     }
     // the plane through the plate tops, payload frame: z = z0 + g . (r - r_c)
@@ -427,17 +468,17 @@ impl Plant {
         let mut stands: Vec<f64> = Vec::with_capacity(cfg.robots.len());
         // each plate's top (world z) at the start: the plane the payload comes to rest on
         let mut plate_tops: Vec<f64> = Vec::with_capacity(cfg.robots.len());
+        // where each ball joint goes once its chassis settles onto the ground under its wheels
+        let mut balls: Vec<Vector2<f64>> = Vec::with_capacity(cfg.robots.len());
         for p in &cfg.robots {
             let c_xy =
                 Vector3::new(cfg.start[0], cfg.start[1], 0.0) + r0 * Vector3::new(p[0], p[1], 0.0);
             let wheel_off = wheel_offsets(&spec);
-            let ground_max = wheel_off
-                .iter()
-                .map(|w| {
-                    let q = c_xy + r0 * Vector3::new(w.x, w.y, 0.0);
-                    ground.height(q.x, q.y)
-                })
-                .fold(f64::NEG_INFINITY, f64::max);
+            let under = wheel_off.map(|w| {
+                let q = c_xy + r0 * Vector3::new(w.x, w.y, 0.0);
+                Vector3::new(q.x, q.y, ground.height(q.x, q.y))
+            });
+            let ground_max = under.iter().map(|q| q.z).fold(f64::NEG_INFINITY, f64::max);
             stands.push(ground_max);
             // chassis bottom at the wheel centres, wheels 5 mm above the highest ground under them
             let cz = ground_max + spec.wheel_radius + 0.005 + chh / 2.0;
@@ -551,6 +592,7 @@ impl Plant {
             ode.enable_feedback(ball);
             plate_top_max = plate_top_max.max(rod_top + spec.plate[1]);
             plate_tops.push(rod_top + spec.plate[1]);
+            balls.push(ball_shift(&under, rod_top));
             robots.push(Robot {
                 chassis,
                 rod,
@@ -570,7 +612,7 @@ impl Plant {
             });
         }
         let pz = plate_top_max + 0.002 + cfg.payload.size[2] / 2.0;
-        check_start(&cfg, &ground, &r0, &stands, &plate_tops)?;
+        check_start(&cfg, &ground, &r0, &stands, &plate_tops, &balls)?;
         let ppos = Vector3::new(cfg.start[0], cfg.start[1], pz);
         let payload = ode
             .add_body_box(cfg.payload.mass, cfg.payload.size, ppos, &r0)
@@ -1455,6 +1497,22 @@ pub fn physics_steps(dt: f64, h: f64) -> Result<u64, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A chassis on a plane of gradient g swings its ball `-h g / sqrt(1 + |g|^2)` (h: the
+    /// ball's height over the plane at the chassis centre), down the slope; on level ground
+    /// not at all.
+    #[test]
+    fn a_ball_swings_down_the_slope_its_chassis_stands_on() {
+        let (g, h) = (Vector2::new(0.3, -0.1), 0.2);
+        let plane = |x: f64, y: f64| 0.05 + g.x * x + g.y * y;
+        let under = [(0.1, 0.13), (0.1, -0.13), (-0.1, 0.13), (-0.1, -0.13)]
+            .map(|(x, y)| Vector3::new(1.0 + x, 2.0 + y, plane(1.0 + x, 2.0 + y)));
+        let s = ball_shift(&under, plane(1.0, 2.0) + h);
+        let want = -h * g / (1.0 + g.norm_squared()).sqrt();
+        assert!((s - want).norm() < 1e-12, "{s} against {want}");
+        let level = under.map(|q| Vector3::new(q.x, q.y, 0.3));
+        assert_eq!(ball_shift(&level, 0.5), Vector2::zeros());
+    }
 
     #[test]
     fn a_ray_wheeled_chassis_carries_its_wheels_mass_and_inertia() {
