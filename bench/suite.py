@@ -30,7 +30,8 @@ passable, and so does a DEM window unless levelsim's pre-run checks refuse its s
 refusal names why: ground under the team no stroke spans, a payload that would rest on the
 ground, a chassis tilted off its plate). An impassable run must end stopped with a named reason (`impassable`,
 `governor_stopped`, a start-up that would not level, `startup_not_level`) or be refused before
-it runs (ground under the team that no stroke spans, a payload that would rest on the ground),
+it runs (ground under the team that no stroke spans, a payload that would rest on the ground,
+chassis tilted so unequally that a plate would slide off),
 never `payload_sliding`, a tipped robot or a blow-up.
 """
 import argparse
@@ -73,6 +74,9 @@ METRICS = ["status", "fault", "route_completed", "mean_speed_ratio", "time_to_go
            "tilt_driving_p95_deg", "tilt_driving_max_deg", "tilt_max_deg", "piston_energy_j",
            "saturated_s", "slip_angle_p95_deg", "slip_angle_max_deg", "governor_limited_s"]
 STOPPED = ("impassable", "governor_stopped", "startup_not_level")
+# how the plant's start-pose refusals begin (plant-ode/src/world.rs check_start: no stroke spans
+# the ground under the team, the payload would rest on the ground, the chassis tilt unequally)
+START_REFUSAL = "plant configuration: start: the ground under"
 
 
 def duration(route, speed):
@@ -203,7 +207,8 @@ def run(out, quick, jobs, scheduler, sets, limit=None):
             m["status"], m["fault"] = "error", r["error"]
         row = {**desc, **{k: clean(v) for k, v in m.items()}}
         row["outcome"] = outcome(row)
-        if desc["group"] == "dem" and row["status"] == "error" and "start: " in (row["fault"] or ""):
+        if (desc["group"] == "dem" and row["status"] == "error"
+                and START_REFUSAL in (row["fault"] or "")):
             # a DEM window whose start pose the pre-run checks refuse (no stroke spans the ground
             # under the team, the payload would rest on it, a chassis tilted off its plate):
             # impassable from where it starts, said before the run
@@ -292,6 +297,9 @@ def summary(rows):
         "impassable_stopped_in_front": len(impassable) - len(bad_stops),
         "impassable_not_stopped": [f"{r['ground']} {r['team']} {r['speed']}: {r['outcome']}"
                                    for r in bad_stops],
+        # DEM windows counted impassable because the pre-run checks refused their start pose
+        "dem_refused_at_start": [f"{r['ground']} {r['team']} {r['speed']}" for r in impassable
+                                 if r["group"] == "dem" and START_REFUSAL in r["outcome"]],
         "not_completed": [f"{r['ground']} {r['team']} {r['speed']}: {r['outcome']}"
                           for r in passable if r["outcome"] != "completed"],
         "tilt_driving_p95_deg_median": quantile([r["tilt_driving_p95_deg"] for r in done], 0.5),
@@ -312,7 +320,9 @@ def report(out, rows):
         "",
         f"{s['runs']} runs: {s['completed']} of {s['passable']} passable completed "
         f"({100 * (s['completion_rate'] or 0):.1f} %); {s['impassable_stopped_in_front']} of "
-        f"{s['impassable']} impassable stopped in front with a named reason.",
+        f"{s['impassable']} impassable stopped in front with a named reason"
+        f" ({len(s['dem_refused_at_start'])} of them DEM windows whose start the pre-run checks"
+        f" refuse).",
         "",
         "## ISO 8608 classes: tilt p95 / max while driving [deg] (median over seeds), completed",
         "",

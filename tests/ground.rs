@@ -184,12 +184,12 @@ fn end_after_goal_ends_the_run_once_the_team_has_arrived() {
     assert!(goal > short["time_to_goal_s"].as_f64().unwrap(), "{short}");
 }
 
-/// A start pose whose ground tilts one robot's chassis so far that its ball joint would settle
-/// more than a quarter of the plate from where the others put it (a curb under robot 3's front
-/// wheels only: 8 cm over its 0.2 m wheelbase) is refused before the run, naming the robot, how
-/// far and the limit: on the suite's DEM windows such starts ended `payload_sliding` within 3 s
-/// (the ball 0.059-0.066 m off by the same estimate; none that completed was above 0.040). A
-/// 3 cm curb there is accepted, and so is a uniform slope (every chassis tilts alike).
+/// A start pose whose ground tilts one robot's chassis so far that the ball joints would spread
+/// more than a quarter of the plate from the team's mean (a curb under robot 3's front wheels
+/// only: 8 cm over its 0.2 m wheelbase) is refused before the run, naming the robot, how far and
+/// the limit: on the suite's DEM windows such starts ended `payload_sliding` within 3 s (0.059-
+/// 0.066 m by the same estimate; none of those that started and did not slide was above 0.040).
+/// A 3 cm curb there is accepted, and so is a uniform slope (every chassis tilts alike).
 #[test]
 fn a_start_that_tilts_one_chassis_off_its_plate_is_refused_before_the_run() {
     let curb = |h: f64| {
@@ -203,8 +203,8 @@ fn a_start_that_tilts_one_chassis_off_its_plate_is_refused_before_the_run() {
         Err(e) => e.to_string(),
     };
     assert!(
-        e.contains("start: the ground under robot 3's wheels at its start pose tilts its chassis")
-            && e.contains("more than 0.040 m (0.5 of half the 0.16 m plate"),
+        e.contains("tilts the chassis unequally: robot 3's ball joint swings")
+            && e.contains("from the team's mean, more than 0.040 m (0.5 of half the 0.16 m plate"),
         "{e}"
     );
     let low = curb(0.03);

@@ -201,8 +201,10 @@ pub const START_SHIFT: f64 = 0.5;
 
 /// The horizontal shift of a ball joint \[m\] (world x, y) once its chassis settles onto the
 /// ground under its four wheels (`under`: the wheels' ground points, world): the chassis tilts
-/// with the least-squares plane through them, and the ball, `ball_z` above it (world z \[m\]),
-/// swings down its slope by its height over the plane times the sine of the tilt.
+/// with the least-squares plane through them, and the ball, at `ball_z` (world z \[m\]), swings
+/// down its slope by its height over the wheels' mean ground times the sine of the tilt (an
+/// estimate: the chassis is built above the highest of them, so the height errs high, by up
+/// to the wheels' spread in height, and the check with it errs strict).
 fn ball_shift(under: &[Vector3<f64>; 4], ball_z: f64) -> Vector2<f64> {
     let c = under.iter().fold(Vector3::zeros(), |a, q| a + q / 4.0);
     let (mut a, mut b) = (Matrix2::zeros(), Vector2::zeros());
@@ -222,9 +224,10 @@ fn ball_shift(under: &[Vector3<f64>; 4], ball_z: f64) -> Vector2<f64> {
 /// (`plate_tops`, world z \[m\]: the payload comes to rest on the plane through them, fitted by
 /// least squares over the robots' slots, exact for three), before start-up lifts it: the run
 /// ended `payload fell` within 0.2 s; or ground under one robot's wheels that tilts its chassis
-/// so far that its ball joint (`balls`: each one's [`ball_shift`], world x, y \[m\]) settles more
-/// than [`START_SHIFT`] of half a plate from the team's mean (the stage's brake holds it while
-/// the team stands): the payload slid off that plate within 3 s (the suite's DEM windows).
+/// so unequally that the ball joints (`balls`: each one's [`ball_shift`], world x, y \[m\])
+/// spread more than [`START_SHIFT`] of half a plate from the team's mean (a stage's brake
+/// holds it while the team stands): the payload slid off a plate within 3 s (the suite's DEM
+/// windows).
 fn check_start(
     cfg: &PlantConfig,
     ground: &Ground,
@@ -256,15 +259,28 @@ fn check_start(
     let nb = balls.len().max(1) as f64;
     let mean = balls.iter().fold(Vector2::zeros(), |a, b| a + b / nb);
     let limit = START_SHIFT * cfg.robot.plate[0] / 2.0;
-    // the farthest ball from the mean (a NaN distance counts as too far)
-    let far = balls
+    // the spread: the farthest ball from the team's mean (a NaN distance counts as too far)
+    let spread = balls
         .iter()
         .map(|b| (b - mean).norm())
-        .enumerate()
-        .max_by(|a, b| a.1.total_cmp(&b.1));
-    if let Some((i, d)) = far.filter(|(_, d)| d.is_nan() || *d > limit) {
+        .fold(0.0_f64, |m, d| {
+            if d.is_nan() || m.is_nan() {
+                f64::NAN
+            } else {
+                m.max(d)
+            }
+        });
+    if spread.is_nan() || spread > limit {
+        // named: the robot whose chassis tilts most (the farthest from the mean may be a level
+        // one when the others tilt alike)
+        let (i, swing) = balls
+            .iter()
+            .map(|b| b.norm())
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap_or((0, f64::NAN));
         return Err(PlantError::Config(format!(
-            "start: the ground under robot {}'s wheels at its start pose tilts its chassis so that its ball joint settles {d:.3} m from where the team's others put it, more than {limit:.3} m ({START_SHIFT} of half the {} m plate; the stage's brake holds it while the team stands): the payload would slide off that plate before start-up levels it; start on gentler ground (terrain.start, the route's first waypoint) or give the robots larger plates",
+            "start: the ground under the team's wheels at its start pose tilts the chassis unequally: robot {}'s ball joint swings {swing:.3} m as its chassis settles, and the balls spread {spread:.3} m from the team's mean, more than {limit:.3} m ({START_SHIFT} of half the {} m plate): the payload would slide off a plate before start-up levels it; move `start` (on GeoTIFF ground `terrain.start`), turn the team, or give the robots larger plates",
             i + 1,
             cfg.robot.plate[0],
         )));
