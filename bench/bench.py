@@ -324,9 +324,13 @@ def main():
     res["frontier"] = {"sim_s": fsecs, "rows": rows}
 
     # the main job as shipped (scripts/main: heightmap at the default preset, run.csv and plots)
-    # (the whole process: simulation, run.csv, metrics.json and the plots)
-    mains = []
+    # (the whole process: simulation, run.csv, metrics.json and the plots), each run paired with
+    # a bare-plant run just before it: this VM's speed drifts by up to a third over minutes, so
+    # the ratio is taken per pair (its steps per second over the bare plant's, issue 37's goal:
+    # >= 0.8) and the median of the pairs reported
+    mains, pairs = [], []
     for _ in range(1 if q else 3):
+        bare_sps = levelsim("bare", "--seconds", str(secs))["steps_per_s"]
         t0 = time.perf_counter()
         r = subprocess.run(["taskset", "-c", "0", EXE, "run", "heightmap", "--out", str(out / "main")],
                            capture_output=True, text=True)
@@ -335,12 +339,10 @@ def main():
             raise RuntimeError(r.stderr)
         m = json.loads((out / "main" / "metrics.json").read_text())
         mains.append(m["sim_s"] / wall)
+        pairs.append(m["steps"] / wall / bare_sps)
     res["rtf_main"] = statistics.median(mains)
-    # the main job's steps per second (the whole process: run.csv every step, metrics, plots)
-    # over the bare plant's (issue 37's goal: >= 0.8)
-    main_steps = json.loads((out / "main" / "metrics.json").read_text())["steps"]
-    main_sps = main_steps * statistics.median(mains) / json.loads((out / "main" / "metrics.json").read_text())["sim_s"]
-    res["main_vs_bare_plant"] = main_sps / res["bare_plant"]["steps_per_s"]["median"]
+    res["main_vs_bare_plant"] = statistics.median(pairs)
+    res["main_vs_bare_plant_pairs"] = pairs
 
     # the s-bend reference ladder (2 -> 0.25 ms), its last pair's tilt difference after start-up
     lsecs = 20.0 if q else 60.0
