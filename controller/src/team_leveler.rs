@@ -1007,16 +1007,21 @@ mod tests {
         }
     }
 
-    fn leveling(cfg: &TeamLevelerConfig) -> TeamLeveler {
+    /// The team at rest, every piston at the mean length, nothing tilted.
+    fn at_rest(cfg: &TeamLevelerConfig) -> TeamInput {
         let n = cfg.robots.len();
-        let mut t = TeamLeveler::new(cfg.clone(), Pid::default(), &vec![0.0; n]).unwrap();
-        let input = TeamInput {
+        TeamInput {
             length: vec![cfg.mean_length; n],
             velocity: vec![0.0; n],
             load: vec![0.0; n],
             ..Default::default()
-        };
-        t.step(0.0, 0.001, &input).unwrap();
+        }
+    }
+
+    fn leveling(cfg: &TeamLevelerConfig) -> TeamLeveler {
+        let n = cfg.robots.len();
+        let mut t = TeamLeveler::new(cfg.clone(), Pid::default(), &vec![0.0; n]).unwrap();
+        t.step(0.0, 0.001, &at_rest(cfg)).unwrap();
         assert_eq!(t.phase, TeamPhase::Leveling);
         t
     }
@@ -1363,12 +1368,7 @@ mod tests {
             ..Default::default()
         };
         let mut lev = leveling(&cfg);
-        let mut input = TeamInput {
-            length: vec![cfg.mean_length; 3],
-            velocity: vec![0.0; 3],
-            load: vec![0.0; 3],
-            ..Default::default()
-        };
+        let mut input = at_rest(&cfg);
         for u in 0..5 {
             input.preview_rate = [u as f64, -(u as f64)];
             lev.next_update = 0.0;
@@ -1393,12 +1393,7 @@ mod tests {
     fn a_non_finite_input_is_refused_before_the_solver_sees_it() {
         let cfg = TeamLevelerConfig::default();
         let mut lev = leveling(&cfg);
-        let mut input = TeamInput {
-            length: vec![cfg.mean_length; 3],
-            velocity: vec![0.0; 3],
-            load: vec![0.0; 3],
-            ..Default::default()
-        };
+        let mut input = at_rest(&cfg);
         for bad in [f64::NAN, f64::INFINITY] {
             input.tilt[0] = bad;
             lev.next_update = 0.0;
