@@ -327,9 +327,10 @@ def main():
     # (the whole process: simulation, run.csv, metrics.json and the plots), each run paired with
     # a bare-plant run just before it: this VM's speed drifts by up to a third over minutes, so
     # the ratio is taken per pair (its steps per second over the bare plant's, issue 37's goal:
-    # >= 0.8) and the median of the pairs reported
+    # >= 0.8) and the median of the pairs reported (three pairs in --quick too: one pair swung
+    # from 0.74 to 1.0 between two quick runs the same hour)
     mains, pairs = [], []
-    for _ in range(1 if q else 3):
+    for _ in range(3):
         bare_sps = levelsim("bare", "--seconds", str(secs))["steps_per_s"]
         t0 = time.perf_counter()
         r = subprocess.run(["taskset", "-c", "0", EXE, "run", "heightmap", "--out", str(out / "main")],

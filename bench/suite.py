@@ -28,7 +28,9 @@ the 5 cm wheel radius: 3.5 cm), a slope under which the centroid law's piston le
 at half the stroke) stay within the stroke less 1 cm at either end; ISO ground counts as
 passable, and so does a DEM window unless levelsim's pre-run checks refuse its start pose (the
 refusal names why: ground under the team no stroke spans, a payload that would rest on the
-ground, a chassis tilted off its plate). An impassable run must end stopped with a named reason (`impassable`,
+ground, a chassis tilted off its plate) or its survey of the route finds a rise the wheels
+cannot climb (metrics.json `route_max_rise_m` above `robot.climb_height`: any ground, the steps'
+verdict too). An impassable run must end stopped with a named reason (`impassable`,
 `governor_stopped`, a start-up that would not level, `startup_not_level`) or be refused before
 it runs (ground under the team that no stroke spans, a payload that would rest on the ground,
 chassis tilted so unequally that a plate would slide off),
@@ -72,7 +74,8 @@ CLIMB = 0.7 * 0.05  # robot.climb_height: 0.7 of the wheel radius
 # the scorecard's columns after the case's own (metrics.json keys, no wall-clock figure)
 METRICS = ["status", "fault", "route_completed", "mean_speed_ratio", "time_to_goal_s",
            "tilt_driving_p95_deg", "tilt_driving_max_deg", "tilt_max_deg", "piston_energy_j",
-           "saturated_s", "slip_angle_p95_deg", "slip_angle_max_deg", "governor_limited_s"]
+           "saturated_s", "slip_angle_p95_deg", "slip_angle_max_deg", "governor_limited_s",
+           "route_max_rise_m"]
 STOPPED = ("impassable", "governor_stopped", "startup_not_level")
 # how the plant's start-pose refusals begin (plant-ode/src/world.rs check_start: no stroke spans
 # the ground under the team, the payload would rest on the ground, the chassis tilt unequally)
@@ -213,6 +216,11 @@ def run(out, quick, jobs, scheduler, sets, limit=None):
             # under the team, the payload would rest on it, a chassis tilted off its plate):
             # impassable from where it starts, said before the run
             row["passable"] = False
+        rise = row.get("route_max_rise_m")
+        if rise is not None and rise > CLIMB:
+            # the route's survey (levelsim, before the run) found a rise the wheels cannot
+            # climb on some robot's path: the team must stop in front of it
+            row["passable"] = False
         rows.append(row)
     s = write(out, rows)
     cores = jobs or (len(os.sched_getaffinity(0)) if client is None else None)
@@ -268,7 +276,8 @@ def read(out):
         r["speed"] = float(r["speed"])
         r["passable"] = r["passable"] == "true"
         for k in ["mean_speed_ratio", "tilt_driving_p95_deg", "tilt_driving_max_deg",
-                  "piston_energy_j", "saturated_s", "slip_angle_p95_deg", "slip_angle_max_deg"]:
+                  "piston_energy_j", "saturated_s", "slip_angle_p95_deg", "slip_angle_max_deg",
+                  "route_max_rise_m"]:
             r[k] = float(r[k]) if r[k] else None
     return rows
 
@@ -300,6 +309,11 @@ def summary(rows):
         # DEM windows counted impassable because the pre-run checks refused their start pose
         "dem_refused_at_start": [f"{r['ground']} {r['team']} {r['speed']}" for r in impassable
                                  if r["group"] == "dem" and START_REFUSAL in r["outcome"]],
+        # DEM windows counted impassable because the route's survey found a rise the wheels
+        # cannot climb
+        "dem_rise_above_climb": [f"{r['ground']} {r['team']} {r['speed']}: {r['route_max_rise_m']:.4f} m"
+                                 for r in impassable if r["group"] == "dem"
+                                 and (r.get("route_max_rise_m") or 0.0) > CLIMB],
         "not_completed": [f"{r['ground']} {r['team']} {r['speed']}: {r['outcome']}"
                           for r in passable if r["outcome"] != "completed"],
         "tilt_driving_p95_deg_median": quantile([r["tilt_driving_p95_deg"] for r in done], 0.5),

@@ -410,6 +410,10 @@ fn finish(
         .terrain
         .describe(sim.scenario.base_dir.as_deref(), &sim.scenario.plant.limits);
     m.robot = sim.scenario.robot_model();
+    if let Some((rise, robot, x, y)) = sim.scenario.route_max_rise() {
+        m.route_max_rise_m = Some(rise);
+        m.route_max_rise_at = Some(format!("robot {robot} at x = {x:.2}, y = {y:.2} m"));
+    }
     m.notes = sim.scenario.notes.clone();
     m.scenario_source = sim.scenario.source.clone();
     m.overrides = sim

@@ -417,7 +417,7 @@ fn field(s: &str) -> String {
 }
 
 /// The metrics columns of sweep.csv (the metrics.json keys without the wall clock).
-pub const METRIC_COLUMNS: [&str; 26] = [
+pub const METRIC_COLUMNS: [&str; 27] = [
     "tilt_rms_deg",
     "tilt_max_deg",
     "saturated_s",
@@ -444,6 +444,7 @@ pub const METRIC_COLUMNS: [&str; 26] = [
     "load_share_error_p95",
     "min_load_fraction",
     "piston_energy_j",
+    "route_max_rise_m",
 ];
 
 /// `sweep.csv` (and `timing.csv`) text for the finished runs.
@@ -509,6 +510,7 @@ pub fn tables(axes: &[String], cases: &[Case], results: &[Option<Outcome>]) -> (
                     num(m.load_share_error_p95),
                     num(m.min_load_fraction),
                     num(m.piston_energy_j),
+                    num(m.route_max_rise_m),
                 ]);
                 timing.push_str(&format!("{k},{},{}\n", m.wall_s, m.real_time_factor));
             }

@@ -136,9 +136,31 @@ fn a_step_the_wheels_cannot_climb_stops_the_team_in_front_of_it() {
         m["tilt_driving_max_deg"].as_f64().unwrap() < 0.05,
         "the payload stayed level: {m}"
     );
+    // the route's survey before the run saw it too: the step's height, where the route
+    // crosses it (what the suite's passable verdict reads)
+    let survey = |m: &serde_json::Value, h: f64| {
+        let rise = m["route_max_rise_m"].as_f64().unwrap();
+        assert!(
+            (rise - h).abs() < 1e-3,
+            "survey {rise} for a {h} m step: {m}"
+        );
+        let at = m["route_max_rise_at"].as_str().unwrap();
+        let x: f64 = at
+            .split("x = ")
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(at.starts_with("robot ") && (1.45..1.6).contains(&x), "{at}");
+    };
+    survey(&m, 0.0525);
     let (code, m) = step_run("low", 0.0175, &[]);
     assert_eq!(code, Some(0), "{m}");
     assert_eq!(m["status"], "ok");
+    survey(&m, 0.0175);
     let (_, m) = step_run("unlimited", 0.06, &["robot.climb_height=1.0"]);
     let fault = m["fault"].as_str().unwrap_or_default();
     assert!(fault.starts_with("payload_sliding"), "{fault}");

@@ -195,6 +195,8 @@ fn run_case(fields: &[(usize, f64)], duration: f64) -> Result<End, TestCaseError
                     | "piston_energy_j"
                     | "load_share_error_p95"
                     | "min_load_fraction" => true,
+                    // null for a scenario without a route
+                    "route_max_rise_m" | "route_max_rise_at" => true,
                     _ => false,
                 };
                 prop_assert!(

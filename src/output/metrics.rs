@@ -66,6 +66,15 @@ pub struct Metrics {
     /// (a piston's rate, or the stroke ahead) \[s\]; null for a scenario without a route.
     #[serde(default)]
     pub governor_limited_s: Option<f64>,
+    /// The route's survey before the run ([`crate::scenario::Scenario::route_max_rise`]): the
+    /// largest rise of the ground over one wheel radius on any robot's path along the route
+    /// \[m\] (above `robot.climb_height` the team stops in front, `impassable`); null for a
+    /// scenario without a route.
+    #[serde(default)]
+    pub route_max_rise_m: Option<f64>,
+    /// Where that rise tops out: `robot N at x = .., y = .. m` (world frame); null with it.
+    #[serde(default)]
+    pub route_max_rise_at: Option<String>,
     /// 95th percentile of the payload tilt while the team drives \[deg\], to 0.0001 deg; null if
     /// it never drove.
     #[serde(default)]
@@ -406,6 +415,8 @@ impl MetricsAccumulator {
                 .filter_map(|h| h.quantile(0.95))
                 .reduce(f64::max),
             min_load_fraction: self.min_load_fraction,
+            route_max_rise_m: None,
+            route_max_rise_at: None,
             status: if fault.is_some() {
                 "failed"
             } else if startup_done.is_none() {

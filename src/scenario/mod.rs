@@ -808,6 +808,73 @@ impl Scenario {
         }
     }
 
+    /// The route's survey before the run: the largest rise of the ground over one wheel radius
+    /// (a height less the lowest within a wheel radius before it, as the look-ahead measures it
+    /// ahead of a chassis) on any robot's path along the route, every 1 cm of the route (the
+    /// formation turned with the payload), on the slot's own line and on lines up to
+    /// [`SURVEY_CORRIDOR`] to either side of it (where a robot may drive before the formation
+    /// gate slows the team), and where it tops out: `(rise [m], robot (1-based), x, y [m])`.
+    /// `None` for a scenario without a route (or ground that cannot be read). metrics.json
+    /// `route_max_rise_m`: above `robot.climb_height` the team is expected to stop in front
+    /// (`impassable`); the suite counts such a route impassable.
+    pub fn route_max_rise(&self) -> Option<(f64, usize, f64, f64)> {
+        if !self.motion_config().path.drives() {
+            return None;
+        }
+        let ground = self
+            .plant
+            .terrain
+            .ground_limited(self.base_dir.as_deref(), &self.plant.limits)
+            .ok()?;
+        let route = self.route().ok()?;
+        let w = (self.plant.robot.wheel_radius / controller::path::DU)
+            .round()
+            .max(1.0) as usize;
+        let mut best = (0.0f64, 0, f64::NAN, f64::NAN);
+        for (i, p) in self.plant.robots.iter().enumerate() {
+            // the slot's path (world frame)
+            let line: Vec<(f64, f64)> = route
+                .samples()
+                .iter()
+                .map(|q| {
+                    let (c, s) = (q.yaw.cos(), q.yaw.sin());
+                    (q.c.x + c * p[0] - s * p[1], q.c.y + s * p[0] + c * p[1])
+                })
+                .collect();
+            for k in -SURVEY_LINES..=SURVEY_LINES {
+                let off = SURVEY_CORRIDOR * k as f64 / SURVEY_LINES as f64;
+                let path: Vec<(f64, f64, f64)> = line
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &(x, y))| {
+                        // across the slot's own direction of motion (none: on the line)
+                        let (a, b) = (line[j.saturating_sub(1)], line[(j + 1).min(line.len() - 1)]);
+                        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+                        let d = dx.hypot(dy);
+                        let (nx, ny) = if d > 1e-9 {
+                            (-dy / d, dx / d)
+                        } else {
+                            (0.0, 0.0)
+                        };
+                        let (x, y) = (x + off * nx, y + off * ny);
+                        (x, y, ground.height(x, y))
+                    })
+                    .collect();
+                for b in 1..path.len() {
+                    let low = path[b.saturating_sub(w)..b]
+                        .iter()
+                        .map(|q| q.2)
+                        .fold(f64::INFINITY, f64::min);
+                    let rise = path[b].2 - low;
+                    if rise > best.0 {
+                        best = (rise, i + 1, path[b].0, path[b].1);
+                    }
+                }
+            }
+        }
+        Some(best)
+    }
+
     /// Whether the terrain asks more of the pistons than the formation can give: with a level
     /// payload robot i needs `L_i = c - h_i` (h = ground height under it), so along the route
     /// (every 5 cm, formation turned with the payload; and at the start pose) the spread
@@ -855,6 +922,13 @@ impl Scenario {
         })
     }
 }
+
+/// How far to either side of a slot's path the route's survey looks \[m\]
+/// ([`Scenario::route_max_rise`]): the formation gate's 2 cm, where it starts slowing the team
+/// for a robot off its seat.
+pub const SURVEY_CORRIDOR: f64 = 0.02;
+/// Lines the survey follows to either side of a slot's path (1 cm apart at 2 cm).
+const SURVEY_LINES: i32 = 2;
 
 /// The payload's poses along `route` every 5 cm: (how far along \[m\], (x, y \[m\], yaw
 /// \[rad\])); what the ground checks before a run look at.
