@@ -55,9 +55,10 @@
 //! horizon, not fed forward as one rate.
 //!
 //! Start-up and load sharing are as the plane law's: the targets ramp to `mean_length` at
-//! `startup_rate`, leveling starts once every piston is within `startup_tolerance` of it; with
-//! more than three robots each target carries the load term's offset (the directions that
-//! change no tilt and no height: [`crate::leveling`]'s load sharing), outside the QP.
+//! `startup_rate`, leveling starts once every piston is within `startup_tolerance` of it (plus
+//! its load offset); with more than three robots each target carries the load term's offset
+//! (the directions that change no tilt and no height: [`crate::leveling`]'s load sharing),
+//! outside the QP, in start-up too (the touch-down).
 //!
 //! Units: SI at the interface; the QP works in millimetres (its tolerances are then 1 um).
 
@@ -880,31 +881,32 @@ impl TeamLeveler {
         }
         let c = self.cfg.clone();
         let eps = 1e-9 * c.update_period;
-        match self.phase {
-            TeamPhase::Idle => {
-                for i in 0..n {
-                    self.target[i] = input.length[i].clamp(0.0, c.stroke);
-                }
-                self.phase = TeamPhase::Startup;
-                self.startup(&c, t, dt, input);
+        if self.phase == TeamPhase::Idle {
+            for i in 0..n {
+                self.target[i] = input.length[i].clamp(0.0, c.stroke);
             }
-            TeamPhase::Startup => self.startup(&c, t, dt, input),
-            TeamPhase::Leveling => {
-                if c.load_gain > 0.0 {
-                    for i in 0..n {
-                        let rate = c.load_gain * (c.load_share[i] - input.load[i]);
-                        let plane = self.target[i];
-                        let mut next = (self.offset[i] + rate * dt)
-                            .clamp(-c.load_offset_max, c.load_offset_max);
-                        // anti-windup at the stroke, as the plane law's load term
-                        if next > self.offset[i] {
-                            next = next.min((c.stroke - plane).max(self.offset[i]));
-                        } else {
-                            next = next.max((-plane).min(self.offset[i]));
-                        }
-                        self.offset[i] = next;
-                    }
+            self.phase = TeamPhase::Startup;
+        }
+        // the load term, in start-up too (a touch-down, as the plane law's): an unloaded plate
+        // rises to the payload instead of sliding under it
+        if c.load_gain > 0.0 {
+            for i in 0..n {
+                let rate = c.load_gain * (c.load_share[i] - input.load[i]);
+                let plane = self.target[i];
+                let mut next =
+                    (self.offset[i] + rate * dt).clamp(-c.load_offset_max, c.load_offset_max);
+                // anti-windup at the stroke, as the plane law's load term
+                if next > self.offset[i] {
+                    next = next.min((c.stroke - plane).max(self.offset[i]));
+                } else {
+                    next = next.max((-plane).min(self.offset[i]));
                 }
+                self.offset[i] = next;
+            }
+        }
+        match self.phase {
+            TeamPhase::Idle | TeamPhase::Startup => self.startup(&c, t, dt, input),
+            TeamPhase::Leveling => {
                 if t + eps >= self.next_update {
                     if c.leveling {
                         self.update(input)?;
@@ -941,8 +943,10 @@ impl TeamLeveler {
             if (goal - self.target[i]).abs() <= 1e-12 {
                 self.target[i] = goal;
             }
+            // (the piston tracks the ramp plus the load term's offset)
+            let want = (goal + self.offset[i]).clamp(0.0, c.stroke);
             ready &=
-                self.target[i] == goal && (input.length[i] - goal).abs() <= c.startup_tolerance;
+                self.target[i] == goal && (input.length[i] - want).abs() <= c.startup_tolerance;
             self.saturated[i] = false;
         }
         if ready {
