@@ -71,9 +71,9 @@
 //! piston's offset, and start-up ends when the piston is within `startup_tolerance` of the
 //! two): under a team standing on uneven ground the ramp alone lifts the payload on three of
 //! its legs, and a plate with no load on it slides under the payload as its tilted chassis
-//! swings it (measured on the suite's 72 runs on real topography: 8 runs of four or six
-//! robots that did not complete, 5 with the term in start-up; on ISO 8608 ground no change
-//! over 120 runs, tilt within 1 %). Dynamic loads (the
+//! swings it (measured on the suite's runs on real topography: of the 45 runs of four or six
+//! robots that start, 7 did not complete, 4 with the term in start-up; on ISO 8608 ground
+//! no change over 120 runs, tilt within 1 %). Dynamic loads (the
 //! payload's vertical acceleration) add a common error `W - sum F` to every robot: it moves
 //! the mean height by `k` times the payload's momentum change, small and bounded.
 
