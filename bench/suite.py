@@ -217,7 +217,7 @@ def run(out, quick, jobs, scheduler, sets, limit=None):
             # impassable from where it starts, said before the run
             row["passable"] = False
         rise = row.get("route_max_rise_m")
-        if rise is not None and rise > CLIMB:
+        if rise is not None and rise > fixed.get("robot.climb_height", CLIMB):
             # the route's survey (levelsim, before the run) found a rise the wheels cannot
             # climb on some robot's path: the team must stop in front of it
             row["passable"] = False
@@ -311,9 +311,11 @@ def summary(rows):
                                  if r["group"] == "dem" and START_REFUSAL in r["outcome"]],
         # DEM windows counted impassable because the route's survey found a rise the wheels
         # cannot climb
+        # (passable is false for them, whatever the climb height the run was given)
         "dem_rise_above_climb": [f"{r['ground']} {r['team']} {r['speed']}: {r['route_max_rise_m']:.4f} m"
                                  for r in impassable if r["group"] == "dem"
-                                 and (r.get("route_max_rise_m") or 0.0) > CLIMB],
+                                 and START_REFUSAL not in r["outcome"]
+                                 and r.get("route_max_rise_m") is not None],
         "not_completed": [f"{r['ground']} {r['team']} {r['speed']}: {r['outcome']}"
                           for r in passable if r["outcome"] != "completed"],
         "tilt_driving_p95_deg_median": quantile([r["tilt_driving_p95_deg"] for r in done], 0.5),
@@ -336,7 +338,8 @@ def report(out, rows):
         f"({100 * (s['completion_rate'] or 0):.1f} %); {s['impassable_stopped_in_front']} of "
         f"{s['impassable']} impassable stopped in front with a named reason"
         f" ({len(s['dem_refused_at_start'])} of them DEM windows whose start the pre-run checks"
-        f" refuse).",
+        f" refuse, {len(s['dem_rise_above_climb'])} whose route's survey finds a rise above the"
+        f" climb height).",
         "",
         "## ISO 8608 classes: tilt p95 / max while driving [deg] (median over seeds), completed",
         "",

@@ -412,7 +412,9 @@ fn finish(
     m.robot = sim.scenario.robot_model();
     if let Some((rise, robot, x, y)) = sim.scenario.route_max_rise() {
         m.route_max_rise_m = Some(rise);
-        m.route_max_rise_at = Some(format!("robot {robot} at x = {x:.2}, y = {y:.2} m"));
+        // (no rise at all, flat or falling ground: no place to name)
+        m.route_max_rise_at =
+            (robot > 0).then(|| format!("robot {robot} at x = {x:.2}, y = {y:.2} m"));
     }
     m.notes = sim.scenario.notes.clone();
     m.scenario_source = sim.scenario.source.clone();

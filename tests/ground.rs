@@ -201,6 +201,9 @@ fn end_after_goal_ends_the_run_once_the_team_has_arrived() {
         assert_eq!(short[k], long[k], "{k}");
     }
     assert_eq!(short["status"], "ok");
+    // flat ground: the route's survey finds no rise, and names no place
+    assert_eq!(short["route_max_rise_m"], 0.0, "{short}");
+    assert!(short["route_max_rise_at"].is_null(), "{short}");
     // it ended 2 s (to the step) after the goal: start-up, settle and the drive before it
     let goal = s - 2.0;
     assert!(goal > short["time_to_goal_s"].as_f64().unwrap(), "{short}");

@@ -28,7 +28,8 @@
 //!
 //! Start-up: the target first ramps from the length measured at the first update to
 //! `mean_length` at `startup_rate`; leveling starts once the piston is within `startup_tolerance`
-//! of the mean (the paper's plots: pistons rise from 0 to the mean, then balance).
+//! of the mean (the paper's plots: pistons rise from 0 to the mean, then balance), plus the load
+//! term's offset with more than three robots (below).
 //!
 //! Limits: targets are clamped to `[0, stroke]`. A clamped target sets `saturated`; because the
 //! stored target is the clamped one, nothing winds up.
@@ -73,7 +74,9 @@
 //! its legs, and a plate with no load on it slides under the payload as its tilted chassis
 //! swings it (measured on the suite's runs on real topography: of the 45 runs of four or six
 //! robots that start, 7 did not complete, 4 with the term in start-up; on ISO 8608 ground
-//! no change over 120 runs, tilt within 1 %). Dynamic loads (the
+//! no change over 120 runs, tilt within 1 %; an offset that may only rise in start-up did
+//! worse: 9 of the 45 not completed). A gain so high that the term oscillates keeps
+//! start-up from ending: the run stops `startup_failed`, named. Dynamic loads (the
 //! payload's vertical acceleration) add a common error `W - sum F` to every robot: it moves
 //! the mean height by `k` times the payload's momentum change, small and bounded.
 
@@ -128,7 +131,7 @@ pub struct LevelerConfig {
     pub mode: LevelingMode,
     /// Speed of the start-up ramp of the target [m/s].
     pub startup_rate: f64,
-    /// Leveling starts when |length - mean| is below this \[m\].
+    /// Leveling starts when |length - (mean + the load term's offset)| is below this \[m\].
     pub startup_tolerance: f64,
     /// Largest tilt error fed to the law per update \[rad\]; 0 = no limit. The error vector is
     /// scaled, not clipped per axis, and every robot sees the same IMU, so the team's
@@ -299,7 +302,8 @@ impl Leveler {
                     );
                     let base = match cfg.mode {
                         LevelingMode::Paper => self.target,
-                        LevelingMode::Measured => input.piston_length,
+                        // (the measured length carries the load term's offset: not twice)
+                        LevelingMode::Measured => input.piston_length - self.offset,
                     };
                     let ff = cfg.preview_gain
                         * cfg.update_period

@@ -86,7 +86,8 @@ pub struct TeamLevelerConfig {
     pub update_period: f64,
     /// Speed of the start-up ramp [m/s].
     pub startup_rate: f64,
-    /// Leveling starts when every piston is within this of `mean_length` \[m\].
+    /// Leveling starts when every piston is within this of `mean_length` plus its load
+    /// offset \[m\].
     pub startup_tolerance: f64,
     /// The pistons' speed limit [m/s].
     pub piston_max_speed: f64,

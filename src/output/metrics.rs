@@ -72,7 +72,8 @@ pub struct Metrics {
     /// scenario without a route.
     #[serde(default)]
     pub route_max_rise_m: Option<f64>,
-    /// Where that rise tops out: `robot N at x = .., y = .. m` (world frame); null with it.
+    /// Where that rise tops out: `robot N at x = .., y = .. m` (world frame); null with it, or
+    /// when nothing rises (flat or falling ground).
     #[serde(default)]
     pub route_max_rise_at: Option<String>,
     /// 95th percentile of the payload tilt while the team drives \[deg\], to 0.0001 deg; null if

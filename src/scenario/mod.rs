@@ -808,12 +808,14 @@ impl Scenario {
         }
     }
 
-    /// The route's survey before the run: the largest rise of the ground over one wheel radius
+    /// The route's survey (from the scenario alone, the same before or after the run: metrics.json
+    /// has it): the largest rise of the ground over one wheel radius
     /// (a height less the lowest within a wheel radius before it, as the look-ahead measures it
     /// ahead of a chassis) on any robot's path along the route, every 1 cm of the route (the
     /// formation turned with the payload), on the slot's own line and on lines up to
     /// [`SURVEY_CORRIDOR`] to either side of it (where a robot may drive before the formation
-    /// gate slows the team), and where it tops out: `(rise [m], robot (1-based), x, y [m])`.
+    /// gate slows the team), and where it tops out: `(rise [m], robot (1-based), x, y [m])`;
+    /// robot 0 and no place when nothing rises (flat or falling ground).
     /// `None` for a scenario without a route (or ground that cannot be read). metrics.json
     /// `route_max_rise_m`: above `robot.climb_height` the team is expected to stop in front
     /// (`impassable`); the suite counts such a route impassable.
@@ -926,7 +928,7 @@ impl Scenario {
 /// How far to either side of a slot's path the route's survey looks \[m\]
 /// ([`Scenario::route_max_rise`]): the formation gate's 2 cm, where it starts slowing the team
 /// for a robot off its seat.
-pub const SURVEY_CORRIDOR: f64 = 0.02;
+pub const SURVEY_CORRIDOR: f64 = controller::team::SEAT_DEADBAND;
 /// Lines the survey follows to either side of a slot's path (1 cm apart at 2 cm).
 const SURVEY_LINES: i32 = 2;
 

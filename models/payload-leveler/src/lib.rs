@@ -134,7 +134,7 @@ fn build(t: &mut VarTable) -> Result<Vars, Error> {
         leveling_gain: t.real("leveling_gain", p, d.gain, None, pos, "Gain on the plane-law correction dL [1]")?,
         update_period: t.real("update_period", p, d.update_period, Some("s"), (Some(1e-6), None), "Period of the plane-law updates (the IMU period)")?,
         startup_rate: t.real("startup_rate", p, d.startup_rate, Some("m/s"), (Some(1e-9), None), "Speed of the start-up ramp of the target to mean_length")?,
-        startup_tolerance: t.real("startup_tolerance", p, d.startup_tolerance, Some("m"), (Some(0.0), None), "Leveling starts when |length - mean_length| is below this")?,
+        startup_tolerance: t.real("startup_tolerance", p, d.startup_tolerance, Some("m"), (Some(0.0), None), "Leveling starts when |length - (mean_length + the load term's offset)| is below this")?,
         max_tilt_error: t.real("max_tilt_error", p, 0.0, Some("rad"), (Some(0.0), None), "Largest tilt error fed to the law per update (the error vector is scaled; 0 = no limit); piston speed * update_period / (gain * largest lever arm) keeps targets within the pistons' reach")?,
         preview_gain: t.real("preview_gain", p, d.preview_gain, None, pos, "Gain on the preview feed-forward [1]: every update adds preview_gain * update_period * (preview_pitch_rate (robot_x - centroid_x) - preview_roll_rate (robot_y - centroid_y)); 0 turns it off")?,
         load_share: t.real("load_share", p, d.load_share, Some("N"), free, "This robot's static share of the payload's weight (lever rule for 3 robots, minimum-norm distribution with a floor for more; computed by the master from the team geometry and the payload's mass and centre); the load term drives piston_load to it")?,

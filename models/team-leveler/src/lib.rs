@@ -130,7 +130,7 @@ fn build(t: &mut VarTable) -> Result<Vars, Error> {
         leveling_gain: t.real("leveling_gain", p, 1.0, None, pos, "0: the pistons hold mean_length after start-up (the uncontrolled team); any other value: the plan levels (its weights are below)")?,
         update_period: t.real("update_period", p, d.update_period, Some("s"), (Some(1e-4), Some(1.0)), "Period of the plan's updates (the IMU period)")?,
         startup_rate: t.real("startup_rate", p, d.startup_rate, Some("m/s"), (Some(1e-6), None), "Speed of the start-up ramp of every target to mean_length")?,
-        startup_tolerance: t.real("startup_tolerance", p, d.startup_tolerance, Some("m"), pos, "Leveling starts when every piston is this close to mean_length")?,
+        startup_tolerance: t.real("startup_tolerance", p, d.startup_tolerance, Some("m"), pos, "Leveling starts when every piston is this close to mean_length plus its load offset")?,
         preview_gain: t.real("preview_gain", p, d.preview_gain, None, pos, "Gain on the preview rates over the horizon (0: feedback alone)")?,
         preview_weight: t.real("preview_weight", p, PREVIEW_WEIGHT, None, (Some(0.0), Some(10.0)), "The plan's weight on the preview (times preview_gain, levelsim's on/off): measured best near 0.3 on the campaign's and the suite's ground (docs/team-leveler.md)")?,
         preview_lead: t.real("preview_lead", p, d.preview_lead, Some("s"), (Some(0.0), Some(5.0)), "How far ahead in time the preview rate is (the look-ahead's lead): each step of the horizon takes the rate announced for it")?,
