@@ -309,9 +309,8 @@ def summary(rows):
         # DEM windows counted impassable because the pre-run checks refused their start pose
         "dem_refused_at_start": [f"{r['ground']} {r['team']} {r['speed']}" for r in impassable
                                  if r["group"] == "dem" and START_REFUSAL in r["outcome"]],
-        # DEM windows counted impassable because the route's survey found a rise the wheels
-        # cannot climb
-        # (passable is false for them, whatever the climb height the run was given)
+        # DEM windows counted impassable because the route's survey found a rise above the
+        # climb height the runs were given (the rest of the DEM's impassable: start refusals)
         "dem_rise_above_climb": [f"{r['ground']} {r['team']} {r['speed']}: {r['route_max_rise_m']:.4f} m"
                                  for r in impassable if r["group"] == "dem"
                                  and START_REFUSAL not in r["outcome"]

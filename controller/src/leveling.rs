@@ -248,6 +248,18 @@ impl LevelerConfig {
     }
 }
 
+/// The load term's offset after one step \[m\]: `offset` moved by `delta`, within
+/// `±offset_max`, and (anti-windup) not carrying the target `plane + offset` further past a
+/// stroke limit (`[0, stroke]`). The per-robot leveler's and the team leveler's.
+pub fn load_offset_step(offset: f64, delta: f64, plane: f64, offset_max: f64, stroke: f64) -> f64 {
+    let next = (offset + delta).clamp(-offset_max, offset_max);
+    if next > offset {
+        next.min((stroke - plane).max(offset))
+    } else {
+        next.max((-plane).min(offset))
+    }
+}
+
 impl Leveler {
     /// A fresh leveler (phase [`Phase::Idle`]).
     pub fn new() -> Self {
@@ -268,14 +280,13 @@ impl Leveler {
             return plane;
         }
         let rate = cfg.load_gain * (cfg.load_share - input.piston_load);
-        let mut next = (self.offset + rate * dt).clamp(-cfg.load_offset_max, cfg.load_offset_max);
-        // anti-windup: the offset does not carry the target further past a stroke limit
-        if next > self.offset {
-            next = next.min((cfg.stroke - plane).max(self.offset));
-        } else {
-            next = next.max((-plane).min(self.offset));
-        }
-        self.offset = next;
+        self.offset = load_offset_step(
+            self.offset,
+            rate * dt,
+            plane,
+            cfg.load_offset_max,
+            cfg.stroke,
+        );
         let out = plane + self.offset;
         let clamped = out.clamp(0.0, cfg.stroke);
         self.saturated |= clamped != out;

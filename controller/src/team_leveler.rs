@@ -893,16 +893,13 @@ impl TeamLeveler {
         if c.load_gain > 0.0 {
             for i in 0..n {
                 let rate = c.load_gain * (c.load_share[i] - input.load[i]);
-                let plane = self.target[i];
-                let mut next =
-                    (self.offset[i] + rate * dt).clamp(-c.load_offset_max, c.load_offset_max);
-                // anti-windup at the stroke, as the plane law's load term
-                if next > self.offset[i] {
-                    next = next.min((c.stroke - plane).max(self.offset[i]));
-                } else {
-                    next = next.max((-plane).min(self.offset[i]));
-                }
-                self.offset[i] = next;
+                self.offset[i] = crate::leveling::load_offset_step(
+                    self.offset[i],
+                    rate * dt,
+                    self.target[i],
+                    c.load_offset_max,
+                    c.stroke,
+                );
             }
         }
         match self.phase {

@@ -27,7 +27,7 @@ pub use state::PlantState;
 pub use terrain::{
     Ground, ISO8608_N0, IsoClass, Nodata, Plank, Terrain, iso8608_components, iso8608_rms,
 };
-pub use world::{Fault, GRID_TOLERANCE, Plant, RobotSensors, physics_steps};
+pub use world::{Fault, GRID_TOLERANCE, Plant, RobotSensors, largest_rise, physics_steps};
 
 /// Raw ODE bindings (bindgen over `ode/ode.h`, `d*` only).
 #[allow(

@@ -336,6 +336,24 @@ fn set_stage_stops(ode: &mut Ode, rb: &Robot, travel: [f64; 2]) {
     }
 }
 
+/// The largest rise along a profile of heights `h` \[m\]: a sample less the lowest of the
+/// `window` samples before it, and that sample's index; `(0, 0)` where nothing rises. What the
+/// look-ahead reports ahead of a chassis (`window` = a wheel radius of samples) and what the
+/// route's survey before a run measures along each robot's path.
+pub fn largest_rise(h: &[f64], window: usize) -> (f64, usize) {
+    let mut best = (0.0, 0);
+    for b in 1..h.len() {
+        let low = h[b.saturating_sub(window)..b]
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        if h[b] - low > best.0 {
+            best = (h[b] - low, b);
+        }
+    }
+    best
+}
+
 /// Spacing of the look-ahead profile's samples \[m\] (the ground's own heights along the
 /// look-ahead line, noise-free: what a profile sensor would see).
 pub const PROBE_SPACING: f64 = 0.01;
@@ -994,17 +1012,8 @@ impl Plant {
                 self.ground.height(p.x + ahead.x * s, p.y + ahead.y * s)
             })
             .collect();
-        let mut best = [0.0, 0.0];
-        for b in 1..=n {
-            let low = h[b.saturating_sub(w)..b]
-                .iter()
-                .copied()
-                .fold(f64::INFINITY, f64::min);
-            if h[b] - low > best[0] {
-                best = [h[b] - low, b as f64 * PROBE_SPACING];
-            }
-        }
-        best
+        let (rise, b) = largest_rise(&h, w);
+        [rise, b as f64 * PROBE_SPACING]
     }
 
     /// Advance by `dt` \[s\] (a whole number of internal steps); stops early on a fault.

@@ -834,7 +834,8 @@ impl Scenario {
             .max(1.0) as usize;
         let mut best = (0.0f64, 0, f64::NAN, f64::NAN);
         for (i, p) in self.plant.robots.iter().enumerate() {
-            // the slot's path (world frame)
+            // the slot's path (world frame) and, at each sample, the unit normal to the slot's
+            // own direction of motion (none where it stands)
             let line: Vec<(f64, f64)> = route
                 .samples()
                 .iter()
@@ -843,34 +844,31 @@ impl Scenario {
                     (q.c.x + c * p[0] - s * p[1], q.c.y + s * p[0] + c * p[1])
                 })
                 .collect();
+            let normal: Vec<(f64, f64)> = (0..line.len())
+                .map(|j| {
+                    let (a, b) = (line[j.saturating_sub(1)], line[(j + 1).min(line.len() - 1)]);
+                    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+                    let d = dx.hypot(dy);
+                    if d > 1e-9 {
+                        (-dy / d, dx / d)
+                    } else {
+                        (0.0, 0.0)
+                    }
+                })
+                .collect();
             for k in -SURVEY_LINES..=SURVEY_LINES {
                 let off = SURVEY_CORRIDOR * k as f64 / SURVEY_LINES as f64;
-                let path: Vec<(f64, f64, f64)> = line
-                    .iter()
-                    .enumerate()
-                    .map(|(j, &(x, y))| {
-                        // across the slot's own direction of motion (none: on the line)
-                        let (a, b) = (line[j.saturating_sub(1)], line[(j + 1).min(line.len() - 1)]);
-                        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-                        let d = dx.hypot(dy);
-                        let (nx, ny) = if d > 1e-9 {
-                            (-dy / d, dx / d)
-                        } else {
-                            (0.0, 0.0)
-                        };
-                        let (x, y) = (x + off * nx, y + off * ny);
-                        (x, y, ground.height(x, y))
+                let at = |j: usize| (line[j].0 + off * normal[j].0, line[j].1 + off * normal[j].1);
+                let h: Vec<f64> = (0..line.len())
+                    .map(|j| {
+                        let (x, y) = at(j);
+                        ground.height(x, y)
                     })
                     .collect();
-                for b in 1..path.len() {
-                    let low = path[b.saturating_sub(w)..b]
-                        .iter()
-                        .map(|q| q.2)
-                        .fold(f64::INFINITY, f64::min);
-                    let rise = path[b].2 - low;
-                    if rise > best.0 {
-                        best = (rise, i + 1, path[b].0, path[b].1);
-                    }
+                let (rise, j) = plant_ode::largest_rise(&h, w);
+                if rise > best.0 {
+                    let (x, y) = at(j);
+                    best = (rise, i + 1, x, y);
                 }
             }
         }
