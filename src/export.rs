@@ -206,8 +206,11 @@ pub fn write_fmu_of(
     let tmp = partial.path().to_path_buf();
     let file = partial.reopen().map_err(|e| Error::io(&tmp, e))?;
     let mut zip = zip::ZipWriter::new(file);
+    // deflate's fastest level: every run exports the FMUs it loads, and the default level
+    // spent 3 % of the main job's time packing the libraries
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
+        .compression_level(Some(1))
         .last_modified_time(zip::DateTime::default())
         .unix_permissions(0o644);
     let zerr = |e: zip::result::ZipError| Error::Invalid(format!("writing {}: {e}", tmp.display()));

@@ -27,59 +27,59 @@ pub fn frontier_plot(
     let ys = grid.iter().map(|p| p.max_tilt_dev_deg.max(floor));
     let (x0, x1) = xs.fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
     let (y0, y1) = ys.fold((f64::INFINITY, 0.0f64), |(a, b), y| (a.min(y), b.max(y)));
-    let root = BitMapBackend::new(path, (1000, 640)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{scenario}: accuracy against speed (reference: converged physics)"),
-            ("sans-serif", 22),
-        )
-        .margin(14)
-        .x_label_area_size(48)
-        .y_label_area_size(80)
-        .build_cartesian_2d(
-            ((x0 / 1.5)..(x1 * 1.5)).log_scale(),
-            ((y0 / 2.0)..(y1 * 2.0)).log_scale(),
-        )
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc("real-time factor (simulated s per wall s)")
-        .y_desc("max payload-tilt deviation [deg]")
-        .label_style(("sans-serif", 15))
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    let c = COLORS[0];
-    chart
-        .draw_series(grid.iter().map(|p| {
-            Circle::new(
-                (p.real_time_factor, p.max_tilt_dev_deg.max(floor)),
-                5,
-                c.filled(),
+    crate::output::plots::write_png(path, (1000, 640), |root| {
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{scenario}: accuracy against speed (reference: converged physics)"),
+                ("sans-serif", 22),
             )
-        }))
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .draw_series(grid.iter().map(|p| {
-            let s = &p.setting;
-            let mut label = format!("{}ms/{}", s.physics_step * 1e3, s.iterations);
-            if s.sor != 1.3 {
-                label.push_str(&format!(" w{}", s.sor));
-            }
-            let comm = super::comm_step(s.step, s.physics_step);
-            if (comm - s.physics_step).abs() > 1e-12 && (comm - base_step).abs() > 1e-12 {
-                label.push_str(&format!(" @{}ms", comm * 1e3));
-            }
-            Text::new(
-                label,
-                (
-                    p.real_time_factor * 1.04,
-                    p.max_tilt_dev_deg.max(floor) * 1.08,
-                ),
-                ("sans-serif", 14),
+            .margin(14)
+            .x_label_area_size(48)
+            .y_label_area_size(80)
+            .build_cartesian_2d(
+                ((x0 / 1.5)..(x1 * 1.5)).log_scale(),
+                ((y0 / 2.0)..(y1 * 2.0)).log_scale(),
             )
-        }))
-        .map_err(|e| err(e.to_string()))?;
-    root.present().map_err(|e| err(e.to_string()))?;
-    Ok(())
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("real-time factor (simulated s per wall s)")
+            .y_desc("max payload-tilt deviation [deg]")
+            .label_style(("sans-serif", 15))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        let c = COLORS[0];
+        chart
+            .draw_series(grid.iter().map(|p| {
+                Circle::new(
+                    (p.real_time_factor, p.max_tilt_dev_deg.max(floor)),
+                    5,
+                    c.filled(),
+                )
+            }))
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .draw_series(grid.iter().map(|p| {
+                let s = &p.setting;
+                let mut label = format!("{}ms/{}", s.physics_step * 1e3, s.iterations);
+                if s.sor != 1.3 {
+                    label.push_str(&format!(" w{}", s.sor));
+                }
+                let comm = super::comm_step(s.step, s.physics_step);
+                if (comm - s.physics_step).abs() > 1e-12 && (comm - base_step).abs() > 1e-12 {
+                    label.push_str(&format!(" @{}ms", comm * 1e3));
+                }
+                Text::new(
+                    label,
+                    (
+                        p.real_time_factor * 1.04,
+                        p.max_tilt_dev_deg.max(floor) * 1.08,
+                    ),
+                    ("sans-serif", 14),
+                )
+            }))
+            .map_err(|e| err(e.to_string()))?;
+        root.present().map_err(|e| err(e.to_string()))
+    })
 }

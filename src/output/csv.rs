@@ -124,17 +124,36 @@ pub fn row_values(r: &Row<'_>, v: &mut Vec<f64>) {
 /// One CSV line (shortest round-trip formatting: same numbers, same bytes; a flag's 0/1 prints
 /// as `0`/`1`).
 pub fn csv_row(r: &Row<'_>) -> String {
-    use std::fmt::Write as _;
     let mut v = Vec::with_capacity(128);
     row_values(r, &mut v);
-    let mut s = String::with_capacity(16 * v.len());
+    let mut s = Vec::with_capacity(16 * v.len());
     for (k, x) in v.iter().enumerate() {
         if k > 0 {
-            s.push(',');
+            s.push(b',');
         }
-        let _ = write!(s, "{x}");
+        push_number(&mut s, *x);
     }
-    s
+    // (only ASCII digits, signs, points and `NaN`/`inf` were written)
+    String::from_utf8_lossy(&s).into_owned()
+}
+
+/// Append `x` as `format!("{x}")` prints it: the shortest digits that read back as `x`, never
+/// an exponent, `1` not `1.0`. Through `zmij` (about 4x faster than `std::fmt`, the main job's
+/// largest cost after the physics), falling back to `std::fmt` for the magnitudes where zmij
+/// would print an exponent. One difference: where two shortest strings lie exactly as close to
+/// `x` (a value with few mantissa bits, `1.0728836059570313e-5`), zmij rounds the last digit
+/// half to even and `std::fmt` half up; both read back as the same `x`.
+pub fn push_number(buf: &mut Vec<u8>, x: f64) {
+    // zmij prints fixed notation from 1e-5 up to 1e16 (its `FIXED_DEC_EXP`, -5..=15)
+    if x == 0.0 || (1e-5..1e15).contains(&x.abs()) {
+        let mut b = zmij::Buffer::new();
+        let s = b.format_finite(x);
+        buf.extend_from_slice(s.strip_suffix(".0").unwrap_or(s).as_bytes());
+    } else {
+        use std::io::Write as _;
+        // writing into a Vec cannot fail (NaN and the infinities print as `NaN`, `inf`)
+        let _ = write!(buf, "{x}");
+    }
 }
 
 /// `run.csv` written in whole rows: rows are buffered and written in large blocks; when a
@@ -188,13 +207,11 @@ impl CsvWriter {
     /// Append one row of values (as [`csv_row`] formats them: shortest round-trip), straight
     /// into the buffer.
     pub fn values(&mut self, v: &[f64]) -> Result<(), crate::Error> {
-        use std::io::Write as _;
         for (k, x) in v.iter().enumerate() {
             if k > 0 {
                 self.buf.push(b',');
             }
-            // writing into a Vec cannot fail
-            let _ = write!(self.buf, "{x}");
+            push_number(&mut self.buf, *x);
         }
         self.buf.push(b'\n');
         self.rows += 1;
@@ -244,5 +261,77 @@ impl CsvWriter {
                 )))
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::push_number;
+
+    /// The fast path prints what `Display` prints: integers without `.0`, the signed zero,
+    /// the non-finite, the magnitudes where zmij would use an exponent, and two million values
+    /// (any bit pattern; the magnitudes a run writes; dyadic values with few mantissa bits,
+    /// where two shortest strings can tie): the same bytes, or (a tie) a string of the same
+    /// length, differing only in its last digit, that reads back as the same bits.
+    #[test]
+    fn numbers_print_as_display_prints_them() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.1,
+            1e-5,
+            1.5e-5,
+            9.99e-6,
+            1e-7,
+            -3.2e-9,
+            1e15,
+            1e16,
+            1.2345e17,
+            1e300,
+            5e-324,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            115.002,
+            0.002,
+        ];
+        let mut s: u64 = 0x9E37_79B9_7F4A_7C15;
+        for _ in 0..1_000_000 {
+            // xorshift: any bit pattern, then a finite value of a run's magnitudes
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            let x = f64::from_bits(s);
+            xs.push(x);
+            let m = (s >> 11) as f64 / (1u64 << 53) as f64;
+            xs.push((m - 0.5) * 10f64.powi((s % 24) as i32 - 12));
+            let bits = 1 + (s % 53) as u32;
+            xs.push(
+                ((s >> 11) & ((1u64 << bits) - 1)) as f64 * 2f64.powi(-(((s >> 3) % 64) as i32)),
+            );
+        }
+        let (mut buf, mut ties) = (Vec::new(), 0);
+        for x in xs {
+            buf.clear();
+            push_number(&mut buf, x);
+            let (got, want) = (std::str::from_utf8(&buf).unwrap(), format!("{x}"));
+            if got != want {
+                ties += 1;
+                let (g, w) = (got.as_bytes(), want.as_bytes());
+                assert!(
+                    g.len() == w.len()
+                        && g[..g.len() - 1] == w[..w.len() - 1]
+                        && got.parse::<f64>().unwrap().to_bits() == x.to_bits(),
+                    "{got} against {want} ({:#x})",
+                    x.to_bits()
+                );
+            }
+        }
+        // (the dyadic values do tie, so the comparison above is exercised)
+        assert!(ties > 0);
     }
 }

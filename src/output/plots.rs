@@ -134,6 +134,27 @@ fn line_plot(
     )
 }
 
+/// Draw a picture of `size` pixels with `draw` and write it to `path` as an 8-bit RGB PNG,
+/// through the `png` crate at its fast setting (plotters' own encoder would build the whole
+/// `image` crate and an older `png` for this one call).
+pub(crate) fn write_png(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<(), Error>,
+) -> Result<(), Error> {
+    let err = |e: String| Error::Invalid(format!("{}: {e}", path.display()));
+    let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    draw(BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area())?;
+    let file = std::fs::File::create(path).map_err(|e| err(e.to_string()))?;
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.set_compression(png::Compression::Fast);
+    let mut w = enc.write_header().map_err(|e| err(e.to_string()))?;
+    w.write_image_data(&rgb).map_err(|e| err(e.to_string()))?;
+    w.finish().map_err(|e| err(e.to_string()))
+}
+
 /// Curves on one chart of `size` pixels (and the legend strip right of it); `style(k, name)`
 /// gives curve k its colour and whether it is dashed; `marks` are drawn as vertical lines.
 #[allow(clippy::too_many_arguments)]
@@ -148,55 +169,55 @@ fn lines_plot(
     marks: Marks,
 ) -> Result<(), Error> {
     let err = |e: String| Error::Invalid(format!("{}: {e}", path.display()));
-    let root = BitMapBackend::new(path, (size.0 + LEGEND_W, size.1)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-    let (left, right) = root.split_horizontally(size.0);
-    let (x0, x1) = range(curves.iter().flat_map(|c| c.1.iter().map(|p| p.0)));
-    let (y0, y1) = range(curves.iter().flat_map(|c| c.1.iter().map(|p| p.1)));
-    let mut chart = ChartBuilder::on(&left)
-        .caption(title, ("sans-serif", 24))
-        .margin(12)
-        .x_label_area_size(44)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .label_style(("sans-serif", 16))
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    let mut entries = Vec::new();
-    for (k, (name, pts)) in curves.iter().enumerate() {
-        let (c, dashed) = style(k, name);
-        let st = c.stroke_width(2);
-        if dashed {
-            chart.draw_series(DashedLineSeries::new(pts.iter().copied(), 8, 5, st))
-        } else {
-            chart.draw_series(LineSeries::new(pts.iter().copied(), st))
-        }
-        .map_err(|e| err(e.to_string()))?;
-        entries.push((name.clone(), c, Sample::Line { dashed }));
-    }
-    if let Some(t) = marks.startup_s.filter(|t| *t > x0 && *t < x1) {
-        chart
-            .draw_series(DashedLineSeries::new(
-                [(t, y0), (t, y1)],
-                6,
-                4,
-                MARKER.stroke_width(2),
-            ))
+    write_png(path, (size.0 + LEGEND_W, size.1), |root| {
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let (left, right) = root.split_horizontally(size.0);
+        let (x0, x1) = range(curves.iter().flat_map(|c| c.1.iter().map(|p| p.0)));
+        let (y0, y1) = range(curves.iter().flat_map(|c| c.1.iter().map(|p| p.1)));
+        let mut chart = ChartBuilder::on(&left)
+            .caption(title, ("sans-serif", 24))
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(|e| err(e.to_string()))?;
-        entries.push((
-            format!("start-up done ({t:.2} s)"),
-            MARKER,
-            Sample::Line { dashed: true },
-        ));
-    }
-    legend(&right, &entries).map_err(err)?;
-    root.present().map_err(|e| err(e.to_string()))?;
-    Ok(())
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .label_style(("sans-serif", 16))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        let mut entries = Vec::new();
+        for (k, (name, pts)) in curves.iter().enumerate() {
+            let (c, dashed) = style(k, name);
+            let st = c.stroke_width(2);
+            if dashed {
+                chart.draw_series(DashedLineSeries::new(pts.iter().copied(), 8, 5, st))
+            } else {
+                chart.draw_series(LineSeries::new(pts.iter().copied(), st))
+            }
+            .map_err(|e| err(e.to_string()))?;
+            entries.push((name.clone(), c, Sample::Line { dashed }));
+        }
+        if let Some(t) = marks.startup_s.filter(|t| *t > x0 && *t < x1) {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(t, y0), (t, y1)],
+                    6,
+                    4,
+                    MARKER.stroke_width(2),
+                ))
+                .map_err(|e| err(e.to_string()))?;
+            entries.push((
+                format!("start-up done ({t:.2} s)"),
+                MARKER,
+                Sample::Line { dashed: true },
+            ));
+        }
+        legend(&right, &entries).map_err(err)?;
+        root.present().map_err(|e| err(e.to_string()))
+    })
 }
 
 /// What `path.png` draws besides the robots' tracks: the route of the payload centre and the
@@ -340,179 +361,179 @@ pub fn path_plot(
         ph = 250.0;
     }
     let (w, h) = (pw as u32 + 110, ph as u32 + 100);
-    let root = BitMapBackend::new(path, (w + LEGEND_W, h.max(420))).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-    let (root, strip) = root.split_horizontally(w);
-    // the terrain on a grid of 4-pixel cells
-    let cells_x = (pw / 4.0) as usize;
-    let cells_y = (ph / 4.0).max(1.0) as usize;
-    let (dx, dy) = ((x1 - x0) / cells_x as f64, (y1 - y0) / cells_y as f64);
-    let mut relief = Vec::new();
-    let mut span = (f64::INFINITY, f64::NEG_INFINITY);
-    if let Some(g) = ground {
-        for j in 0..cells_y {
-            for i in 0..cells_x {
-                let (x, y) = (x0 + (i as f64 + 0.5) * dx, y0 + (j as f64 + 0.5) * dy);
-                let z = g.height(x, y);
-                let zx = (g.height(x + dx, y) - g.height(x - dx, y)) / (2.0 * dx);
-                let zy = (g.height(x, y + dy) - g.height(x, y - dy)) / (2.0 * dy);
-                // Lambert: normal (-zx, -zy, 1) against light from the north-west, 45 deg up
-                let nrm = (zx * zx + zy * zy + 1.0).sqrt();
-                let l = nalgebra::Vector3::new(-1.0, 1.0, 2f64.sqrt()).normalize();
-                let light = (-zx * l.x - zy * l.y + l.z) / nrm;
-                span = (span.0.min(z), span.1.max(z));
-                relief.push((i, j, z, light));
+    write_png(path, (w + LEGEND_W, h.max(420)), |root| {
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let (root, strip) = root.split_horizontally(w);
+        // the terrain on a grid of 4-pixel cells
+        let cells_x = (pw / 4.0) as usize;
+        let cells_y = (ph / 4.0).max(1.0) as usize;
+        let (dx, dy) = ((x1 - x0) / cells_x as f64, (y1 - y0) / cells_y as f64);
+        let mut relief = Vec::new();
+        let mut span = (f64::INFINITY, f64::NEG_INFINITY);
+        if let Some(g) = ground {
+            for j in 0..cells_y {
+                for i in 0..cells_x {
+                    let (x, y) = (x0 + (i as f64 + 0.5) * dx, y0 + (j as f64 + 0.5) * dy);
+                    let z = g.height(x, y);
+                    let zx = (g.height(x + dx, y) - g.height(x - dx, y)) / (2.0 * dx);
+                    let zy = (g.height(x, y + dy) - g.height(x, y - dy)) / (2.0 * dy);
+                    // Lambert: normal (-zx, -zy, 1) against light from the north-west, 45 deg up
+                    let nrm = (zx * zx + zy * zy + 1.0).sqrt();
+                    let l = nalgebra::Vector3::new(-1.0, 1.0, 2f64.sqrt()).normalize();
+                    let light = (-zx * l.x - zy * l.y + l.z) / nrm;
+                    span = (span.0.min(z), span.1.max(z));
+                    relief.push((i, j, z, light));
+                }
             }
         }
-    }
-    let caption = if ground.is_some() {
-        "Paths over the terrain".to_string()
-    } else {
-        "Paths from above".to_string()
-    };
-    let mut chart = ChartBuilder::on(&root)
-        .caption(caption, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(44)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("x [m]")
-        .y_desc("y [m]")
-        .label_style(("sans-serif", 16))
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    let flat = (span.1 - span.0) < 1e-9;
-    chart
-        .draw_series(relief.iter().map(|&(i, j, z, light)| {
-            let u = if flat {
-                0.5
-            } else {
-                (z - span.0) / (span.1 - span.0)
-            };
-            let (cx, cy) = (x0 + i as f64 * dx, y0 + j as f64 * dy);
-            Rectangle::new(
-                [(cx, cy), (cx + dx, cy + dy)],
-                terrain_colour(u, light).filled(),
-            )
-        }))
-        .map_err(|e| err(e.to_string()))?;
-    let mut entries = Vec::new();
-    // the route of the payload centre, and the payload's footprint at the start and the end
-    if !extras.route.is_empty() {
-        chart
-            .draw_series(DashedLineSeries::new(
-                extras.route.iter().copied(),
-                10,
-                6,
-                BLACK.stroke_width(2),
-            ))
+        let caption = if ground.is_some() {
+            "Paths over the terrain".to_string()
+        } else {
+            "Paths from above".to_string()
+        };
+        let mut chart = ChartBuilder::on(&root)
+            .caption(caption, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(|e| err(e.to_string()))?;
-        entries.push((
-            "route (payload centre)".to_string(),
-            BLACK,
-            Sample::Line { dashed: true },
-        ));
-    }
-    let (sx, sy) = extras.payload_size;
-    let outline = |&(x, y, yaw): &(f64, f64, f64)| {
-        let (c, sn) = (yaw.cos(), yaw.sin());
-        [
-            (1.0, 1.0),
-            (-1.0, 1.0),
-            (-1.0, -1.0),
-            (1.0, -1.0),
-            (1.0, 1.0),
-        ]
-        .iter()
-        .map(|(a, b)| {
-            let (px, py) = (a * sx / 2.0, b * sy / 2.0);
-            (x + c * px - sn * py, y + sn * px + c * py)
-        })
-        .collect::<Vec<(f64, f64)>>()
-    };
-    if sx > 0.0 && sy > 0.0 {
-        let grey = RGBColor(60, 60, 60);
-        for pose in [s.payload_pose.first(), s.payload_pose.last()]
-            .into_iter()
-            .flatten()
-        {
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("x [m]")
+            .y_desc("y [m]")
+            .label_style(("sans-serif", 16))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        let flat = (span.1 - span.0) < 1e-9;
+        chart
+            .draw_series(relief.iter().map(|&(i, j, z, light)| {
+                let u = if flat {
+                    0.5
+                } else {
+                    (z - span.0) / (span.1 - span.0)
+                };
+                let (cx, cy) = (x0 + i as f64 * dx, y0 + j as f64 * dy);
+                Rectangle::new(
+                    [(cx, cy), (cx + dx, cy + dy)],
+                    terrain_colour(u, light).filled(),
+                )
+            }))
+            .map_err(|e| err(e.to_string()))?;
+        let mut entries = Vec::new();
+        // the route of the payload centre, and the payload's footprint at the start and the end
+        if !extras.route.is_empty() {
             chart
-                .draw_series(std::iter::once(PathElement::new(
-                    outline(pose),
-                    grey.stroke_width(2),
-                )))
-                .map_err(|e| err(e.to_string()))?;
-        }
-        if !s.payload_pose.is_empty() {
-            entries.push(("payload at start and end".to_string(), grey, Sample::Box));
-        }
-    }
-    for i in 0..n {
-        let c = COLORS[i % COLORS.len()];
-        chart
-            .draw_series(LineSeries::new(s.xy[i].iter().copied(), c.stroke_width(3)))
-            .map_err(|e| err(e.to_string()))?;
-        entries.push((
-            format!("robot {}", i + 1),
-            c,
-            Sample::Line { dashed: false },
-        ));
-    }
-    let marks: Vec<(f64, f64)> = (0..n)
-        .flat_map(|i| {
-            s.xy[i]
-                .iter()
-                .zip(&s.saturated[i])
-                .filter(|(_, sat)| **sat)
-                .map(|(p, _)| *p)
-        })
-        .collect();
-    if !marks.is_empty() {
-        chart
-            .draw_series(marks.iter().map(|&p| Circle::new(p, 4, CLAMPED.filled())))
-            .map_err(|e| err(e.to_string()))?;
-        entries.push(("piston target clamped".to_string(), CLAMPED, Sample::Dot));
-    }
-    legend(&strip, &entries).map_err(err)?;
-    // the terrain's colour bar under the legend: low (bottom) to high (top)
-    if ground.is_some() {
-        let (top, bottom) = (80 + 21 * entries.len() as i32, h as i32 - 60);
-        if bottom - top > 60 {
-            let steps = (bottom - top) as usize;
-            for k in 0..steps {
-                let u = 1.0 - k as f64 / (steps - 1) as f64;
-                let c = terrain_colour(if flat { 0.5 } else { u }, 0.85);
-                strip
-                    .draw(&Rectangle::new(
-                        [(14, top + k as i32), (40, top + k as i32 + 1)],
-                        c.filled(),
-                    ))
-                    .map_err(|e| err(e.to_string()))?;
-            }
-            strip
-                .draw(&Rectangle::new(
-                    [(14, top), (40, bottom)],
-                    BLACK.stroke_width(1),
+                .draw_series(DashedLineSeries::new(
+                    extras.route.iter().copied(),
+                    10,
+                    6,
+                    BLACK.stroke_width(2),
                 ))
                 .map_err(|e| err(e.to_string()))?;
-            let font = ("sans-serif", 15).into_font();
-            for (y, text) in [
-                (top - 2, format!("{:.3} m", span.1)),
-                (bottom - 14, format!("{:.3} m", span.0)),
-                ((top + bottom) / 2 - 8, "ground height".to_string()),
-            ] {
-                strip
-                    .draw(&Text::new(text, (48, y), font.clone()))
+            entries.push((
+                "route (payload centre)".to_string(),
+                BLACK,
+                Sample::Line { dashed: true },
+            ));
+        }
+        let (sx, sy) = extras.payload_size;
+        let outline = |&(x, y, yaw): &(f64, f64, f64)| {
+            let (c, sn) = (yaw.cos(), yaw.sin());
+            [
+                (1.0, 1.0),
+                (-1.0, 1.0),
+                (-1.0, -1.0),
+                (1.0, -1.0),
+                (1.0, 1.0),
+            ]
+            .iter()
+            .map(|(a, b)| {
+                let (px, py) = (a * sx / 2.0, b * sy / 2.0);
+                (x + c * px - sn * py, y + sn * px + c * py)
+            })
+            .collect::<Vec<(f64, f64)>>()
+        };
+        if sx > 0.0 && sy > 0.0 {
+            let grey = RGBColor(60, 60, 60);
+            for pose in [s.payload_pose.first(), s.payload_pose.last()]
+                .into_iter()
+                .flatten()
+            {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        outline(pose),
+                        grey.stroke_width(2),
+                    )))
                     .map_err(|e| err(e.to_string()))?;
             }
+            if !s.payload_pose.is_empty() {
+                entries.push(("payload at start and end".to_string(), grey, Sample::Box));
+            }
         }
-    }
-    root.present().map_err(|e| err(e.to_string()))?;
-    Ok(())
+        for i in 0..n {
+            let c = COLORS[i % COLORS.len()];
+            chart
+                .draw_series(LineSeries::new(s.xy[i].iter().copied(), c.stroke_width(3)))
+                .map_err(|e| err(e.to_string()))?;
+            entries.push((
+                format!("robot {}", i + 1),
+                c,
+                Sample::Line { dashed: false },
+            ));
+        }
+        let marks: Vec<(f64, f64)> = (0..n)
+            .flat_map(|i| {
+                s.xy[i]
+                    .iter()
+                    .zip(&s.saturated[i])
+                    .filter(|(_, sat)| **sat)
+                    .map(|(p, _)| *p)
+            })
+            .collect();
+        if !marks.is_empty() {
+            chart
+                .draw_series(marks.iter().map(|&p| Circle::new(p, 4, CLAMPED.filled())))
+                .map_err(|e| err(e.to_string()))?;
+            entries.push(("piston target clamped".to_string(), CLAMPED, Sample::Dot));
+        }
+        legend(&strip, &entries).map_err(err)?;
+        // the terrain's colour bar under the legend: low (bottom) to high (top)
+        if ground.is_some() {
+            let (top, bottom) = (80 + 21 * entries.len() as i32, h as i32 - 60);
+            if bottom - top > 60 {
+                let steps = (bottom - top) as usize;
+                for k in 0..steps {
+                    let u = 1.0 - k as f64 / (steps - 1) as f64;
+                    let c = terrain_colour(if flat { 0.5 } else { u }, 0.85);
+                    strip
+                        .draw(&Rectangle::new(
+                            [(14, top + k as i32), (40, top + k as i32 + 1)],
+                            c.filled(),
+                        ))
+                        .map_err(|e| err(e.to_string()))?;
+                }
+                strip
+                    .draw(&Rectangle::new(
+                        [(14, top), (40, bottom)],
+                        BLACK.stroke_width(1),
+                    ))
+                    .map_err(|e| err(e.to_string()))?;
+                let font = ("sans-serif", 15).into_font();
+                for (y, text) in [
+                    (top - 2, format!("{:.3} m", span.1)),
+                    (bottom - 14, format!("{:.3} m", span.0)),
+                    ((top + bottom) / 2 - 8, "ground height".to_string()),
+                ] {
+                    strip
+                        .draw(&Text::new(text, (48, y), font.clone()))
+                        .map_err(|e| err(e.to_string()))?;
+                }
+            }
+        }
+        root.present().map_err(|e| err(e.to_string()))
+    })
 }
 
 /// Two runs' curves on one time axis: run A's (names starting `A `) solid, run B's dashed in
