@@ -293,10 +293,12 @@ pub const SEAT_DEADBAND: f64 = 0.02;
 /// Time constant of the seat's adoption \[s\] (well inside the stall detector's 15 s).
 pub const SEAT_TIME: f64 = 2.0;
 /// The most the law adopts as a robot's seat \[m\]: a robot still held back past
-/// `SEAT_DEADBAND + SEAT_MAX` plus the formation gate's 2 cm (6.5 cm: blocked, not a slid
+/// `SEAT_DEADBAND + SEAT_MAX` plus the formation gate's 2 cm (7.5 cm: blocked, not a slid
 /// plate) stops the team before its plate reaches half the plate's width (8 cm, where the plant
-/// stops the run `payload_sliding`).
-pub const SEAT_MAX: f64 = 0.025;
+/// stops the run `payload_sliding`). (2.5 cm until 2026-12-25: plates that slid 5-6 cm in
+/// start-up on the suite's real ground, and stayed there, then kept the gate half shut for the
+/// whole route: three runs of four and six robots out of time at speed ratios 0.31-0.55.)
+pub const SEAT_MAX: f64 = 0.035;
 
 impl Team {
     /// The law for robots at `slots` (payload frame \[m\]) along `route`.
