@@ -145,9 +145,10 @@ pub fn csv_row(r: &Row<'_>) -> String {
 /// half to even and `std::fmt` half up; both read back as the same `x`.
 pub fn push_number(buf: &mut Vec<u8>, x: f64) {
     // zmij prints fixed notation from 1e-5 up to 1e16 (its `FIXED_DEC_EXP`, -5..=15)
-    if x == 0.0 || (1e-5..1e15).contains(&x.abs()) {
-        let mut b = zmij::Buffer::new();
-        let s = b.format_finite(x);
+    let mut b = zmij::Buffer::new();
+    let fast = (x == 0.0 || (1e-5..1e15).contains(&x.abs())).then(|| b.format_finite(x));
+    // (and should a later zmij narrow that range, its exponent is not written)
+    if let Some(s) = fast.filter(|s| !s.as_bytes().contains(&b'e')) {
         buf.extend_from_slice(s.strip_suffix(".0").unwrap_or(s).as_bytes());
     } else {
         use std::io::Write as _;
@@ -269,7 +270,7 @@ mod tests {
     use super::push_number;
 
     /// The fast path prints what `Display` prints: integers without `.0`, the signed zero,
-    /// the non-finite, the magnitudes where zmij would use an exponent, and two million values
+    /// the non-finite, the magnitudes where zmij would use an exponent, and three million values
     /// (any bit pattern; the magnitudes a run writes; dyadic values with few mantissa bits,
     /// where two shortest strings can tie): the same bytes, or (a tie) a string of the same
     /// length, differing only in its last digit, that reads back as the same bits.
@@ -321,10 +322,15 @@ mod tests {
             let (got, want) = (std::str::from_utf8(&buf).unwrap(), format!("{x}"));
             if got != want {
                 ties += 1;
+                // a tie: the same digits but the last, zmij's even and std's one above it
                 let (g, w) = (got.as_bytes(), want.as_bytes());
+                let (gl, wl) = (g[g.len() - 1], w[w.len() - 1]);
                 assert!(
                     g.len() == w.len()
                         && g[..g.len() - 1] == w[..w.len() - 1]
+                        && gl.is_ascii_digit()
+                        && (gl - b'0').is_multiple_of(2)
+                        && wl == gl + 1
                         && got.parse::<f64>().unwrap().to_bits() == x.to_bits(),
                     "{got} against {want} ({:#x})",
                     x.to_bits()
