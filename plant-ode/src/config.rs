@@ -64,8 +64,11 @@ pub struct RobotSpec {
     /// Mass of one stage carriage \[kg\] (per axis with travel; it rides on the rod).
     pub stage_mass: f64,
     /// The stage's brake: it holds the carriages where they are while the robot is commanded
-    /// to stand (both speeds exactly 0) and releases them while it drives (default true). A
-    /// free stage under a standing team lets the payload swing down a tilted start.
+    /// to stand (both speeds exactly 0) or its plate is unloaded (under 0.2 of its even share
+    /// of the payload's weight, `plant_ode::world::UNLOADED_SHARE`), and
+    /// releases them otherwise (default true). A free stage under a standing team lets the
+    /// payload swing down a tilted start; a free stage under an unloaded plate moves the plate
+    /// across under the payload.
     pub stage_brake: bool,
     /// Delay of the radio link that carries the team's motion commands (speed, yaw rate) to
     /// each robot \[s\] (a whole number of physics steps; 0: none, the paper's).

@@ -199,6 +199,10 @@ pub const START_CLEARANCE: f64 = 0.01;
 /// is the whole half plate; measured on the suite's DEM windows: see `check_start`).
 pub const START_SHIFT: f64 = 0.5;
 
+/// A plate that carries less than this fraction of its even share of the payload's weight
+/// counts as unloaded \[1\]: its stage's brake holds while it is (`robot.stage_brake`).
+pub const UNLOADED_SHARE: f64 = 0.2;
+
 /// The horizontal shift of a ball joint \[m\] (world x, y) once its chassis settles onto the
 /// ground under its four wheels (`under`: the wheels' ground points, world): the chassis tilts
 /// with the least-squares plane through them, and the ball, at `ball_z` (world z \[m\]), swings
@@ -785,6 +789,9 @@ impl Plant {
         let faults = &self.cfg.faults;
         let torque = self.cfg.robot.wheel_torque;
         let radius = self.cfg.robot.wheel_radius;
+        // a robot's even share of the payload's weight [N]
+        let share =
+            self.cfg.payload.mass * self.cfg.physics.gravity / self.robots.len().max(1) as f64;
         for i in 0..self.robots.len() {
             let (force, v, omega, slider) = {
                 let r = &self.robots[i];
@@ -834,7 +841,12 @@ impl Plant {
             // drives. Free on a standing team, the payload on three soft stages slides down a
             // tilted start (7 deg on `tilt-5-5`: 6 N along the guides against 150 N/m, an
             // underdamped swing into the end stops, robot 1's light plate slid 8 cm in 1 s).
-            let stand = self.cfg.robot.stage_brake && v == 0.0 && omega == 0.0;
+            // And while its plate is unloaded, driving too: released, the centring spring
+            // moves a plate that no load holds on the payload across under it (the suite's
+            // r25-01, the hexagon: at drive-off a plate carrying 0 N slid from 2 to 7.8 cm in
+            // 0.4 s). Its load is the ball joint's at the last step, as its load cell reads it.
+            let unloaded = self.piston_load(i) < UNLOADED_SHARE * share;
+            let stand = self.cfg.robot.stage_brake && ((v == 0.0 && omega == 0.0) || unloaded);
             let guided = self.robots[i].stage.iter().any(Option::is_some);
             if guided && stand != self.robots[i].stage_lock.is_some() {
                 let stage = self.robots[i].stage;
@@ -1213,13 +1225,7 @@ impl Plant {
             lookahead_ok: rb.lookahead.1,
             lookahead_rise: rb.rise[0],
             lookahead_rise_at: rb.rise[1],
-            piston_load: {
-                let up = r * Vector3::z();
-                // the plate's weight and the stage's carriages' (0 without a stage)
-                let plate = (self.cfg.robot.plate_mass + self.cfg.robot.stage_carriages_mass())
-                    * self.cfg.physics.gravity;
-                f.dot(&up) - plate * up.z
-            },
+            piston_load: self.piston_load(i),
             stage: {
                 let d = self.stage_deflection(i);
                 if d == [0.0, 0.0] {
@@ -1230,6 +1236,16 @@ impl Plant {
                 }
             },
         }
+    }
+
+    /// The payload's load on robot `i`'s piston along its axis \[N\]: the ball joint's force at
+    /// the last step less the plate's weight and its stage carriages' (0 without a stage).
+    fn piston_load(&self, i: usize) -> f64 {
+        let rb = &self.robots[i];
+        let up = self.ode.rotation(rb.chassis) * Vector3::z();
+        let plate = (self.cfg.robot.plate_mass + self.cfg.robot.stage_carriages_mass())
+            * self.cfg.physics.gravity;
+        self.ode.joint_force(rb.ball).dot(&up) - plate * up.z
     }
 
     /// Push the payload with `f` \[N\] (world frame, at its centre) during the next physics

@@ -226,3 +226,77 @@ fn the_brake_locks_where_the_stage_is_and_its_lock_is_restored() {
         free * 100.0
     );
 }
+
+/// A driving robot's brake holds its stage while its plate is unloaded
+/// (`plant_ode::world::UNLOADED_SHARE`): five robots (a square and one at its centre) drive at
+/// 1 cm/s on flat ground with the payload pushed 3 N along +x (every stage deflects about F /
+/// (n k) = 1.2 cm), then the centre robot's piston drops 2 cm and its plate leaves the payload.
+/// Its stage stays where the load left it and its plate stays where it was on the payload
+/// (released, as before the rule, the free plate swings on the stage's spring and slides 4.9 cm
+/// across under the payload); the loaded robots' stages stay free.
+#[test]
+fn an_unloaded_plates_stage_stays_braked_while_it_drives() {
+    let mut cfg = config([0.05, 0.05], 50.0);
+    cfg.robot.stage_brake = true;
+    cfg.robots = vec![
+        [0.5, 0.5],
+        [0.5, -0.5],
+        [-0.5, 0.5],
+        [-0.5, -0.5],
+        [0.0, 0.0],
+    ];
+    cfg.payload.size = [1.4, 1.4, 0.02];
+    let share = cfg.payload.mass * cfg.physics.gravity / 5.0;
+    let (mut plant, mut pid) = team(cfg);
+    let (mut before, mut slid) = ([0.0; 2], 0.0f64);
+    for k in 0..(8.0 / DT).round() as usize {
+        let t = plant.time();
+        if k == (4.0 / DT).round() as usize {
+            before = plant.robot(4).stage;
+        }
+        for (i, p) in pid.iter_mut().enumerate() {
+            let s = plant.robot(i);
+            let target = if i == 4 && t >= 4.0 { 0.105 } else { 0.125 };
+            let f = p.update(target, s.piston_length, s.piston_velocity, DT);
+            plant.set_inputs(i, f, 0.01, 0.0);
+        }
+        plant.push_payload([3.0, 0.0, 0.0]);
+        plant
+            .step(DT)
+            .unwrap_or_else(|e| panic!("fault at {t:.3} s: {e}"));
+        slid = slid.max(plant.plate_slide(4));
+    }
+    // (released, it swung between +2.0 and -0.9 cm and the plate slid up to 4.9 cm; then the
+    // swinging plate caught the payload again and carried 10-18 N)
+    assert!(
+        slid < 0.008,
+        "the centre robot's unloaded plate slid {:.2} cm under the payload",
+        slid * 100.0
+    );
+    let centre = plant.robot(4);
+    assert!(
+        centre.piston_load < 0.2 * share,
+        "the centre robot still carries {:.1} N",
+        centre.piston_load
+    );
+    assert!(
+        before[0] > 0.008,
+        "the push deflected the centre robot's stage only {:.2} cm",
+        before[0] * 100.0
+    );
+    assert!(
+        (centre.stage[0] - before[0]).abs() < 0.002,
+        "the centre robot's unloaded stage moved from {:.2} to {:.2} cm",
+        before[0] * 100.0,
+        centre.stage[0] * 100.0
+    );
+    for i in 0..4 {
+        let d = plant.robot(i).stage[0];
+        assert!(
+            d > 0.008,
+            "robot {}'s loaded stage at {:.2} cm",
+            i + 1,
+            d * 100.0
+        );
+    }
+}
