@@ -179,7 +179,8 @@ struct Robot {
     /// `robot.stage_travel` gives that axis travel.
     stage: [Option<JointId>; 2],
     /// Where the stage's brake holds its carriages (x, y deflection \[m\]) while the robot is
-    /// commanded to stand (`robot.stage_brake`, see `apply_inputs`); `None`: released.
+    /// commanded to stand or its plate is unloaded (`robot.stage_brake`, see `apply_inputs`);
+    /// `None`: released.
     stage_lock: Option<[f64; 2]>,
     /// Where the plate sits under the payload: payload frame x, y \[m\].
     home: [f64; 2],

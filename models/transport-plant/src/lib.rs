@@ -856,7 +856,8 @@ mod tests {
         let mut plant = Plant::new(c, None).unwrap();
         for k in 0..50 {
             for i in 0..3 {
-                // robot 1 drives (its brake released), the others stand (braked)
+                // robot 1 drives (its brake released: its plate carries the payload by step
+                // 50), the others stand (braked)
                 let v = if i == 0 { 0.05 } else { 0.0 };
                 plant.set_inputs(i, 20.0 + k as f64 * 0.1, v, 0.0);
             }
