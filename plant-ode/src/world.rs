@@ -844,11 +844,13 @@ impl Plant {
             // underdamped swing into the end stops, robot 1's light plate slid 8 cm in 1 s).
             // And while its plate is unloaded, driving too: released, the centring spring
             // moves a plate that no load holds on the payload across under it (the suite's
-            // r25-01, the hexagon: at drive-off a plate carrying 0 N slid from 2 to 7.8 cm in
-            // 0.4 s). Its load is the ball joint's at the last step, as its load cell reads it.
-            let unloaded = self.piston_load(i) < UNLOADED_SHARE * share;
-            let stand = self.cfg.robot.stage_brake && ((v == 0.0 && omega == 0.0) || unloaded);
+            // r25-01, the hexagon: at drive-off a plate carrying 0-2 N slid from 1.2 to 7.8 cm
+            // in 0.4 s). Its load is the ball joint's at the last step, as its load cell reads it
+            // (read only where there is a braked stage and the robot drives).
             let guided = self.robots[i].stage.iter().any(Option::is_some);
+            let stand = guided
+                && self.cfg.robot.stage_brake
+                && ((v == 0.0 && omega == 0.0) || self.piston_load(i) < UNLOADED_SHARE * share);
             if guided && stand != self.robots[i].stage_lock.is_some() {
                 let stage = self.robots[i].stage;
                 let travel = self.cfg.robot.stage_travel;

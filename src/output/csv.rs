@@ -133,8 +133,8 @@ pub fn csv_row(r: &Row<'_>) -> String {
         }
         push_number(&mut s, *x);
     }
-    // (only ASCII digits, signs, points and `NaN`/`inf` were written)
-    String::from_utf8_lossy(&s).into_owned()
+    // (only ASCII digits, signs, points and `NaN`/`inf` were written: no copy)
+    String::from_utf8(s).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
 }
 
 /// Append `x` as `format!("{x}")` prints it: the shortest digits that read back as `x`, never
